@@ -1,0 +1,36 @@
+# fruitpack: `make demo`, `make test`, `make bench` (each sets up what is missing first).
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
+
+.PHONY: help setup demo test test-long bench urdf clean
+
+help:
+	@echo "make demo   - set up, then run the picking loop in simulation (results/demo/)"
+	@echo "make test   - set up, build and run every test (what CI runs)"
+	@echo "make bench  - set up, then run the benchmarks (results/bench/bench.json)"
+	@echo "make setup  - only install what is missing and build"
+	@echo "make urdf   - regenerate the URDF from the description YAMLs"
+	@echo "make clean  - remove the builds (keeps the venv)"
+
+setup:
+	@bash $(ROOT)/setup/setup.sh
+
+test: setup
+	@bash $(ROOT)/tests/run_all.sh
+
+test-long: setup
+	@echo "no long scenarios exist yet"; bash $(ROOT)/tests/run_all.sh
+
+demo: setup
+	@source $(ROOT)/env.sh && fruitpack demo $(if $(GUI),--gui,)
+
+bench: setup
+	@source $(ROOT)/env.sh && fruitpack bench
+
+urdf:
+	@source $(ROOT)/env.sh && fruitpack gen-urdf
+
+clean:
+	rm -rf $(ROOT)/build $(ROOT)/catkin_ws/build $(ROOT)/catkin_ws/devel $(ROOT)/catkin_ws/logs \
+	  $(ROOT)/src_py/fruitpack/_core*.so

@@ -1,0 +1,23 @@
+# fruitpack's method parameters (thesis Table 4.6 and section 3; ../shared/SPEC.md).
+# One file: launch files load it, dynamic_reconfigure servers take their defaults from it,
+# and the Python package reads it with fruitpack.config.
+perception:
+  initial_view: top
+  min_information_gain: 0.05
+  iou_threshold: 0.4
+  segmentation_threshold: 0.05
+  voxel_size: 0.005            # m
+  outlier_removal: radius      # radius | statistical
+  outlier_neighbours: 25
+  outlier_radius: 0.015        # m
+grasping:
+  score_weight_a: 0.25         # finger collisions
+  score_weight_b: 5.0          # collateral grasps
+  remove_body_collisions: true
+  under_table_filter: true     # roll and pitch from the straight-down grasp within [-pi/2, pi/2]
+motion:
+  dt: 0.05                     # s between plan knots
+  grasp_horizon: [40, 65]      # knots: pre-grasp, grasp
+  dispose_horizon: [45, 100, 200]
+  feasibility_threshold: 0.001 # m, final end-effector position error
+  velocity_scaling: 1.0        # (0, 1], stretches the reference in time

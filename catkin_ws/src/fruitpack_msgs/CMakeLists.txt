@@ -1,0 +1,10 @@
+cmake_minimum_required(VERSION 3.16)
+project(fruitpack_msgs)
+
+find_package(catkin REQUIRED COMPONENTS actionlib_msgs message_generation std_msgs)
+
+add_message_files(FILES GraspEpsilon.msg)
+add_action_files(FILES Grasp.action Homing.action Move.action Stop.action)
+generate_messages(DEPENDENCIES actionlib_msgs std_msgs)
+
+catkin_package(CATKIN_DEPENDS actionlib_msgs message_runtime std_msgs)

@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# `make setup`: install what is missing and build, idempotently. Quick when nothing changed:
+# each step checks first (dpkg for Debian packages, a hash of the requirements for the venv,
+# incremental CMake and catkin builds).
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+VENV="$ROOT/.venv"
+PY="$VENV/bin/python"
+CORE_BUILD="$ROOT/build/core"
+CORE_PREFIX="$CORE_BUILD/install"
+JOBS="${FRUITPACK_JOBS:-2}"
+
+say() { printf '[setup] %s\n' "$*" >&2; }
+as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
+
+# 1. Debian packages from the one list file.
+wanted=$(grep -v '^\s*#' setup/debian-packages.txt | awk 'NF {print $1}')
+missing=()
+for pkg in $wanted; do
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  say "installing ${#missing[@]} Debian packages: ${missing[*]}"
+  as_root apt-get update -q
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"
+else
+  say "Debian packages: all $(echo "$wanted" | wc -w) present"
+fi
+
+# 2. The venv, with Debian's ROS modules visible, pinned requirements and fruitpack itself.
+if [ ! -x "$PY" ]; then
+  say "creating the venv in .venv"
+  /usr/bin/python3 -m venv --system-site-packages "$VENV"
+fi
+stamp="$VENV/.fruitpack-requirements"
+want_hash=$(cat setup/requirements.txt pyproject.toml | sha256sum | cut -d' ' -f1)
+if [ "$(cat "$stamp" 2>/dev/null)" != "$want_hash" ]; then
+  say "installing Python requirements into .venv"
+  # (grep drops pip's notes about local index folders that some machines configure)
+  "$PY" -m pip install -q --disable-pip-version-check -r setup/requirements.txt 2>&1 | grep -v "^WARNING: Location" >&2 || true
+  test "${PIPESTATUS[0]}" -eq 0
+  "$PY" -m pip install -q --disable-pip-version-check --no-build-isolation --no-deps -e "$ROOT" >&2
+  echo "$want_hash" > "$stamp"
+else
+  say "venv: requirements up to date"
+fi
+
+# 3. The C++ core: library, gtests and the pybind11 module (placed in src_py/fruitpack).
+say "building src_cpp"
+cmake -S src_cpp -B "$CORE_BUILD" -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE="$PY" \
+  -DCMAKE_INSTALL_PREFIX="$CORE_PREFIX" > "$CORE_BUILD.configure.log" 2>&1 \
+  || { cat "$CORE_BUILD.configure.log" >&2; exit 1; }
+cmake --build "$CORE_BUILD" -j "$JOBS" > "$CORE_BUILD.build.log" 2>&1 \
+  || { cat "$CORE_BUILD.build.log" >&2; exit 1; }
+cmake --install "$CORE_BUILD" > /dev/null
+
+# 4. The catkin workspace, with the venv's Python so ROS nodes run in the venv.
+say "building the catkin workspace"
+export ROS_HOME="${ROS_HOME:-$ROOT/build/ros_home}"
+[ -d catkin_ws/.catkin_tools ] || catkin init --workspace catkin_ws > /dev/null
+catkin config --workspace catkin_ws --merge-devel \
+  --cmake-args -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE="$PY" \
+  "-DCMAKE_PREFIX_PATH=$CORE_PREFIX;/usr" -DCATKIN_ENABLE_TESTING=ON > /dev/null
+mkdir -p "$ROOT/build"
+if catkin build --workspace catkin_ws -j "$JOBS" --no-status --no-notify --summarize > "$ROOT/build/catkin_build.log" 2>&1; then
+  grep -E '^\[build\] (Summary|Runtime)' "$ROOT/build/catkin_build.log" | sed 's/^/[setup] /' >&2
+else
+  cat "$ROOT/build/catkin_build.log" >&2
+  exit 1
+fi
+
+say "done: source ./env.sh to use fruitpack in this shell"

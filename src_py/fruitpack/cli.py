@@ -1,0 +1,122 @@
+"""The `fruitpack` command line: one entry point, one subcommand per task.
+
+Subcommands that measure something take ``--json`` and then print one JSON object as the
+last line of standard output (SPEC "Machine-readable output"); progress goes to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Callable, List, Optional
+
+from pathlib import Path
+
+from fruitpack import __version__, paths
+
+Handler = Callable[[argparse.Namespace], int]
+
+
+def _gen_urdf(args: argparse.Namespace) -> int:
+    from fruitpack.robot import load_gripper_params, load_robot_params
+    from fruitpack.robot.urdf import build_urdf
+
+    text = build_urdf(load_robot_params(), load_gripper_params())
+    out = paths.URDF_PATH if args.out is None else args.out
+    if args.check:
+        current = out.read_text() if out.exists() else ""
+        if current != text:
+            print(f"{out} is stale: run `fruitpack gen-urdf`", file=sys.stderr)
+            return 1
+        print(f"{out} is up to date")
+        return 0
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    print(f"wrote {out}")
+    return 0
+
+
+def _info(args: argparse.Namespace) -> int:
+    import numpy
+
+    from fruitpack import _core
+
+    kin = _core.RobotKinematics.from_file(str(paths.URDF_PATH))
+    info = {
+        "version": __version__,
+        "repo": str(paths.REPO_ROOT),
+        "urdf": str(paths.URDF_PATH),
+        "joints": kin.joint_names,
+        "numpy": numpy.__version__,
+    }
+    if args.json:
+        print(json.dumps(info))
+    else:
+        for key, value in info.items():
+            print(f"{key}: {value}")
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from fruitpack.bench import run_benchmarks
+
+    result = run_benchmarks(args.names)
+    if not args.json:
+        for name, figures in result["benchmarks"].items():
+            print(f"{name}: {figures}")
+        if not result["benchmarks"]:
+            print("no benchmarks exist yet")
+    if args.json:
+        print(json.dumps(result))
+    return 0
+
+
+def _not_yet(what: str) -> Handler:
+    def handler(args: argparse.Namespace) -> int:
+        print(f"fruitpack {what}: not yet available (the picking loop is built in a later issue)", file=sys.stderr)
+        return 2
+
+    return handler
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="fruitpack", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"fruitpack {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("gen-urdf", help="generate the Panda URDF from the description YAMLs")
+    p.add_argument("--out", type=Path, default=None, help="output file (default: the description package's)")
+    p.add_argument("--check", action="store_true", help="only check that the file is up to date")
+    p.set_defaults(handler=_gen_urdf)
+
+    p = sub.add_parser("info", help="versions, paths and the robot's joints")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_info)
+
+    p = sub.add_parser("bench", help="run the benchmarks (all, or those named)")
+    p.add_argument("names", nargs="*", help="benchmark names (default: all)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_bench)
+
+    p = sub.add_parser("demo", help="run the picking loop in simulation (not yet available)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_not_yet("demo"))
+    return parser
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "handler", None):
+        parser.print_help()
+        return 0
+    try:
+        return args.handler(args)
+    except (FileNotFoundError, ValueError) as err:
+        print(f"fruitpack {args.command}: {err}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# `make test` after setup: every runner writes JUnit XML under build/test-results, each runs
+# even when an earlier one failed, and junit_summary.py gives the verdict and the closing line.
+set -uo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+# shellcheck disable=SC1091
+source ./env.sh
+export ROS_HOME="$ROOT/build/ros_home"
+export ROS_LOG_DIR="$ROS_HOME/log"
+export MPLCONFIGDIR="$ROOT/build/mpl"
+RESULTS="$ROOT/build/test-results"
+rm -rf "$RESULTS" && mkdir -p "$RESULTS" "$ROS_HOME"
+
+section() { printf '\n=== %s ===\n' "$*"; }
+
+section "pytest (src_py/tests, tests)"
+python -m pytest -p no:cacheprovider --junitxml="$RESULTS/pytest.xml" -q
+rc=$?
+# pytest exit 5 = nothing collected: that is a failure here, not a pass.
+if [ $rc -eq 5 ]; then
+  echo "pytest collected no tests"
+  echo '<testsuite><testcase name="pytest collected tests"><failure message="no tests"/></testcase></testsuite>' > "$RESULTS/pytest.xml"
+fi
+
+section "gtest (src_cpp)"
+"$ROOT/build/core/fruitpack_core_tests" --gtest_output="xml:$RESULTS/gtest-core.xml" || true
+[ -f "$RESULTS/gtest-core.xml" ] || echo '<testsuite><testcase name="fruitpack_core_tests"><failure message="did not run"/></testcase></testsuite>' > "$RESULTS/gtest-core.xml"
+
+section "catkin_lint -W2"
+if catkin_lint -W2 catkin_ws/src 2> "$RESULTS/catkin_lint.log"; then
+  echo '<testsuite><testcase name="catkin_lint -W2 clean"/></testsuite>' > "$RESULTS/catkin-lint.xml"
+else
+  cat "$RESULTS/catkin_lint.log"
+  echo '<testsuite><testcase name="catkin_lint -W2 clean"><failure message="catkin_lint reported problems"/></testcase></testsuite>' > "$RESULTS/catkin-lint.xml"
+fi
+grep -v "rosdep" "$RESULTS/catkin_lint.log" || true
+
+section "catkin test (rostest)"
+find catkin_ws/build -path '*/test_results/*' -name '*.xml' -delete 2>/dev/null
+catkin test --workspace catkin_ws --no-status --no-notify --summarize > "$RESULTS/catkin_test.log" 2>&1
+grep -E '^\[test\]|RESULT|FAILURE|ERROR' "$RESULTS/catkin_test.log" || true
+mkdir -p "$RESULTS/catkin"
+for d in catkin_ws/build/*/test_results; do
+  [ -d "$d" ] && cp -r "$d/." "$RESULTS/catkin/"
+done
+
+section "summary"
+python tests/junit_summary.py "$RESULTS"
