@@ -49,6 +49,7 @@ fi
 
 # 3. The C++ core: library, gtests and the pybind11 module (placed in src_py/fruitpack).
 say "building src_cpp"
+mkdir -p "$CORE_BUILD"
 cmake -S src_cpp -B "$CORE_BUILD" -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE="$PY" \
   -DCMAKE_INSTALL_PREFIX="$CORE_PREFIX" > "$CORE_BUILD.configure.log" 2>&1 \
   || { cat "$CORE_BUILD.configure.log" >&2; exit 1; }
@@ -63,7 +64,7 @@ export ROS_HOME="${ROS_HOME:-$ROOT/build/ros_home}"
 catkin config --workspace catkin_ws --merge-devel \
   --cmake-args -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE="$PY" \
   "-DCMAKE_PREFIX_PATH=$CORE_PREFIX;/usr" -DCATKIN_ENABLE_TESTING=ON > /dev/null
-mkdir -p "$ROOT/build"
+
 if catkin build --workspace catkin_ws -j "$JOBS" --no-status --no-notify --summarize > "$ROOT/build/catkin_build.log" 2>&1; then
   grep -E '^\[build\] (Summary|Runtime)' "$ROOT/build/catkin_build.log" | sed 's/^/[setup] /' >&2
 else
