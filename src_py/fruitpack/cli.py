@@ -100,6 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_bench)
 
     p = sub.add_parser("demo", help="run the picking loop in simulation (not yet available)")
+    p.add_argument("--gui", action="store_true", help="open rviz and the MuJoCo viewer")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_not_yet("demo"))
     return parser
