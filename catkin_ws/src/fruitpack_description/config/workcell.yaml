@@ -1,0 +1,49 @@
+# The workcell around the robot: table, crate and tray. One source for the simulation, the
+# planner's collision checks and the grid detector. Metres, in world (= panda_link0), z up.
+# The robot stands on the table top (z = 0).
+table:
+  center: [0.35, 0.0, -0.02]     # box centre; its top face is z = 0
+  size: [1.2, 1.4, 0.04]
+crate:
+  center: [0.45, -0.26]          # x y of the inner floor's centre
+  inner_size: [0.30, 0.22, 0.15] # x y z inside
+  wall_thickness: 0.008
+  floor_thickness: 0.008
+  colour: [0.55, 0.38, 0.22]
+tray:
+  center: [0.45, 0.27]           # x y of the plate's centre
+  yaw: 0.0                       # rotation about z; cell rows run along the tray's x
+  rows: 4                        # along the tray's y
+  cols: 5                        # along the tray's x
+  cell_pitch: 0.085              # centre to centre
+  plate_thickness: 0.01
+  rim_height: 0.018              # ridges between cells hold fruit in place
+  rim_width: 0.006
+  colour: [0.93, 0.90, 0.84]
+  markers:
+    dictionary: DICT_4X4_50
+    size: 0.04                   # black square side
+    white_margin: 0.01           # white border around the black square
+    # (cell row, cell column, marker id): two cells carry a marker instead of a fruit.
+    cells:
+      - [0, 0, 1]
+      - [3, 4, 2]
+camera:
+  # Wrist camera like an L515 at 640 x 480: colour with aligned depth.
+  width: 640
+  height: 480
+  fovy_deg: 55.0                 # vertical field of view (square pixels)
+  min_depth: 0.25                # no depth nearer than this
+  max_depth: 9.0
+  # Depth sensor model: sigma(z) = noise_base + noise_per_m * z (metres), dropout at depth
+  # edges where the depth jumps more than edge_jump within one pixel, random dropout.
+  noise_base: 0.0015
+  noise_per_m: 0.002
+  edge_jump: 0.02
+  edge_dropout: 0.5
+  random_dropout: 0.002
+views:
+  # Top view over the crate: position of the camera (camera_color_optical_frame origin) and
+  # the point it looks at; the optical x axis is kept along world -y.
+  top: {eye: [0.45, -0.26, 0.62], target: [0.45, -0.26, 0.0]}
+  tray: {eye: [0.45, 0.27, 0.52], target: [0.45, 0.27, 0.0]}

@@ -1,0 +1,340 @@
+"""MJCF of the whole workcell: the Panda converted from the URDF (the one robot description),
+the wrist camera at its true mount, table, crate, tray with ArUco markers, lights and fruit."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from typing import Dict, List, Optional, Tuple
+
+import cv2
+import numpy as np
+
+from fruitpack import paths
+from fruitpack.robot.params import load_hand_eye, load_robot_params
+from fruitpack.robot.transforms import quaternion_to_matrix, rot_x, rot_y, rot_z
+from fruitpack.sim.scene import FruitSpec, SceneSpec
+from fruitpack.sim.workcell import crate, load_fruit_catalogue, load_workcell, tray
+
+# Contact groups: the arm's geoms touch the world and fruit but not each other.
+ARM_CONTYPE, ARM_CONAFFINITY = 2, 1
+WORLD_CONTYPE, WORLD_CONAFFINITY = 1, 3
+
+# camera_link -> camera_color_optical_frame (realsense2_camera's fixed rotation, RPY -pi/2, 0, -pi/2).
+R_LINK_TO_OPTICAL = rot_z(-np.pi / 2) @ rot_x(-np.pi / 2)
+# A MuJoCo camera looks along its -z with +y up: optical frame turned by pi about x.
+R_OPTICAL_TO_MJCAM = rot_x(np.pi)
+
+
+def _f(values) -> str:
+    return " ".join(f"{float(v):.10g}" for v in np.atleast_1d(values))
+
+
+def mat_to_quat(R: np.ndarray) -> np.ndarray:
+    """w x y z."""
+    q = np.empty(4)
+    tr = np.trace(R)
+    if tr > 0:
+        s = np.sqrt(tr + 1.0) * 2
+        q[:] = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    else:
+        i = int(np.argmax(np.diag(R)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = np.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k]) * 2
+        q[0] = (R[k, j] - R[j, k]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (R[j, i] + R[i, j]) / s
+        q[1 + k] = (R[k, i] + R[i, k]) / s
+    return q / np.linalg.norm(q)
+
+
+def rpy_to_mat(rpy) -> np.ndarray:
+    r, p, y = (float(v) for v in rpy)
+    return rot_z(y) @ rot_y(p) @ rot_x(r)
+
+
+def _origin(el: Optional[ET.Element]) -> Tuple[np.ndarray, np.ndarray]:
+    if el is None:
+        return np.zeros(3), np.eye(3)
+    xyz = np.array([float(v) for v in el.get("xyz", "0 0 0").split()])
+    rpy = [float(v) for v in el.get("rpy", "0 0 0").split()]
+    return xyz, rpy_to_mat(rpy)
+
+
+# --------------------------------------------------------------------------- robot from URDF
+
+
+_LINK_RGBA = {
+    "finger": "0.2 0.2 0.2 1", "pad": "0.9 0.45 0.1 1", "camera_housing": "0.15 0.15 0.15 1",
+    "hand_body": "0.85 0.85 0.85 1",
+}
+
+
+def _urdf_geoms(body: ET.Element, link: ET.Element):
+    for col in link.findall("collision"):
+        name = col.get("name", "geom")
+        pos, R = _origin(col.find("origin"))
+        g = col.find("geometry")[0]
+        attrs = {"name": f"{link.get('name')}/{name}", "pos": _f(pos), "quat": _f(mat_to_quat(R)),
+                 "contype": str(ARM_CONTYPE), "conaffinity": str(ARM_CONAFFINITY), "group": "1"}
+        if g.tag == "cylinder":
+            attrs.update(type="cylinder", size=_f([float(g.get("radius")), float(g.get("length")) / 2]))
+        elif g.tag == "sphere":
+            attrs.update(type="sphere", size=_f([float(g.get("radius"))]))
+        elif g.tag == "box":
+            attrs.update(type="box", size=_f(np.array([float(v) for v in g.get("size").split()]) / 2))
+        else:
+            raise ValueError(f"URDF geometry '{g.tag}' is not a primitive")
+        attrs["rgba"] = _LINK_RGBA.get(name, "0.92 0.92 0.92 1" if "capsule" in name else "0.5 0.5 0.5 1")
+        if name == "pad":
+            # Compliant pads: a softer, slightly wider contact with high friction (soft fingers).
+            attrs.update(solref="0.008 1", solimp="0.8 0.95 0.004", friction="1.3 0.02 0.001", condim="4",
+                         priority="1")
+        ET.SubElement(body, "geom", attrs)
+
+
+def _urdf_body(parent: ET.Element, urdf: ET.Element, link_name: str, joint: Optional[ET.Element],
+               children: Dict[str, List[ET.Element]], links: Dict[str, ET.Element], gravcomp: bool):
+    pos, R = _origin(joint.find("origin") if joint is not None else None)
+    body = ET.SubElement(parent, "body", name=link_name, pos=_f(pos), quat=_f(mat_to_quat(R)))
+    if gravcomp:
+        body.set("gravcomp", "1")
+    link = links[link_name]
+    inertial = link.find("inertial")
+    if inertial is not None:
+        ipos, _ = _origin(inertial.find("origin"))
+        I = inertial.find("inertia")
+        ET.SubElement(body, "inertial", pos=_f(ipos), mass=inertial.find("mass").get("value"),
+                      diaginertia=_f([float(I.get(k)) for k in ("ixx", "iyy", "izz")]))
+    if joint is not None and joint.get("type") in ("revolute", "prismatic"):
+        lim = joint.find("limit")
+        attrs = {"name": joint.get("name"), "type": "hinge" if joint.get("type") == "revolute" else "slide",
+                 "axis": joint.find("axis").get("xyz"), "range": f"{lim.get('lower')} {lim.get('upper')}",
+                 "limited": "true"}
+        if joint.get("type") == "revolute":
+            attrs.update(armature="0.1", damping="0.0")
+        else:
+            attrs.update(armature="0.01", damping="2.0")
+        ET.SubElement(body, "joint", attrs)
+    _urdf_geoms(body, link)
+    for child_joint in children.get(link_name, []):
+        _urdf_body(body, urdf, child_joint.find("child").get("link"), child_joint, children, links, gravcomp)
+    return body
+
+
+def robot_bodies(worldbody: ET.Element, urdf_text: str) -> ET.Element:
+    urdf = ET.fromstring(urdf_text)
+    links = {l.get("name"): l for l in urdf.findall("link")}
+    children: Dict[str, List[ET.Element]] = {}
+    for j in urdf.findall("joint"):
+        children.setdefault(j.find("parent").get("link"), []).append(j)
+    root_joint = children["world"][0]
+    return _urdf_body(worldbody, urdf, root_joint.find("child").get("link"), root_joint, children, links, True)
+
+
+def _find_body(el: ET.Element, name: str) -> ET.Element:
+    for b in el.iter("body"):
+        if b.get("name") == name:
+            return b
+    raise KeyError(name)
+
+
+def camera_mount_matrix(true_mount_offset: Optional[np.ndarray] = None) -> np.ndarray:
+    """4x4 pose of camera_link in panda_link8: the calibration YAML, optionally perturbed by
+    a 4x4 offset (the sim's true mount may differ from the nominal calibration)."""
+    cal = load_hand_eye()
+    T = np.eye(4)
+    T[:3, :3] = quaternion_to_matrix(cal["rotation"])
+    T[:3, 3] = cal["translation"]
+    if true_mount_offset is not None:
+        T = T @ true_mount_offset
+    return T
+
+
+# --------------------------------------------------------------------------- workcell
+
+
+def _box(parent, name, center, size, rgba, **extra):
+    # Rigid furniture: a stiffer contact than the fruit's, taking precedence, so fruit wedged
+    # against a wall by the pile does not sink into it.
+    attrs = {"name": name, "type": "box", "pos": _f(center), "size": _f(np.asarray(size) / 2), "rgba": _f(rgba),
+             "contype": str(WORLD_CONTYPE), "conaffinity": str(WORLD_CONAFFINITY), "priority": "2",
+             "solref": "0.003 1", "solimp": "0.95 0.99 0.001"}
+    attrs.update({k: str(v) for k, v in extra.items()})
+    return ET.SubElement(parent, "geom", attrs)
+
+
+def marker_png(marker_id: int, dictionary: str, pixels: int = 240) -> bytes:
+    aruco = cv2.aruco
+    dic = aruco.getPredefinedDictionary(getattr(aruco, dictionary))
+    img = aruco.generateImageMarker(dic, marker_id, pixels)
+    ok, png = cv2.imencode(".png", cv2.cvtColor(img, cv2.COLOR_GRAY2RGB))
+    assert ok
+    return png.tobytes()
+
+
+def _workcell(root: ET.Element, worldbody: ET.Element, assets: Dict[str, bytes]):
+    wc = load_workcell()
+    t = wc["table"]
+    _box(worldbody, "table", t["center"], t["size"], [0.45, 0.45, 0.47, 1])
+
+    c = crate()
+    col = wc["crate"]["colour"] + [1]
+    cx, cy = c.center_xy
+    ix, iy, iz = c.inner_size
+    w = c.wall
+    _box(worldbody, "crate/floor", [cx, cy, c.floor / 2], [ix + 2 * w, iy + 2 * w, c.floor], col)
+    zc = c.floor + iz / 2
+    _box(worldbody, "crate/wall_xmin", [cx - ix / 2 - w / 2, cy, zc], [w, iy + 2 * w, iz], col)
+    _box(worldbody, "crate/wall_xmax", [cx + ix / 2 + w / 2, cy, zc], [w, iy + 2 * w, iz], col)
+    _box(worldbody, "crate/wall_ymin", [cx, cy - iy / 2 - w / 2, zc], [ix, w, iz], col)
+    _box(worldbody, "crate/wall_ymax", [cx, cy + iy / 2 + w / 2, zc], [ix, w, iz], col)
+
+    tr = tray()
+    tcol = wc["tray"]["colour"] + [1]
+    body = ET.SubElement(worldbody, "body", name="tray", pos=_f([*tr.center_xy, 0.0]),
+                         quat=_f(mat_to_quat(tr.rotation())))
+    sx, sy = tr.size_xy
+    _box(body, "tray/plate", [0, 0, tr.plate / 2], [sx, sy, tr.plate], tcol)
+    rz = tr.plate + tr.rim_height / 2
+    for r in range(tr.rows + 1):
+        y = (r - tr.rows / 2) * tr.pitch
+        _box(body, f"tray/rim_row{r}", [0, y, rz], [sx, tr.rim_width, tr.rim_height], tcol)
+    for k in range(tr.cols + 1):
+        x = (k - tr.cols / 2) * tr.pitch
+        _box(body, f"tray/rim_col{k}", [x, 0, rz], [tr.rim_width, sy, tr.rim_height], tcol)
+    asset = root.find("asset")
+    dictionary = wc["tray"]["markers"]["dictionary"]
+    board = tr.marker_size + 2 * tr.marker_margin
+    top = tr.plate + tr.rim_height
+    for row, colm, mid in tr.marker_cells:
+        cc = tr.cell_center_local(row, colm)
+        _box(body, f"tray/marker_board{mid}", [cc[0], cc[1], tr.plate + tr.rim_height / 2],
+             [board, board, tr.rim_height], [1, 1, 1, 1])
+        fname = f"aruco_{mid}.png"
+        assets[fname] = marker_png(mid, dictionary)
+        ET.SubElement(asset, "texture", name=f"aruco{mid}", type="2d", file=fname)
+        ET.SubElement(asset, "material", name=f"aruco{mid}", texture=f"aruco{mid}", specular="0", shininess="0",
+                      reflectance="0", emission="0.25")
+        # Visual-only plane (a plane collides as a half-space, so it never collides here).
+        ET.SubElement(body, "geom", name=f"tray/marker{mid}", type="plane", material=f"aruco{mid}",
+                      pos=_f([cc[0], cc[1], top + 0.0005]), size=_f([tr.marker_size / 2, tr.marker_size / 2, 0.01]),
+                      contype="0", conaffinity="0", group="2")
+
+
+def look_at_matrix(eye, target, x_hint=(0.0, -1.0, 0.0)) -> np.ndarray:
+    """Rotation of an optical frame (z forward, x right, y down) at eye looking at target,
+    with x as close to x_hint as possible."""
+    z = np.asarray(target, float) - np.asarray(eye, float)
+    z /= np.linalg.norm(z)
+    x = np.asarray(x_hint, float) - np.dot(x_hint, z) * z
+    if np.linalg.norm(x) < 1e-6:
+        x = np.array([1.0, 0.0, 0.0]) - z[0] * z
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _camera(parent: ET.Element, name: str, pos, R_optical: np.ndarray, fovy: float):
+    ET.SubElement(parent, "camera", name=name, pos=_f(pos), quat=_f(mat_to_quat(R_optical @ R_OPTICAL_TO_MJCAM)),
+                  fovy=_f([fovy]))
+
+
+# --------------------------------------------------------------------------- fruit
+
+
+def _fruit_body(worldbody: ET.Element, f: FruitSpec):
+    body = ET.SubElement(worldbody, "body", name=f"fruit{f.id}", pos=_f(f.drop_pos), quat=_f(f.drop_quat))
+    # A little angular damping stands for the fruit's material losses: without it a lone
+    # ellipsoid rocks on the floor for many seconds.
+    ET.SubElement(body, "joint", type="free", name=f"fruit{f.id}", damping="2e-4")
+    rgba = _f(list(f.colour) + [1.0])
+    common = {"contype": str(WORLD_CONTYPE), "conaffinity": str(WORLD_CONAFFINITY), "condim": "6",
+              "friction": _f([f.friction, 0.01, 0.004]), "solref": "0.004 1", "solimp": "0.95 0.99 0.001",
+              "group": "0"}
+    if f.kind == "banana":
+        length, diameter, curvature = f.size
+        cat = load_fruit_catalogue()["banana"]
+        n = int(cat["segments"])
+        radius = 1.0 / curvature
+        angle = length / radius
+        seg_len = length / n
+        for i in range(n):
+            a = -angle / 2 + (i + 0.5) * angle / n
+            p = np.array([radius * np.sin(a), 0.0, radius * (1 - np.cos(a))])
+            tangent_rot = rot_y(np.pi / 2 - a)  # capsule z along the arc tangent (cos a, 0, sin a)
+            taper = 1.0 - 0.35 * abs(2 * (i + 0.5) / n - 1) ** 2
+            ET.SubElement(body, "geom", dict(common, name=f"fruit{f.id}/seg{i}", type="capsule", pos=_f(p),
+                                             quat=_f(mat_to_quat(tangent_rot)),
+                                             size=_f([diameter / 2 * taper, seg_len / 2]), rgba=rgba,
+                                             mass=_f([f.mass / n])))
+        stem = cat["stem"]
+        a = angle / 2
+        tip = np.array([radius * np.sin(a), 0.0, radius * (1 - np.cos(a))])
+        tangent = np.array([np.cos(a), 0.0, np.sin(a)])
+        sp = tip + tangent * (stem["length"] / 2 + 0.004)
+        ET.SubElement(body, "geom", dict(common, name=f"fruit{f.id}/stem", type="capsule", pos=_f(sp),
+                                         quat=_f(mat_to_quat(rot_y(np.pi / 2 - a))),
+                                         size=_f([stem["diameter"] / 2, stem["length"] / 2]),
+                                         rgba=_f(stem["colour"] + [1]), mass="0.002"))
+    else:
+        ET.SubElement(body, "geom", dict(common, name=f"fruit{f.id}/body", type="ellipsoid", size=_f(f.size),
+                                         rgba=rgba, mass=_f([f.mass])))
+
+
+# --------------------------------------------------------------------------- assembly
+
+
+def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
+               timestep: float = 0.001) -> Tuple[str, Dict[str, bytes]]:
+    """MJCF text and its in-memory assets for one scene."""
+    wc = load_workcell()
+    cam = wc["camera"]
+    root = ET.Element("mujoco", model=f"fruitpack_{scene.fruit}_{scene.count}_{scene.seed}")
+    ET.SubElement(root, "compiler", angle="radian", autolimits="true")
+    ET.SubElement(root, "option", timestep=_f([timestep]), integrator="implicitfast", cone="elliptic",
+                  impratio="5", noslip_iterations="10")
+    visual = ET.SubElement(root, "visual")
+    ET.SubElement(visual, "global", offwidth=str(cam["width"]), offheight=str(cam["height"]))
+    ET.SubElement(visual, "quality", shadowsize="0", offsamples="0")
+    light = scene.light
+    ET.SubElement(visual, "headlight", ambient=_f([light.ambient] * 3), diffuse=_f([0.25] * 3),
+                  specular="0 0 0")
+    ET.SubElement(visual, "map", znear="0.005", zfar="20")
+    ET.SubElement(root, "asset")
+    assets: Dict[str, bytes] = {}
+    worldbody = ET.SubElement(root, "worldbody")
+    ET.SubElement(worldbody, "light", name="sun", directional="true", castshadow="false",
+                  dir=_f(light.direction), diffuse=_f([light.diffuse] * 3), specular="0.1 0.1 0.1")
+    _workcell(root, worldbody, assets)
+
+    robot_bodies(worldbody, paths.URDF_PATH.read_text())
+    link8 = _find_body(worldbody, "panda_link8")
+    T_mount = camera_mount_matrix(true_mount_offset)
+    cam_body = ET.SubElement(link8, "body", name="camera_link", pos=_f(T_mount[:3, 3]),
+                             quat=_f(mat_to_quat(T_mount[:3, :3])))
+    ET.SubElement(cam_body, "site", name="camera_link", size="0.005", rgba="0 0 1 0.5", group="3")
+    _camera(cam_body, "wrist", [0, 0, 0], R_LINK_TO_OPTICAL, cam["fovy_deg"])
+    hand_tcp = _find_body(worldbody, "panda_hand_tcp")
+    ET.SubElement(hand_tcp, "site", name="tcp", size="0.004", rgba="1 0 0 0.5", group="3")
+
+    for name, view in wc["views"].items():
+        _camera(worldbody, f"{name}_view", view["eye"], look_at_matrix(view["eye"], view["target"]), cam["fovy_deg"])
+
+    for f in scene.fruits:
+        _fruit_body(worldbody, f)
+
+    actuator = ET.SubElement(root, "actuator")
+    robot = load_robot_params()
+    for i, name in enumerate(robot.joint_names):
+        kv = 400.0 if i < 4 else 150.0
+        ET.SubElement(actuator, "velocity", name=f"{name}_velocity", joint=name, kv=_f([kv]),
+                      forcerange=_f([-robot.effort_max[i], robot.effort_max[i]]))
+    # Fingers: position servo on the half-opening, force-limited (the grasp force is set at run time).
+    ET.SubElement(actuator, "position", name="gripper", joint="panda_finger_joint1", kp="2000", kv="20",
+                  forcerange="-70 70", ctrlrange="0 0.04")
+    equality = ET.SubElement(root, "equality")
+    ET.SubElement(equality, "joint", joint1="panda_finger_joint2", joint2="panda_finger_joint1",
+                  polycoef="0 1 0 0 0", solref="0.002 1")
+    contact = ET.SubElement(root, "contact")
+    ET.SubElement(contact, "exclude", body1="panda_leftfinger", body2="panda_rightfinger")
+    ET.indent(root)
+    return ET.tostring(root, encoding="unicode"), assets

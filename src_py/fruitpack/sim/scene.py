@@ -1,0 +1,138 @@
+"""Scene sampling: (fruit kind, count, seed) -> a SceneSpec of fruit sizes, colours, masses,
+drop poses and lighting. Every draw comes from one generator seeded by the triple, so a scene
+is reproducible per GENERATOR_VERSION and seed."""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import asdict, dataclass, field
+from typing import List
+
+import numpy as np
+
+from fruitpack.sim import GENERATOR_VERSION
+from fruitpack.sim.workcell import FRUIT_KINDS, crate, load_fruit_catalogue
+
+
+@dataclass
+class FruitSpec:
+    id: int
+    kind: str
+    size: List[float]  # ellipsoid half-axes (x, y, z); banana: [length, diameter, curvature]
+    mass: float
+    friction: float
+    colour: List[float]
+    drop_pos: List[float]
+    drop_quat: List[float]  # w x y z
+
+    @property
+    def bounding_radius(self) -> float:
+        if self.kind == "banana":
+            return self.size[0] / 2.0 + self.size[1] / 2.0
+        return max(self.size)
+
+    @property
+    def half_extent(self) -> np.ndarray:
+        """Half extents of an axis-aligned box that holds the fruit as it is dropped (bananas
+        lie along the crate's x within a small yaw; other fruit in any orientation)."""
+        if self.kind == "banana":
+            length, diameter, curvature = self.size
+            sag = curvature * length**2 / 8.0
+            return np.array([length / 2.0 + 0.01, diameter / 2.0 + 0.05, diameter / 2.0 + sag + 0.01])
+        return np.full(3, max(self.size))
+
+
+@dataclass
+class LightSpec:
+    direction: List[float]
+    diffuse: float
+    ambient: float
+
+
+@dataclass
+class SceneSpec:
+    fruit: str
+    count: int
+    seed: int
+    generator_version: int = GENERATOR_VERSION
+    fruits: List[FruitSpec] = field(default_factory=list)
+    light: LightSpec = None
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _rng(fruit: str, count: int, seed: int) -> np.random.Generator:
+    # The kind's name enters as a stable hash, so (apple, 15, 3) and (lemon, 15, 3) differ.
+    return np.random.default_rng([GENERATOR_VERSION, zlib.crc32(fruit.encode()), count, seed])
+
+
+def _random_quat(rng: np.random.Generator) -> List[float]:
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    return [float(v) for v in q]
+
+
+def _overlap(p: np.ndarray, f: "FruitSpec", other: "FruitSpec") -> bool:
+    gap = np.abs(p - np.asarray(other.drop_pos))
+    return bool(np.all(gap < f.half_extent + other.half_extent + 0.002))
+
+
+def _yaw_tilt_quat(yaw: float, roll: float) -> List[float]:
+    """w x y z of Rz(yaw) Rx(roll)."""
+    cy, sy, cr, sr = np.cos(yaw / 2), np.sin(yaw / 2), np.cos(roll / 2), np.sin(roll / 2)
+    return [float(cy * cr), float(cy * sr), float(sy * sr), float(sy * cr)]
+
+
+def sample_scene(fruit: str, count: int, seed: int) -> SceneSpec:
+    if fruit not in FRUIT_KINDS:
+        raise ValueError(f"unknown fruit kind '{fruit}'; known: {', '.join(FRUIT_KINDS)}")
+    if not 0 <= count <= 40:
+        raise ValueError(f"count must be within [0, 40], got {count}")
+    if seed < 0:
+        raise ValueError("seed must be non-negative")
+    rng = _rng(fruit, count, seed)
+    cat = load_fruit_catalogue()[fruit]
+    spec = SceneSpec(fruit=fruit, count=count, seed=seed)
+    box = crate()
+    lo, hi = box.inner_bounds()
+    placed: List[FruitSpec] = []
+    for i in range(count):
+        mass = float(rng.uniform(*cat["mass"]))
+        friction = float(rng.uniform(*cat["friction"]))
+        colours = cat["colours"]
+        base = np.array(colours[rng.integers(len(colours))], float)
+        colour = list(np.clip(base + rng.normal(scale=0.04, size=3), 0.0, 1.0))
+        if cat["shape"] == "banana":
+            size = [float(rng.uniform(*cat["length"])), float(rng.uniform(*cat["diameter"])),
+                    float(rng.uniform(*cat["curvature"]))]
+        else:
+            d = float(rng.uniform(*cat["diameter"]))
+            r = float(rng.uniform(*cat["height_ratio"]))
+            a = d / 2.0 * float(rng.uniform(0.97, 1.03))
+            size = [a, d / 2.0, d / 2.0 * r]
+        if cat["shape"] == "banana":
+            # A banana is dropped lying down, roughly along the crate's long side, so it fits.
+            quat = _yaw_tilt_quat(float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-0.3, 0.3)))
+        else:
+            quat = _random_quat(rng)
+        f = FruitSpec(id=i, kind=fruit, size=size, mass=mass, friction=friction, colour=[float(c) for c in colour],
+                      drop_pos=[0.0, 0.0, 0.0], drop_quat=quat)
+        # Drop positions: random x, y inside the crate, stacked upward without overlap.
+        half_extent = f.half_extent
+        margin_xy = np.minimum(half_extent[:2], (hi[:2] - lo[:2]) / 2.0 - 1e-3)
+        z = lo[2] + half_extent[2] + 0.005
+        for _ in range(400):
+            p = np.array([rng.uniform(lo[0] + margin_xy[0], hi[0] - margin_xy[0]),
+                          rng.uniform(lo[1] + margin_xy[1], hi[1] - margin_xy[1]), z])
+            if not any(_overlap(p, f, o) for o in placed):
+                break
+            z += 0.005
+        f.drop_pos = [float(v) for v in p]
+        placed.append(f)
+    spec.fruits = placed
+    d = rng.normal(size=3)
+    d[2] = -abs(d[2]) - 1.0
+    spec.light = LightSpec(direction=[float(v) for v in d / np.linalg.norm(d)],
+                           diffuse=float(rng.uniform(0.5, 0.8)), ambient=float(rng.uniform(0.25, 0.45)))
+    return spec

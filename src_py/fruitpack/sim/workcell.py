@@ -1,0 +1,114 @@
+"""Workcell and fruit catalogue parameters (fruitpack_description/config/workcell.yaml, fruit.yaml)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Dict, List, Tuple
+
+import numpy as np
+import yaml
+
+from fruitpack import paths
+
+FRUIT_KINDS = ("apple", "orange", "lemon", "peach", "banana")
+
+
+@lru_cache(maxsize=None)
+def load_workcell() -> dict:
+    with open(paths.require(paths.DESCRIPTION_CONFIG / "workcell.yaml")) as f:
+        return yaml.safe_load(f)
+
+
+@lru_cache(maxsize=None)
+def load_fruit_catalogue() -> Dict[str, dict]:
+    with open(paths.require(paths.DESCRIPTION_CONFIG / "fruit.yaml")) as f:
+        return yaml.safe_load(f)
+
+
+@dataclass(frozen=True)
+class Crate:
+    center_xy: np.ndarray
+    inner_size: np.ndarray
+    wall: float
+    floor: float
+
+    @property
+    def floor_z(self) -> float:
+        return 0.0 + self.floor  # the crate stands on the table top (z = 0)
+
+    def inner_bounds(self) -> Tuple[np.ndarray, np.ndarray]:
+        lo = np.array([*(self.center_xy - self.inner_size[:2] / 2), self.floor_z])
+        hi = np.array([*(self.center_xy + self.inner_size[:2] / 2), self.floor_z + self.inner_size[2]])
+        return lo, hi
+
+
+def crate() -> Crate:
+    c = load_workcell()["crate"]
+    return Crate(np.array(c["center"], float), np.array(c["inner_size"], float),
+                 float(c["wall_thickness"]), float(c["floor_thickness"]))
+
+
+@dataclass(frozen=True)
+class Tray:
+    center_xy: np.ndarray
+    yaw: float
+    rows: int
+    cols: int
+    pitch: float
+    plate: float
+    rim_height: float
+    rim_width: float
+    marker_size: float
+    marker_margin: float
+    marker_cells: List[Tuple[int, int, int]]
+
+    @property
+    def top_z(self) -> float:
+        """Height of the plate's top face, where fruit rests."""
+        return self.plate
+
+    @property
+    def size_xy(self) -> np.ndarray:
+        return np.array([self.cols * self.pitch, self.rows * self.pitch])
+
+    def rotation(self) -> np.ndarray:
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def cell_center_local(self, row: int, col: int) -> np.ndarray:
+        """Centre of a cell on the plate's top face, in the tray frame (origin at the plate's
+        top-face centre)."""
+        x = (col - (self.cols - 1) / 2.0) * self.pitch
+        y = (row - (self.rows - 1) / 2.0) * self.pitch
+        return np.array([x, y, 0.0])
+
+    def pose(self) -> np.ndarray:
+        """4x4 pose of the tray frame in world."""
+        T = np.eye(4)
+        T[:3, :3] = self.rotation()
+        T[:3, 3] = [self.center_xy[0], self.center_xy[1], self.top_z]
+        return T
+
+    def cell_center_world(self, row: int, col: int) -> np.ndarray:
+        T = self.pose()
+        return T[:3, :3] @ self.cell_center_local(row, col) + T[:3, 3]
+
+    def marker_cell_set(self):
+        return {(r, c) for r, c, _ in self.marker_cells}
+
+    def fruit_cells(self) -> List[Tuple[int, int]]:
+        """The cells that take fruit, row-major."""
+        taken = self.marker_cell_set()
+        return [(r, c) for r in range(self.rows) for c in range(self.cols) if (r, c) not in taken]
+
+
+def tray() -> Tray:
+    t = load_workcell()["tray"]
+    m = t["markers"]
+    return Tray(
+        center_xy=np.array(t["center"], float), yaw=float(t["yaw"]), rows=int(t["rows"]), cols=int(t["cols"]),
+        pitch=float(t["cell_pitch"]), plate=float(t["plate_thickness"]), rim_height=float(t["rim_height"]),
+        rim_width=float(t["rim_width"]), marker_size=float(m["size"]), marker_margin=float(m["white_margin"]),
+        marker_cells=[tuple(int(v) for v in cell) for cell in m["cells"]],
+    )

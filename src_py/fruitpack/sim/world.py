@@ -1,0 +1,256 @@
+"""SimWorld: one MuJoCo workcell built from (fruit, count, seed), settled, rendered, measured."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Dict, List, Optional
+
+import mujoco
+import numpy as np
+
+from fruitpack.robot.params import load_robot_params
+from fruitpack.sim.mjcf import build_mjcf
+from fruitpack.sim.scene import SceneSpec, sample_scene
+from fruitpack.sim.workcell import crate, load_workcell
+
+SETTLE_SPEED = 1e-3  # m/s: a fruit is at rest when its centre is slower than this
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    @staticmethod
+    def from_fovy(width: int, height: int, fovy_deg: float) -> "CameraIntrinsics":
+        f = (height / 2.0) / np.tan(np.radians(fovy_deg) / 2.0)
+        # OpenGL pixel centres: the image plane's edges are at -0.5 and W - 0.5.
+        return CameraIntrinsics(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0)
+
+    @property
+    def K(self) -> np.ndarray:
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+
+@dataclass
+class DepthModel:
+    """A depth sensor like the L515's: noise growing with range, dropout at depth edges and at
+    random, nothing nearer than min_depth or farther than max_depth. ideal=True keeps the
+    rendered depth (still clipped to the range)."""
+
+    min_depth: float
+    max_depth: float
+    noise_base: float
+    noise_per_m: float
+    edge_jump: float
+    edge_dropout: float
+    random_dropout: float
+    ideal: bool = False
+
+    @staticmethod
+    def from_config(ideal: bool = False) -> "DepthModel":
+        c = load_workcell()["camera"]
+        return DepthModel(c["min_depth"], c["max_depth"], c["noise_base"], c["noise_per_m"], c["edge_jump"],
+                          c["edge_dropout"], c["random_dropout"], ideal)
+
+    def sigma(self, z: np.ndarray) -> np.ndarray:
+        return self.noise_base + self.noise_per_m * z
+
+    def edge_mask(self, depth: np.ndarray) -> np.ndarray:
+        jump = np.zeros(depth.shape, bool)
+        dx = np.abs(np.diff(depth, axis=1)) > self.edge_jump
+        dy = np.abs(np.diff(depth, axis=0)) > self.edge_jump
+        jump[:, 1:] |= dx
+        jump[:, :-1] |= dx
+        jump[1:, :] |= dy
+        jump[:-1, :] |= dy
+        return jump
+
+    def apply(self, depth: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        out = depth.astype(np.float32).copy()
+        if not self.ideal:
+            out += (rng.normal(size=out.shape) * self.sigma(out)).astype(np.float32)
+            drop = (self.edge_mask(depth) & (rng.random(out.shape) < self.edge_dropout))
+            drop |= rng.random(out.shape) < self.random_dropout
+            out[drop] = 0.0
+        out[(depth < self.min_depth) | (depth > self.max_depth) | ~np.isfinite(depth)] = 0.0
+        return out
+
+
+@dataclass
+class Frame:
+    rgb: np.ndarray  # (H, W, 3) uint8
+    depth: np.ndarray  # (H, W) float32 metres, 0 = no depth
+    instances: np.ndarray  # (H, W) int32: fruit id + 1, 0 = not fruit
+    camera_pose: np.ndarray  # 4x4 pose of the optical frame in world
+    intrinsics: CameraIntrinsics
+
+
+class SimWorld:
+    def __init__(self, scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None, ideal_depth: bool = False):
+        self.scene = scene
+        xml, assets = build_mjcf(scene, true_mount_offset)
+        self.model = mujoco.MjModel.from_xml_string(xml, assets)
+        self.data = mujoco.MjData(self.model)
+        robot = load_robot_params()
+        self.arm_joint_ids = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in robot.joint_names]
+        self.arm_qpos_adr = np.array([self.model.jnt_qposadr[j] for j in self.arm_joint_ids])
+        self.arm_dof_adr = np.array([self.model.jnt_dofadr[j] for j in self.arm_joint_ids])
+        self.fruit_body_ids = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"fruit{f.id}")
+                               for f in scene.fruits]
+        self._body_to_fruit = {b: i for i, b in enumerate(self.fruit_body_ids)}
+        self._geom_to_fruit = np.full(self.model.ngeom, -1, dtype=np.int32)
+        for g in range(self.model.ngeom):
+            fid = self._body_to_fruit.get(int(self.model.geom_bodyid[g]))
+            if fid is not None:
+                self._geom_to_fruit[g] = fid
+        cam = load_workcell()["camera"]
+        self.intrinsics = CameraIntrinsics.from_fovy(cam["width"], cam["height"], cam["fovy_deg"])
+        self.depth_model = DepthModel.from_config(ideal_depth)
+        self._renderer: Optional[mujoco.Renderer] = None
+        self._frame_count = 0
+        self.reset_robot(robot.ready_pose)
+
+    @classmethod
+    def build(cls, fruit: str, count: int, seed: int, **kwargs) -> "SimWorld":
+        return cls(sample_scene(fruit, count, seed), **kwargs)
+
+    # ----------------------------------------------------------------- robot
+
+    def reset_robot(self, q: np.ndarray, opening: float = 0.08):
+        self.data.qpos[self.arm_qpos_adr] = q
+        self.data.qvel[self.arm_dof_adr] = 0.0
+        self.data.ctrl[:] = 0.0
+        for j in ("panda_finger_joint1", "panda_finger_joint2"):
+            jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)
+            self.data.qpos[self.model.jnt_qposadr[jid]] = opening / 2
+        self.data.ctrl[self.model.nu - 1] = opening / 2
+        mujoco.mj_forward(self.model, self.data)
+
+    # ----------------------------------------------------------------- fruit state
+
+    def fruit_positions(self) -> np.ndarray:
+        return self.data.xpos[self.fruit_body_ids].copy()
+
+    def fruit_quats(self) -> np.ndarray:
+        return self.data.xquat[self.fruit_body_ids].copy()
+
+    def fruit_speeds(self) -> np.ndarray:
+        """Speed of each fruit's centre (m/s)."""
+        out = np.empty(len(self.fruit_body_ids))
+        vel = np.zeros(6)  # angular, linear
+        for i, b in enumerate(self.fruit_body_ids):
+            mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
+            out[i] = np.linalg.norm(vel[3:])
+        return out
+
+    def inside_crate(self) -> np.ndarray:
+        lo, hi = crate().inner_bounds()
+        p = self.fruit_positions()
+        return np.all((p[:, :2] >= lo[:2]) & (p[:, :2] <= hi[:2]), axis=1) & (p[:, 2] >= lo[2]) & (p[:, 2] <= hi[2] + 0.05)
+
+    def max_penetration(self) -> float:
+        """Deepest contact involving a fruit (m, positive = interpenetrating)."""
+        worst = 0.0
+        for k in range(self.data.ncon):
+            c = self.data.contact[k]
+            if self._geom_to_fruit[c.geom1] >= 0 or self._geom_to_fruit[c.geom2] >= 0:
+                worst = max(worst, -float(c.dist))
+        return worst
+
+    def _fruit_dofs(self) -> np.ndarray:
+        adr = [self.model.jnt_dofadr[self.model.body_jntadr[b]] for b in self.fruit_body_ids]
+        return np.array([a + k for a in adr for k in range(6)], dtype=int)
+
+    def settle(self, max_time: float = 8.0, window: int = 100, hold_windows: int = 3) -> dict:
+        """Let the dropped fruit come to rest with the arm holding still.
+
+        A fruit's speed is its centre's displacement over a window of `window` steps (0.1 s),
+        divided by the window: contact vibration in place does not count as motion, creeping
+        does. Rounds of two phases: first with viscous damping on the fruit (a settling aid that
+        drains the energy of the drop), then with the damping removed, where every fruit must
+        stay slower than SETTLE_SPEED for hold_windows consecutive windows. Only the second
+        phase, plain physics, decides that the scene is settled."""
+        t0 = time.perf_counter()
+        start = self.data.time
+        self.data.ctrl[: len(self.arm_joint_ids)] = 0.0
+        dofs = self._fruit_dofs()
+        plain = self.model.dof_damping[dofs].copy()
+        aid = np.tile([1.0, 1.0, 1.0, 2e-3, 2e-3, 2e-3], len(self.fruit_body_ids))
+        dt = self.model.opt.timestep * window
+        settled = False
+        speed = np.full(len(self.fruit_body_ids), np.inf)
+        try:
+            while not settled and self.data.time - start < max_time:
+                self.model.dof_damping[dofs] = aid
+                for _ in range(400):
+                    mujoco.mj_step(self.model, self.data)
+                self.model.dof_damping[dofs] = plain
+                still = 0
+                for _ in range(hold_windows * 3):
+                    before = self.fruit_positions()
+                    for _ in range(window):
+                        mujoco.mj_step(self.model, self.data)
+                    speed = np.linalg.norm(self.fruit_positions() - before, axis=1) / dt
+                    still = still + 1 if np.all(speed < SETTLE_SPEED) else 0
+                    if still >= hold_windows:
+                        settled = True
+                        break
+        finally:
+            self.model.dof_damping[dofs] = plain
+        return {"settled": settled, "sim_s": self.data.time - start, "wall_s": time.perf_counter() - t0,
+                "max_speed_mm_s": float(speed.max(initial=0.0) * 1000.0)}
+
+    # ----------------------------------------------------------------- camera
+
+    def camera_pose(self, camera: str = "wrist") -> np.ndarray:
+        """4x4 pose of the camera's optical frame (z forward, y down) in world."""
+        cid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if cid < 0:
+            raise ValueError(f"no camera '{camera}'")
+        T = np.eye(4)
+        T[:3, :3] = self.data.cam_xmat[cid].reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])
+        T[:3, 3] = self.data.cam_xpos[cid]
+        return T
+
+    def _get_renderer(self) -> mujoco.Renderer:
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, self.intrinsics.height, self.intrinsics.width)
+        return self._renderer
+
+    def render(self, camera: str = "wrist", rng: Optional[np.random.Generator] = None) -> Frame:
+        r = self._get_renderer()
+        r.update_scene(self.data, camera=camera)
+        rgb = r.render().copy()
+        r.enable_depth_rendering()
+        r.update_scene(self.data, camera=camera)
+        depth_true = r.render().copy()
+        r.disable_depth_rendering()
+        r.enable_segmentation_rendering()
+        r.update_scene(self.data, camera=camera)
+        seg = r.render()
+        r.disable_segmentation_rendering()
+        geom = seg[..., 0]
+        is_geom = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (geom >= 0)
+        instances = np.zeros(geom.shape, np.int32)
+        instances[is_geom] = self._geom_to_fruit[geom[is_geom]] + 1
+        if rng is None:
+            rng = np.random.default_rng([self.scene.seed, self._frame_count])
+        self._frame_count += 1
+        depth = self.depth_model.apply(depth_true, rng)
+        return Frame(rgb, depth, instances, self.camera_pose(camera), self.intrinsics)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def ground_truth(self) -> List[Dict]:
+        pos, quat = self.fruit_positions(), self.fruit_quats()
+        return [{"id": f.id, "kind": f.kind, "size": f.size, "mass": f.mass, "position": pos[i].tolist(),
+                 "quat_wxyz": quat[i].tolist()} for i, f in enumerate(self.scene.fruits)]
