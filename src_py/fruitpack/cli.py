@@ -72,6 +72,20 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sim_snapshot(args: argparse.Namespace) -> int:
+    from fruitpack.sim.snapshot import take_snapshot
+
+    print(f"building and settling {args.count} {args.fruit} (seed {args.seed})", file=sys.stderr)
+    result = take_snapshot(args.fruit, args.count, args.seed, args.out, ideal_depth=args.ideal_depth)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key}: {value}")
+        print(f"wrote {args.out}")
+    return 0
+
+
 def _not_yet(what: str) -> Handler:
     def handler(args: argparse.Namespace) -> int:
         print(f"fruitpack {what}: not yet available (the picking loop is built in a later issue)", file=sys.stderr)
@@ -93,6 +107,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("info", help="versions, paths and the robot's joints")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_info)
+
+    p = sub.add_parser("sim-snapshot", help="build and settle a scene, render the top view, write it out")
+    p.add_argument("--fruit", default="apple", help="apple, orange, lemon, peach or banana")
+    p.add_argument("--count", type=int, default=15)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--ideal-depth", action="store_true", help="render depth without the sensor model")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_sim_snapshot)
 
     p = sub.add_parser("bench", help="run the benchmarks (all, or those named)")
     p.add_argument("names", nargs="*", help="benchmark names (default: all)")

@@ -13,7 +13,7 @@ from fruitpack import paths
 from fruitpack.robot.params import load_hand_eye, load_robot_params
 from fruitpack.robot.transforms import quaternion_to_matrix, rot_x, rot_y, rot_z
 from fruitpack.sim.scene import FruitSpec, SceneSpec
-from fruitpack.sim.workcell import crate, load_fruit_catalogue, load_workcell, tray
+from fruitpack.workcell import crate, load_fruit_catalogue, load_workcell, tray
 
 # Contact groups: the arm's geoms touch the world and fruit but not each other.
 ARM_CONTYPE, ARM_CONAFFINITY = 2, 1

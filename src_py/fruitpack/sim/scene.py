@@ -11,7 +11,7 @@ from typing import List
 import numpy as np
 
 from fruitpack.sim import GENERATOR_VERSION
-from fruitpack.sim.workcell import FRUIT_KINDS, crate, load_fruit_catalogue
+from fruitpack.workcell import FRUIT_KINDS, crate, load_fruit_catalogue
 
 
 @dataclass

@@ -12,7 +12,7 @@ import numpy as np
 from fruitpack.robot.params import load_robot_params
 from fruitpack.sim.mjcf import build_mjcf
 from fruitpack.sim.scene import SceneSpec, sample_scene
-from fruitpack.sim.workcell import crate, load_workcell
+from fruitpack.workcell import crate, load_workcell
 
 SETTLE_SPEED = 1e-3  # m/s: a fruit is at rest when its centre is slower than this
 

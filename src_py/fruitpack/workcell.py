@@ -1,4 +1,8 @@
-"""Workcell and fruit catalogue parameters (fruitpack_description/config/workcell.yaml, fruit.yaml)."""
+"""Workcell geometry (table, crate, tray, camera) and the fruit catalogue.
+
+Read from fruitpack_description/config/workcell.yaml and fruit.yaml: the one source shared by
+the simulation, the planner's collision checks and the grid detector.
+"""
 
 from __future__ import annotations
 

@@ -1,0 +1,1 @@
+"""Vision: ArUco markers and the tray grid, segmentation, cloud helpers (ROS-free)."""

@@ -1,0 +1,155 @@
+"""The simulated workcell: settled clutter, reproducibility, the depth camera, the tray markers."""
+
+import json
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from fruitpack.sim.scene import sample_scene
+from fruitpack.sim.world import DepthModel, SimWorld
+from fruitpack.vision.markers import detect_markers, solve_tray_pose
+from fruitpack.workcell import FRUIT_KINDS, tray
+
+
+def fruit_pair_penetration(world: SimWorld) -> float:
+    worst = 0.0
+    for k in range(world.data.ncon):
+        c = world.data.contact[k]
+        if world._geom_to_fruit[c.geom1] >= 0 or world._geom_to_fruit[c.geom2] >= 0:
+            worst = max(worst, -float(c.dist))
+    return worst
+
+
+@pytest.mark.parametrize("fruit", FRUIT_KINDS)
+def test_fifteen_fruit_settle_inside_the_crate_without_interpenetrating(fruit):
+    for seed in range(5):
+        world = SimWorld.build(fruit, 15, seed)
+        result = world.settle()
+        assert result["settled"], f"{fruit} seed {seed}: still moving at {result['max_speed_mm_s']:.2f} mm/s"
+        assert result["max_speed_mm_s"] < 1.0
+        assert world.inside_crate().all(), f"{fruit} seed {seed}: fruit outside the crate"
+        assert fruit_pair_penetration(world) < 0.002, f"{fruit} seed {seed}: penetration over 2 mm"
+
+
+def test_fifteen_apples_make_more_than_one_layer_and_touch_the_walls():
+    world = SimWorld.build("apple", 15, 3)
+    world.settle()
+    z = world.fruit_positions()[:, 2]
+    radii = np.array([f.size[2] for f in world.scene.fruits])
+    on_floor = z - radii < 0.008 + 0.005
+    assert on_floor.sum() < 15 and (~on_floor).sum() >= 2  # a second layer
+    walls = {mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, f"crate/wall_{s}")
+             for s in ("xmin", "xmax", "ymin", "ymax")}
+    touching_wall = {world._geom_to_fruit[c.geom1 if c.geom2 in walls else c.geom2]
+                     for c in (world.data.contact[k] for k in range(world.data.ncon))
+                     if c.geom1 in walls or c.geom2 in walls}
+    assert len(touching_wall) >= 3
+
+
+def _settled_positions(fruit, seed):
+    world = SimWorld.build(fruit, 10, seed)
+    world.settle()
+    return world.fruit_positions()
+
+
+def test_same_seed_same_scene_in_one_process_and_across_processes():
+    a = _settled_positions("orange", 2)
+    b = _settled_positions("orange", 2)
+    assert np.max(np.abs(a - b)) < 1e-9
+    code = ("import json; from fruitpack.sim.world import SimWorld\n"
+            "w = SimWorld.build('orange', 10, 2); w.settle(); print(json.dumps(w.fruit_positions().tolist()))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    c = np.array(json.loads(out.stdout.strip().splitlines()[-1]))
+    assert np.max(np.abs(a - c)) < 1e-9
+    assert np.max(np.abs(a - _settled_positions("orange", 3))) > 1e-3  # another seed, another scene
+
+
+def test_scene_sampling_rejects_bad_requests():
+    with pytest.raises(ValueError, match="unknown fruit"):
+        sample_scene("durian", 3, 0)
+    with pytest.raises(ValueError, match="count"):
+        sample_scene("apple", -1, 0)
+
+
+@pytest.fixture(scope="module")
+def settled_apples():
+    world = SimWorld.build("apple", 15, 3, ideal_depth=True)
+    world.settle()
+    yield world
+    world.close()
+
+
+def _ray_points(world, frame, pixels):
+    K, T = frame.intrinsics, frame.camera_pose
+    out = []
+    geom = np.zeros(1, np.int32)
+    for u, v in pixels:
+        d = T[:3, :3] @ np.array([(u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0])
+        d /= np.linalg.norm(d)
+        dist = mujoco.mj_ray(world.model, world.data, T[:3, 3], d, None, 1, -1, geom)
+        out.append(T[:3, 3] + d * dist)
+    return np.array(out)
+
+
+def _backproject(frame, pixels):
+    K, T = frame.intrinsics, frame.camera_pose
+    pts = []
+    for u, v in pixels:
+        z = frame.depth[v, u]
+        pts.append(T[:3, :3] @ (np.array([(u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0]) * z) + T[:3, 3])
+    return np.array(pts)
+
+
+def test_ideal_depth_backprojects_onto_the_ray_hits(settled_apples):
+    frame = settled_apples.render("top_view")
+    rng = np.random.default_rng(1)
+    pixels = [(int(rng.integers(640)), int(rng.integers(480))) for _ in range(200)]
+    err = np.linalg.norm(_backproject(frame, pixels) - _ray_points(settled_apples, frame, pixels), axis=1)
+    assert np.median(err) < 1e-3, f"median error {np.median(err) * 1000:.3f} mm"
+
+
+def test_sensor_model_statistics_match_its_parameters(settled_apples):
+    model = DepthModel.from_config()
+    rng = np.random.default_rng(5)
+    ideal = settled_apples.render("top_view").depth
+    noisy = model.apply(ideal, rng)
+    valid = (ideal > 0) & (noisy > 0)
+    residual = (noisy - ideal)[valid] / model.sigma(ideal[valid])
+    assert abs(residual.mean()) < 0.02 and abs(residual.std() - 1.0) < 0.02
+    edges = model.edge_mask(ideal) & (ideal > 0)
+    flat = ~model.edge_mask(ideal) & (ideal > 0)
+    assert abs((noisy[edges] == 0).mean() - model.edge_dropout) < 0.05
+    assert abs((noisy[flat] == 0).mean() - model.random_dropout) < 0.002
+    near = ideal.copy()
+    near[:100] = 0.2  # nearer than the sensor's minimum
+    assert np.all(model.apply(near, rng)[:100] == 0)
+
+
+def test_both_tray_markers_found_and_tray_pose_within_5mm_and_1deg():
+    world = SimWorld.build("apple", 0, 0)
+    frame = world.render("tray_view")  # 0.5 m above the tray
+    world.close()
+    corners = detect_markers(frame.rgb)
+    t = tray()
+    assert sorted(corners) == sorted(mid for _, _, mid in t.marker_cells)
+    est = solve_tray_pose(corners, frame.intrinsics.K)
+    assert est is not None
+    T_world_tray = frame.camera_pose @ est.T_cam_tray
+    truth = t.pose()
+    pos_err = np.linalg.norm(T_world_tray[:3, 3] - truth[:3, 3])
+    cos = (np.trace(T_world_tray[:3, :3].T @ truth[:3, :3]) - 1) / 2
+    ang_err = np.degrees(np.arccos(np.clip(cos, -1, 1)))
+    assert pos_err < 0.005, f"tray position error {pos_err * 1000:.2f} mm"
+    assert ang_err < 1.0, f"tray rotation error {ang_err:.2f} deg"
+
+
+def test_a_hidden_marker_gives_no_tray_pose():
+    world = SimWorld.build("apple", 0, 0)
+    frame = world.render("tray_view")
+    world.close()
+    corners = detect_markers(frame.rgb)
+    corners.pop(min(corners))
+    assert solve_tray_pose(corners, frame.intrinsics.K) is None
