@@ -325,9 +325,11 @@ def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
     actuator = ET.SubElement(root, "actuator")
     robot = load_robot_params()
     for i, name in enumerate(robot.joint_names):
-        kv = 400.0 if i < 4 else 150.0
-        ET.SubElement(actuator, "velocity", name=f"{name}_velocity", joint=name, kv=_f([kv]),
-                      forcerange=_f([-robot.effort_max[i], robot.effort_max[i]]))
+        # Stiff velocity tracking, like the Panda's joint velocity interface. No force clamp:
+        # implicitfast treats the actuator's damping implicitly only while it is unclamped, and
+        # a clamped stiff servo chatters between its limits.
+        kv = 2000.0 if i < 4 else 600.0
+        ET.SubElement(actuator, "velocity", name=f"{name}_velocity", joint=name, kv=_f([kv]))
     # Fingers: position servo on the half-opening, force-limited (the grasp force is set at run time).
     ET.SubElement(actuator, "position", name="gripper", joint="panda_finger_joint1", kp="2000", kv="20",
                   forcerange="-70 70", ctrlrange="0 0.04")

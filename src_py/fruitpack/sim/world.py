@@ -112,8 +112,7 @@ class SimWorld:
         cam = load_workcell()["camera"]
         self.intrinsics = CameraIntrinsics.from_fovy(cam["width"], cam["height"], cam["fovy_deg"])
         self.depth_model = DepthModel.from_config(ideal_depth)
-        self._renderer: Optional[mujoco.Renderer] = None
-        self._frame_count = 0
+        self._renderer: Optional[CameraRenderer] = None
         self.reset_robot(robot.ready_pose)
 
     @classmethod
@@ -130,6 +129,9 @@ class SimWorld:
             jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)
             self.data.qpos[self.model.jnt_qposadr[jid]] = opening / 2
         self.data.ctrl[self.model.nu - 1] = opening / 2
+        for j in ("panda_finger_joint1", "panda_finger_joint2"):
+            jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)
+            self.data.qvel[self.model.jnt_dofadr[jid]] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
     # ----------------------------------------------------------------- fruit state
@@ -208,42 +210,26 @@ class SimWorld:
 
     # ----------------------------------------------------------------- camera
 
-    def camera_pose(self, camera: str = "wrist") -> np.ndarray:
+    def camera_pose(self, camera: str = "wrist", data: Optional[mujoco.MjData] = None) -> np.ndarray:
         """4x4 pose of the camera's optical frame (z forward, y down) in world."""
+        data = self.data if data is None else data
         cid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if cid < 0:
             raise ValueError(f"no camera '{camera}'")
         T = np.eye(4)
-        T[:3, :3] = self.data.cam_xmat[cid].reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])
-        T[:3, 3] = self.data.cam_xpos[cid]
+        T[:3, :3] = data.cam_xmat[cid].reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])
+        T[:3, 3] = data.cam_xpos[cid]
         return T
 
-    def _get_renderer(self) -> mujoco.Renderer:
-        if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, self.intrinsics.height, self.intrinsics.width)
-        return self._renderer
+    def make_renderer(self) -> "CameraRenderer":
+        """A renderer of this world's cameras. Its GL context belongs to the calling thread."""
+        return CameraRenderer(self)
 
-    def render(self, camera: str = "wrist", rng: Optional[np.random.Generator] = None) -> Frame:
-        r = self._get_renderer()
-        r.update_scene(self.data, camera=camera)
-        rgb = r.render().copy()
-        r.enable_depth_rendering()
-        r.update_scene(self.data, camera=camera)
-        depth_true = r.render().copy()
-        r.disable_depth_rendering()
-        r.enable_segmentation_rendering()
-        r.update_scene(self.data, camera=camera)
-        seg = r.render()
-        r.disable_segmentation_rendering()
-        geom = seg[..., 0]
-        is_geom = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (geom >= 0)
-        instances = np.zeros(geom.shape, np.int32)
-        instances[is_geom] = self._geom_to_fruit[geom[is_geom]] + 1
-        if rng is None:
-            rng = np.random.default_rng([self.scene.seed, self._frame_count])
-        self._frame_count += 1
-        depth = self.depth_model.apply(depth_true, rng)
-        return Frame(rgb, depth, instances, self.camera_pose(camera), self.intrinsics)
+    def render(self, camera: str = "wrist", rng: Optional[np.random.Generator] = None,
+               with_instances: bool = True) -> Frame:
+        if self._renderer is None:
+            self._renderer = self.make_renderer()
+        return self._renderer.render(self.data, camera, rng=rng, with_instances=with_instances)
 
     def close(self):
         if self._renderer is not None:
@@ -254,3 +240,41 @@ class SimWorld:
         pos, quat = self.fruit_positions(), self.fruit_quats()
         return [{"id": f.id, "kind": f.kind, "size": f.size, "mass": f.mass, "position": pos[i].tolist(),
                  "quat_wxyz": quat[i].tolist()} for i, f in enumerate(self.scene.fruits)]
+
+
+class CameraRenderer:
+    """Colour, depth (through the sensor model) and instance masks of one SimWorld's cameras,
+    rendered from any MjData of its model (a snapshot, so stepping can go on meanwhile)."""
+
+    def __init__(self, world: SimWorld):
+        self.world = world
+        k = world.intrinsics
+        self._r = mujoco.Renderer(world.model, k.height, k.width)
+        self._frame_count = 0
+
+    def render(self, data: mujoco.MjData, camera: str = "wrist", rng: Optional[np.random.Generator] = None,
+               with_instances: bool = True) -> Frame:
+        r, w = self._r, self.world
+        r.update_scene(data, camera=camera)
+        rgb = r.render().copy()
+        r.enable_depth_rendering()
+        r.update_scene(data, camera=camera)
+        depth_true = r.render().copy()
+        r.disable_depth_rendering()
+        instances = np.zeros(depth_true.shape, np.int32)
+        if with_instances:
+            r.enable_segmentation_rendering()
+            r.update_scene(data, camera=camera)
+            seg = r.render()
+            r.disable_segmentation_rendering()
+            geom = seg[..., 0]
+            is_geom = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (geom >= 0)
+            instances[is_geom] = w._geom_to_fruit[geom[is_geom]] + 1
+        if rng is None:
+            rng = np.random.default_rng([w.scene.seed, self._frame_count])
+        self._frame_count += 1
+        depth = w.depth_model.apply(depth_true, rng)
+        return Frame(rgb, depth, instances, w.camera_pose(camera, data), w.intrinsics)
+
+    def close(self):
+        self._r.close()

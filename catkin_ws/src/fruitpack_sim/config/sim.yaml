@@ -1,0 +1,12 @@
+# fruitpack_sim node parameters (private, ~name).
+fruit: apple
+count: 15
+seed: 0
+command_timeout: 0.02     # s of sim time; 0 keeps the last command forever (plain JointGroupVelocityController)
+camera_rate: 5.0          # Hz of sim time
+lockstep: true            # wait for the controller's stamped command after each state
+lockstep_timeout: 0.003   # s of wall time, then step on with the last command and count a miss
+realtime: false           # pace the simulation to wall time
+ideal_depth: false        # true: rendered depth without the sensor model
+gripper_rate: 30.0        # Hz, /franka_gripper/joint_states
+ground_truth_rate: 10.0   # Hz, /sim/fruit

@@ -1,0 +1,25 @@
+<launch>
+  <!-- The simulated robot on its own: the MuJoCo sim node (robot driver, gripper, camera)
+       with the robot description and TF, on sim time. -->
+  <arg name="fruit" default="apple"/>
+  <arg name="count" default="15"/>
+  <arg name="seed" default="0"/>
+  <arg name="command_timeout" default="0.02" doc="s; 0 keeps the last command (plain JointGroupVelocityController)"/>
+  <arg name="realtime" default="false" doc="pace the simulation to wall time"/>
+  <arg name="camera_rate" default="5.0"/>
+  <arg name="ideal_depth" default="false"/>
+  <arg name="gui" default="false" doc="reserved: the MuJoCo viewer where a display exists"/>
+
+  <param name="/use_sim_time" value="true"/>
+  <node pkg="fruitpack_sim" type="sim_node" name="fruitpack_sim" output="screen" required="true">
+    <rosparam command="load" file="$(find fruitpack_sim)/config/sim.yaml"/>
+    <param name="fruit" value="$(arg fruit)"/>
+    <param name="count" value="$(arg count)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="command_timeout" value="$(arg command_timeout)"/>
+    <param name="realtime" value="$(arg realtime)"/>
+    <param name="camera_rate" value="$(arg camera_rate)"/>
+    <param name="ideal_depth" value="$(arg ideal_depth)"/>
+  </node>
+  <include file="$(find fruitpack_description)/launch/description.launch"/>
+</launch>

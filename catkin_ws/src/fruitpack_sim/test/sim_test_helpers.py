@@ -1,0 +1,68 @@
+"""Shared pieces of the sim node's rostests: latest-message caches and a wall-clock command
+publisher (commands must keep coming faster than the driver's command timeout)."""
+import collections
+import threading
+import time
+
+import rospy
+from fruitpack_msgs.msg import SimFruitArray, SimStatus
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+
+class Latest:
+    def __init__(self, topic, msg_type, history=0):
+        self.msg = None
+        self.count = 0
+        self.history = collections.deque(maxlen=history)
+        self._cond = threading.Condition()
+        rospy.Subscriber(topic, msg_type, self._cb, queue_size=1)
+
+    def _cb(self, msg):
+        with self._cond:
+            self.msg = msg
+            self.count += 1
+            self.history.append(msg)
+            self._cond.notify_all()
+
+    def wait(self, timeout=30.0, newer_than=0):
+        deadline = time.time() + timeout
+        with self._cond:
+            while self.count <= newer_than:
+                left = deadline - time.time()
+                if left <= 0:
+                    raise AssertionError("no message within %.0f s" % timeout)
+                self._cond.wait(left)
+            return self.msg
+
+
+class SimClient:
+    def __init__(self):
+        self.joints = Latest("/joint_states", JointState, history=5000)
+        self.status = Latest("/sim/status", SimStatus)
+        self.fruit = Latest("/sim/fruit", SimFruitArray)
+        self.command_pub = rospy.Publisher("/joint_velocity_controller/command", Float64MultiArray, queue_size=1)
+        self._command = None
+        self._lock = threading.Lock()
+        threading.Thread(target=self._publish_loop, daemon=True).start()
+
+    def _publish_loop(self):
+        while not rospy.is_shutdown():
+            with self._lock:
+                cmd = self._command
+            if cmd is not None:
+                self.command_pub.publish(Float64MultiArray(data=list(cmd)))
+            time.sleep(0.004)
+
+    def send(self, velocities):
+        """Keep publishing these velocities (None: stop publishing)."""
+        with self._lock:
+            self._command = None if velocities is None else list(velocities)
+
+    def q(self):
+        return list(self.joints.wait().position[:7])
+
+    def wait_sim(self, seconds):
+        start = self.joints.wait().header.stamp.to_sec()
+        while self.joints.wait().header.stamp.to_sec() - start < seconds:
+            time.sleep(0.002)

@@ -1,0 +1,236 @@
+"""SimRunner: the simulation as the sim node drives it, ROS-free.
+
+One `step(arm_command_time)` advances MuJoCo by 1 ms with the driver models applied; the
+node publishes what `joint_state()`, `render()` and `ground_truth()` return and feeds
+commands and gripper actions in. Fault hooks stand in for the failures every later issue
+tests against (SPEC "fault hooks")."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional
+
+import mujoco
+import numpy as np
+
+from fruitpack.robot.params import load_gripper_params, load_robot_params
+from fruitpack.sim.driver import ArmDriver, GripperModel
+from fruitpack.sim.world import Frame, SimWorld
+from fruitpack.workcell import crate, tray
+
+FAULTS = ("freeze_camera", "stop_joint_states", "nan_depth", "zero_depth", "slip_held_fruit")
+
+
+@dataclass
+class JointStateSample:
+    stamp: float
+    names: List[str]
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+
+
+@dataclass
+class FruitTruth:
+    id: int
+    kind: str
+    position: np.ndarray
+    quat_wxyz: np.ndarray
+    location: str  # crate | tray | gripper | floor | other
+    cell: Optional[tuple] = None
+    max_force: float = 0.0
+
+
+@dataclass
+class RunnerStats:
+    steps: int = 0
+    lockstep_misses: int = 0
+    rejected_commands: int = 0
+    faults: Dict[str, bool] = field(default_factory=lambda: {f: False for f in FAULTS})
+
+
+class SimRunner:
+    def __init__(self, fruit: str = "apple", count: int = 15, seed: int = 0, command_timeout: float = 0.02,
+                 ideal_depth: bool = False, true_mount_offset: Optional[np.ndarray] = None):
+        self.robot = load_robot_params()
+        self.gripper_params = load_gripper_params()
+        self.command_timeout = command_timeout
+        self.ideal_depth = ideal_depth
+        self.true_mount_offset = true_mount_offset
+        self.stats = RunnerStats()
+        self.reset(fruit, count, seed)
+
+    # ----------------------------------------------------------------- scene
+    def reset(self, fruit: str, count: int, seed: int) -> dict:
+        world = SimWorld.build(fruit, count, seed, ideal_depth=self.ideal_depth,
+                               true_mount_offset=self.true_mount_offset)
+        settle = world.settle()
+        old = getattr(self, "world", None)
+        # Sim time never runs backwards (ROS nodes on /clock treat that as an error): a new
+        # scene starts at the old scene's time.
+        world.data.time = 0.0 if old is None else old.data.time
+        if old is not None:
+            old.close()
+        self.world = world
+        self.driver = ArmDriver(self.robot.velocity_max, self.command_timeout)
+        g = self.gripper_params
+        self.gripper = GripperModel(world.model, world.data, g.max_opening, g.finger_speed_max, g.finger_force_max)
+        self.max_force = np.zeros(len(world.fruit_body_ids))
+        self._friction_backup: Optional[np.ndarray] = None
+        for f in FAULTS:
+            self.stats.faults[f] = False
+        self._frozen_frame: Optional[Frame] = None
+        self.scene_id = (fruit, count, seed)
+        return settle
+
+    @property
+    def time(self) -> float:
+        return float(self.world.data.time)
+
+    @property
+    def dt(self) -> float:
+        return float(self.world.model.opt.timestep)
+
+    # ----------------------------------------------------------------- stepping
+    def step(self):
+        w = self.world
+        w.data.ctrl[: self.driver.dof] = self.driver.velocity(self.time)
+        self.gripper.update(self.dt)
+        if self.stats.faults["slip_held_fruit"]:
+            self._make_held_fruit_slip()
+        mujoco.mj_step(w.model, w.data)
+        self._record_forces()
+        self.stats.steps += 1
+
+    def command(self, values) -> Optional[str]:
+        reason = self.driver.command(values, self.time)
+        if reason is not None:
+            self.stats.rejected_commands += 1
+        return reason
+
+    def set_joint_positions(self, q) -> Optional[str]:
+        """Put the arm at rest at q (simulation set-up; commands are cleared)."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.driver.dof,) or not np.all(np.isfinite(q)):
+            return f"expected {self.driver.dof} finite joint positions"
+        if np.any(q < self.robot.position_min) or np.any(q > self.robot.position_max):
+            return "joint positions outside the limits"
+        self.driver.reset()
+        self.world.reset_robot(q, opening=self.gripper.width())
+        return None
+
+    def joint_state(self) -> JointStateSample:
+        w = self.world
+        q = w.data.qpos[w.arm_qpos_adr]
+        v = w.data.qvel[w.arm_dof_adr]
+        tau = w.data.actuator_force[: self.driver.dof]
+        fingers = self.gripper.finger_positions()
+        names = list(self.robot.joint_names) + ["panda_finger_joint1", "panda_finger_joint2"]
+        return JointStateSample(self.time, names, np.concatenate([q, fingers]), np.concatenate([v, [0.0, 0.0]]),
+                                np.concatenate([tau, [0.0, 0.0]]))
+
+    def set_fault(self, name: str, enabled: bool) -> Optional[str]:
+        if name not in FAULTS:
+            return f"unknown fault '{name}'; known: {', '.join(FAULTS)}"
+        self.stats.faults[name] = enabled
+        if name == "freeze_camera" and not enabled:
+            self._frozen_frame = None
+        if name == "slip_held_fruit" and not enabled and self._friction_backup is not None:
+            self.world.model.geom_friction[:] = self._friction_backup
+            self._friction_backup = None
+        return None
+
+    # ----------------------------------------------------------------- camera
+    def snapshot(self) -> mujoco.MjData:
+        """A copy of the sim state to render from while stepping goes on."""
+        snap = mujoco.MjData(self.world.model)
+        mujoco.mj_copyData(snap, self.world.model, self.world.data)
+        return snap
+
+    def render(self, renderer=None, data: Optional[mujoco.MjData] = None, with_instances: bool = True) -> Frame:
+        """The wrist camera's frame, with the camera faults applied."""
+        if self.stats.faults["freeze_camera"] and self._frozen_frame is not None:
+            return self._frozen_frame
+        if renderer is None:
+            frame = self.world.render("wrist", with_instances=with_instances)
+        else:
+            frame = renderer.render(self.world.data if data is None else data, "wrist", with_instances=with_instances)
+        if self.stats.faults["nan_depth"]:
+            frame.depth[:] = np.nan
+        elif self.stats.faults["zero_depth"]:
+            frame.depth[:] = 0.0
+        if self.stats.faults["freeze_camera"]:
+            self._frozen_frame = frame
+        return frame
+
+    # ----------------------------------------------------------------- ground truth
+    def _held_fruit(self) -> List[int]:
+        """Fruit touching both finger pads."""
+        w = self.world
+        touching: Dict[int, set] = {}
+        left = mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, "panda_leftfinger")
+        right = mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, "panda_rightfinger")
+        for k in range(w.data.ncon):
+            c = w.data.contact[k]
+            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                fid = w._geom_to_fruit[a]
+                body = w.model.geom_bodyid[b]
+                if fid >= 0 and body in (left, right):
+                    touching.setdefault(int(fid), set()).add(int(body))
+        return [fid for fid, bodies in touching.items() if len(bodies) == 2]
+
+    def _make_held_fruit_slip(self):
+        w = self.world
+        held = self._held_fruit()
+        if not held:
+            return
+        if self._friction_backup is None:
+            self._friction_backup = w.model.geom_friction.copy()
+        for g in range(w.model.ngeom):
+            if w._geom_to_fruit[g] in held:
+                w.model.geom_friction[g, 0] = 0.02
+
+    def _record_forces(self):
+        """Track each fruit's largest contact normal force (for the damage metrics)."""
+        d = self.world.data
+        n = d.ncon
+        if n == 0:
+            return
+        addr = d.contact.efc_address[:n]
+        normal = np.where(addr >= 0, np.abs(d.efc_force[np.maximum(addr, 0)]), 0.0)
+        for side in (0, 1):
+            fid = self.world._geom_to_fruit[d.contact.geom[:n, side]]
+            hit = fid >= 0
+            np.maximum.at(self.max_force, fid[hit], normal[hit])
+
+    def ground_truth(self) -> List[FruitTruth]:
+        w = self.world
+        pos, quat = w.fruit_positions(), w.fruit_quats()
+        lo, hi = crate().inner_bounds()
+        t = tray()
+        T_inv = np.linalg.inv(t.pose())
+        held = set(self._held_fruit())
+        out = []
+        for i, f in enumerate(w.scene.fruits):
+            p = pos[i]
+            cell = None
+            local = T_inv[:3, :3] @ p + T_inv[:3, 3]
+            half = t.size_xy / 2
+            if i in held:
+                loc = "gripper"
+            elif np.all(p[:2] >= lo[:2]) and np.all(p[:2] <= hi[:2]) and p[2] < hi[2] + 0.05:
+                loc = "crate"
+            elif abs(local[0]) < half[0] and abs(local[1]) < half[1] and local[2] < 0.1:
+                loc = "tray"
+                col = int(np.clip(np.floor(local[0] / t.pitch + t.cols / 2), 0, t.cols - 1))
+                row = int(np.clip(np.floor(local[1] / t.pitch + t.rows / 2), 0, t.rows - 1))
+                cell = (row, col)
+            elif p[2] < 0.05:
+                loc = "floor" if p[2] < -0.01 else "table"
+            else:
+                loc = "other"
+            out.append(FruitTruth(f.id, f.kind, p.copy(), quat[i].copy(), loc, cell, float(self.max_force[i])))
+        return out
+
+    def close(self):
+        self.world.close()
