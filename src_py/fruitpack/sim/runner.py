@@ -136,7 +136,7 @@ class SimRunner:
         if name == "freeze_camera" and not enabled:
             self._frozen_frame = None
         if name == "slip_held_fruit" and not enabled and self._friction_backup is not None:
-            self.world.model.geom_friction[:] = self._friction_backup
+            self.world.model.geom_friction[:], self.world.model.geom_priority[:] = self._friction_backup
             self._friction_backup = None
         return None
 
@@ -185,10 +185,12 @@ class SimRunner:
         if not held:
             return
         if self._friction_backup is None:
-            self._friction_backup = w.model.geom_friction.copy()
+            self._friction_backup = (w.model.geom_friction.copy(), w.model.geom_priority.copy())
         for g in range(w.model.ngeom):
             if w._geom_to_fruit[g] in held:
+                # The fruit's own (slippery) contact parameters must win over the pads'.
                 w.model.geom_friction[g, 0] = 0.02
+                w.model.geom_priority[g] = 10
 
     def _record_forces(self):
         """Track each fruit's largest contact normal force (for the damage metrics)."""
@@ -196,12 +198,12 @@ class SimRunner:
         n = d.ncon
         if n == 0:
             return
-        addr = d.contact.efc_address[:n]
-        normal = np.where(addr >= 0, np.abs(d.efc_force[np.maximum(addr, 0)]), 0.0)
-        for side in (0, 1):
-            fid = self.world._geom_to_fruit[d.contact.geom[:n, side]]
-            hit = fid >= 0
-            np.maximum.at(self.max_force, fid[hit], normal[hit])
+        fid = self.world._geom_to_fruit[d.contact.geom[:n]].ravel()  # both sides, -1 where not a fruit
+        hit = fid >= 0
+        if not hit.any():
+            return
+        normal = np.abs(d.efc_force[d.contact.efc_address[:n]])  # elliptic cones: first row = normal
+        np.maximum.at(self.max_force, fid[hit], np.repeat(normal, 2)[hit])
 
     def ground_truth(self) -> List[FruitTruth]:
         w = self.world

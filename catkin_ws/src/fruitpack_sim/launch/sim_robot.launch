@@ -12,6 +12,8 @@
 
   <param name="/use_sim_time" value="true"/>
   <node pkg="fruitpack_sim" type="sim_node" name="fruitpack_sim" output="screen" required="true">
+    <!-- software GL renders on one core, leaving the other to physics -->
+    <env name="LP_NUM_THREADS" value="1"/>
     <rosparam command="load" file="$(find fruitpack_sim)/config/sim.yaml"/>
     <param name="fruit" value="$(arg fruit)"/>
     <param name="count" value="$(arg count)"/>

@@ -1,0 +1,125 @@
+"""The sim's robot-side models without ROS: the velocity command interface, the gripper,
+and the MuJoCo arm generated from the URDF."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from fruitpack import _core, paths
+from fruitpack.robot import load_robot_params
+from fruitpack.robot.ik import pose_error, resolved_rate, solve_ik, top_down_grasp_pose
+from fruitpack.sim.driver import ArmDriver
+from fruitpack.sim.runner import SimRunner
+from fruitpack.sim.world import SimWorld
+
+
+@pytest.fixture(scope="module")
+def kin():
+    return _core.RobotKinematics.from_file(str(paths.URDF_PATH))
+
+
+def test_driver_validates_commands_and_times_them_out(robot):
+    d = ArmDriver(robot.velocity_max, command_timeout=0.02)
+    assert d.command([0.1] * 7, now=1.0) is None
+    assert np.allclose(d.velocity(1.015), 0.1)
+    assert np.allclose(d.velocity(1.021), 0.0)  # older than the timeout
+    assert "non-finite" in d.command([math.nan] + [0.0] * 6, now=1.0)
+    assert "expected 7" in d.command([0.0] * 6, now=1.0)
+    assert "exceeds its limit" in d.command([0, 0, 0, 0, 0, 0, 3.0], now=1.0)
+    assert d.rejected == 3
+    keep = ArmDriver(robot.velocity_max, command_timeout=0.0)
+    keep.command([0.2] * 7, now=0.0)
+    assert np.allclose(keep.velocity(100.0), 0.2)  # a plain JointGroupVelocityController
+
+
+def test_mujoco_arm_matches_the_urdf_kinematics(kin, robot, rng):
+    world = SimWorld.build("apple", 0, 0)
+    site = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_SITE, "tcp")
+    for q in rng.uniform(robot.position_min, robot.position_max, size=(20, 7)):
+        world.reset_robot(q)
+        T = kin.forward(q)
+        assert np.linalg.norm(world.data.site_xpos[site] - T[:3, 3]) < 1e-9
+        assert np.allclose(world.data.site_xmat[site].reshape(3, 3), T[:3, :3], atol=1e-9)
+
+
+def test_joint_velocity_is_tracked_and_stops_within_the_timeout(robot):
+    runner = SimRunner("apple", 0, 0)
+    q0 = runner.joint_state().position[:7].copy()
+    for k in range(1000):
+        if k % 10 == 0:
+            runner.command([0.2, 0, 0, 0, 0, 0, -0.3])
+        runner.step()
+    moved = runner.joint_state().position[:7] - q0
+    assert moved[0] == pytest.approx(0.2, abs=0.005) and moved[6] == pytest.approx(-0.3, abs=0.005)
+    for _ in range(40):
+        runner.step()
+    assert np.max(np.abs(runner.joint_state().velocity[:7])) < 1e-3
+
+
+def servo(runner, kin, T_goal, steps):
+    for k in range(steps):
+        if k % 5 == 0:
+            q = runner.joint_state().position[:7]
+            twist = 2.0 * pose_error(kin.forward(q), T_goal)
+            n = np.linalg.norm(twist[:3])
+            if n > 0.1:
+                twist[:3] *= 0.1 / n
+            runner.command(resolved_rate(kin, q, twist, limits=runner.robot.velocity_max * 0.5))
+        runner.step()
+
+
+def test_grasp_holds_an_apple_through_a_lift_and_slip_fault_drops_it(kin):
+    runner = SimRunner("apple", 1, 5)
+    apple = runner.ground_truth()[0].position
+    q, ok = solve_ik(kin, top_down_grasp_pose(apple + [0, 0, 0.12]), runner.robot.ready_pose)
+    assert ok and runner.set_joint_positions(q) is None
+    servo(runner, kin, top_down_grasp_pose(apple), 3000)
+    assert runner.gripper.grasp(0.073, 0.01, 0.01, 0.05, 20.0) is None
+    while runner.gripper.done is None:
+        runner.step()
+    assert runner.gripper.done.success, runner.gripper.done.error
+    assert 0.06 < runner.gripper.width() < 0.08
+    servo(runner, kin, top_down_grasp_pose(apple + [0, 0, 0.10]), 3000)
+    held = runner.ground_truth()[0]
+    assert held.location == "gripper" and held.position[2] - apple[2] > 0.09
+    runner.set_fault("slip_held_fruit", True)
+    for _ in range(1500):
+        runner.step()
+    dropped = runner.ground_truth()[0]
+    assert dropped.location != "gripper" and dropped.position[2] < held.position[2] - 0.05
+
+
+def test_grasp_on_nothing_fails_and_bad_goals_are_refused():
+    runner = SimRunner("apple", 0, 0)
+    g = runner.gripper
+    assert g.grasp(0.05, 0.005, 0.005, 0.1, 20.0) is None
+    while g.done is None:
+        runner.step()
+    assert not g.done.success and "outside" in g.done.error
+    assert g.move(0.2, 0.1) is not None
+    assert g.grasp(0.05, 0.005, 0.005, 0.1, 500.0) is not None
+    assert g.move(math.nan, 0.1) is not None
+    assert g.move(0.08, 0.1) is None
+    while g.done is None:
+        runner.step()
+    assert g.done.success and abs(g.width() - 0.08) < 0.001
+
+
+def test_camera_faults(kin):
+    runner = SimRunner("apple", 3, 0)
+    runner.set_fault("nan_depth", True)
+    assert np.all(np.isnan(runner.render().depth))
+    runner.set_fault("nan_depth", False)
+    runner.set_fault("zero_depth", True)
+    assert np.all(runner.render().depth == 0)
+    runner.set_fault("zero_depth", False)
+    runner.set_fault("freeze_camera", True)
+    first = runner.render()
+    runner.command([0.3] * 7)
+    for _ in range(200):
+        runner.step()
+    assert runner.render() is first
+    assert runner.set_fault("no_such_fault", True) is not None
+    runner.close()
