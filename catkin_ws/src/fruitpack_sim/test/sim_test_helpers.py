@@ -39,7 +39,7 @@ class Latest:
 class SimClient:
     def __init__(self):
         self.joints = Latest("/joint_states", JointState, history=5000)
-        self.status = Latest("/sim/status", SimStatus)
+        self.status = Latest("/sim/status", SimStatus, history=100)
         self.fruit = Latest("/sim/fruit", SimFruitArray)
         self.command_pub = rospy.Publisher("/joint_velocity_controller/command", Float64MultiArray, queue_size=1)
         self._command = None
@@ -66,3 +66,27 @@ class SimClient:
         start = self.joints.wait().header.stamp.to_sec()
         while self.joints.wait().header.stamp.to_sec() - start < seconds:
             time.sleep(0.002)
+
+
+class LockstepController:
+    """Acts as the 1 kHz controller does in simulation: answers every joint state with a
+    stamped command carrying that state's stamp, so the sim's lockstep sees a fresh command
+    each step."""
+
+    def __init__(self):
+        self.velocities = None
+        self.answered = 0
+        self.pub = rospy.Publisher("/joint_velocity_controller/command_stamped", JointState, queue_size=1,
+                                   tcp_nodelay=True)
+        rospy.Subscriber("/joint_states", JointState, self._on_state, queue_size=1, tcp_nodelay=True)
+
+    def _on_state(self, state):
+        v = self.velocities
+        if v is None:
+            return
+        cmd = JointState()
+        cmd.header.stamp = state.header.stamp
+        cmd.name = list(state.name[:7])
+        cmd.velocity = list(v)
+        self.pub.publish(cmd)
+        self.answered += 1

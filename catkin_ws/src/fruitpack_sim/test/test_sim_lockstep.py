@@ -1,0 +1,64 @@
+#!/usr/bin/env python3
+"""rostest: the sim driven in lockstep by a stamped-command controller, with the hardware's
+command timeout (0.02 s): velocities are executed exactly and the arm stops right after the
+commands stop."""
+import time
+import unittest
+
+import rospy
+import rostest
+
+from sim_test_helpers import LockstepController, SimClient
+
+
+class LockstepTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_sim_lockstep")
+        cls.sim = SimClient()
+        cls.controller = LockstepController()
+        cls.sim.joints.wait(timeout=60)
+        time.sleep(1.0)  # let the sim see the stamped publisher
+
+    def run_for(self, velocities, seconds):
+        self.controller.velocities = velocities
+        self.sim.wait_sim(seconds)
+        self.controller.velocities = None
+
+    def test_1_joint1_at_0p2_rad_s_for_1_s_moves_0p2_rad_with_a_fresh_command_every_step(self):
+        q0 = self.sim.q()[0]
+        t0 = self.sim.joints.wait().header.stamp.to_sec()
+        self.run_for([0.2, 0, 0, 0, 0, 0, 0], 1.0)
+        t1 = self.sim.joints.wait().header.stamp.to_sec()
+        self.sim.wait_sim(0.1)
+        moved = self.sim.q()[0] - q0
+        self.assertAlmostEqual(moved, 0.2, delta=0.01, msg="joint 1 moved %.4f rad" % moved)
+        self.assertGreater(self.controller.answered, 900)
+
+    def test_3_every_step_sees_a_fresh_command_while_the_controller_answers(self):
+        t0 = self.sim.joints.wait().header.stamp.to_sec()
+        self.run_for([0.0] * 7, 4.0)
+        t1 = self.sim.joints.wait().header.stamp.to_sec()
+        time.sleep(1.5)
+        inside = [s for s in self.sim.status.history if t0 + 0.1 < s.header.stamp.to_sec() <= t1]
+        self.assertGreaterEqual(len(inside), 2, "too few status reports inside the window")
+        steps = inside[-1].steps - inside[0].steps
+        misses = inside[-1].lockstep_misses - inside[0].lockstep_misses
+        self.assertGreater(steps, 500)
+        self.assertLess(misses, 0.02 * steps, "%d of %d steps missed their command" % (misses, steps))
+        rtf = [s.real_time_factor for s in inside[1:]]
+        rospy.loginfo("lockstep: %d misses in %d steps, real-time factor %s", misses, steps, rtf)
+
+    def test_4_arm_stops_within_50_ms_of_sim_time_after_commands_stop(self):
+        self.run_for([0, 0.3, 0, 0, 0, 0, 0], 0.5)
+        self.sim.wait_sim(0.2)
+        t_last = self.sim.status.wait(newer_than=self.sim.status.count, timeout=10).last_command_time
+        after = [js for js in list(self.sim.joints.history) if js.header.stamp.to_sec() >= t_last]
+        self.assertTrue(after and after[0].velocity[1] > 0.25, "no motion at the last command")
+        stopped = next(js for js in after if abs(js.velocity[1]) < 1e-3)
+        delay = stopped.header.stamp.to_sec() - t_last
+        self.assertLess(delay, 0.05, "still moving %.3f s after the last command" % delay)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("fruitpack_sim", "sim_lockstep", LockstepTest)
