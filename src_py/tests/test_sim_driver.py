@@ -123,3 +123,26 @@ def test_camera_faults(kin):
     assert runner.render() is first
     assert runner.set_fault("no_such_fault", True) is not None
     runner.close()
+
+
+def test_wrist_camera_sits_where_tf_puts_it(robot, rng):
+    """MuJoCo's wrist camera = FK(panda_link8) * hand-eye mount * camera_link->optical, the
+    chain TF publishes (robot_state_publisher, the calibration, the camera driver)."""
+    from fruitpack.sim.mjcf import R_LINK_TO_OPTICAL, camera_mount_matrix
+
+    kin8 = _core.RobotKinematics.from_file(str(paths.URDF_PATH), "panda_link0", "panda_link8")
+    world = SimWorld.build("apple", 0, 0)
+    T_link8_optical = camera_mount_matrix()
+    T_link8_optical[:3, :3] = T_link8_optical[:3, :3] @ R_LINK_TO_OPTICAL
+    for q in rng.uniform(robot.position_min, robot.position_max, size=(10, 7)):
+        world.reset_robot(q)
+        np.testing.assert_allclose(world.camera_pose("wrist"), kin8.forward(q) @ T_link8_optical, atol=1e-9)
+
+
+def test_a_true_mount_offset_moves_the_simulated_camera_only(robot):
+    offset = np.eye(4)
+    offset[:3, 3] = [0.003, -0.002, 0.004]
+    nominal = SimWorld.build("apple", 0, 0)
+    shifted = SimWorld.build("apple", 0, 0, true_mount_offset=offset)
+    d = shifted.camera_pose("wrist")[:3, 3] - nominal.camera_pose("wrist")[:3, 3]
+    assert np.linalg.norm(d) == pytest.approx(np.linalg.norm(offset[:3, 3]), abs=1e-9)

@@ -10,3 +10,4 @@ realtime: false           # pace the simulation to wall time
 ideal_depth: false        # true: rendered depth without the sensor model
 gripper_rate: 30.0        # Hz, /franka_gripper/joint_states
 ground_truth_rate: 10.0   # Hz, /sim/fruit
+gui: false                # the MuJoCo viewer, where a display exists
