@@ -10,11 +10,6 @@ fi
 case $- in *u*) _fruitpack_nounset=1; set +u ;; *) _fruitpack_nounset= ;; esac
 # shellcheck disable=SC1091
 source "$FRUITPACK_ROOT/catkin_ws/devel/setup.bash"
-# devel/setup.bash chains Debian's ROS in /usr and so puts /usr/lib/python3/dist-packages on
-# PYTHONPATH, ahead of the venv; the venv already sees it (--system-site-packages) after its
-# own packages, so drop it here or Debian's numpy would shadow the venv's pinned one.
-PYTHONPATH="$(printf '%s' "${PYTHONPATH:-}" | tr ':' '\n' | grep -v -x -e '/usr/lib/python3/dist-packages' -e '' | paste -sd: -)"
-export PYTHONPATH
 # shellcheck disable=SC1091
 VIRTUAL_ENV_DISABLE_PROMPT=1 source "$FRUITPACK_ROOT/.venv/bin/activate"
 export ROS_PYTHON_VERSION=3

@@ -57,13 +57,15 @@ cmake --build "$CORE_BUILD" -j "$JOBS" > "$CORE_BUILD.build.log" 2>&1 \
   || { cat "$CORE_BUILD.build.log" >&2; exit 1; }
 cmake --install "$CORE_BUILD" > /dev/null
 
-# 4. The catkin workspace, with the venv's Python so ROS nodes run in the venv.
+# 4. The catkin workspace, with the venv's Python so ROS nodes run in the venv. Debian's ROS
+# lives in /usr, which CMake searches anyway; naming it in CMAKE_PREFIX_PATH would make the
+# devel space put /usr/lib/python3/dist-packages on PYTHONPATH, ahead of the venv's numpy.
 say "building the catkin workspace"
 export ROS_HOME="${ROS_HOME:-$ROOT/build/ros_home}"
 [ -d catkin_ws/.catkin_tools ] || catkin init --workspace catkin_ws > /dev/null
 catkin config --workspace catkin_ws --merge-devel \
   --cmake-args -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE="$PY" \
-  "-DCMAKE_PREFIX_PATH=$CORE_PREFIX;/usr" -DCATKIN_ENABLE_TESTING=ON > /dev/null
+  -DCMAKE_PREFIX_PATH="$CORE_PREFIX" -DCATKIN_ENABLE_TESTING=ON > /dev/null
 
 if catkin build --workspace catkin_ws -j "$JOBS" --no-status --no-notify --summarize > "$ROOT/build/catkin_build.log" 2>&1; then
   grep -E '^\[build\] (Summary|Runtime)' "$ROOT/build/catkin_build.log" | sed 's/^/[setup] /' >&2

@@ -29,3 +29,16 @@ def test_cli_is_on_the_path_and_lists_subcommands():
 def test_urdf_check_passes_on_a_clean_checkout():
     out = subprocess.run(["fruitpack", "gen-urdf", "--check"], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
+
+
+def test_ros_setup_files_do_not_shadow_the_venv_packages():
+    """ROS nodes run with the catkin devel environment (rostest, roslaunch): the venv's numpy
+    must still win over Debian's."""
+    from fruitpack import paths
+
+    setup = paths.REPO_ROOT / "catkin_ws" / "devel" / "setup.bash"
+    cmd = f"source {setup} && {sys.executable} -c 'import numpy; print(numpy.__version__, numpy.__file__)'"
+    out = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    version, location = out.stdout.split()
+    assert version.startswith("1.") and location.startswith(sys.prefix), out.stdout
