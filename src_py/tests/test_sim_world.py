@@ -14,15 +14,6 @@ from fruitpack.vision.markers import detect_markers, solve_tray_pose
 from fruitpack.workcell import FRUIT_KINDS, tray
 
 
-def fruit_pair_penetration(world: SimWorld) -> float:
-    worst = 0.0
-    for k in range(world.data.ncon):
-        c = world.data.contact[k]
-        if world._geom_to_fruit[c.geom1] >= 0 or world._geom_to_fruit[c.geom2] >= 0:
-            worst = max(worst, -float(c.dist))
-    return worst
-
-
 @pytest.mark.parametrize("fruit", FRUIT_KINDS)
 def test_fifteen_fruit_settle_inside_the_crate_without_interpenetrating(fruit):
     for seed in range(5):
@@ -31,7 +22,7 @@ def test_fifteen_fruit_settle_inside_the_crate_without_interpenetrating(fruit):
         assert result["settled"], f"{fruit} seed {seed}: still moving at {result['max_speed_mm_s']:.2f} mm/s"
         assert result["max_speed_mm_s"] < 1.0
         assert world.inside_crate().all(), f"{fruit} seed {seed}: fruit outside the crate"
-        assert fruit_pair_penetration(world) < 0.002, f"{fruit} seed {seed}: penetration over 2 mm"
+        assert world.max_penetration() < 0.002, f"{fruit} seed {seed}: penetration over 2 mm"
 
 
 def test_fifteen_apples_make_more_than_one_layer_and_touch_the_walls():
