@@ -24,6 +24,8 @@ find_package(kdl_parser REQUIRED)
 
 add_library(fruitpack_core SHARED
   src/robot_kinematics.cpp
+  src/ilqr_planner.cpp
+  src/inverse_kinematics.cpp
 )
 add_library(fruitpack::core ALIAS fruitpack_core)
 set_target_properties(fruitpack_core PROPERTIES EXPORT_NAME core)
@@ -52,6 +54,7 @@ if(FRUITPACK_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_executable(fruitpack_core_tests
     tests/test_robot_kinematics.cpp
+    tests/test_ilqr_planner.cpp
   )
   target_link_libraries(fruitpack_core_tests PRIVATE fruitpack_core GTest::gtest_main)
   target_compile_definitions(fruitpack_core_tests PRIVATE

@@ -23,6 +23,7 @@ struct RobotKinematics::Impl {
   std::unique_ptr<KDL::ChainJntToJacSolver> jac;
   std::vector<std::string> joint_names;
   JointVector lower, upper, velocity;
+  Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
 
   KDL::JntArray toKdl(const JointVector& q) const {
     if (q.size() != static_cast<Eigen::Index>(chain.getNrOfJoints())) {
@@ -92,9 +93,11 @@ const JointVector& RobotKinematics::velocityLimits() const { return impl_->veloc
 const std::string& RobotKinematics::baseLink() const { return impl_->base; }
 const std::string& RobotKinematics::tipLink() const { return impl_->tip; }
 
-Eigen::Isometry3d RobotKinematics::forward(const JointVector& q) const {
-  KDL::Frame frame;
-  if (impl_->fk->JntToCart(impl_->toKdl(q), frame) < 0) throw std::runtime_error("KDL forward kinematics failed");
+void RobotKinematics::setTool(const Eigen::Isometry3d& tool) { impl_->tool = tool; }
+const Eigen::Isometry3d& RobotKinematics::tool() const { return impl_->tool; }
+
+namespace {
+Eigen::Isometry3d toEigen(const KDL::Frame& frame) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   for (int r = 0; r < 3; ++r) {
     pose.translation()[r] = frame.p[r];
@@ -103,10 +106,38 @@ Eigen::Isometry3d RobotKinematics::forward(const JointVector& q) const {
   return pose;
 }
 
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+}  // namespace
+
+Eigen::Isometry3d RobotKinematics::forward(const JointVector& q) const {
+  KDL::Frame frame;
+  if (impl_->fk->JntToCart(impl_->toKdl(q), frame) < 0) throw std::runtime_error("KDL forward kinematics failed");
+  return toEigen(frame) * impl_->tool;
+}
+
+void RobotKinematics::forwardWithJacobian(const JointVector& q, Eigen::Isometry3d& pose, Jacobian& jac) const {
+  const KDL::JntArray qk = impl_->toKdl(q);
+  KDL::Frame frame;
+  if (impl_->fk->JntToCart(qk, frame) < 0) throw std::runtime_error("KDL forward kinematics failed");
+  KDL::Jacobian kj(impl_->chain.getNrOfJoints());
+  if (impl_->jac->JntToJac(qk, kj) < 0) throw std::runtime_error("KDL Jacobian failed");
+  const Eigen::Isometry3d tip = toEigen(frame);
+  pose = tip * impl_->tool;
+  jac = kj.data;
+  // Move the reference point from the tip to the tool frame's origin: v' = v + w x r.
+  const Eigen::Vector3d r = pose.translation() - tip.translation();
+  if (r.squaredNorm() > 0.0) jac.topRows<3>() -= skew(r) * jac.bottomRows<3>();
+}
+
 Jacobian RobotKinematics::jacobian(const JointVector& q) const {
-  KDL::Jacobian jac(impl_->chain.getNrOfJoints());
-  if (impl_->jac->JntToJac(impl_->toKdl(q), jac) < 0) throw std::runtime_error("KDL Jacobian failed");
-  return jac.data;
+  Eigen::Isometry3d pose;
+  Jacobian jac;
+  forwardWithJacobian(q, pose, jac);
+  return jac;
 }
 
 bool RobotKinematics::withinLimits(const JointVector& q, double margin) const {

@@ -34,11 +34,19 @@ class RobotKinematics {
   const std::string& baseLink() const;
   const std::string& tipLink() const;
 
-  // Pose of the tip in the base frame. Throws std::invalid_argument on a wrong-size q.
+  // A fixed transform after the chain's tip: the frame whose kinematics are computed becomes
+  // tip * tool (e.g. panda_link8 * hand-eye mount * optical frame for the camera).
+  void setTool(const Eigen::Isometry3d& tool);
+  const Eigen::Isometry3d& tool() const;
+
+  // Pose of the tip (times the tool) in the base frame. Throws std::invalid_argument on a
+  // wrong-size q.
   Eigen::Isometry3d forward(const JointVector& q) const;
-  // Geometric Jacobian of the tip, expressed in the base frame, reference point at the tip:
-  // rows 0-2 linear velocity, rows 3-5 angular velocity.
+  // Geometric Jacobian of that frame, expressed in the base frame, reference point at its
+  // origin: rows 0-2 linear velocity, rows 3-5 angular velocity.
   Jacobian jacobian(const JointVector& q) const;
+  // Both at once (one pass of forward kinematics).
+  void forwardWithJacobian(const JointVector& q, Eigen::Isometry3d& pose, Jacobian& jac) const;
   bool withinLimits(const JointVector& q, double margin = 0.0) const;
 
  private:
