@@ -38,10 +38,16 @@ stamp="$VENV/.fruitpack-requirements"
 want_hash=$(cat setup/requirements.txt pyproject.toml | sha256sum | cut -d' ' -f1)
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want_hash" ]; then
   say "installing Python requirements into .venv"
-  # (grep drops pip's notes about local index folders that some machines configure)
-  "$PY" -m pip install -q --disable-pip-version-check -r setup/requirements.txt 2>&1 | grep -v "^WARNING: Location" >&2 || true
-  test "${PIPESTATUS[0]}" -eq 0
-  "$PY" -m pip install -q --disable-pip-version-check --no-build-isolation --no-deps -e "$ROOT" >&2
+  mkdir -p "$ROOT/build"
+  pip_log="$ROOT/build/pip_install.log"
+  if ! { "$PY" -m pip install -q --disable-pip-version-check -r setup/requirements.txt &&
+         "$PY" -m pip install -q --disable-pip-version-check --no-build-isolation --no-deps -e "$ROOT"; } \
+       > "$pip_log" 2>&1; then
+    # (pip's notes about local index folders that some machines configure are noise)
+    grep -v "^WARNING: Location" "$pip_log" >&2
+    say "pip install failed (log: build/pip_install.log)"
+    exit 1
+  fi
   echo "$want_hash" > "$stamp"
 else
   say "venv: requirements up to date"

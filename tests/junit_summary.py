@@ -39,13 +39,11 @@ def count(path: Path):
 
 def main(argv):
     files = list(result_files(argv))
-    has_cases = {f.name[len("rosunit-"):] for f in files if f.name.startswith("rosunit-")}
+    # rosunit-NAME.xml holds the cases of the rostest whose wrapper is rostest-test_NAME.xml
+    # (or rostest-NAME.xml) in the same folder.
+    cases = {(f.parent, f.name[len("rosunit-"):]) for f in files if f.name.startswith("rosunit-")}
     totals = [0, 0, 0]
     for f in files:
-        if f.name.startswith("rostest-") and f.name[len("rostest-test_"):] in has_cases:
-            p, fl, _ = count(f)
-            if fl == 0:
-                continue  # its cases are counted from the rosunit file
         if not f.exists():
             print(f"  {f}: missing (its runner did not finish)")
             totals[1] += 1
@@ -56,6 +54,13 @@ def main(argv):
             print(f"  {f}: unreadable ({err})")
             totals[1] += 1
             continue
+        if f.name.startswith("rostest-"):
+            name = f.name[len("rostest-"):]
+            name = name[len("test_"):] if name.startswith("test_") else name
+            if (f.parent, name) in cases:
+                if fl == 0:
+                    continue  # its cases are counted from the rosunit file
+                p, s = 0, 0  # a failed wrapper adds its failure, not its cases again
         if f.name.startswith("MISSING-"):
             fl = max(fl, 1)
         print(f"  {f}: {p} passed, {fl} failed, {s} skipped")

@@ -5,7 +5,7 @@ set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 # shellcheck disable=SC1091
-source ./env.sh
+source ./env.sh || { echo "env.sh failed: run make setup"; exit 1; }
 export ROS_HOME="$ROOT/build/ros_home"
 export ROS_LOG_DIR="$ROS_HOME/log"
 export MPLCONFIGDIR="$ROOT/build/mpl"
@@ -17,10 +17,11 @@ section() { printf '\n=== %s ===\n' "$*"; }
 section "pytest (src_py/tests, tests)"
 python -m pytest -p no:cacheprovider --junitxml="$RESULTS/pytest.xml" -q
 rc=$?
-# pytest exit 5 = nothing collected: that is a failure here, not a pass.
-if [ $rc -eq 5 ]; then
-  echo "pytest collected no tests"
-  echo '<testsuite><testcase name="pytest collected tests"><failure message="no tests"/></testcase></testsuite>' > "$RESULTS/pytest.xml"
+# pytest exit 5 = nothing collected; 2-4 = interrupted, internal or usage error; a signal
+# leaves no XML at all: each of these is a failure here, not a pass.
+if [ $rc -ne 0 ] && [ $rc -ne 1 ] || [ ! -s "$RESULTS/pytest.xml" ]; then
+  echo "pytest did not complete (exit $rc)"
+  echo "<testsuite><testcase name=\"pytest run\"><failure message=\"pytest exit $rc\"/></testcase></testsuite>" > "$RESULTS/pytest-run.xml"
 fi
 
 section "gtest (src_cpp)"
@@ -39,7 +40,12 @@ grep -v "rosdep" "$RESULTS/catkin_lint.log" || true
 section "catkin test (rostest)"
 find catkin_ws/build -path '*/test_results/*' -name '*.xml' -delete 2>/dev/null
 catkin test --workspace catkin_ws --no-status --no-notify --summarize > "$RESULTS/catkin_test.log" 2>&1
+rc=$?
 grep -E '^\[test\]|RESULT|FAILURE|ERROR' "$RESULTS/catkin_test.log" || true
+# A build failure of the test targets leaves no result files: catkin's own verdict counts too.
+if [ $rc -ne 0 ]; then
+  echo "<testsuite><testcase name=\"catkin test\"><failure message=\"catkin test exit $rc\"/></testcase></testsuite>" > "$RESULTS/catkin-test-run.xml"
+fi
 mkdir -p "$RESULTS/catkin"
 for d in catkin_ws/build/*/test_results; do
   [ -d "$d" ] && cp -r "$d/." "$RESULTS/catkin/"

@@ -36,6 +36,20 @@ Eigen::Vector3d rotationError(const Eigen::Matrix3d& R, const Eigen::Matrix3d& R
 
 bool finite(const JointVector& v) { return v.allFinite(); }
 
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+// Pose and Jacobian of end effector * tool from those of the end effector.
+void applyTool(const Eigen::Isometry3d& tool, Eigen::Isometry3d& pose, Jacobian& jac) {
+  if (tool.matrix().isIdentity(0.0)) return;
+  const Eigen::Vector3d p_ee = pose.translation();
+  pose = pose * tool;
+  jac.topRows<3>() -= skew(pose.translation() - p_ee) * jac.bottomRows<3>();
+}
+
 }  // namespace
 
 IlqrPlanner::IlqrPlanner(const RobotKinematics& kinematics, const JointVector& velocity_limits, IlqrOptions options)
@@ -47,13 +61,14 @@ IlqrPlanner::IlqrPlanner(const RobotKinematics& kinematics, const JointVector& v
   velocity_limit_ = velocity_limits;
 }
 
-std::pair<double, double> IlqrPlanner::poseError(const ArmVector& q, const Eigen::Isometry3d& target) const {
-  const Eigen::Isometry3d pose = kinematics_.forward(q);
+std::pair<double, double> IlqrPlanner::poseError(const ArmVector& q, const Eigen::Isometry3d& target,
+                                                 const Eigen::Isometry3d& tool) const {
+  const Eigen::Isometry3d pose = kinematics_.forward(q) * tool;
   return {(pose.translation() - target.translation()).norm(), rotationError(pose.linear(), target.linear()).norm()};
 }
 
 double IlqrPlanner::keypointCost(const ArmVector& q, const PoseKeypoint& kp) const {
-  const Eigen::Isometry3d pose = kinematics_.forward(q);
+  const Eigen::Isometry3d pose = kinematics_.forward(q) * kp.tool;
   const double ep = kp.position_weight * (pose.translation() - kp.target.translation()).norm();
   const double er = kp.orientation_weight * rotationError(pose.linear(), kp.target.linear()).norm();
   return 0.5 * (ep * ep + er * er);
@@ -61,7 +76,7 @@ double IlqrPlanner::keypointCost(const ArmVector& q, const PoseKeypoint& kp) con
 
 bool IlqrPlanner::keypointsReached(const std::vector<ArmVector>& x, const std::vector<PoseKeypoint>& keypoints) const {
   for (const auto& kp : keypoints) {
-    const auto err = poseError(x[static_cast<std::size_t>(kp.step)], kp.target);
+    const auto err = poseError(x[static_cast<std::size_t>(kp.step)], kp.target, kp.tool);
     if (err.first > options_.stop_position_error || err.second > options_.stop_orientation_error) return false;
   }
   return true;
@@ -100,7 +115,8 @@ std::vector<ArmVector> IlqrPlanner::warmStart(const ArmVector& q0, int horizon,
   int step_prev = 0;
   for (const PoseKeypoint* kp : order) {
     if (kp->step <= step_prev) continue;
-    const ArmVector q_kp = solveIk(kinematics_, kp->target, q_prev, ik).q;
+    // IK of the end effector for the target expressed back through the tool.
+    const ArmVector q_kp = solveIk(kinematics_, kp->target * kp->tool.inverse(), q_prev, ik).q;
     const ArmVector v = (q_kp - q_prev) / ((kp->step - step_prev) * options_.dt);
     for (int t = step_prev; t < kp->step; ++t) u[static_cast<std::size_t>(t)] = v;
     q_prev = q_kp;
@@ -127,6 +143,9 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
     if (!kp.target.matrix().allFinite() || !std::isfinite(kp.position_weight) ||
         !std::isfinite(kp.orientation_weight)) {
       return finish(StopReason::InvalidInput, "keypoint target or weights not finite");
+    }
+    if (!kp.tool.matrix().allFinite()) {
+      return finish(StopReason::InvalidInput, "keypoint tool transform not finite");
     }
   }
   const double dt = options_.dt;
@@ -173,6 +192,7 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
         }
         for (const PoseKeypoint* kp : at[t]) {
           kinematics_.forwardWithJacobian(q, pose, jac_dyn);
+          applyTool(kp->tool, pose, jac_dyn);
           const Jacobian6 J = jac_dyn;
           Vector6 r;
           r.head<3>() = kp->position_weight * (pose.translation() - kp->target.translation());
@@ -273,7 +293,7 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
   const PoseKeypoint* last = &keypoints.front();
   for (const auto& kp : keypoints)
     if (kp.step >= last->step) last = &kp;
-  const auto err = poseError(result.states[static_cast<std::size_t>(last->step)], last->target);
+  const auto err = poseError(result.states[static_cast<std::size_t>(last->step)], last->target, last->tool);
   result.position_error = err.first;
   result.orientation_error = err.second;
   return finish(reason, toString(reason));

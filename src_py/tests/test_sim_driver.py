@@ -58,6 +58,21 @@ def test_joint_velocity_is_tracked_and_stops_within_the_timeout(robot):
     assert np.max(np.abs(runner.joint_state().velocity[:7])) < 1e-3
 
 
+def pad_forces(runner):
+    """Normal force each finger presses the fruit with (N)."""
+    w = runner.world
+    out = {"panda_leftfinger": 0.0, "panda_rightfinger": 0.0}
+    f = np.zeros(6)
+    for k in range(w.data.ncon):
+        c = w.data.contact[k]
+        for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+            body = mujoco.mj_id2name(w.model, mujoco.mjtObj.mjOBJ_BODY, w.model.geom_bodyid[b])
+            if w._geom_to_fruit[a] >= 0 and body in out:
+                mujoco.mj_contactForce(w.model, w.data, k, f)
+                out[body] += abs(f[0])
+    return out
+
+
 def servo(runner, kin, T_goal, steps):
     for k in range(steps):
         if k % 5 == 0:
@@ -81,6 +96,11 @@ def test_grasp_holds_an_apple_through_a_lift_and_slip_fault_drops_it(kin):
         runner.step()
     assert runner.gripper.done.success, runner.gripper.done.error
     assert 0.06 < runner.gripper.width() < 0.08
+    for _ in range(300):
+        runner.step()
+    force = pad_forces(runner)
+    assert force["panda_leftfinger"] == pytest.approx(20.0, rel=0.15), force
+    assert force["panda_rightfinger"] == pytest.approx(20.0, rel=0.15), force
     servo(runner, kin, top_down_grasp_pose(apple + [0, 0, 0.10]), 3000)
     held = runner.ground_truth()[0]
     assert held.location == "gripper" and held.position[2] - apple[2] > 0.09

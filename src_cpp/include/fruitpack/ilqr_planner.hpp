@@ -21,6 +21,9 @@ struct PoseKeypoint {
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
   double position_weight = 1.0e3;     // residual scale per metre
   double orientation_weight = 3.0e2;  // residual scale per radian
+  // The frame that must reach the target: the planner's end effector times this (identity:
+  // the end effector itself; e.g. TCP -> camera optical frame for a viewpoint).
+  Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
 };
 
 struct IlqrOptions {
@@ -72,7 +75,8 @@ class IlqrPlanner {
   IlqrResult plan(const JointVector& q0, int horizon, const std::vector<PoseKeypoint>& keypoints) const;
 
   // Pose error (position m, orientation rad) of the end effector at q against a target.
-  std::pair<double, double> poseError(const ArmVector& q, const Eigen::Isometry3d& target) const;
+  std::pair<double, double> poseError(const ArmVector& q, const Eigen::Isometry3d& target,
+                                      const Eigen::Isometry3d& tool = Eigen::Isometry3d::Identity()) const;
 
  private:
   struct Derivatives;

@@ -6,20 +6,14 @@ from __future__ import annotations
 from typing import Optional, Tuple
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 
 def pose_error(T_current: np.ndarray, T_target: np.ndarray) -> np.ndarray:
-    """6-vector (position error, rotation error as an axis-angle), both in the base frame."""
+    """6-vector (position error, rotation error as a rotation vector), both in the base frame."""
     dp = T_target[:3, 3] - T_current[:3, 3]
-    R = T_target[:3, :3] @ T_current[:3, :3].T
-    angle = np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
-    if angle < 1e-9:
-        return np.concatenate([dp, np.zeros(3)])
-    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if np.sin(angle) < 1e-6:  # near pi: axis from the diagonal
-        axis = np.sqrt(np.maximum((np.diag(R) + 1.0) / 2.0, 0.0))
-        return np.concatenate([dp, axis / np.linalg.norm(axis) * angle])
-    return np.concatenate([dp, axis / (2.0 * np.sin(angle)) * angle])
+    rotvec = Rotation.from_matrix(T_target[:3, :3] @ T_current[:3, :3].T).as_rotvec()
+    return np.concatenate([dp, rotvec])
 
 
 def solve_ik(kinematics, T_target: np.ndarray, q0: np.ndarray, iterations: int = 300, damping: float = 1e-2,

@@ -80,12 +80,19 @@ class ArmDriver:
 class GripperResult:
     success: bool
     error: str = ""
+    generation: int = 0  # which action this is the result of
 
 
 class GripperModel:
-    """franka_gripper on the simulated fingers. Widths are finger-to-finger (m); the MuJoCo
-    actuator drives the half-opening. Actions are started with move/grasp/homing/stop and
-    advanced by update() every sim step; `done` carries the result when one finishes."""
+    """franka_gripper on the simulated fingers. Widths are finger-to-finger (m); a position
+    servo drives the half-opening and a force motor holds a grasp. Actions are started with
+    move/grasp/homing/stop and advanced by update() every sim step; `done` carries the result
+    when one finishes, tagged with the action's `generation` (a new action supersedes the
+    running one).
+
+    Forces: the servo acts on finger 1 and finger 2 follows through an equality constraint,
+    so in equilibrium each pad presses with half the actuator force; the actuator therefore
+    gets twice the requested grasp force, and each pad presses the object with that force."""
 
     STALL_SPEED = 0.002  # m/s: fingers slower than this for STALL_TIME have stopped
     STALL_TIME = 0.05
@@ -96,6 +103,9 @@ class GripperModel:
         self.model, self.data = model, data
         self.max_width, self.max_speed, self.max_force = max_width, max_speed, max_force
         self.actuator = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "gripper")
+        self.force_actuator = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "gripper_force")
+        self.generation = 0
+        self._holding_force = 0.0
         j1 = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "panda_finger_joint1")
         j2 = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "panda_finger_joint2")
         self._qadr = [model.jnt_qposadr[j1], model.jnt_qposadr[j2]]
@@ -125,9 +135,17 @@ class GripperModel:
         return self._action is not None
 
     def _set_force(self, force: float):
-        self.model.actuator_forcerange[self.actuator] = [-force, force]
+        """Position servo limited so that each pad pushes with at most `force`."""
+        self.model.actuator_forcerange[self.actuator] = [-2.0 * force, 2.0 * force]
+        self._holding_force = 0.0
+
+    def _hold(self, force: float):
+        """Servo off, force motor closing so that each pad presses with `force`."""
+        self.model.actuator_forcerange[self.actuator] = [0.0, 0.0]
+        self._holding_force = force
 
     def _start(self, action: str, goal_width: float, speed: float):
+        self.generation += 1
         self.done = None
         self._action = action
         self._goal_width = goal_width
@@ -162,6 +180,7 @@ class GripperModel:
         self._set_force(force)
         self._start("grasp", 0.0, speed)  # close until the object stops the fingers
         self._grasp_width = width
+        self._grasp_force = force
         return None
 
     def homing(self) -> Optional[str]:
@@ -174,12 +193,13 @@ class GripperModel:
         if self._action is not None:
             self._finish(False, "stopped")
         self._target = self.width()
+        self._set_force(self.max_force)
         self.grasped = False
         return None
 
     def _finish(self, success: bool, error: str = ""):
         self._action = None
-        self.done = GripperResult(success, error)
+        self.done = GripperResult(success, error, self.generation)
 
     # --------------------------------------------------------------- stepping
     def update(self, dt: float):
@@ -207,4 +227,6 @@ class GripperModel:
                                  f"({self._grasp_width - inner:.4f}, {self._grasp_width + outer:.4f})")
                     # Keep squeezing with the grasp force after the action ends (as the Hand does).
                     self._target = 0.0
+                    self._hold(self._grasp_force)
         self.data.ctrl[self.actuator] = max(self._target, 0.0) / 2.0
+        self.data.ctrl[self.force_actuator] = -2.0 * self._holding_force

@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 
 from fruitpack import paths
-from fruitpack.robot.params import load_hand_eye, load_robot_params
+from fruitpack.robot.params import load_gripper_params, load_hand_eye, load_robot_params
 from fruitpack.robot.transforms import quaternion_to_matrix, rot_x, rot_y, rot_z
 from fruitpack.sim.scene import FruitSpec, SceneSpec
 from fruitpack.workcell import crate, load_fruit_catalogue, load_workcell, tray
@@ -176,6 +176,10 @@ def _workcell(root: ET.Element, worldbody: ET.Element, assets: Dict[str, bytes])
     wc = load_workcell()
     t = wc["table"]
     _box(worldbody, "table", t["center"], t["size"], [0.45, 0.45, 0.47, 1])
+    # The floor, a table's height below, catches whatever falls off.
+    ET.SubElement(worldbody, "geom", name="floor", type="plane", size="3 3 0.1", rgba="0.3 0.3 0.32 1",
+                  pos=_f([0.0, 0.0, -float(wc["floor_depth"])]), contype=str(WORLD_CONTYPE),
+                  conaffinity=str(WORLD_CONAFFINITY))
 
     c = crate()
     col = wc["crate"]["colour"] + [1]
@@ -330,9 +334,14 @@ def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
         # a clamped stiff servo chatters between its limits.
         kv = 2000.0 if i < 4 else 600.0
         ET.SubElement(actuator, "velocity", name=f"{name}_velocity", joint=name, kv=_f([kv]))
-    # Fingers: position servo on the half-opening, force-limited (the grasp force is set at run time).
+    # Fingers: a position servo on the half-opening, force-limited at run time, and a force
+    # motor that holds a grasp (GripperModel explains the factor 2).
+    g = load_gripper_params()
     ET.SubElement(actuator, "position", name="gripper", joint="panda_finger_joint1", kp="2000", kv="20",
-                  forcerange="-70 70", ctrlrange="0 0.04")
+                  forcerange=_f([-2 * g.finger_force_max, 2 * g.finger_force_max]),
+                  ctrlrange=_f([0.0, g.max_opening / 2]))
+    ET.SubElement(actuator, "motor", name="gripper_force", joint="panda_finger_joint1",
+                  ctrlrange=_f([-2 * g.finger_force_max, 0.0]))
     equality = ET.SubElement(root, "equality")
     ET.SubElement(equality, "joint", joint1="panda_finger_joint2", joint2="panda_finger_joint1",
                   polycoef="0 1 0 0 0", solref="0.002 1")

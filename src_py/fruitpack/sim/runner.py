@@ -62,9 +62,19 @@ class SimRunner:
 
     # ----------------------------------------------------------------- scene
     def reset(self, fruit: str, count: int, seed: int) -> dict:
+        """Build, settle and install a new scene."""
+        world, settle = self.build_scene(fruit, count, seed)
+        self.install(world)
+        return settle
+
+    def build_scene(self, fruit: str, count: int, seed: int):
+        """A new settled world, not yet installed (slow: the node does this outside its lock)."""
         world = SimWorld.build(fruit, count, seed, ideal_depth=self.ideal_depth,
                                true_mount_offset=self.true_mount_offset)
-        settle = world.settle()
+        return world, world.settle()
+
+    def install(self, world: SimWorld):
+        """Make `world` the running scene, with fresh driver and gripper models."""
         old = getattr(self, "world", None)
         # Sim time never runs backwards (ROS nodes on /clock treat that as an error): a new
         # scene starts at the old scene's time.
@@ -76,12 +86,12 @@ class SimRunner:
         g = self.gripper_params
         self.gripper = GripperModel(world.model, world.data, g.max_opening, g.finger_speed_max, g.finger_force_max)
         self.max_force = np.zeros(len(world.fruit_body_ids))
-        self._friction_backup: Optional[np.ndarray] = None
+        self._friction_backup = None
         for f in FAULTS:
             self.stats.faults[f] = False
         self._frozen_frame: Optional[Frame] = None
-        self.scene_id = (fruit, count, seed)
-        return settle
+        s = world.scene
+        self.scene_id = (s.fruit, s.count, s.seed)
 
     @property
     def time(self) -> float:
@@ -202,7 +212,8 @@ class SimRunner:
         hit = fid >= 0
         if not hit.any():
             return
-        normal = np.abs(d.efc_force[d.contact.efc_address[:n]])  # elliptic cones: first row = normal
+        addr = d.contact.efc_address[:n]  # -1: a contact outside the constraint set
+        normal = np.where(addr >= 0, np.abs(d.efc_force[np.maximum(addr, 0)]), 0.0)  # elliptic: row 0 = normal
         np.maximum.at(self.max_force, fid[hit], np.repeat(normal, 2)[hit])
 
     def ground_truth(self) -> List[FruitTruth]:

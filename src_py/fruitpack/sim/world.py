@@ -9,7 +9,7 @@ from typing import Dict, List, Optional
 import mujoco
 import numpy as np
 
-from fruitpack.robot.params import load_robot_params
+from fruitpack.robot.params import load_gripper_params, load_robot_params
 from fruitpack.sim.mjcf import build_mjcf
 from fruitpack.sim.scene import SceneSpec, sample_scene
 from fruitpack.workcell import crate, load_workcell
@@ -121,14 +121,16 @@ class SimWorld:
 
     # ----------------------------------------------------------------- robot
 
-    def reset_robot(self, q: np.ndarray, opening: float = 0.08):
+    def reset_robot(self, q: np.ndarray, opening: Optional[float] = None):
+        if opening is None:
+            opening = load_gripper_params().max_opening
         self.data.qpos[self.arm_qpos_adr] = q
         self.data.qvel[self.arm_dof_adr] = 0.0
         self.data.ctrl[:] = 0.0
         for j in ("panda_finger_joint1", "panda_finger_joint2"):
             jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)
             self.data.qpos[self.model.jnt_qposadr[jid]] = opening / 2
-        self.data.ctrl[self.model.nu - 1] = opening / 2
+        self.data.ctrl[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, "gripper")] = opening / 2
         for j in ("panda_finger_joint1", "panda_finger_joint2"):
             jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)
             self.data.qvel[self.model.jnt_dofadr[jid]] = 0.0

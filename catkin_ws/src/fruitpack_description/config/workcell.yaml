@@ -4,6 +4,7 @@
 table:
   center: [0.35, 0.0, -0.02]     # box centre; its top face is z = 0
   size: [1.2, 1.4, 0.04]
+floor_depth: 0.75                # the floor is this far below the table top
 crate:
   center: [0.45, -0.26]          # x y of the inner floor's centre
   inner_size: [0.30, 0.22, 0.15] # x y z inside

@@ -8,6 +8,7 @@
   <arg name="realtime" default="false" doc="pace the simulation to wall time"/>
   <arg name="camera_rate" default="5.0"/>
   <arg name="ideal_depth" default="false"/>
+  <arg name="lockstep_timeout" default="0.003" doc="s of wall time the sim waits for the stamped command"/>
   <arg name="gui" default="false" doc="open the MuJoCo viewer where a display exists"/>
 
   <param name="/use_sim_time" value="true"/>
@@ -22,6 +23,7 @@
     <param name="realtime" value="$(arg realtime)"/>
     <param name="camera_rate" value="$(arg camera_rate)"/>
     <param name="ideal_depth" value="$(arg ideal_depth)"/>
+    <param name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
     <param name="gui" value="$(arg gui)"/>
   </node>
   <include file="$(find fruitpack_description)/launch/description.launch"/>
