@@ -27,6 +27,7 @@ add_library(fruitpack_core SHARED
   src/ilqr_planner.cpp
   src/inverse_kinematics.cpp
   src/arm_collision.cpp
+  src/motion_planner.cpp
 )
 add_library(fruitpack::core ALIAS fruitpack_core)
 set_target_properties(fruitpack_core PROPERTIES EXPORT_NAME core)

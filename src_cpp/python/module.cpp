@@ -3,9 +3,45 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "fruitpack/arm_collision.hpp"
+#include "fruitpack/ilqr_planner.hpp"
+#include "fruitpack/inverse_kinematics.hpp"
+#include "fruitpack/motion_planner.hpp"
 #include "fruitpack/robot_kinematics.hpp"
 
 namespace py = pybind11;
+using namespace fruitpack;
+
+namespace {
+Eigen::Isometry3d toIso(const Eigen::Matrix4d& m) {
+  if (!m.allFinite()) throw std::invalid_argument("transform is not finite");
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = m.topLeftCorner<3, 3>();
+  t.translation() = m.topRightCorner<3, 1>();
+  return t;
+}
+Eigen::Matrix4d toMat(const Eigen::Isometry3d& t) { return t.matrix(); }
+
+py::dict planToDict(const MotionPlan& p) {
+  py::dict d;
+  d["type"] = toString(p.type);
+  d["feasible"] = p.feasible;
+  d["reason"] = p.reason;
+  d["keypoint_steps"] = p.keypoint_steps;
+  d["states"] = p.ilqr.states;
+  d["controls"] = p.ilqr.controls;
+  d["gains"] = p.ilqr.gains;
+  d["position_error"] = p.ilqr.position_error;
+  d["orientation_error"] = p.ilqr.orientation_error;
+  d["iterations"] = p.ilqr.iterations;
+  d["stop_reason"] = toString(p.ilqr.reason);
+  d["cost"] = p.ilqr.cost;
+  d["solve_time_ms"] = p.ilqr.solve_time_ms;
+  if (p.collision) d["collision"] = py::make_tuple(p.collision->knot, p.collision->link, p.collision->obstacle);
+  else d["collision"] = py::none();
+  return d;
+}
+}  // namespace
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "fruitpack's C++ core (kinematics from the URDF through KDL)";
@@ -29,5 +65,99 @@ PYBIND11_MODULE(_core, m) {
           py::arg("q"), "4x4 pose of the tip in the base frame")
       .def("jacobian", &fruitpack::RobotKinematics::jacobian, py::arg("q"),
            "6xN geometric Jacobian (linear; angular) in the base frame at the tip")
-      .def("within_limits", &fruitpack::RobotKinematics::withinLimits, py::arg("q"), py::arg("margin") = 0.0);
+      .def("within_limits", &fruitpack::RobotKinematics::withinLimits, py::arg("q"), py::arg("margin") = 0.0)
+      .def("set_tool", [](RobotKinematics& k, const Eigen::Matrix4d& m) { k.setTool(toIso(m)); }, py::arg("tool"));
+
+  m.def(
+      "solve_ik",
+      [](const RobotKinematics& k, const Eigen::Matrix4d& target, const JointVector& seed) {
+        const IkResult r = solveIk(k, toIso(target), seed);
+        return py::make_tuple(r.q, r.converged, r.position_error, r.orientation_error);
+      },
+      py::arg("kinematics"), py::arg("target"), py::arg("seed"),
+      "damped least-squares IK within the limits: (q, converged, position_error, orientation_error)");
+
+  py::class_<PoseKeypoint>(m, "PoseKeypoint")
+      .def(py::init([](int step, const Eigen::Matrix4d& target, double wp, double wr, const Eigen::Matrix4d& tool) {
+             PoseKeypoint kp;
+             kp.step = step;
+             kp.target = toIso(target);
+             kp.position_weight = wp;
+             kp.orientation_weight = wr;
+             kp.tool = toIso(tool);
+             return kp;
+           }),
+           py::arg("step"), py::arg("target"), py::arg("position_weight") = 1.0e3,
+           py::arg("orientation_weight") = 3.0e2, py::arg("tool") = Eigen::Matrix4d::Identity());
+
+  py::class_<IlqrOptions>(m, "IlqrOptions")
+      .def(py::init<>())
+      .def_readwrite("dt", &IlqrOptions::dt)
+      .def_readwrite("max_iterations", &IlqrOptions::max_iterations)
+      .def_readwrite("tolerance", &IlqrOptions::tolerance)
+      .def_readwrite("control_weight", &IlqrOptions::control_weight)
+      .def_readwrite("limit_weight", &IlqrOptions::limit_weight)
+      .def_readwrite("joint_margin", &IlqrOptions::joint_margin)
+      .def_readwrite("velocity_fraction", &IlqrOptions::velocity_fraction)
+      .def_readwrite("warm_start", &IlqrOptions::warm_start);
+
+  py::class_<IlqrPlanner>(m, "IlqrPlanner")
+      .def(py::init<const RobotKinematics&, const JointVector&, IlqrOptions>(), py::arg("kinematics"),
+           py::arg("velocity_limits"), py::arg("options") = IlqrOptions{}, py::keep_alive<1, 2>())
+      .def(
+          "plan",
+          [](const IlqrPlanner& p, const JointVector& q0, int horizon, const std::vector<PoseKeypoint>& kps) {
+            MotionPlan mp;
+            mp.ilqr = p.plan(q0, horizon, kps);
+            mp.feasible = mp.ilqr.reason != StopReason::InvalidInput;
+            mp.reason = mp.ilqr.message;
+            for (const auto& kp : kps) mp.keypoint_steps.push_back(kp.step);
+            return planToDict(mp);
+          },
+          py::arg("q0"), py::arg("horizon"), py::arg("keypoints"));
+
+  py::class_<MotionOptions>(m, "MotionOptions")
+      .def(py::init<>())
+      .def_readwrite("dt", &MotionOptions::dt)
+      .def_readwrite("z_offset", &MotionOptions::z_offset)
+      .def_readwrite("clearance_height", &MotionOptions::clearance_height)
+      .def_readwrite("grasp_horizon", &MotionOptions::grasp_horizon)
+      .def_readwrite("dispose_horizon", &MotionOptions::dispose_horizon)
+      .def_readwrite("viewpoint_horizon", &MotionOptions::viewpoint_horizon)
+      .def_readwrite("return_horizon", &MotionOptions::return_horizon)
+      .def_readwrite("feasibility_threshold", &MotionOptions::feasibility_threshold)
+      .def_readwrite("collision_substeps", &MotionOptions::collision_substeps)
+      .def_readwrite("gripper_opening", &MotionOptions::gripper_opening);
+
+  py::class_<MotionPlanner>(m, "MotionPlanner")
+      .def(py::init([](const std::string& urdf, const Eigen::Matrix4d& tcp_to_camera,
+                       const std::vector<std::tuple<std::string, Eigen::Matrix4d, Eigen::Vector3d>>& boxes,
+                       const MotionOptions& options) {
+             std::vector<WorldBox> world;
+             for (const auto& [name, pose, half] : boxes) world.push_back({name, toIso(pose), half});
+             return std::make_unique<MotionPlanner>(urdf, toIso(tcp_to_camera), world, options);
+           }),
+           py::arg("urdf_xml"), py::arg("tcp_to_camera"), py::arg("boxes"), py::arg("options") = MotionOptions{},
+           "boxes: (name, 4x4 pose of the box centre, half sizes) of the workcell")
+      .def("viewpoint", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& cam) {
+        return planToDict(p.viewpoint(q0, toIso(cam)));
+      })
+      .def("grasp", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& g) {
+        return planToDict(p.grasp(q0, toIso(g)));
+      })
+      .def("dispose", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& g,
+                         const Eigen::Matrix4d& cell) { return planToDict(p.dispose(q0, toIso(g), toIso(cell))); })
+      .def("return_to_view", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& cell,
+                                const Eigen::Matrix4d& cam) {
+        return planToDict(p.returnToView(q0, toIso(cell), toIso(cam)));
+      })
+      .def("back_off", [](const MotionPlanner& p, const Eigen::Matrix4d& pose) { return toMat(p.backOff(toIso(pose))); })
+      .def("allow_contact", [](MotionPlanner& p, const std::string& link, const std::string& box) {
+        p.collisionChecker().allow(link, box);
+      })
+      .def("collision", [](const MotionPlanner& p, const JointVector& q, double opening) -> py::object {
+        const auto c = p.collisionChecker().check(q, opening);
+        if (!c) return py::none();
+        return py::make_tuple(c->link, c->obstacle);
+      }, py::arg("q"), py::arg("opening") = 0.08);
 }

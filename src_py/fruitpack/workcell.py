@@ -116,3 +116,38 @@ def tray() -> Tray:
         rim_width=float(t["rim_width"]), marker_size=float(m["size"]), marker_margin=float(m["white_margin"]),
         marker_cells=[tuple(int(v) for v in cell) for cell in m["cells"]],
     )
+
+
+def _box_pose(center, yaw: float = 0.0) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    T = np.eye(4)
+    T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+    T[:3, 3] = center
+    return T
+
+
+def static_boxes() -> List[Tuple[str, np.ndarray, np.ndarray]]:
+    """The workcell's rigid furniture as (name, 4x4 pose of the box centre, half sizes): the
+    one list the simulation builds and the planner checks against. The tray is one block of
+    its footprint up to the top of its rims (the cells' inside is for fruit, not fingers)."""
+    wc = load_workcell()
+    t = wc["table"]
+    boxes = [("table", _box_pose(t["center"]), np.array(t["size"], float) / 2)]
+    c = crate()
+    cx, cy = c.center_xy
+    ix, iy, iz = c.inner_size
+    w = c.wall
+    zc = c.floor + iz / 2
+    for name, center, size in (
+        ("crate/floor", [cx, cy, c.floor / 2], [ix + 2 * w, iy + 2 * w, c.floor]),
+        ("crate/wall_xmin", [cx - ix / 2 - w / 2, cy, zc], [w, iy + 2 * w, iz]),
+        ("crate/wall_xmax", [cx + ix / 2 + w / 2, cy, zc], [w, iy + 2 * w, iz]),
+        ("crate/wall_ymin", [cx, cy - iy / 2 - w / 2, zc], [ix, w, iz]),
+        ("crate/wall_ymax", [cx, cy + iy / 2 + w / 2, zc], [ix, w, iz]),
+    ):
+        boxes.append((name, _box_pose(center), np.array(size, float) / 2))
+    tr = tray()
+    height = tr.plate + tr.rim_height
+    sx, sy = tr.size_xy
+    boxes.append(("tray", _box_pose([*tr.center_xy, height / 2], tr.yaw), np.array([sx, sy, height]) / 2))
+    return boxes

@@ -13,7 +13,7 @@ from fruitpack import paths
 from fruitpack.robot.params import load_gripper_params, load_hand_eye, load_robot_params
 from fruitpack.robot.transforms import quaternion_to_matrix, rot_x, rot_y, rot_z
 from fruitpack.sim.scene import FruitSpec, SceneSpec
-from fruitpack.workcell import crate, load_fruit_catalogue, load_workcell, tray
+from fruitpack.workcell import load_fruit_catalogue, load_workcell, static_boxes, tray
 
 # Contact groups: the arm's geoms touch the world and fruit but not each other.
 ARM_CONTYPE, ARM_CONAFFINITY = 2, 1
@@ -174,24 +174,17 @@ def marker_png(marker_id: int, dictionary: str, pixels: int = 240) -> bytes:
 
 def _workcell(root: ET.Element, worldbody: ET.Element, assets: Dict[str, bytes]):
     wc = load_workcell()
-    t = wc["table"]
-    _box(worldbody, "table", t["center"], t["size"], [0.45, 0.45, 0.47, 1])
+    table = next((pose, half) for name, pose, half in static_boxes() if name == "table")
+    _box(worldbody, "table", table[0][:3, 3], 2 * table[1], [0.45, 0.45, 0.47, 1])
     # The floor, a table's height below, catches whatever falls off.
     ET.SubElement(worldbody, "geom", name="floor", type="plane", size="3 3 0.1", rgba="0.3 0.3 0.32 1",
                   pos=_f([0.0, 0.0, -float(wc["floor_depth"])]), contype=str(WORLD_CONTYPE),
                   conaffinity=str(WORLD_CONAFFINITY))
 
-    c = crate()
     col = wc["crate"]["colour"] + [1]
-    cx, cy = c.center_xy
-    ix, iy, iz = c.inner_size
-    w = c.wall
-    _box(worldbody, "crate/floor", [cx, cy, c.floor / 2], [ix + 2 * w, iy + 2 * w, c.floor], col)
-    zc = c.floor + iz / 2
-    _box(worldbody, "crate/wall_xmin", [cx - ix / 2 - w / 2, cy, zc], [w, iy + 2 * w, iz], col)
-    _box(worldbody, "crate/wall_xmax", [cx + ix / 2 + w / 2, cy, zc], [w, iy + 2 * w, iz], col)
-    _box(worldbody, "crate/wall_ymin", [cx, cy - iy / 2 - w / 2, zc], [ix, w, iz], col)
-    _box(worldbody, "crate/wall_ymax", [cx, cy + iy / 2 + w / 2, zc], [ix, w, iz], col)
+    for name, pose, half in static_boxes():
+        if name.startswith("crate/"):
+            _box(worldbody, name, pose[:3, 3], 2 * half, col)
 
     tr = tray()
     tcol = wc["tray"]["colour"] + [1]

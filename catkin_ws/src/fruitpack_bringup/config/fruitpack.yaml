@@ -20,4 +20,5 @@ motion:
   grasp_horizon: [40, 65]      # knots: pre-grasp, grasp
   dispose_horizon: [45, 100, 200]
   feasibility_threshold: 0.001 # m, final end-effector position error
+  z_offset: 0.10               # m, pre-grasp and pre-dispose back along the gripper z
   velocity_scaling: 1.0        # (0, 1], stretches the reference in time

@@ -1,0 +1,83 @@
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fruitpack/arm_collision.hpp"
+#include "fruitpack/ilqr_planner.hpp"
+
+namespace fruitpack {
+
+enum class TrajectoryType { Viewpoint, Grasp, Dispose, Return };
+std::string toString(TrajectoryType type);
+
+struct MotionOptions {
+  double dt = 0.05;                          // s between knots
+  double z_offset = 0.10;                    // m: pre-grasp / pre-dispose back along the gripper z
+  double clearance_height = 0.20;            // m: via points back off further along the approach until
+                                             // the TCP is this high (clear of the crate walls and tray)
+  std::vector<int> grasp_horizon{40, 65};    // knots: pre-grasp, grasp
+  std::vector<int> dispose_horizon{45, 100, 200};  // knots: pre-grasp (lift), pre-dispose, cell
+  int viewpoint_horizon = 60;
+  std::vector<int> return_horizon{45, 100};  // knots: pre-dispose, the first viewpoint
+  double feasibility_threshold = 0.001;      // m, final end-effector position error (thesis section 5)
+  int collision_substeps = 4;                // checks between knots
+  double gripper_opening = 0.08;             // m, fingers' opening assumed for collision checks
+  double via_position_weight = 3.0e2;        // via points need not be as precise as the goal
+  double via_orientation_weight = 1.0e2;
+  double goal_position_weight = 1.0e3;
+  double goal_orientation_weight = 3.0e2;
+  double viewpoint_orientation_weight = 1.0e3;  // a view needs a precise orientation
+};
+
+struct MotionPlan {
+  TrajectoryType type = TrajectoryType::Viewpoint;
+  IlqrResult ilqr;
+  bool feasible = false;
+  std::string reason;                     // why not feasible (empty when feasible)
+  std::optional<Collision> collision;
+  std::vector<int> keypoint_steps;
+};
+
+// The four trajectories of the picking loop (thesis 3.4.1) over the iLQR planner, each
+// checked against the workcell at every knot and between knots. Targets are panda_hand_tcp
+// poses (SPEC grasp convention) except viewpoints, which are poses of the camera's optical
+// frame. A plan is feasible when its final end-effector position error is below the
+// feasibility threshold and it collides with nothing.
+class MotionPlanner {
+ public:
+  MotionPlanner(const std::string& urdf_xml, const Eigen::Isometry3d& tcp_to_camera, std::vector<WorldBox> world,
+                MotionOptions options = {}, IlqrOptions ilqr = {});
+  MotionPlanner(const MotionPlanner&) = delete;  // the planner refers to its own kinematics
+  MotionPlanner& operator=(const MotionPlanner&) = delete;
+
+  MotionPlan viewpoint(const JointVector& q0, const Eigen::Isometry3d& camera_pose) const;
+  MotionPlan grasp(const JointVector& q0, const Eigen::Isometry3d& grasp_pose) const;
+  MotionPlan dispose(const JointVector& q0, const Eigen::Isometry3d& grasp_pose, const Eigen::Isometry3d& cell_pose) const;
+  MotionPlan returnToView(const JointVector& q0, const Eigen::Isometry3d& cell_pose,
+                          const Eigen::Isometry3d& camera_pose) const;
+
+  // The pose z_offset back along the gripper's z (approach) axis, or further, until the TCP
+  // is at the clearance height, when the approach comes from above.
+  Eigen::Isometry3d backOff(const Eigen::Isometry3d& pose) const;
+
+  const RobotKinematics& kinematics() const { return kinematics_; }
+  const ArmCollisionChecker& collisionChecker() const { return collision_; }
+  ArmCollisionChecker& collisionChecker() { return collision_; }
+  const MotionOptions& options() const { return options_; }
+  const Eigen::Isometry3d& tcpToCamera() const { return tcp_to_camera_; }
+
+ private:
+  MotionPlan run(TrajectoryType type, const JointVector& q0, int horizon, std::vector<PoseKeypoint> keypoints) const;
+  PoseKeypoint via(int step, const Eigen::Isometry3d& target) const;
+  PoseKeypoint goal(int step, const Eigen::Isometry3d& target) const;
+
+  RobotKinematics kinematics_;
+  Eigen::Isometry3d tcp_to_camera_;
+  ArmCollisionChecker collision_;
+  MotionOptions options_;
+  IlqrPlanner planner_;
+};
+
+}  // namespace fruitpack

@@ -1,0 +1,51 @@
+"""The C++ motion planner (fruitpack._core.MotionPlanner) assembled from the one source of
+each fact: the URDF, the hand-eye calibration, the workcell's boxes, the gripper geometry and
+the motion parameters of fruitpack.yaml."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from fruitpack import _core, paths
+from fruitpack.config import load_config
+from fruitpack.robot.params import load_gripper_params, load_robot_params
+from fruitpack.sim.mjcf import R_LINK_TO_OPTICAL, camera_mount_matrix
+from fruitpack.workcell import crate, static_boxes
+
+# How far above the crate rim the fingertips must pass on the way in and out.
+RIM_CLEARANCE = 0.02
+
+
+def tcp_to_camera(urdf: Optional[str] = None, mount: Optional[np.ndarray] = None) -> np.ndarray:
+    """panda_hand_tcp -> camera_color_optical_frame: (link8 -> tcp)^-1 * mount * optical."""
+    urdf = urdf or paths.URDF_PATH.read_text()
+    q = load_robot_params().ready_pose
+    T_link8 = _core.RobotKinematics(urdf, "panda_link0", "panda_link8").forward(q)
+    T_tcp = _core.RobotKinematics(urdf, "panda_link0", "panda_hand_tcp").forward(q)
+    T_mount = camera_mount_matrix() if mount is None else mount.copy()
+    T_mount[:3, :3] = T_mount[:3, :3] @ R_LINK_TO_OPTICAL
+    return np.linalg.inv(np.linalg.inv(T_link8) @ T_tcp) @ T_mount
+
+
+def motion_options() -> "_core.MotionOptions":
+    cfg = load_config()["motion"]
+    g = load_gripper_params()
+    o = _core.MotionOptions()
+    o.dt = float(cfg["dt"])
+    o.grasp_horizon = [int(v) for v in cfg["grasp_horizon"]]
+    o.dispose_horizon = [int(v) for v in cfg["dispose_horizon"]]
+    o.feasibility_threshold = float(cfg["feasibility_threshold"])
+    o.z_offset = float(cfg["z_offset"])
+    lo, hi = crate().inner_bounds()
+    # The TCP sits pad_length / 2 above the fingertips.
+    o.clearance_height = float(hi[2] + g.pad_length / 2 + RIM_CLEARANCE)
+    o.gripper_opening = g.max_opening
+    return o
+
+
+def make_motion_planner(options: Optional["_core.MotionOptions"] = None) -> "_core.MotionPlanner":
+    urdf = paths.URDF_PATH.read_text()
+    return _core.MotionPlanner(urdf, tcp_to_camera(urdf), [tuple(b) for b in static_boxes()],
+                               options or motion_options())

@@ -1,0 +1,95 @@
+"""The four trajectories of the picking loop over the C++ iLQR planner, with collision checks
+against the workcell (fruitpack._core.MotionPlanner, assembled by fruitpack.motion)."""
+
+import numpy as np
+import pytest
+
+from fruitpack import _core, paths
+from fruitpack.motion import make_motion_planner, motion_options, tcp_to_camera
+from fruitpack.robot.ik import top_down_grasp_pose
+from fruitpack.sim.mjcf import look_at_matrix
+from fruitpack.workcell import load_workcell, tray
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return make_motion_planner()
+
+
+@pytest.fixture(scope="module")
+def kin():
+    return _core.RobotKinematics.from_file(str(paths.URDF_PATH))
+
+
+def top_view():
+    v = load_workcell()["views"]["top"]
+    T = np.eye(4)
+    T[:3, :3] = look_at_matrix(v["eye"], v["target"])
+    T[:3, 3] = v["eye"]
+    return T
+
+
+def check_plan(plan, kin, targets, tol=1e-3):
+    assert plan["feasible"], plan["reason"]
+    assert plan["position_error"] < tol
+    states = np.array(plan["states"])
+    assert np.all(np.isfinite(states)) and np.all(np.isfinite(plan["controls"]))
+    assert np.all(states >= kin.lower_limits) and np.all(states <= kin.upper_limits)
+    assert np.all(np.abs(plan["controls"]) <= kin.velocity_limits)
+    for step, T in zip(plan["keypoint_steps"], targets):
+        if T is not None:
+            err = np.linalg.norm(kin.forward(states[step])[:3, 3] - T[:3, 3])
+            assert err < 0.005, f"keypoint at knot {step} missed by {err * 1000:.1f} mm"
+
+
+def test_the_four_trajectories_of_a_pick(planner, kin, robot):
+    opts = motion_options()
+    view = planner.viewpoint(robot.ready_pose, top_view())
+    assert view["feasible"], view["reason"]
+    T_cam = kin.forward(view["states"][-1]) @ tcp_to_camera()
+    assert np.linalg.norm(T_cam[:3, 3] - top_view()[:3, 3]) < 1e-3
+    cos = (np.trace(T_cam[:3, :3].T @ top_view()[:3, :3]) - 1) / 2
+    assert np.degrees(np.arccos(min(1.0, cos))) < 0.5
+
+    grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.05])
+    grasp = planner.grasp(view["states"][-1], grasp_pose)
+    check_plan(grasp, kin, [planner.back_off(grasp_pose), grasp_pose])
+    assert grasp["keypoint_steps"] == list(opts.grasp_horizon) == [40, 65]
+    assert len(grasp["states"]) == 66  # knots 0..65 at dt 0.05: 3.25 s
+
+    cell = top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])
+    dispose = planner.dispose(grasp["states"][-1], grasp_pose, cell)
+    check_plan(dispose, kin, [planner.back_off(grasp_pose), planner.back_off(cell), cell])
+    assert dispose["keypoint_steps"] == [45, 100, 200] and len(dispose["controls"]) == 200
+
+    ret = planner.return_to_view(dispose["states"][-1], cell, top_view())
+    assert ret["feasible"], ret["reason"]
+
+
+def test_via_points_clear_the_crate_walls(planner):
+    grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.04])
+    above = planner.back_off(grasp_pose)
+    assert above[2, 3] >= motion_options().clearance_height - 1e-9
+    np.testing.assert_allclose(above[:2, 3], grasp_pose[:2, 3])  # straight back along the approach
+
+
+def test_a_grasp_whose_hand_hits_the_crate_wall_is_infeasible(planner, robot):
+    view = planner.viewpoint(robot.ready_pose, top_view())
+    plan = planner.grasp(view["states"][-1], top_down_grasp_pose([0.33, -0.26, 0.05]))
+    assert not plan["feasible"]
+    assert "crate/wall_xmin" in plan["reason"]
+
+
+def test_an_unreachable_target_is_reported_infeasible(planner, robot):
+    plan = planner.grasp(robot.ready_pose, top_down_grasp_pose([1.3, 0.0, 0.1]))
+    assert not plan["feasible"] and "exceeds" in plan["reason"]
+    assert np.all(np.isfinite(plan["states"]))
+
+
+def test_the_ready_pose_is_collision_free_and_the_table_is_not(planner, robot):
+    assert planner.collision(robot.ready_pose) is None
+    q = robot.ready_pose.copy()
+    q[1] = 1.7  # shoulder forward and down: the TCP ends 2 cm under the table top
+    q[3] = -0.1
+    hit = planner.collision(q)
+    assert hit is not None and hit[1] == "table"
