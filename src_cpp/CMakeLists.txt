@@ -28,6 +28,7 @@ add_library(fruitpack_core SHARED
   src/inverse_kinematics.cpp
   src/arm_collision.cpp
   src/motion_planner.cpp
+  src/joint_velocity_controller.cpp
 )
 add_library(fruitpack::core ALIAS fruitpack_core)
 set_target_properties(fruitpack_core PROPERTIES EXPORT_NAME core)
@@ -57,6 +58,7 @@ if(FRUITPACK_BUILD_TESTS)
   add_executable(fruitpack_core_tests
     tests/test_robot_kinematics.cpp
     tests/test_ilqr_planner.cpp
+    tests/test_joint_velocity_controller.cpp
   )
   target_link_libraries(fruitpack_core_tests PRIVATE fruitpack_core GTest::gtest_main)
   target_compile_definitions(fruitpack_core_tests PRIVATE

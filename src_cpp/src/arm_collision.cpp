@@ -40,13 +40,21 @@ struct LinkCapsule {
   Eigen::Vector3d p0, p1;  // link frame
   double radius;
   std::string name;
+  double bound() const { return 0.5 * (p1 - p0).norm() + radius; }  // bounding sphere about the midpoint
 };
 
 struct LinkBox {
   Eigen::Isometry3d pose;  // in the link frame
   Eigen::Vector3d half;
   std::string name;
+  double bound() const { return half.norm(); }
 };
+
+// Cheap rejection: a sphere that cannot reach the box.
+bool sphereMissesBox(const Eigen::Vector3d& centre, double radius, const WorldBox& box) {
+  const Eigen::Vector3d local = box.pose.inverse(Eigen::Isometry) * centre;
+  return pointBoxDistance(local, box.half_size) > radius;
+}
 
 // One moving frame of the robot with its shapes: a segment of the arm chain, or a finger
 // (hand frame * mount * slide by +-opening/2).
@@ -62,7 +70,7 @@ struct Body {
 }  // namespace
 
 double segmentBoxDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const WorldBox& box) {
-  const Eigen::Isometry3d inv = box.pose.inverse();
+  const Eigen::Isometry3d inv = box.pose.inverse(Eigen::Isometry);
   const Eigen::Vector3d la = inv * a, lb = inv * b;
   // The distance along the segment is convex: golden-section search.
   double lo = 0.0, hi = 1.0;
@@ -145,12 +153,16 @@ struct ArmCollisionChecker::Impl {
       for (const WorldBox& box : world) {
         if (isAllowed(body.link, box.name)) continue;
         for (const LinkCapsule& c : body.capsules) {
-          if (segmentBoxDistance(T * c.p0, T * c.p1, box) < c.radius + margin) {
+          const Eigen::Vector3d a = T * c.p0, b = T * c.p1;
+          if (sphereMissesBox(0.5 * (a + b), c.bound() + margin, box)) continue;
+          if (segmentBoxDistance(a, b, box) < c.radius + margin) {
             return Collision{-1, 0.0, body.link + "/" + c.name, box.name};
           }
         }
         for (const LinkBox& b : body.boxes) {
-          if (boxesOverlap(T * b.pose, b.half, box.pose, box.half_size, margin)) {
+          const Eigen::Isometry3d pose = T * b.pose;
+          if (sphereMissesBox(pose.translation(), b.bound() + margin, box)) continue;
+          if (boxesOverlap(pose, b.half, box.pose, box.half_size, margin)) {
             return Collision{-1, 0.0, body.link + "/" + b.name, box.name};
           }
         }

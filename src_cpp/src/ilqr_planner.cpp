@@ -111,6 +111,9 @@ std::vector<ArmVector> IlqrPlanner::warmStart(const ArmVector& q0, int horizon,
   std::sort(order.begin(), order.end(), [](const PoseKeypoint* a, const PoseKeypoint* b) { return a->step < b->step; });
   IkOptions ik;
   ik.joint_margin = options_.joint_margin;
+  // A warm start needs to be close, not exact: the optimisation does the rest.
+  ik.position_tolerance = 1e-3;
+  ik.orientation_tolerance = 1e-2;
   ArmVector q_prev = q0;
   int step_prev = 0;
   for (const PoseKeypoint* kp : order) {

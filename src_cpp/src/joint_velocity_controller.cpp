@@ -1,0 +1,136 @@
+#include "fruitpack/joint_velocity_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace fruitpack {
+
+std::string toString(ControllerMode mode) {
+  switch (mode) {
+    case ControllerMode::Idle:
+      return "idle";
+    case ControllerMode::Tracking:
+      return "tracking";
+    case ControllerMode::Stopping:
+      return "stopping";
+  }
+  return "unknown";
+}
+
+JointVelocityController::JointVelocityController(ControllerLimits limits) : limits_(std::move(limits)) {}
+
+std::string JointVelocityController::start(const ReferencePlan& plan, double t0, double velocity_scaling) {
+  if (!(velocity_scaling > 0.0 && velocity_scaling <= 1.0)) return "velocity scaling must be in (0, 1]";
+  if (plan.controls.empty() || plan.states.size() != plan.controls.size() + 1) {
+    return "a plan needs N controls and N + 1 states";
+  }
+  if (!plan.gains.empty() && plan.gains.size() != plan.controls.size()) return "a plan needs one gain per control";
+  if (!(plan.dt > 0.0) || !std::isfinite(t0)) return "plan dt must be positive and the start time finite";
+  for (const auto& x : plan.states)
+    if (!x.allFinite()) return "plan states must be finite";
+  for (const auto& u : plan.controls)
+    if (!u.allFinite()) return "plan controls must be finite";
+  for (const auto& k : plan.gains)
+    if (!k.allFinite()) return "plan gains must be finite";
+  plan_ = plan;
+  t0_ = t0;
+  scaling_ = velocity_scaling;
+  progress_ = 0.0;
+  finished_ = false;
+  stop_reason_.clear();
+  mode_ = ControllerMode::Tracking;
+  return {};
+}
+
+void JointVelocityController::stop(const std::string& why) {
+  if (mode_ == ControllerMode::Tracking || v_.cwiseAbs().maxCoeff() > 0.0) mode_ = ControllerMode::Stopping;
+  stop_reason_ = why;
+  finished_ = false;
+}
+
+double JointVelocityController::stopTimeBound() const {
+  double worst = 0.0;
+  for (int j = 0; j < kArmDof; ++j) {
+    const double a = limits_.acceleration_max[j], jm = limits_.jerk_max[j];
+    worst = std::max(worst, std::abs(v_[j]) / a + a / jm);
+  }
+  return worst + 0.002;
+}
+
+ArmVector JointVelocityController::update(double t, const ArmVector& q, double period) {
+  ArmVector target = ArmVector::Zero();
+  if (!q.allFinite() || !std::isfinite(t) || !(period > 0.0) || !std::isfinite(period)) {
+    // Nothing to track against: brake with the nominal period.
+    if (mode_ == ControllerMode::Tracking) stop("non-finite state or time");
+    period = (period > 0.0 && std::isfinite(period)) ? period : 0.001;
+    return limit(target, v_.allFinite() ? ArmVector(q.allFinite() ? q : ArmVector::Zero()) : ArmVector::Zero(), period);
+  }
+  if (mode_ == ControllerMode::Tracking) {
+    const double s = std::max(0.0, (t - t0_) * scaling_);  // time along the plan
+    const double duration = plan_.dt * static_cast<double>(plan_.controls.size());
+    progress_ = std::min(1.0, s / duration);
+    const std::size_t n = plan_.controls.size();
+    std::size_t i = static_cast<std::size_t>(std::floor(s / plan_.dt));
+    ArmVector x_ref, u_ref = ArmVector::Zero();
+    if (i >= n) {
+      x_ref = plan_.states.back();  // hold the end of the plan
+      i = n - 1;
+      finished_ = true;
+    } else {
+      const double f = s / plan_.dt - static_cast<double>(i);
+      x_ref = (1.0 - f) * plan_.states[i] + f * plan_.states[i + 1];
+      u_ref = scaling_ * plan_.controls[i];
+    }
+    const ArmVector error = q - x_ref;
+    tracking_error_ = error.norm();
+    target = u_ref;
+    if (!plan_.gains.empty()) target += plan_.gains[i] * error;
+    if (!target.allFinite()) {
+      stop("non-finite command");
+      target.setZero();
+    }
+    if (finished_ && error.cwiseAbs().maxCoeff() < 1e-4) mode_ = ControllerMode::Stopping;
+  }
+  const ArmVector out = limit(target, q, period);
+  if (mode_ == ControllerMode::Stopping && out.cwiseAbs().maxCoeff() == 0.0) mode_ = ControllerMode::Idle;
+  return out;
+}
+
+ArmVector JointVelocityController::limit(const ArmVector& target_in, const ArmVector& q, double dt) {
+  ArmVector out;
+  for (int j = 0; j < kArmDof; ++j) {
+    const double vmax = limits_.velocity_max[j], amax = limits_.acceleration_max[j], jmax = limits_.jerk_max[j];
+    double target = std::isfinite(target_in[j]) ? target_in[j] : 0.0;
+    if (mode_ != ControllerMode::Tracking) target = 0.0;
+    // Velocity limit, with a small reserve so that the braking below never needs a hard clamp.
+    const double vcap = 0.995 * vmax;
+    target = std::clamp(target, -vcap, vcap);
+    // Position limits: only velocities from which the joint can still stop before the limit
+    // (less the margin) at half the acceleration limit.
+    const double hi = limits_.position_max[j] - limits_.position_margin - q[j];
+    const double lo = q[j] - (limits_.position_min[j] + limits_.position_margin);
+    target = std::min(target, hi > 0 ? std::sqrt(amax * hi) : 0.0);
+    target = std::max(target, lo > 0 ? -std::sqrt(amax * lo) : 0.0);
+    // Jerk-limited approach of the target velocity: the acceleration may only be as large as
+    // still lets it return to zero (at the jerk limit) by the time the target is reached.
+    const double v = v_[j], a = a_[j];
+    const double gap = target - v;
+    double a_hi = std::sqrt(2.0 * jmax * std::max(gap, 0.0));
+    double a_lo = -std::sqrt(2.0 * jmax * std::max(-gap, 0.0));
+    a_hi = std::min({a_hi, amax, a + jmax * dt});
+    a_lo = std::max({a_lo, -amax, a - jmax * dt});
+    if (a_lo > a_hi) {  // the jerk limit wins: change the acceleration as fast as allowed
+      a_hi = a_lo = (a > 0) ? std::max(a - jmax * dt, -amax) : std::min(a + jmax * dt, amax);
+    }
+    const double a_new = std::clamp(gap / dt, a_lo, a_hi);
+    double v_new = v + a_new * dt;
+    // Settle exactly on the target once within one step of it.
+    if (std::abs(target - v_new) < 1e-12) v_new = target;
+    a_[j] = (v_new - v) / dt;
+    out[j] = v_new;
+  }
+  v_ = out;
+  return out;
+}
+
+}  // namespace fruitpack

@@ -1,0 +1,172 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "fruitpack/joint_velocity_controller.hpp"
+
+namespace {
+
+using namespace fruitpack;
+
+ControllerLimits pandaLimits() {
+  ControllerLimits l;
+  l.position_min << -2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973;
+  l.position_max << 2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973;
+  l.velocity_max << 2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61;
+  l.acceleration_max << 15, 7.5, 10, 12.5, 15, 20, 20;
+  l.jerk_max << 7500, 3750, 5000, 6250, 7500, 10000, 10000;
+  return l;
+}
+
+const ArmVector kReady = (ArmVector() << 0, -0.785, 0, -2.356, 0, 1.571, 0.785).finished();
+
+// Runs the controller on an ideal velocity-controlled arm and checks every command.
+struct LimitChecker {
+  ControllerLimits lim = pandaLimits();
+  ArmVector v_prev = ArmVector::Zero(), a_prev = ArmVector::Zero();
+  double worst_v = 0, worst_a = 0, worst_j = 0;  // as fractions of the limits
+  bool all_finite = true;
+
+  void check(const ArmVector& v, double dt) {
+    all_finite = all_finite && v.allFinite();
+    const ArmVector a = (v - v_prev) / dt, jerk = (a - a_prev) / dt;
+    for (int j = 0; j < 7; ++j) {
+      worst_v = std::max(worst_v, std::abs(v[j]) / lim.velocity_max[j]);
+      worst_a = std::max(worst_a, std::abs(a[j]) / lim.acceleration_max[j]);
+      worst_j = std::max(worst_j, std::abs(jerk[j]) / lim.jerk_max[j]);
+    }
+    v_prev = v;
+    a_prev = a;
+  }
+  void expectWithinLimits() const {
+    EXPECT_TRUE(all_finite);
+    EXPECT_LE(worst_v, 1.0 + 1e-9);
+    EXPECT_LE(worst_a, 1.0 + 1e-6);
+    EXPECT_LE(worst_j, 1.0 + 1e-6);
+  }
+};
+
+ReferencePlan randomPlan(std::mt19937& rng, int n, double scale, bool adversarial) {
+  ReferencePlan p;
+  std::normal_distribution<double> g(0.0, scale);
+  p.states.push_back(kReady);
+  for (int t = 0; t < n; ++t) {
+    ArmVector u;
+    for (int j = 0; j < 7; ++j) u[j] = g(rng);
+    if (adversarial && t % 7 == 3) u *= 1e3;       // steps far over the limits
+    if (adversarial && t % 11 == 5) u = -u;        // sudden reversals
+    p.controls.push_back(u);
+    p.states.push_back(p.states.back() + 0.05 * u);
+    p.gains.push_back(-2.0 * ArmMatrix::Identity());
+  }
+  return p;
+}
+
+TEST(JointVelocityController, NeverExceedsVelocityAccelerationOrJerkLimits) {
+  std::mt19937 rng(1);
+  for (int trial = 0; trial < 40; ++trial) {
+    const bool adversarial = trial % 2 == 1;
+    JointVelocityController c(pandaLimits());
+    const ReferencePlan plan = randomPlan(rng, 40, adversarial ? 3.0 : 0.5, adversarial);
+    ASSERT_EQ(c.start(plan, 0.0), "");
+    LimitChecker check;
+    ArmVector q = kReady;
+    for (int k = 0; k < 3000; ++k) {
+      const ArmVector v = c.update(k * 0.001, q, 0.001);
+      check.check(v, 0.001);
+      q += 0.001 * v;
+      ASSERT_TRUE((q.array() >= c.limits().position_min.array()).all() &&
+                  (q.array() <= c.limits().position_max.array()).all())
+          << "joint limit crossed at step " << k;
+    }
+    check.expectWithinLimits();
+  }
+}
+
+TEST(JointVelocityController, NonFiniteInputNeverReachesTheOutput) {
+  JointVelocityController c(pandaLimits());
+  std::mt19937 rng(2);
+  ReferencePlan plan = randomPlan(rng, 20, 0.5, false);
+  ASSERT_EQ(c.start(plan, 0.0), "");
+  LimitChecker check;
+  ArmVector q = kReady;
+  for (int k = 0; k < 300; ++k) check.check(c.update(k * 0.001, q, 0.001), 0.001);
+  ArmVector bad = q;
+  bad[3] = std::numeric_limits<double>::quiet_NaN();
+  for (int k = 300; k < 1000; ++k) {
+    check.check(c.update(k * 0.001, k % 3 ? bad : q, 0.001), 0.001);
+  }
+  check.check(c.update(std::nan(""), q, 0.001), 0.001);
+  check.check(c.update(1.0, q, std::numeric_limits<double>::infinity()), 0.001);
+  check.expectWithinLimits();
+  EXPECT_NE(c.mode(), ControllerMode::Tracking);
+  plan.controls[4][2] = std::numeric_limits<double>::infinity();
+  EXPECT_NE(c.start(plan, 0.0), "");  // refused whole
+  EXPECT_NE(c.start(randomPlan(rng, 5, 0.1, false), 0.0, 1.5), "");
+}
+
+TEST(JointVelocityController, StopsWithinTheStopTimeBound) {
+  for (int joint = 0; joint < 7; ++joint) {
+    JointVelocityController c(pandaLimits());
+    ReferencePlan plan;
+    plan.states.push_back(kReady);
+    for (int t = 0; t < 100; ++t) {
+      ArmVector u = ArmVector::Zero();
+      u[joint] = 0.9 * pandaLimits().velocity_max[joint] * (joint == 5 ? 1 : -1);
+      plan.controls.push_back(u);
+      plan.states.push_back(plan.states.back() + 0.05 * u);
+    }
+    ASSERT_EQ(c.start(plan, 0.0), "");
+    ArmVector q = kReady;
+    LimitChecker check;
+    int k = 0;
+    for (; k < 400; ++k) {
+      const ArmVector v = c.update(k * 0.001, q, 0.001);
+      check.check(v, 0.001);
+      q += 0.001 * v;
+    }
+    const double bound = c.stopTimeBound();
+    c.stop("e-stop");
+    int steps = 0;
+    while (c.lastCommand().cwiseAbs().maxCoeff() > 0.0 && steps < 5000) {
+      check.check(c.update(k * 0.001, q, 0.001), 0.001);
+      q += 0.001 * c.lastCommand();
+      ++k;
+      ++steps;
+    }
+    EXPECT_LE(steps * 0.001, bound) << "joint " << joint;
+    EXPECT_EQ(c.mode(), ControllerMode::Idle);
+    check.expectWithinLimits();
+  }
+}
+
+TEST(JointVelocityController, TracksAPlanAndStretchesItInTime) {
+  ReferencePlan plan;
+  plan.states.push_back(kReady);
+  for (int t = 0; t < 40; ++t) {
+    ArmVector u = ArmVector::Zero();
+    u[0] = 0.4 * std::sin(3.14159 * t / 40.0);
+    plan.controls.push_back(u);
+    plan.states.push_back(plan.states.back() + 0.05 * u);
+    plan.gains.push_back(-5.0 * ArmMatrix::Identity());
+  }
+  for (double scaling : {1.0, 0.5}) {
+    JointVelocityController c(pandaLimits());
+    ASSERT_EQ(c.start(plan, 10.0, scaling), "");
+    ArmVector q = kReady;
+    int k = 0;
+    double worst = 0.0;
+    for (; c.mode() != ControllerMode::Idle && k < 20000; ++k) {
+      q += 0.001 * c.update(10.0 + k * 0.001, q, 0.001);
+      worst = std::max(worst, c.trackingError());
+    }
+    EXPECT_NEAR(k * 0.001, 2.0 / scaling, 0.15) << "scaling " << scaling;  // 40 knots of 0.05 s, stretched
+    EXPECT_LT((q - plan.states.back()).norm(), 1e-3);
+    EXPECT_LT(worst, 5e-3);
+    EXPECT_TRUE(c.finished());
+  }
+}
+
+}  // namespace
