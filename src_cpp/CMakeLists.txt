@@ -29,6 +29,7 @@ add_library(fruitpack_core SHARED
   src/arm_collision.cpp
   src/motion_planner.cpp
   src/joint_velocity_controller.cpp
+  src/workcell.cpp
 )
 add_library(fruitpack::core ALIAS fruitpack_core)
 set_target_properties(fruitpack_core PROPERTIES EXPORT_NAME core)

@@ -7,7 +7,9 @@
 #include "fruitpack/ilqr_planner.hpp"
 #include "fruitpack/inverse_kinematics.hpp"
 #include "fruitpack/motion_planner.hpp"
+#include "fruitpack/joint_velocity_controller.hpp"
 #include "fruitpack/robot_kinematics.hpp"
+#include "fruitpack/workcell.hpp"
 
 namespace py = pybind11;
 using namespace fruitpack;
@@ -67,6 +69,55 @@ PYBIND11_MODULE(_core, m) {
            "6xN geometric Jacobian (linear; angular) in the base frame at the tip")
       .def("within_limits", &fruitpack::RobotKinematics::withinLimits, py::arg("q"), py::arg("margin") = 0.0)
       .def("set_tool", [](RobotKinematics& k, const Eigen::Matrix4d& m) { k.setTool(toIso(m)); }, py::arg("tool"));
+
+  py::class_<WorkcellGeometry>(m, "WorkcellGeometry")
+      .def(py::init<>())
+      .def_readwrite("table_center", &WorkcellGeometry::table_center)
+      .def_readwrite("table_size", &WorkcellGeometry::table_size)
+      .def_readwrite("crate_center", &WorkcellGeometry::crate_center)
+      .def_readwrite("crate_inner_size", &WorkcellGeometry::crate_inner_size)
+      .def_readwrite("crate_wall", &WorkcellGeometry::crate_wall)
+      .def_readwrite("crate_floor", &WorkcellGeometry::crate_floor)
+      .def_readwrite("tray_center", &WorkcellGeometry::tray_center)
+      .def_readwrite("tray_yaw", &WorkcellGeometry::tray_yaw)
+      .def_readwrite("tray_rows", &WorkcellGeometry::tray_rows)
+      .def_readwrite("tray_cols", &WorkcellGeometry::tray_cols)
+      .def_readwrite("tray_pitch", &WorkcellGeometry::tray_pitch)
+      .def_readwrite("tray_plate", &WorkcellGeometry::tray_plate)
+      .def_readwrite("tray_rim_height", &WorkcellGeometry::tray_rim_height);
+  m.def(
+      "workcell_boxes",
+      [](const WorkcellGeometry& g) {
+        std::vector<std::tuple<std::string, Eigen::Matrix4d, Eigen::Vector3d>> out;
+        for (const auto& b : workcellBoxes(g)) out.emplace_back(b.name, b.pose.matrix(), b.half_size);
+        return out;
+      },
+      py::arg("geometry"), "(name, 4x4 pose of the centre, half sizes) of the workcell's furniture");
+
+  py::class_<ControllerLimits>(m, "ControllerLimits")
+      .def(py::init<>())
+      .def_readwrite("position_min", &ControllerLimits::position_min)
+      .def_readwrite("position_max", &ControllerLimits::position_max)
+      .def_readwrite("velocity_max", &ControllerLimits::velocity_max)
+      .def_readwrite("acceleration_max", &ControllerLimits::acceleration_max)
+      .def_readwrite("jerk_max", &ControllerLimits::jerk_max)
+      .def_readwrite("position_margin", &ControllerLimits::position_margin);
+  py::class_<JointVelocityController>(m, "JointVelocityController")
+      .def(py::init<ControllerLimits>())
+      .def("start", [](JointVelocityController& c, const std::vector<ArmVector>& states,
+                       const std::vector<ArmVector>& controls, const std::vector<ArmMatrix>& gains, double dt,
+                       double t0, double scaling) {
+        ReferencePlan p{states, controls, gains, dt};
+        return c.start(p, t0, scaling);
+      }, py::arg("states"), py::arg("controls"), py::arg("gains"), py::arg("dt"), py::arg("t0"),
+         py::arg("velocity_scaling") = 1.0)
+      .def("update", &JointVelocityController::update, py::arg("t"), py::arg("q"), py::arg("period"))
+      .def("stop", &JointVelocityController::stop)
+      .def_property_readonly("mode", [](const JointVelocityController& c) { return toString(c.mode()); })
+      .def_property_readonly("progress", &JointVelocityController::progress)
+      .def_property_readonly("tracking_error", &JointVelocityController::trackingError)
+      .def_property_readonly("finished", &JointVelocityController::finished)
+      .def("stop_time_bound", &JointVelocityController::stopTimeBound);
 
   m.def(
       "solve_ik",

@@ -5,6 +5,10 @@
 
 namespace fruitpack {
 
+namespace {
+constexpr double kHoldTime = 1.0;  // s of plan time at most on the final state before stopping
+}  // namespace
+
 std::string toString(ControllerMode mode) {
   switch (mode) {
     case ControllerMode::Idle:
@@ -43,7 +47,11 @@ std::string JointVelocityController::start(const ReferencePlan& plan, double t0,
 }
 
 void JointVelocityController::stop(const std::string& why) {
-  if (mode_ == ControllerMode::Tracking || v_.cwiseAbs().maxCoeff() > 0.0) mode_ = ControllerMode::Stopping;
+  if (mode_ != ControllerMode::Stopping && (mode_ == ControllerMode::Tracking || v_.cwiseAbs().maxCoeff() > 0.0)) {
+    mode_ = ControllerMode::Stopping;
+    stop_elapsed_ = 0.0;
+    stop_bound_ = stopTimeBound();
+  }
   stop_reason_ = why;
   finished_ = false;
 }
@@ -89,10 +97,22 @@ ArmVector JointVelocityController::update(double t, const ArmVector& q, double p
       stop("non-finite command");
       target.setZero();
     }
-    if (finished_ && error.cwiseAbs().maxCoeff() < 1e-4) mode_ = ControllerMode::Stopping;
+    // After the plan's end, hold its final state (the feedback pulls the joints in) until the
+    // joints are there or the hold time is up, then ramp to zero.
+    if (finished_ && (error.cwiseAbs().maxCoeff() < 1e-4 || s > duration + kHoldTime)) {
+      mode_ = ControllerMode::Stopping;
+      stop_elapsed_ = 0.0;
+      stop_bound_ = stopTimeBound();
+    }
   }
   const ArmVector out = limit(target, q, period);
-  if (mode_ == ControllerMode::Stopping && out.cwiseAbs().maxCoeff() == 0.0) mode_ = ControllerMode::Idle;
+  if (mode_ == ControllerMode::Stopping) {
+    stop_elapsed_ += period;
+    if (out.cwiseAbs().maxCoeff() == 0.0) {
+      mode_ = ControllerMode::Idle;
+      stop_duration_ = stop_elapsed_;
+    }
+  }
   return out;
 }
 

@@ -137,6 +137,8 @@ TEST(JointVelocityController, StopsWithinTheStopTimeBound) {
       ++steps;
     }
     EXPECT_LE(steps * 0.001, bound) << "joint " << joint;
+    EXPECT_NEAR(c.lastStopDuration(), steps * 0.001, 1e-9);
+    EXPECT_NEAR(c.lastStopBound(), bound, 1e-9);
     EXPECT_EQ(c.mode(), ControllerMode::Idle);
     check.expectWithinLimits();
   }

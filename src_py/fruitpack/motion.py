@@ -14,8 +14,6 @@ from fruitpack.robot.params import load_gripper_params, load_robot_params
 from fruitpack.sim.mjcf import R_LINK_TO_OPTICAL, camera_mount_matrix
 from fruitpack.workcell import crate, static_boxes
 
-# How far above the crate rim the fingertips must pass on the way in and out.
-RIM_CLEARANCE = 0.02
 
 
 def tcp_to_camera(urdf: Optional[str] = None, mount: Optional[np.ndarray] = None) -> np.ndarray:
@@ -39,8 +37,7 @@ def motion_options() -> "_core.MotionOptions":
     o.feasibility_threshold = float(cfg["feasibility_threshold"])
     o.z_offset = float(cfg["z_offset"])
     lo, hi = crate().inner_bounds()
-    # The TCP sits pad_length / 2 above the fingertips.
-    o.clearance_height = float(hi[2] + g.pad_length / 2 + RIM_CLEARANCE)
+    o.clearance_height = float(hi[2] + cfg["clearance_above_rim"])
     o.gripper_opening = g.max_opening
     return o
 

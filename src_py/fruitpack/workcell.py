@@ -118,36 +118,19 @@ def tray() -> Tray:
     )
 
 
-def _box_pose(center, yaw: float = 0.0) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    T = np.eye(4)
-    T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
-    T[:3, 3] = center
-    return T
-
-
 def static_boxes() -> List[Tuple[str, np.ndarray, np.ndarray]]:
-    """The workcell's rigid furniture as (name, 4x4 pose of the box centre, half sizes): the
-    one list the simulation builds and the planner checks against. The tray is one block of
-    its footprint up to the top of its rims (the cells' inside is for fruit, not fingers)."""
+    """The workcell's rigid furniture as (name, 4x4 pose of the box centre, half sizes), from
+    the C++ core's one derivation (fruitpack::workcellBoxes), which the planner node uses too."""
+    from fruitpack import _core
+
     wc = load_workcell()
-    t = wc["table"]
-    boxes = [("table", _box_pose(t["center"]), np.array(t["size"], float) / 2)]
-    c = crate()
-    cx, cy = c.center_xy
-    ix, iy, iz = c.inner_size
-    w = c.wall
-    zc = c.floor + iz / 2
-    for name, center, size in (
-        ("crate/floor", [cx, cy, c.floor / 2], [ix + 2 * w, iy + 2 * w, c.floor]),
-        ("crate/wall_xmin", [cx - ix / 2 - w / 2, cy, zc], [w, iy + 2 * w, iz]),
-        ("crate/wall_xmax", [cx + ix / 2 + w / 2, cy, zc], [w, iy + 2 * w, iz]),
-        ("crate/wall_ymin", [cx, cy - iy / 2 - w / 2, zc], [ix, w, iz]),
-        ("crate/wall_ymax", [cx, cy + iy / 2 + w / 2, zc], [ix, w, iz]),
-    ):
-        boxes.append((name, _box_pose(center), np.array(size, float) / 2))
-    tr = tray()
-    height = tr.plate + tr.rim_height
-    sx, sy = tr.size_xy
-    boxes.append(("tray", _box_pose([*tr.center_xy, height / 2], tr.yaw), np.array([sx, sy, height]) / 2))
-    return boxes
+    g = _core.WorkcellGeometry()
+    g.table_center, g.table_size = wc["table"]["center"], wc["table"]["size"]
+    c = wc["crate"]
+    g.crate_center, g.crate_inner_size = c["center"], c["inner_size"]
+    g.crate_wall, g.crate_floor = c["wall_thickness"], c["floor_thickness"]
+    t = wc["tray"]
+    g.tray_center, g.tray_yaw = t["center"], t["yaw"]
+    g.tray_rows, g.tray_cols, g.tray_pitch = t["rows"], t["cols"], t["cell_pitch"]
+    g.tray_plate, g.tray_rim_height = t["plate_thickness"], t["rim_height"]
+    return [(name, np.array(pose), np.array(half)) for name, pose, half in _core.workcell_boxes(g)]

@@ -57,6 +57,9 @@ class JointVelocityController {
   const ControllerLimits& limits() const { return limits_; }
   // Bound on the time to stop from the current command (SPEC): max_j |v|/a + a/j + 2 ms.
   double stopTimeBound() const;
+  // The last stop ramp: control time from its start to a zero command, and its bound.
+  double lastStopDuration() const { return stop_duration_; }
+  double lastStopBound() const { return stop_bound_; }
 
  private:
   ArmVector limit(const ArmVector& target, const ArmVector& q, double period);
@@ -69,6 +72,7 @@ class JointVelocityController {
   bool finished_ = false;
   std::string stop_reason_;
   ArmVector v_ = ArmVector::Zero(), a_ = ArmVector::Zero();
+  double stop_elapsed_ = 0.0, stop_duration_ = 0.0, stop_bound_ = 0.0;
 };
 
 }  // namespace fruitpack

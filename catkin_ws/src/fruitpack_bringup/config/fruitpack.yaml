@@ -21,4 +21,5 @@ motion:
   dispose_horizon: [45, 100, 200]
   feasibility_threshold: 0.001 # m, final end-effector position error
   z_offset: 0.10               # m, pre-grasp and pre-dispose back along the gripper z
+  clearance_above_rim: 0.04    # m, via points keep the TCP this high above the crate rim
   velocity_scaling: 1.0        # (0, 1], stretches the reference in time

@@ -1,0 +1,24 @@
+cmake_minimum_required(VERSION 3.16)
+project(fruitpack_motion)
+
+find_package(catkin REQUIRED COMPONENTS actionlib fruitpack_msgs roscpp sensor_msgs std_msgs tf2_ros)
+# The C++ core, built once by src_cpp and linked here (not copied).
+find_package(fruitpack_core CONFIG REQUIRED)
+
+catkin_package(CATKIN_DEPENDS actionlib fruitpack_msgs roscpp sensor_msgs std_msgs tf2_ros)
+
+foreach(node planner_node controller_node)
+  add_executable(${node} src/${node}.cpp)
+  target_include_directories(${node} SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(${node} fruitpack::core ${catkin_LIBRARIES})
+  add_dependencies(${node} ${catkin_EXPORTED_TARGETS})
+  fruitpack_set_compile_options(${node})
+endforeach()
+
+install(TARGETS planner_node controller_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  add_rostest(test/motion_sim.test DEPENDENCIES planner_node controller_node)
+endif()

@@ -1,0 +1,14 @@
+<launch>
+  <!-- The rt machine's motion nodes: the iLQR planner service and the 1 kHz controller.
+       Needs /robot_description and TF (fruitpack_description/launch/description.launch). -->
+  <arg name="loop" default="" doc="lockstep (simulation: one cycle per joint state) or realtime; empty: by /use_sim_time"/>
+  <arg name="stale_timeout" default="0.010" doc="s of wall time without joint states before the controller stops"/>
+  <rosparam command="load" file="$(find fruitpack_description)/config/workcell.yaml" ns="fruitpack/workcell"/>
+  <rosparam command="load" file="$(find fruitpack_description)/config/panda_kinematics.yaml" ns="fruitpack/robot"/>
+  <rosparam command="load" file="$(find fruitpack_bringup)/config/fruitpack.yaml" ns="fruitpack"/>
+  <node pkg="fruitpack_motion" type="planner_node" name="planner" output="screen" required="true"/>
+  <node pkg="fruitpack_motion" type="controller_node" name="controller" output="screen" required="true">
+    <param name="loop" value="$(arg loop)" if="$(eval arg('loop') != '')"/>
+    <param name="stale_timeout" value="$(arg stale_timeout)"/>
+  </node>
+</launch>

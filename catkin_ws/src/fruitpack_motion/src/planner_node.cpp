@@ -1,0 +1,123 @@
+// planner_node: the iLQR motion planner of the rt machine behind /fruitpack/plan_trajectory.
+#include <fruitpack_msgs/PlanTrajectory.h>
+#include <ros/ros.h>
+#include <sensor_msgs/JointState.h>
+#include <tf2_ros/transform_listener.h>
+
+#include <mutex>
+
+#include "fruitpack/motion_planner.hpp"
+#include "fruitpack/workcell.hpp"
+#include "ros_conversions.hpp"
+
+namespace {
+
+using fruitpack::MotionPlan;
+using fruitpack::MotionPlanner;
+
+class PlannerNode {
+ public:
+  PlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+    std::string urdf;
+    if (!nh.getParam("/robot_description", urdf)) throw std::runtime_error("/robot_description is not set");
+    const fruitpack::WorkcellGeometry workcell = fruitpack_ros::loadWorkcell(nh, "/fruitpack/workcell");
+    fruitpack::MotionOptions options = fruitpack_ros::loadMotionOptions(nh, "/fruitpack/motion");
+    options.clearance_height = workcell.crate_floor + workcell.crate_inner_size.z() +
+                               nh.param("/fruitpack/motion/clearance_above_rim", 0.04);
+    tf2_ros::Buffer buffer;
+    tf2_ros::TransformListener listener(buffer);
+    const std::string camera = pnh.param<std::string>("camera_frame", "camera_color_optical_frame");
+    const auto tcp_to_camera = fruitpack_ros::toEigen(
+        buffer.lookupTransform("panda_hand_tcp", camera, ros::Time(0), ros::Duration(pnh.param("tf_timeout", 30.0))));
+    planner_ = std::make_unique<MotionPlanner>(urdf, tcp_to_camera, fruitpack::workcellBoxes(workcell), options);
+    joints_ = nh.subscribe<sensor_msgs::JointState>("/joint_states", 1, [this](const sensor_msgs::JointStateConstPtr& m) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      latest_ = m;
+    });
+    service_ = nh.advertiseService("/fruitpack/plan_trajectory", &PlannerNode::plan, this);
+    ROS_INFO("planner: ready (%zu workcell boxes, clearance %.3f m)", fruitpack::workcellBoxes(workcell).size(),
+             options.clearance_height);
+  }
+
+ private:
+  bool plan(fruitpack_msgs::PlanTrajectory::Request& req, fruitpack_msgs::PlanTrajectory::Response& res) {
+    fruitpack::JointVector q0;
+    std::string why;
+    if (!req.current_joints.empty()) {
+      if (!fruitpack_ros::toJoints(req.current_joints, q0, why)) return refuse(res, why);
+    } else {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!latest_) return refuse(res, "no /joint_states received yet and no current_joints given");
+      if (!fruitpack_ros::armJoints(*latest_, planner_->kinematics().jointNames(), q0, why)) return refuse(res, why);
+    }
+    std::vector<Eigen::Isometry3d> targets;
+    for (const auto& pose : req.targets) {
+      Eigen::Isometry3d t;
+      if (!fruitpack_ros::toEigen(pose, t)) return refuse(res, "a target pose is not finite or its quaternion is zero");
+      targets.push_back(t);
+    }
+    const std::size_t needed = (req.type == req.VIEWPOINT || req.type == req.GRASP) ? 1 : 2;
+    if (req.type > req.RETURN) return refuse(res, "unknown trajectory type " + std::to_string(req.type));
+    if (targets.size() != needed) {
+      return refuse(res, "trajectory type " + std::to_string(req.type) + " needs " + std::to_string(needed) +
+                             " target poses, got " + std::to_string(targets.size()));
+    }
+    MotionPlan p;
+    switch (req.type) {
+      case fruitpack_msgs::PlanTrajectory::Request::VIEWPOINT:
+        p = planner_->viewpoint(q0, targets[0]);
+        break;
+      case fruitpack_msgs::PlanTrajectory::Request::GRASP:
+        p = planner_->grasp(q0, targets[0]);
+        break;
+      case fruitpack_msgs::PlanTrajectory::Request::DISPOSE:
+        p = planner_->dispose(q0, targets[0], targets[1]);
+        break;
+      default:
+        p = planner_->returnToView(q0, targets[0], targets[1]);
+    }
+    res.success = p.ilqr.reason != fruitpack::StopReason::InvalidInput;
+    res.feasible = p.feasible;
+    res.reason = p.reason;
+    res.plan = fruitpack_ros::toMsg(p.ilqr, planner_->options().dt);
+    res.final_position_error = p.ilqr.position_error;
+    res.final_orientation_error = p.ilqr.orientation_error;
+    res.solve_time_ms = p.ilqr.solve_time_ms;
+    res.iterations = p.ilqr.iterations;
+    ROS_INFO("planner: %s plan %s in %.1f ms (error %.2f mm)%s%s", fruitpack::toString(p.type).c_str(),
+             p.feasible ? "feasible" : "INFEASIBLE", p.ilqr.solve_time_ms, 1000.0 * p.ilqr.position_error,
+             p.reason.empty() ? "" : ": ", p.reason.c_str());
+    return true;
+  }
+
+  static bool refuse(fruitpack_msgs::PlanTrajectory::Response& res, const std::string& why) {
+    res.success = false;
+    res.feasible = false;
+    res.reason = why;
+    ROS_WARN("planner: request refused: %s", why.c_str());
+    return true;
+  }
+
+  std::unique_ptr<MotionPlanner> planner_;
+  ros::Subscriber joints_;
+  ros::ServiceServer service_;
+  std::mutex mutex_;
+  sensor_msgs::JointStateConstPtr latest_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "planner");
+  ros::NodeHandle nh, pnh("~");
+  try {
+    PlannerNode node(nh, pnh);
+    ros::AsyncSpinner spinner(2);
+    spinner.start();
+    ros::waitForShutdown();
+  } catch (const std::exception& e) {
+    ROS_FATAL("planner: %s", e.what());
+    return 1;
+  }
+  return 0;
+}

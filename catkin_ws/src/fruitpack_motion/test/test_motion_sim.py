@@ -1,0 +1,215 @@
+#!/usr/bin/env python3
+"""rostest: the planner and the 1 kHz controller against the simulated Panda. Each of the
+four trajectory types runs through the controller and ends within 2 mm of its planned
+final pose, joints stay inside their limits, and when joint states stop or the e-stop is
+set the commanded velocity ramps to zero within the limits and the SPEC stop-time bound."""
+import threading
+import time
+import unittest
+
+import actionlib
+import numpy as np
+import rospy
+import rostest
+from geometry_msgs.msg import Pose
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, Float64MultiArray
+
+from fruitpack import _core, paths
+from fruitpack.motion import tcp_to_camera
+from fruitpack.robot import load_robot_params
+from fruitpack.robot.ik import top_down_grasp_pose
+from fruitpack.sim.mjcf import look_at_matrix, mat_to_quat
+from fruitpack.workcell import load_workcell, tray
+from fruitpack_msgs.msg import ControllerStatus, ExecutePlanAction, ExecutePlanGoal
+from fruitpack_msgs.srv import PlanTrajectory, PlanTrajectoryRequest, SimFault
+
+ROBOT = load_robot_params()
+
+
+class StatusWatch:
+    def __init__(self):
+        self.msg, self.count = None, 0
+        rospy.Subscriber("/fruitpack/controller_status", ControllerStatus, self._cb, queue_size=1)
+
+    def _cb(self, msg):
+        self.msg, self.count = msg, self.count + 1
+
+    def wait_newer(self, timeout):
+        start, deadline = self.count, time.time() + timeout
+        while self.count == start and time.time() < deadline:
+            time.sleep(0.05)
+        return self.msg
+
+
+def to_pose(T):
+    p = Pose()
+    p.position.x, p.position.y, p.position.z = T[:3, 3]
+    w, x, y, z = mat_to_quat(T[:3, :3])
+    p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z = w, x, y, z
+    return p
+
+
+def top_view():
+    v = load_workcell()["views"]["top"]
+    T = np.eye(4)
+    T[:3, :3] = look_at_matrix(v["eye"], v["target"])
+    T[:3, 3] = v["eye"]
+    return T
+
+
+class MotionSimTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_motion_sim")
+        cls.kin = _core.RobotKinematics.from_file(str(paths.URDF_PATH))
+        cls.lock = threading.Lock()
+        cls.q = None
+        cls.worst_limit = -np.inf
+        cls.commands = []
+        rospy.Subscriber("/joint_states", JointState, cls._on_state, queue_size=1)
+        rospy.Subscriber("/joint_velocity_controller/command", Float64MultiArray, cls._on_command, queue_size=50)
+        rospy.Subscriber("/joint_velocity_controller/command_stamped", JointState, cls._on_stamped, queue_size=50)
+        cls.stamped = []
+        cls.estop = rospy.Publisher("/fruitpack/estop", Bool, queue_size=1, latch=True)
+        rospy.wait_for_service("/fruitpack/plan_trajectory", 120)
+        cls.plan_srv = rospy.ServiceProxy("/fruitpack/plan_trajectory", PlanTrajectory)
+        cls.execute = actionlib.SimpleActionClient("/fruitpack/execute_plan", ExecutePlanAction)
+        assert cls.execute.wait_for_server(rospy.Duration(60))
+        cls.fault = rospy.ServiceProxy("/sim/fault", SimFault)
+        cls.status = StatusWatch()
+        deadline = time.time() + 30
+        while cls.q is None and time.time() < deadline:
+            time.sleep(0.05)
+
+    @classmethod
+    def _on_state(cls, msg):
+        q = np.array(msg.position[:7])
+        with cls.lock:
+            cls.q = q
+            over = np.max(np.maximum(q - ROBOT.position_max, ROBOT.position_min - q))
+            cls.worst_limit = max(cls.worst_limit, over)
+
+    @classmethod
+    def _on_stamped(cls, msg):
+        with cls.lock:
+            cls.stamped.append((msg.header.stamp.to_sec(), np.array(msg.velocity)))
+
+    @classmethod
+    def _on_command(cls, msg):
+        with cls.lock:
+            cls.commands.append((time.perf_counter(), np.array(msg.data)))
+
+    def plan(self, kind, targets):
+        req = PlanTrajectoryRequest(type=kind, targets=[to_pose(T) for T in targets])
+        res = self.plan_srv(req)
+        self.assertTrue(res.success and res.feasible, res.reason)
+        return res
+
+    def run_plan(self, res, timeout=60.0):
+        self.execute.send_goal(ExecutePlanGoal(plan=res.plan, velocity_scaling=1.0))
+        self.assertTrue(self.execute.wait_for_result(rospy.Duration(timeout)))
+        return self.execute.get_result()
+
+    def final_tcp_error(self, res):
+        planned = np.array(res.plan.states).reshape(-1, 7)[-1]
+        time.sleep(0.3)
+        with self.lock:
+            q = self.q.copy()
+        return np.linalg.norm(self.kin.forward(q)[:3, 3] - self.kin.forward(planned)[:3, 3])
+
+    def test_1_four_trajectories_end_within_2_mm_of_their_planned_pose(self):
+        view = self.plan(PlanTrajectoryRequest.VIEWPOINT, [top_view()])
+        result = self.run_plan(view)
+        self.assertTrue(result.success, result.reason)
+        self.assertLess(self.final_tcp_error(view), 0.002)
+        cam = self.kin.forward(self.q) @ tcp_to_camera()
+        self.assertLess(np.linalg.norm(cam[:3, 3] - top_view()[:3, 3]), 0.002)
+
+        grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.12])  # above the lone apple's side of the crate
+        for kind, targets in ((PlanTrajectoryRequest.GRASP, [grasp_pose]),
+                              (PlanTrajectoryRequest.DISPOSE,
+                               [grasp_pose, top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])]),
+                              (PlanTrajectoryRequest.RETURN,
+                               [top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075]), top_view()])):
+            res = self.plan(kind, targets)
+            result = self.run_plan(res)
+            self.assertTrue(result.success, result.reason)
+            err = self.final_tcp_error(res)
+            rospy.loginfo("trajectory %d: planned in %.1f ms, ends %.2f mm from its plan", kind, res.solve_time_ms,
+                          err * 1000)
+            self.assertLess(err, 0.002, "trajectory type %d" % kind)
+        self.assertLessEqual(self.worst_limit, 0.0, "a joint left its limits")
+
+    def stop_ramp(self, trigger, stamped=None):
+        """Start a long plan, trigger a stop, and return the commands of the ramp to zero."""
+        res = self.plan(PlanTrajectoryRequest.DISPOSE,
+                        [top_down_grasp_pose([0.45, -0.26, 0.12]),
+                         top_down_grasp_pose(tray().cell_center_world(2, 3) + [0, 0, 0.075])])
+        self.execute.send_goal(ExecutePlanGoal(plan=res.plan, velocity_scaling=1.0))
+        time.sleep(2.0)  # well into the motion
+        with self.lock:
+            self.commands.clear()
+            self.stamped.clear()
+        trigger()
+        time.sleep(1.5)
+        with self.lock:
+            cmds = list(self.commands) if stamped is None else list(self.stamped)
+        self.execute.wait_for_result(rospy.Duration(10))
+        return cmds, self.execute.get_result()
+
+    def check_ramp(self, cmds, stamped=False):
+        """Every command after the trigger within the acceleration limit, the ramp ending at
+        zero, and the controller's own measure of the stop within the SPEC bound. Stamped
+        commands carry their control time; the wall-clock watchdog's come 1 ms apart."""
+        v = np.array([c for _, c in cmds])
+        self.assertGreater(len(v), 5, "no commands after the trigger")
+        self.assertTrue(np.all(v[-1] == 0), "the command did not reach zero")
+        dt = np.diff([t for t, _ in cmds]) if stamped else np.full(len(v) - 1, 0.001)
+        self.assertTrue(np.all(dt > 0))
+        acc = np.diff(v, axis=0) / dt[:, None]
+        self.assertTrue(np.all(np.abs(acc) <= ROBOT.acceleration_max * (1 + 1e-6)), "acceleration limit exceeded")
+        self.assertTrue(np.all(np.abs(v) <= ROBOT.velocity_max), "velocity limit exceeded")
+        status = self.status.wait_newer(timeout=5)
+        self.assertGreater(status.last_stop_bound_ms, 2.0)
+        self.assertLessEqual(status.last_stop_duration_ms, status.last_stop_bound_ms + 1e-6)
+        return status.last_stop_duration_ms, status.last_stop_bound_ms
+
+    def test_2_stale_joint_states_ramp_the_command_to_zero(self):
+        def stop_states():
+            self.assertTrue(self.fault("stop_joint_states", True).success)
+        cmds, result = self.stop_ramp(stop_states, stamped=True)
+        self.fault("stop_joint_states", False)
+        stop_ms, bound_ms = self.check_ramp(cmds, stamped=True)
+        rospy.loginfo("stale stop: %.1f ms (bound %.1f ms)", stop_ms, bound_ms)
+        self.assertFalse(result.success)
+        self.assertIn("stale", result.reason)
+        time.sleep(0.5)
+
+    def test_3_estop_ramps_the_command_to_zero(self):
+        cmds, result = self.stop_ramp(lambda: self.estop.publish(Bool(data=True)), stamped=True)
+        stop_ms, bound_ms = self.check_ramp(cmds, stamped=True)
+        rospy.loginfo("e-stop: %.1f ms (bound %.1f ms)", stop_ms, bound_ms)
+        self.assertFalse(result.success)
+        self.assertIn("e-stop", result.reason)
+        # While the e-stop is set, plans are refused.
+        res = self.plan(PlanTrajectoryRequest.VIEWPOINT, [top_view()])
+        self.execute.send_goal(ExecutePlanGoal(plan=res.plan))
+        self.execute.wait_for_result(rospy.Duration(10))
+        self.assertIn("e-stop", self.execute.get_result().reason)
+        self.estop.publish(Bool(data=False))
+
+    def test_4_bad_requests_are_refused_with_a_reason(self):
+        res = self.plan_srv(PlanTrajectoryRequest(type=PlanTrajectoryRequest.DISPOSE, targets=[to_pose(np.eye(4))]))
+        self.assertFalse(res.success)
+        self.assertIn("needs 2", res.reason)
+        bad = Pose()
+        bad.position.x = float("nan")
+        res = self.plan_srv(PlanTrajectoryRequest(type=PlanTrajectoryRequest.GRASP, targets=[bad]))
+        self.assertFalse(res.success)
+        res = self.plan_srv(PlanTrajectoryRequest(type=9, targets=[to_pose(np.eye(4))]))
+        self.assertFalse(res.success)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("fruitpack_motion", "motion_sim", MotionSimTest)

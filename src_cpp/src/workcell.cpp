@@ -1,0 +1,34 @@
+#include "fruitpack/workcell.hpp"
+
+namespace fruitpack {
+
+namespace {
+WorldBox box(const std::string& name, const Eigen::Vector3d& center, const Eigen::Vector3d& size, double yaw = 0.0) {
+  WorldBox b;
+  b.name = name;
+  b.pose = Eigen::Isometry3d::Identity();
+  b.pose.translation() = center;
+  b.pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  b.half_size = size / 2.0;
+  return b;
+}
+}  // namespace
+
+std::vector<WorldBox> workcellBoxes(const WorkcellGeometry& g) {
+  std::vector<WorldBox> out;
+  out.push_back(box("table", g.table_center, g.table_size));
+  const double cx = g.crate_center.x(), cy = g.crate_center.y();
+  const double ix = g.crate_inner_size.x(), iy = g.crate_inner_size.y(), iz = g.crate_inner_size.z();
+  const double w = g.crate_wall, zc = g.crate_floor + iz / 2.0;
+  out.push_back(box("crate/floor", {cx, cy, g.crate_floor / 2.0}, {ix + 2 * w, iy + 2 * w, g.crate_floor}));
+  out.push_back(box("crate/wall_xmin", {cx - ix / 2 - w / 2, cy, zc}, {w, iy + 2 * w, iz}));
+  out.push_back(box("crate/wall_xmax", {cx + ix / 2 + w / 2, cy, zc}, {w, iy + 2 * w, iz}));
+  out.push_back(box("crate/wall_ymin", {cx, cy - iy / 2 - w / 2, zc}, {ix, w, iz}));
+  out.push_back(box("crate/wall_ymax", {cx, cy + iy / 2 + w / 2, zc}, {ix, w, iz}));
+  const double height = g.tray_plate + g.tray_rim_height;
+  out.push_back(box("tray", {g.tray_center.x(), g.tray_center.y(), height / 2.0},
+                    {g.tray_cols * g.tray_pitch, g.tray_rows * g.tray_pitch, height}, g.tray_yaw));
+  return out;
+}
+
+}  // namespace fruitpack
