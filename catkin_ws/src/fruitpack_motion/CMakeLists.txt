@@ -15,7 +15,7 @@ foreach(node planner_node controller_node)
   fruitpack_set_compile_options(${node})
 endforeach()
 
-install(TARGETS planner_node controller_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS controller_node planner_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
