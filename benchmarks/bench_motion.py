@@ -59,3 +59,19 @@ def ilqr_dispose():
                    target_ratio=20.0, target_ms=10.0, ours_max_ms=float(np.max(cpp_ms)),
                    with_collision_check_ms=float(np.median(total_ms)),
                    final_error_mm=float(np.max(errors) * 1000), reference_final_error_mm=float(np.max(np_errors) * 1000))
+
+
+@benchmark("controller_loop")
+def controller_loop():
+    """p99 compute time of one control update (ours_ms), and the standalone wall-clock 1 kHz
+    loop's periods over 10 s (no RT kernel here: a plain process on a shared 2-core machine)."""
+    import json
+    import subprocess
+
+    from fruitpack import paths
+
+    exe = paths.REPO_ROOT / "build" / "core" / "controller_loop_bench"
+    out = subprocess.run([str(exe), "10"], capture_output=True, text=True, timeout=60, check=True)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    print(f"  controller_loop: {r}", file=sys.stderr)
+    return figures(ours_ms=r["compute_p99_ms"], target_ms=0.1, **r)

@@ -75,10 +75,12 @@ class NumpyIlqr:
         return c
 
     def reached(self, x, keypoints):
+        last = max(k[0] for k in keypoints)
         for step, target, _, _ in keypoints:
+            scale = 1.0 if step == last else 10.0
             T, _ = self.kin.forward_jacobian(x[step])
-            if np.linalg.norm(T[:3, 3] - target[:3, 3]) > self.stop_pos or \
-                    np.linalg.norm(rot_err(T[:3, :3], target[:3, :3])) > self.stop_rot:
+            if np.linalg.norm(T[:3, 3] - target[:3, 3]) > scale * self.stop_pos or \
+                    np.linalg.norm(rot_err(T[:3, :3], target[:3, :3])) > scale * self.stop_rot:
                 return False
         return True
 

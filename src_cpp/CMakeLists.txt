@@ -69,6 +69,11 @@ if(FRUITPACK_BUILD_TESTS)
   gtest_discover_tests(fruitpack_core_tests)
 endif()
 
+# Benchmark drivers (run by `make bench`).
+add_executable(controller_loop_bench bench/controller_loop_bench.cpp)
+target_link_libraries(controller_loop_bench PRIVATE fruitpack_core)
+fruitpack_set_compile_options(controller_loop_bench)
+
 # Export for the catkin packages: find_package(fruitpack_core CONFIG) with this build tree's
 # install prefix on CMAKE_PREFIX_PATH (make setup does this).
 include(GNUInstallDirs)

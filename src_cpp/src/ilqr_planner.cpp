@@ -75,9 +75,15 @@ double IlqrPlanner::keypointCost(const ArmVector& q, const PoseKeypoint& kp) con
 }
 
 bool IlqrPlanner::keypointsReached(const std::vector<ArmVector>& x, const std::vector<PoseKeypoint>& keypoints) const {
+  // The last keypoint (the goal) to the stop tolerances; via points to ten times them.
+  int last = 0;
+  for (const auto& kp : keypoints) last = std::max(last, kp.step);
   for (const auto& kp : keypoints) {
+    const double scale = kp.step == last ? 1.0 : 10.0;
     const auto err = poseError(x[static_cast<std::size_t>(kp.step)], kp.target, kp.tool);
-    if (err.first > options_.stop_position_error || err.second > options_.stop_orientation_error) return false;
+    if (err.first > scale * options_.stop_position_error || err.second > scale * options_.stop_orientation_error) {
+      return false;
+    }
   }
   return true;
 }
