@@ -121,12 +121,11 @@ class NumpyIlqr:
                 Qu = lu + dt * Vx
                 Quu = luu + dt * dt * Vxx + reg * np.eye(n)
                 Qux = dt * Vxx
-                L = np.linalg.cholesky(Quu)
+                np.linalg.cholesky(Quu)  # as the C++: a non-positive-definite Q_uu is an error
                 k[t] = -np.linalg.solve(Quu, Qu)
                 K[t] = -np.linalg.solve(Quu, Qux)
-                Vx_new = Vx + K[t].T @ Quu @ k[t] + K[t].T @ Qu + Qux.T @ k[t]
-                Vxx_new = Vxx + K[t].T @ Quu @ K[t] + K[t].T @ Qux + Qux.T @ K[t]
-                del L
+                Vx_new = Vx + Qux.T @ k[t]
+                Vxx_new = Vxx + Qux.T @ K[t]
                 if t > 0:
                     lx, lxx = state_cost(t)
                     Vx_new, Vxx_new = Vx_new + lx, Vxx_new + lxx

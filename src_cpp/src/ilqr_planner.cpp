@@ -245,8 +245,9 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
         }
         k_ff[tt] = -llt.solve(Qu);
         K[tt] = -llt.solve(Qux);
-        ArmVector Vx_new = Qx + K[tt].transpose() * Quu * k_ff[tt] + K[tt].transpose() * Qu + Qux.transpose() * k_ff[tt];
-        ArmMatrix Vxx_new = Vxx + K[tt].transpose() * Quu * K[tt] + K[tt].transpose() * Qux + Qux.transpose() * K[tt];
+        // With k = -Quu^-1 Qu and K = -Quu^-1 Qux the value update reduces to these.
+        ArmVector Vx_new = Qx + Qux.transpose() * k_ff[tt];
+        ArmMatrix Vxx_new = Vxx + Qux.transpose() * K[tt];
         // state cost at knot tt (knot 0 is fixed: its cost does not matter)
         if (tt > 0) {
           ArmVector lx = ArmVector::Zero();
