@@ -212,8 +212,9 @@ ArmCollisionChecker::ArmCollisionChecker(const std::string& urdf_xml, std::vecto
     Body body;
     body.link = finger;
     body.finger_side = side;
-    const auto joint = model->getLink(finger)->parent_joint;
-    if (!joint) throw std::invalid_argument("finger '" + finger + "' has no joint");
+    const auto link = model->getLink(finger);
+    if (!link || !link->parent_joint) throw std::invalid_argument("URDF has no finger '" + finger + "' with a joint");
+    const auto joint = link->parent_joint;
     body.finger_origin = toEigen(joint->parent_to_joint_origin_transform);
     shapesOf(finger, body);
     impl_->bodies.push_back(body);

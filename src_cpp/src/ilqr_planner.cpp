@@ -259,7 +259,13 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
         Vx = Vx_new;
         Vxx = 0.5 * (Vxx_new + Vxx_new.transpose());
       }
-      if (reg > 1e10) return finish(StopReason::LineSearchFailed, "regularisation diverged");
+      if (reg > 1e10) {
+        result.states = x;
+        result.controls = u;
+        result.position_error = std::numeric_limits<double>::infinity();
+        result.orientation_error = std::numeric_limits<double>::infinity();
+        return finish(StopReason::LineSearchFailed, "regularisation diverged");
+      }
     }
     // ---- forward pass with backtracking line search
     bool accepted = false;

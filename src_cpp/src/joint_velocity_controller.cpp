@@ -7,6 +7,10 @@ namespace fruitpack {
 
 namespace {
 constexpr double kHoldTime = 1.0;  // s of plan time at most on the final state before stopping
+// Stopping from the tracking acceleration a (in the direction of motion) takes a/j + a^2/(2 j a_max)
+// longer than from a = 0; with a = 0.7 a_max that is 1.9 a_max/j, inside the bound's 2 ms
+// for every Panda joint (a_max/j = 2 ms).
+constexpr double kTrackingAccelerationFraction = 0.7;
 }  // namespace
 
 std::string toString(ControllerMode mode) {
@@ -67,18 +71,26 @@ double JointVelocityController::stopTimeBound() const {
 
 ArmVector JointVelocityController::update(double t, const ArmVector& q, double period) {
   ArmVector target = ArmVector::Zero();
-  if (!q.allFinite() || !std::isfinite(t) || !(period > 0.0) || !std::isfinite(period)) {
-    // Nothing to track against: brake with the nominal period.
+  const bool bad_input = !q.allFinite() || !std::isfinite(t) || !(period > 0.0) || !std::isfinite(period);
+  if (bad_input) {
+    // Nothing to track against: brake with the nominal period, ignoring the position limits'
+    // braking (the position is unknown; the stop ramp alone is within the limits).
     if (mode_ == ControllerMode::Tracking) stop("non-finite state or time");
     period = (period > 0.0 && std::isfinite(period)) ? period : 0.001;
-    return limit(target, v_.allFinite() ? ArmVector(q.allFinite() ? q : ArmVector::Zero()) : ArmVector::Zero(), period);
+  }
+  const ArmVector q_safe = q.allFinite() ? q : ArmVector((limits_.position_min + limits_.position_max) / 2.0);
+  if (bad_input) {
+    const ArmVector out = limit(target, q_safe, period);
+    accountStop(period, out);
+    return out;
   }
   if (mode_ == ControllerMode::Tracking) {
     const double s = std::max(0.0, (t - t0_) * scaling_);  // time along the plan
     const double duration = plan_.dt * static_cast<double>(plan_.controls.size());
     progress_ = std::min(1.0, s / duration);
     const std::size_t n = plan_.controls.size();
-    std::size_t i = static_cast<std::size_t>(std::floor(s / plan_.dt));
+    const double knot = std::floor(std::min(s / plan_.dt, static_cast<double>(n)));
+    std::size_t i = static_cast<std::size_t>(knot);
     ArmVector x_ref, u_ref = ArmVector::Zero();
     if (i >= n) {
       x_ref = plan_.states.back();  // hold the end of the plan
@@ -106,14 +118,20 @@ ArmVector JointVelocityController::update(double t, const ArmVector& q, double p
     }
   }
   const ArmVector out = limit(target, q, period);
-  if (mode_ == ControllerMode::Stopping) {
-    stop_elapsed_ += period;
-    if (out.cwiseAbs().maxCoeff() == 0.0) {
-      mode_ = ControllerMode::Idle;
-      stop_duration_ = stop_elapsed_;
-    }
-  }
+  accountStop(period, out);
   return out;
+}
+
+void JointVelocityController::accountStop(double period, const ArmVector& out) {
+  if (mode_ != ControllerMode::Stopping) return;
+  stop_elapsed_ += period;
+  // At rest: zero command, and the acceleration that brought it there can drop to zero in
+  // one step within the jerk limit (so the next zero command is within the limits too).
+  const bool unwinds = (a_.cwiseAbs().array() <= limits_.jerk_max.array() * period * (1.0 + 1e-9)).all();
+  if (out.cwiseAbs().maxCoeff() == 0.0 && unwinds) {
+    mode_ = ControllerMode::Idle;
+    stop_duration_ = stop_elapsed_;
+  }
 }
 
 ArmVector JointVelocityController::limit(const ArmVector& target_in, const ArmVector& q, double dt) {
@@ -132,20 +150,25 @@ ArmVector JointVelocityController::limit(const ArmVector& target_in, const ArmVe
     target = std::min(target, hi > 0 ? std::sqrt(amax * hi) : 0.0);
     target = std::max(target, lo > 0 ? -std::sqrt(amax * lo) : 0.0);
     // Jerk-limited approach of the target velocity: the acceleration may only be as large as
-    // still lets it return to zero (at the jerk limit) by the time the target is reached.
+    // still lets it return to zero at the jerk limit by the time the target is reached. In
+    // discrete time (steps of dt) that is a (a + j dt) <= 2 j gap. While tracking, the
+    // acceleration keeps a reserve (kTrackingAccelerationFraction) so that a stop that starts
+    // mid-acceleration still ends within the SPEC bound; a stop may use the full limit.
     const double v = v_[j], a = a_[j];
     const double gap = target - v;
-    double a_hi = std::sqrt(2.0 * jmax * std::max(gap, 0.0));
-    double a_lo = -std::sqrt(2.0 * jmax * std::max(-gap, 0.0));
-    a_hi = std::min({a_hi, amax, a + jmax * dt});
-    a_lo = std::max({a_lo, -amax, a - jmax * dt});
+    const double aj = (mode_ == ControllerMode::Tracking ? kTrackingAccelerationFraction : 1.0) * amax;
+    const double h = 0.5 * jmax * dt;
+    double a_hi = -h + std::sqrt(h * h + 2.0 * jmax * std::max(gap, 0.0));
+    double a_lo = h - std::sqrt(h * h + 2.0 * jmax * std::max(-gap, 0.0));
+    a_hi = std::min({a_hi, aj, a + jmax * dt});
+    a_lo = std::max({a_lo, -aj, a - jmax * dt});
     if (a_lo > a_hi) {  // the jerk limit wins: change the acceleration as fast as allowed
       a_hi = a_lo = (a > 0) ? std::max(a - jmax * dt, -amax) : std::min(a + jmax * dt, amax);
     }
     const double a_new = std::clamp(gap / dt, a_lo, a_hi);
     double v_new = v + a_new * dt;
-    // Settle exactly on the target once within one step of it.
-    if (std::abs(target - v_new) < 1e-12) v_new = target;
+    // Settle exactly on the target once within one step of it, if the jerk allows.
+    if (std::abs(target - v_new) < 1e-12 && std::abs(target - v) / dt - std::abs(a) <= jmax * dt) v_new = target;
     a_[j] = (v_new - v) / dt;
     out[j] = v_new;
   }

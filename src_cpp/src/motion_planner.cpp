@@ -75,7 +75,7 @@ MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int ho
     plan.reason = plan.ilqr.message;
     return plan;
   }
-  if (plan.ilqr.position_error >= options_.feasibility_threshold) {
+  if (plan.ilqr.states.empty() || !(plan.ilqr.position_error < options_.feasibility_threshold)) {
     std::ostringstream s;
     s << "final position error " << plan.ilqr.position_error * 1000.0 << " mm exceeds "
       << options_.feasibility_threshold * 1000.0 << " mm";

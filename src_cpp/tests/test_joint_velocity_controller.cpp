@@ -172,3 +172,40 @@ TEST(JointVelocityController, TracksAPlanAndStretchesItInTime) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(JointVelocityController, LimitsHoldAtOtherPeriodsAndStopsMidAccelerationMeetTheBound) {
+  std::mt19937 rng(4);
+  for (double period : {0.0013, 0.002, 0.0007}) {
+    for (int trial = 0; trial < 10; ++trial) {
+      JointVelocityController c(pandaLimits());
+      ASSERT_EQ(c.start(randomPlan(rng, 30, 2.0, true), 0.0), "");
+      LimitChecker check;
+      ArmVector q = kReady;
+      std::uniform_int_distribution<int> when(50, 1500);
+      const int stop_at = when(rng);
+      double bound = 0.0;
+      int k = 0;
+      for (; k < stop_at; ++k) {
+        const ArmVector v = c.update(k * period, q, period);
+        check.check(v, period);
+        q += period * v;
+      }
+      bound = c.stopTimeBound();  // SPEC: from the velocity alone, whatever the acceleration
+      c.stop("e-stop");
+      if (c.mode() == ControllerMode::Idle) continue;  // the plan had already ended: nothing to stop
+      double stopping = 0.0;
+      while (c.mode() != ControllerMode::Idle && stopping < 1.0) {
+        check.check(c.update(k * period, q, period), period);
+        q += period * c.lastCommand();
+        stopping += period;
+        ++k;
+      }
+      EXPECT_LE(c.lastStopDuration(), bound + period) << "period " << period;
+      check.expectWithinLimits();
+    }
+  }
+}
+
+}  // namespace

@@ -63,6 +63,7 @@ class JointVelocityController {
 
  private:
   ArmVector limit(const ArmVector& target, const ArmVector& q, double period);
+  void accountStop(double period, const ArmVector& out);
 
   ControllerLimits limits_;
   ControllerMode mode_ = ControllerMode::Idle;

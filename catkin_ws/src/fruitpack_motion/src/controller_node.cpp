@@ -105,6 +105,7 @@ class ControllerNode {
   }
 
   ~ControllerNode() {
+    server_.shutdown();  // its execute thread uses the members below
     running_ = false;
     if (rt_thread_.joinable()) rt_thread_.join();
   }
@@ -136,7 +137,9 @@ class ControllerNode {
     const double period = last_cycle_ ? std::chrono::duration<double>(t0 - *last_cycle_).count() : 0.001;
     const double control_period = lockstep_ && stamped && last_stamp_ > 0.0 ? stamp.toSec() - last_stamp_ : 0.001;
     last_stamp_ = stamp.toSec();
-    const ArmVector v = controller_.update(stamp.toSec(), q_, control_period > 0.0 ? control_period : 0.001);
+    // The limiter's period: the control time since the last cycle, kept to [0.5, 2] ms so a
+    // jump in stamps (a missed step, a reset) cannot let the command jump with it.
+    const ArmVector v = controller_.update(stamp.toSec(), q_, std::clamp(control_period, 0.0005, 0.002));
     std_msgs::Float64MultiArray cmd;
     cmd.data.assign(v.data(), v.data() + 7);
     command_pub_.publish(cmd);
@@ -188,6 +191,11 @@ class ControllerNode {
         next.tv_nsec -= 1000000000;
         ++next.tv_sec;
       }
+      timespec now{};
+      clock_gettime(CLOCK_MONOTONIC, &now);
+      if (now.tv_sec > next.tv_sec || (now.tv_sec == next.tv_sec && now.tv_nsec > next.tv_nsec)) {
+        next = now;  // behind after an overrun: start afresh rather than run cycles back to back
+      }
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
       std::lock_guard<std::mutex> lock(mutex_);
       if (!have_state_) continue;
@@ -196,8 +204,13 @@ class ControllerNode {
         controller_.stop("stale joint states");
         ++stale_stops_;
       }
-      cycle(ros::Time::now(), false);
+      // Control time on the steady clock: a step of the system clock cannot skip or freeze a plan.
+      cycle(ros::Time(steadySeconds()), false);
     }
+  }
+
+  static double steadySeconds() {
+    return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
   }
 
   void execute(const fruitpack_msgs::ExecutePlanGoalConstPtr& goal) {
@@ -215,7 +228,7 @@ class ControllerNode {
       else if (!have_state_) why = "no joint states";
       else if ((q_ - plan.states.front()).cwiseAbs().maxCoeff() > 0.05) why = "the plan does not start at the current joints";
       // The plan's clock starts at the latest state's stamp (lockstep) or now (realtime).
-      else why = controller_.start(plan, lockstep_ ? last_stamp_ : ros::Time::now().toSec(),
+      else why = controller_.start(plan, lockstep_ ? last_stamp_ : steadySeconds(),
                                    goal->velocity_scaling > 0 ? goal->velocity_scaling : 1.0);
     }
     if (!why.empty()) {
@@ -240,8 +253,10 @@ class ControllerNode {
         result.final_error = (q_ - plan.states.back()).norm();
       }
       if (server_.isPreemptRequested()) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        controller_.stop("preempted");
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          controller_.stop("preempted");
+        }
         result.reason = "preempted";
         server_.setPreempted(result);
         return;
@@ -268,13 +283,13 @@ class ControllerNode {
       stats_.fill(s);
       s.mode = fruitpack::toString(controller_.mode());
       s.estop = estop_;
+      s.stale_stops = stale_stops_;
       s.last_stop_reason = controller_.stopReason();
       s.last_stop_duration_ms = 1000.0 * controller_.lastStopDuration();
       s.last_stop_bound_ms = 1000.0 * controller_.lastStopBound();
     }
     s.header.stamp = ros::Time::now();
     s.loop = lockstep_ ? "lockstep" : "realtime";
-    s.stale_stops = stale_stops_;
     status_pub_.publish(s);
   }
 

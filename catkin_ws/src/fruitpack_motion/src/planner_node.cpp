@@ -63,6 +63,7 @@ class PlannerNode {
                              " target poses, got " + std::to_string(targets.size()));
     }
     MotionPlan p;
+    std::lock_guard<std::mutex> planning(planning_);  // the planner's KDL solvers keep scratch state
     switch (req.type) {
       case fruitpack_msgs::PlanTrajectory::Request::VIEWPOINT:
         p = planner_->viewpoint(q0, targets[0]);
@@ -101,7 +102,7 @@ class PlannerNode {
   std::unique_ptr<MotionPlanner> planner_;
   ros::Subscriber joints_;
   ros::ServiceServer service_;
-  std::mutex mutex_;
+  std::mutex mutex_, planning_;
   sensor_msgs::JointStateConstPtr latest_;
 };
 

@@ -64,12 +64,15 @@ class SimInterfaceTest(unittest.TestCase):
         with tempfile.TemporaryDirectory() as tmp:
             take_snapshot("lemon", 6, 11, Path(tmp))
             expected = json.loads((Path(tmp) / "scene.json").read_text())["fruits"]
+        settled = np.array(json.loads(resp.message)["fruit_positions"])
+        np.testing.assert_allclose(settled, [e["position"] for e in expected], atol=1e-9)
+        # The running sim publishes that scene (it runs on, so fruit may have rocked a little).
         truth = self.sim.fruit.wait(newer_than=self.sim.fruit.count, timeout=20)
         self.assertEqual(len(truth.fruit), 6)
         for f, e in zip(truth.fruit, expected):
             p = np.array([f.pose.position.x, f.pose.position.y, f.pose.position.z])
-            self.assertLess(np.linalg.norm(p - e["position"]), 1e-3)
-            self.assertEqual(f.location, "crate")
+            self.assertLess(np.linalg.norm(p - e["position"]), 0.01)
+            self.assertEqual((f.kind, f.location), ("lemon", "crate"))
         self.assertFalse(reset("durian", 3, 0).success)
 
     def test_unknown_fault_is_refused(self):
