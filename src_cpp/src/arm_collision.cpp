@@ -1,5 +1,7 @@
 #include "fruitpack/arm_collision.hpp"
 
+#include "kdl_eigen.hpp"
+
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/tree.hpp>
@@ -23,14 +25,7 @@ Eigen::Isometry3d toEigen(const urdf::Pose& p) {
   return t;
 }
 
-Eigen::Isometry3d toEigen(const KDL::Frame& f) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  for (int r = 0; r < 3; ++r) {
-    t.translation()[r] = f.p[r];
-    for (int c = 0; c < 3; ++c) t.linear()(r, c) = f.M(r, c);
-  }
-  return t;
-}
+using detail::toEigen;
 
 double pointBoxDistance(const Eigen::Vector3d& p_local, const Eigen::Vector3d& half) {
   return (p_local.cwiseAbs() - half).cwiseMax(0.0).norm();

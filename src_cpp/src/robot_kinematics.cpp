@@ -1,5 +1,7 @@
 #include "fruitpack/robot_kinematics.hpp"
 
+#include "kdl_eigen.hpp"
+
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
@@ -97,14 +99,7 @@ void RobotKinematics::setTool(const Eigen::Isometry3d& tool) { impl_->tool = too
 const Eigen::Isometry3d& RobotKinematics::tool() const { return impl_->tool; }
 
 namespace {
-Eigen::Isometry3d toEigen(const KDL::Frame& frame) {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  for (int r = 0; r < 3; ++r) {
-    pose.translation()[r] = frame.p[r];
-    for (int c = 0; c < 3; ++c) pose.linear()(r, c) = frame.M(r, c);
-  }
-  return pose;
-}
+using detail::toEigen;
 
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;

@@ -118,6 +118,20 @@ def tray() -> Tray:
     )
 
 
+def view_pose(name: str) -> np.ndarray:
+    """4x4 pose in world of the camera's optical frame at a named view of workcell.yaml
+    (`top`, `tray`): at `eye`, looking at `target`, optical x along world -y."""
+    from fruitpack.robot.transforms import look_at_matrix
+
+    views = load_workcell()["views"]
+    if name not in views:
+        raise ValueError(f"unknown view '{name}'; known: {', '.join(views)}")
+    T = np.eye(4)
+    T[:3, :3] = look_at_matrix(views[name]["eye"], views[name]["target"])
+    T[:3, 3] = views[name]["eye"]
+    return T
+
+
 def static_boxes() -> List[Tuple[str, np.ndarray, np.ndarray]]:
     """The workcell's rigid furniture as (name, 4x4 pose of the box centre, half sizes), from
     the C++ core's one derivation (fruitpack::workcellBoxes), which the planner node uses too."""

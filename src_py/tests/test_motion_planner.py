@@ -7,8 +7,7 @@ import pytest
 from fruitpack import _core, paths
 from fruitpack.motion import make_motion_planner, motion_options, tcp_to_camera
 from fruitpack.robot.ik import top_down_grasp_pose
-from fruitpack.sim.mjcf import look_at_matrix
-from fruitpack.workcell import load_workcell, tray
+from fruitpack.workcell import tray, view_pose
 
 
 @pytest.fixture(scope="module")
@@ -19,14 +18,6 @@ def planner():
 @pytest.fixture(scope="module")
 def kin():
     return _core.RobotKinematics.from_file(str(paths.URDF_PATH))
-
-
-def top_view():
-    v = load_workcell()["views"]["top"]
-    T = np.eye(4)
-    T[:3, :3] = look_at_matrix(v["eye"], v["target"])
-    T[:3, 3] = v["eye"]
-    return T
 
 
 def check_plan(plan, kin, targets, tol=1e-3):
@@ -44,11 +35,11 @@ def check_plan(plan, kin, targets, tol=1e-3):
 
 def test_the_four_trajectories_of_a_pick(planner, kin, robot):
     opts = motion_options()
-    view = planner.viewpoint(robot.ready_pose, top_view())
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
     assert view["feasible"], view["reason"]
     T_cam = kin.forward(view["states"][-1]) @ tcp_to_camera()
-    assert np.linalg.norm(T_cam[:3, 3] - top_view()[:3, 3]) < 1e-3
-    cos = (np.trace(T_cam[:3, :3].T @ top_view()[:3, :3]) - 1) / 2
+    assert np.linalg.norm(T_cam[:3, 3] - view_pose("top")[:3, 3]) < 1e-3
+    cos = (np.trace(T_cam[:3, :3].T @ view_pose("top")[:3, :3]) - 1) / 2
     assert np.degrees(np.arccos(min(1.0, cos))) < 0.5
 
     grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.05])
@@ -62,7 +53,7 @@ def test_the_four_trajectories_of_a_pick(planner, kin, robot):
     check_plan(dispose, kin, [planner.back_off(grasp_pose), planner.back_off(cell), cell])
     assert dispose["keypoint_steps"] == [45, 100, 200] and len(dispose["controls"]) == 200
 
-    ret = planner.return_to_view(dispose["states"][-1], cell, top_view())
+    ret = planner.return_to_view(dispose["states"][-1], cell, view_pose("top"))
     assert ret["feasible"], ret["reason"]
 
 
@@ -74,7 +65,7 @@ def test_via_points_clear_the_crate_walls(planner):
 
 
 def test_a_grasp_whose_hand_hits_the_crate_wall_is_infeasible(planner, robot):
-    view = planner.viewpoint(robot.ready_pose, top_view())
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
     plan = planner.grasp(view["states"][-1], top_down_grasp_pose([0.33, -0.26, 0.05]))
     assert not plan["feasible"]
     assert "crate/wall_xmin" in plan["reason"]

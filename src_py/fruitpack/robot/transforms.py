@@ -54,3 +54,15 @@ def matrix_to_rpy(R: np.ndarray):
         roll = 0.0
         yaw = np.arctan2(-R[0, 1], R[1, 1])
     return float(roll), float(pitch), float(yaw)
+
+
+def look_at_matrix(eye, target, x_hint=(0.0, -1.0, 0.0)) -> np.ndarray:
+    """Rotation of an optical frame (z forward, x right, y down) at eye looking at target,
+    with x as close to x_hint as possible."""
+    z = np.asarray(target, float) - np.asarray(eye, float)
+    z /= np.linalg.norm(z)
+    x = np.asarray(x_hint, float) - np.dot(x_hint, z) * z
+    if np.linalg.norm(x) < 1e-6:
+        x = np.array([1.0, 0.0, 0.0]) - z[0] * z
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])

@@ -13,7 +13,7 @@ from fruitpack import paths
 from fruitpack.robot.params import load_gripper_params, load_hand_eye, load_robot_params
 from fruitpack.robot.transforms import quaternion_to_matrix, rot_x, rot_y, rot_z
 from fruitpack.sim.scene import FruitSpec, SceneSpec
-from fruitpack.workcell import load_fruit_catalogue, load_workcell, static_boxes, tray
+from fruitpack.workcell import load_fruit_catalogue, load_workcell, static_boxes, tray, view_pose
 
 # Contact groups: the arm's geoms touch the world and fruit but not each other.
 ARM_CONTYPE, ARM_CONAFFINITY = 2, 1
@@ -218,18 +218,6 @@ def _workcell(root: ET.Element, worldbody: ET.Element, assets: Dict[str, bytes])
                       contype="0", conaffinity="0", group="2")
 
 
-def look_at_matrix(eye, target, x_hint=(0.0, -1.0, 0.0)) -> np.ndarray:
-    """Rotation of an optical frame (z forward, x right, y down) at eye looking at target,
-    with x as close to x_hint as possible."""
-    z = np.asarray(target, float) - np.asarray(eye, float)
-    z /= np.linalg.norm(z)
-    x = np.asarray(x_hint, float) - np.dot(x_hint, z) * z
-    if np.linalg.norm(x) < 1e-6:
-        x = np.array([1.0, 0.0, 0.0]) - z[0] * z
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
-
-
 def _camera(parent: ET.Element, name: str, pos, R_optical: np.ndarray, fovy: float):
     ET.SubElement(parent, "camera", name=name, pos=_f(pos), quat=_f(mat_to_quat(R_optical @ R_OPTICAL_TO_MJCAM)),
                   fovy=_f([fovy]))
@@ -313,8 +301,9 @@ def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
     hand_tcp = _find_body(worldbody, "panda_hand_tcp")
     ET.SubElement(hand_tcp, "site", name="tcp", size="0.004", rgba="1 0 0 0.5", group="3")
 
-    for name, view in wc["views"].items():
-        _camera(worldbody, f"{name}_view", view["eye"], look_at_matrix(view["eye"], view["target"]), cam["fovy_deg"])
+    for name in wc["views"]:
+        T = view_pose(name)
+        _camera(worldbody, f"{name}_view", T[:3, 3], T[:3, :3], cam["fovy_deg"])
 
     for f in scene.fruits:
         _fruit_body(worldbody, f)

@@ -19,8 +19,8 @@ from fruitpack import _core, paths
 from fruitpack.motion import tcp_to_camera
 from fruitpack.robot import load_robot_params
 from fruitpack.robot.ik import top_down_grasp_pose
-from fruitpack.sim.mjcf import look_at_matrix, mat_to_quat
-from fruitpack.workcell import load_workcell, tray
+from fruitpack.sim.mjcf import mat_to_quat
+from fruitpack.workcell import tray, view_pose
 from fruitpack_msgs.msg import ControllerStatus, ExecutePlanAction, ExecutePlanGoal
 from fruitpack_msgs.srv import PlanTrajectory, PlanTrajectoryRequest, SimFault
 
@@ -50,14 +50,6 @@ def to_pose(T):
     return p
 
 
-def top_view():
-    v = load_workcell()["views"]["top"]
-    T = np.eye(4)
-    T[:3, :3] = look_at_matrix(v["eye"], v["target"])
-    T[:3, 3] = v["eye"]
-    return T
-
-
 class MotionSimTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -68,8 +60,6 @@ class MotionSimTest(unittest.TestCase):
         cls.worst_limit = -np.inf
         cls.commands = []
         rospy.Subscriber("/joint_states", JointState, cls._on_state, queue_size=1)
-        rospy.Subscriber("/joint_velocity_controller/command", Float64MultiArray, cls._on_command, queue_size=50)
-        rospy.Subscriber("/joint_velocity_controller/command_stamped", JointState, cls._on_stamped, queue_size=50)
         cls.stamped = []
         cls.estop = rospy.Publisher("/fruitpack/estop", Bool, queue_size=1, latch=True)
         rospy.wait_for_service("/fruitpack/plan_trajectory", 120)
@@ -119,19 +109,19 @@ class MotionSimTest(unittest.TestCase):
         return np.linalg.norm(self.kin.forward(q)[:3, 3] - self.kin.forward(planned)[:3, 3])
 
     def test_1_four_trajectories_end_within_2_mm_of_their_planned_pose(self):
-        view = self.plan(PlanTrajectoryRequest.VIEWPOINT, [top_view()])
+        view = self.plan(PlanTrajectoryRequest.VIEWPOINT, [view_pose("top")])
         result = self.run_plan(view)
         self.assertTrue(result.success, result.reason)
         self.assertLess(self.final_tcp_error(view), 0.002)
         cam = self.kin.forward(self.q) @ tcp_to_camera()
-        self.assertLess(np.linalg.norm(cam[:3, 3] - top_view()[:3, 3]), 0.002)
+        self.assertLess(np.linalg.norm(cam[:3, 3] - view_pose("top")[:3, 3]), 0.002)
 
         grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.12])  # above the lone apple's side of the crate
         for kind, targets in ((PlanTrajectoryRequest.GRASP, [grasp_pose]),
                               (PlanTrajectoryRequest.DISPOSE,
                                [grasp_pose, top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])]),
                               (PlanTrajectoryRequest.RETURN,
-                               [top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075]), top_view()])):
+                               [top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075]), view_pose("top")])):
             res = self.plan(kind, targets)
             result = self.run_plan(res)
             self.assertTrue(result.success, result.reason)
@@ -148,11 +138,24 @@ class MotionSimTest(unittest.TestCase):
                          top_down_grasp_pose(tray().cell_center_world(2, 3) + [0, 0, 0.075])])
         self.execute.send_goal(ExecutePlanGoal(plan=res.plan, velocity_scaling=1.0))
         time.sleep(2.0)  # well into the motion
+        # The 1 kHz command streams are only listened to around the stop (this test shares two
+        # cores with the sim and the stack).
+        with self.lock:
+            self.commands.clear()
+            self.stamped.clear()
+        if stamped:
+            sub = rospy.Subscriber("/joint_velocity_controller/command_stamped", JointState, self._on_stamped,
+                                   queue_size=100)
+        else:
+            sub = rospy.Subscriber("/joint_velocity_controller/command", Float64MultiArray, self._on_command,
+                                   queue_size=100)
+        time.sleep(0.3)
         with self.lock:
             self.commands.clear()
             self.stamped.clear()
         trigger()
         time.sleep(1.5)
+        sub.unregister()
         with self.lock:
             cmds = list(self.commands) if stamped is None else list(self.stamped)
         self.execute.wait_for_result(rospy.Duration(10))
@@ -193,7 +196,7 @@ class MotionSimTest(unittest.TestCase):
         self.assertFalse(result.success)
         self.assertIn("e-stop", result.reason)
         # While the e-stop is set, plans are refused.
-        res = self.plan(PlanTrajectoryRequest.VIEWPOINT, [top_view()])
+        res = self.plan(PlanTrajectoryRequest.VIEWPOINT, [view_pose("top")])
         self.execute.send_goal(ExecutePlanGoal(plan=res.plan))
         self.execute.wait_for_result(rospy.Duration(10))
         self.assertIn("e-stop", self.execute.get_result().reason)
