@@ -21,6 +21,7 @@ set(FRUITPACK_PYTHON_MODULE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../src_py/fruitpack
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(orocos_kdl REQUIRED)
 find_package(kdl_parser REQUIRED)
+find_package(PCL 1.10 REQUIRED COMPONENTS common filters kdtree search)
 
 add_library(fruitpack_core SHARED
   src/robot_kinematics.cpp
@@ -30,6 +31,7 @@ add_library(fruitpack_core SHARED
   src/motion_planner.cpp
   src/joint_velocity_controller.cpp
   src/workcell.cpp
+  src/cloud_registration.cpp
 )
 add_library(fruitpack::core ALIAS fruitpack_core)
 set_target_properties(fruitpack_core PROPERTIES EXPORT_NAME core)
@@ -38,7 +40,8 @@ target_include_directories(fruitpack_core PUBLIC
   $<INSTALL_INTERFACE:include>)
 # kdl_parser is a catkin-generated config (variables, no targets).
 target_include_directories(fruitpack_core SYSTEM PRIVATE ${kdl_parser_INCLUDE_DIRS})
-target_link_libraries(fruitpack_core PUBLIC Eigen3::Eigen orocos-kdl PRIVATE ${kdl_parser_LIBRARIES})
+target_include_directories(fruitpack_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(fruitpack_core PUBLIC Eigen3::Eigen orocos-kdl PRIVATE ${kdl_parser_LIBRARIES} ${PCL_LIBRARIES})
 fruitpack_set_compile_options(fruitpack_core)
 
 if(FRUITPACK_BUILD_PYTHON)
@@ -60,6 +63,7 @@ if(FRUITPACK_BUILD_TESTS)
     tests/test_robot_kinematics.cpp
     tests/test_ilqr_planner.cpp
     tests/test_joint_velocity_controller.cpp
+    tests/test_cloud_registration.cpp
   )
   target_link_libraries(fruitpack_core_tests PRIVATE fruitpack_core GTest::gtest_main)
   target_compile_definitions(fruitpack_core_tests PRIVATE

@@ -3,7 +3,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <pybind11/numpy.h>
+
 #include "fruitpack/arm_collision.hpp"
+#include "fruitpack/cloud_registration.hpp"
 #include "fruitpack/ilqr_planner.hpp"
 #include "fruitpack/inverse_kinematics.hpp"
 #include "fruitpack/motion_planner.hpp"
@@ -69,6 +72,70 @@ PYBIND11_MODULE(_core, m) {
            "6xN geometric Jacobian (linear; angular) in the base frame at the tip")
       .def("within_limits", &fruitpack::RobotKinematics::withinLimits, py::arg("q"), py::arg("margin") = 0.0)
       .def("set_tool", [](RobotKinematics& k, const Eigen::Matrix4d& m) { k.setTool(toIso(m)); }, py::arg("tool"));
+
+  py::class_<CloudRegistrationOptions>(m, "CloudRegistrationOptions")
+      .def(py::init<>())
+      .def_readwrite("min_depth", &CloudRegistrationOptions::min_depth)
+      .def_readwrite("median_window", &CloudRegistrationOptions::median_window)
+      .def_readwrite("max_depth", &CloudRegistrationOptions::max_depth)
+      .def_readwrite("voxel_size", &CloudRegistrationOptions::voxel_size)
+      .def_property(
+          "outlier_removal",
+          [](const CloudRegistrationOptions& o) {
+            return std::string(o.outlier_removal == OutlierRemoval::Radius        ? "radius"
+                               : o.outlier_removal == OutlierRemoval::Statistical ? "statistical"
+                                                                                  : "none");
+          },
+          [](CloudRegistrationOptions& o, const std::string& v) {
+            if (v == "radius") o.outlier_removal = OutlierRemoval::Radius;
+            else if (v == "statistical") o.outlier_removal = OutlierRemoval::Statistical;
+            else if (v == "none") o.outlier_removal = OutlierRemoval::None;
+            else throw std::invalid_argument("outlier_removal is radius, statistical or none");
+          })
+      .def_readwrite("outlier_neighbours", &CloudRegistrationOptions::outlier_neighbours)
+      .def_readwrite("outlier_radius", &CloudRegistrationOptions::outlier_radius)
+      .def_readwrite("outlier_std_ratio", &CloudRegistrationOptions::outlier_std_ratio);
+
+  py::class_<CloudRegistration>(m, "CloudRegistration")
+      .def(py::init<CloudRegistrationOptions>(), py::arg("options") = CloudRegistrationOptions{})
+      .def_property("options", &CloudRegistration::options, &CloudRegistration::setOptions)
+      .def(
+          "process",
+          [](const CloudRegistration& reg, py::array depth, const Eigen::Matrix3d& K, py::object mask) {
+            if (depth.ndim() != 2) throw std::invalid_argument("depth must be a 2-D image");
+            CameraIntrinsics k{static_cast<int>(depth.shape(1)), static_cast<int>(depth.shape(0)), K(0, 0), K(1, 1),
+                               K(0, 2), K(1, 2)};
+            py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> m;
+            const std::uint8_t* mp = nullptr;
+            if (!mask.is_none()) {
+              m = mask.cast<py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>>();
+              if (m.ndim() != 2 || m.shape(0) != depth.shape(0) || m.shape(1) != depth.shape(1)) {
+                throw std::invalid_argument("mask must have the depth image's size");
+              }
+              mp = m.data();
+            }
+            RegisteredCloud out;
+            if (depth.dtype().is(py::dtype::of<std::uint16_t>())) {
+              auto d = depth.cast<py::array_t<std::uint16_t, py::array::c_style | py::array::forcecast>>();
+              py::gil_scoped_release release;
+              out = reg.processMillimetres(d.data(), k, mp);
+            } else {
+              auto d = depth.cast<py::array_t<float, py::array::c_style | py::array::forcecast>>();
+              py::gil_scoped_release release;
+              out = reg.process(d.data(), k, mp);
+            }
+            py::array_t<float> pts({static_cast<py::ssize_t>(out.points.size()), py::ssize_t{3}});
+            auto w = pts.mutable_unchecked<2>();
+            for (std::size_t i = 0; i < out.points.size(); ++i)
+              for (int c = 0; c < 3; ++c) w(static_cast<py::ssize_t>(i), c) = out.points[i][c];
+            py::dict info;
+            info["valid_pixels"] = out.valid_pixels;
+            info["after_voxel"] = out.after_voxel;
+            info["warning"] = out.warning;
+            return py::make_tuple(pts, info);
+          },
+          py::arg("depth"), py::arg("K"), py::arg("mask") = py::none(),
+          "depth (H, W) float32 metres or uint16 millimetres -> ((N, 3) points in the camera frame, info)");
 
   py::class_<WorkcellGeometry>(m, "WorkcellGeometry")
       .def(py::init<>())
