@@ -1,0 +1,23 @@
+cmake_minimum_required(VERSION 3.16)
+project(fruitpack_perception)
+
+find_package(catkin REQUIRED COMPONENTS dynamic_reconfigure roscpp sensor_msgs tf2_ros)
+# The C++ core, built once by src_cpp and linked here (not copied).
+find_package(fruitpack_core CONFIG REQUIRED)
+
+generate_dynamic_reconfigure_options(cfg/CloudRegistration.cfg)
+catkin_package(CATKIN_DEPENDS dynamic_reconfigure roscpp sensor_msgs tf2_ros)
+
+add_executable(cloud_registration_node src/cloud_registration_node.cpp)
+target_include_directories(cloud_registration_node SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(cloud_registration_node fruitpack::core ${catkin_LIBRARIES})
+add_dependencies(cloud_registration_node ${PROJECT_NAME}_gencfg)
+fruitpack_set_compile_options(cloud_registration_node)
+
+install(TARGETS cloud_registration_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  add_rostest(test/cloud_registration.test DEPENDENCIES cloud_registration_node)
+endif()

@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>fruitpack_perception</name>
+  <version>0.1.0</version>
+  <description>fruitpack's perception nodes: cloud registration on the rt machine (depth to a filtered cloud with PCL, parameters in dynamic_reconfigure); the tray grid and segmentation on the gpu machine follow.</description>
+  <maintainer email="fruitpack@example.org">fruitpack developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <depend>dynamic_reconfigure</depend>
+  <depend>roscpp</depend>
+  <depend>sensor_msgs</depend>
+  <depend>tf2_ros</depend>
+  <exec_depend>fruitpack_bringup</exec_depend>
+  <test_depend>fruitpack_sim</test_depend>
+  <test_depend>rostest</test_depend>
+</package>

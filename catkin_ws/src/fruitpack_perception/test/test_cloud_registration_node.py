@@ -1,0 +1,87 @@
+#!/usr/bin/env python3
+"""rostest: the cloud registration node on the sim's camera: clouds in the camera frame and
+in world, dynamic_reconfigure takes effect, a malformed image is dropped and the node
+keeps running."""
+import time
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+from dynamic_reconfigure.client import Client
+from sensor_msgs import point_cloud2
+from sensor_msgs.msg import Image, PointCloud2
+
+from fruitpack.motion import make_motion_planner
+from fruitpack.robot import load_robot_params
+from fruitpack.workcell import crate, view_pose
+from fruitpack_msgs.srv import SimSetJointPositions
+
+
+class Latest:
+    def __init__(self, topic):
+        self.msg, self.count = None, 0
+        rospy.Subscriber(topic, PointCloud2, self._cb, queue_size=1)
+
+    def _cb(self, m):
+        self.msg, self.count = m, self.count + 1
+
+    def next(self, timeout=60.0):
+        start, deadline = self.count, time.time() + timeout
+        while self.count == start:
+            if time.time() > deadline:
+                raise AssertionError("no cloud within %.0f s" % timeout)
+            time.sleep(0.05)
+        return self.msg
+
+
+def xyz(msg):
+    return np.array(list(point_cloud2.read_points(msg, ("x", "y", "z"), skip_nans=True)))
+
+
+class CloudNodeTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_cloud_registration_node")
+        # The wrist camera over the crate: the arm at the top view.
+        plan = make_motion_planner().viewpoint(load_robot_params().ready_pose, view_pose("top"))
+        rospy.wait_for_service("/sim/set_joint_positions", 60)
+        assert rospy.ServiceProxy("/sim/set_joint_positions", SimSetJointPositions)(list(plan["states"][-1])).success
+        cls.cam = Latest("/fruitpack/cloud")
+        cls.world = Latest("/fruitpack/cloud_world")
+
+    def test_1_clouds_in_the_camera_frame_and_in_world(self):
+        cam = self.cam.next()
+        self.assertEqual(cam.header.frame_id, "camera_color_optical_frame")
+        pts = xyz(cam)
+        self.assertGreater(len(pts), 1000)
+        self.assertTrue(np.all(pts[:, 2] > 0.25))
+        world = xyz(self.world.next())
+        self.assertEqual(self.world.msg.header.frame_id, "world")
+        lo, hi = crate().inner_bounds()
+        in_crate = np.all((world[:, :2] > lo[:2]) & (world[:, :2] < hi[:2]), axis=1) & (world[:, 2] < hi[2] + 0.1)
+        self.assertGreater(in_crate.sum(), 100, "the fruit in the crate are in the world cloud")
+        self.assertTrue(np.all(world[:, 2] > -0.01), "points under the table top")
+
+    def test_2_voxel_size_reconfigured_at_the_next_frame(self):
+        client = Client("/cloud_registration", timeout=30)
+        before = len(xyz(self.cam.next()))
+        client.update_configuration({"voxel_size": 0.02})
+        self.cam.next()  # a frame possibly in flight
+        after = len(xyz(self.cam.next()))
+        self.assertLess(after, before / 4, "%d points at 2 cm voxels vs %d at 5 mm" % (after, before))
+        client.update_configuration({"voxel_size": 0.005})
+
+    def test_3_malformed_depth_is_dropped_and_the_node_stays_up(self):
+        pub = rospy.Publisher("/camera/aligned_depth_to_color/image_raw", Image, queue_size=1)
+        time.sleep(1.0)
+        for encoding, w, h in (("rgb8", 640, 480), ("16UC1", 0, 0), ("16UC1", 10, 10)):
+            img = Image(encoding=encoding, width=w, height=h, step=w * 2, data=bytes(w * h * 2))
+            img.header.frame_id = "camera_color_optical_frame"
+            pub.publish(img)
+            time.sleep(0.2)
+        self.assertGreater(len(xyz(self.cam.next())), 1000)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("fruitpack_perception", "cloud_registration_node", CloudNodeTest)
