@@ -15,9 +15,11 @@ add_dependencies(cloud_registration_node ${PROJECT_NAME}_gencfg)
 fruitpack_set_compile_options(cloud_registration_node)
 
 install(TARGETS cloud_registration_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS scripts/grid_detector DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   add_rostest(test/cloud_registration.test DEPENDENCIES cloud_registration_node)
+  add_rostest(test/grid_detector.test)
 endif()

@@ -12,6 +12,9 @@
   <depend>sensor_msgs</depend>
   <depend>tf2_ros</depend>
   <exec_depend>fruitpack_bringup</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <test_depend>fruitpack_sim</test_depend>
   <test_depend>rostest</test_depend>
 </package>
