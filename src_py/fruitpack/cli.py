@@ -86,6 +86,15 @@ def _sim_snapshot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _gen_yolo_data(args: argparse.Namespace) -> int:
+    from fruitpack.datasets.yolo import generate
+
+    summary = generate(args.images, args.seed, args.out)
+    print(json.dumps(summary) if args.json else f"wrote {summary['images']} images, "
+          f"{summary['instances']} instances to {args.out}")
+    return 0
+
+
 def _not_yet(what: str) -> Handler:
     def handler(args: argparse.Namespace) -> int:
         print(f"fruitpack {what}: not yet available (the picking loop is built in a later issue)", file=sys.stderr)
@@ -116,6 +125,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ideal-depth", action="store_true", help="render depth without the sensor model")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_sim_snapshot)
+
+    p = sub.add_parser("gen-yolo-data", help="segmentation training images from the simulation (YOLO-seg labels)")
+    p.add_argument("--images", type=int, required=True)
+    p.add_argument("--seed", type=int, default=1_000_000, help="first scene seed (training seeds start at 1,000,000)")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_gen_yolo_data)
 
     p = sub.add_parser("bench", help="run the benchmarks (all, or those named)")
     p.add_argument("names", nargs="*", help="benchmark names (default: all)")

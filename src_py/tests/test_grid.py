@@ -1,24 +1,14 @@
 """The tray grid from the two markers: cell poses against the simulation's truth from ten
 camera poses, occupancy over random fills, and a hidden marker."""
 
-import mujoco
 import numpy as np
 import pytest
 
-from fruitpack.robot.transforms import look_at_matrix, rotation_angle_between
-from fruitpack.sim.mjcf import R_OPTICAL_TO_MJCAM, mat_to_quat
+from fruitpack.robot.transforms import rotation_angle_between
 from fruitpack.sim.scene import sample_scene
 from fruitpack.sim.world import SimWorld
 from fruitpack.vision.grid import GridDetector
 from fruitpack.workcell import tray
-
-
-def place_camera(world, eye, target):
-    """Move the fixed `tray_view` camera to look from eye at target."""
-    cid = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_CAMERA, "tray_view")
-    world.model.cam_pos[cid] = eye
-    world.model.cam_quat[cid] = mat_to_quat(look_at_matrix(eye, target) @ R_OPTICAL_TO_MJCAM)
-    mujoco.mj_forward(world.model, world.data)
 
 
 def filled_tray_world(cells, seed):
@@ -45,7 +35,7 @@ def test_cell_poses_within_3_mm_mean_6_mm_max_and_2_degrees_from_ten_views(detec
     errors, angles = [], []
     for k in range(10):
         eye = centre + [rng.uniform(-0.06, 0.06), rng.uniform(-0.06, 0.06), rng.uniform(0.40, 0.58)]
-        place_camera(world, eye, centre + [rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), 0.0])
+        world.set_view_camera(eye, centre + [rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), 0.0], "tray_view")
         frame = world.render("tray_view")  # colour and aligned depth through the sensor model
         result = detector.detect(frame.rgb, frame.intrinsics.K, depth=frame.depth)
         assert result.found, result.status

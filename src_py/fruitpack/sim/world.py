@@ -223,6 +223,19 @@ class SimWorld:
         T[:3, 3] = data.cam_xpos[cid]
         return T
 
+    def set_view_camera(self, eye, target, camera: str = "top_view"):
+        """Move one of the world's fixed view cameras to look from `eye` at `target`
+        (optical x kept along world -y), for renders from other poses than the named views."""
+        from fruitpack.robot.transforms import look_at_matrix
+        from fruitpack.sim.mjcf import R_OPTICAL_TO_MJCAM, mat_to_quat
+
+        cid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if cid < 0:
+            raise ValueError(f"no camera '{camera}'")
+        self.model.cam_pos[cid] = eye
+        self.model.cam_quat[cid] = mat_to_quat(look_at_matrix(eye, target) @ R_OPTICAL_TO_MJCAM)
+        mujoco.mj_forward(self.model, self.data)
+
     def make_renderer(self) -> "CameraRenderer":
         """A renderer of this world's cameras. Its GL context belongs to the calling thread."""
         return CameraRenderer(self)
