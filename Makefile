@@ -25,7 +25,8 @@ test-long: setup
 demo: setup
 	@source $(ROOT)/env.sh && fruitpack demo $(if $(GUI),--gui,)
 
-bench: setup
+bench:
+	@FRUITPACK_BENCH=1 bash $(ROOT)/setup/setup.sh
 	@source $(ROOT)/env.sh && fruitpack bench
 
 urdf:

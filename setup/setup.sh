@@ -53,6 +53,21 @@ else
   say "venv: requirements up to date"
 fi
 
+# 2b. `make bench` only: the reference implementations the benchmarks compare against.
+if [ "${FRUITPACK_BENCH:-0}" = "1" ]; then
+  bench_stamp="$VENV/.fruitpack-bench-requirements"
+  bench_hash=$(cat setup/requirements-bench.txt setup/requirements.txt | sha256sum | cut -d' ' -f1)
+  if [ "$(cat "$bench_stamp" 2>/dev/null)" != "$bench_hash" ]; then
+    say "installing the benchmarks' reference packages (Open3D)"
+    if ! "$PY" -m pip install -q --disable-pip-version-check -r setup/requirements-bench.txt \
+         -c setup/requirements.txt > "$ROOT/build/pip_bench.log" 2>&1; then
+      grep -v "^WARNING: Location" "$ROOT/build/pip_bench.log" >&2
+      exit 1
+    fi
+    echo "$bench_hash" > "$bench_stamp"
+  fi
+fi
+
 # 3. The C++ core: library, gtests and the pybind11 module (placed in src_py/fruitpack).
 say "building src_cpp"
 mkdir -p "$CORE_BUILD"

@@ -65,7 +65,8 @@ if(FRUITPACK_BUILD_TESTS)
     tests/test_joint_velocity_controller.cpp
     tests/test_cloud_registration.cpp
   )
-  target_link_libraries(fruitpack_core_tests PRIVATE fruitpack_core GTest::gtest_main)
+  target_include_directories(fruitpack_core_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(fruitpack_core_tests PRIVATE fruitpack_core GTest::gtest_main ${PCL_LIBRARIES})
   target_compile_definitions(fruitpack_core_tests PRIVATE
     FRUITPACK_URDF_PATH="${CMAKE_CURRENT_SOURCE_DIR}/../catkin_ws/src/fruitpack_description/urdf/panda.urdf")
   fruitpack_set_compile_options(fruitpack_core_tests)

@@ -1,6 +1,5 @@
 #include "fruitpack/cloud_registration.hpp"
 
-#include <pcl/filters/radius_outlier_removal.h>
 #include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
@@ -8,7 +7,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace fruitpack {
 
@@ -35,6 +36,21 @@ void CloudRegistration::setOptions(const CloudRegistrationOptions& o) {
 
 namespace {
 
+// The median of nine values by a sorting network (Paeth's 19 compare-exchanges).
+inline float median9(float* p) {
+  auto sort2 = [](float& a, float& b) {
+    if (a > b) std::swap(a, b);
+  };
+  sort2(p[1], p[2]); sort2(p[4], p[5]); sort2(p[7], p[8]);
+  sort2(p[0], p[1]); sort2(p[3], p[4]); sort2(p[6], p[7]);
+  sort2(p[1], p[2]); sort2(p[4], p[5]); sort2(p[7], p[8]);
+  sort2(p[0], p[3]); sort2(p[5], p[8]); sort2(p[4], p[7]);
+  sort2(p[3], p[6]); sort2(p[1], p[4]); sort2(p[2], p[5]);
+  sort2(p[4], p[7]); sort2(p[4], p[2]); sort2(p[6], p[4]);
+  sort2(p[4], p[2]);
+  return p[4];
+}
+
 // Median of the valid depth (within [zmin, zmax]) in a window around each valid pixel;
 // invalid pixels stay invalid (0), so holes and edges are not filled in.
 std::vector<float> medianDepth(const float* depth, const CameraIntrinsics& k, int window, float zmin, float zmax) {
@@ -47,6 +63,17 @@ std::vector<float> medianDepth(const float* depth, const CameraIntrinsics& k, in
     for (int u = 0; u < w; ++u) {
       const float z = depth[static_cast<std::size_t>(v) * w + u];
       if (!valid(z)) continue;
+      if (window == 3 && u > 0 && v > 0 && u < w - 1 && v < h - 1) {
+        // Interior 3 x 3 with every neighbour valid: a sorting network (the common case).
+        const float* c = depth + static_cast<std::size_t>(v) * w + u;
+        float p[9] = {c[-w - 1], c[-w], c[-w + 1], c[-1], c[0], c[1], c[w - 1], c[w], c[w + 1]};
+        bool all = true;
+        for (float q : p) all = all && valid(q);
+        if (all) {
+          out[static_cast<std::size_t>(v) * w + u] = median9(p);
+          continue;
+        }
+      }
       values.clear();
       for (int dv = std::max(0, v - r); dv <= std::min(h - 1, v + r); ++dv) {
         const float* row = depth + static_cast<std::size_t>(dv) * w;
@@ -62,6 +89,50 @@ std::vector<float> medianDepth(const float* depth, const CameraIntrinsics& k, in
 }
 
 }  // namespace
+
+// Radius outlier removal on a hash grid of cells one radius wide: a point is kept when at
+// least `min_neighbours` other points lie within `radius` (PCL's RadiusOutlierRemoval
+// criterion, which the tests use as the oracle), visiting only the 27 cells around it.
+std::vector<Eigen::Vector3f> radiusOutlierFilter(const std::vector<Eigen::Vector3f>& pts, double radius,
+                                                 int min_neighbours) {
+  const float inv = static_cast<float>(1.0 / radius), r2 = static_cast<float>(radius * radius);
+  auto cellOf = [&](const Eigen::Vector3f& p) {
+    return Eigen::Vector3i(static_cast<int>(std::floor(p.x() * inv)), static_cast<int>(std::floor(p.y() * inv)),
+                           static_cast<int>(std::floor(p.z() * inv)));
+  };
+  auto key = [](const Eigen::Vector3i& c) {
+    return (static_cast<std::int64_t>(c.x() & 0x1FFFFF) << 42) | (static_cast<std::int64_t>(c.y() & 0x1FFFFF) << 21) |
+           static_cast<std::int64_t>(c.z() & 0x1FFFFF);
+  };
+  std::vector<std::pair<std::int64_t, std::uint32_t>> order(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) order[i] = {key(cellOf(pts[i])), static_cast<std::uint32_t>(i)};
+  std::sort(order.begin(), order.end());
+  std::unordered_map<std::int64_t, std::pair<std::uint32_t, std::uint32_t>> cells;
+  cells.reserve(order.size());
+  for (std::uint32_t i = 0; i < order.size();) {
+    std::uint32_t j = i;
+    while (j < order.size() && order[j].first == order[i].first) ++j;
+    cells.emplace(order[i].first, std::make_pair(i, j));
+    i = j;
+  }
+  std::vector<Eigen::Vector3f> kept;
+  kept.reserve(pts.size());
+  for (const auto& p : pts) {
+    const Eigen::Vector3i c = cellOf(p);
+    int count = -1;  // the point itself is in its own cell
+    for (int dx = -1; dx <= 1 && count < min_neighbours; ++dx)
+      for (int dy = -1; dy <= 1 && count < min_neighbours; ++dy)
+        for (int dz = -1; dz <= 1 && count < min_neighbours; ++dz) {
+          const auto it = cells.find(key(c + Eigen::Vector3i(dx, dy, dz)));
+          if (it == cells.end()) continue;
+          for (std::uint32_t k = it->second.first; k < it->second.second && count < min_neighbours; ++k) {
+            if ((pts[order[k].second] - p).squaredNorm() <= r2) ++count;
+          }
+        }
+    if (count >= min_neighbours) kept.push_back(p);
+  }
+  return kept;
+}
 
 std::vector<Eigen::Vector3f> CloudRegistration::backProject(const float* depth_in, const CameraIntrinsics& k,
                                                             const std::uint8_t* mask) const {
@@ -118,11 +189,12 @@ RegisteredCloud CloudRegistration::filter(std::vector<Eigen::Vector3f> points) c
   if (options_.outlier_removal != OutlierRemoval::None && !cloud->empty()) {
     pcl::PointCloud<pcl::PointXYZ>::Ptr kept(new pcl::PointCloud<pcl::PointXYZ>);
     if (options_.outlier_removal == OutlierRemoval::Radius) {
-      pcl::RadiusOutlierRemoval<pcl::PointXYZ> ror;
-      ror.setInputCloud(cloud);
-      ror.setRadiusSearch(options_.outlier_radius);
-      ror.setMinNeighborsInRadius(options_.outlier_neighbours);
-      ror.filter(*kept);
+      std::vector<Eigen::Vector3f> voxelised;
+      voxelised.reserve(cloud->size());
+      for (const auto& p : cloud->points) voxelised.emplace_back(p.x, p.y, p.z);
+      out.points = radiusOutlierFilter(voxelised, options_.outlier_radius, options_.outlier_neighbours);
+      if (out.points.empty()) out.warning = "every point was removed by the filters";
+      return out;
     } else {
       pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
       sor.setInputCloud(cloud);

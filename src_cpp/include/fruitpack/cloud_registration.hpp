@@ -17,7 +17,7 @@ enum class OutlierRemoval { None, Radius, Statistical };
 
 struct CloudRegistrationOptions {
   double min_depth = 0.25;        // m: nearer depth is invalid (the sensor's minimum)
-  int median_window = 5;          // px: median of the valid depth around each pixel (odd; 1 = off).
+  int median_window = 3;          // px: median of the valid depth around each pixel (odd; 1 = off).
                                   // Depth noise along the ray otherwise splits a surface over
                                   // neighbouring voxels and biases their centroids by mm.
   double max_depth = 3.0;         // m: farther depth is dropped
@@ -37,7 +37,8 @@ struct RegisteredCloud {
 
 // Depth image -> filtered point cloud in the camera frame (thesis eq. 3.1): back-projection
 // of every valid pixel (0, NaN and out-of-range depth dropped), optionally only inside a
-// mask, then a voxel grid (PCL's VoxelGrid) and radius or statistical outlier removal (PCL).
+// mask, then a voxel grid (PCL's VoxelGrid) and radius (our hash grid, PCL's criterion) or
+// statistical (PCL) outlier removal.
 class CloudRegistration {
  public:
   explicit CloudRegistration(CloudRegistrationOptions options = {});
@@ -59,5 +60,10 @@ class CloudRegistration {
   RegisteredCloud filter(std::vector<Eigen::Vector3f> points) const;
   CloudRegistrationOptions options_;
 };
+
+// Points with at least `min_neighbours` others within `radius` (PCL's RadiusOutlierRemoval
+// criterion, on a hash grid of radius-sized cells: much faster for dense small-radius clouds).
+std::vector<Eigen::Vector3f> radiusOutlierFilter(const std::vector<Eigen::Vector3f>& points, double radius,
+                                                 int min_neighbours);
 
 }  // namespace fruitpack
