@@ -9,22 +9,13 @@
 #include <string>
 #include <vector>
 
+#include "../tests/panda_limits.hpp"
 #include "fruitpack/joint_velocity_controller.hpp"
 
 using namespace fruitpack;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-ControllerLimits limits() {
-  ControllerLimits l;
-  l.position_min << -2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973;
-  l.position_max << 2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973;
-  l.velocity_max << 2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61;
-  l.acceleration_max << 15, 7.5, 10, 12.5, 15, 20, 20;
-  l.jerk_max << 7500, 3750, 5000, 6250, 7500, 10000, 10000;
-  return l;
-}
-
 ReferencePlan plan(int knots) {
   ReferencePlan p;
   p.states.push_back((ArmVector() << 0, -0.785, 0, -2.356, 0, 1.571, 0.785).finished());
@@ -48,7 +39,7 @@ double pct(std::vector<double> v, double p) {
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::stod(argv[1]) : 10.0;
   // 1. compute time of one update (tight loop)
-  JointVelocityController c(limits());
+  JointVelocityController c(fruitpack::testing::pandaLimits());
   const ReferencePlan p = plan(400);
   c.start(p, 0.0);
   ArmVector q = p.states.front();
@@ -61,7 +52,7 @@ int main(int argc, char** argv) {
     if (k % 20000 == 19999) c.start(p, k * 0.001);
   }
   // 2. the wall-clock loop
-  JointVelocityController loop(limits());
+  JointVelocityController loop(fruitpack::testing::pandaLimits());
   loop.start(p, 0.0);
   q = p.states.front();
   std::vector<double> periods;

@@ -1,5 +1,7 @@
 #include "fruitpack/ilqr_planner.hpp"
 
+#include "kdl_eigen.hpp"
+
 #include <Eigen/Cholesky>
 
 #include <algorithm>
@@ -35,20 +37,6 @@ Eigen::Vector3d rotationError(const Eigen::Matrix3d& R, const Eigen::Matrix3d& R
 }
 
 bool finite(const JointVector& v) { return v.allFinite(); }
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
-
-// Pose and Jacobian of end effector * tool from those of the end effector.
-void applyTool(const Eigen::Isometry3d& tool, Eigen::Isometry3d& pose, Jacobian& jac) {
-  if (tool.matrix().isIdentity(0.0)) return;
-  const Eigen::Vector3d p_ee = pose.translation();
-  pose = pose * tool;
-  jac.topRows<3>() -= skew(pose.translation() - p_ee) * jac.bottomRows<3>();
-}
 
 }  // namespace
 
@@ -201,7 +189,7 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
         }
         for (const PoseKeypoint* kp : at[t]) {
           kinematics_.forwardWithJacobian(q, pose, jac_dyn);
-          applyTool(kp->tool, pose, jac_dyn);
+          detail::applyTool(kp->tool, pose, jac_dyn);
           const Jacobian6 J = jac_dyn;
           Vector6 r;
           r.head<3>() = kp->position_weight * (pose.translation() - kp->target.translation());

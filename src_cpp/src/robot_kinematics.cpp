@@ -100,12 +100,6 @@ const Eigen::Isometry3d& RobotKinematics::tool() const { return impl_->tool; }
 
 namespace {
 using detail::toEigen;
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
 }  // namespace
 
 Eigen::Isometry3d RobotKinematics::forward(const JointVector& q) const {
@@ -120,12 +114,9 @@ void RobotKinematics::forwardWithJacobian(const JointVector& q, Eigen::Isometry3
   if (impl_->fk->JntToCart(qk, frame) < 0) throw std::runtime_error("KDL forward kinematics failed");
   KDL::Jacobian kj(impl_->chain.getNrOfJoints());
   if (impl_->jac->JntToJac(qk, kj) < 0) throw std::runtime_error("KDL Jacobian failed");
-  const Eigen::Isometry3d tip = toEigen(frame);
-  pose = tip * impl_->tool;
+  pose = toEigen(frame);
   jac = kj.data;
-  // Move the reference point from the tip to the tool frame's origin: v' = v + w x r.
-  const Eigen::Vector3d r = pose.translation() - tip.translation();
-  if (r.squaredNorm() > 0.0) jac.topRows<3>() -= skew(r) * jac.bottomRows<3>();
+  detail::applyTool(impl_->tool, pose, jac);
 }
 
 Jacobian RobotKinematics::jacobian(const JointVector& q) const {
