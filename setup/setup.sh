@@ -66,6 +66,8 @@ if [ "${FRUITPACK_BENCH:-0}" = "1" ]; then
     fi
     echo "$bench_hash" > "$bench_stamp"
   fi
+  # The segmentation benchmark's PyTorch side runs the model with ultralytics in the training venv.
+  bash setup/setup-train.sh
 fi
 
 # 3. The C++ core: library, gtests and the pybind11 module (placed in src_py/fruitpack).

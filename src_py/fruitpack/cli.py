@@ -95,6 +95,40 @@ def _gen_yolo_data(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train_yolo(args: argparse.Namespace) -> int:
+    from fruitpack.training.yolo import train, write_card
+
+    if args.card_only:
+        result = write_card(args.models_dir)
+        print(json.dumps(result) if args.json else f"rewrote the model card in {args.models_dir}")
+        return 0
+    record = train(args.images, args.seed, args.imgsz, args.hours, args.epochs, args.batch, args.jobs,
+                   args.work, args.models_dir)
+    print(json.dumps(record) if args.json else f"trained {record['model']} at {record['imgsz']} px: "
+          f"val mask mAP50 {record['val']['val_mask_map50']:.3f}, shipped in {args.models_dir}")
+    return 0
+
+
+def _eval_segmentation(args: argparse.Namespace) -> int:
+    from fruitpack.vision.seg_eval import evaluate
+    from fruitpack.vision.segmentation import make_segmenter
+
+    try:
+        segmenter = make_segmenter(args.backend, args.model)
+        result = evaluate(segmenter, args.images, args.seed, args.out)
+    except (FileNotFoundError, ValueError, RuntimeError) as err:
+        print(f"eval-segmentation: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"{result['images']} images: mask mAP50 {result['mask_map50']:.3f}, mAP50-95 "
+              f"{result['mask_map50_95']:.3f}, median IoU {result['median_iou']:.3f}, IoU >= 0.8 "
+              f"{result['share_visible_iou80']:.1%} of {result['visible_instances']} fruit >= 70% visible, "
+              f"{result['latency_ms']:.1f} ms an image (report in {args.out})")
+    return 0
+
+
 def _not_yet(what: str) -> Handler:
     def handler(args: argparse.Namespace) -> int:
         print(f"fruitpack {what}: not yet available (the picking loop is built in a later issue)", file=sys.stderr)
@@ -132,6 +166,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_gen_yolo_data)
+
+    p = sub.add_parser("train-yolo", help="generate data, train YOLOv8-seg from scratch, export ONNX to models/")
+    p.add_argument("--images", type=int, default=2000)
+    p.add_argument("--seed", type=int, default=1_000_000)
+    p.add_argument("--imgsz", type=int, default=320)
+    p.add_argument("--hours", type=float, default=1.75, help="training wall-time budget (0: use --epochs)")
+    p.add_argument("--epochs", type=int, default=100)
+    p.add_argument("--batch", type=int, default=16)
+    p.add_argument("--jobs", type=int, default=2, help="data-generation processes and loader workers")
+    p.add_argument("--work", type=Path, default=paths.REPO_ROOT / "build" / "train-yolo")
+    p.add_argument("--models-dir", type=Path, default=paths.MODELS_DIR)
+    p.add_argument("--card-only", action="store_true", help="only re-evaluate the shipped model and rewrite its card")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_train_yolo)
+
+    p = sub.add_parser("eval-segmentation", help="the segmentation model on held-out generated images")
+    p.add_argument("--images", type=int, default=200)
+    p.add_argument("--seed", type=int, default=0, help="first scene seed (below 1,000,000: never in training)")
+    p.add_argument("--backend", default="onnx", choices=["onnx", "ultralytics"])
+    p.add_argument("--model", type=Path, default=None, help="model file (default: the shipped one)")
+    p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "eval_segmentation")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_eval_segmentation)
 
     p = sub.add_parser("bench", help="run the benchmarks (all, or those named)")
     p.add_argument("names", nargs="*", help="benchmark names (default: all)")

@@ -46,3 +46,17 @@ def test_label_polygons_cover_their_instance_masks():
 def test_evaluation_seeds_are_refused_for_training_data(tmp_path):
     with pytest.raises(ValueError, match="1000000"):
         generate(2, 3, tmp_path)
+
+
+def test_training_data_shards_have_their_own_seed_ranges_and_one_data_yaml(tmp_path):
+    import yaml
+
+    from fruitpack.training.yolo import SHARD_SEED_STRIDE, generate_shards
+
+    summaries = generate_shards(5, 1_000_000, tmp_path, jobs=2)
+    assert [s["images"] for s in summaries] == [3, 2]
+    assert summaries[1]["scene_seeds"][0] == 1_000_000 + SHARD_SEED_STRIDE
+    assert summaries[0]["scene_seeds"][1] < summaries[1]["scene_seeds"][0]
+    data = yaml.safe_load((tmp_path / "data.yaml").read_text())
+    assert len(data["train"]) == 2 and len(data["val"]) == 2 and data["names"][4] == "banana"
+    assert sum(len(list((tmp_path / f"shard{k}" / "images" / "train").glob("*.png"))) for k in range(2)) == 5

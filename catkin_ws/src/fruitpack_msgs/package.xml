@@ -10,6 +10,7 @@
   <build_depend>message_generation</build_depend>
   <depend>actionlib_msgs</depend>
   <depend>geometry_msgs</depend>
+  <depend>sensor_msgs</depend>
   <depend>std_msgs</depend>
   <exec_depend>message_runtime</exec_depend>
 </package>

@@ -2,7 +2,7 @@
 ultralytics' YOLO-seg format (one class per fruit kind, polygons normalised to [0, 1]).
 
 Each settled scene is rendered from several camera poses over the crate (top views jittered
-in position, height and aim); lighting and fruit colours vary per seed; instances that show
+in position, height and aim) and now and then over the empty tray; lighting and fruit colours vary per seed; instances that show
 only a sliver (fewer than MIN_PIXELS pixels, or thinner than MIN_SIDE pixels) are left out.
 Every MAX_VAL_EVERY-th image goes to the validation split."""
 
@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Iterator, List
 
 import cv2
 import numpy as np
@@ -18,12 +20,13 @@ from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
 from fruitpack.sim.world import SimWorld
-from fruitpack.workcell import FRUIT_KINDS, crate
+from fruitpack.workcell import FRUIT_KINDS, crate, load_workcell
 
 MIN_PIXELS = 150
 MIN_SIDE = 6
 VIEWS_PER_SCENE = 4
 VAL_EVERY = 10
+TRAY_EVERY = 7
 
 
 def instance_polygons(instances: np.ndarray):
@@ -55,20 +58,37 @@ def yolo_label_lines(polygons, classes, width: int, height: int):
     return lines
 
 
-def generate(images: int, seed: int, out: Path, count_range=(6, 18), allow_eval_seeds: bool = False) -> dict:
-    if seed < TRAINING_SEED_START and not allow_eval_seeds:
-        raise ValueError(f"training data uses seeds from {TRAINING_SEED_START} up (got {seed}); "
-                         "seeds below it are kept for tests and evaluation")
-    if images < 1:
-        raise ValueError("images must be at least 1")
-    rng = np.random.default_rng(seed)
-    for split in ("train", "val"):
-        (out / "images" / split).mkdir(parents=True, exist_ok=True)
-        (out / "labels" / split).mkdir(parents=True, exist_ok=True)
+@dataclass
+class Sample:
+    """One rendered view: jittered colour image, the true instance map (fruit id + 1) and the
+    class of every fruit of its scene; `world` stays open only while the sample is in use."""
+    rgb: np.ndarray
+    instances: np.ndarray
+    class_of: List[int]
+    scene_seed: int
+    view: str
+    world: SimWorld
+
+
+def _jittered_view(rng: np.random.Generator, over: str):
+    """Eye and target over the crate (heights around the pipeline's top view, some tilt) or
+    over the tray (plain negatives: markers, ridges, no fruit)."""
+    if over == "tray":
+        t = load_workcell()["tray"]["center"]
+        centre = np.array([t[0], t[1], 0.0])
+        eye = centre + [rng.uniform(-0.06, 0.06), rng.uniform(-0.06, 0.06), rng.uniform(0.35, 0.60)]
+        return eye, centre + [rng.uniform(-0.04, 0.04), rng.uniform(-0.04, 0.04), 0.0]
     lo, hi = crate().inner_bounds()
     centre = (lo + hi) / 2
-    written, instances_total, scene_seed = 0, 0, seed
-    progress = tqdm(total=images, desc="gen-yolo-data", file=sys.stderr)
+    eye = centre + [rng.uniform(-0.12, 0.12), rng.uniform(-0.10, 0.10), rng.uniform(0.33, 0.62)]
+    return eye, centre + [rng.uniform(-0.05, 0.05), rng.uniform(-0.04, 0.04), 0.0]
+
+
+def samples(images: int, seed: int, count_range=(6, 18)) -> Iterator[Sample]:
+    """`images` views of settled scenes from `seed` on; one scene per VIEWS_PER_SCENE views,
+    fruit kinds cycled by scene seed; every TRAY_EVERY-th view looks at the empty tray."""
+    rng = np.random.default_rng(seed)
+    written, scene_seed = 0, seed
     while written < images:
         fruit = FRUIT_KINDS[scene_seed % len(FRUIT_KINDS)]
         count = int(rng.integers(count_range[0], count_range[1] + 1))
@@ -78,30 +98,43 @@ def generate(images: int, seed: int, out: Path, count_range=(6, 18), allow_eval_
         for _ in range(VIEWS_PER_SCENE):
             if written >= images:
                 break
-            eye = centre + [rng.uniform(-0.08, 0.08), rng.uniform(-0.08, 0.08), rng.uniform(0.40, 0.70)]
-            target = centre + [rng.uniform(-0.05, 0.05), rng.uniform(-0.04, 0.04), 0.0]
-            world.set_view_camera(eye, target)
+            over = "tray" if written % TRAY_EVERY == TRAY_EVERY - 1 else "crate"
+            world.set_view_camera(*_jittered_view(rng, over))
             frame = world.render("top_view")
             rgb = frame.rgb.astype(np.float32)
             # Colour jitter beyond the scene's own lighting: gain and a small colour cast.
             rgb = rgb * rng.uniform(0.8, 1.2) + rng.normal(0.0, 6.0, size=3)
             rgb = np.clip(rgb, 0, 255).astype(np.uint8)
-            polys = instance_polygons(frame.instances)
-            split = "val" if written % VAL_EVERY == VAL_EVERY - 1 else "train"
-            name = f"{scene_seed:08d}_{written:06d}"
-            cv2.imwrite(str(out / "images" / split / f"{name}.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
-            lines = yolo_label_lines(polys, class_of, frame.intrinsics.width, frame.intrinsics.height)
-            (out / "labels" / split / f"{name}.txt").write_text("\n".join(lines) + ("\n" if lines else ""))
-            instances_total += len(lines)
+            yield Sample(rgb, frame.instances, class_of, scene_seed, over, world)
             written += 1
-            progress.update(1)
         world.close()
         scene_seed += 1
-    progress.close()
+
+
+def generate(images: int, seed: int, out: Path, count_range=(6, 18), allow_eval_seeds: bool = False) -> dict:
+    if seed < TRAINING_SEED_START and not allow_eval_seeds:
+        raise ValueError(f"training data uses seeds from {TRAINING_SEED_START} up (got {seed}); "
+                         "seeds below it are kept for tests and evaluation")
+    if images < 1:
+        raise ValueError("images must be at least 1")
+    for split in ("train", "val"):
+        (out / "images" / split).mkdir(parents=True, exist_ok=True)
+        (out / "labels" / split).mkdir(parents=True, exist_ok=True)
+    written, instances_total, last_seed = 0, 0, seed
+    for sample in tqdm(samples(images, seed, count_range), total=images, desc="gen-yolo-data", file=sys.stderr):
+        h, w = sample.instances.shape
+        lines = yolo_label_lines(instance_polygons(sample.instances), sample.class_of, w, h)
+        split = "val" if written % VAL_EVERY == VAL_EVERY - 1 else "train"
+        name = f"{sample.scene_seed:08d}_{written:06d}"
+        cv2.imwrite(str(out / "images" / split / f"{name}.png"), cv2.cvtColor(sample.rgb, cv2.COLOR_RGB2BGR))
+        (out / "labels" / split / f"{name}.txt").write_text("\n".join(lines) + ("\n" if lines else ""))
+        instances_total += len(lines)
+        written += 1
+        last_seed = sample.scene_seed
     (out / "data.yaml").write_text(
         f"path: {out.resolve()}\ntrain: images/train\nval: images/val\nnames:\n"
         + "".join(f"  {i}: {name}\n" for i, name in enumerate(FRUIT_KINDS)))
-    summary = {"images": written, "instances": instances_total, "seed": seed, "scene_seeds": [seed, scene_seed - 1],
+    summary = {"images": written, "instances": instances_total, "seed": seed, "scene_seeds": [seed, last_seed],
                "classes": list(FRUIT_KINDS), "out": str(out)}
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     return summary

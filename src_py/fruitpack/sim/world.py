@@ -246,6 +246,13 @@ class SimWorld:
             self._renderer = self.make_renderer()
         return self._renderer.render(self.data, camera, rng=rng, with_instances=with_instances)
 
+    def silhouette_areas(self, camera: str = "wrist") -> np.ndarray:
+        """Pixels each fruit would cover in `camera` with nothing else in the scene (its
+        unoccluded silhouette), for visibility = visible pixels / silhouette pixels."""
+        if self._renderer is None:
+            self._renderer = self.make_renderer()
+        return self._renderer.silhouette_areas(self.data, camera)
+
     def close(self):
         if self._renderer is not None:
             self._renderer.close()
@@ -290,6 +297,27 @@ class CameraRenderer:
         self._frame_count += 1
         depth = w.depth_model.apply(depth_true, rng)
         return Frame(rgb, depth, instances, w.camera_pose(camera, data), w.intrinsics)
+
+    def silhouette_areas(self, data: mujoco.MjData, camera: str = "wrist") -> np.ndarray:
+        model, r = self.world.model, self._r
+        geom_fruit = self.world._geom_to_fruit
+        hidden_group = 5
+        saved = model.geom_group.copy()
+        option = mujoco.MjvOption()
+        option.geomgroup[hidden_group] = 0
+        areas = np.zeros(len(self.world.fruit_body_ids), np.int64)
+        r.enable_segmentation_rendering()
+        try:
+            for fid in range(len(areas)):
+                model.geom_group[:] = np.where(geom_fruit == fid, saved, hidden_group)
+                r.update_scene(data, camera=camera, scene_option=option)
+                seg = r.render()
+                is_geom = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (seg[..., 0] >= 0)
+                areas[fid] = int(np.count_nonzero(geom_fruit[seg[..., 0][is_geom]] == fid))
+        finally:
+            model.geom_group[:] = saved
+            r.disable_segmentation_rendering()
+        return areas
 
     def close(self):
         self._r.close()

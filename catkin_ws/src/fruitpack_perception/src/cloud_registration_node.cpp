@@ -1,5 +1,8 @@
 // cloud_registration_node (rt machine): aligned depth + camera_info -> filtered PointCloud2
-// in the camera frame (/fruitpack/cloud) and in world through TF (/fruitpack/cloud_world).
+// in the camera frame (/fruitpack/cloud) and in world through TF (/fruitpack/cloud_world),
+// optionally only inside a region of interest (/fruitpack/cloud_roi, until replaced; zero
+// width = the whole image) and, with ~use_mask, only inside the mask of the same stamp
+// (/fruitpack/cloud_mask, mono8, non-zero = keep; e.g. one fruit's segment).
 // The work is fruitpack::CloudRegistration; every parameter is in dynamic_reconfigure.
 #include <dynamic_reconfigure/server.h>
 #include <fruitpack_perception/CloudRegistrationConfig.h>
@@ -7,11 +10,14 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/RegionOfInterest.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2_ros/transform_listener.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cstring>
+#include <deque>
 #include <memory>
 #include <mutex>
 
@@ -59,8 +65,17 @@ class CloudRegistrationNode {
           std::lock_guard<std::mutex> lock(mutex_);
           info_ = m;
         });
+    use_mask_ = pnh.param("use_mask", false);
     depth_sub_ = nh.subscribe<sensor_msgs::Image>("/camera/aligned_depth_to_color/image_raw", 1,
                                                   [this](const sensor_msgs::ImageConstPtr& m) { onDepth(m); });
+    roi_sub_ = nh.subscribe<sensor_msgs::RegionOfInterest>(
+        "/fruitpack/cloud_roi", 1, [this](const sensor_msgs::RegionOfInterestConstPtr& m) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          roi_ = *m;
+        });
+    if (use_mask_)
+      mask_sub_ = nh.subscribe<sensor_msgs::Image>("/fruitpack/cloud_mask", 5,
+                                                   [this](const sensor_msgs::ImageConstPtr& m) { onMask(m); });
     server_->setCallback([this](fruitpack_perception::CloudRegistrationConfig& c, uint32_t) { reconfigure(c); });
   }
 
@@ -88,13 +103,77 @@ class CloudRegistrationNode {
     }
   }
 
+  // Depth and mask frames pair by stamp, whichever comes second (a few of each are kept).
+  static sensor_msgs::ImageConstPtr takeStamp(std::deque<sensor_msgs::ImageConstPtr>& q, const ros::Time& stamp) {
+    for (auto it = q.begin(); it != q.end(); ++it)
+      if ((*it)->header.stamp == stamp) {
+        auto m = *it;
+        q.erase(it);
+        return m;
+      }
+    return nullptr;
+  }
+
+  static void keep(std::deque<sensor_msgs::ImageConstPtr>& q, const sensor_msgs::ImageConstPtr& m) {
+    q.push_back(m);
+    while (q.size() > kPending) q.pop_front();
+  }
+
+  void onMask(const sensor_msgs::ImageConstPtr& mask) {
+    sensor_msgs::ImageConstPtr depth;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      depth = takeStamp(pending_depth_, mask->header.stamp);
+      if (!depth) keep(pending_masks_, mask);
+    }
+    if (depth) process(depth, mask);
+  }
+
   void onDepth(const sensor_msgs::ImageConstPtr& img) {
+    if (!use_mask_) return process(img, nullptr);
+    sensor_msgs::ImageConstPtr mask;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      mask = takeStamp(pending_masks_, img->header.stamp);
+      if (!mask) keep(pending_depth_, img);
+    }
+    if (mask) process(img, mask);
+  }
+
+  // Non-zero where points are kept (mask and ROI), or empty for the whole image; a reason in
+  // `problem` when the mask does not fit the depth image.
+  std::vector<std::uint8_t> keepMask(const sensor_msgs::Image& depth, const sensor_msgs::ImageConstPtr& mask,
+                                     const sensor_msgs::RegionOfInterest& roi, std::string& problem) const {
+    const std::size_t w = depth.width, h = depth.height;
+    std::vector<std::uint8_t> keep;
+    if (mask) {
+      if (mask->encoding != "mono8" || mask->width != w || mask->height != h || mask->step != w ||
+          mask->data.size() < w * h) {
+        problem = "mask is not mono8 of the depth image's size";
+        return keep;
+      }
+      keep.assign(mask->data.begin(), mask->data.begin() + w * h);
+    }
+    if (roi.width > 0 && roi.height > 0) {
+      if (keep.empty()) keep.assign(w * h, 1);
+      const std::size_t x0 = std::min<std::size_t>(roi.x_offset, w), y0 = std::min<std::size_t>(roi.y_offset, h);
+      const std::size_t x1 = std::min<std::size_t>(x0 + roi.width, w), y1 = std::min<std::size_t>(y0 + roi.height, h);
+      for (std::size_t v = 0; v < h; ++v)
+        for (std::size_t u = 0; u < w; ++u)
+          if (v < y0 || v >= y1 || u < x0 || u >= x1) keep[v * w + u] = 0;
+    }
+    return keep;
+  }
+
+  void process(const sensor_msgs::ImageConstPtr& img, const sensor_msgs::ImageConstPtr& mask) {
     sensor_msgs::CameraInfoConstPtr info;
     CloudRegistration registration;
+    sensor_msgs::RegionOfInterest roi;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       info = info_;
       registration = registration_;
+      roi = roi_;
     }
     if (!info) {
       ROS_WARN_THROTTLE(5.0, "cloud_registration: no camera_info yet; depth image dropped");
@@ -116,16 +195,22 @@ class CloudRegistrationNode {
       ROS_WARN_THROTTLE(2.0, "cloud_registration: depth image dropped: %s", problem.c_str());
       return;
     }
+    const std::vector<std::uint8_t> keep = keepMask(*img, mask, roi, problem);
+    if (!problem.empty()) {
+      ROS_WARN_THROTTLE(2.0, "cloud_registration: frame dropped: %s", problem.c_str());
+      return;
+    }
+    const std::uint8_t* keep_ptr = keep.empty() ? nullptr : keep.data();
     fruitpack::RegisteredCloud cloud;
     try {
       if (mm) {
         std::vector<std::uint16_t> d(pixels);
         std::memcpy(d.data(), img->data.data(), pixels * 2);
-        cloud = registration.processMillimetres(d.data(), k);
+        cloud = registration.processMillimetres(d.data(), k, keep_ptr);
       } else {
         std::vector<float> d(pixels);
         std::memcpy(d.data(), img->data.data(), pixels * 4);
-        cloud = registration.process(d.data(), k);
+        cloud = registration.process(d.data(), k, keep_ptr);
       }
     } catch (const std::exception& e) {
       ROS_WARN_THROTTLE(2.0, "cloud_registration: depth image dropped: %s", e.what());
@@ -152,9 +237,13 @@ class CloudRegistrationNode {
   tf2_ros::Buffer buffer_;
   tf2_ros::TransformListener listener_;
   ros::Publisher cloud_pub_, world_pub_;
-  ros::Subscriber info_sub_, depth_sub_;
+  ros::Subscriber info_sub_, depth_sub_, roi_sub_, mask_sub_;
   std::mutex mutex_;
   sensor_msgs::CameraInfoConstPtr info_;
+  sensor_msgs::RegionOfInterest roi_;
+  bool use_mask_ = false;
+  static constexpr std::size_t kPending = 10;
+  std::deque<sensor_msgs::ImageConstPtr> pending_depth_, pending_masks_;
   CloudRegistration registration_;
   std::string world_frame_;
 };

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """rostest: the cloud registration node on the sim's camera: clouds in the camera frame and
 in world, dynamic_reconfigure takes effect, a malformed image is dropped and the node
-keeps running."""
+keeps running, a region of interest limits the cloud, and a second instance with use_mask
+gives one fruit's cloud from a mask of the same stamp."""
 import time
 import unittest
 
@@ -10,11 +11,13 @@ import rospy
 import rostest
 from dynamic_reconfigure.client import Client
 from sensor_msgs import point_cloud2
-from sensor_msgs.msg import Image, PointCloud2
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2, RegionOfInterest
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
 from fruitpack.workcell import crate, view_pose
+from fruitpack.vision.image_codec import decode_image, encode_fields
+from fruitpack_msgs.msg import SimFruitArray
 from fruitpack_msgs.srv import SimSetJointPositions
 
 
@@ -47,6 +50,8 @@ class CloudNodeTest(unittest.TestCase):
         plan = make_motion_planner().viewpoint(load_robot_params().ready_pose, view_pose("top"))
         rospy.wait_for_service("/sim/set_joint_positions", 60)
         assert rospy.ServiceProxy("/sim/set_joint_positions", SimSetJointPositions)(list(plan["states"][-1])).success
+        info = rospy.wait_for_message("/camera/aligned_depth_to_color/camera_info", CameraInfo, timeout=60)
+        cls.K = np.array(info.K).reshape(3, 3)
         cls.cam = Latest("/fruitpack/cloud")
         cls.world = Latest("/fruitpack/cloud_world")
 
@@ -81,6 +86,50 @@ class CloudNodeTest(unittest.TestCase):
             pub.publish(img)
             time.sleep(0.2)
         self.assertGreater(len(xyz(self.cam.next())), 1000)
+
+    def test_4_a_region_of_interest_limits_the_cloud(self):
+        pub = rospy.Publisher("/fruitpack/cloud_roi", RegionOfInterest, queue_size=1, latch=True)
+        time.sleep(1.0)
+        fx, cx = self.K[0, 0], self.K[0, 2]
+        try:
+            pub.publish(RegionOfInterest(x_offset=0, y_offset=0, width=320, height=480))
+            self.cam.next()
+            pts = xyz(self.cam.next())
+            u = fx * pts[:, 0] / pts[:, 2] + cx
+            self.assertGreater(len(pts), 300)
+            self.assertLess(u.max(), 320 + 3, "points right of the ROI (voxel centroids may shift a pixel)")
+        finally:
+            pub.publish(RegionOfInterest())  # zero width: the whole image again
+        time.sleep(0.3)
+        self.cam.next()
+        pts = xyz(self.cam.next())
+        self.assertGreater((fx * pts[:, 0] / pts[:, 2] + cx).max(), 400)
+
+    def test_5_one_fruit_cloud_from_its_mask(self):
+        target = Latest("/fruitpack/target_cloud_world")
+        mask_pub = rospy.Publisher("/fruitpack/cloud_mask", Image, queue_size=5)
+        time.sleep(1.0)
+        truth_msg = rospy.wait_for_message("/sim/instance_mask", Image, timeout=60)
+        labels, why = decode_image(truth_msg.encoding, truth_msg.width, truth_msg.height, truth_msg.step,
+                                   truth_msg.data, ("mono16",))
+        self.assertIsNotNone(labels, why)
+        counts = np.bincount(labels.ravel())
+        counts[0] = 0
+        label = int(np.argmax(counts))  # the best visible fruit
+        mask = ((labels == label) * 255).astype(np.uint8)
+        msg = Image(header=truth_msg.header, **encode_fields(mask, "mono8"))
+        mask_pub.publish(msg)
+        cloud = target.next()
+        self.assertEqual(cloud.header.stamp, truth_msg.header.stamp)
+        pts = xyz(cloud)
+        fruit = [f for f in rospy.wait_for_message("/sim/fruit", SimFruitArray, timeout=30).fruit
+                 if f.id == label - 1][0]
+        centre = np.array([fruit.pose.position.x, fruit.pose.position.y, fruit.pose.position.z])
+        dist = np.linalg.norm(pts - centre, axis=1)
+        rospy.loginfo("target cloud: %d points of fruit %d (%s), %.1f..%.1f mm from its centre", len(pts), label - 1,
+                      fruit.kind, 1000 * dist.min(), 1000 * dist.max())
+        self.assertGreater(len(pts), 30)
+        self.assertLess(dist.max(), 0.06, "every point on that one fruit (apple radius < 5 cm)")
 
 
 if __name__ == "__main__":

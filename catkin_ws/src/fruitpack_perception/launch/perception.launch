@@ -1,0 +1,16 @@
+<launch>
+  <!-- All perception nodes: cloud registration (rt), tray grid and segmentation (gpu);
+       gui:=true opens rviz with rviz/perception.rviz. The camera and TF come from the sim
+       (fruitpack_sim sim_robot.launch) or the real drivers. -->
+  <arg name="gui" default="false"/>
+  <arg name="backend" default="onnx"/>
+  <arg name="model" default=""/>
+  <include file="$(find fruitpack_perception)/launch/cloud_registration.launch"/>
+  <include file="$(find fruitpack_perception)/launch/grid_detector.launch"/>
+  <include file="$(find fruitpack_perception)/launch/segmentation.launch">
+    <arg name="backend" value="$(arg backend)"/>
+    <arg name="model" value="$(arg model)"/>
+  </include>
+  <node if="$(arg gui)" pkg="rviz" type="rviz" name="rviz"
+        args="-d $(find fruitpack_perception)/../../../rviz/perception.rviz"/>
+</launch>

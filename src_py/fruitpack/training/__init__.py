@@ -1,0 +1,1 @@
+"""Training of the shipped models (data from the simulation, seeds from 1,000,000 up)."""
