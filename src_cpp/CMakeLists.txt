@@ -32,6 +32,7 @@ add_library(fruitpack_core SHARED
   src/joint_velocity_controller.cpp
   src/workcell.cpp
   src/cloud_registration.cpp
+  src/gripper_collision.cpp
 )
 add_library(fruitpack::core ALIAS fruitpack_core)
 set_target_properties(fruitpack_core PROPERTIES EXPORT_NAME core)
@@ -64,6 +65,7 @@ if(FRUITPACK_BUILD_TESTS)
     tests/test_ilqr_planner.cpp
     tests/test_joint_velocity_controller.cpp
     tests/test_cloud_registration.cpp
+    tests/test_gripper_collision.cpp
   )
   target_include_directories(fruitpack_core_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_link_libraries(fruitpack_core_tests PRIVATE fruitpack_core GTest::gtest_main ${PCL_LIBRARIES})

@@ -7,6 +7,7 @@
 
 #include "fruitpack/arm_collision.hpp"
 #include "fruitpack/cloud_registration.hpp"
+#include "fruitpack/gripper_collision.hpp"
 #include "fruitpack/ilqr_planner.hpp"
 #include "fruitpack/inverse_kinematics.hpp"
 #include "fruitpack/motion_planner.hpp"
@@ -136,6 +137,75 @@ PYBIND11_MODULE(_core, m) {
           },
           py::arg("depth"), py::arg("K"), py::arg("mask") = py::none(),
           "depth (H, W) float32 metres or uint16 millimetres -> ((N, 3) points in the camera frame, info)");
+
+  py::class_<HandBox>(m, "HandBox")
+      .def(py::init<>())
+      .def_readwrite("center", &HandBox::center)
+      .def_readwrite("size", &HandBox::size);
+
+  py::class_<GripperGeometry>(m, "GripperGeometry")
+      .def(py::init<>())
+      .def_readwrite("max_opening", &GripperGeometry::max_opening)
+      .def_readwrite("finger_mount_z", &GripperGeometry::finger_mount_z)
+      .def_readwrite("finger_length", &GripperGeometry::finger_length)
+      .def_readwrite("finger_width", &GripperGeometry::finger_width)
+      .def_readwrite("finger_thickness", &GripperGeometry::finger_thickness)
+      .def_readwrite("pad_thickness", &GripperGeometry::pad_thickness)
+      .def_readwrite("pad_length", &GripperGeometry::pad_length)
+      .def_readwrite("hand_box", &GripperGeometry::hand_box)
+      .def_readwrite("camera_housing", &GripperGeometry::camera_housing)
+      .def("tcp_z", &GripperGeometry::tcpZ);
+
+  py::class_<GripperBoxes>(m, "GripperBoxes")
+      .def_readonly("body", &GripperBoxes::body)
+      .def_readonly("fingers", &GripperBoxes::fingers)
+      .def_readonly("closing", &GripperBoxes::closing);
+  m.def("gripper_boxes", &gripperBoxes, py::arg("geometry"), py::arg("opening"),
+        "the scorer's boxes in the panda_hand_tcp frame at a finger opening");
+
+  py::class_<GripperCollisionScorer>(m, "GripperCollisionScorer")
+      .def(py::init<GripperGeometry, double>(), py::arg("geometry"), py::arg("cell_size") = 0.02)
+      .def_property_readonly("geometry", &GripperCollisionScorer::geometry)
+      .def(
+          "score",
+          [](const GripperCollisionScorer& scorer, py::array_t<double, py::array::c_style | py::array::forcecast> grasps,
+             py::array_t<double, py::array::c_style | py::array::forcecast> openings,
+             py::array_t<float, py::array::c_style | py::array::forcecast> points, py::object target) {
+            if (grasps.ndim() != 3 || grasps.shape(1) != 4 || grasps.shape(2) != 4)
+              throw std::invalid_argument("grasps must be (N, 4, 4) poses");
+            if (openings.ndim() != 1 || openings.shape(0) != grasps.shape(0))
+              throw std::invalid_argument("openings must be (N,), one per grasp");
+            if (points.ndim() != 2 || points.shape(1) != 3) throw std::invalid_argument("points must be (M, 3)");
+            const auto n = static_cast<std::size_t>(grasps.shape(0)), mpts = static_cast<std::size_t>(points.shape(0));
+            std::vector<Eigen::Isometry3d> poses(n);
+            for (std::size_t i = 0; i < n; ++i)
+              poses[i] = toIso(Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(grasps.data() + 16 * i));
+            std::vector<double> open(openings.data(), openings.data() + n);
+            std::vector<Eigen::Vector3f> pts(mpts);
+            for (std::size_t i = 0; i < mpts; ++i) pts[i] = Eigen::Map<const Eigen::Vector3f>(points.data() + 3 * i);
+            std::vector<std::uint8_t> tgt;
+            if (!target.is_none()) {
+              auto t = target.cast<py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>>();
+              tgt.assign(t.data(), t.data() + t.size());
+            }
+            std::vector<GraspCollisionCounts> counts;
+            {
+              py::gil_scoped_release release;
+              counts = scorer.score(poses, open, pts, tgt);
+            }
+            py::array_t<std::int32_t> out({static_cast<py::ssize_t>(n), py::ssize_t{3}});
+            auto w = out.mutable_unchecked<2>();
+            for (std::size_t i = 0; i < n; ++i) {
+              const auto k = static_cast<py::ssize_t>(i);
+              w(k, 0) = counts[i].body;
+              w(k, 1) = counts[i].finger;
+              w(k, 2) = counts[i].collateral;
+            }
+            return out;
+          },
+          py::arg("grasps"), py::arg("openings"), py::arg("points"), py::arg("target") = py::none(),
+          "(N, 4, 4) tcp poses, (N,) openings, (M, 3) points, (M,) target flags -> (N, 3) int32 counts: "
+          "body, finger, collateral");
 
   py::class_<WorkcellGeometry>(m, "WorkcellGeometry")
       .def(py::init<>())

@@ -1,0 +1,66 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <vector>
+
+namespace fruitpack {
+
+// An axis-aligned box in the hand's frame (centre and full size), as gripper.yaml gives it.
+struct HandBox {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+};
+
+// The gripper as fruitpack_description/config/gripper.yaml describes it (panda_hand frame:
+// z = approach, fingers close along y).
+struct GripperGeometry {
+  double max_opening = 0.08;
+  double finger_mount_z = 0.0584;
+  double finger_length = 0.065, finger_width = 0.022, finger_thickness = 0.010;
+  double pad_thickness = 0.008, pad_length = 0.040;
+  HandBox hand_box, camera_housing;
+  // panda_hand -> panda_hand_tcp along z: the centre of the pads' contact patch.
+  double tcpZ() const { return finger_mount_z + finger_length - pad_length / 2.0; }
+};
+
+// The scorer's boxes in the grasp (panda_hand_tcp) frame at a finger opening: the body (hand,
+// camera housing), the two fingers (rigid part and pad as one block each) and the closing
+// region between the pads. The one derivation of these boxes.
+struct GripperBoxes {
+  std::vector<HandBox> body;
+  std::vector<HandBox> fingers;
+  HandBox closing;
+};
+GripperBoxes gripperBoxes(const GripperGeometry& g, double opening);
+
+struct GraspCollisionCounts {
+  int body = 0;        // scene points inside the hand or the camera housing
+  int finger = 0;      // scene points inside a finger
+  int collateral = 0;  // points between the pads that are not the target's
+};
+
+// Counts scene points in the gripper's boxes for many grasp candidates (thesis 3.3). The
+// cloud is indexed once in a uniform grid; each box visits only the grid cells under its
+// bounding box, so the cost follows the points near the gripper, not the whole cloud.
+class GripperCollisionScorer {
+ public:
+  explicit GripperCollisionScorer(GripperGeometry geometry, double cell_size = 0.02);
+  const GripperGeometry& geometry() const { return geometry_; }
+
+  // grasps: panda_hand_tcp poses in the cloud's frame; openings: each candidate's finger
+  // opening in m (clamped to [0, max_opening]); target: per point, non-zero = the target's
+  // segment (empty = no point is the target). Throws std::invalid_argument on size mismatch.
+  std::vector<GraspCollisionCounts> score(const std::vector<Eigen::Isometry3d>& grasps,
+                                          const std::vector<double>& openings,
+                                          const std::vector<Eigen::Vector3f>& points,
+                                          const std::vector<std::uint8_t>& target) const;
+
+ private:
+  GripperGeometry geometry_;
+  double cell_size_;
+};
+
+}  // namespace fruitpack

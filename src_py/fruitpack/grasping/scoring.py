@@ -1,0 +1,102 @@
+"""Collision scoring and grasp selection (thesis 3.3, eq. 3.2 and 3.3).
+
+Counts come from the C++ `GripperCollisionScorer` (boxes from gripper.yaml, the one source).
+Selection: drop grasps from under the table (SPEC: roll and pitch from the straight-down grasp
+within [-pi/2, pi/2], i.e. the approach must point down in world), drop any body collision,
+rescore score / (1 + a log(1 + finger) + b log(1 + collateral)) and sort. With
+`modified_score=False` the generator's score is kept (the thesis's ablation)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Optional
+
+import numpy as np
+
+from fruitpack.grasping.candidates import GraspSet
+
+# The straight-down grasp in world: approach along -z, closing along -y, x along +x.
+R_STRAIGHT_DOWN = np.diag([1.0, -1.0, -1.0])
+
+
+@lru_cache(maxsize=None)
+def gripper_geometry():
+    from fruitpack import _core
+    from fruitpack.robot import load_gripper_params
+
+    p = load_gripper_params()
+    g = _core.GripperGeometry()
+    g.max_opening, g.finger_mount_z = p.max_opening, p.finger_mount_z
+    g.finger_length, g.finger_width, g.finger_thickness = p.finger_length, p.finger_width, p.finger_thickness
+    g.pad_thickness, g.pad_length = p.pad_thickness, p.pad_length
+    for name, box in (("hand_box", p.hand_box), ("camera_housing", p.camera_housing)):
+        b = _core.HandBox()
+        b.center, b.size = box.center, box.size
+        setattr(g, name, b)
+    return g
+
+
+def make_scorer():
+    from fruitpack import _core
+
+    return _core.GripperCollisionScorer(gripper_geometry())
+
+
+def roll_pitch_from_straight_down(R_world_grasp: np.ndarray):
+    """(roll, pitch) of each grasp's approach relative to the straight-down grasp (N, 3, 3)."""
+    z = np.einsum("ij,njk->nik", R_STRAIGHT_DOWN.T, np.asarray(R_world_grasp).reshape(-1, 3, 3))[:, :, 2]
+    pitch = np.arcsin(np.clip(z[:, 0], -1.0, 1.0))
+    roll = np.arctan2(-z[:, 1], z[:, 2])
+    return roll, pitch
+
+
+def from_under_the_table(poses_cam: np.ndarray, T_world_cam: np.ndarray) -> np.ndarray:
+    """True where a grasp's approach has a non-negative world +z component (SPEC, eq. 3.2)."""
+    approach_world = np.einsum("ij,nj->ni", T_world_cam[:3, :3], poses_cam[:, :3, 2])
+    return approach_world[:, 2] >= 0.0
+
+
+def modified_scores(scores: np.ndarray, finger: np.ndarray, collateral: np.ndarray, a: float, b: float) -> np.ndarray:
+    return scores / (1.0 + a * np.log1p(finger) + b * np.log1p(collateral))
+
+
+@dataclass
+class Selection:
+    grasps: GraspSet  # the kept candidates, best first, with the final score in .scores
+    counts: np.ndarray  # (K, 3) body, finger, collateral of the kept ones
+    original_scores: np.ndarray  # the generator's scores of the kept ones
+    removed_under_table: int
+    removed_body_collision: int
+
+    @property
+    def best(self) -> Optional[int]:
+        return 0 if len(self.grasps) else None
+
+
+def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T_world_cam: np.ndarray,
+           a: Optional[float] = None, b: Optional[float] = None, modified_score: bool = True,
+           under_table_filter: Optional[bool] = None, remove_body_collisions: Optional[bool] = None,
+           scorer=None) -> Selection:
+    from fruitpack.config import load_config
+
+    cfg = load_config()["grasping"]
+    a = cfg["score_weight_a"] if a is None else a
+    b = cfg["score_weight_b"] if b is None else b
+    under_table_filter = cfg["under_table_filter"] if under_table_filter is None else under_table_filter
+    remove_body = cfg["remove_body_collisions"] if remove_body_collisions is None else remove_body_collisions
+    keep = np.ones(len(grasps), bool)
+    under = from_under_the_table(grasps.poses, T_world_cam) if under_table_filter else np.zeros(len(grasps), bool)
+    keep &= ~under
+    scorer = scorer or make_scorer()
+    counts = scorer.score(grasps.poses, grasps.widths, np.asarray(points, np.float32),
+                          None if target is None else np.asarray(target, np.uint8))
+    body = (counts[:, 0] > 0) & keep if remove_body else np.zeros(len(grasps), bool)
+    keep &= ~body
+    idx = np.nonzero(keep)[0]
+    s = grasps.scores[idx]
+    final = modified_scores(s, counts[idx, 1], counts[idx, 2], a, b) if modified_score else s.copy()
+    order = idx[np.argsort(-final, kind="stable")]
+    kept = grasps.subset(order)
+    kept.scores = final[np.argsort(-final, kind="stable")]
+    return Selection(kept, counts[order], grasps.scores[order], int(under.sum()), int(body.sum()))

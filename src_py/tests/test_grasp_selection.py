@@ -1,0 +1,94 @@
+"""Grasp selection (thesis 3.3): the under-table filter, body-collision removal and the
+modified score, on constructed candidates and clouds; the scorer's binding against NumPy."""
+
+import numpy as np
+import pytest
+
+from fruitpack import _core
+from fruitpack.grasping.candidates import GraspSet, frame_from_axes
+from fruitpack.grasping.scoring import (gripper_geometry, make_scorer, modified_scores, roll_pitch_from_straight_down,
+                                        select)
+
+# A camera looking straight down from 0.5 m: optical z = world -z, x = world -y.
+T_WORLD_CAM = np.eye(4)
+T_WORLD_CAM[:3, :3] = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+T_WORLD_CAM[:3, 3] = [0.4, 0.0, 0.5]
+
+
+def grasp_at(position, approach=(0, 0, 1), closing=(0, 1, 0)):
+    return frame_from_axes(np.array(approach, float), np.array(closing, float), np.array(position, float))[0]
+
+
+def test_grasps_from_under_the_table_are_dropped():
+    down = grasp_at([0, 0, 0.45])  # camera +z = world down
+    up = grasp_at([0.1, 0, 0.45], approach=(0, 0, -1))
+    sideways = grasp_at([0.2, 0, 0.45], approach=(1, 0, 0))  # horizontal in world: rejected (SPEC)
+    tilted = grasp_at([0.3, 0, 0.45], approach=(np.sin(1.2), 0, np.cos(1.2)))  # 69 deg from down: kept
+    grasps = GraspSet([down, up, sideways, tilted], [0.06] * 4, [0.9, 0.95, 0.8, 0.7])
+    sel = select(grasps, np.zeros((0, 3)), None, T_WORLD_CAM)
+    assert sel.removed_under_table == 2 and len(sel.grasps) == 2
+    np.testing.assert_allclose(sel.original_scores, [0.9, 0.7])
+    R = np.einsum("ij,njk->nik", T_WORLD_CAM[:3, :3], grasps.poses[:, :3, :3])
+    roll, pitch = roll_pitch_from_straight_down(R)
+    assert abs(roll[0]) < 1e-9 and abs(pitch[0]) < 1e-9
+    assert np.degrees(np.hypot(roll[3], pitch[3])) == pytest.approx(np.degrees(1.2), abs=0.01)
+    assert abs(roll[1]) > np.pi / 2 or abs(pitch[1]) > np.pi / 2
+    off = select(grasps, np.zeros((0, 3)), None, T_WORLD_CAM, under_table_filter=False)
+    assert len(off.grasps) == 4
+
+
+def test_body_collisions_are_removed_and_the_score_punishes_fingers_and_collateral():
+    tcp = gripper_geometry().tcp_z()
+    a, b, c = grasp_at([0, 0, 0.40]), grasp_at([0.2, 0, 0.40]), grasp_at([-0.2, 0, 0.40])
+    points = np.array([
+        [0.0, 0.0, 0.40 - tcp + 0.03],  # inside grasp a's hand body
+        [0.2, 0.035, 0.40],  # in grasp b's finger (opening 0.06)
+        [0.2, 0.036, 0.40],
+        [-0.2, 0.0, 0.40],  # between grasp c's pads, not the target
+    ], np.float32)
+    target = np.array([0, 0, 0, 0], np.uint8)
+    grasps = GraspSet([a, b, c], [0.06] * 3, [0.99, 0.9, 0.8])
+    sel = select(grasps, points, target, T_WORLD_CAM)
+    assert sel.removed_body_collision == 1
+    assert sel.counts.tolist() == [[0, 2, 0], [0, 0, 1]]
+    expected = [0.9 / (1 + 0.25 * np.log(3)), 0.8 / (1 + 5 * np.log(2))]
+    np.testing.assert_allclose(sel.grasps.scores, expected)
+    # As the target's own point, c's point is no collateral: c scores its full 0.8 and wins.
+    target[3] = 1
+    sel = select(grasps, points, target, T_WORLD_CAM)
+    np.testing.assert_allclose(sel.grasps.scores, [0.8, expected[0]])
+    # The ablation: the generator's score, body collisions still removed.
+    sel = select(grasps, points, None, T_WORLD_CAM, modified_score=False)
+    np.testing.assert_allclose(sel.grasps.scores, [0.9, 0.8])
+
+
+def test_modified_score_formula():
+    s = modified_scores(np.array([1.0, 1.0, 0.5]), np.array([0, 10, 0]), np.array([0, 0, 3]), 0.25, 5.0)
+    np.testing.assert_allclose(s, [1.0, 1 / (1 + 0.25 * np.log(11)), 0.5 / (1 + 5 * np.log(4))])
+
+
+def test_the_scorer_binding_matches_numpy_on_a_random_cloud():
+    rng = np.random.default_rng(0)
+    points = rng.uniform(-0.15, 0.15, (5000, 3)).astype(np.float32)
+    target = (np.linalg.norm(points, axis=1) < 0.04).astype(np.uint8)
+    poses = np.stack([grasp_at(rng.uniform(-0.05, 0.05, 3), rng.normal(size=3), rng.normal(size=3))
+                      for _ in range(30)])
+    openings = rng.uniform(0.02, 0.08, 30)
+    counts = make_scorer().score(poses, openings, points, target)
+    g = gripper_geometry()
+    mismatches = 0
+    for k in range(30):
+        boxes = _core.gripper_boxes(g, openings[k])
+        q = (points.astype(np.float64) - poses[k, :3, 3]) @ poses[k, :3, :3]
+
+        def inside(box):
+            return np.all(np.abs(q - box.center) <= box.size / 2, axis=1)
+
+        ref = [np.any([inside(bx) for bx in boxes.body], axis=0).sum(),
+               np.any([inside(bx) for bx in boxes.fingers], axis=0).sum(),
+               (inside(boxes.closing) & (target == 0)).sum()]
+        mismatches += int(np.abs(np.array(ref) - counts[k]).sum())
+    assert counts.sum() > 100
+    assert mismatches <= 1  # float32 against float64 at a box face, at most
+    with pytest.raises(ValueError):
+        make_scorer().score(poses, openings[:3], points, target)
