@@ -5,6 +5,8 @@
 
 #include <pybind11/numpy.h>
 
+#include <tuple>
+
 #include "fruitpack/arm_collision.hpp"
 #include "fruitpack/cloud_registration.hpp"
 #include "fruitpack/gripper_collision.hpp"
@@ -162,6 +164,26 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("closing", &GripperBoxes::closing);
   m.def("gripper_boxes", &gripperBoxes, py::arg("geometry"), py::arg("opening"),
         "the scorer's boxes in the panda_hand_tcp frame at a finger opening");
+
+  m.def(
+      "gripper_hits_workcell",
+      [](const GripperGeometry& g, py::array_t<double, py::array::c_style | py::array::forcecast> grasps,
+         const std::vector<double>& openings, const std::vector<std::tuple<std::string, Eigen::Matrix4d, Eigen::Vector3d>>& boxes,
+         double approach, int samples, double margin) {
+        if (grasps.ndim() != 3 || grasps.shape(1) != 4 || grasps.shape(2) != 4)
+          throw std::invalid_argument("grasps must be (N, 4, 4) poses");
+        std::vector<Eigen::Isometry3d> poses(static_cast<std::size_t>(grasps.shape(0)));
+        for (std::size_t i = 0; i < poses.size(); ++i)
+          poses[i] = toIso(Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(grasps.data() + 16 * i));
+        std::vector<WorldBox> world;
+        for (const auto& [name, pose, half] : boxes) world.push_back({name, toIso(pose), half});
+        const auto hits = gripperHitsWorkcell(g, poses, openings, world, approach, samples, margin);
+        return std::vector<bool>(hits.begin(), hits.end());
+      },
+      py::arg("geometry"), py::arg("grasps"), py::arg("openings"), py::arg("boxes"), py::arg("approach"),
+      py::arg("samples") = 3, py::arg("margin") = 0.0,
+      "per grasp (tcp poses in world): whether body or fingers overlap a (name, pose, half size) box at the grasp "
+      "or on the approach from `approach` m back");
 
   py::class_<GripperCollisionScorer>(m, "GripperCollisionScorer")
       .def(py::init<GripperGeometry, double>(), py::arg("geometry"), py::arg("cell_size") = 0.02)

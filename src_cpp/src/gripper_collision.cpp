@@ -135,4 +135,32 @@ std::vector<GraspCollisionCounts> GripperCollisionScorer::score(const std::vecto
   return counts;
 }
 
+std::vector<std::uint8_t> gripperHitsWorkcell(const GripperGeometry& g, const std::vector<Eigen::Isometry3d>& grasps,
+                                              const std::vector<double>& openings, const std::vector<WorldBox>& world,
+                                              double approach, int samples, double margin) {
+  if (openings.size() != grasps.size()) throw std::invalid_argument("gripperHitsWorkcell: one opening per grasp");
+  samples = std::max(samples, 1);
+  std::vector<std::uint8_t> hits(grasps.size(), 0);
+  for (std::size_t c = 0; c < grasps.size(); ++c) {
+    const GripperBoxes boxes = gripperBoxes(g, openings[c]);
+    std::vector<HandBox> all = boxes.body;
+    all.insert(all.end(), boxes.fingers.begin(), boxes.fingers.end());
+    for (int k = 0; k < samples && !hits[c]; ++k) {
+      const double back = samples == 1 ? 0.0 : approach * k / (samples - 1);
+      Eigen::Isometry3d T = grasps[c];
+      T.translation() -= back * T.linear().col(2);
+      for (const auto& b : all) {
+        Eigen::Isometry3d pose = T * Eigen::Translation3d(b.center);
+        for (const auto& w : world)
+          if (boxesOverlap(pose, b.size / 2, w.pose, w.half_size, margin)) {
+            hits[c] = 1;
+            break;
+          }
+        if (hits[c]) break;
+      }
+    }
+  }
+  return hits;
+}
+
 }  // namespace fruitpack

@@ -129,6 +129,23 @@ def _eval_segmentation(args: argparse.Namespace) -> int:
     return 0
 
 
+def _eval_grasps(args: argparse.Namespace) -> int:
+    from fruitpack.grasping.evaluation import evaluate
+
+    try:
+        result = evaluate(args.fruit, args.scenes, args.seed, args.generator, args.perception, args.out)
+    except (FileNotFoundError, ValueError, RuntimeError) as err:
+        print(f"eval-grasps: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"{result['generator']} on {result['scenes']} {result['fruit']} scenes: success "
+              f"{result['success_rate']:.0%}, no grasp {result['no_grasp_rate']:.0%}, "
+              f"{result['mean_candidates']:.0f} candidates, {result['inference_ms']:.0f} ms ({result['reasons']})")
+    return 0
+
+
 def _not_yet(what: str) -> Handler:
     def handler(args: argparse.Namespace) -> int:
         print(f"fruitpack {what}: not yet available (the picking loop is built in a later issue)", file=sys.stderr)
@@ -189,6 +206,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "eval_segmentation")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_eval_segmentation)
+
+    p = sub.add_parser("eval-grasps", help="grasp generators on fresh scenes, executed with a free-floating hand")
+    p.add_argument("--fruit", default="apple")
+    p.add_argument("--scenes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0, help="first scene seed (below 1,000,000)")
+    p.add_argument("--generator", default="network", help="network | geometric")
+    p.add_argument("--perception", default="model", choices=["model", "truth"],
+                   help="segmentation by the shipped model, or the sim's true masks (isolates grasping)")
+    p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "eval_grasps")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_eval_grasps)
 
     p = sub.add_parser("bench", help="run the benchmarks (all, or those named)")
     p.add_argument("names", nargs="*", help="benchmark names (default: all)")

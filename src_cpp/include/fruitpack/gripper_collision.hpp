@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "fruitpack/arm_collision.hpp"
+
 namespace fruitpack {
 
 // An axis-aligned box in the hand's frame (centre and full size), as gripper.yaml gives it.
@@ -62,5 +64,13 @@ class GripperCollisionScorer {
   GripperGeometry geometry_;
   double cell_size_;
 };
+
+// For each grasp (panda_hand_tcp in world): whether the gripper's body or fingers overlap a
+// workcell box at the grasp or on the straight approach to it from `approach` metres back
+// along the grasp's z (checked at `samples` evenly spaced poses, grasp and pre-grasp included).
+// The cloud sees the crate walls only from where the camera was; these boxes are known.
+std::vector<std::uint8_t> gripperHitsWorkcell(const GripperGeometry& g, const std::vector<Eigen::Isometry3d>& grasps,
+                                              const std::vector<double>& openings, const std::vector<WorldBox>& world,
+                                              double approach, int samples = 3, double margin = 0.0);
 
 }  // namespace fruitpack

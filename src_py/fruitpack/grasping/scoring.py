@@ -2,7 +2,10 @@
 
 Counts come from the C++ `GripperCollisionScorer` (boxes from gripper.yaml, the one source).
 Selection: drop grasps from under the table (SPEC: roll and pitch from the straight-down grasp
-within [-pi/2, pi/2], i.e. the approach must point down in world), drop any body collision,
+within [-pi/2, pi/2], i.e. the approach must point down in world), drop grasps whose hand or
+fingers would overlap the known workcell (crate walls, table, tray) at the grasp or on the
+approach from the pre-grasp (the cloud sees the walls only from one side), drop any body
+collision with the cloud,
 rescore score / (1 + a log(1 + finger) + b log(1 + collateral)) and sort. With
 `modified_score=False` the generator's score is kept (the thesis's ablation)."""
 
@@ -68,6 +71,7 @@ class Selection:
     original_scores: np.ndarray  # the generator's scores of the kept ones
     removed_under_table: int
     removed_body_collision: int
+    removed_workcell: int = 0
 
     @property
     def best(self) -> Optional[int]:
@@ -77,7 +81,7 @@ class Selection:
 def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T_world_cam: np.ndarray,
            a: Optional[float] = None, b: Optional[float] = None, modified_score: bool = True,
            under_table_filter: Optional[bool] = None, remove_body_collisions: Optional[bool] = None,
-           scorer=None) -> Selection:
+           workcell_filter: Optional[bool] = None, scorer=None) -> Selection:
     from fruitpack.config import load_config
 
     cfg = load_config()["grasping"]
@@ -88,6 +92,11 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     keep = np.ones(len(grasps), bool)
     under = from_under_the_table(grasps.poses, T_world_cam) if under_table_filter else np.zeros(len(grasps), bool)
     keep &= ~under
+    workcell_filter = cfg["remove_workcell_collisions"] if workcell_filter is None else workcell_filter
+    hits = np.zeros(len(grasps), bool)
+    if workcell_filter and keep.any():
+        hits[keep] = workcell_hits(np.einsum("ij,njk->nik", T_world_cam, grasps.poses[keep]), grasps.widths[keep])
+    keep &= ~hits
     scorer = scorer or make_scorer()
     counts = scorer.score(grasps.poses, grasps.widths, np.asarray(points, np.float32),
                           None if target is None else np.asarray(target, np.uint8))
@@ -99,4 +108,16 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     order = idx[np.argsort(-final, kind="stable")]
     kept = grasps.subset(order)
     kept.scores = final[np.argsort(-final, kind="stable")]
-    return Selection(kept, counts[order], grasps.scores[order], int(under.sum()), int(body.sum()))
+    return Selection(kept, counts[order], grasps.scores[order], int(under.sum()), int(body.sum()), int(hits.sum()))
+
+
+def workcell_hits(poses_world: np.ndarray, widths: np.ndarray) -> np.ndarray:
+    """Per grasp (tcp poses in world): the gripper overlaps the workcell at the grasp or on the
+    approach from the pre-grasp (motion.z_offset back)."""
+    from fruitpack import _core
+    from fruitpack.config import load_config
+    from fruitpack.workcell import static_boxes
+
+    back = load_config()["motion"]["z_offset"]
+    return np.array(_core.gripper_hits_workcell(gripper_geometry(), poses_world, list(widths), static_boxes(), back, 5),
+                    bool)

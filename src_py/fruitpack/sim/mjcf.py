@@ -268,9 +268,40 @@ def _fruit_body(worldbody: ET.Element, f: FruitSpec):
 # --------------------------------------------------------------------------- assembly
 
 
+FREE_HAND_PARK = (0.45, 0.0, 0.8)  # where the free-floating hand waits, out of the cameras' way
+
+
+def free_hand_bodies(root: ET.Element, worldbody: ET.Element, urdf_text: str) -> ET.Element:
+    """The hand (with camera housing, soft fingers and panda_hand_tcp) alone: the free-floating
+    hand of grasp trials (the VGN protocol). A free body, gravity-compensated, welded to the mocap
+    body `hand_target` that the trial moves: a mocap body itself has no velocity, so pads on it
+    would hold a fruit back by friction instead of carrying it."""
+    urdf = ET.fromstring(urdf_text)
+    links = {l.get("name"): l for l in urdf.findall("link")}
+    children: Dict[str, List[ET.Element]] = {}
+    for j in urdf.findall("joint"):
+        children.setdefault(j.find("parent").get("link"), []).append(j)
+    quat = _f(mat_to_quat(np.diag([1.0, -1.0, -1.0])))
+    ET.SubElement(worldbody, "body", name="hand_target", mocap="true", pos=_f(FREE_HAND_PARK), quat=quat)
+    hand = _urdf_body(worldbody, urdf, "panda_hand", None, children, links, True)
+    hand.set("pos", _f(FREE_HAND_PARK))
+    hand.set("quat", quat)
+    ET.SubElement(hand, "freejoint", name="hand_free")
+    hand.insert(0, hand[-1])  # joints come first in a body
+    hand.remove(hand[-1])
+    equality = root.find("equality")
+    if equality is None:
+        equality = ET.SubElement(root, "equality")
+    ET.SubElement(equality, "weld", body1="hand_target", body2="panda_hand", solref="0.01 1")
+    return hand
+
+
 def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
-               timestep: float = 0.001) -> Tuple[str, Dict[str, bytes]]:
-    """MJCF text and its in-memory assets for one scene."""
+               timestep: float = 0.001, robot: str = "arm") -> Tuple[str, Dict[str, bytes]]:
+    """MJCF text and its in-memory assets for one scene, with the Panda (`arm`) or only its
+    hand floating free (`free_hand`, for grasp trials)."""
+    if robot not in ("arm", "free_hand"):
+        raise ValueError(f"robot must be 'arm' or 'free_hand', not '{robot}'")
     wc = load_workcell()
     cam = wc["camera"]
     root = ET.Element("mujoco", model=f"fruitpack_{scene.fruit}_{scene.count}_{scene.seed}")
@@ -291,13 +322,16 @@ def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
                   dir=_f(light.direction), diffuse=_f([light.diffuse] * 3), specular="0.1 0.1 0.1")
     _workcell(root, worldbody, assets)
 
-    robot_bodies(worldbody, paths.URDF_PATH.read_text())
-    link8 = _find_body(worldbody, "panda_link8")
-    T_mount = camera_mount_matrix(true_mount_offset)
-    cam_body = ET.SubElement(link8, "body", name="camera_link", pos=_f(T_mount[:3, 3]),
-                             quat=_f(mat_to_quat(T_mount[:3, :3])))
-    ET.SubElement(cam_body, "site", name="camera_link", size="0.005", rgba="0 0 1 0.5", group="3")
-    _camera(cam_body, "wrist", [0, 0, 0], R_LINK_TO_OPTICAL, cam["fovy_deg"])
+    if robot == "arm":
+        robot_bodies(worldbody, paths.URDF_PATH.read_text())
+        link8 = _find_body(worldbody, "panda_link8")
+        T_mount = camera_mount_matrix(true_mount_offset)
+        cam_body = ET.SubElement(link8, "body", name="camera_link", pos=_f(T_mount[:3, 3]),
+                                 quat=_f(mat_to_quat(T_mount[:3, :3])))
+        ET.SubElement(cam_body, "site", name="camera_link", size="0.005", rgba="0 0 1 0.5", group="3")
+        _camera(cam_body, "wrist", [0, 0, 0], R_LINK_TO_OPTICAL, cam["fovy_deg"])
+    else:
+        free_hand_bodies(root, worldbody, paths.URDF_PATH.read_text())
     hand_tcp = _find_body(worldbody, "panda_hand_tcp")
     ET.SubElement(hand_tcp, "site", name="tcp", size="0.004", rgba="1 0 0 0.5", group="3")
 
@@ -309,8 +343,7 @@ def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
         _fruit_body(worldbody, f)
 
     actuator = ET.SubElement(root, "actuator")
-    robot = load_robot_params()
-    for i, name in enumerate(robot.joint_names):
+    for i, name in enumerate(load_robot_params().joint_names if robot == "arm" else []):
         # Stiff velocity tracking, like the Panda's joint velocity interface. No force clamp:
         # implicitfast treats the actuator's damping implicitly only while it is unclamped, and
         # a clamped stiff servo chatters between its limits.
@@ -324,7 +357,9 @@ def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
                   ctrlrange=_f([0.0, g.max_opening / 2]))
     ET.SubElement(actuator, "motor", name="gripper_force", joint="panda_finger_joint1",
                   ctrlrange=_f([-2 * g.finger_force_max, 0.0]))
-    equality = ET.SubElement(root, "equality")
+    equality = root.find("equality")
+    if equality is None:
+        equality = ET.SubElement(root, "equality")
     ET.SubElement(equality, "joint", joint1="panda_finger_joint2", joint2="panda_finger_joint1",
                   polycoef="0 1 0 0 0", solref="0.002 1")
     contact = ET.SubElement(root, "contact")

@@ -92,15 +92,19 @@ class Frame:
 
 
 class SimWorld:
-    def __init__(self, scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None, ideal_depth: bool = False):
+    def __init__(self, scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None, ideal_depth: bool = False,
+                 robot: str = "arm"):
+        """robot: `arm` (the Panda) or `free_hand` (its hand alone as a mocap body)."""
         self.scene = scene
-        xml, assets = build_mjcf(scene, true_mount_offset)
+        self.robot_kind = robot
+        xml, assets = build_mjcf(scene, true_mount_offset, robot=robot)
         self.model = mujoco.MjModel.from_xml_string(xml, assets)
         self.data = mujoco.MjData(self.model)
-        robot = load_robot_params()
-        self.arm_joint_ids = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in robot.joint_names]
-        self.arm_qpos_adr = np.array([self.model.jnt_qposadr[j] for j in self.arm_joint_ids])
-        self.arm_dof_adr = np.array([self.model.jnt_dofadr[j] for j in self.arm_joint_ids])
+        robot_params = load_robot_params()
+        names = robot_params.joint_names if robot == "arm" else []
+        self.arm_joint_ids = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in names]
+        self.arm_qpos_adr = np.array([self.model.jnt_qposadr[j] for j in self.arm_joint_ids], dtype=int)
+        self.arm_dof_adr = np.array([self.model.jnt_dofadr[j] for j in self.arm_joint_ids], dtype=int)
         self.fruit_body_ids = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"fruit{f.id}")
                                for f in scene.fruits]
         self._body_to_fruit = {b: i for i, b in enumerate(self.fruit_body_ids)}
@@ -113,7 +117,7 @@ class SimWorld:
         self.intrinsics = CameraIntrinsics.from_fovy(cam["width"], cam["height"], cam["fovy_deg"])
         self.depth_model = DepthModel.from_config(ideal_depth)
         self._renderer: Optional[CameraRenderer] = None
-        self.reset_robot(robot.ready_pose)
+        self.reset_robot(robot_params.ready_pose if robot == "arm" else np.zeros(0))
 
     @classmethod
     def build(cls, fruit: str, count: int, seed: int, **kwargs) -> "SimWorld":
@@ -124,8 +128,9 @@ class SimWorld:
     def reset_robot(self, q: np.ndarray, opening: Optional[float] = None):
         if opening is None:
             opening = load_gripper_params().max_opening
-        self.data.qpos[self.arm_qpos_adr] = q
-        self.data.qvel[self.arm_dof_adr] = 0.0
+        if len(self.arm_qpos_adr):
+            self.data.qpos[self.arm_qpos_adr] = q
+            self.data.qvel[self.arm_dof_adr] = 0.0
         self.data.ctrl[:] = 0.0
         for j in ("panda_finger_joint1", "panda_finger_joint2"):
             jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)

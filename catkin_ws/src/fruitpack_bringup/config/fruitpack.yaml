@@ -14,7 +14,10 @@ grasping:
   score_weight_a: 0.25         # finger collisions
   score_weight_b: 5.0          # collateral grasps
   remove_body_collisions: true
+  remove_workcell_collisions: true  # hand or fingers in the known crate, table or tray
   under_table_filter: true     # roll and pitch from the straight-down grasp within [-pi/2, pi/2]
+  grasp_force: 10.0            # N per pad (franka_gripper grasp force)
+  grasp_speed: 0.05            # m/s, closing
 motion:
   dt: 0.05                     # s between plan knots
   grasp_horizon: [40, 65]      # knots: pre-grasp, grasp

@@ -1,0 +1,64 @@
+"""The free-floating hand's grasp trial (VGN protocol) on constructed cases, the geometric
+baseline end to end on a few scenes, and eval-grasps' bookkeeping."""
+
+import numpy as np
+import pytest
+
+from fruitpack.grasping.candidates import frame_from_axes
+from fruitpack.grasping.trial import FreeHandTrial
+from fruitpack.sim.world import SimWorld
+from fruitpack.workcell import crate
+
+
+def lone_apple(seed=0):
+    world = SimWorld.build("apple", 1, seed, robot="free_hand")
+    adr = world.model.jnt_qposadr[world.model.body_jntadr[world.fruit_body_ids[0]]]
+    lo, hi = crate().inner_bounds()
+    world.data.qpos[adr:adr + 2] = (lo[:2] + hi[:2]) / 2
+    world.settle()
+    return world
+
+
+# Straight down, closing along world x, the camera housing towards world -y (away from the
+# crate's near wall): the hand's long side along the crate's long side.
+DOWN_ALONG_X = dict(approach=np.array([0.0, 0.0, -1.0]), closing=np.array([-1.0, 0.0, 0.0]))
+
+
+def test_a_centred_top_grasp_lifts_the_apple():
+    world = lone_apple()
+    p = world.fruit_positions()[0]
+    result = FreeHandTrial(world).run(frame_from_axes(position=p, **DOWN_ALONG_X)[0], 0.08, 0)
+    assert result.success, result
+    assert result.lifted_mm > 95
+    assert 0.06 < result.grasp_width < 0.08  # the apple between the pads
+
+
+def test_a_grasp_beside_the_apple_closes_on_nothing():
+    world = lone_apple()
+    p = world.fruit_positions()[0] + [0.0, 0.045, 0.0]  # the pads pass 11 mm beside it
+    result = FreeHandTrial(world).run(frame_from_axes(position=p, **DOWN_ALONG_X)[0], 0.08, 0)
+    assert not result.success and result.reason == "nothing between the fingers"
+
+
+def test_a_hand_across_the_crate_hits_its_walls():
+    world = lone_apple()
+    p = world.fruit_positions()[0]
+    across = frame_from_axes(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]), p)[0]  # 0.204 m hand in 0.22 m
+    result = FreeHandTrial(world).run(across, 0.08, 0)
+    assert not result.success and "workcell" in result.reason
+
+
+def test_trials_need_the_free_hand():
+    world = SimWorld.build("apple", 1, 0)
+    with pytest.raises(ValueError, match="free_hand"):
+        FreeHandTrial(world)
+
+
+def test_geometric_baseline_grasps_apples_with_true_masks():
+    from fruitpack.grasping.evaluation import evaluate
+
+    result = evaluate("apple", 5, 100, "geometric", perception="truth")
+    assert result["scenes"] == 5 and result["mean_candidates"] > 50
+    assert result["success_rate"] >= 0.6, result
+    with pytest.raises(ValueError, match="below"):
+        evaluate("apple", 5, 999_998, "geometric", perception="truth")
