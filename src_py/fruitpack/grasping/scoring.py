@@ -81,7 +81,9 @@ class Selection:
 def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T_world_cam: np.ndarray,
            a: Optional[float] = None, b: Optional[float] = None, modified_score: bool = True,
            under_table_filter: Optional[bool] = None, remove_body_collisions: Optional[bool] = None,
-           workcell_filter: Optional[bool] = None, scorer=None) -> Selection:
+           workcell_filter: Optional[bool] = None, scorer=None, counts: Optional[np.ndarray] = None) -> Selection:
+    """`counts` (N, 3): body, finger, collateral per grasp when already computed (the rt
+    machine's scoring service); otherwise `scorer` (or the C++ scorer) computes them here."""
     from fruitpack.config import load_config
 
     cfg = load_config()["grasping"]
@@ -97,9 +99,11 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     if workcell_filter and keep.any():
         hits[keep] = workcell_hits(np.einsum("ij,njk->nik", T_world_cam, grasps.poses[keep]), grasps.widths[keep])
     keep &= ~hits
-    scorer = scorer or make_scorer()
-    counts = scorer.score(grasps.poses, grasps.widths, np.asarray(points, np.float32),
-                          None if target is None else np.asarray(target, np.uint8))
+    if counts is None:
+        scorer = scorer or make_scorer()
+        counts = scorer.score(grasps.poses, grasps.widths, np.asarray(points, np.float32),
+                              None if target is None else np.asarray(target, np.uint8))
+    counts = np.asarray(counts).reshape(len(grasps), 3)
     body = (counts[:, 0] > 0) & keep if remove_body else np.zeros(len(grasps), bool)
     keep &= ~body
     idx = np.nonzero(keep)[0]

@@ -1,0 +1,127 @@
+#!/usr/bin/env python3
+"""rostest: the grasp detector (geometric generator) with the rt machine's collision scoring
+on the sim's wrist camera over the crate, the sim's true masks standing in for the
+segmentation: the best grasp lies on the target apple and points down; an empty cloud, a
+cloud with NaNs and an unknown target id get success = false with a reason, and the node
+keeps answering."""
+import time
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+import tf2_ros
+from fruitpack_msgs.msg import InstanceSegmentation, SimFruitArray
+from fruitpack_msgs.srv import DetectGrasps, DetectGraspsRequest, ScoreGrasps, ScoreGraspsRequest, SimSetJointPositions
+from geometry_msgs.msg import Pose
+from sensor_msgs import point_cloud2
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2
+from visualization_msgs.msg import MarkerArray
+
+from fruitpack.motion import make_motion_planner
+from fruitpack.robot import load_robot_params
+from fruitpack.robot.transforms import quaternion_to_matrix
+from fruitpack.vision.image_codec import decode_image, encode_fields
+from fruitpack.workcell import view_pose
+
+
+def pose_matrix(p):
+    T = np.eye(4)
+    T[:3, :3] = quaternion_to_matrix([p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w])
+    T[:3, 3] = [p.position.x, p.position.y, p.position.z]
+    return T
+
+
+class GraspingNodesTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_grasping_nodes")
+        plan = make_motion_planner().viewpoint(load_robot_params().ready_pose, view_pose("top"))
+        assert plan["feasible"], plan["reason"]
+        rospy.wait_for_service("/sim/set_joint_positions", 60)
+        assert rospy.ServiceProxy("/sim/set_joint_positions", SimSetJointPositions)(list(plan["states"][-1])).success
+        cls.tf = tf2_ros.Buffer()
+        cls.listener = tf2_ros.TransformListener(cls.tf)
+        time.sleep(1.0)
+        rospy.wait_for_service("/fruitpack/detect_grasps", 90)
+        cls.detect = rospy.ServiceProxy("/fruitpack/detect_grasps", DetectGrasps)
+        cls.request = cls.matching_request()
+
+    @classmethod
+    def matching_request(cls):
+        """Cloud, colour, camera_info and true masks of one moment."""
+        masks, colours = {}, {}
+        subs = [rospy.Subscriber("/sim/instance_mask", Image, lambda m: masks.__setitem__(m.header.stamp, m)),
+                rospy.Subscriber("/camera/color/image_raw", Image, lambda m: colours.__setitem__(m.header.stamp, m))]
+        info = rospy.wait_for_message("/camera/color/camera_info", CameraInfo, timeout=60)
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            cloud = rospy.wait_for_message("/fruitpack/cloud", PointCloud2, timeout=60)
+            if cloud.header.stamp in masks and cloud.header.stamp in colours:
+                break
+        for s in subs:
+            s.unregister()
+        truth = masks[cloud.header.stamp]
+        labels, why = decode_image(truth.encoding, truth.width, truth.height, truth.step, truth.data, ("mono16",))
+        assert labels is not None, why
+        seg = InstanceSegmentation(header=cloud.header)
+        seg.instances = Image(header=cloud.header, **encode_fields(labels.astype(np.uint8), "mono8"))
+        return DetectGraspsRequest(cloud=cloud, image=colours[cloud.header.stamp], camera_info=info,
+                                   segmentation=seg, target_id=0)
+
+    def test_1_the_best_grasp_is_on_the_most_exposed_apple(self):
+        res = self.detect(self.request)
+        self.assertTrue(res.success, res.message)
+        self.assertEqual(res.grasp.header.frame_id, "camera_color_optical_frame")
+        self.assertGreater(len(res.candidates.poses), 5)
+        self.assertEqual(len(res.scores), len(res.candidates.poses))
+        self.assertTrue(all(a >= b for a, b in zip(res.scores, res.scores[1:])), "best first")
+        t = self.tf.lookup_transform("world", res.grasp.header.frame_id, res.grasp.header.stamp, rospy.Duration(5))
+        T_world_cam = pose_matrix(Pose(position=t.transform.translation, orientation=t.transform.rotation))
+        T = T_world_cam @ pose_matrix(res.grasp.pose)
+        fruit = [f for f in rospy.wait_for_message("/sim/fruit", SimFruitArray, timeout=30).fruit
+                 if f.id == res.target_id - 1][0]
+        centre = np.array([fruit.pose.position.x, fruit.pose.position.y, fruit.pose.position.z])
+        offset = np.linalg.norm(T[:3, 3] - centre)
+        rospy.loginfo("best grasp %.1f mm from apple %d's centre, approach %s, width %.3f", 1000 * offset,
+                      fruit.id, np.round(T[:3, 2], 2), res.width)
+        self.assertLess(offset, 0.03)
+        self.assertLess(T[2, 2], -0.5, "the approach points down")
+        self.assertTrue(0.02 < res.width <= 0.08)
+        markers = rospy.wait_for_message("/fruitpack/grasp_candidates", MarkerArray, timeout=10)
+        self.assertGreater(len(markers.markers), 1)
+
+    def test_2_bad_requests_get_a_reason_and_the_node_stays_up(self):
+        empty = DetectGraspsRequest(**{k: getattr(self.request, k) for k in self.request.__slots__})
+        empty.cloud = point_cloud2.create_cloud_xyz32(self.request.cloud.header, [])
+        res = self.detect(empty)
+        self.assertFalse(res.success)
+        self.assertIn("empty", res.message)
+        nan = DetectGraspsRequest(**{k: getattr(self.request, k) for k in self.request.__slots__})
+        pts = np.array(list(point_cloud2.read_points(self.request.cloud, ("x", "y", "z"))))
+        pts[::50] = np.nan
+        nan.cloud = point_cloud2.create_cloud_xyz32(self.request.cloud.header, pts)
+        res = self.detect(nan)
+        self.assertFalse(res.success)
+        self.assertIn("non-finite", res.message)
+        unknown = DetectGraspsRequest(**{k: getattr(self.request, k) for k in self.request.__slots__})
+        unknown.target_id = 99
+        res = self.detect(unknown)
+        self.assertFalse(res.success)
+        self.assertIn("unknown target id 99", res.message)
+        self.assertTrue(self.detect(self.request).success)
+
+    def test_3_the_scoring_service_refuses_mismatched_requests(self):
+        score = rospy.ServiceProxy("/fruitpack/score_grasps", ScoreGrasps)
+        pose = Pose()
+        pose.orientation.w = 1.0
+        res = score(ScoreGraspsRequest(cloud=self.request.cloud, grasps=[pose], openings=[]))
+        self.assertFalse(res.success)
+        self.assertIn("opening", res.message)
+        res = score(ScoreGraspsRequest(cloud=self.request.cloud, grasps=[pose], openings=[0.08]))
+        self.assertTrue(res.success, res.message)
+        self.assertEqual(len(res.body), 1)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("fruitpack_grasping", "grasping_nodes", GraspingNodesTest)

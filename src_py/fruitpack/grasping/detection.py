@@ -1,0 +1,119 @@
+"""The grasp detector behind the grasp service (thesis 3.3), ROS-free: the scene cloud, the
+segmentation and a target instance in; the generator's candidates on the target, scored for
+collisions (by the rt machine's service, or here) and selected; the best grasp out, or why
+there is none."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+import numpy as np
+
+from fruitpack.grasping.candidates import GraspSet
+from fruitpack.grasping.generators import make_generator
+from fruitpack.grasping.scoring import Selection, make_scorer, select
+
+# (grasps, points, target flags) -> (N, 3) body, finger, collateral counts
+CountFn = Callable[[GraspSet, np.ndarray, np.ndarray], np.ndarray]
+
+
+def target_flags(points: np.ndarray, mask: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Cloud points (camera frame) that project into the mask."""
+    z = points[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.round(K[0, 0] * points[:, 0] / z + K[0, 2])
+        v = np.round(K[1, 1] * points[:, 1] / z + K[1, 2])
+    h, w = mask.shape
+    inside = (z > 0) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
+    flags = np.zeros(len(points), bool)
+    flags[inside] = mask[v[inside].astype(int), u[inside].astype(int)]
+    return flags
+
+
+def by_exposure(instances: np.ndarray) -> list:
+    """Instance ids, the one covering the most pixels first."""
+    counts = np.bincount(instances.ravel(), minlength=2)
+    counts[0] = 0
+    order = np.argsort(-counts, kind="stable")
+    return [int(i) for i in order if counts[i] > 0]
+
+
+@dataclass
+class Detection:
+    success: bool
+    message: str
+    target_id: int = 0
+    selection: Optional[Selection] = None
+    candidates: int = 0
+    target_flags: Optional[np.ndarray] = None  # per cloud point: the target's
+
+    @property
+    def finger_collision(self) -> bool:
+        return bool(self.selection is not None and len(self.selection.grasps) and self.selection.counts[0, 1] > 0)
+
+
+class GraspDetector:
+    def __init__(self, generator: str = "geometric", count_fn: Optional[CountFn] = None, modified_score: bool = True,
+                 min_target_points: int = 20, max_targets: int = 3):
+        """target_id 0 asks for the most exposed fruit that has a grasp: up to `max_targets`
+        of them are tried, by exposure."""
+        self.max_targets = max_targets
+        self.generator = make_generator(generator)
+        self.modified_score = modified_score
+        self.min_target_points = min_target_points
+        if count_fn is None:
+            scorer = make_scorer()
+
+            def count_fn(grasps, points, flags):
+                return scorer.score(grasps.poses, grasps.widths, points.astype(np.float32), flags.astype(np.uint8))
+
+        self.count_fn = count_fn
+
+    def detect(self, points: np.ndarray, K: np.ndarray, instances: np.ndarray, target_id: int,
+               T_world_cam: np.ndarray) -> Detection:
+        points = np.asarray(points, float).reshape(-1, 3)
+        if len(points) == 0:
+            return Detection(False, "the cloud is empty")
+        bad = int(np.count_nonzero(~np.all(np.isfinite(points), axis=1)))
+        if bad:
+            return Detection(False, f"the cloud has {bad} non-finite points (a registered cloud has none)")
+        if instances.ndim != 2 or instances.size == 0:
+            return Detection(False, "the segmentation has no instance image")
+        n_instances = int(instances.max())
+        if target_id != 0:
+            if not np.any(instances == target_id):
+                return Detection(False, f"unknown target id {target_id} (the segmentation has {n_instances} instances)")
+            return self._detect_one(points, K, instances, target_id, T_world_cam)
+        order = by_exposure(instances)
+        if not order:
+            return Detection(False, "the segmentation found no fruit")
+        tried, candidates = [], 0
+        for tid in order[:self.max_targets]:
+            det = self._detect_one(points, K, instances, tid, T_world_cam)
+            candidates += det.candidates
+            if det.success:
+                det.candidates = candidates
+                return det
+            tried.append(det.message)
+        return Detection(False, f"none of the {len(tried)} most exposed fruit has a grasp: " + "; ".join(tried),
+                         order[0], None, candidates)
+
+    def _detect_one(self, points, K, instances, target_id, T_world_cam) -> Detection:
+        flags = target_flags(points, instances == target_id, K)
+        if flags.sum() < self.min_target_points:
+            return Detection(False, f"target {target_id} has {int(flags.sum())} cloud points "
+                                    f"(at least {self.min_target_points} needed)", target_id)
+        grasps = self.generator.generate(points, flags, T_world_cam)
+        if not len(grasps):
+            return Detection(False, f"the {self.generator.name} generator found no grasp on target {target_id}"
+                                    + (f": {grasps.info['reason']}" if "reason" in grasps.info else ""), target_id)
+        counts = self.count_fn(grasps, points, flags)
+        sel = select(grasps, points, flags, T_world_cam, modified_score=self.modified_score, counts=counts)
+        if not len(sel.grasps):
+            return Detection(False, f"no grasp on target {target_id} survives selection ({len(grasps)} candidates: "
+                                    f"{sel.removed_under_table} from under the table, {sel.removed_workcell} into the "
+                                    f"workcell, {sel.removed_body_collision} with body collisions)", target_id, sel,
+                             len(grasps), flags)
+        return Detection(True, f"{len(sel.grasps)} of {len(grasps)} candidates kept", target_id, sel, len(grasps),
+                         flags)
