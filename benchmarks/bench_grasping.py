@@ -1,0 +1,60 @@
+"""Grasping benchmarks: collision scoring of 200 candidates on a 20k-point scene cloud, the C++
+scorer against the NumPy reference."""
+
+import sys
+import time
+
+import numpy as np
+
+from fruitpack import _core
+from fruitpack.bench import benchmark, figures
+from fruitpack.grasping.detection import target_flags
+from fruitpack.grasping.generators import make_generator
+from fruitpack.grasping.scoring import gripper_geometry, make_scorer
+from fruitpack.sim.world import SimWorld
+
+sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
+from scorer_numpy import numpy_counts  # noqa: E402
+
+
+def _scene(points_wanted=20000, candidates=200):
+    """A 15-apple top view: the registered cloud (subsampled to 20k points) and 200 geometric
+    candidates on its most exposed apple."""
+    world = SimWorld.build("apple", 15, 3)
+    world.settle()
+    frame = world.render("top_view")
+    world.close()
+    points, _ = _core.CloudRegistration().process(frame.depth, frame.intrinsics.K)
+    rng = np.random.default_rng(0)
+    points = points[rng.choice(len(points), size=min(points_wanted, len(points)), replace=False)]
+    counts = np.bincount(frame.instances.ravel())
+    counts[0] = 0
+    flags = target_flags(points, frame.instances == np.argmax(counts), frame.intrinsics.K)
+    grasps = make_generator("geometric").generate(points, flags, frame.camera_pose)
+    pick = rng.choice(len(grasps), size=min(candidates, len(grasps)), replace=False)
+    return points.astype(np.float32), flags.astype(np.uint8), grasps.poses[pick], grasps.widths[pick]
+
+
+def _median_ms(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - t0) * 1000)
+    return float(np.median(times))
+
+
+@benchmark("collision_scoring")
+def collision_scoring():
+    points, flags, poses, widths = _scene()
+    scorer, g = make_scorer(), gripper_geometry()
+    ours_counts = scorer.score(poses, widths, points, flags)
+    ref_counts = numpy_counts(g, poses, widths, points, flags)
+    ours = _median_ms(lambda: scorer.score(poses, widths, points, flags), 10)
+    reference = _median_ms(lambda: numpy_counts(g, poses, widths, points, flags), 3)
+    disagree = int(np.abs(ours_counts - ref_counts).sum())
+    print(f"  collision_scoring: {len(poses)} candidates, {len(points)} points: ours {ours:.2f} ms, NumPy "
+          f"{reference:.1f} ms, counts differing by {disagree} (float32 vs float64 at box faces)", file=sys.stderr)
+    return figures(ours_ms=ours, reference="NumPy, every point against every box per candidate",
+                   reference_ms=reference, target_ratio=10.0, candidates=len(poses), points=len(points),
+                   count_disagreement=disagree)
