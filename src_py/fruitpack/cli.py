@@ -185,10 +185,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_gen_yolo_data)
 
     p = sub.add_parser("train-yolo", help="generate data, train YOLOv8-seg from scratch, export ONNX to models/")
-    p.add_argument("--images", type=int, default=2000)
+    p.add_argument("--images", type=int, default=1600)
     p.add_argument("--seed", type=int, default=1_000_000)
     p.add_argument("--imgsz", type=int, default=320)
-    p.add_argument("--hours", type=float, default=1.75, help="training wall-time budget (0: use --epochs)")
+    p.add_argument("--hours", type=float, default=1.25, help="training wall-time budget (0: use --epochs)")
     p.add_argument("--epochs", type=int, default=100)
     p.add_argument("--batch", type=int, default=16)
     p.add_argument("--jobs", type=int, default=2, help="data-generation processes and loader workers")

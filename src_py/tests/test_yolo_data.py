@@ -43,6 +43,20 @@ def test_label_polygons_cover_their_instance_masks():
     assert len(ious) >= 5 and min(ious) > 0.9, ious
 
 
+def test_an_instance_seen_in_two_pieces_gets_one_polygon_covering_both():
+    instances = np.zeros((120, 160), np.int32)
+    instances[20:50, 10:60] = 1  # a banana's two ends either side of another fruit
+    instances[20:45, 90:150] = 1
+    instances[20:50, 65:85] = 2
+    polys = dict(instance_polygons(instances))
+    drawn = np.zeros(instances.shape, np.uint8)
+    cv2.fillPoly(drawn, [np.round(polys[0]).astype(np.int32)], 1)
+    truth = instances == 1
+    iou = (drawn.astype(bool) & truth).sum() / (drawn.astype(bool) | truth).sum()
+    assert iou > 0.9, iou
+    assert (drawn.astype(bool) & (instances == 2)).sum() < 0.05 * (instances == 2).sum()  # the bridge is thin
+
+
 def test_evaluation_seeds_are_refused_for_training_data(tmp_path):
     with pytest.raises(ValueError, match="1000000"):
         generate(2, 3, tmp_path)
@@ -59,4 +73,4 @@ def test_training_data_shards_have_their_own_seed_ranges_and_one_data_yaml(tmp_p
     assert summaries[0]["scene_seeds"][1] < summaries[1]["scene_seeds"][0]
     data = yaml.safe_load((tmp_path / "data.yaml").read_text())
     assert len(data["train"]) == 2 and len(data["val"]) == 2 and data["names"][4] == "banana"
-    assert sum(len(list((tmp_path / f"shard{k}" / "images" / "train").glob("*.png"))) for k in range(2)) == 5
+    assert sum(len(list((tmp_path / f"shard{k}" / "images").rglob("*.png"))) for k in range(2)) == 5

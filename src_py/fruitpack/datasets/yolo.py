@@ -4,7 +4,7 @@ ultralytics' YOLO-seg format (one class per fruit kind, polygons normalised to [
 Each settled scene is rendered from several camera poses over the crate (top views jittered
 in position, height and aim) and now and then over the empty tray; lighting and fruit colours vary per seed; instances that show
 only a sliver (fewer than MIN_PIXELS pixels, or thinner than MIN_SIDE pixels) are left out.
-Every MAX_VAL_EVERY-th image goes to the validation split."""
+About VAL_SHARE of the images, drawn at random, go to the validation split (every kind in it)."""
 
 from __future__ import annotations
 
@@ -25,12 +25,34 @@ from fruitpack.workcell import FRUIT_KINDS, crate, load_workcell
 MIN_PIXELS = 150
 MIN_SIDE = 6
 VIEWS_PER_SCENE = 4
-VAL_EVERY = 10
+VAL_SHARE = 0.1
 TRAY_EVERY = 7
 
 
+MIN_PIECE_PIXELS = 20
+
+
+def _merge_pieces(pieces):
+    """One polygon for an instance seen in several pieces (a banana behind another): the
+    biggest piece, with a detour out to each other piece and back along the same bridge, from
+    its nearest point (the bridges enclose no area, so the filled polygon is the pieces)."""
+    main = pieces[0]
+    detours = {}
+    for piece in pieces[1:]:
+        d = np.linalg.norm(main[:, None, :] - piece[None, :, :], axis=2)
+        i, j = np.unravel_index(np.argmin(d), d.shape)
+        detours.setdefault(int(i), []).append(np.vstack([np.roll(piece, -j, axis=0), piece[j:j + 1]]))
+    path = []
+    for i, p in enumerate(main):
+        path.append(p[None])
+        for detour in detours.get(i, []):
+            path += [detour, p[None]]
+    return np.vstack(path)
+
+
 def instance_polygons(instances: np.ndarray):
-    """(fruit index, polygon (N, 2) in pixels) for each visible instance, biggest outline."""
+    """(fruit index, polygon (N, 2) in pixels) for each visible instance; an instance in
+    several pieces gets one polygon joining them (the YOLO-seg format has one per line)."""
     out = []
     for label in np.unique(instances):
         if label == 0:
@@ -39,13 +61,15 @@ def instance_polygons(instances: np.ndarray):
         if mask.sum() < MIN_PIXELS:
             continue
         contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-        contour = max(contours, key=cv2.contourArea)
-        x, y, w, h = cv2.boundingRect(contour)
-        if min(w, h) < MIN_SIDE or len(contour) < 3:
+        contours = sorted(contours, key=cv2.contourArea, reverse=True)
+        x, y, w, h = cv2.boundingRect(np.vstack(contours))
+        if min(w, h) < MIN_SIDE:
             continue
-        poly = cv2.approxPolyDP(contour, 1.0, True).reshape(-1, 2)
-        if len(poly) >= 3:
-            out.append((int(label) - 1, poly.astype(np.float64)))
+        pieces = [cv2.approxPolyDP(c, 1.0, True).reshape(-1, 2).astype(np.float64) for c in contours
+                  if cv2.contourArea(c) >= MIN_PIECE_PIXELS or c is contours[0]]
+        pieces = [p for p in pieces if len(p) >= 3]
+        if pieces:
+            out.append((int(label) - 1, _merge_pieces(pieces)))
     return out
 
 
@@ -121,10 +145,11 @@ def generate(images: int, seed: int, out: Path, count_range=(6, 18), allow_eval_
         (out / "images" / split).mkdir(parents=True, exist_ok=True)
         (out / "labels" / split).mkdir(parents=True, exist_ok=True)
     written, instances_total, last_seed = 0, 0, seed
+    split_rng = np.random.default_rng([seed, 1])
     for sample in tqdm(samples(images, seed, count_range), total=images, desc="gen-yolo-data", file=sys.stderr):
         h, w = sample.instances.shape
         lines = yolo_label_lines(instance_polygons(sample.instances), sample.class_of, w, h)
-        split = "val" if written % VAL_EVERY == VAL_EVERY - 1 else "train"
+        split = "val" if split_rng.random() < VAL_SHARE else "train"
         name = f"{sample.scene_seed:08d}_{written:06d}"
         cv2.imwrite(str(out / "images" / split / f"{name}.png"), cv2.cvtColor(sample.rgb, cv2.COLOR_RGB2BGR))
         (out / "labels" / split / f"{name}.txt").write_text("\n".join(lines) + ("\n" if lines else ""))

@@ -7,6 +7,7 @@ seed + k * SHARD_SEED_STRIDE); ultralytics reads all shards through one data.yam
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 import shutil
 import subprocess
@@ -36,7 +37,8 @@ def _generate_shard(job):
 def generate_shards(images: int, seed: int, out: Path, jobs: int) -> List[dict]:
     counts = [images // jobs + (1 if k < images % jobs else 0) for k in range(jobs)]
     shard_jobs = [(n, seed + k * SHARD_SEED_STRIDE, str(out / f"shard{k}")) for k, n in enumerate(counts) if n]
-    with ProcessPoolExecutor(max_workers=len(shard_jobs)) as pool:
+    # Spawned, not forked: a parent holding a GL context (MuJoCo's renderer) must not be copied.
+    with ProcessPoolExecutor(max_workers=len(shard_jobs), mp_context=multiprocessing.get_context("spawn")) as pool:
         summaries = list(pool.map(_generate_shard, shard_jobs))
     shards = [Path(j[2]).resolve() for j in shard_jobs]
     (out / "data.yaml").write_text(
