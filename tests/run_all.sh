@@ -40,7 +40,7 @@ grep -v "rosdep" "$RESULTS/catkin_lint.log" || true
 section "catkin test (rostest)"
 find catkin_ws/build -path '*/test_results/*' -name '*.xml' -delete 2>/dev/null
 # One package at a time: rostests bring up whole simulations and share two cores.
-catkin test --workspace catkin_ws -p 1 --no-status --no-notify --summarize > "$RESULTS/catkin_test.log" 2>&1
+catkin test --workspace catkin_ws -p 1 --continue-on-failure --no-status --no-notify --summarize > "$RESULTS/catkin_test.log" 2>&1
 rc=$?
 grep -E '^\[test\]|RESULT|FAILURE|ERROR' "$RESULTS/catkin_test.log" || true
 # A build failure of the test targets leaves no result files: catkin's own verdict counts too.

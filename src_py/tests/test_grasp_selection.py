@@ -25,7 +25,7 @@ def test_grasps_from_under_the_table_are_dropped():
     sideways = grasp_at([0.2, 0, 0.45], approach=(1, 0, 0))  # horizontal in world: rejected (SPEC)
     tilted = grasp_at([0.3, 0, 0.45], approach=(np.sin(1.2), 0, np.cos(1.2)))  # 69 deg from down: kept
     grasps = GraspSet([down, up, sideways, tilted], [0.06] * 4, [0.9, 0.95, 0.8, 0.7])
-    sel = select(grasps, np.zeros((0, 3)), None, T_WORLD_CAM)
+    sel = select(grasps, np.zeros((0, 3)), None, T_WORLD_CAM, workcell_filter=False)
     assert sel.removed_under_table == 2 and len(sel.grasps) == 2
     np.testing.assert_allclose(sel.original_scores, [0.9, 0.7])
     R = np.einsum("ij,njk->nik", T_WORLD_CAM[:3, :3], grasps.poses[:, :3, :3])
@@ -33,7 +33,7 @@ def test_grasps_from_under_the_table_are_dropped():
     assert abs(roll[0]) < 1e-9 and abs(pitch[0]) < 1e-9
     assert np.degrees(np.hypot(roll[3], pitch[3])) == pytest.approx(np.degrees(1.2), abs=0.01)
     assert abs(roll[1]) > np.pi / 2 or abs(pitch[1]) > np.pi / 2
-    off = select(grasps, np.zeros((0, 3)), None, T_WORLD_CAM, under_table_filter=False)
+    off = select(grasps, np.zeros((0, 3)), None, T_WORLD_CAM, under_table_filter=False, workcell_filter=False)
     assert len(off.grasps) == 4
 
 
@@ -48,18 +48,40 @@ def test_body_collisions_are_removed_and_the_score_punishes_fingers_and_collater
     ], np.float32)
     target = np.array([0, 0, 0, 0], np.uint8)
     grasps = GraspSet([a, b, c], [0.06] * 3, [0.99, 0.9, 0.8])
-    sel = select(grasps, points, target, T_WORLD_CAM)
+    sel = select(grasps, points, target, T_WORLD_CAM, workcell_filter=False)
     assert sel.removed_body_collision == 1
     assert sel.counts.tolist() == [[0, 2, 0], [0, 0, 1]]
     expected = [0.9 / (1 + 0.25 * np.log(3)), 0.8 / (1 + 5 * np.log(2))]
     np.testing.assert_allclose(sel.grasps.scores, expected)
     # As the target's own point, c's point is no collateral: c scores its full 0.8 and wins.
     target[3] = 1
-    sel = select(grasps, points, target, T_WORLD_CAM)
+    sel = select(grasps, points, target, T_WORLD_CAM, workcell_filter=False)
     np.testing.assert_allclose(sel.grasps.scores, [0.8, expected[0]])
     # The ablation: the generator's score, body collisions still removed.
-    sel = select(grasps, points, None, T_WORLD_CAM, modified_score=False)
+    sel = select(grasps, points, None, T_WORLD_CAM, modified_score=False, workcell_filter=False)
     np.testing.assert_allclose(sel.grasps.scores, [0.9, 0.8])
+
+
+def test_grasps_into_the_crate_walls_are_dropped():
+    from fruitpack.workcell import crate
+
+    lo, hi = crate().inner_bounds()
+    centre = (lo + hi) / 2
+    T_world_cam = np.eye(4)
+    T_world_cam[:3, :3] = np.diag([1.0, -1.0, -1.0])  # looking straight down
+    T_world_cam[:3, 3] = [centre[0], centre[1], 0.6]
+
+    def down_at(x, y, z, closing):  # world position and closing axis -> camera-frame pose
+        T = frame_from_axes(np.array([0.0, 0.0, -1.0]), np.array(closing, float), np.array([x, y, z]))[0]
+        return np.linalg.inv(T_world_cam) @ T
+
+    fits = down_at(centre[0], centre[1], lo[2] + 0.04, [-1, 0, 0])  # hand along the crate's long side
+    across = down_at(centre[0], centre[1] + 0.03, lo[2] + 0.04, [0, 1, 0])  # 0.204 m hand, 3 cm off, across 0.22 m
+    high = down_at(centre[0], centre[1], hi[2] + 0.12, [0, 1, 0])  # above the rim: nothing to hit
+    grasps = GraspSet([fits, across, high], [0.07] * 3, [0.5, 0.9, 0.4])
+    sel = select(grasps, np.zeros((0, 3)), None, T_world_cam)
+    assert sel.removed_workcell == 1
+    np.testing.assert_allclose(sel.original_scores, [0.5, 0.4])
 
 
 def test_modified_score_formula():
