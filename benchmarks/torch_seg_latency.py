@@ -5,6 +5,7 @@ exports at those sizes for the ONNX Runtime side. Prints one JSON object."""
 import argparse
 import json
 import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -37,8 +38,12 @@ def main():
                 times.append((time.perf_counter() - t0) * 1000)
         out["forward_ms"][str(size)] = sorted(times)[len(times) // 2]
     args.export_dir.mkdir(parents=True, exist_ok=True)
+    # ultralytics exports next to the .pt it loads: export from a copy, never beside the
+    # shipped model (which would overwrite models/fruit_seg.onnx).
+    copy = args.export_dir / args.model.name
+    shutil.copyfile(args.model, copy)
     for size in args.sizes:
-        exported = YOLO(str(args.model), task="segment").export(format="onnx", imgsz=size, opset=17, simplify=True,
+        exported = YOLO(str(copy), task="segment").export(format="onnx", imgsz=size, opset=17, simplify=True,
                                                                dynamic=False, verbose=False)
         target = args.export_dir / f"{args.model.stem}_{size}.onnx"
         os.replace(exported, target)
