@@ -25,6 +25,35 @@ def _offline_config(config_dir: Path, font: Path):
     os.environ["YOLO_CONFIG_DIR"] = str(config_dir)
 
 
+def _relative(value, root: str):
+    """Absolute paths of the training machine in checkpoint metadata, made relative to `root`."""
+    if isinstance(value, str) and value.startswith("/"):
+        return os.path.relpath(value, root) if value.startswith(root) else os.path.basename(value)
+    return value
+
+
+def scrub_paths(pt: Path, onnx: Path, root: Path):
+    """Keep this machine's absolute paths out of the shipped files: the checkpoint's training
+    arguments and the ONNX model's description name the data relative to the repository."""
+    import onnx as onnx_lib
+    import torch
+
+    ckpt = torch.load(pt, map_location="cpu", weights_only=False)
+    for key in ("train_args", "args", "git"):
+        if isinstance(ckpt.get(key), dict):
+            ckpt[key] = {k: _relative(v, str(root)) for k, v in ckpt[key].items()}
+    model = ckpt.get("model")
+    if isinstance(getattr(model, "args", None), dict):
+        model.args = {k: _relative(v, str(root)) for k, v in model.args.items()}
+    torch.save(ckpt, pt)
+    exported = onnx_lib.load(str(onnx))
+    for prop in exported.metadata_props:
+        for word in prop.value.split():
+            if word.startswith("/"):
+                prop.value = prop.value.replace(word, _relative(word, str(root)))
+    onnx_lib.save(exported, str(onnx))
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--data", type=Path, required=True, help="ultralytics data.yaml")
@@ -40,6 +69,7 @@ def main(argv=None) -> int:
     p.add_argument("--config-dir", type=Path, required=True)
     p.add_argument("--font", type=Path, required=True)
     p.add_argument("--result", type=Path, required=True, help="JSON file written at the end")
+    p.add_argument("--repo-root", type=Path, required=True, help="paths in the shipped files are made relative to it")
     args = p.parse_args(argv)
 
     _offline_config(args.config_dir, args.font)
@@ -61,6 +91,7 @@ def main(argv=None) -> int:
     metrics = trained.val(data=str(args.data), imgsz=args.imgsz, batch=args.batch, device="cpu",
                           project=str(args.project.resolve()), name=args.name + "_val", exist_ok=True, plots=True)
     onnx_path = trained.export(format="onnx", imgsz=args.imgsz, opset=17, simplify=True, dynamic=False)
+    scrub_paths(best, Path(onnx_path), args.repo_root.resolve())
     result = {
         "best_pt": str(best), "onnx": str(onnx_path), "run_dir": str(run_dir), "train_s": round(train_s, 1),
         "epochs_run": len((run_dir / "results.csv").read_text().strip().splitlines()) - 1,

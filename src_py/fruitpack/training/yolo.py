@@ -71,7 +71,8 @@ def train(images: int, seed: int, imgsz: int, hours: float, epochs: int, batch: 
     cmd = [str(python), str(TRAIN_SCRIPT), "--data", str(data_dir / "data.yaml"), "--imgsz", str(imgsz),
            "--epochs", str(epochs), "--batch", str(batch), "--workers", str(jobs), "--seed", "0",
            "--project", str(work / "runs"), "--name", "train", "--config-dir", str(work / "ultralytics"),
-           "--font", str(FONT), "--result", str(result_file)]
+           "--font", str(FONT), "--result", str(result_file),
+           "--repo-root", str(paths.REPO_ROOT)]
     if hours:
         cmd += ["--hours", str(hours)]
     print("train-yolo: " + " ".join(cmd), file=sys.stderr)
