@@ -2,12 +2,11 @@
 scorer against the NumPy reference."""
 
 import sys
-import time
 
 import numpy as np
 
 from fruitpack import _core
-from fruitpack.bench import benchmark, figures
+from fruitpack.bench import benchmark, figures, median_ms
 from fruitpack.grasping.detection import target_flags
 from fruitpack.grasping.generators import make_generator
 from fruitpack.grasping.scoring import gripper_geometry, make_scorer
@@ -35,14 +34,6 @@ def _scene(points_wanted=20000, candidates=200):
     return points.astype(np.float32), flags.astype(np.uint8), grasps.poses[pick], grasps.widths[pick]
 
 
-def _median_ms(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append((time.perf_counter() - t0) * 1000)
-    return float(np.median(times))
-
 
 @benchmark("collision_scoring")
 def collision_scoring():
@@ -50,8 +41,8 @@ def collision_scoring():
     scorer, g = make_scorer(), gripper_geometry()
     ours_counts = scorer.score(poses, widths, points, flags)
     ref_counts = numpy_counts(g, poses, widths, points, flags)
-    ours = _median_ms(lambda: scorer.score(poses, widths, points, flags), 10)
-    reference = _median_ms(lambda: numpy_counts(g, poses, widths, points, flags), 3)
+    ours = median_ms(lambda: scorer.score(poses, widths, points, flags), 10)
+    reference = median_ms(lambda: numpy_counts(g, poses, widths, points, flags), 3)
     disagree = int(np.abs(ours_counts - ref_counts).sum())
     print(f"  collision_scoring: {len(poses)} candidates, {len(points)} points: ours {ours:.2f} ms, NumPy "
           f"{reference:.1f} ms, counts differing by {disagree} (float32 vs float64 at box faces)", file=sys.stderr)

@@ -2,12 +2,11 @@
 segmentation through ONNX Runtime against the PyTorch model."""
 
 import sys
-import time
 
 import numpy as np
 
 from fruitpack import _core
-from fruitpack.bench import benchmark, figures
+from fruitpack.bench import benchmark, figures, median_ms
 from fruitpack.sim.world import SimWorld
 
 
@@ -19,14 +18,6 @@ def _frame():
     return frame.depth.astype(np.float32), frame.intrinsics
 
 
-def _median_ms(fn, repeats=5):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append((time.perf_counter() - t0) * 1000)
-    return float(np.median(times))
-
 
 @benchmark("cloud_registration")
 def cloud_registration():
@@ -35,7 +26,7 @@ def cloud_registration():
     depth, k = _frame()
     reg = _core.CloudRegistration()
     ours_points = len(reg.process(depth, k.K)[0])
-    ours = _median_ms(lambda: reg.process(depth, k.K))
+    ours = median_ms(lambda: reg.process(depth, k.K))
     intrinsic = o3d.camera.PinholeCameraIntrinsic(k.width, k.height, k.fx, k.fy, k.cx, k.cy)
     image = o3d.geometry.Image(depth)
 
@@ -46,7 +37,7 @@ def cloud_registration():
         return cloud
 
     ref_points = len(open3d_pipeline().points)
-    reference = _median_ms(open3d_pipeline)
+    reference = median_ms(open3d_pipeline)
     print(f"  cloud_registration: ours {ours:.1f} ms ({ours_points} points), "
           f"Open3D {reference:.1f} ms ({ref_points} points)", file=sys.stderr)
     return figures(ours_ms=ours, reference="Open3D create_from_depth_image + voxel_down_sample + remove_radius_outlier",
@@ -85,12 +76,12 @@ def segmentation():
         name = session.get_inputs()[0].name
         for _ in range(3):
             session.run(None, {name: x})
-        ours[size] = _median_ms(lambda: session.run(None, {name: x}), repeats=20)
+        ours[size] = median_ms(lambda: session.run(None, {name: x}), repeats=20)
         reference[size] = torch_side["forward_ms"][str(size)]
         print(f"  segmentation {size}: ONNX Runtime {ours[size]:.1f} ms, PyTorch {reference[size]:.1f} ms "
               f"(ratio {reference[size] / ours[size]:.2f})", file=sys.stderr)
     frame, _ = _colour_frame()
-    end_to_end = _median_ms(lambda: segmenter.segment(frame), repeats=10)
+    end_to_end = median_ms(lambda: segmenter.segment(frame), repeats=10)
     return figures(ours_ms=ours[model_size], reference=f"PyTorch {torch_side['torch']} forward of the same model",
                    reference_ms=reference[model_size], target_ratio=None, model_size=model_size,
                    ours_640_ms=ours[640], reference_640_ms=reference[640], ratio_640=reference[640] / ours[640],

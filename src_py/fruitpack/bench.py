@@ -11,7 +11,10 @@ from __future__ import annotations
 import importlib.util
 import json
 import sys
+import time
 from typing import Callable, Dict, Iterable, Optional
+
+import numpy as np
 
 from fruitpack import paths
 
@@ -36,6 +39,16 @@ def figures(ours_ms=None, reference=None, reference_ms=None, target_ratio=None, 
     ratio = reference_ms / ours_ms if (reference_ms and ours_ms) else None
     return {"ours_ms": ours_ms, "reference": reference, "reference_ms": reference_ms, "ratio": ratio,
             "target_ratio": target_ratio, "target_ms": target_ms, **extra}
+
+
+def median_ms(fn: Callable[[], object], repeats: int = 5) -> float:
+    """Median wall time of `repeats` calls of fn, in milliseconds."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - t0) * 1000)
+    return float(np.median(times))
 
 
 def benchmark(name: str):

@@ -13,8 +13,6 @@ fruit is its equator through its centre, where a parallel gripper holds it best.
 
 from __future__ import annotations
 
-from typing import Optional
-
 import numpy as np
 from scipy.spatial import cKDTree
 

@@ -9,7 +9,7 @@ NUM_POINTS points centred on their mean, as CGN runs on a segment's region."""
 
 from __future__ import annotations
 
-from typing import Optional, Tuple
+from typing import Tuple
 
 import numpy as np
 import torch
