@@ -49,3 +49,25 @@ def collision_scoring():
     return figures(ours_ms=ours, reference="NumPy, every point against every box per candidate",
                    reference_ms=reference, target_ratio=10.0, candidates=len(poses), points=len(points),
                    count_disagreement=disagree)
+
+
+@benchmark("grasp_network")
+def grasp_network():
+    """The shipped grasp network on one local region of NUM_POINTS points (forward pass only,
+    and the whole generator: region, forward, grasps on the target)."""
+    import torch
+
+    from fruitpack.grasping.network import NUM_POINTS, ContactGraspNetGenerator, local_region
+
+    points, flags, _, _ = _scene()
+    generator = ContactGraspNetGenerator()
+    _, xyz, _ = local_region(points.astype(np.float64), flags.astype(bool), np.random.default_rng(0))
+    x = torch.from_numpy(xyz)[None]
+    with torch.no_grad():
+        forward = median_ms(lambda: generator.model(x), 10)
+    T = np.eye(4)
+    whole = median_ms(lambda: generator.generate(points, flags.astype(bool), T), 10)
+    print(f"  grasp_network: {NUM_POINTS} points, forward {forward:.1f} ms, generator {whole:.1f} ms "
+          f"({torch.get_num_threads()} threads)", file=sys.stderr)
+    return figures(ours_ms=forward, generator_ms=whole, target_ms=150.0, points=NUM_POINTS,
+                   threads=torch.get_num_threads())

@@ -95,6 +95,23 @@ def _gen_yolo_data(args: argparse.Namespace) -> int:
     return 0
 
 
+def _gen_grasp_data(args: argparse.Namespace) -> int:
+    from fruitpack.datasets.grasps import generate
+
+    summary = generate(args.scenes, args.seed, args.out, workers=args.jobs, budget_s=args.minutes * 60)
+    print(json.dumps(summary) if args.json else f"wrote {summary['samples']} samples from {summary['scenes']} "
+          f"scenes to {args.out}; label precision {summary['label_precision']} over {summary['trials']} trials")
+    return 0
+
+
+def _train_grasp(args: argparse.Namespace) -> int:
+    from fruitpack.training.grasp import train_grasp
+
+    result = train_grasp(args)
+    print(json.dumps(result) if args.json else f"shipped {result['weights']}: {result['summary']}")
+    return 0
+
+
 def _train_yolo(args: argparse.Namespace) -> int:
     from fruitpack.training.yolo import train, write_card
 
@@ -183,6 +200,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_gen_yolo_data)
+
+    p = sub.add_parser("gen-grasp-data", help="grasp network training data: labelled partial clouds of crate scenes")
+    p.add_argument("--scenes", type=int, required=True)
+    p.add_argument("--seed", type=int, default=1_200_000, help="first scene seed (grasp data seeds start at 1,200,000)")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--jobs", type=int, default=2, help="worker processes")
+    p.add_argument("--minutes", type=float, default=60.0, help="wall-time budget; stops early when reached")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_gen_grasp_data)
+
+    p = sub.add_parser("train-grasp", help="generate grasp data, train the grasp network on CPU, ship it to models/")
+    p.add_argument("--scenes", type=int, default=560)
+    p.add_argument("--seed", type=int, default=1_200_000)
+    p.add_argument("--data-minutes", type=float, default=35.0)
+    p.add_argument("--train-minutes", type=float, default=50.0)
+    p.add_argument("--batch", type=int, default=8)
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--work", type=Path, default=paths.REPO_ROOT / "build" / "train-grasp")
+    p.add_argument("--models-dir", type=Path, default=paths.MODELS_DIR)
+    p.add_argument("--skip-data", action="store_true", help="train on the data already in --work/data")
+    p.add_argument("--card-only", action="store_true",
+                   help="only rewrite models/grasp_net.md from the training record and models/grasp_net_eval/")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_train_grasp)
 
     p = sub.add_parser("train-yolo", help="generate data, train YOLOv8-seg from scratch, export ONNX to models/")
     p.add_argument("--images", type=int, default=1600)

@@ -60,3 +60,26 @@ def test_it_learns_one_cloud():
         opt.step()
         losses.append(float(loss))
     assert losses[-1] < 0.3 * losses[0], losses
+
+
+def test_training_batches_turn_labels_with_the_points():
+    from fruitpack.training.grasp import batch_of
+
+    rng = np.random.default_rng(0)
+    # 150 contact pairs 4 cm apart; each contact's baseline leads to its partner
+    p = rng.normal(0, 0.03, (2, 150, 3)) + [0, 0, 0.5]
+    u = rng.normal(size=(2, 150, 3))
+    u /= np.linalg.norm(u, axis=2, keepdims=True)
+    pts = np.concatenate([p, p + 0.04 * u], axis=1).astype(np.float32)
+    base = np.concatenate([u, -u], axis=1).astype(np.float16)
+    data = {"points": pts, "contact": np.ones((2, 300), bool), "baseline": base,
+            "approach": np.tile([0, 0, 1.0], (2, 300, 1)).astype(np.float16), "width": np.full((2, 300), 0.04, np.float16)}
+    xyz, contact, a, b, wbin = batch_of(data, np.array([0, 1]), rng, 300)
+    assert torch.allclose(xyz.mean(1), torch.zeros(2, 3), atol=1e-6)
+    # turned about the optical axis only: the approach along +z stays, and the baseline still
+    # leads from each contact to its (turned) partner
+    assert torch.allclose(a, torch.tensor([0.0, 0.0, 1.0]).expand_as(a), atol=1e-3)
+    for k in range(2):
+        gap = torch.cdist(xyz[k] + 0.04 * b[k], xyz[k]).min(1).values
+        assert gap.max() < 1e-4
+    assert torch.all(wbin == 5)  # 0.04 m: the bin from 0.040 to 0.048

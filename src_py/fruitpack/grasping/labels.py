@@ -24,9 +24,14 @@ import numpy as np
 from fruitpack.grasping.candidates import frame_from_axes
 from fruitpack.grasping.scoring import gripper_geometry, make_scorer, workcell_hits
 
-FRICTION_CONE_DEG = 25.0
-CLOSING_ELEVATION_DEG = 35.0  # closing directions within this of the horizontal
-APPROACH_CONE_DEG = 50.0  # approaches within this of the most downward one
+FRICTION_CONE_DEG = 30.0
+CLOSING_ELEVATION_DEG = 20.0  # closing directions within this of the horizontal
+APPROACH_CONE_DEG = 35.0  # approaches within this of the most downward one
+# Closing lines offset from the fruit's centre, in shares of its radius: (along the hand's x,
+# towards the hand along the approach). Off-centre grasps keep the hand clear of crate walls
+# and neighbours; the antipodal test decides which of them hold.
+OFFSETS = np.array([(0.0, 0.0), (0.0, 0.2), (0.0, 0.4), (0.2, 0.0), (-0.2, 0.0), (0.4, 0.0), (-0.4, 0.0),
+                    (0.2, 0.2), (-0.2, 0.2), (0.28, 0.28), (-0.28, 0.28)])
 CLEARANCE = 0.01  # m each side: the fingers open this much wider than the fruit
 SURFACE_SPACING = 0.004  # m between sampled surface points (collision checks)
 
@@ -97,52 +102,91 @@ def _approaches(y: np.ndarray, n: int) -> np.ndarray:
     return np.cos(ang)[:, None] * a0 + np.sin(ang)[:, None] * side
 
 
-def _closing_directions(rng: np.random.Generator, n: int, R: np.ndarray) -> np.ndarray:
+def _closing_directions(rng: np.random.Generator, n: int) -> np.ndarray:
     """n unit closing directions (world) near the horizontal, at random azimuths."""
-    az = rng.uniform(0.0, np.pi, n)
+    az = rng.uniform(0.0, 2 * np.pi, n)  # y and -y put the camera housing on opposite sides
     el = np.radians(rng.uniform(-CLOSING_ELEVATION_DEG, CLOSING_ELEVATION_DEG, n))
     return np.column_stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
 
 
-def candidate_grasps(world, rng: np.random.Generator, closings: int = 48, approaches: int = 8):
-    """Antipodal candidates on every fruit: (poses (N, 4, 4) world, widths, fruit)."""
+def _ellipsoid_chord(size, origin, d):
+    """The chord of the ellipsoid (half-axes `size`, its own frame) along the unit direction
+    d through `origin`: (t_min, t_max) or None where the line misses it."""
+    q, e = origin / size, d / size
+    A, B, C = e @ e, 2 * q @ e, q @ q - 1.0
+    disc = B * B - 4 * A * C
+    if disc <= 0:
+        return None
+    r = np.sqrt(disc)
+    return (-B - r) / (2 * A), (-B + r) / (2 * A)
+
+
+def _antipodal(n_lo, n_hi, d, cos_cone) -> bool:
+    """Both outward contact normals lie within the friction cone about the closing line."""
+    return n_lo @ -d >= cos_cone and n_hi @ d >= cos_cone
+
+
+def candidate_grasps(world, rng: np.random.Generator, closings: int = 48, approaches: int = 7):
+    """Antipodal candidates on every fruit: (poses (N, 4, 4) world, widths, fruit).
+
+    Closing lines run through the fruit's centre and at OFFSETS from it (above it, towards
+    the hand, and sideways along the hand's x): a shallower grasp keeps the hand higher over
+    its neighbours and the fingertips off the crate floor, a sideways one keeps it off a
+    wall; a chord is kept where both contacts are antipodal."""
     cos_cone = np.cos(np.radians(FRICTION_CONE_DEG))
     poses, widths, fruit = [], [], []
     for f, g in fruit_geoms(world):
         size = world.model.geom_size[g]
         R = world.data.geom_xmat[g].reshape(3, 3)
         c = world.data.geom_xpos[g]
-        if world.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
-            d = _closing_directions(rng, closings, R) @ R  # in the geom's frame
-            t = 1.0 / np.sqrt(np.sum((d / size) ** 2, axis=1))  # centre to surface along d
-            normal = d * t[:, None] / size ** 2
-            normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-            ok = np.sum(normal * d, axis=1) >= cos_cone
-            for dl, tl in zip(d[ok], t[ok]):
-                y = R @ dl
-                for z in _approaches(y, approaches):
-                    poses.append(frame_from_axes(z, y, c)[0])
-                    widths.append(2 * tl)
-                    fruit.append(f)
-        else:
-            r = size[0]
-            axis = R[:, 2]
+        ellipsoid = world.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_ELLIPSOID
+        if ellipsoid:
+            ys = _closing_directions(rng, closings)
+            radius = float(np.mean(size))
+        else:  # capsule: radius, half-length along local z; closing across its axis
+            r, axis = size[0], R[:, 2]
             helper = np.array([0.0, 0.0, 1.0]) if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
             u = np.cross(axis, helper)
             u /= np.linalg.norm(u)
             v = np.cross(axis, u)
-            ang = rng.uniform(0, np.pi, max(closings // 6, 4))
-            for y in np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v:  # closing across the axis
-                for z in _approaches(y, approaches):
-                    poses.append(frame_from_axes(z, y, c)[0])
-                    widths.append(2 * r)
+            ang = rng.uniform(0, 2 * np.pi, max(closings // 4, 4))
+            ys = np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v
+            radius = float(r)
+        for y in ys:
+            for z in _approaches(y, approaches):
+                x = np.cross(y, z)
+                # along a capsule's axis a sideways offset is only another point of the chain
+                for lateral, shift in (OFFSETS if ellipsoid else OFFSETS[OFFSETS[:, 0] == 0]) * radius:
+                    origin = c + lateral * x - shift * z
+                    if ellipsoid:
+                        dl, ol = R.T @ y, R.T @ (origin - c)
+                        chord = _ellipsoid_chord(size, ol, dl)
+                        if chord is None:
+                            continue
+                        lo, hi = (ol + chord[0] * dl), (ol + chord[1] * dl)
+                        n_lo, n_hi = lo / size ** 2, hi / size ** 2
+                        n_lo, n_hi = R @ (n_lo / np.linalg.norm(n_lo)), R @ (n_hi / np.linalg.norm(n_hi))
+                        if not _antipodal(n_lo, n_hi, y, cos_cone):
+                            continue
+                        mid, width = origin + 0.5 * (chord[0] + chord[1]) * y, chord[1] - chord[0]
+                    else:
+                        # across a cylinder at `shift` from its axis, the contact normals tilt by
+                        # asin(shift / r) out of the closing line
+                        off = (origin - c) - ((origin - c) @ axis) * axis
+                        h = off - (off @ y) * y
+                        if np.linalg.norm(h) >= radius * np.sin(np.radians(FRICTION_CONE_DEG)):
+                            continue
+                        half = np.sqrt(radius ** 2 - h @ h)
+                        mid, width = origin - (off @ y) * y, 2 * half
+                    poses.append(frame_from_axes(z, y, mid)[0])
+                    widths.append(width)
                     fruit.append(f)
     if not poses:
         return np.zeros((0, 4, 4)), np.zeros(0), np.zeros(0, int)
     return np.array(poses), np.array(widths), np.array(fruit)
 
 
-def label_scene(world, rng: np.random.Generator, closings: int = 48, approaches: int = 8) -> GraspLabels:
+def label_scene(world, rng: np.random.Generator, closings: int = 48, approaches: int = 7) -> GraspLabels:
     poses, widths, fruit = candidate_grasps(world, rng, closings, approaches)
     if not len(poses):
         return GraspLabels(poses, widths, fruit, np.zeros(0, bool))

@@ -134,7 +134,7 @@ def grasp_loss(pred, contact, approach, baseline, width_bin, pos_weight: float =
         wid = F.cross_entropy(wlog[pos], width_bin[pos])
     else:
         geo = wid = logit.sum() * 0.0
-    return bce + geo + 0.5 * wid, {"bce": float(bce), "geometry": float(geo), "width": float(wid)}
+    return bce + geo + 0.5 * wid, {"bce": float(bce.detach()), "geometry": float(geo.detach()), "width": float(wid.detach())}
 
 
 def local_region(points: np.ndarray, target: np.ndarray, rng: np.random.Generator,
@@ -158,3 +158,61 @@ def predictions_to_grasps(xyz: np.ndarray, mean: np.ndarray, logit, a, b, wlog):
     contact = xyz + mean
     tcp = contact + (w / 2)[:, None] * b
     return frame_from_axes(a, b, tcp), w, score
+
+
+from fruitpack.grasping.generators import GraspGenerator, register  # noqa: E402
+
+
+@register("network")
+class ContactGraspNetGenerator(GraspGenerator):
+    """The trained network behind the generator interface: the target's local region (or
+    `region="scene"`: SCENE_POINTS of the whole cloud) in, the `top_k` most confident contacts
+    on the target out as grasps in the cloud's frame, opened CLEARANCE wider than the
+    predicted width each side, scored by the contact confidence."""
+
+    SCENE_POINTS = 8192
+
+    def __init__(self, weights=None, top_k: int = 64, min_score: float = 0.05, region: str = "local", seed: int = 0):
+        from fruitpack import paths
+        from fruitpack.grasping.labels import CLEARANCE
+        from fruitpack.grasping.scoring import gripper_geometry
+
+        if region not in ("local", "scene"):
+            raise ValueError("region must be 'local' or 'scene'")
+        weights = paths.MODELS_DIR / "grasp_net.pt" if weights is None else weights
+        self.model = ContactGraspNet()
+        self.model.load_state_dict(torch.load(weights, map_location="cpu", weights_only=True))
+        self.model.eval()
+        self.top_k, self.min_score, self.region, self.seed = top_k, min_score, region, seed
+        self.clearance, self.max_opening = CLEARANCE, gripper_geometry().max_opening
+
+    def generate(self, points, target, T_world_cam, image=None):
+        from fruitpack.grasping.candidates import GraspSet
+
+        points = np.asarray(points, float)
+        target = np.asarray(target, bool)
+        if int(target.sum()) < 20:
+            out = GraspSet.empty()
+            out.info["reason"] = f"the target has {int(target.sum())} points (at least 20 needed)"
+            return out
+        rng = np.random.default_rng(self.seed)
+        if self.region == "local":
+            idx, xyz, mean = local_region(points, target, rng)
+        else:
+            idx = rng.choice(len(points), size=self.SCENE_POINTS, replace=len(points) < self.SCENE_POINTS)
+            mean = points[idx].mean(axis=0)
+            xyz = (points[idx] - mean).astype(np.float32)
+        with torch.no_grad():
+            logit, a, b, wlog = (t[0] for t in self.model(torch.from_numpy(xyz)[None]))
+        poses, widths, scores = predictions_to_grasps(xyz, mean, logit, a, b, wlog)
+        keep = np.nonzero(target[idx] & (scores >= self.min_score))[0]
+        keep = keep[np.argsort(-scores[keep], kind="stable")]
+        # a point drawn twice gives the same grasp twice
+        _, first = np.unique(idx[keep], return_index=True)
+        keep = keep[np.sort(first)][: self.top_k]
+        if not len(keep):
+            out = GraspSet.empty()
+            out.info["reason"] = f"no contact on the target scored at least {self.min_score}"
+            return out
+        openings = np.minimum(widths[keep] + 2 * self.clearance, self.max_opening)
+        return GraspSet(poses[keep], openings, scores[keep], {"candidates_tried": int(target[idx].sum())})

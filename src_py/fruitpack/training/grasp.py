@@ -1,0 +1,271 @@
+"""`fruitpack train-grasp`: generate grasp data (`gen-grasp-data`), train the grasp network on
+CPU within a wall-time budget, and ship the weights with a model card and loss curves.
+
+Samples are local regions of 4096 observed points (camera frame); a batch draws NUM_POINTS of
+each, centres them and turns them by a random angle about the optical axis (the top view
+seen from another yaw: gravity stays along it), labels turned with them. One shard of scenes
+(the last by name) is held out for validation; the weights whose 50 most confident points per held-out region are most often true
+contacts (what the generator keeps) ship."""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Dict
+
+import numpy as np
+
+from fruitpack import paths
+
+WEIGHTS_NAME = "grasp_net.pt"
+CARD_NAME = "grasp_net.md"
+
+
+def load_shards(files) -> Dict[str, np.ndarray]:
+    parts = [np.load(f) for f in files]
+    keys = ("points", "contact", "approach", "baseline", "width")
+    return {k: np.concatenate([p[k] for p in parts]) for k in keys}
+
+
+def batch_of(data: Dict[str, np.ndarray], idx: np.ndarray, rng: np.random.Generator, n_points: int,
+             augment: bool = True):
+    import torch
+
+    from fruitpack.grasping.network import WIDTH_BINS
+
+    pick = np.stack([rng.choice(data["points"].shape[1], n_points, replace=False) for _ in idx])
+    rows = np.asarray(idx)[:, None]
+    xyz = data["points"][rows, pick].astype(np.float32)
+    xyz -= xyz.mean(axis=1, keepdims=True)
+    a = data["approach"][rows, pick].astype(np.float32)
+    b = data["baseline"][rows, pick].astype(np.float32)
+    if augment:
+        ang = rng.uniform(0, 2 * np.pi, len(idx))
+        c, s = np.cos(ang), np.sin(ang)
+        R = np.zeros((len(idx), 3, 3), np.float32)
+        R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1], R[:, 2, 2] = c, -s, s, c, 1.0
+        xyz, a, b = (np.einsum("bij,bnj->bni", R, v) for v in (xyz, a, b))
+    width = data["width"][rows, pick].astype(np.float32)
+    wbin = np.clip(np.digitize(width, WIDTH_BINS.numpy()[1:-1]), 0, len(WIDTH_BINS) - 2)
+    t = lambda v: torch.from_numpy(np.ascontiguousarray(v))  # noqa: E731
+    return t(xyz), t(data["contact"][rows, pick]), t(a), t(b), t(wbin).long()
+
+
+def evaluate_loss(model, data, rng, n_points: int, batch: int, max_samples: int = 128) -> Dict[str, float]:
+    """Mean validation loss, and the precision of the network's 50 most confident points per
+    region being true contacts (what inference keeps)."""
+    import torch
+
+    from fruitpack.grasping.network import grasp_loss
+
+    model.eval()
+    n = min(len(data["points"]), max_samples)
+    losses, precisions = [], []
+    with torch.no_grad():
+        for start in range(0, n, batch):
+            idx = np.arange(start, min(start + batch, n))
+            xyz, contact, a, b, wbin = batch_of(data, idx, rng, n_points, augment=False)
+            pred = model(xyz)
+            loss, _ = grasp_loss(pred, contact, a, b, wbin)
+            losses.append(float(loss) * len(idx))
+            top = pred[0].topk(50, dim=1).indices
+            precisions.append(torch.gather(contact.float(), 1, top).mean(1).numpy())
+    model.train()
+    return {"loss": float(np.sum(losses) / n), "top50_precision": float(np.mean(np.concatenate(precisions)))}
+
+
+def train(data_dir: Path, out_dir: Path, minutes: float, batch: int = 8, lr: float = 1e-3, seed: int = 0,
+          threads: int = 2, val_every: int = 100) -> Dict:
+    import torch
+
+    from fruitpack.grasping.network import NUM_POINTS, ContactGraspNet, grasp_loss
+
+    torch.manual_seed(seed)
+    torch.set_num_threads(threads)
+    shards = sorted(data_dir.glob("shard_*.npz"))
+    if len(shards) < 2:
+        raise RuntimeError(f"{data_dir} holds {len(shards)} shards; training needs at least 2 (one is held out)")
+    newest = shards[-1]
+    train_data, val_data = load_shards([s for s in shards if s != newest]), load_shards([newest])
+    n_train = len(train_data["points"])
+    print(f"train-grasp: {n_train} training regions, {len(val_data['points'])} held out ({newest.name})",
+          file=sys.stderr)
+    model = ContactGraspNet()
+    opt = torch.optim.Adam(model.parameters(), lr=lr)
+    rng = np.random.default_rng(seed)
+    budget = minutes * 60.0
+    t0 = time.time()
+    log, best, step = [], None, 0
+    out_dir.mkdir(parents=True, exist_ok=True)
+    best_path = out_dir / WEIGHTS_NAME
+    while time.time() - t0 < budget:
+        for g in opt.param_groups:  # cosine decay over the time budget
+            g["lr"] = lr * 0.5 * (1 + np.cos(np.pi * min((time.time() - t0) / budget, 1.0)))
+        idx = rng.choice(n_train, batch, replace=False)
+        xyz, contact, a, b, wbin = batch_of(train_data, idx, rng, NUM_POINTS)
+        loss, parts = grasp_loss(model(xyz), contact, a, b, wbin)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        step += 1
+        row = {"step": step, "time_s": round(time.time() - t0, 1), "loss": float(loss), **parts}
+        if step % val_every == 0:
+            row.update({f"val_{k}": v for k, v in evaluate_loss(model, val_data, np.random.default_rng(1),
+                                                                NUM_POINTS, batch).items()})
+            print(f"train-grasp step {step} {row['time_s']:.0f}s loss {row['loss']:.3f} val {row['val_loss']:.3f} "
+                  f"top50 precision {row['val_top50_precision']:.3f}", file=sys.stderr, flush=True)
+            if best is None or row["val_top50_precision"] > best["val_top50_precision"]:
+                best = dict(row)
+                torch.save(model.state_dict(), best_path)
+        log.append(row)
+    final = evaluate_loss(model, val_data, np.random.default_rng(1), NUM_POINTS, batch)
+    if best is None or final["top50_precision"] > best["val_top50_precision"]:
+        best = {"step": step, "val_loss": final["loss"], "val_top50_precision": final["top50_precision"]}
+        torch.save(model.state_dict(), best_path)
+    keys = sorted({k for r in log for k in r}, key=lambda k: (k != "step", k))
+    with open(out_dir / "grasp_net_training.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(log)
+    plot_curves(log, out_dir / "grasp_net_training.png")
+    return {"steps": step, "minutes": round((time.time() - t0) / 60, 1), "batch": batch, "lr": lr, "seed": seed,
+            "train_regions": n_train, "val_regions": int(len(val_data["points"])), "best": best}
+
+
+def plot_curves(log, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    steps = np.array([r["step"] for r in log])
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
+    for k in ("loss", "bce", "geometry", "width"):
+        v = np.array([r[k] for r in log])
+        k_s = max(1, len(v) // 100)
+        ax[0].plot(steps[k_s - 1:], np.convolve(v, np.ones(k_s) / k_s, mode="valid"), label=k)
+    ax[0].set_xlabel("step")
+    ax[0].set_title("training loss (running mean)")
+    ax[0].legend()
+    val = [r for r in log if "val_loss" in r]
+    if val:
+        ax[1].plot([r["step"] for r in val], [r["val_loss"] for r in val], label="val loss")
+        ax[1].plot([r["step"] for r in val], [r["val_top50_precision"] for r in val], label="val top-50 precision")
+        ax[1].legend()
+    ax[1].set_xlabel("step")
+    ax[1].set_title("held-out shard")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def train_grasp(args) -> Dict:
+    from fruitpack.datasets.grasps import generate
+
+    models = Path(args.models_dir)
+    if args.card_only:
+        write_card(models)
+        return {"weights": str(models / WEIGHTS_NAME), "summary": "card rewritten"}
+    work = Path(args.work)
+    data_dir = work / "data"
+    t0 = time.time()
+    if args.skip_data:
+        summary = json.loads((data_dir / "summary.json").read_text())
+    else:
+        summary = generate(args.scenes, args.seed, data_dir, workers=args.jobs, budget_s=args.data_minutes * 60)
+    data_minutes = (time.time() - t0) / 60 if not args.skip_data else summary["wall_s"] / 60
+    result = train(data_dir, work, args.train_minutes, batch=args.batch)
+    models.mkdir(parents=True, exist_ok=True)
+    for name in (WEIGHTS_NAME, "grasp_net_training.csv", "grasp_net_training.png"):
+        (models / name).write_bytes((work / name).read_bytes())
+    record = {"data": summary, "data_minutes": round(data_minutes, 1), "training": result,
+              "train_minutes_budget": args.train_minutes, "command": "fruitpack train-grasp"}
+    (models / "grasp_net_training.json").write_text(json.dumps(record, indent=1) + "\n")
+    write_card(models)
+    return {"weights": str((models / WEIGHTS_NAME).relative_to(paths.REPO_ROOT)) if
+            models.resolve().is_relative_to(paths.REPO_ROOT) else str(models / WEIGHTS_NAME),
+            "summary": result["best"]}
+
+
+EVAL_DIR = "grasp_net_eval"
+
+
+def plot_success(results, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [f"{r['generator']}\n{r['fruit']} ({r['scenes']})" for r in results]
+    fig, ax = plt.subplots(figsize=(1.6 * len(results) + 1, 3.2))
+    ax.bar(labels, [r["success_rate"] for r in results], color=["C0" if r["generator"] == "network" else "C1"
+                                                               for r in results])
+    for i, r in enumerate(results):
+        ax.text(i, r["success_rate"] + 0.01, f"{r['success_rate']:.0%}", ha="center")
+    ax.axhline(0.9, ls="--", c="k", lw=0.8)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("top-grasp success")
+    ax.set_title("eval-grasps, free-floating hand (VGN protocol)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def write_card(models_dir: Path) -> str:
+    """models/grasp_net.md from the training record and the eval-grasps results in
+    models/grasp_net_eval/ (written by `fruitpack eval-grasps --out models/grasp_net_eval`)."""
+    record = json.loads((models_dir / "grasp_net_training.json").read_text())
+    data, tr = record["data"], record["training"]
+    results = [json.loads(p.read_text()) for p in sorted((models_dir / EVAL_DIR).glob("eval_grasps_*.json"))]
+    results.sort(key=lambda r: (r["fruit"] != "apple", r["fruit"], r["generator"] != "network"))
+    if results:
+        plot_success(results, models_dir / EVAL_DIR / "success.png")
+    rows = "".join(
+        f"| {r['generator']} | {r['fruit']} | {r['scenes']} (seeds {r['seed']} to {r['seed'] + r['scenes'] - 1}) | "
+        f"{r['perception']} | {r['success_rate']:.0%} | {r['no_grasp_rate']:.0%} | {r['mean_candidates']:.0f} | "
+        f"{r['inference_ms']:.0f} ms |\n" for r in results)
+    kinds = ", ".join(f"{k} {v}" for k, v in data["kinds"].items())
+    card = f"""# grasp_net: a Contact-GraspNet-style grasp network for fruit in a crate
+
+Per observed point of the target's local region (2048 points within 0.12 m of the target's
+centroid, camera frame): contact confidence, approach vector, baseline vector and width (10
+bins to 0.08 m); a contact p gives the grasp TCP = p + w/2 b, +z the approach, +y closing
+(SPEC). PointNet++-style backbone (3 set abstractions, 3 feature propagations), our own
+PyTorch (`fruitpack.grasping.network`); `grasp_net.pt` is its state dict. The `network`
+generator keeps the 64 most confident contacts on the target, opened 1 cm wider than the
+predicted width each side; selection (collisions, under-table, workcell) follows as for
+every generator.
+
+| | |
+|---|---|
+| data | `fruitpack gen-grasp-data`: {data['scenes']} settled crate scenes (seeds {data['seed']:,} up; {kinds}), {data['views_per_scene']} rendered views each with the depth sensor model, up to {data['regions_per_view']} local regions a view: {data['samples']} regions |
+| labels | analytic antipodal grasps on the true primitive shapes (friction cone 30 deg, off-centre chords), positive when collision-free against the scene, the crate and the table on the approach; mapped to observed points within {data['label_radius_m'] * 1000:.0f} mm |
+| label precision | {data['label_precision']:.1%} of {data['trials']} positives held in the MuJoCo free-hand trial (close, lift 10 cm, hold 1 s) |
+| training | Adam, lr 1e-3 cosine over a {record.get('train_minutes_budget', tr['minutes'])} min budget, batch {tr['batch']}, seed {tr['seed']}, random yaw about the optical axis; {tr['steps']} steps; one shard ({tr['val_regions']} regions) held out, the weights with the best held-out top-50 contact precision kept (step {tr['best']['step']}: loss {tr['best']['val_loss']:.3f}, top-50 contact precision {tr['best']['val_top50_precision']:.1%}) |
+| wall time | data {record['data_minutes']} min + training {tr['minutes']} min (2 cores) |
+| reproduce | `{record['command']}` |
+
+## Held-out figures
+
+`fruitpack eval-grasps --fruit F --scenes N --seed S --generator G --out models/{EVAL_DIR}`:
+fresh scenes of 10 fruit (seeds below 1,000,000, never in training), the top view segmented
+by the shipped fruit_seg model, the top grasp on the most exposed fruit executed with the
+free-floating hand (pre-grasp 5 cm back, approach, close, lift 10 cm, hold 1 s).
+
+| generator | fruit | scenes | perception | success | no grasp | candidates | inference |
+|---|---|---|---|---|---|---|---|
+{rows}
+Plot: `{EVAL_DIR}/success.png`; per-scene outcomes: `{EVAL_DIR}/*.jsonl`. Loss curves:
+`grasp_net_training.png` (`grasp_net_training.csv`).
+
+## Limits
+
+Trained only on the simulation's primitive fruit (ellipsoids, capsule-chain bananas) with its
+depth noise model; the labels ignore the arm (the free hand only), so reachability is the
+planner's to check.
+"""
+    (models_dir / CARD_NAME).write_text(card)
+    return card

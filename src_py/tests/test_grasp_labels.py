@@ -1,0 +1,95 @@
+"""The grasp network's training labels: analytic antipodal grasps on the true fruit shapes,
+verified in MuJoCo, mapped to observed points within 5 mm (gen-grasp-data)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fruitpack.datasets import grasps as grasp_data
+from fruitpack.grasping import labels as L
+from fruitpack.grasping.candidates import frame_from_axes
+from fruitpack.sim.world import SimWorld
+from fruitpack.workcell import crate
+
+
+def lone_apple(seed=0, xy=None):
+    world = SimWorld.build("apple", 1, seed, robot="free_hand")
+    adr = world.model.jnt_qposadr[world.model.body_jntadr[world.fruit_body_ids[0]]]
+    lo, hi = crate().inner_bounds()
+    world.data.qpos[adr:adr + 2] = (lo[:2] + hi[:2]) / 2 if xy is None else xy
+    world.settle()
+    return world
+
+
+def test_positive_grasps_are_antipodal_on_the_apple_and_point_down():
+    world = lone_apple()
+    labels = L.label_scene(world, np.random.default_rng(0))
+    pos = np.nonzero(labels.positive)[0]
+    assert len(pos) >= 100, f"{len(pos)} positives for a lone apple in the open"
+    (f, g), = L.fruit_geoms(world)
+    size = world.model.geom_size[g]
+    R, c = world.data.geom_xmat[g].reshape(3, 3), world.data.geom_xpos[g]
+    contacts, baselines = labels.contacts()
+    local = (contacts[pos] - c) @ R  # (N, 2, 3) in the ellipsoid's frame
+    on_surface = np.abs(np.sqrt(np.sum((local / size) ** 2, axis=2)) - 1.0) * size.min()
+    assert on_surface.max() < 1e-4, f"contacts up to {on_surface.max() * 1e3:.2f} mm off the surface"
+    normals = local / size ** 2
+    normals = (normals / np.linalg.norm(normals, axis=2, keepdims=True)) @ R.T
+    # the outward normal at each contact points away from the other contact
+    cos = np.sum(normals * -baselines[pos], axis=2)
+    assert cos.min() >= np.cos(np.radians(L.FRICTION_CONE_DEG)) - 1e-6
+    assert np.all(labels.poses[pos, 2, 2] < 0), "every positive approaches from above"
+    assert np.all(labels.widths[pos] <= 0.08)
+
+
+def test_a_wall_rules_out_grasps_that_reach_into_it():
+    lo, hi = crate().inner_bounds()
+    centre = lone_apple()
+    against = lone_apple(xy=[(lo[0] + hi[0]) / 2, lo[1] + 0.04])  # against the crate's -y wall
+    n_centre = L.label_scene(centre, np.random.default_rng(0)).positive.sum()
+    wall = L.label_scene(against, np.random.default_rng(0))
+    pos = np.nonzero(wall.positive)[0]
+    assert 0 < len(pos) < 0.7 * n_centre
+    # Those left keep the hand's 0.204 m side off the wall: closing along the wall (world x).
+    assert np.median(np.abs(wall.poses[pos, 0, 1])) > 0.9
+
+
+def test_positive_labels_hold_in_mujoco_trials():
+    world = lone_apple(seed=3)
+    labels = L.label_scene(world, np.random.default_rng(0))
+    outcomes = grasp_data.verify_labels(world, labels, np.random.default_rng(1), trials=5)
+    assert len(outcomes) == 5 and sum(outcomes) >= 4, outcomes
+
+
+def test_points_within_five_mm_of_a_contact_take_its_grasp():
+    pose = frame_from_axes(np.array([0.0, 0.0, -1.0]), np.array([1.0, 0.0, 0.0]), np.array([0.4, -0.2, 0.1]))
+    labels = L.GraspLabels(pose, np.array([0.06]), np.array([0]), np.array([True]))
+    contacts, _ = labels.contacts()
+    pts = np.array([contacts[0, 0] + [0, 0, 0.003], contacts[0, 1] + [0, 0.004, 0], contacts[0, 0] + [0, 0, 0.008],
+                    [0.4, -0.2, 0.1]])
+    lab = grasp_data.point_labels(pts, labels)
+    assert lab["contact"].tolist() == [True, True, False, False]
+    # baseline: from this contact towards the other one
+    assert np.allclose(lab["baseline"][0], [1, 0, 0]) and np.allclose(lab["baseline"][1], [-1, 0, 0])
+    assert np.allclose(lab["approach"][:2], [0, 0, -1]) and np.allclose(lab["width"][:2], 0.06)
+
+
+def test_a_scene_gives_labelled_regions_in_the_camera_frame():
+    samples, outcomes, info = grasp_data.generate_scene(grasp_data.GRASP_SEED_START, trials=1)
+    assert info["kind"] == "apple" and info["positives"] > 0
+    assert len(samples) >= grasp_data.VIEWS * 2
+    for s in samples:
+        assert s["points"].shape == (grasp_data.REGION_POINTS, 3)
+        assert 0.25 < np.median(s["points"][:, 2]) < 0.7  # metres in front of the camera
+        a = s["approach"][s["contact"]].astype(np.float32)
+        assert np.allclose(np.linalg.norm(a, axis=1), 1.0, atol=2e-3)
+    assert sum(s["contact"].sum() for s in samples) > 50
+    # approaches point away from the camera (into the crate): +z of the optical frame
+    a = np.concatenate([s["approach"][s["contact"]] for s in samples]).astype(np.float32)
+    assert np.mean(a[:, 2] > 0) > 0.95
+
+
+def test_grasp_data_refuses_evaluation_seeds(tmp_path: Path):
+    with pytest.raises(ValueError, match="1,200,000|1200000"):
+        grasp_data.generate(2, 100, tmp_path)
