@@ -83,3 +83,15 @@ def test_training_batches_turn_labels_with_the_points():
         gap = torch.cdist(xyz[k] + 0.04 * b[k], xyz[k]).min(1).values
         assert gap.max() < 1e-4
     assert torch.all(wbin == 5)  # 0.04 m: the bin from 0.040 to 0.048
+
+
+def test_the_shipped_network_grasps_held_out_apples():
+    """The shipped weights through the whole path eval-grasps takes (the shipped segmentation
+    model, selection, the free-floating hand's trial) on 20 scenes training never saw."""
+    from fruitpack.grasping.evaluation import evaluate
+    from fruitpack.grasping.generators import make_generator
+
+    assert make_generator("network").model.training is False  # loads models/grasp_net.pt
+    result = evaluate("apple", 20, 500, "network", perception="model")
+    assert result["scenes"] == 20
+    assert result["success_rate"] >= 0.85, result

@@ -55,10 +55,19 @@ class Detection:
 
 class GraspDetector:
     def __init__(self, generator: str = "geometric", count_fn: Optional[CountFn] = None, modified_score: bool = True,
-                 min_target_points: int = 20, max_targets: int = 3):
-        """target_id 0 asks for the most exposed fruit that has a grasp: up to `max_targets`
-        of them are tried, by exposure."""
-        self.max_targets = max_targets
+                 min_target_points: int = 20, max_targets: Optional[int] = None,
+                 target_policy: Optional[str] = None):
+        """target_id 0 lets the detector choose among the `max_targets` most exposed fruit:
+        `target_policy` "first" takes the most exposed one that has a grasp, "best" the one
+        whose best grasp scores highest after selection (defaults: fruitpack.yaml)."""
+        from fruitpack.config import load_config
+
+        cfg = load_config()["grasping"]
+        max_targets = cfg["target_candidates"] if max_targets is None else max_targets
+        target_policy = cfg["target_policy"] if target_policy is None else target_policy
+        if target_policy not in ("first", "best"):
+            raise ValueError("target_policy must be 'first' or 'best'")
+        self.max_targets, self.target_policy = max_targets, target_policy
         self.generator = make_generator(generator)
         self.modified_score = modified_score
         self.min_target_points = min_target_points
@@ -88,14 +97,21 @@ class GraspDetector:
         order = by_exposure(instances)
         if not order:
             return Detection(False, "the segmentation found no fruit")
-        tried, candidates = [], 0
+        tried, candidates, best = [], 0, None
         for tid in order[:self.max_targets]:
             det = self._detect_one(points, K, instances, tid, T_world_cam)
             candidates += det.candidates
             if det.success:
-                det.candidates = candidates
-                return det
-            tried.append(det.message)
+                if self.target_policy == "first":
+                    det.candidates = candidates
+                    return det
+                if best is None or det.selection.grasps.scores[0] > best.selection.grasps.scores[0]:
+                    best = det
+            else:
+                tried.append(det.message)
+        if best is not None:
+            best.candidates = candidates
+            return best
         return Detection(False, f"none of the {len(tried)} most exposed fruit has a grasp: " + "; ".join(tried),
                          order[0], None, candidates)
 

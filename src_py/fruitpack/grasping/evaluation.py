@@ -4,8 +4,8 @@ free-floating hand (the VGN clutter protocol, one attempt a scene).
 Per scene (seeds `seed` .. `seed + scenes - 1`, below the training seeds): settle, render the
 top view with the sensor model, segment it (the shipped model, or the sim's true masks with
 `perception="truth"` to isolate grasping from segmentation), register the cloud (C++) and ask
-the grasp detector for the most exposed fruit that has a grasp (of up to MAX_TARGETS, by mask
-area), the same code path as the grasp service; its best grasp is attempted. A scene where
+the grasp detector to choose the target among the most exposed fruit (fruitpack.yaml's
+target_candidates and target_policy), the same code path as the grasp service; its best grasp is attempted. A scene where
 none gets a grasp is a failure (SPEC)."""
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ from fruitpack.datasets import TRAINING_SEED_START
 from fruitpack.grasping.detection import GraspDetector
 from fruitpack.grasping.trial import FreeHandTrial
 
-MAX_TARGETS = 3
 SCENE_COUNT = 10
 
 
@@ -90,7 +89,7 @@ def evaluate(fruit: str, scenes: int, seed: int, generator: str, perception: str
         from fruitpack.vision.segmentation import make_segmenter
 
         segmenter = make_segmenter("onnx")
-    detector = GraspDetector(generator, max_targets=MAX_TARGETS)
+    detector = GraspDetector(generator)
     outcomes = []
     progress = tqdm(range(seed, seed + scenes), desc=f"eval-grasps {generator} {fruit}", file=sys.stderr)
     for s in progress:

@@ -172,7 +172,7 @@ class ContactGraspNetGenerator(GraspGenerator):
 
     SCENE_POINTS = 8192
 
-    def __init__(self, weights=None, top_k: int = 64, min_score: float = 0.05, region: str = "local", seed: int = 0):
+    def __init__(self, weights=None, top_k: int = 256, min_score: float = 0.02, region: str = "local", seed: int = 0):
         from fruitpack import paths
         from fruitpack.grasping.labels import CLEARANCE
         from fruitpack.grasping.scoring import gripper_geometry

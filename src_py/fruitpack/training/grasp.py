@@ -111,7 +111,7 @@ def train(data_dir: Path, out_dir: Path, minutes: float, batch: int = 8, lr: flo
         loss.backward()
         opt.step()
         step += 1
-        row = {"step": step, "time_s": round(time.time() - t0, 1), "loss": float(loss), **parts}
+        row = {"step": step, "time_s": round(time.time() - t0, 1), "loss": float(loss.detach()), **parts}
         if step % val_every == 0:
             row.update({f"val_{k}": v for k, v in evaluate_loss(model, val_data, np.random.default_rng(1),
                                                                 NUM_POINTS, batch).items()})
@@ -199,7 +199,7 @@ def plot_success(results, path: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    labels = [f"{r['generator']}\n{r['fruit']} ({r['scenes']})" for r in results]
+    labels = [f"{r['generator']}\n{r['fruit']}, {r['perception']}" for r in results]
     fig, ax = plt.subplots(figsize=(1.6 * len(results) + 1, 3.2))
     ax.bar(labels, [r["success_rate"] for r in results], color=["C0" if r["generator"] == "network" else "C1"
                                                                for r in results])
@@ -219,8 +219,8 @@ def write_card(models_dir: Path) -> str:
     models/grasp_net_eval/ (written by `fruitpack eval-grasps --out models/grasp_net_eval`)."""
     record = json.loads((models_dir / "grasp_net_training.json").read_text())
     data, tr = record["data"], record["training"]
-    results = [json.loads(p.read_text()) for p in sorted((models_dir / EVAL_DIR).glob("eval_grasps_*.json"))]
-    results.sort(key=lambda r: (r["fruit"] != "apple", r["fruit"], r["generator"] != "network"))
+    results = [json.loads(p.read_text()) for p in sorted((models_dir / EVAL_DIR).glob("*/eval_grasps_*.json"))]
+    results.sort(key=lambda r: (r["perception"] != "model", r["fruit"] != "apple", r["fruit"], r["generator"] != "network"))
     if results:
         plot_success(results, models_dir / EVAL_DIR / "success.png")
     rows = "".join(
@@ -235,9 +235,9 @@ centroid, camera frame): contact confidence, approach vector, baseline vector an
 bins to 0.08 m); a contact p gives the grasp TCP = p + w/2 b, +z the approach, +y closing
 (SPEC). PointNet++-style backbone (3 set abstractions, 3 feature propagations), our own
 PyTorch (`fruitpack.grasping.network`); `grasp_net.pt` is its state dict. The `network`
-generator keeps the 64 most confident contacts on the target, opened 1 cm wider than the
-predicted width each side; selection (collisions, under-table, workcell) follows as for
-every generator.
+generator keeps the 256 most confident contacts on the target (confidence at least 0.02),
+opened 1 cm wider than the predicted width each side; selection (collisions, under-table,
+workcell, the modified score) follows as for every generator.
 
 | | |
 |---|---|
@@ -252,13 +252,23 @@ every generator.
 
 `fruitpack eval-grasps --fruit F --scenes N --seed S --generator G --out models/{EVAL_DIR}`:
 fresh scenes of 10 fruit (seeds below 1,000,000, never in training), the top view segmented
-by the shipped fruit_seg model, the top grasp on the most exposed fruit executed with the
-free-floating hand (pre-grasp 5 cm back, approach, close, lift 10 cm, hold 1 s).
+by the shipped fruit_seg model (`model`) or by the sim's true masks (`truth`, grasping
+alone); of the 6 most exposed fruit the one whose best grasp scores highest after selection
+is the target (fruitpack.yaml `target_candidates`, `target_policy`), and that grasp is
+executed with the free-floating hand (pre-grasp 5 cm back, approach, close, lift 10 cm,
+hold 1 s). Both generators go through the same detector. The inference settings (256
+contacts, 6 targets, the `best` policy) were chosen on apple seeds 5000 to 5059, apart from
+the reported ones, after a first run on the reported apple seeds with 64 contacts and the
+first of 3 targets that has a grasp gave 79% (14% of scenes without a grasp; the geometric
+baseline 72% the same way): on seeds 5000 to 5059 that setting gave 81.7%, 256 contacts and
+the best of 6 targets 96.7%. The inference column is the whole detection (up to 6 targets),
+measured with the two evaluations side by side on one thread each; the network alone on
+2048 points is `fruitpack bench grasp_network`.
 
 | generator | fruit | scenes | perception | success | no grasp | candidates | inference |
 |---|---|---|---|---|---|---|---|
 {rows}
-Plot: `{EVAL_DIR}/success.png`; per-scene outcomes: `{EVAL_DIR}/*.jsonl`. Loss curves:
+Plot: `{EVAL_DIR}/success.png`; per-scene outcomes: `{EVAL_DIR}/*/*.jsonl`. Loss curves:
 `grasp_net_training.png` (`grasp_net_training.csv`).
 
 ## Limits

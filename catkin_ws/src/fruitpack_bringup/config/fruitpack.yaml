@@ -11,6 +11,9 @@ perception:
   outlier_neighbours: 25
   outlier_radius: 0.015        # m
 grasping:
+  generator: network           # network (models/grasp_net.pt) | geometric (the antipodal baseline)
+  target_candidates: 6         # with no target id given, the most exposed fruit considered
+  target_policy: best          # best: the one whose best grasp scores highest; first: the most exposed with a grasp
   score_weight_a: 0.25         # finger collisions
   score_weight_b: 5.0          # collateral grasps
   remove_body_collisions: true
