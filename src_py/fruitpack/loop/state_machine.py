@@ -1,0 +1,303 @@
+"""The picking loop as a ROS-free state machine (thesis 3.7, figure 3.11).
+
+view -> capture -> segment -> grid -> choose target -> grasps (none: the next view) ->
+plan grasp (infeasible: the next candidate) -> execute -> close -> held? -> plan dispose
+into the next free cell -> execute -> open -> return, until the grid is full, `max_placed`
+fruit are placed, or no view gives a graspable fruit.
+
+Everything the loop does to the world goes through a `PickingCell` (the ROS node's, the
+simulation's, or a test's), each call under its state's timeout and retry limit. Every
+attempt (the gripper closed on a target) is appended to attempts.jsonl as it ends, so a run
+killed half way loses nothing and resumes with its placed count and filled cells."""
+
+from __future__ import annotations
+
+import enum
+import json
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable, Dict, List, Optional, Sequence
+
+
+class State(enum.Enum):
+    GO_TO_VIEW = "go_to_view"
+    CAPTURE = "capture"
+    SEGMENT = "segment"
+    DETECT_GRID = "detect_grid"
+    GENERATE_GRASPS = "generate_grasps"
+    PLAN_GRASP = "plan_grasp"
+    EXECUTE_GRASP = "execute_grasp"
+    CLOSE = "close"
+    CHECK_HELD = "check_held"
+    PLAN_DISPOSE = "plan_dispose"
+    EXECUTE_DISPOSE = "execute_dispose"
+    OPEN = "open"
+    RETURN = "return"
+    DONE = "done"
+
+
+@dataclass
+class StepLimits:
+    timeout_s: float
+    retries: int  # further tries after the first
+
+
+DEFAULT_LIMITS: Dict[State, StepLimits] = {
+    State.GO_TO_VIEW: StepLimits(30.0, 1),
+    State.CAPTURE: StepLimits(5.0, 2),
+    State.SEGMENT: StepLimits(10.0, 1),
+    State.DETECT_GRID: StepLimits(10.0, 1),
+    State.GENERATE_GRASPS: StepLimits(20.0, 1),
+    State.PLAN_GRASP: StepLimits(20.0, 0),
+    State.EXECUTE_GRASP: StepLimits(30.0, 0),
+    State.CLOSE: StepLimits(5.0, 1),
+    State.CHECK_HELD: StepLimits(2.0, 1),
+    State.PLAN_DISPOSE: StepLimits(20.0, 1),
+    State.EXECUTE_DISPOSE: StepLimits(40.0, 0),
+    State.OPEN: StepLimits(5.0, 2),
+    State.RETURN: StepLimits(30.0, 1),
+}
+
+
+class StepFailed(RuntimeError):
+    """A cell call that could not be done (the reason is the message)."""
+
+
+@dataclass
+class Grasp:
+    """One candidate as the loop sees it: opaque to the loop but for its target and score."""
+    target: int
+    score: float
+    payload: object = None
+
+
+@dataclass
+class Attempt:
+    index: int
+    view: str
+    target: int
+    grasp_score: float
+    candidates_tried: int  # planner calls until one was feasible
+    feasible_plans: int
+    held: bool
+    placed: bool
+    dropped: bool
+    cell: Optional[int]
+    reason: str
+    grip_width: float
+    views_used: int
+    sim_time_s: float
+    wall_s: float
+    started_wall: float
+
+
+class PickingCell:
+    """What the loop needs from the world. Each method returns its result or raises
+    StepFailed; the loop runs each under the state's timeout."""
+
+    views: Sequence[str] = ("top",)
+
+    def go_to_view(self, view: str) -> None: raise NotImplementedError
+    def capture(self): raise NotImplementedError  # an observation taken after the motion ended
+    def segment(self, observation): raise NotImplementedError
+    def detect_grid(self, observation) -> List[int]: raise NotImplementedError  # free cells, in fill order
+    def grasps(self, observation, segmentation) -> List[Grasp]: raise NotImplementedError  # best first
+    def plan_grasp(self, grasp: Grasp): raise NotImplementedError  # a plan, or None when infeasible
+    def execute(self, plan) -> None: raise NotImplementedError
+    def close_gripper(self) -> float: raise NotImplementedError  # the width it closed to, m
+    def is_held(self, width: float) -> bool: raise NotImplementedError
+    def plan_dispose(self, cell: int): raise NotImplementedError
+    def still_held(self) -> bool: raise NotImplementedError  # after the dispose motion
+    def open_gripper(self) -> None: raise NotImplementedError
+    def return_home(self) -> None: raise NotImplementedError
+    def sim_time(self) -> float: return 0.0
+
+
+@dataclass
+class LoopResult:
+    attempts: List[Attempt]
+    placed: int
+    stop_reason: str
+    wall_s: float
+
+
+@dataclass
+class PickingLoop:
+    cell: PickingCell
+    attempts_path: Optional[Path] = None
+    max_placed: int = 1_000
+    max_candidates: int = 5  # planner calls per target before the next view
+    limits: Dict[State, StepLimits] = field(default_factory=lambda: dict(DEFAULT_LIMITS))
+    on_state: Optional[Callable[[State, str], None]] = None
+
+    def __post_init__(self):
+        self._pause = threading.Event()
+        self._pause.set()  # set = running
+        self._stop = threading.Event()
+        self._pool = ThreadPoolExecutor(max_workers=1)
+        self.state = State.GO_TO_VIEW
+
+    # ------------------------------------------------------------- control
+    def pause(self):
+        self._pause.clear()
+
+    def resume(self):
+        self._pause.set()
+
+    def stop(self):
+        self._stop.set()
+        self._pause.set()
+
+    # ------------------------------------------------------------- steps
+    def _enter(self, state: State, note: str = ""):
+        self.state = state
+        if self.on_state:
+            self.on_state(state, note)
+
+    def _step(self, state: State, fn: Callable, *args):
+        """fn(*args) under the state's timeout, retried up to its limit; the last failure's
+        reason is raised as StepFailed."""
+        self._pause.wait()
+        self._enter(state)
+        lim = self.limits[state]
+        reason = ""
+        for _ in range(lim.retries + 1):
+            future = self._pool.submit(fn, *args)
+            try:
+                return future.result(timeout=lim.timeout_s)
+            except FutureTimeout:
+                reason = f"{state.value} timed out after {lim.timeout_s:g} s"
+                # the stuck call keeps the worker; later steps get a fresh one
+                self._pool.shutdown(wait=False)
+                self._pool = ThreadPoolExecutor(max_workers=1)
+            except StepFailed as e:
+                reason = f"{state.value}: {e}"
+        raise StepFailed(reason)
+
+    # ------------------------------------------------------------- bookkeeping
+    def _previous(self) -> List[dict]:
+        if self.attempts_path is None or not self.attempts_path.exists():
+            return []
+        return [json.loads(line) for line in self.attempts_path.read_text().splitlines() if line.strip()]
+
+    def _record(self, attempt: Attempt):
+        if self.attempts_path is not None:
+            self.attempts_path.parent.mkdir(parents=True, exist_ok=True)
+            with open(self.attempts_path, "a") as f:
+                f.write(json.dumps(asdict(attempt)) + "\n")
+                f.flush()
+
+    # ------------------------------------------------------------- the loop
+    def run(self) -> LoopResult:
+        t_start = time.time()
+        previous = self._previous()
+        attempts: List[Attempt] = []
+        placed = sum(a["placed"] for a in previous)
+        used_cells = {a["cell"] for a in previous if a["placed"]}
+        index = len(previous)
+        stop_reason = ""
+        while not stop_reason:
+            if self._stop.is_set():
+                stop_reason = "stopped"
+                break
+            if placed >= self.max_placed:
+                stop_reason = f"{placed} fruit placed"
+                break
+            attempt = self._one_cycle(index, used_cells)
+            if attempt is None:
+                stop_reason = self._why_no_attempt
+                break
+            attempts.append(attempt)
+            self._record(attempt)
+            index += 1
+            if attempt.placed:
+                placed += 1
+                used_cells.add(attempt.cell)
+        self._enter(State.DONE, stop_reason)
+        self._pool.shutdown(wait=False)
+        return LoopResult(attempts, placed, stop_reason, time.time() - t_start)
+
+    def _one_cycle(self, index: int, used_cells: set) -> Optional[Attempt]:
+        """One attempt, or None (with _why_no_attempt) when the loop should end."""
+        c = self.cell
+        t0, sim0 = time.time(), c.sim_time()
+        views_used = 0
+        free: List[int] = []
+        for view in c.views:
+            views_used += 1
+            try:
+                self._step(State.GO_TO_VIEW, c.go_to_view, view)
+                obs = self._step(State.CAPTURE, c.capture)
+                seg = self._step(State.SEGMENT, c.segment, obs)
+                free = [k for k in self._step(State.DETECT_GRID, c.detect_grid, obs) if k not in used_cells]
+                if not free:
+                    self._why_no_attempt = "the tray grid is full"
+                    return None
+                candidates = self._step(State.GENERATE_GRASPS, c.grasps, obs, seg)
+            except StepFailed as e:
+                self._enter(State.GO_TO_VIEW, f"view {view}: {e}")
+                continue
+            tried, plan, grasp = 0, None, None
+            for grasp in candidates[: self.max_candidates]:
+                tried += 1
+                try:
+                    plan = self._step(State.PLAN_GRASP, c.plan_grasp, grasp)
+                except StepFailed:
+                    plan = None
+                if plan is not None:
+                    break
+            if plan is None:
+                continue  # nothing feasible from this view: the next one
+            return self._attempt(index, view, grasp, tried, plan, free[0], views_used, t0, sim0)
+        self._why_no_attempt = "no graspable fruit from any view"
+        return None
+
+    def _attempt(self, index, view, grasp, tried, plan, cell, views_used, t0, sim0) -> Attempt:
+        c = self.cell
+        held = placed = dropped = False
+        width, reason = 0.0, ""
+        try:
+            self._step(State.EXECUTE_GRASP, c.execute, plan)
+            width = float(self._step(State.CLOSE, c.close_gripper))
+            held = bool(self._step(State.CHECK_HELD, c.is_held, width))
+            if not held:
+                reason = "nothing held after closing"
+            else:
+                dispose = self._step(State.PLAN_DISPOSE, c.plan_dispose, cell)
+                self._step(State.EXECUTE_DISPOSE, c.execute, dispose)
+                if self._step(State.CHECK_HELD, c.still_held):
+                    placed, reason = True, "placed"
+                else:
+                    dropped, reason = True, "dropped during disposal"
+        except StepFailed as e:
+            reason = str(e)
+        for state, fn in ((State.OPEN, c.open_gripper), (State.RETURN, c.return_home)):
+            try:
+                self._step(state, fn)
+            except StepFailed as e:
+                reason += f"; {e}"
+        return Attempt(index, view, grasp.target, float(grasp.score), tried, 1, held, placed, dropped,
+                       cell if placed else None, reason, width, views_used, c.sim_time() - sim0,
+                       time.time() - t0, t0)
+
+
+def summarise(attempts: Sequence[dict], fruit_present: int) -> Dict:
+    """SPEC's metrics from attempts.jsonl lines."""
+    n = len(attempts)
+    placed = sum(a["placed"] for a in attempts)
+    sent = sum(a["candidates_tried"] for a in attempts)
+    return {
+        "trials": n,
+        "placed": placed,
+        "dropped": sum(a["dropped"] for a in attempts),
+        "success_rate": placed / n if n else 0.0,
+        "clearance": placed / fruit_present if fruit_present else 0.0,
+        "grasp_feasibility": sum(a["feasible_plans"] for a in attempts) / sent if sent else 0.0,
+        "views_per_grasp": sum(a["views_used"] for a in attempts) / n if n else 0.0,
+        "cycle_time_s": sum(a["sim_time_s"] for a in attempts) / placed if placed else None,
+        "wall_per_attempt_s": sum(a["wall_s"] for a in attempts) / n if n else None,
+    }

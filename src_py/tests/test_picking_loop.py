@@ -1,0 +1,145 @@
+"""The picking loop's state machine against a scripted cell: stop rules, the next candidate
+on an infeasible plan, the next view when nothing is graspable, drops, timeouts with
+retries, and attempts.jsonl written as it goes and resumed from."""
+
+import json
+import time
+
+import pytest
+
+from fruitpack.loop.state_machine import (DEFAULT_LIMITS, Grasp, PickingCell, PickingLoop, State, StepFailed,
+                                          StepLimits, summarise)
+
+
+class ScriptedCell(PickingCell):
+    def __init__(self, fruit=3, cells=5, views=("top",), infeasible=(), slip_on=(), empty_views=(),
+                 capture_failures=0, hang_capture=0.0):
+        self.views = views
+        self.fruit = list(range(fruit))
+        self.free = list(range(cells))
+        self.infeasible = set(infeasible)  # (fruit, candidate rank) the planner cannot reach
+        self.slip_on = set(slip_on)  # attempt indices whose fruit slips during disposal
+        self.empty_views = set(empty_views)
+        self.capture_failures = capture_failures
+        self.hang_capture = hang_capture
+        self.view, self.holding, self.attempt, self.calls = None, None, 0, []
+        self.t = 0.0
+
+    def go_to_view(self, view):
+        self.view = view
+        self.t += 2.0
+
+    def capture(self):
+        if self.hang_capture:
+            hang, self.hang_capture = self.hang_capture, 0.0
+            time.sleep(hang)
+        if self.capture_failures:
+            self.capture_failures -= 1
+            raise StepFailed("no frame since the motion ended")
+        return {"view": self.view}
+
+    def segment(self, obs):
+        return [] if obs["view"] in self.empty_views else list(self.fruit)
+
+    def detect_grid(self, obs):
+        return list(self.free)
+
+    def grasps(self, obs, seg):
+        return [Grasp(f, 1.0 - 0.1 * r, (f, r)) for f in seg[:1] for r in range(3)]
+
+    def plan_grasp(self, g):
+        self.calls.append(("plan", g.payload))
+        return None if g.payload in self.infeasible else ("grasp", g.target)
+
+    def execute(self, plan):
+        self.t += 3.0
+        if plan[0] == "grasp":
+            self.holding = plan[1]
+
+    def close_gripper(self):
+        return 0.07 if self.holding is not None else 0.0
+
+    def is_held(self, width):
+        return width > 0.01
+
+    def plan_dispose(self, cell):
+        return ("dispose", cell)
+
+    def still_held(self):
+        slipped = self.attempt in self.slip_on
+        f = self.holding
+        self.fruit.remove(f)
+        if not slipped:
+            self.free.pop(0)
+        return not slipped
+
+    def open_gripper(self):
+        self.holding = None
+        self.attempt += 1
+
+    def return_home(self):
+        self.t += 1.0
+
+    def sim_time(self):
+        return self.t
+
+
+def test_all_fruit_are_placed_and_the_loop_ends_when_none_is_left(tmp_path):
+    states = []
+    loop = PickingLoop(ScriptedCell(fruit=3), tmp_path / "attempts.jsonl", on_state=lambda s, n: states.append(s))
+    result = loop.run()
+    assert result.placed == 3 and result.stop_reason == "no graspable fruit from any view"
+    assert [a.cell for a in result.attempts] == [0, 1, 2]
+    lines = [json.loads(x) for x in (tmp_path / "attempts.jsonl").read_text().splitlines()]
+    assert len(lines) == 3 and all(x["placed"] for x in lines)
+    assert states[-1] is State.DONE and State.EXECUTE_DISPOSE in states
+    m = summarise(lines, 3)
+    assert m["clearance"] == 1.0 and m["success_rate"] == 1.0 and m["cycle_time_s"] == pytest.approx(2 + 3 + 3 + 1)  # view, grasp, dispose, return
+
+
+def test_a_full_grid_or_the_placed_limit_stops_the_loop():
+    assert PickingLoop(ScriptedCell(fruit=5, cells=2)).run().stop_reason == "the tray grid is full"
+    r = PickingLoop(ScriptedCell(fruit=5), max_placed=2).run()
+    assert r.placed == 2 and r.stop_reason == "2 fruit placed"
+
+
+def test_an_infeasible_plan_moves_to_the_next_candidate():
+    cell = ScriptedCell(fruit=1, infeasible={(0, 0), (0, 1)})
+    r = PickingLoop(cell).run()
+    assert r.placed == 1 and r.attempts[0].candidates_tried == 3 and r.attempts[0].grasp_score == pytest.approx(0.8)
+    assert summarise([a.__dict__ for a in r.attempts], 1)["grasp_feasibility"] == pytest.approx(1 / 3)
+
+
+def test_nothing_graspable_in_one_view_tries_the_next():
+    cell = ScriptedCell(fruit=1, views=("top", "left"), empty_views={"top"})
+    r = PickingLoop(cell).run()
+    assert r.placed == 1 and r.attempts[0].view == "left" and r.attempts[0].views_used == 2
+
+
+def test_a_slip_during_disposal_is_a_drop_and_the_loop_goes_on():
+    r = PickingLoop(ScriptedCell(fruit=3, slip_on={1})).run()
+    assert [a.placed for a in r.attempts] == [True, False, True]
+    assert r.attempts[1].dropped and r.attempts[1].reason == "dropped during disposal"
+    assert summarise([a.__dict__ for a in r.attempts], 3)["clearance"] == pytest.approx(2 / 3)
+
+
+def test_failed_and_hanging_steps_are_retried_within_their_limits():
+    r = PickingLoop(ScriptedCell(fruit=1, capture_failures=2)).run()  # 2 retries allowed
+    assert r.placed == 1
+    limits = dict(DEFAULT_LIMITS)
+    limits[State.CAPTURE] = StepLimits(0.2, 1)
+    t0 = time.time()
+    r = PickingLoop(ScriptedCell(fruit=1, hang_capture=1.0), limits=limits).run()
+    assert r.placed == 1 and time.time() - t0 < 1.0  # the hung call was abandoned after 0.2 s
+    r = PickingLoop(ScriptedCell(fruit=1, capture_failures=5)).run()
+    assert r.placed == 0 and r.stop_reason == "no graspable fruit from any view"
+
+
+def test_a_run_resumes_from_its_attempts_file(tmp_path):
+    path = tmp_path / "attempts.jsonl"
+    PickingLoop(ScriptedCell(fruit=5), path, max_placed=2).run()
+    cell = ScriptedCell(fruit=3, cells=5)
+    cell.free = [2, 3, 4]  # the tray as the first run left it
+    r = PickingLoop(cell, path, max_placed=4).run()
+    assert r.placed == 4 and [a.index for a in r.attempts] == [2, 3]
+    assert len(path.read_text().splitlines()) == 4
