@@ -14,6 +14,7 @@ from typing import Callable, List, Optional
 from pathlib import Path
 
 from fruitpack import __version__, paths
+from fruitpack.datasets import GRASP_SEED_START
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -203,7 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("gen-grasp-data", help="grasp network training data: labelled partial clouds of crate scenes")
     p.add_argument("--scenes", type=int, required=True)
-    p.add_argument("--seed", type=int, default=1_200_000, help="first scene seed (grasp data seeds start at 1,200,000)")
+    p.add_argument("--seed", type=int, default=GRASP_SEED_START, help="first scene seed (from 1,200,000)")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--jobs", type=int, default=2, help="worker processes")
     p.add_argument("--minutes", type=float, default=60.0, help="wall-time budget; stops early when reached")
@@ -212,9 +213,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("train-grasp", help="generate grasp data, train the grasp network on CPU, ship it to models/")
     p.add_argument("--scenes", type=int, default=560)
-    p.add_argument("--seed", type=int, default=1_200_000)
+    p.add_argument("--seed", type=int, default=GRASP_SEED_START)
     p.add_argument("--data-minutes", type=float, default=35.0)
-    p.add_argument("--train-minutes", type=float, default=50.0)
+    p.add_argument("--train-minutes", type=float, default=65.0)
     p.add_argument("--batch", type=int, default=8)
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--work", type=Path, default=paths.REPO_ROOT / "build" / "train-grasp")

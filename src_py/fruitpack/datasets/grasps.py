@@ -24,10 +24,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 from tqdm import tqdm
 
-from fruitpack.datasets import TRAINING_SEED_START
+from fruitpack.datasets import GRASP_SEED_START
 from fruitpack.workcell import FRUIT_KINDS
 
-GRASP_SEED_START = TRAINING_SEED_START + 200_000  # the YOLO data uses 1,000,000 to 1,199,999
 LABEL_RADIUS = 0.005  # m
 VIEWS = 3
 REGIONS_PER_VIEW = 4
@@ -45,10 +44,9 @@ def scene_kind(seed: int) -> str:
 
 def point_fruit(points: np.ndarray, instances: np.ndarray, K: np.ndarray) -> np.ndarray:
     """Fruit index of each camera-frame point by its pixel in the true instance image (-1: none)."""
-    z = points[:, 2]
-    u = np.clip(np.round(K[0, 0] * points[:, 0] / z + K[0, 2]).astype(int), 0, instances.shape[1] - 1)
-    v = np.clip(np.round(K[1, 1] * points[:, 1] / z + K[1, 2]).astype(int), 0, instances.shape[0] - 1)
-    return instances[v, u].astype(np.int32) - 1
+    from fruitpack.grasping.detection import pixel_values
+
+    return pixel_values(points, instances, K).astype(np.int32) - 1
 
 
 def point_labels(points_world: np.ndarray, labels) -> Dict[str, np.ndarray]:
@@ -74,7 +72,7 @@ def point_labels(points_world: np.ndarray, labels) -> Dict[str, np.ndarray]:
     return out
 
 
-def _snapshot(model, data):
+def _snapshot(data):
     return {k: getattr(data, k).copy() for k in ("qpos", "qvel", "act", "mocap_pos", "mocap_quat", "ctrl")}, data.time
 
 
@@ -88,18 +86,16 @@ def _restore(model, data, snap):
 
 def verify_labels(world, labels, rng: np.random.Generator, trials: int) -> List[bool]:
     """Try `trials` random positives with the free-floating hand, each from the settled state."""
-    from fruitpack.grasping.scoring import gripper_geometry
+    from fruitpack.grasping.labels import opening_for
     from fruitpack.grasping.trial import FreeHandTrial
-    from fruitpack.grasping.labels import CLEARANCE
 
     pos = np.nonzero(labels.positive)[0]
     if not len(pos):
         return []
-    max_opening = gripper_geometry().max_opening
-    snap = _snapshot(world.model, world.data)
+    snap = _snapshot(world.data)
     outcomes = []
     for i in rng.choice(pos, size=min(trials, len(pos)), replace=False):
-        opening = min(labels.widths[i] + 2 * CLEARANCE, max_opening)
+        opening = float(opening_for(labels.widths[i]))
         outcomes.append(FreeHandTrial(world).run(labels.poses[i], opening, int(labels.fruit[i])).success)
         _restore(world.model, world.data, snap)
     return outcomes
@@ -110,7 +106,7 @@ def regions_of_view(points: np.ndarray, fruit: np.ndarray, lab: Dict[str, np.nda
     """Local regions (network input frame: camera, centred later) around the most visible fruit."""
     from fruitpack.grasping.network import LOCAL_RADIUS
 
-    R = T_world_cam[:3, :3].T  # world -> camera rotation
+    R_world_cam = T_world_cam[:3, :3]  # row vectors in world @ R_world_cam: the same in the camera frame
     counts = np.bincount(fruit[fruit >= 0], minlength=1)
     order = [f for f in np.argsort(-counts) if counts[f] >= MIN_REGION_TARGET_POINTS][:REGIONS_PER_VIEW]
     out = []
@@ -123,8 +119,8 @@ def regions_of_view(points: np.ndarray, fruit: np.ndarray, lab: Dict[str, np.nda
             "fruit": fruit[idx].astype(np.int16),
             "target": np.int16(f),
             "contact": lab["contact"][idx],
-            "approach": (lab["approach"][idx] @ R.T).astype(np.float16),
-            "baseline": (lab["baseline"][idx] @ R.T).astype(np.float16),
+            "approach": (lab["approach"][idx] @ R_world_cam).astype(np.float16),
+            "baseline": (lab["baseline"][idx] @ R_world_cam).astype(np.float16),
             "width": lab["width"][idx].astype(np.float16),
         })
     return out

@@ -18,17 +18,23 @@ from fruitpack.grasping.scoring import Selection, make_scorer, select
 CountFn = Callable[[GraspSet, np.ndarray, np.ndarray], np.ndarray]
 
 
-def target_flags(points: np.ndarray, mask: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """Cloud points (camera frame) that project into the mask."""
+def pixel_values(points: np.ndarray, image: np.ndarray, K: np.ndarray, outside=0) -> np.ndarray:
+    """The image's value at each cloud point's (camera frame) pixel; `outside` for points
+    behind the camera or projecting off the image."""
     z = points[:, 2]
     with np.errstate(divide="ignore", invalid="ignore"):
         u = np.round(K[0, 0] * points[:, 0] / z + K[0, 2])
         v = np.round(K[1, 1] * points[:, 1] / z + K[1, 2])
-    h, w = mask.shape
+    h, w = image.shape[:2]
     inside = (z > 0) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
-    flags = np.zeros(len(points), bool)
-    flags[inside] = mask[v[inside].astype(int), u[inside].astype(int)]
-    return flags
+    values = np.full(len(points), outside, dtype=image.dtype)
+    values[inside] = image[v[inside].astype(int), u[inside].astype(int)]
+    return values
+
+
+def target_flags(points: np.ndarray, mask: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Cloud points (camera frame) that project into the mask."""
+    return pixel_values(points, mask.astype(bool), K, False)
 
 
 def by_exposure(instances: np.ndarray) -> list:

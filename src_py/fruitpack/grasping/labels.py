@@ -36,6 +36,12 @@ CLEARANCE = 0.01  # m each side: the fingers open this much wider than the fruit
 SURFACE_SPACING = 0.004  # m between sampled surface points (collision checks)
 
 
+def opening_for(widths):
+    """The finger opening a grasp of contact-to-contact `widths` closes from: CLEARANCE wider
+    each side, at most the gripper's."""
+    return np.minimum(np.asarray(widths) + 2 * CLEARANCE, gripper_geometry().max_opening)
+
+
 @dataclass
 class GraspLabels:
     """Candidates of one scene: TCP poses in world, widths (contact to contact), the fruit
@@ -190,9 +196,8 @@ def label_scene(world, rng: np.random.Generator, closings: int = 48, approaches:
     poses, widths, fruit = candidate_grasps(world, rng, closings, approaches)
     if not len(poses):
         return GraspLabels(poses, widths, fruit, np.zeros(0, bool))
-    g = gripper_geometry()
-    openings = np.minimum(widths + 2 * CLEARANCE, g.max_opening)
-    fits = widths + 0.004 <= g.max_opening
+    openings = opening_for(widths)
+    fits = widths + 0.004 <= gripper_geometry().max_opening
     down = poses[:, 2, 2] < 0.0
     points, owner = surface_points(world)
     scorer = make_scorer()

@@ -16,6 +16,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from fruitpack.grasping.generators import GraspGenerator, register
+
 NUM_POINTS = 2048
 LOCAL_RADIUS = 0.12  # m
 WIDTH_BINS = torch.linspace(0.0, 0.08, 11)  # bin edges; the centres are the predicted widths
@@ -160,9 +162,6 @@ def predictions_to_grasps(xyz: np.ndarray, mean: np.ndarray, logit, a, b, wlog):
     return frame_from_axes(a, b, tcp), w, score
 
 
-from fruitpack.grasping.generators import GraspGenerator, register  # noqa: E402
-
-
 @register("network")
 class ContactGraspNetGenerator(GraspGenerator):
     """The trained network behind the generator interface: the target's local region (or
@@ -174,8 +173,6 @@ class ContactGraspNetGenerator(GraspGenerator):
 
     def __init__(self, weights=None, top_k: int = 256, min_score: float = 0.02, region: str = "local", seed: int = 0):
         from fruitpack import paths
-        from fruitpack.grasping.labels import CLEARANCE
-        from fruitpack.grasping.scoring import gripper_geometry
 
         if region not in ("local", "scene"):
             raise ValueError("region must be 'local' or 'scene'")
@@ -184,10 +181,10 @@ class ContactGraspNetGenerator(GraspGenerator):
         self.model.load_state_dict(torch.load(weights, map_location="cpu", weights_only=True))
         self.model.eval()
         self.top_k, self.min_score, self.region, self.seed = top_k, min_score, region, seed
-        self.clearance, self.max_opening = CLEARANCE, gripper_geometry().max_opening
 
     def generate(self, points, target, T_world_cam, image=None):
         from fruitpack.grasping.candidates import GraspSet
+        from fruitpack.grasping.labels import opening_for
 
         points = np.asarray(points, float)
         target = np.asarray(target, bool)
@@ -214,5 +211,4 @@ class ContactGraspNetGenerator(GraspGenerator):
             out = GraspSet.empty()
             out.info["reason"] = f"no contact on the target scored at least {self.min_score}"
             return out
-        openings = np.minimum(widths[keep] + 2 * self.clearance, self.max_opening)
-        return GraspSet(poses[keep], openings, scores[keep], {"candidates_tried": int(target[idx].sum())})
+        return GraspSet(poses[keep], opening_for(widths[keep]), scores[keep], {"candidates_tried": int(target[idx].sum())})

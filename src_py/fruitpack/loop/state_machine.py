@@ -20,7 +20,7 @@ from concurrent.futures import ThreadPoolExecutor
 from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 
 class State(enum.Enum):
@@ -81,8 +81,7 @@ class Attempt:
     view: str
     target: int
     grasp_score: float
-    candidates_tried: int  # planner calls until one was feasible
-    feasible_plans: int
+    candidates_tried: int  # planner calls until one was feasible (the last)
     held: bool
     placed: bool
     dropped: bool
@@ -207,9 +206,8 @@ class PickingLoop:
             if placed >= self.max_placed:
                 stop_reason = f"{placed} fruit placed"
                 break
-            attempt = self._one_cycle(index, used_cells)
+            attempt, stop_reason = self._one_cycle(index, used_cells)
             if attempt is None:
-                stop_reason = self._why_no_attempt
                 break
             attempts.append(attempt)
             self._record(attempt)
@@ -221,8 +219,8 @@ class PickingLoop:
         self._pool.shutdown(wait=False)
         return LoopResult(attempts, placed, stop_reason, time.time() - t_start)
 
-    def _one_cycle(self, index: int, used_cells: set) -> Optional[Attempt]:
-        """One attempt, or None (with _why_no_attempt) when the loop should end."""
+    def _one_cycle(self, index: int, used_cells: set) -> Tuple[Optional[Attempt], str]:
+        """One attempt, or None and the reason the loop ends."""
         c = self.cell
         t0, sim0 = time.time(), c.sim_time()
         views_used = 0
@@ -235,8 +233,7 @@ class PickingLoop:
                 seg = self._step(State.SEGMENT, c.segment, obs)
                 free = [k for k in self._step(State.DETECT_GRID, c.detect_grid, obs) if k not in used_cells]
                 if not free:
-                    self._why_no_attempt = "the tray grid is full"
-                    return None
+                    return None, "the tray grid is full"
                 candidates = self._step(State.GENERATE_GRASPS, c.grasps, obs, seg)
             except StepFailed as e:
                 self._enter(State.GO_TO_VIEW, f"view {view}: {e}")
@@ -252,9 +249,8 @@ class PickingLoop:
                     break
             if plan is None:
                 continue  # nothing feasible from this view: the next one
-            return self._attempt(index, view, grasp, tried, plan, free[0], views_used, t0, sim0)
-        self._why_no_attempt = "no graspable fruit from any view"
-        return None
+            return self._attempt(index, view, grasp, tried, plan, free[0], views_used, t0, sim0), ""
+        return None, "no graspable fruit from any view"
 
     def _attempt(self, index, view, grasp, tried, plan, cell, views_used, t0, sim0) -> Attempt:
         c = self.cell
@@ -280,7 +276,7 @@ class PickingLoop:
                 self._step(state, fn)
             except StepFailed as e:
                 reason += f"; {e}"
-        return Attempt(index, view, grasp.target, float(grasp.score), tried, 1, held, placed, dropped,
+        return Attempt(index, view, grasp.target, float(grasp.score), tried, held, placed, dropped,
                        cell if placed else None, reason, width, views_used, c.sim_time() - sim0,
                        time.time() - t0, t0)
 
@@ -296,7 +292,7 @@ def summarise(attempts: Sequence[dict], fruit_present: int) -> Dict:
         "dropped": sum(a["dropped"] for a in attempts),
         "success_rate": placed / n if n else 0.0,
         "clearance": placed / fruit_present if fruit_present else 0.0,
-        "grasp_feasibility": sum(a["feasible_plans"] for a in attempts) / sent if sent else 0.0,
+        "grasp_feasibility": n / sent if sent else 0.0,  # one feasible plan per attempt
         "views_per_grasp": sum(a["views_used"] for a in attempts) / n if n else 0.0,
         "cycle_time_s": sum(a["sim_time_s"] for a in attempts) / placed if placed else None,
         "wall_per_attempt_s": sum(a["wall_s"] for a in attempts) / n if n else None,

@@ -18,7 +18,6 @@ from typing import Dict
 
 import numpy as np
 
-from fruitpack import paths
 
 WEIGHTS_NAME = "grasp_net.pt"
 CARD_NAME = "grasp_net.md"
@@ -88,10 +87,10 @@ def train(data_dir: Path, out_dir: Path, minutes: float, batch: int = 8, lr: flo
     shards = sorted(data_dir.glob("shard_*.npz"))
     if len(shards) < 2:
         raise RuntimeError(f"{data_dir} holds {len(shards)} shards; training needs at least 2 (one is held out)")
-    newest = shards[-1]
-    train_data, val_data = load_shards([s for s in shards if s != newest]), load_shards([newest])
+    held_out = shards[-1]
+    train_data, val_data = load_shards(shards[:-1]), load_shards([held_out])
     n_train = len(train_data["points"])
-    print(f"train-grasp: {n_train} training regions, {len(val_data['points'])} held out ({newest.name})",
+    print(f"train-grasp: {n_train} training regions, {len(val_data['points'])} held out ({held_out.name})",
           file=sys.stderr)
     model = ContactGraspNet()
     opt = torch.optim.Adam(model.parameters(), lr=lr)
@@ -171,23 +170,19 @@ def train_grasp(args) -> Dict:
         return {"weights": str(models / WEIGHTS_NAME), "summary": "card rewritten"}
     work = Path(args.work)
     data_dir = work / "data"
-    t0 = time.time()
     if args.skip_data:
         summary = json.loads((data_dir / "summary.json").read_text())
     else:
         summary = generate(args.scenes, args.seed, data_dir, workers=args.jobs, budget_s=args.data_minutes * 60)
-    data_minutes = (time.time() - t0) / 60 if not args.skip_data else summary["wall_s"] / 60
     result = train(data_dir, work, args.train_minutes, batch=args.batch)
     models.mkdir(parents=True, exist_ok=True)
     for name in (WEIGHTS_NAME, "grasp_net_training.csv", "grasp_net_training.png"):
         (models / name).write_bytes((work / name).read_bytes())
-    record = {"data": summary, "data_minutes": round(data_minutes, 1), "training": result,
+    record = {"data": summary, "data_minutes": round(summary["wall_s"] / 60, 1), "training": result,
               "train_minutes_budget": args.train_minutes, "command": "fruitpack train-grasp"}
     (models / "grasp_net_training.json").write_text(json.dumps(record, indent=1) + "\n")
     write_card(models)
-    return {"weights": str((models / WEIGHTS_NAME).relative_to(paths.REPO_ROOT)) if
-            models.resolve().is_relative_to(paths.REPO_ROOT) else str(models / WEIGHTS_NAME),
-            "summary": result["best"]}
+    return {"weights": str(models / WEIGHTS_NAME), "summary": result["best"]}
 
 
 EVAL_DIR = "grasp_net_eval"
