@@ -337,6 +337,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("return_horizon", &MotionOptions::return_horizon)
       .def_readwrite("feasibility_threshold", &MotionOptions::feasibility_threshold)
       .def_readwrite("collision_substeps", &MotionOptions::collision_substeps)
+      .def_readwrite("escape_knots", &MotionOptions::escape_knots)
       .def_readwrite("gripper_opening", &MotionOptions::gripper_opening);
 
   py::class_<MotionPlanner>(m, "MotionPlanner")

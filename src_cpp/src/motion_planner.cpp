@@ -83,7 +83,8 @@ MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int ho
     return plan;
   }
   std::vector<JointVector> knots(plan.ilqr.states.begin(), plan.ilqr.states.end());
-  plan.collision = collision_.checkPath(knots, options_.collision_substeps, options_.gripper_opening);
+  plan.collision = collision_.checkPath(knots, options_.collision_substeps, options_.gripper_opening,
+                                        options_.escape_knots);
   if (plan.collision) {
     std::ostringstream s;
     s << plan.collision->link << " hits " << plan.collision->obstacle << " at knot " << plan.collision->knot;

@@ -164,12 +164,25 @@ def _eval_grasps(args: argparse.Namespace) -> int:
     return 0
 
 
-def _not_yet(what: str) -> Handler:
-    def handler(args: argparse.Namespace) -> int:
-        print(f"fruitpack {what}: not yet available (the picking loop is built in a later issue)", file=sys.stderr)
-        return 2
+def _demo(args: argparse.Namespace) -> int:
+    from fruitpack.loop.episode import attempt_line, metrics_table, run_episode
 
-    return handler
+    if args.seed >= 1_000_000:
+        print("fruitpack demo: seeds from 1,000,000 up are training data; use one below", file=sys.stderr)
+        return 1
+    print(f"demo: {args.count} {args.fruit}s, seed {args.seed}, through sim.launch (log: {args.out}/roslaunch.log)",
+          file=sys.stderr)
+    try:
+        summary = run_episode(args.fruit, args.count, args.seed, args.out, gui=args.gui, timeout_s=args.minutes * 60,
+                              on_attempt=lambda a: print(attempt_line(a), flush=True), layout=args.layout)
+    except RuntimeError as err:
+        print(f"fruitpack demo: {err}", file=sys.stderr)
+        return 1
+    print(metrics_table(summary))
+    print(f"stop: {summary['stop_reason']}; results in {args.out}")
+    if args.json:
+        print(json.dumps(summary))
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -230,7 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--images", type=int, default=1600)
     p.add_argument("--seed", type=int, default=1_000_000)
     p.add_argument("--imgsz", type=int, default=320)
-    p.add_argument("--hours", type=float, default=1.25, help="training wall-time budget (0: use --epochs)")
+    p.add_argument("--hours", type=float, default=1.5, help="training wall-time budget (0: use --epochs)")
     p.add_argument("--epochs", type=int, default=100)
     p.add_argument("--batch", type=int, default=16)
     p.add_argument("--jobs", type=int, default=2, help="data-generation processes and loader workers")
@@ -265,10 +278,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_bench)
 
-    p = sub.add_parser("demo", help="run the picking loop in simulation (not yet available)")
+    p = sub.add_parser("demo", help="the picking loop in simulation through sim.launch, until it ends")
+    p.add_argument("--fruit", default="apple", help="apple, orange, lemon, peach or banana")
+    p.add_argument("--count", type=int, default=15)
+    p.add_argument("--seed", type=int, default=7)
+    p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "demo")
+    p.add_argument("--layout", default="random", choices=["random", "walls"],
+                   help="walls: every fruit dropped against a crate wall")
+    p.add_argument("--minutes", type=float, default=45.0, help="wall-time limit of the episode")
     p.add_argument("--gui", action="store_true", help="open rviz and the MuJoCo viewer")
     p.add_argument("--json", action="store_true")
-    p.set_defaults(handler=_not_yet("demo"))
+    p.set_defaults(handler=_demo)
     return parser
 
 

@@ -1,4 +1,4 @@
-"""fruitpack's method parameters: fruitpack_bringup/config/fruitpack.yaml, the one file the
+"""fruitpack's method parameters: fruitpack_description/config/fruitpack.yaml, the one file the
 launch files, the dynamic_reconfigure defaults and the Python package all read."""
 
 from __future__ import annotations
@@ -9,10 +9,18 @@ import yaml
 
 from fruitpack import paths
 
-CONFIG_PATH = paths.CATKIN_SRC / "fruitpack_bringup" / "config" / "fruitpack.yaml"
+CONFIG_PATH = paths.CATKIN_SRC / "fruitpack_description" / "config" / "fruitpack.yaml"
 
 
 @lru_cache(maxsize=None)
 def load_config() -> dict:
     with open(paths.require(CONFIG_PATH)) as f:
         return yaml.safe_load(f)
+
+
+def grip_for(kind: str):
+    """(force N, closing speed m/s) of the grasp on a fruit kind, from grasping.grip."""
+    grip = load_config()["grasping"]["grip"]
+    if kind not in grip:
+        raise ValueError(f"no grip for fruit kind '{kind}' in fruitpack.yaml (grasping.grip: {', '.join(grip)})")
+    return float(grip[kind]["force"]), float(grip[kind]["speed"])

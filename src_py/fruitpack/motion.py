@@ -36,6 +36,7 @@ def motion_options() -> "_core.MotionOptions":
     o.dispose_horizon = [int(v) for v in cfg["dispose_horizon"]]
     o.feasibility_threshold = float(cfg["feasibility_threshold"])
     o.z_offset = float(cfg["z_offset"])
+    o.escape_knots = int(cfg["escape_knots"])
     lo, hi = crate().inner_bounds()
     o.clearance_height = float(hi[2] + cfg["clearance_above_rim"])
     o.gripper_opening = g.max_opening

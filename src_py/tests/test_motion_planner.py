@@ -84,3 +84,23 @@ def test_the_ready_pose_is_collision_free_and_the_table_is_not(planner, robot):
     q[3] = -0.1
     hit = planner.collision(q)
     assert hit is not None and hit[1] == "table"
+
+
+def test_an_arm_stopped_against_the_crate_may_plan_its_way_out_but_not_further_in(planner, robot):
+    """A trajectory aborted half way can leave the fingers touching a crate wall: a plan out
+    of there is allowed to start in collision if it is free within escape_knots; one that
+    stays in collision is still refused, past the escape."""
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
+    into_wall = top_down_grasp_pose([0.33, -0.26, 0.05])
+    states = np.array(planner.grasp(view["states"][-1], into_wall)["states"])
+    first = next(k for k in range(len(states)) if planner.collision(states[k], 0.08) is not None)
+    q = states[first + 3]
+    assert planner.collision(q, 0.08)[1] == "crate/wall_xmin"
+    out = planner.viewpoint(q, view_pose("top"))
+    assert out["feasible"], out["reason"]
+    stay = planner.grasp(q, into_wall)
+    assert not stay["feasible"] and stay["collision"][0] >= motion_options().escape_knots
+    opts = motion_options()
+    opts.escape_knots = 0
+    strict = make_motion_planner(opts).viewpoint(q, view_pose("top"))
+    assert not strict["feasible"] and strict["collision"][0] == 0

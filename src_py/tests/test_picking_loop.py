@@ -13,13 +13,15 @@ from fruitpack.loop.state_machine import (DEFAULT_LIMITS, Grasp, PickingCell, Pi
 
 class ScriptedCell(PickingCell):
     def __init__(self, fruit=3, cells=5, views=("top",), infeasible=(), slip_on=(), empty_views=(),
-                 capture_failures=0, hang_capture=0.0):
+                 capture_failures=0, hang_capture=0.0, infeasible_views=(), abort_approach=0):
         self.views = views
         self.fruit = list(range(fruit))
         self.free = list(range(cells))
         self.infeasible = set(infeasible)  # (fruit, candidate rank) the planner cannot reach
         self.slip_on = set(slip_on)  # attempt indices whose fruit slips during disposal
         self.empty_views = set(empty_views)
+        self.infeasible_views = set(infeasible_views)  # every plan from these views fails
+        self.abort_approach = abort_approach  # this many grasp trajectories stop half way
         self.capture_failures = capture_failures
         self.hang_capture = hang_capture
         self.view, self.holding, self.attempt, self.calls = None, None, 0, []
@@ -49,10 +51,15 @@ class ScriptedCell(PickingCell):
 
     def plan_grasp(self, g):
         self.calls.append(("plan", g.payload))
-        return None if g.payload in self.infeasible else ("grasp", g.target)
+        if g.payload in self.infeasible or self.view in self.infeasible_views:
+            return None
+        return ("grasp", g.target)
 
     def execute(self, plan):
         self.t += 3.0
+        if plan[0] == "grasp" and self.abort_approach:
+            self.abort_approach -= 1
+            raise StepFailed("grasp trajectory not executed: stale joint states")
         if plan[0] == "grasp":
             self.holding = plan[1]
 
@@ -74,8 +81,9 @@ class ScriptedCell(PickingCell):
         return not slipped
 
     def open_gripper(self):
+        if self.holding is not None:
+            self.attempt += 1
         self.holding = None
-        self.attempt += 1
 
     def return_home(self):
         self.t += 1.0
@@ -110,10 +118,40 @@ def test_an_infeasible_plan_moves_to_the_next_candidate():
     assert summarise([a.__dict__ for a in r.attempts], 1)["grasp_feasibility"] == pytest.approx(1 / 3)
 
 
+def test_planner_calls_of_a_view_with_no_feasible_grasp_count_against_feasibility():
+    cell = ScriptedCell(fruit=2, views=("top", "left"), infeasible_views={"top"},
+                        infeasible={(1, 0), (1, 1), (1, 2)})  # the second fruit: out of reach
+    r = PickingLoop(cell).run()
+    assert len(r.attempts) == 1 and r.stop_reason == "no graspable fruit from any view"
+    a = r.attempts[0]
+    assert a.view == "left" and a.candidates_tried == 1 and (a.planner_calls, a.planner_reached) == (4, 1)
+    assert summarise([x.__dict__ for x in r.attempts], 1)["grasp_feasibility"] == pytest.approx(1 / 4)
+    # The last cycle's calls (3 per view on the second fruit, none feasible) are reported apart.
+    assert r.unattempted_planner_calls == 6
+    m = summarise([x.__dict__ for x in r.attempts], 1, r.unattempted_planner_calls)
+    assert m["grasp_feasibility"] == pytest.approx(1 / 10)
+
+
+def test_views_that_cannot_be_used_end_the_loop_with_their_reasons_not_as_nothing_graspable():
+    r = PickingLoop(ScriptedCell(fruit=2, views=("top", "left"), capture_failures=100)).run()
+    assert r.attempts == [] and r.stop_reason.startswith("no view could be used")
+    assert "top: capture: no frame since the motion ended" in r.stop_reason and "left: capture" in r.stop_reason
+
+
 def test_nothing_graspable_in_one_view_tries_the_next():
     cell = ScriptedCell(fruit=1, views=("top", "left"), empty_views={"top"})
     r = PickingLoop(cell).run()
     assert r.placed == 1 and r.attempts[0].view == "left" and r.attempts[0].views_used == 2
+
+
+def test_an_aborted_approach_is_logged_but_is_not_an_attempt():
+    r = PickingLoop(ScriptedCell(fruit=2, abort_approach=1)).run()
+    assert [(a.closed, a.placed) for a in r.attempts] == [(False, False), (True, True), (True, True)]
+    assert "stale joint states" in r.attempts[0].reason
+    m = summarise([a.__dict__ for a in r.attempts], 2)
+    assert m["trials"] == 2 and m["success_rate"] == 1.0 and m["clearance"] == 1.0
+    assert m["grasp_feasibility"] == 1.0  # the aborted plan was reached by the planner
+    assert m["cycle_time_s"] == pytest.approx((9 + 9 + 6) / 2)  # the aborted cycle's time counts
 
 
 def test_a_slip_during_disposal_is_a_drop_and_the_loop_goes_on():
@@ -132,7 +170,7 @@ def test_failed_and_hanging_steps_are_retried_within_their_limits():
     r = PickingLoop(ScriptedCell(fruit=1, hang_capture=1.0), limits=limits).run()
     assert r.placed == 1 and time.time() - t0 < 1.0  # the hung call was abandoned after 0.2 s
     r = PickingLoop(ScriptedCell(fruit=1, capture_failures=5)).run()
-    assert r.placed == 0 and r.stop_reason == "no graspable fruit from any view"
+    assert r.placed == 0 and r.stop_reason == "no view could be used (top: capture: no frame since the motion ended)"
 
 
 def test_a_run_resumes_from_its_attempts_file(tmp_path):

@@ -40,6 +40,33 @@ def test_fifteen_apples_make_more_than_one_layer_and_touch_the_walls():
     assert len(touching_wall) >= 3
 
 
+def _share_at_a_wall(layout, seeds, within=0.006):
+    """Share of settled fruit whose side (centre minus half width) is within `within` of a wall."""
+    from fruitpack.workcell import crate
+
+    lo, hi = crate().inner_bounds()
+    near = []
+    for seed in seeds:
+        world = SimWorld.build("apple", 8, seed, layout=layout)
+        world.settle()
+        assert world.scene.layout == layout and world.inside_crate().all()
+        p = world.fruit_positions()[:, :2]
+        r = np.array([f.size[1] for f in world.scene.fruits])
+        gap = np.minimum(np.minimum(p[:, 0] - lo[0], hi[0] - p[:, 0]), np.minimum(p[:, 1] - lo[1], hi[1] - p[:, 1])) - r
+        near.extend(gap < within)
+    return float(np.mean(near))
+
+
+def test_the_walls_layout_puts_the_fruit_against_the_crate_walls():
+    """Scenes for the target policy's wall case: every fruit dropped against a wall, and after
+    settling at least 80 % still within 6 mm of one; clearly more than the random layout."""
+    walls, random = _share_at_a_wall("walls", (4, 5)), _share_at_a_wall("random", (4, 5))
+    print(f"within 6 mm of a wall: walls layout {walls:.0%}, random {random:.0%}")
+    assert walls >= 0.8 and walls > random + 0.15
+    with pytest.raises(ValueError, match="layout"):
+        sample_scene("apple", 3, 0, layout="corners")
+
+
 def _settled_positions(fruit, seed):
     world = SimWorld.build(fruit, 10, seed)
     world.settle()

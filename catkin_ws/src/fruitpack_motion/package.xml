@@ -14,7 +14,6 @@
   <depend>std_msgs</depend>
   <depend>tf2_ros</depend>
   <exec_depend>fruitpack_description</exec_depend>
-  <exec_depend>fruitpack_bringup</exec_depend>
   <test_depend>fruitpack_sim</test_depend>
   <test_depend>rostest</test_depend>
 </package>

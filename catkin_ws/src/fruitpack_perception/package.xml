@@ -11,7 +11,7 @@
   <depend>roscpp</depend>
   <depend>sensor_msgs</depend>
   <depend>tf2_ros</depend>
-  <exec_depend>fruitpack_bringup</exec_depend>
+  <exec_depend>fruitpack_description</exec_depend>
   <exec_depend>fruitpack_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>

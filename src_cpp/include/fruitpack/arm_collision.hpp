@@ -44,9 +44,11 @@ class ArmCollisionChecker {
 
   // First collision at configuration q with the fingers opened to `opening` (m).
   std::optional<Collision> check(const JointVector& q, double opening = 0.08) const;
-  // First collision along a plan: at every knot and at `substeps` points between knots.
+  // First collision along a plan: at every knot and at `substeps` points between knots. A
+  // plan whose first knot collides (an arm stopped against the crate) may leave the collision
+  // within `escape_knots`; collisions before its first free sample are then not counted.
   std::optional<Collision> checkPath(const std::vector<JointVector>& knots, int substeps = 4,
-                                     double opening = 0.08) const;
+                                     double opening = 0.08, int escape_knots = 0) const;
 
  private:
   struct Impl;

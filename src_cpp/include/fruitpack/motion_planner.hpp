@@ -23,6 +23,7 @@ struct MotionOptions {
   std::vector<int> return_horizon{45, 100};  // knots: pre-dispose, the first viewpoint
   double feasibility_threshold = 0.001;      // m, final end-effector position error (thesis section 5)
   int collision_substeps = 4;                // checks between knots
+  int escape_knots = 10;                     // a plan starting in collision must be free within these
   double gripper_opening = 0.08;             // m, fingers' opening assumed for collision checks
   double via_position_weight = 3.0e2;        // via points need not be as precise as the goal
   double via_orientation_weight = 1.0e2;

@@ -2,8 +2,9 @@
 ultralytics' YOLO-seg format (one class per fruit kind, polygons normalised to [0, 1]).
 
 Each settled scene is rendered from several camera poses over the crate (top views jittered
-in position, height and aim) and now and then over the empty tray; lighting and fruit colours vary per seed; instances that show
-only a sliver (fewer than MIN_PIXELS pixels, or thinner than MIN_SIDE pixels) are left out.
+in position, height and aim) and now and then over the empty tray; lighting and fruit colours
+vary per seed. Each image is cropped to the crate's (or tray's) projected region, which is what
+the segmenter looks at (`vision.roi`). Instances that show only a sliver (fewer than MIN_PIXELS pixels, or thinner than MIN_SIDE pixels) are left out.
 About VAL_SHARE of the images, drawn at random, go to the validation split (every kind in it)."""
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, List
+from typing import Iterator, List, Optional, Sequence, Tuple
 
 import cv2
 import numpy as np
@@ -20,6 +21,7 @@ from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
 from fruitpack.sim.world import SimWorld
+from fruitpack.vision.roi import Region, work_region
 from fruitpack.workcell import FRUIT_KINDS, crate, load_workcell
 
 MIN_PIXELS = 150
@@ -27,6 +29,9 @@ MIN_SIDE = 6
 VIEWS_PER_SCENE = 4
 VAL_SHARE = 0.1
 TRAY_EVERY = 7
+# Training scenes hold bananas twice as often as each other kind: piles of long, same-yellow
+# bananas are the hardest to split into instances. Evaluation keeps one cycle of FRUIT_KINDS.
+TRAINING_KINDS = tuple(FRUIT_KINDS) + ("banana",)
 
 
 MIN_PIECE_PIXELS = 20
@@ -92,6 +97,14 @@ class Sample:
     scene_seed: int
     view: str
     world: SimWorld
+    region: Optional[Region] = None  # what the segmenter looks at (vision.roi.work_region)
+
+    def cropped(self) -> Tuple[np.ndarray, np.ndarray]:
+        """Colour and instance images inside the region, as the model sees them."""
+        if self.region is None:
+            return self.rgb, self.instances
+        x0, y0, x1, y1 = self.region
+        return self.rgb[y0:y1, x0:x1], self.instances[y0:y1, x0:x1]
 
 
 def _jittered_view(rng: np.random.Generator, over: str):
@@ -108,13 +121,14 @@ def _jittered_view(rng: np.random.Generator, over: str):
     return eye, centre + [rng.uniform(-0.05, 0.05), rng.uniform(-0.04, 0.04), 0.0]
 
 
-def samples(images: int, seed: int, count_range=(6, 18)) -> Iterator[Sample]:
+def samples(images: int, seed: int, count_range=(6, 18), kinds: Sequence[str] = FRUIT_KINDS) -> Iterator[Sample]:
     """`images` views of settled scenes from `seed` on; one scene per VIEWS_PER_SCENE views,
-    fruit kinds cycled by scene seed; every TRAY_EVERY-th view looks at the empty tray."""
+    fruit kinds cycled through `kinds` by scene seed; every TRAY_EVERY-th view looks at the
+    empty tray. Each sample carries the region the segmenter crops to."""
     rng = np.random.default_rng(seed)
     written, scene_seed = 0, seed
     while written < images:
-        fruit = FRUIT_KINDS[scene_seed % len(FRUIT_KINDS)]
+        fruit = kinds[scene_seed % len(kinds)]
         count = int(rng.integers(count_range[0], count_range[1] + 1))
         world = SimWorld.build(fruit, count, scene_seed)
         world.settle()
@@ -129,13 +143,15 @@ def samples(images: int, seed: int, count_range=(6, 18)) -> Iterator[Sample]:
             # Colour jitter beyond the scene's own lighting: gain and a small colour cast.
             rgb = rgb * rng.uniform(0.8, 1.2) + rng.normal(0.0, 6.0, size=3)
             rgb = np.clip(rgb, 0, 255).astype(np.uint8)
-            yield Sample(rgb, frame.instances, class_of, scene_seed, over, world)
+            region = work_region(frame.camera_pose, frame.intrinsics.K, *rgb.shape[1::-1])
+            yield Sample(rgb, frame.instances, class_of, scene_seed, over, world, region)
             written += 1
         world.close()
         scene_seed += 1
 
 
-def generate(images: int, seed: int, out: Path, count_range=(6, 18), allow_eval_seeds: bool = False) -> dict:
+def generate(images: int, seed: int, out: Path, count_range=(6, 18), allow_eval_seeds: bool = False,
+             kinds: Sequence[str] = TRAINING_KINDS) -> dict:
     if seed < TRAINING_SEED_START and not allow_eval_seeds:
         raise ValueError(f"training data uses seeds from {TRAINING_SEED_START} up (got {seed}); "
                          "seeds below it are kept for tests and evaluation")
@@ -146,12 +162,13 @@ def generate(images: int, seed: int, out: Path, count_range=(6, 18), allow_eval_
         (out / "labels" / split).mkdir(parents=True, exist_ok=True)
     written, instances_total, last_seed = 0, 0, seed
     split_rng = np.random.default_rng([seed, 1])
-    for sample in tqdm(samples(images, seed, count_range), total=images, desc="gen-yolo-data", file=sys.stderr):
-        h, w = sample.instances.shape
-        lines = yolo_label_lines(instance_polygons(sample.instances), sample.class_of, w, h)
+    for sample in tqdm(samples(images, seed, count_range, kinds), total=images, desc="gen-yolo-data", file=sys.stderr):
+        rgb, instances = sample.cropped()
+        h, w = instances.shape
+        lines = yolo_label_lines(instance_polygons(np.ascontiguousarray(instances)), sample.class_of, w, h)
         split = "val" if split_rng.random() < VAL_SHARE else "train"
         name = f"{sample.scene_seed:08d}_{written:06d}"
-        cv2.imwrite(str(out / "images" / split / f"{name}.png"), cv2.cvtColor(sample.rgb, cv2.COLOR_RGB2BGR))
+        cv2.imwrite(str(out / "images" / split / f"{name}.png"), cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR))
         (out / "labels" / split / f"{name}.txt").write_text("\n".join(lines) + ("\n" if lines else ""))
         instances_total += len(lines)
         written += 1

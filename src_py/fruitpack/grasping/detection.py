@@ -74,6 +74,9 @@ class GraspDetector:
         if target_policy not in ("first", "best"):
             raise ValueError("target_policy must be 'first' or 'best'")
         self.max_targets, self.target_policy = max_targets, target_policy
+        # Overrides of scoring.select's fruitpack.yaml defaults (a, b, under_table_filter,
+        # remove_body_collisions, workcell_filter), e.g. from dynamic_reconfigure.
+        self.selection_options = {}
         self.generator = make_generator(generator)
         self.modified_score = modified_score
         self.min_target_points = min_target_points
@@ -131,7 +134,8 @@ class GraspDetector:
             return Detection(False, f"the {self.generator.name} generator found no grasp on target {target_id}"
                                     + (f": {grasps.info['reason']}" if "reason" in grasps.info else ""), target_id)
         counts = self.count_fn(grasps, points, flags)
-        sel = select(grasps, points, flags, T_world_cam, modified_score=self.modified_score, counts=counts)
+        sel = select(grasps, points, flags, T_world_cam, modified_score=self.modified_score, counts=counts,
+                     **self.selection_options)
         if not len(sel.grasps):
             return Detection(False, f"no grasp on target {target_id} survives selection ({len(grasps)} candidates: "
                                     f"{sel.removed_under_table} from under the table, {sel.removed_workcell} into the "

@@ -42,9 +42,11 @@ def instance_image(frame, segmenter) -> np.ndarray:
     """The instance id image: the segmenter's (instances scored at least 0.5), or the truth."""
     if segmenter is None:
         return frame.instances.astype(np.uint8)
+    from fruitpack.vision.roi import work_region
     from fruitpack.vision.segmentation import instance_image as ids
 
-    found = [i for i in segmenter.segment(np.ascontiguousarray(frame.rgb[..., ::-1])) if i.score >= 0.5]
+    region = work_region(frame.camera_pose, frame.intrinsics.K, frame.intrinsics.width, frame.intrinsics.height)
+    found = [i for i in segmenter.segment(np.ascontiguousarray(frame.rgb[..., ::-1]), region) if i.score >= 0.5]
     return ids(found, frame.instances.shape)
 
 

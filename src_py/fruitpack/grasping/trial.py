@@ -34,16 +34,16 @@ class TrialResult:
 
 class FreeHandTrial:
     def __init__(self, world, grasp_force: Optional[float] = None, grasp_speed: Optional[float] = None):
-        from fruitpack.config import load_config
+        from fruitpack.config import grip_for
 
         if world.robot_kind != "free_hand":
             raise ValueError("grasp trials need SimWorld(..., robot='free_hand')")
-        cfg = load_config()["grasping"]
         self.world, self.model, self.data = world, world.model, world.data
         g = load_gripper_params()
         self.tcp_z = g.tcp_z
-        self.force = cfg["grasp_force"] if grasp_force is None else grasp_force
-        self.speed = cfg["grasp_speed"] if grasp_speed is None else grasp_speed
+        force, speed = grip_for(world.scene.fruit)
+        self.force = force if grasp_force is None else grasp_force
+        self.speed = speed if grasp_speed is None else grasp_speed
         self.gripper = GripperModel(self.model, self.data, g.max_opening, g.finger_speed_max, g.finger_force_max)
         hand = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "panda_hand")
         target = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "hand_target")

@@ -67,6 +67,10 @@ class StepFailed(RuntimeError):
     """A cell call that could not be done (the reason is the message)."""
 
 
+class NothingGraspable(StepFailed):
+    """The call worked and found nothing to grasp (no fruit segmented, no grasp on any)."""
+
+
 @dataclass
 class Grasp:
     """One candidate as the loop sees it: opaque to the loop but for its target and score."""
@@ -81,7 +85,7 @@ class Attempt:
     view: str
     target: int
     grasp_score: float
-    candidates_tried: int  # planner calls until one was feasible (the last)
+    candidates_tried: int  # planner calls on this view until one was feasible (the last)
     held: bool
     placed: bool
     dropped: bool
@@ -92,6 +96,10 @@ class Attempt:
     sim_time_s: float
     wall_s: float
     started_wall: float
+    perception_ms: float = 0.0  # wall time of segmentation and grasp detection on the view used
+    closed: bool = True  # the gripper closed on the target (SPEC's attempt); False: the approach failed
+    planner_calls: int = 0  # grasps sent to the planner since the last attempt, every view
+    planner_reached: int = 0  # of them, plans the planner reached (feasible)
 
 
 class PickingCell:
@@ -122,6 +130,7 @@ class LoopResult:
     placed: int
     stop_reason: str
     wall_s: float
+    unattempted_planner_calls: int = 0  # sent after the last attempt, none feasible
 
 
 @dataclass
@@ -132,6 +141,7 @@ class PickingLoop:
     max_candidates: int = 5  # planner calls per target before the next view
     limits: Dict[State, StepLimits] = field(default_factory=lambda: dict(DEFAULT_LIMITS))
     on_state: Optional[Callable[[State, str], None]] = None
+    on_attempt: Optional[Callable[[Attempt], None]] = None
 
     def __post_init__(self):
         self._pause = threading.Event()
@@ -139,6 +149,7 @@ class PickingLoop:
         self._stop = threading.Event()
         self._pool = ThreadPoolExecutor(max_workers=1)
         self.state = State.GO_TO_VIEW
+        self._calls = 0  # planner calls of the cycle under way
 
     # ------------------------------------------------------------- control
     def pause(self):
@@ -163,7 +174,7 @@ class PickingLoop:
         self._pause.wait()
         self._enter(state)
         lim = self.limits[state]
-        reason = ""
+        reason, kind = "", StepFailed
         for _ in range(lim.retries + 1):
             future = self._pool.submit(fn, *args)
             try:
@@ -174,8 +185,8 @@ class PickingLoop:
                 self._pool.shutdown(wait=False)
                 self._pool = ThreadPoolExecutor(max_workers=1)
             except StepFailed as e:
-                reason = f"{state.value}: {e}"
-        raise StepFailed(reason)
+                reason, kind = f"{state.value}: {e}", type(e)
+        raise kind(reason)
 
     # ------------------------------------------------------------- bookkeeping
     def _previous(self) -> List[dict]:
@@ -211,36 +222,47 @@ class PickingLoop:
                 break
             attempts.append(attempt)
             self._record(attempt)
+            if self.on_attempt:
+                self.on_attempt(attempt)
             index += 1
             if attempt.placed:
                 placed += 1
                 used_cells.add(attempt.cell)
         self._enter(State.DONE, stop_reason)
         self._pool.shutdown(wait=False)
-        return LoopResult(attempts, placed, stop_reason, time.time() - t_start)
+        return LoopResult(attempts, placed, stop_reason, time.time() - t_start, self._calls)
 
     def _one_cycle(self, index: int, used_cells: set) -> Tuple[Optional[Attempt], str]:
         """One attempt, or None and the reason the loop ends."""
         c = self.cell
         t0, sim0 = time.time(), c.sim_time()
         views_used = 0
+        self._calls = 0
         free: List[int] = []
+        failures = []  # views that could not be looked at or asked (not "nothing graspable")
         for view in c.views:
             views_used += 1
             try:
                 self._step(State.GO_TO_VIEW, c.go_to_view, view)
                 obs = self._step(State.CAPTURE, c.capture)
+                t_seg = time.time()
                 seg = self._step(State.SEGMENT, c.segment, obs)
+                perception_s = time.time() - t_seg
                 free = [k for k in self._step(State.DETECT_GRID, c.detect_grid, obs) if k not in used_cells]
                 if not free:
                     return None, "the tray grid is full"
+                t_grasp = time.time()
                 candidates = self._step(State.GENERATE_GRASPS, c.grasps, obs, seg)
+                perception_s += time.time() - t_grasp
             except StepFailed as e:
                 self._enter(State.GO_TO_VIEW, f"view {view}: {e}")
+                if not isinstance(e, NothingGraspable):
+                    failures.append(f"{view}: {e}")
                 continue
             tried, plan, grasp = 0, None, None
             for grasp in candidates[: self.max_candidates]:
                 tried += 1
+                self._calls += 1
                 try:
                     plan = self._step(State.PLAN_GRASP, c.plan_grasp, grasp)
                 except StepFailed:
@@ -249,16 +271,21 @@ class PickingLoop:
                     break
             if plan is None:
                 continue  # nothing feasible from this view: the next one
-            return self._attempt(index, view, grasp, tried, plan, free[0], views_used, t0, sim0), ""
+            attempt = self._attempt(index, view, grasp, tried, plan, free[0], views_used, t0, sim0)
+            attempt.perception_ms = perception_s * 1e3
+            return attempt, ""
+        if len(failures) == len(c.views):
+            return None, "no view could be used (" + "; ".join(failures) + ")"
         return None, "no graspable fruit from any view"
 
     def _attempt(self, index, view, grasp, tried, plan, cell, views_used, t0, sim0) -> Attempt:
         c = self.cell
-        held = placed = dropped = False
+        held = placed = dropped = closed = False
         width, reason = 0.0, ""
         try:
             self._step(State.EXECUTE_GRASP, c.execute, plan)
             width = float(self._step(State.CLOSE, c.close_gripper))
+            closed = True
             held = bool(self._step(State.CHECK_HELD, c.is_held, width))
             if not held:
                 reason = "nothing held after closing"
@@ -276,24 +303,31 @@ class PickingLoop:
                 self._step(state, fn)
             except StepFailed as e:
                 reason += f"; {e}"
+        calls, self._calls = self._calls, 0
         return Attempt(index, view, grasp.target, float(grasp.score), tried, held, placed, dropped,
                        cell if placed else None, reason, width, views_used, c.sim_time() - sim0,
-                       time.time() - t0, t0)
+                       time.time() - t0, t0, closed=closed, planner_calls=calls, planner_reached=1)
 
 
-def summarise(attempts: Sequence[dict], fruit_present: int) -> Dict:
-    """SPEC's metrics from attempts.jsonl lines."""
+def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_calls: int = 0) -> Dict:
+    """SPEC's metrics from attempts.jsonl lines. An attempt is a line whose gripper closed;
+    lines whose approach failed count only towards grasp_feasibility (their plan was reached),
+    which also counts the planner calls after the last line, which led to none."""
+    lines = attempts
+    attempts = [a for a in lines if a.get("closed", True)]
     n = len(attempts)
     placed = sum(a["placed"] for a in attempts)
-    sent = sum(a["candidates_tried"] for a in attempts)
+    sent = sum(a.get("planner_calls", a["candidates_tried"]) for a in lines) + unattempted_planner_calls
+    reached = sum(a.get("planner_reached", 1) for a in lines)
     return {
         "trials": n,
         "placed": placed,
         "dropped": sum(a["dropped"] for a in attempts),
         "success_rate": placed / n if n else 0.0,
         "clearance": placed / fruit_present if fruit_present else 0.0,
-        "grasp_feasibility": n / sent if sent else 0.0,  # one feasible plan per attempt
+        "grasp_feasibility": reached / sent if sent else 0.0,
         "views_per_grasp": sum(a["views_used"] for a in attempts) / n if n else 0.0,
-        "cycle_time_s": sum(a["sim_time_s"] for a in attempts) / placed if placed else None,
+        "cycle_time_s": sum(a["sim_time_s"] for a in lines) / placed if placed else None,
         "wall_per_attempt_s": sum(a["wall_s"] for a in attempts) / n if n else None,
+        "perception_latency_ms": sum(a.get("perception_ms", 0.0) for a in lines) / len(lines) if lines else None,
     }

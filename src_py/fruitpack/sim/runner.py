@@ -46,17 +46,20 @@ class RunnerStats:
     steps: int = 0
     lockstep_misses: int = 0
     rejected_commands: int = 0
+    arm_contact_steps: int = 0  # steps with the arm, hand or camera (not the fingers) touching the workcell
+    last_arm_contact: str = ""  # "robot geom / workcell geom" of the latest such contact
     faults: Dict[str, bool] = field(default_factory=lambda: {f: False for f in FAULTS})
 
 
 class SimRunner:
     def __init__(self, fruit: str = "apple", count: int = 15, seed: int = 0, command_timeout: float = 0.02,
-                 ideal_depth: bool = False, true_mount_offset: Optional[np.ndarray] = None):
+                 ideal_depth: bool = False, true_mount_offset: Optional[np.ndarray] = None, layout: str = "random"):
         self.robot = load_robot_params()
         self.gripper_params = load_gripper_params()
         self.command_timeout = command_timeout
         self.ideal_depth = ideal_depth
         self.true_mount_offset = true_mount_offset
+        self.layout = layout  # scene layout (sim.scene.LAYOUTS) of every scene built
         self.stats = RunnerStats()
         self.reset(fruit, count, seed)
 
@@ -69,7 +72,7 @@ class SimRunner:
 
     def build_scene(self, fruit: str, count: int, seed: int):
         """A new settled world, not yet installed (slow: the node does this outside its lock)."""
-        world = SimWorld.build(fruit, count, seed, ideal_depth=self.ideal_depth,
+        world = SimWorld.build(fruit, count, seed, layout=self.layout, ideal_depth=self.ideal_depth,
                                true_mount_offset=self.true_mount_offset)
         return world, world.settle()
 
@@ -86,6 +89,7 @@ class SimRunner:
         g = self.gripper_params
         self.gripper = GripperModel(world.model, world.data, g.max_opening, g.finger_speed_max, g.finger_force_max)
         self.max_force = np.zeros(len(world.fruit_body_ids))
+        self._arm_geoms, self._workcell_geoms = self._contact_groups(world)
         self._friction_backup = None
         for f in FAULTS:
             self.stats.faults[f] = False
@@ -110,6 +114,7 @@ class SimRunner:
             self._make_held_fruit_slip()
         mujoco.mj_step(w.model, w.data)
         self._record_forces()
+        self._record_arm_contacts()
         self.stats.steps += 1
 
     def command(self, values) -> Optional[str]:
@@ -201,6 +206,34 @@ class SimRunner:
                 # The fruit's own (slippery) contact parameters must win over the pads'.
                 w.model.geom_friction[g, 0] = 0.02
                 w.model.geom_priority[g] = 10
+
+    @staticmethod
+    def _contact_groups(world: SimWorld):
+        """Geom masks: the robot beyond its base and fingers (link1..hand, camera), and the
+        workcell (table, crate, tray). The base stands on the table; the fingers may touch."""
+        m = world.model
+        body_names = [m.body(int(b)).name for b in m.geom_bodyid]
+        names = [m.geom(g).name for g in range(m.ngeom)]
+        arm = np.array([(b.startswith("panda_") and b not in ("panda_link0", "panda_leftfinger", "panda_rightfinger"))
+                        or b == "camera_link" for b in body_names])
+        workcell = np.array([n == "table" or n.startswith("crate/") or n.startswith("tray/") for n in names])
+        return arm, workcell
+
+    def _record_arm_contacts(self):
+        d = self.world.data
+        n = d.ncon
+        if n == 0:
+            return
+        g = d.contact.geom[:n]
+        hit = (self._arm_geoms[g[:, 0]] & self._workcell_geoms[g[:, 1]]) | \
+              (self._arm_geoms[g[:, 1]] & self._workcell_geoms[g[:, 0]])
+        if hit.any():
+            self.stats.arm_contact_steps += 1
+            a, b = (int(v) for v in g[int(np.argmax(hit))])
+            if not self._arm_geoms[a]:
+                a, b = b, a
+            m = self.world.model
+            self.stats.last_arm_contact = f"{m.geom(a).name or m.body(int(m.geom_bodyid[a])).name} / {m.geom(b).name}"
 
     def _record_forces(self):
         """Track each fruit's largest contact normal force (for the damage metrics)."""

@@ -55,6 +55,7 @@ class SceneSpec:
     count: int
     seed: int
     generator_version: int = GENERATOR_VERSION
+    layout: str = "random"  # random: anywhere in the crate; walls: every fruit dropped against a wall
     fruits: List[FruitSpec] = field(default_factory=list)
     light: LightSpec = None
 
@@ -84,7 +85,14 @@ def _yaw_tilt_quat(yaw: float, roll: float) -> List[float]:
     return [float(cy * cr), float(cy * sr), float(sy * sr), float(sy * cr)]
 
 
-def sample_scene(fruit: str, count: int, seed: int) -> SceneSpec:
+LAYOUTS = ("random", "walls")
+
+
+def sample_scene(fruit: str, count: int, seed: int, layout: str = "random") -> SceneSpec:
+    """The scene of (fruit, count, seed). layout "walls" drops every fruit against one of the
+    four walls (the case where the thesis lost clearance, its figure 5.1); "random" anywhere."""
+    if layout not in LAYOUTS:
+        raise ValueError(f"unknown layout '{layout}'; known: {', '.join(LAYOUTS)}")
     if fruit not in FRUIT_KINDS:
         raise ValueError(f"unknown fruit kind '{fruit}'; known: {', '.join(FRUIT_KINDS)}")
     if not 0 <= count <= 40:
@@ -93,7 +101,7 @@ def sample_scene(fruit: str, count: int, seed: int) -> SceneSpec:
         raise ValueError("seed must be non-negative")
     rng = _rng(fruit, count, seed)
     cat = load_fruit_catalogue()[fruit]
-    spec = SceneSpec(fruit=fruit, count=count, seed=seed)
+    spec = SceneSpec(fruit=fruit, count=count, seed=seed, layout=layout)
     box = crate()
     lo, hi = box.inner_bounds()
     placed: List[FruitSpec] = []
@@ -122,9 +130,13 @@ def sample_scene(fruit: str, count: int, seed: int) -> SceneSpec:
         half_extent = f.half_extent
         margin_xy = np.minimum(half_extent[:2], (hi[:2] - lo[:2]) / 2.0 - 1e-3)
         z = lo[2] + half_extent[2] + 0.005
+        wall = int(rng.integers(4)) if layout == "walls" else -1
         for _ in range(400):
             p = np.array([rng.uniform(lo[0] + margin_xy[0], hi[0] - margin_xy[0]),
                           rng.uniform(lo[1] + margin_xy[1], hi[1] - margin_xy[1]), z])
+            if wall >= 0:  # against the wall: x (walls 0, 1) or y (walls 2, 3) at its limit
+                axis, side = divmod(wall, 2)
+                p[axis] = hi[axis] - margin_xy[axis] - 1e-3 if side else lo[axis] + margin_xy[axis] + 1e-3
             if not any(_overlap(p, f, o) for o in placed):
                 break
             z += 0.005

@@ -120,8 +120,8 @@ class SimWorld:
         self.reset_robot(robot_params.ready_pose if robot == "arm" else np.zeros(0))
 
     @classmethod
-    def build(cls, fruit: str, count: int, seed: int, **kwargs) -> "SimWorld":
-        return cls(sample_scene(fruit, count, seed), **kwargs)
+    def build(cls, fruit: str, count: int, seed: int, layout: str = "random", **kwargs) -> "SimWorld":
+        return cls(sample_scene(fruit, count, seed, layout), **kwargs)
 
     # ----------------------------------------------------------------- robot
 

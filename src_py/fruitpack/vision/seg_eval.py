@@ -137,7 +137,7 @@ def evaluate(segmenter: Segmenter, images: int, seed: int, out: Optional[Path] =
         truth, ignored = truth_of(sample.instances, sample.class_of, silhouettes)
         bgr = np.ascontiguousarray(sample.rgb[..., ::-1])
         t0 = time.perf_counter()
-        predictions = segmenter.segment(bgr)
+        predictions = segmenter.segment(bgr, sample.region)
         latencies.append((time.perf_counter() - t0) * 1e3)
         pm = [p.mask for p in predictions]
         records.append(ImageRecord(truth, ignored, predictions, mask_ious(pm, [t.mask for t in truth]),

@@ -144,7 +144,26 @@ class Segmenter:
         self.score_threshold = score_threshold
         self.iou_threshold = iou_threshold
 
-    def segment(self, bgr: np.ndarray) -> List[Instance]:
+    def segment(self, bgr: np.ndarray, region: Optional[Sequence[float]] = None) -> List[Instance]:
+        """Instances best first. With a region (x0, y0, x1, y1; `vision.roi.work_region`), only
+        that part of the image is segmented, at the model's full input size; masks and boxes
+        still come in the whole image's pixels."""
+        image = check_image(bgr)
+        if region is None:
+            return self._segment(image)
+        from fruitpack.vision.roi import check_region
+
+        h, w = image.shape[:2]
+        x0, y0, x1, y1 = check_region(region, w, h)
+        found = self._segment(np.ascontiguousarray(image[y0:y1, x0:x1]))
+        for inst in found:
+            mask = np.zeros((h, w), bool)
+            mask[y0:y1, x0:x1] = inst.mask
+            inst.mask = mask
+            inst.box = np.asarray(inst.box, float) + [x0, y0, x0, y0]
+        return found
+
+    def _segment(self, bgr: np.ndarray) -> List[Instance]:
         raise NotImplementedError
 
 
@@ -171,8 +190,8 @@ class OnnxSegmenter(Segmenter):
         if nc != len(self.class_names):
             raise ValueError(f"{model_path} has {nc} classes, expected {len(self.class_names)} ({self.class_names})")
 
-    def segment(self, bgr: np.ndarray) -> List[Instance]:
-        boxed, lb = letterbox(check_image(bgr)[..., ::-1], self.input_size)
+    def _segment(self, bgr: np.ndarray) -> List[Instance]:
+        boxed, lb = letterbox(bgr[..., ::-1], self.input_size)
         out0, out1 = self.session.run(None, {self.input_name: to_input_tensor(boxed)})
         return decode(out0, out1, lb, self.score_threshold, self.iou_threshold)
 
@@ -202,8 +221,8 @@ class UltralyticsSegmenter(Segmenter):
             raise ValueError(f"{model_path} has none of the classes {self.class_names}")
         self.imgsz = imgsz or int(self.model.overrides.get("imgsz", 640))
 
-    def segment(self, bgr: np.ndarray) -> List[Instance]:
-        result = self.model.predict(check_image(bgr), imgsz=self.imgsz, conf=self.score_threshold,
+    def _segment(self, bgr: np.ndarray) -> List[Instance]:
+        result = self.model.predict(bgr, imgsz=self.imgsz, conf=self.score_threshold,
                                     iou=self.iou_threshold, classes=sorted(self.mapping), retina_masks=True,
                                     verbose=False)[0]
         if result.masks is None:

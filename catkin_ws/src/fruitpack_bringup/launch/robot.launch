@@ -2,7 +2,7 @@
   <!-- The robot's description and TF, with fruitpack's parameters on the server. The
        simulation, rt and gpu launch files build on this. -->
   <arg name="hand_eye_calibration" default="$(find fruitpack_description)/config/hand_eye_calibration.yaml"/>
-  <rosparam command="load" file="$(find fruitpack_bringup)/config/fruitpack.yaml" ns="fruitpack"/>
+  <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
   <include file="$(find fruitpack_description)/launch/description.launch">
     <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
   </include>

@@ -48,3 +48,7 @@ views:
   # the point it looks at; the optical x axis is kept along world -y.
   top: {eye: [0.45, -0.26, 0.62], target: [0.45, -0.26, 0.0]}
   tray: {eye: [0.45, 0.27, 0.52], target: [0.45, 0.27, 0.0]}
+  # Tilted views of the crate from the robot's side and from the far side, for fruit the top
+  # view shows too little of (the picking loop's further views).
+  crate_near: {eye: [0.30, -0.26, 0.55], target: [0.47, -0.26, 0.0]}
+  crate_far: {eye: [0.56, -0.26, 0.50], target: [0.42, -0.26, 0.0]}

@@ -4,11 +4,15 @@
        show_grasp:=true writes a PNG preview per request. -->
   <arg name="generator" default=""/>
   <arg name="show_grasp" default="false"/>
-  <node pkg="fruitpack_grasping" type="collision_scoring_node" name="collision_scoring" output="screen">
+  <arg name="preview_dir" default="" doc="where show_grasp writes its PNGs (empty: results/grasp_previews)"/>
+  <arg name="scorer" default="true" doc="start the collision scoring node (rt machine)"/>
+  <arg name="detector" default="true" doc="start the grasp detector (gpu machine)"/>
+  <node if="$(arg scorer)" pkg="fruitpack_grasping" type="collision_scoring_node" name="collision_scoring" output="screen">
     <rosparam command="load" file="$(find fruitpack_description)/config/gripper.yaml" ns="gripper"/>
   </node>
-  <node pkg="fruitpack_grasping" type="grasp_detector" name="grasp_detector" output="screen">
+  <node if="$(arg detector)" pkg="fruitpack_grasping" type="grasp_detector" name="grasp_detector" output="screen">
     <param if="$(eval generator != '')" name="generator" value="$(arg generator)"/>
     <param name="show_grasp" value="$(arg show_grasp)"/>
+    <param if="$(eval preview_dir != '')" name="preview_dir" value="$(arg preview_dir)"/>
   </node>
 </launch>

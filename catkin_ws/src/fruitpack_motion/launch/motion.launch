@@ -5,7 +5,7 @@
   <arg name="stale_timeout" default="0.010" doc="s of wall time without joint states before the controller stops"/>
   <rosparam command="load" file="$(find fruitpack_description)/config/workcell.yaml" ns="fruitpack/workcell"/>
   <rosparam command="load" file="$(find fruitpack_description)/config/panda_kinematics.yaml" ns="fruitpack/robot"/>
-  <rosparam command="load" file="$(find fruitpack_bringup)/config/fruitpack.yaml" ns="fruitpack"/>
+  <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
   <node pkg="fruitpack_motion" type="planner_node" name="planner" output="screen" required="true"/>
   <node pkg="fruitpack_motion" type="controller_node" name="controller" output="screen" required="true">
     <param name="loop" value="$(arg loop)" if="$(eval arg('loop') != '')"/>

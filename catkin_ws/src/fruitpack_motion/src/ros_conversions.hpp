@@ -152,6 +152,7 @@ inline fruitpack::MotionOptions loadMotionOptions(const ros::NodeHandle& nh, con
   o.dt = nh.param(ns + "/dt", o.dt);
   o.z_offset = nh.param(ns + "/z_offset", o.z_offset);
   o.feasibility_threshold = nh.param(ns + "/feasibility_threshold", o.feasibility_threshold);
+  o.escape_knots = nh.param(ns + "/escape_knots", o.escape_knots);
   std::vector<int> h;
   if (nh.getParam(ns + "/grasp_horizon", h)) o.grasp_horizon = h;
   if (nh.getParam(ns + "/dispose_horizon", h)) o.dispose_horizon = h;

@@ -4,6 +4,7 @@
   <arg name="fruit" default="apple"/>
   <arg name="count" default="15"/>
   <arg name="seed" default="0"/>
+  <arg name="layout" default="random" doc="random, or walls: every fruit dropped against a crate wall"/>
   <arg name="command_timeout" default="0.02" doc="s; 0 keeps the last command (plain JointGroupVelocityController)"/>
   <arg name="realtime" default="false" doc="pace the simulation to wall time"/>
   <arg name="camera_rate" default="5.0"/>
@@ -19,6 +20,7 @@
     <param name="fruit" value="$(arg fruit)"/>
     <param name="count" value="$(arg count)"/>
     <param name="seed" value="$(arg seed)"/>
+    <param name="layout" value="$(arg layout)"/>
     <param name="command_timeout" value="$(arg command_timeout)"/>
     <param name="realtime" value="$(arg realtime)"/>
     <param name="camera_rate" value="$(arg camera_rate)"/>

@@ -1,0 +1,24 @@
+<launch>
+  <!-- The gpu machine's half (SPEC "ROS graph"): segmentation (YOLOv8-seg through ONNX
+       Runtime), the grasp detector (grasp network or the geometric baseline) and the tray
+       grid. It needs the rt machine's master, camera topics and TF. -->
+  <arg name="backend" default="onnx" doc="segmentation: onnx (models/fruit_seg.onnx) or ultralytics (model:=a .pt file)"/>
+  <arg name="model" default=""/>
+  <arg name="generator" default="" doc="grasps: network | geometric (empty: fruitpack.yaml)"/>
+  <arg name="show_grasp" default="false" doc="a PNG of each detection's candidates in preview_dir"/>
+  <arg name="preview_dir" default=""/>
+  <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
+  <include file="$(find fruitpack_perception)/launch/segmentation.launch">
+    <arg name="backend" value="$(arg backend)"/>
+    <arg name="model" value="$(arg model)"/>
+    <arg name="subscribe" value="false"/>
+  </include>
+  <include file="$(find fruitpack_perception)/launch/grid_detector.launch"/>
+  <include file="$(find fruitpack_grasping)/launch/grasping.launch">
+    <arg name="scorer" value="false"/>
+    <arg name="detector" value="true"/>
+    <arg name="generator" value="$(arg generator)"/>
+    <arg name="show_grasp" value="$(arg show_grasp)"/>
+    <arg name="preview_dir" value="$(arg preview_dir)"/>
+  </include>
+</launch>

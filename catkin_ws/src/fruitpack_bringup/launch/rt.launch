@@ -1,0 +1,58 @@
+<launch>
+  <!-- The rt machine's half (SPEC "ROS graph"): the robot (the MuJoCo sim, or the real Panda
+       and camera), cloud registration, collision scoring, the iLQR planner, the 1 kHz
+       controller and the picking loop. The ROS master runs here. -->
+  <arg name="robot" default="sim" doc="sim: the MuJoCo sim node stands in for robot, gripper and camera; franka: real drivers"/>
+  <arg name="robot_ip" default="" doc="robot=franka: the Panda's address"/>
+  <arg name="fruit" default="apple" doc="the fruit kind in the crate (sim scene, and the loop's grip)"/>
+  <arg name="count" default="15" doc="robot=sim: fruit in the crate"/>
+  <arg name="seed" default="0" doc="robot=sim: scene seed (below 1,000,000)"/>
+  <arg name="layout" default="random" doc="robot=sim: random, or walls (every fruit against a crate wall)"/>
+  <arg name="viewer" default="false" doc="robot=sim: the MuJoCo viewer"/>
+  <arg name="loop" default="true" doc="start the picking loop"/>
+  <arg name="attempts_path" default="" doc="the loop's attempts.jsonl (appended; a run resumes from it); empty: results/loop/attempts.jsonl"/>
+  <arg name="max_placed" default="18"/>
+  <arg name="exit_when_done" default="false" doc="end the launch when the loop ends"/>
+  <!-- The controller's wall-clock watchdog: 10 ms on the real robot. The lockstep simulation
+       pauses sim time with its joint states when the machine is busy, so it gets 100 ms. -->
+  <arg name="stale_timeout" default="$(eval 0.1 if robot == 'sim' else 0.010)"/>
+
+  <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
+  <group if="$(eval robot == 'sim')">
+    <include file="$(find fruitpack_sim)/launch/sim_robot.launch">
+      <arg name="fruit" value="$(arg fruit)"/>
+      <arg name="count" value="$(arg count)"/>
+      <arg name="seed" value="$(arg seed)"/>
+      <arg name="layout" value="$(arg layout)"/>
+      <arg name="gui" value="$(arg viewer)"/>
+    </include>
+  </group>
+  <group if="$(eval robot == 'franka')">
+    <!-- franka_ros and realsense2_camera, installed on the rt machine (not in this repo's CI). -->
+    <include file="$(find fruitpack_description)/launch/description.launch"/>
+    <include file="$(find franka_control)/launch/franka_control.launch">
+      <arg name="robot_ip" value="$(arg robot_ip)"/>
+      <arg name="load_gripper" value="true"/>
+    </include>
+    <include file="$(find realsense2_camera)/launch/rs_camera.launch">
+      <arg name="align_depth" value="true"/>
+    </include>
+  </group>
+
+  <include file="$(find fruitpack_motion)/launch/motion.launch">
+    <arg name="stale_timeout" value="$(arg stale_timeout)"/>
+  </include>
+  <include file="$(find fruitpack_perception)/launch/cloud_registration.launch"/>
+  <include file="$(find fruitpack_grasping)/launch/grasping.launch">
+    <arg name="scorer" value="true"/>
+    <arg name="detector" value="false"/>
+  </include>
+  <node if="$(arg loop)" pkg="fruitpack_bringup" type="picking_loop" name="picking_loop" output="screen"
+        required="$(arg exit_when_done)">
+    <param name="fruit" value="$(arg fruit)"/>
+    <param if="$(eval attempts_path != '')" name="attempts_path" value="$(arg attempts_path)"/>
+    <param name="max_placed" value="$(arg max_placed)"/>
+    <param name="fruit_present" value="$(arg count)"/>
+    <param name="exit_when_done" value="$(arg exit_when_done)"/>
+  </node>
+</launch>

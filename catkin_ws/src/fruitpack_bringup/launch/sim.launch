@@ -1,0 +1,40 @@
+<launch>
+  <!-- Everything on one machine with the MuJoCo simulation: the rt and gpu halves, the
+       picking loop on a crate of (fruit, count, seed). gui:=true adds rviz and the MuJoCo
+       viewer. `make demo` runs this headless until the loop ends. -->
+  <arg name="fruit" default="apple"/>
+  <arg name="count" default="15"/>
+  <arg name="seed" default="0"/>
+  <arg name="layout" default="random"/>
+  <arg name="gui" default="false"/>
+  <arg name="loop" default="true"/>
+  <arg name="generator" default=""/>
+  <arg name="attempts_path" default=""/>
+  <arg name="max_placed" default="18"/>
+  <arg name="exit_when_done" default="false"/>
+  <arg name="record_dir" default="" doc="set: the episode recorder writes the sim's truth and images there, and the launch ends when the loop has"/>
+  <arg name="show_grasp" default="false"/>
+  <arg name="preview_dir" default=""/>
+  <include file="$(find fruitpack_bringup)/launch/rt.launch">
+    <arg name="robot" value="sim"/>
+    <arg name="fruit" value="$(arg fruit)"/>
+    <arg name="count" value="$(arg count)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="layout" value="$(arg layout)"/>
+    <arg name="viewer" value="$(arg gui)"/>
+    <arg name="loop" value="$(arg loop)"/>
+    <arg name="attempts_path" value="$(arg attempts_path)"/>
+    <arg name="max_placed" value="$(arg max_placed)"/>
+    <arg name="exit_when_done" value="$(arg exit_when_done)"/>
+  </include>
+  <include file="$(find fruitpack_bringup)/launch/gpu.launch">
+    <arg name="generator" value="$(arg generator)"/>
+    <arg name="show_grasp" value="$(arg show_grasp)"/>
+    <arg name="preview_dir" value="$(arg preview_dir)"/>
+  </include>
+  <node if="$(eval record_dir != '')" pkg="fruitpack_bringup" type="episode_recorder" name="episode_recorder"
+        output="screen" required="true">
+    <param name="out_dir" value="$(arg record_dir)"/>
+  </node>
+  <node if="$(arg gui)" pkg="rviz" type="rviz" name="rviz" args="-d $(find fruitpack_bringup)/../../../rviz/fruitpack.rviz"/>
+</launch>

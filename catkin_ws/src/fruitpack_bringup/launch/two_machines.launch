@@ -1,0 +1,34 @@
+<launch>
+  <!-- The lab's two machines from one roslaunch on the rt machine (where the master runs):
+       SPEC's rt group (robot drivers, cloud registration, collision scoring, planner,
+       controller, picking loop) on rt_host and its gpu group (segmentation, grasp detector,
+       grid) on gpu_host. Each machine needs this repository at the same path, set up, and
+       env_loader (fruitpack_bringup/env_loader.sh: sources env.sh, then runs the node). -->
+  <arg name="rt_host" default="localhost"/>
+  <arg name="gpu_host" default="localhost"/>
+  <arg name="user" default="$(optenv USER)" doc="ssh user on the machines (a local machine ignores it when it is you)"/>
+  <arg name="env_loader" default="$(find fruitpack_bringup)/env_loader.sh"/>
+  <arg name="robot" default="sim"/>
+  <arg name="robot_ip" default=""/>
+  <arg name="fruit" default="apple"/>
+  <arg name="count" default="15"/>
+  <arg name="seed" default="0"/>
+  <arg name="generator" default=""/>
+
+  <group>
+    <machine name="rt" address="$(arg rt_host)" user="$(arg user)" env-loader="$(arg env_loader)" default="true"/>
+    <include file="$(find fruitpack_bringup)/launch/rt.launch">
+      <arg name="robot" value="$(arg robot)"/>
+      <arg name="robot_ip" value="$(arg robot_ip)"/>
+      <arg name="fruit" value="$(arg fruit)"/>
+      <arg name="count" value="$(arg count)"/>
+      <arg name="seed" value="$(arg seed)"/>
+    </include>
+  </group>
+  <group>
+    <machine name="gpu" address="$(arg gpu_host)" user="$(arg user)" env-loader="$(arg env_loader)" default="true"/>
+    <include file="$(find fruitpack_bringup)/launch/gpu.launch">
+      <arg name="generator" value="$(arg generator)"/>
+    </include>
+  </group>
+</launch>

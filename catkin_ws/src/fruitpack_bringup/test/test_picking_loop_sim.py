@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""rostest, end to end: the picking loop through every node of sim.launch places all 3 apples
+of its crate in distinct tray cells, with no contact between the arm (beyond its fingers) and
+the table, crate or tray, within the test's time limit. On the way, dynparam changes of the
+segmentation threshold and of the cloud's voxel size take effect at the loop's next cycle."""
+import json
+import threading
+import time
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+from dynamic_reconfigure.client import Client
+from fruitpack_msgs.msg import InstanceSegmentation, SimFruitArray, SimStatus
+from scipy.spatial import cKDTree
+from sensor_msgs import point_cloud2
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import String
+
+WALL_LIMIT_S = 840.0
+
+
+def median_spacing(cloud):
+    pts = np.array(list(point_cloud2.read_points(cloud, field_names=("x", "y", "z"), skip_nans=True)))
+    if len(pts) < 100:
+        return None
+    d, _ = cKDTree(pts).query(pts, k=2)
+    return float(np.median(d[:, 1]))
+
+
+class PickingLoopSimTest(unittest.TestCase):
+    def setUp(self):
+        self.lock = threading.Lock()
+        self.attempts, self.summary, self.truth, self.status = [], None, None, None
+        self.changed_at = None  # sim time of the dynparam change
+        self.before, self.after = [], []  # (kind, value) seen before / after the change
+        rospy.Subscriber("/fruitpack/loop/attempt", String, self.on_attempt, queue_size=10)
+        rospy.Subscriber("/fruitpack/loop/summary", String, self.on_summary, queue_size=1)
+        rospy.Subscriber("/sim/fruit", SimFruitArray, lambda m: setattr(self, "truth", m), queue_size=1)
+        rospy.Subscriber("/sim/status", SimStatus, lambda m: setattr(self, "status", m), queue_size=1)
+        rospy.Subscriber("/fruitpack/segmentation", InstanceSegmentation, self.on_segmentation, queue_size=5)
+        rospy.Subscriber("/fruitpack/cloud_world", PointCloud2, self.on_cloud, queue_size=1, buff_size=2 ** 24)
+
+    def on_attempt(self, msg):
+        a = json.loads(msg.data)
+        self.attempts.append(a)
+        if self.changed_at is None:
+            Client("/segmentation", timeout=10).update_configuration({"segmentation_threshold": 0.3})
+            Client("/cloud_registration", timeout=10).update_configuration({"voxel_size": 0.008})
+            self.changed_at = rospy.Time.now()
+
+    def on_summary(self, msg):
+        self.summary = json.loads(msg.data)
+
+    def _seen(self, stamp, item):
+        with self.lock:
+            (self.after if self.changed_at is not None and stamp > self.changed_at else self.before).append(item)
+
+    def on_segmentation(self, msg):
+        if msg.scores:
+            self._seen(msg.header.stamp, ("min_score", min(msg.scores)))
+
+    def on_cloud(self, msg):
+        self.clouds = getattr(self, "clouds", 0) + 1
+        if self.clouds % 5 == 0:
+            spacing = median_spacing(msg)
+            if spacing is not None:
+                self._seen(msg.header.stamp, ("spacing", spacing))
+
+    def test_three_apples_end_in_three_cells_without_arm_contact(self):
+        start = time.time()
+        while self.summary is None and time.time() - start < WALL_LIMIT_S and not rospy.is_shutdown():
+            time.sleep(0.5)
+        wall = time.time() - start
+        for a in self.attempts:
+            rospy.loginfo("attempt %s: %s", a["index"], a["reason"])
+        self.assertIsNotNone(self.summary, f"the loop did not finish in {WALL_LIMIT_S:.0f} s of wall time")
+        rospy.loginfo("loop summary after %.0f s: %s", wall, self.summary)
+        self.assertEqual(self.summary["placed"], 3, self.summary["stop_reason"])
+        time.sleep(1.5)
+        tray = [(f.cell_row, f.cell_col) for f in self.truth.fruit if f.location == "tray"]
+        self.assertEqual(len(tray), 3, [(f.id, f.location) for f in self.truth.fruit])
+        self.assertEqual(len(set(tray)), 3, f"two apples share a cell: {tray}")
+        self.assertEqual(self.status.arm_contact_steps, 0, self.status.last_arm_contact)
+
+        kinds = lambda seen, k: [v for kind, v in seen if kind == k]  # noqa: E731
+        self.assertTrue(kinds(self.after, "min_score"), "no segmentation after the threshold change")
+        self.assertGreaterEqual(min(kinds(self.after, "min_score")), 0.3)
+        self.assertLess(min(kinds(self.before, "min_score")), 0.3)  # the old threshold (0.05) let lower ones through
+        before, after = np.median(kinds(self.before, "spacing")), np.median(kinds(self.after, "spacing"))
+        rospy.loginfo("median point spacing: %.4f m at voxel 0.005, %.4f m at 0.008", before, after)
+        self.assertLess(before, 0.0062)
+        self.assertGreater(after, 0.0068)
+
+
+if __name__ == "__main__":
+    rospy.init_node("test_picking_loop_sim")
+    rostest.rosrun("fruitpack_bringup", "picking_loop_sim", PickingLoopSimTest)

@@ -1,0 +1,53 @@
+# fruitpack's method parameters (thesis Table 4.6 and section 3; ../shared/SPEC.md).
+# One file: launch files load it, dynamic_reconfigure servers take their defaults from it,
+# and the Python package reads it with fruitpack.config.
+perception:
+  initial_view: top
+  min_information_gain: 0.05
+  iou_threshold: 0.4
+  segmentation_threshold: 0.05
+  voxel_size: 0.005            # m
+  outlier_removal: radius      # radius | statistical
+  outlier_neighbours: 25
+  outlier_radius: 0.015        # m
+grasping:
+  generator: network           # network (models/grasp_net.pt) | geometric (the antipodal baseline)
+  target_candidates: 6         # with no target id given, the most exposed fruit considered
+  target_policy: best          # best: the one whose best grasp scores highest; first: the most exposed with a grasp
+  score_weight_a: 0.25         # finger collisions
+  score_weight_b: 5.0          # collateral grasps
+  remove_body_collisions: true
+  remove_workcell_collisions: true  # hand or fingers in the known crate, table or tray
+  under_table_filter: true     # roll and pitch from the straight-down grasp within [-pi/2, pi/2]
+  grip:                        # per fruit kind (soft fingers): franka_gripper grasp force [N], closing speed [m/s]
+    apple: {force: 10.0, speed: 0.05}
+    orange: {force: 10.0, speed: 0.05}
+    lemon: {force: 8.0, speed: 0.05}
+    peach: {force: 6.0, speed: 0.03}     # bruises above 15 N (fruit.yaml)
+    banana: {force: 6.0, speed: 0.03}
+motion:
+  dt: 0.05                     # s between plan knots
+  grasp_horizon: [40, 65]      # knots: pre-grasp, grasp
+  dispose_horizon: [45, 100, 200]
+  feasibility_threshold: 0.001 # m, final end-effector position error
+  z_offset: 0.10               # m, pre-grasp and pre-dispose back along the gripper z
+  clearance_above_rim: 0.04    # m, via points keep the TCP this high above the crate rim
+  escape_knots: 10             # a plan that starts in collision (an aborted motion left the fingers
+                               # against the crate) must be collision-free within these knots
+  velocity_scaling: 1.0        # (0, 1], stretches the reference in time
+loop:
+  # The picking loop (fruitpack.loop, thesis 3.7). Wall-clock timeouts and retries per state
+  # are in fruitpack.loop.state_machine.DEFAULT_LIMITS, overridden here by state name.
+  fruit: apple                 # the kind in the crate: picks the grip (grasping.grip)
+  views: [top, crate_near, crate_far]  # tried in order while a view gives no graspable fruit
+  grid_view: tray              # where the tray grid is detected, once a run (placements are tracked)
+  final_view: tray             # where the arm goes when the loop ends (the operator sees the tray); empty: stay
+  max_placed: 18               # stop after this many (the tray has 18 fruit cells)
+  max_candidates: 5            # planner calls per view before the next view
+  held_min_width: 0.012        # m: fingers stopped at least this far apart = a fruit held
+  release_height: 0.075        # m: TCP above the cell's centre where the gripper opens
+  release_opening: 0.08        # m
+  open_speed: 0.1              # m/s
+  sensor_timeout: 5.0          # s (wall) waiting for an image and cloud newer than the last motion
+  call_timeout: 20.0           # s (wall) for any service or action of another node
+  limits: {}                   # e.g. {execute_dispose: {timeout_s: 60, retries: 0}}

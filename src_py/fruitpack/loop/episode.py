@@ -1,0 +1,152 @@
+"""One picking episode in the simulation through the whole ROS pipeline (`sim.launch`), run
+as a roslaunch subprocess on its own master, and its summary: the SPEC metrics from the loop's
+attempts.jsonl and the episode recorder's truth.jsonl. `fruitpack demo` is one episode; the
+experiments run many."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Callable, Dict, List, Optional, Sequence
+
+from fruitpack import paths
+from fruitpack.loop.state_machine import summarise
+from fruitpack.workcell import load_fruit_catalogue
+
+EPISODE_FILES = ("attempts.jsonl", "truth.jsonl", "first_view_masks.png", "tray_end.png", "summary.json",
+                 "roslaunch.log", "grasp_candidates.png")
+
+
+def read_jsonl(path: Path) -> List[dict]:
+    if not path.exists():
+        return []
+    out = []
+    for line in path.read_text().splitlines():
+        if line.strip():
+            try:
+                out.append(json.loads(line))
+            except ValueError:
+                pass  # a line cut short by a kill: the attempt is lost, not the file
+    return out
+
+
+def summarise_episode(attempts: Sequence[dict], truth: Sequence[dict], fruit: str, count: int, seed: int,
+                      wall_s: float, unattempted_planner_calls: int = 0) -> Dict:
+    """SPEC's metrics of one scene. Where the recorder's truth exists, `clearance` is the fruit
+    the sim finds in tray cells over the fruit present, and the damage figures are its largest
+    contact forces (fingers, arm or drops, since the scene settled)."""
+    m = summarise(attempts, count, unattempted_planner_calls)
+    m.update(fruit=fruit, count=count, scenes=[{"fruit": fruit, "count": count, "seed": seed}], wall_s=wall_s)
+    final = truth[-1]["fruit"] if truth else []
+    if final:
+        limit = {k: v["bruise_force_n"] for k, v in load_fruit_catalogue().items()}
+        in_cells = [f for f in final if f["location"] == "tray"]
+        m["placed_in_cells"] = len(in_cells)
+        m["clearance"] = len(in_cells) / count if count else 0.0
+        m["left_in_crate"] = sum(f["location"] == "crate" for f in final)
+        m["dropped_outside"] = sum(f["location"] in ("table", "floor", "other") for f in final)
+        m["max_grip_force_n"] = max(f["max_contact_force"] for f in final)
+        m["bruise_events"] = sum(f["max_contact_force"] > limit[f["kind"]] for f in final)
+        cells = [tuple(f["cell"]) for f in in_cells]
+        m["cells_shared"] = len(cells) - len(set(cells))
+    return m
+
+
+def metrics_table(m: Dict) -> str:
+    rows = [("trials (gripper closed)", m["trials"]), ("placed (loop)", m["placed"]),
+            ("placed in cells (sim truth)", m.get("placed_in_cells", "-")), ("dropped", m["dropped"]),
+            ("success rate", f"{m['success_rate']:.1%}"), ("clearance", f"{m['clearance']:.1%}"),
+            ("grasp feasibility", f"{m['grasp_feasibility']:.1%}"), ("views per grasp", f"{m['views_per_grasp']:.2f}"),
+            ("cycle time (sim s / placed)", "-" if m["cycle_time_s"] is None else f"{m['cycle_time_s']:.1f}"),
+            ("wall s / attempt", "-" if m["wall_per_attempt_s"] is None else f"{m['wall_per_attempt_s']:.1f}"),
+            ("perception latency (ms)", "-" if m.get("perception_latency_ms") is None
+             else f"{m['perception_latency_ms']:.0f}"),
+            ("max contact force on a fruit (N)", "-" if "max_grip_force_n" not in m else f"{m['max_grip_force_n']:.1f}"),
+            ("bruise events", m.get("bruise_events", "-")), ("wall time (s)", f"{m['wall_s']:.0f}")]
+    width = max(len(r[0]) for r in rows)
+    return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+
+def attempt_line(a: dict) -> str:
+    what = "placed" if a["placed"] else ("dropped" if a["dropped"] else a["reason"])
+    return (f"attempt {a['index']:>2}: {what} (view {a['view']}, target {a['target']}, score {a['grasp_score']:.2f}, "
+            f"{a['candidates_tried']} plan(s), width {a['grip_width'] * 1000:.0f} mm, {a['sim_time_s']:.1f} s sim, "
+            f"{a['wall_s']:.1f} s wall)")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False, timeout_s: float = 3600.0,
+                resume: bool = False, on_attempt: Optional[Callable[[dict], None]] = None,
+                layout: str = "random", extra_args: Sequence[str] = ()) -> Dict:
+    """Run sim.launch on (fruit, count, seed) until the loop ends (or timeout_s of wall time),
+    printing nothing itself; `on_attempt` gets each attempts.jsonl line as it is appended.
+    Returns the summary, also written to out/summary.json."""
+    out = Path(out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    if not resume:
+        for name in EPISODE_FILES:
+            (out / name).unlink(missing_ok=True)
+        shutil.rmtree(out / "grasps", ignore_errors=True)
+    if shutil.which("roslaunch") is None:
+        raise RuntimeError("roslaunch is not on PATH: run `source ./env.sh` (or `make demo`)")
+    port = _free_port()
+    ros_home = paths.REPO_ROOT / "build" / "ros_home"
+    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_HOME=str(ros_home),
+               ROS_LOG_DIR=str(ros_home / "log"), PYTHONUNBUFFERED="1")
+    cmd = ["roslaunch", "-p", str(port), "fruitpack_bringup", "sim.launch", f"fruit:={fruit}", f"count:={count}",
+           f"seed:={seed}", f"layout:={layout}", f"max_placed:={count}", f"gui:={str(gui).lower()}", f"record_dir:={out}",
+           f"attempts_path:={out / 'attempts.jsonl'}", "show_grasp:=true", f"preview_dir:={out / 'grasps'}",
+           *extra_args]
+    attempts_path = out / "attempts.jsonl"
+    seen = len(read_jsonl(attempts_path))
+    t0 = time.time()
+    with open(out / "roslaunch.log", "a") as log:
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        try:
+            while proc.poll() is None:
+                if time.time() - t0 > timeout_s:
+                    print(f"episode: {timeout_s:.0f} s of wall time used up; stopping the launch", file=sys.stderr)
+                    break
+                lines = read_jsonl(attempts_path)
+                for a in lines[seen:]:
+                    if on_attempt:
+                        on_attempt(a)
+                seen = max(seen, len(lines))
+                time.sleep(0.5)
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGINT)  # roslaunch shuts its nodes down on SIGINT
+                try:
+                    proc.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                    proc.wait()
+    wall = time.time() - t0
+    lines = read_jsonl(attempts_path)
+    for a in lines[seen:]:
+        if on_attempt:
+            on_attempt(a)
+    truth = read_jsonl(out / "truth.jsonl")
+    end = [t for t in truth if t.get("event") == "end"]
+    unattempted = end[-1]["summary"].get("unattempted_planner_calls", 0) if end else 0
+    summary = summarise_episode(lines, truth, fruit, count, seed, wall, unattempted)
+    summary["scenes"][0]["layout"] = layout
+    summary["finished"] = bool(end)
+    summary["stop_reason"] = end[-1]["summary"].get("stop_reason") if end else "the launch ended before the loop did"
+    previews = sorted((out / "grasps").glob("*.png"))
+    if previews:
+        shutil.copyfile(previews[0], out / "grasp_candidates.png")
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    return summary

@@ -1,0 +1,82 @@
+"""The picking loop's settings (fruitpack.yaml `loop`) and the poses it derives from a grasp
+and a tray cell; ROS-free, shared by the loop node and the tests."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Dict, List, Mapping, Optional
+
+import numpy as np
+
+from fruitpack.config import grip_for, load_config
+from fruitpack.loop.state_machine import DEFAULT_LIMITS, State, StepLimits
+from fruitpack.workcell import load_workcell
+
+
+@dataclass
+class LoopSettings:
+    fruit: str
+    views: List[str]
+    grid_view: str
+    final_view: str
+    max_placed: int
+    max_candidates: int
+    held_min_width: float
+    release_height: float
+    release_opening: float
+    open_speed: float
+    sensor_timeout: float
+    call_timeout: float
+    grip_force: float
+    grip_speed: float
+    limits: Dict[State, StepLimits] = field(default_factory=dict)
+
+    @staticmethod
+    def from_config(overrides: Optional[Mapping] = None) -> "LoopSettings":
+        """fruitpack.yaml's `loop` section, with `overrides` (e.g. a node's private
+        parameters) on top; the grip comes from grasping.grip for the fruit kind."""
+        cfg = dict(load_config()["loop"])
+        cfg.update({k: v for k, v in (overrides or {}).items() if v is not None})
+        views = list(cfg["views"])
+        known = load_workcell()["views"]
+        for v in views + [cfg["grid_view"]] + ([cfg["final_view"]] if cfg.get("final_view") else []):
+            if v not in known:
+                raise ValueError(f"loop view '{v}' is not in workcell.yaml's views ({', '.join(known)})")
+        limits = dict(DEFAULT_LIMITS)
+        for name, lim in (cfg.get("limits") or {}).items():
+            try:
+                state = State(name)
+            except ValueError:
+                raise ValueError(f"loop.limits: unknown state '{name}'") from None
+            limits[state] = StepLimits(float(lim.get("timeout_s", limits[state].timeout_s)),
+                                       int(lim.get("retries", limits[state].retries)))
+        force, speed = grip_for(cfg["fruit"])
+        return LoopSettings(
+            fruit=cfg["fruit"], views=views, grid_view=cfg["grid_view"], final_view=cfg.get("final_view") or "",
+            max_placed=int(cfg["max_placed"]),
+            max_candidates=int(cfg["max_candidates"]), held_min_width=float(cfg["held_min_width"]),
+            release_height=float(cfg["release_height"]), release_opening=float(cfg["release_opening"]),
+            open_speed=float(cfg["open_speed"]), sensor_timeout=float(cfg["sensor_timeout"]),
+            call_timeout=float(cfg["call_timeout"]), grip_force=force, grip_speed=speed, limits=limits)
+
+
+def release_pose(cell_centre_world, grasp_world: np.ndarray, height: float) -> np.ndarray:
+    """Pose of panda_hand_tcp where the fruit is let go over a cell: straight down, `height`
+    above the cell's centre, the fingers closing along the grasp's closing axis turned
+    horizontal (so the wrist turns as little as possible between grasp and release)."""
+    y = np.asarray(grasp_world, float)[:3, 1].copy()
+    y[2] = 0.0
+    if np.linalg.norm(y) < 1e-6:  # closing straight up or down: any horizontal axis
+        y = np.array([1.0, 0.0, 0.0])
+    y /= np.linalg.norm(y)
+    z = np.array([0.0, 0.0, -1.0])
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([np.cross(y, z), y, z])
+    T[:3, 3] = np.asarray(cell_centre_world, float)[:3] + [0.0, 0.0, height]
+    return T
+
+
+def is_held(width: float, held_min_width: float, opening: float) -> bool:
+    """The fingers stopped on something: at least `held_min_width` apart (closed on nothing
+    they meet) and short of the opening they closed from."""
+    return bool(np.isfinite(width) and held_min_width <= width < opening - 0.002)

@@ -1,0 +1,44 @@
+"""fruitpack_bringup's launch files as roslaunch reads them: two_machines.launch puts every
+node on the machine SPEC's ROS graph names, with the hosts, user and env-loader given, and
+sim.launch starts the union of rt.launch and gpu.launch."""
+
+import os
+
+import pytest
+
+roslaunch_config = pytest.importorskip("roslaunch.config")
+rospkg = pytest.importorskip("rospkg")
+
+RT = {"/fruitpack_sim", "/robot_state_publisher", "/hand_eye_publisher", "/planner", "/controller",
+      "/cloud_registration", "/collision_scoring", "/picking_loop"}
+GPU = {"/segmentation", "/grid_detector", "/grasp_detector"}
+
+
+def _load(name, *args):
+    path = os.path.join(rospkg.RosPack().get_path("fruitpack_bringup"), "launch", name)
+    return roslaunch_config.load_config_default([(path, list(args))] if args else [path], None, verbose=False)
+
+
+def _nodes(cfg):
+    return {n.namespace + n.name: n for n in cfg.nodes}
+
+
+def test_two_machines_puts_each_node_on_its_spec_machine():
+    cfg = _load("two_machines.launch", "rt_host:=127.0.0.1", "gpu_host:=localhost", "user:=lab",
+                "env_loader:=/opt/fruitpack/env_loader.sh")
+    nodes = _nodes(cfg)
+    assert set(nodes) == RT | GPU
+    for name, node in nodes.items():
+        machine = cfg.machines[node.machine_name]
+        assert node.machine_name == ("rt" if name in RT else "gpu"), name
+        assert machine.address == ("127.0.0.1" if name in RT else "localhost"), name
+        assert machine.user == "lab" and machine.env_loader == "/opt/fruitpack/env_loader.sh"
+
+
+def test_sim_launch_is_the_two_halves_on_one_machine():
+    assert set(_nodes(_load("sim.launch"))) == set(_nodes(_load("rt.launch"))) | set(_nodes(_load("gpu.launch")))
+    assert set(_nodes(_load("rt.launch"))) == RT and set(_nodes(_load("gpu.launch"))) == GPU
+    assert "/rviz" in _nodes(_load("sim.launch", "gui:=true"))
+    cfg = _load("sim.launch")
+    assert cfg.params["/fruitpack/loop/views"].value[0] == "top"
+    assert cfg.params["/use_sim_time"].value is True
