@@ -40,5 +40,6 @@ def test_sim_launch_is_the_two_halves_on_one_machine():
     assert set(_nodes(_load("rt.launch"))) == RT and set(_nodes(_load("gpu.launch"))) == GPU
     assert "/rviz" in _nodes(_load("sim.launch", "gui:=true"))
     cfg = _load("sim.launch")
-    assert cfg.params["/fruitpack/loop/views"].value[0] == "top"
+    assert cfg.params["/fruitpack/perception/initial_view"].value == "top"
+    assert cfg.params["/fruitpack/loop/views"].value == ["crate_near", "crate_far"]
     assert cfg.params["/use_sim_time"].value is True

@@ -363,6 +363,8 @@ PYBIND11_MODULE(_core, m) {
         return planToDict(p.returnToView(q0, toIso(cell), toIso(cam)));
       })
       .def("back_off", [](const MotionPlanner& p, const Eigen::Matrix4d& pose) { return toMat(p.backOff(toIso(pose))); })
+      .def("options", [](const MotionPlanner& p) { return p.options(); })
+      .def("set_options", &MotionPlanner::setOptions, "new horizons, threshold, escape knots: the reason if refused")
       .def("allow_contact", [](MotionPlanner& p, const std::string& link, const std::string& box) {
         p.collisionChecker().allow(link, box);
       })

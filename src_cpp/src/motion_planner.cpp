@@ -1,6 +1,7 @@
 #include "fruitpack/motion_planner.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 namespace fruitpack {
@@ -33,10 +34,33 @@ MotionPlanner::MotionPlanner(const std::string& urdf_xml, const Eigen::Isometry3
       collision_(urdf_xml, std::move(world)),
       options_(std::move(options)),
       planner_(kinematics_, kinematics_.velocityLimits(), withDt(ilqr, options_.dt)) {
-  if (options_.grasp_horizon.size() != 2 || options_.dispose_horizon.size() != 3 ||
-      options_.return_horizon.size() != 2) {
-    throw std::invalid_argument("horizons: grasp needs 2 knots, dispose 3, return 2");
+  const std::string why = checkOptions(options_);
+  if (!why.empty()) throw std::invalid_argument(why);
+}
+
+std::string MotionPlanner::checkOptions(const MotionOptions& o) {
+  if (o.grasp_horizon.size() != 2 || o.dispose_horizon.size() != 3 || o.return_horizon.size() != 2) {
+    return "horizons: grasp needs 2 knots, dispose 3, return 2";
   }
+  for (const auto* h : {&o.grasp_horizon, &o.dispose_horizon, &o.return_horizon}) {
+    for (std::size_t k = 0; k < h->size(); ++k) {
+      if ((*h)[k] < 1 || (k > 0 && (*h)[k] <= (*h)[k - 1])) return "horizon knots must be positive and increasing";
+    }
+  }
+  if (o.viewpoint_horizon < 1) return "the viewpoint horizon must be positive";
+  if (!(o.feasibility_threshold > 0.0) || !std::isfinite(o.feasibility_threshold)) {
+    return "the feasibility threshold must be positive";
+  }
+  if (o.escape_knots < 0) return "escape_knots must not be negative";
+  return "";
+}
+
+std::string MotionPlanner::setOptions(const MotionOptions& options) {
+  std::string why = checkOptions(options);
+  if (!why.empty()) return why;
+  if (options.dt != options_.dt) return "dt is fixed when the planner is built";
+  options_ = options;
+  return "";
 }
 
 Eigen::Isometry3d MotionPlanner::backOff(const Eigen::Isometry3d& pose) const {

@@ -104,3 +104,22 @@ def test_an_arm_stopped_against_the_crate_may_plan_its_way_out_but_not_further_i
     opts.escape_knots = 0
     strict = make_motion_planner(opts).viewpoint(q, view_pose("top"))
     assert not strict["feasible"] and strict["collision"][0] == 0
+
+
+def test_options_change_at_run_time_and_bad_ones_are_refused_with_a_reason(robot):
+    """What the planner node's dynamic_reconfigure calls: new horizons take effect at the next
+    plan; decreasing knots or a zero threshold are refused and the old values stay."""
+    planner = make_motion_planner()
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
+    o = planner.options()
+    o.grasp_horizon = [50, 80]
+    assert planner.set_options(o) == ""
+    plan = planner.grasp(view["states"][-1], top_down_grasp_pose([0.45, -0.26, 0.05]))
+    assert plan["feasible"] and plan["keypoint_steps"] == [50, 80] and len(plan["states"]) == 81
+    bad = planner.options()
+    bad.grasp_horizon = [80, 50]
+    assert "increasing" in planner.set_options(bad)
+    bad = planner.options()
+    bad.feasibility_threshold = 0.0
+    assert "threshold" in planner.set_options(bad)
+    assert list(planner.options().grasp_horizon) == [50, 80] and planner.options().feasibility_threshold == 0.001

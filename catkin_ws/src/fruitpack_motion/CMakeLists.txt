@@ -1,17 +1,18 @@
 cmake_minimum_required(VERSION 3.16)
 project(fruitpack_motion)
 
-find_package(catkin REQUIRED COMPONENTS actionlib fruitpack_msgs roscpp sensor_msgs std_msgs tf2_ros)
+find_package(catkin REQUIRED COMPONENTS actionlib dynamic_reconfigure fruitpack_msgs roscpp sensor_msgs std_msgs tf2_ros)
 # The C++ core, built once by src_cpp and linked here (not copied).
 find_package(fruitpack_core CONFIG REQUIRED)
 
-catkin_package(CATKIN_DEPENDS actionlib fruitpack_msgs roscpp sensor_msgs std_msgs tf2_ros)
+generate_dynamic_reconfigure_options(cfg/Planner.cfg)
+catkin_package(CATKIN_DEPENDS actionlib dynamic_reconfigure fruitpack_msgs roscpp sensor_msgs std_msgs tf2_ros)
 
 foreach(node planner_node controller_node)
   add_executable(${node} src/${node}.cpp)
   target_include_directories(${node} SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(${node} fruitpack::core ${catkin_LIBRARIES})
-  add_dependencies(${node} ${catkin_EXPORTED_TARGETS})
+  add_dependencies(${node} ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}_gencfg)
   fruitpack_set_compile_options(${node})
 endforeach()
 

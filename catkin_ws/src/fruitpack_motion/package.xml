@@ -8,6 +8,7 @@
 
   <buildtool_depend>catkin</buildtool_depend>
   <depend>actionlib</depend>
+  <depend>dynamic_reconfigure</depend>
   <depend>fruitpack_msgs</depend>
   <depend>roscpp</depend>
   <depend>sensor_msgs</depend>

@@ -67,6 +67,9 @@ class MotionPlanner {
   const ArmCollisionChecker& collisionChecker() const { return collision_; }
   ArmCollisionChecker& collisionChecker() { return collision_; }
   const MotionOptions& options() const { return options_; }
+  // New horizons, threshold or escape knots (dt stays); the reason when refused, else empty.
+  std::string setOptions(const MotionOptions& options);
+  static std::string checkOptions(const MotionOptions& options);
   const Eigen::Isometry3d& tcpToCamera() const { return tcp_to_camera_; }
 
  private:

@@ -34,10 +34,12 @@ class LoopSettings:
     @staticmethod
     def from_config(overrides: Optional[Mapping] = None) -> "LoopSettings":
         """fruitpack.yaml's `loop` section, with `overrides` (e.g. a node's private
-        parameters) on top; the grip comes from grasping.grip for the fruit kind."""
+        parameters) on top. The views are perception.initial_view (or an `initial_view`
+        override), then loop.views; the grip comes from grasping.grip for the fruit kind."""
         cfg = dict(load_config()["loop"])
         cfg.update({k: v for k, v in (overrides or {}).items() if v is not None})
-        views = list(cfg["views"])
+        initial = cfg.get("initial_view") or load_config()["perception"]["initial_view"]
+        views = [initial] + [v for v in cfg["views"] if v != initial]
         known = load_workcell()["views"]
         for v in views + [cfg["grid_view"]] + ([cfg["final_view"]] if cfg.get("final_view") else []):
             if v not in known:

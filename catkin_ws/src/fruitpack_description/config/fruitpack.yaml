@@ -39,7 +39,7 @@ loop:
   # The picking loop (fruitpack.loop, thesis 3.7). Wall-clock timeouts and retries per state
   # are in fruitpack.loop.state_machine.DEFAULT_LIMITS, overridden here by state name.
   fruit: apple                 # the kind in the crate: picks the grip (grasping.grip)
-  views: [top, crate_near, crate_far]  # tried in order while a view gives no graspable fruit
+  views: [crate_near, crate_far]  # after perception.initial_view, tried in order while a view gives no graspable fruit
   grid_view: tray              # where the tray grid is detected, once a run (placements are tracked)
   final_view: tray             # where the arm goes when the loop ends (the operator sees the tray); empty: stay
   max_placed: 18               # stop after this many (the tray has 18 fruit cells)

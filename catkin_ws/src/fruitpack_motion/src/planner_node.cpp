@@ -1,4 +1,6 @@
 // planner_node: the iLQR motion planner of the rt machine behind /fruitpack/plan_trajectory.
+#include <dynamic_reconfigure/server.h>
+#include <fruitpack_motion/PlannerConfig.h>
 #include <fruitpack_msgs/PlanTrajectory.h>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
@@ -34,12 +36,49 @@ class PlannerNode {
       std::lock_guard<std::mutex> lock(mutex_);
       latest_ = m;
     });
+    // dynamic_reconfigure starts from the private parameters: fruitpack.yaml's unless set.
+    const auto& o = planner_->options();
+    const std::vector<std::pair<std::string, int>> knots{
+        {"grasp_pre_grasp_knot", o.grasp_horizon[0]},      {"grasp_knot", o.grasp_horizon[1]},
+        {"dispose_lift_knot", o.dispose_horizon[0]},       {"dispose_pre_dispose_knot", o.dispose_horizon[1]},
+        {"dispose_knot", o.dispose_horizon[2]},            {"escape_knots", o.escape_knots}};
+    for (const auto& [name, value] : knots) {
+      if (!pnh.hasParam(name)) pnh.setParam(name, value);
+    }
+    if (!pnh.hasParam("feasibility_threshold")) pnh.setParam("feasibility_threshold", o.feasibility_threshold);
+    reconfigure_ = std::make_unique<dynamic_reconfigure::Server<fruitpack_motion::PlannerConfig>>(pnh);
+    reconfigure_->setCallback([this](fruitpack_motion::PlannerConfig& c, uint32_t) { onConfig(c); });
     service_ = nh.advertiseService("/fruitpack/plan_trajectory", &PlannerNode::plan, this);
     ROS_INFO("planner: ready (%zu workcell boxes, clearance %.3f m)", fruitpack::workcellBoxes(workcell).size(),
              options.clearance_height);
   }
 
  private:
+  void onConfig(fruitpack_motion::PlannerConfig& c) {
+    std::lock_guard<std::mutex> planning(planning_);
+    fruitpack::MotionOptions o = planner_->options();
+    o.grasp_horizon = {c.grasp_pre_grasp_knot, c.grasp_knot};
+    o.dispose_horizon = {c.dispose_lift_knot, c.dispose_pre_dispose_knot, c.dispose_knot};
+    o.feasibility_threshold = c.feasibility_threshold;
+    o.escape_knots = c.escape_knots;
+    const std::string why = planner_->setOptions(o);
+    if (!why.empty()) {
+      ROS_ERROR("planner: reconfiguration refused (%s); the previous values stay", why.c_str());
+      const auto& old = planner_->options();  // show what is in force
+      c.grasp_pre_grasp_knot = old.grasp_horizon[0];
+      c.grasp_knot = old.grasp_horizon[1];
+      c.dispose_lift_knot = old.dispose_horizon[0];
+      c.dispose_pre_dispose_knot = old.dispose_horizon[1];
+      c.dispose_knot = old.dispose_horizon[2];
+      c.feasibility_threshold = old.feasibility_threshold;
+      c.escape_knots = old.escape_knots;
+      return;
+    }
+    ROS_INFO("planner: grasp horizon [%d, %d], dispose [%d, %d, %d], feasibility %.4f m, escape %d knots",
+             o.grasp_horizon[0], o.grasp_horizon[1], o.dispose_horizon[0], o.dispose_horizon[1], o.dispose_horizon[2],
+             o.feasibility_threshold, o.escape_knots);
+  }
+
   bool plan(fruitpack_msgs::PlanTrajectory::Request& req, fruitpack_msgs::PlanTrajectory::Response& res) {
     fruitpack::JointVector q0;
     std::string why;
@@ -100,6 +139,7 @@ class PlannerNode {
   }
 
   std::unique_ptr<MotionPlanner> planner_;
+  std::unique_ptr<dynamic_reconfigure::Server<fruitpack_motion::PlannerConfig>> reconfigure_;
   ros::Subscriber joints_;
   ros::ServiceServer service_;
   std::mutex mutex_, planning_;

@@ -11,6 +11,7 @@ import actionlib
 import numpy as np
 import rospy
 import rostest
+from dynamic_reconfigure.client import Client
 from geometry_msgs.msg import Pose
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
@@ -212,6 +213,20 @@ class MotionSimTest(unittest.TestCase):
         self.assertFalse(res.success)
         res = self.plan_srv(PlanTrajectoryRequest(type=9, targets=[to_pose(np.eye(4))]))
         self.assertFalse(res.success)
+
+    def test_5_dynparam_changes_the_grasp_horizon_of_the_next_plan_and_refuses_bad_values(self):
+        client = Client("/planner", timeout=10)
+        req = PlanTrajectoryRequest(type=PlanTrajectoryRequest.GRASP,
+                                    targets=[to_pose(top_down_grasp_pose([0.45, -0.26, 0.12]))])
+        knots = lambda: self.plan_srv(req).plan.knots  # noqa: E731 (feasible or not, from wherever the arm is)
+        self.assertEqual(knots(), 65)
+        client.update_configuration({"grasp_pre_grasp_knot": 50, "grasp_knot": 80})
+        self.assertEqual(knots(), 80)
+        kept = client.update_configuration({"grasp_pre_grasp_knot": 90})  # after the grasp: refused
+        self.assertEqual((kept["grasp_pre_grasp_knot"], kept["grasp_knot"]), (50, 80))
+        self.assertEqual(knots(), 80)
+        client.update_configuration({"grasp_pre_grasp_knot": 40, "grasp_knot": 65})
+        self.assertEqual(knots(), 65)
 
 
 if __name__ == "__main__":

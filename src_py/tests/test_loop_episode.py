@@ -1,0 +1,83 @@
+"""The loop's settings from fruitpack.yaml, the release pose, the held check, and an
+episode's summary from attempts.jsonl and the recorder's truth (SPEC metrics)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from fruitpack.config import grip_for, load_config
+from fruitpack.loop.episode import metrics_table, read_jsonl, summarise_episode
+from fruitpack.loop.settings import LoopSettings, is_held, release_pose
+from fruitpack.loop.state_machine import DEFAULT_LIMITS, State
+from fruitpack.robot.ik import top_down_grasp_pose
+from fruitpack.workcell import load_fruit_catalogue
+
+
+def test_settings_come_from_fruitpack_yaml_with_overrides_and_checked_views():
+    s = LoopSettings.from_config()
+    cfg = load_config()["loop"]
+    assert s.views == [load_config()["perception"]["initial_view"]] + cfg["views"]
+    assert LoopSettings.from_config({"initial_view": "crate_far"}).views == ["crate_far", "crate_near"]
+    assert (s.grip_force, s.grip_speed) == grip_for(cfg["fruit"])
+    assert s.limits[State.CAPTURE] == DEFAULT_LIMITS[State.CAPTURE]
+    peach = LoopSettings.from_config({"fruit": "peach", "limits": {"execute_dispose": {"timeout_s": 90}}})
+    assert peach.grip_force < s.grip_force  # peaches bruise at 15 N: a softer grip
+    assert peach.limits[State.EXECUTE_DISPOSE].timeout_s == 90
+    with pytest.raises(ValueError, match="not in workcell.yaml"):
+        LoopSettings.from_config({"views": ["top", "from_the_moon"]})
+    with pytest.raises(ValueError, match="unknown state"):
+        LoopSettings.from_config({"limits": {"dance": {"timeout_s": 1}}})
+    with pytest.raises(ValueError, match="no grip"):
+        LoopSettings.from_config({"fruit": "durian"})
+
+
+def test_the_release_pose_points_down_over_the_cell_and_keeps_the_grasp_yaw():
+    grasp = top_down_grasp_pose([0.4, -0.2, 0.05], closing_axis=(np.cos(0.7), np.sin(0.7), 0.0))
+    tilted = grasp.copy()
+    tilted[:3, :3] = tilted[:3, :3] @ np.array([[1, 0, 0], [0, np.cos(0.4), -np.sin(0.4)], [0, np.sin(0.4), np.cos(0.4)]])
+    for g in (grasp, tilted):
+        T = release_pose([0.45, 0.27, 0.01], g, 0.075)
+        np.testing.assert_allclose(T[:3, 3], [0.45, 0.27, 0.085])
+        np.testing.assert_allclose(T[:3, 2], [0, 0, -1], atol=1e-12)  # approach straight down
+        assert np.isclose(np.linalg.det(T[:3, :3]), 1.0)
+        yaw = np.arctan2(T[1, 1], T[0, 1])
+        assert yaw == pytest.approx(0.7, abs=1e-9)  # the fingers close along the grasp's (horizontal) axis
+
+
+def test_held_means_the_fingers_stopped_between_closed_and_the_opening():
+    assert is_held(0.068, 0.012, 0.08)
+    assert not is_held(0.003, 0.012, 0.08)  # closed on nothing
+    assert not is_held(0.0795, 0.012, 0.08)  # never met the fruit
+    assert not is_held(float("nan"), 0.012, 0.08)
+
+
+def _attempt(i, placed, closed=True, dropped=False, sim=40.0, calls=1):
+    return {"index": i, "view": "top", "target": 1, "grasp_score": 0.8, "candidates_tried": 1, "held": placed or dropped,
+            "placed": placed, "dropped": dropped, "cell": i if placed else None, "reason": "placed" if placed else "x",
+            "grip_width": 0.07, "views_used": 1, "sim_time_s": sim, "wall_s": 50.0, "started_wall": 0.0,
+            "perception_ms": 300.0, "closed": closed, "planner_calls": calls, "planner_reached": 1}
+
+
+def test_an_episode_summary_takes_clearance_and_damage_from_the_sim_truth(tmp_path):
+    bruise = load_fruit_catalogue()["apple"]["bruise_force_n"]
+    attempts = [_attempt(0, True), _attempt(1, False, closed=False, sim=10.0, calls=3), _attempt(2, False, dropped=True),
+                _attempt(3, True)]
+    fruit = [{"id": 0, "kind": "apple", "location": "tray", "cell": [0, 1], "max_contact_force": 12.0},
+             {"id": 1, "kind": "apple", "location": "tray", "cell": [0, 2], "max_contact_force": bruise + 5.0},
+             {"id": 2, "kind": "apple", "location": "crate", "cell": [-1, -1], "max_contact_force": 3.0},
+             {"id": 3, "kind": "apple", "location": "floor", "cell": [-1, -1], "max_contact_force": 8.0}]
+    path = tmp_path / "truth.jsonl"
+    path.write_text(json.dumps({"event": "end", "fruit": fruit}) + "\n" + '{"event": "att')  # a line cut by a kill
+    truth = read_jsonl(path)
+    m = summarise_episode(attempts, truth, "apple", 4, 7, 321.0, unattempted_planner_calls=2)
+    assert m["trials"] == 3 and m["placed"] == 2 and m["dropped"] == 1
+    assert m["success_rate"] == pytest.approx(2 / 3)
+    assert m["placed_in_cells"] == 2 and m["clearance"] == pytest.approx(0.5) and m["cells_shared"] == 0
+    assert m["left_in_crate"] == 1 and m["dropped_outside"] == 1
+    assert m["grasp_feasibility"] == pytest.approx(4 / (1 + 3 + 1 + 1 + 2))
+    assert m["cycle_time_s"] == pytest.approx((40 + 10 + 40 + 40) / 2)
+    assert m["max_grip_force_n"] == pytest.approx(bruise + 5.0) and m["bruise_events"] == 1
+    assert m["scenes"] == [{"fruit": "apple", "count": 4, "seed": 7}] and m["wall_s"] == 321.0
+    table = metrics_table(m)
+    assert "clearance" in table and "50.0%" in table and "bruise events" in table
