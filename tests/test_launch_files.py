@@ -43,3 +43,15 @@ def test_sim_launch_is_the_two_halves_on_one_machine():
     assert cfg.params["/fruitpack/perception/initial_view"].value == "top"
     assert cfg.params["/fruitpack/loop/views"].value == ["crate_near", "crate_far"]
     assert cfg.params["/use_sim_time"].value is True
+
+
+def test_roslaunch_lists_the_nodes_of_two_machines_with_both_hosts_local():
+    import subprocess
+
+    out = subprocess.run(["roslaunch", "--nodes", "fruitpack_bringup", "two_machines.launch", "rt_host:=localhost",
+                          "gpu_host:=127.0.0.1"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert set(out.stdout.split()) == RT | GPU
+    check = subprocess.run(["roslaunch", "--files", "fruitpack_bringup", "two_machines.launch"], capture_output=True,
+                           text=True, timeout=60)
+    assert check.returncode == 0 and "rt.launch" in check.stdout and "gpu.launch" in check.stdout, check.stderr

@@ -181,3 +181,32 @@ def test_a_run_resumes_from_its_attempts_file(tmp_path):
     r = PickingLoop(cell, path, max_placed=4).run()
     assert r.placed == 4 and [a.index for a in r.attempts] == [2, 3]
     assert len(path.read_text().splitlines()) == 4
+
+
+def test_pause_holds_the_loop_before_its_next_state_and_resume_and_stop_work():
+    import threading
+
+    entered = []
+    box = {}
+
+    def on_attempt(a):
+        if a.index == 0:
+            box["loop"].pause()
+            box["paused_at"] = time.time()
+
+    loop = PickingLoop(ScriptedCell(fruit=3), on_state=lambda s, n: entered.append((time.time(), s)),
+                       on_attempt=on_attempt)
+    box["loop"] = loop
+    result = {}
+    worker = threading.Thread(target=lambda: result.update(r=loop.run()))
+    worker.start()
+    time.sleep(0.4)
+    assert worker.is_alive() and "paused_at" in box
+    assert not [s for t, s in entered if t > box["paused_at"]]  # nothing happens while paused
+    loop.resume()
+    time.sleep(0.2)
+    loop.stop()
+    worker.join(timeout=5)
+    assert not worker.is_alive()
+    assert result["r"].placed >= 1 and result["r"].attempts[0].placed
+    assert [s for t, s in entered if t > box["paused_at"]]  # it went on after the resume

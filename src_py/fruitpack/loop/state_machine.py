@@ -97,6 +97,7 @@ class Attempt:
     wall_s: float
     started_wall: float
     perception_ms: float = 0.0  # wall time of segmentation and grasp detection on the view used
+    approach_error_mm: float = 0.0  # TCP to grasp pose when the fingers closed (cells that measure it)
     closed: bool = True  # the gripper closed on the target (SPEC's attempt); False: the approach failed
     planner_calls: int = 0  # grasps sent to the planner since the last attempt, every view
     planner_reached: int = 0  # of them, plans the planner reached (feasible)
@@ -281,9 +282,10 @@ class PickingLoop:
     def _attempt(self, index, view, grasp, tried, plan, cell, views_used, t0, sim0) -> Attempt:
         c = self.cell
         held = placed = dropped = closed = False
-        width, reason = 0.0, ""
+        width, reason, approach_error = 0.0, "", 0.0
         try:
             self._step(State.EXECUTE_GRASP, c.execute, plan)
+            approach_error = float(getattr(c, "approach_error_mm", 0.0))
             width = float(self._step(State.CLOSE, c.close_gripper))
             closed = True
             held = bool(self._step(State.CHECK_HELD, c.is_held, width))
@@ -306,7 +308,8 @@ class PickingLoop:
         calls, self._calls = self._calls, 0
         return Attempt(index, view, grasp.target, float(grasp.score), tried, held, placed, dropped,
                        cell if placed else None, reason, width, views_used, c.sim_time() - sim0,
-                       time.time() - t0, t0, closed=closed, planner_calls=calls, planner_reached=1)
+                       time.time() - t0, t0, approach_error_mm=approach_error, closed=closed, planner_calls=calls,
+                       planner_reached=1)
 
 
 def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_calls: int = 0) -> Dict:

@@ -127,7 +127,8 @@ runs), `{MODEL_NAME}.pt` (the ultralytics checkpoint, for `backend:=ultralytics`
 | | |
 |---|---|
 | architecture | {record['model']} from scratch (no pretrained weights), input {record['imgsz']} x {record['imgsz']} |
-| data | `fruitpack gen-yolo-data` ({data['images']} images, {data['instances']} instances): settled simulated scenes, scene seeds {seeds} (training seeds start at 1,000,000) |
+| input | the crate's (or the tray's) region of the camera image, projected from workcell.yaml through the camera pose (`fruitpack.vision.roi.work_region`, as the segmentation node and the evaluation crop it), letterboxed to {record['imgsz']} px |
+| data | `fruitpack gen-yolo-data` ({data['images']} images, {data['instances']} instances): settled simulated scenes, scene seeds {seeds} (training seeds start at 1,000,000), bananas in twice as many scenes as each other kind |
 | training | ultralytics, CPU, {training.get('epochs_run')} epochs in a {training['hours_budget']} h budget, batch {training['batch']}, seed 0, AdamW (ultralytics `auto`), mosaic off for the last 5 epochs |
 | wall time | data {record['data_s'] / 60:.1f} min + training {training['train_s'] / 60:.1f} min = {record['total_s'] / 60:.1f} min (2 cores) |
 | reproduce | `{record['command']}` (the training venv is `setup/setup-train.sh`; its exact packages: `{MODEL_NAME}_train_env.txt`) |
