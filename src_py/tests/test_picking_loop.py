@@ -13,7 +13,7 @@ from fruitpack.loop.state_machine import (DEFAULT_LIMITS, Grasp, PickingCell, Pi
 
 class ScriptedCell(PickingCell):
     def __init__(self, fruit=3, cells=5, views=("top",), infeasible=(), slip_on=(), empty_views=(),
-                 capture_failures=0, hang_capture=0.0, infeasible_views=(), abort_approach=0):
+                 capture_failures=0, hang_capture=0.0, infeasible_views=(), abort_approach=0, view_scores=None):
         self.views = views
         self.fruit = list(range(fruit))
         self.free = list(range(cells))
@@ -22,6 +22,7 @@ class ScriptedCell(PickingCell):
         self.empty_views = set(empty_views)
         self.infeasible_views = set(infeasible_views)  # every plan from these views fails
         self.abort_approach = abort_approach  # this many grasp trajectories stop half way
+        self.view_scores = view_scores or {}  # view -> best grasp score seen from it
         self.capture_failures = capture_failures
         self.hang_capture = hang_capture
         self.view, self.holding, self.attempt, self.calls = None, None, 0, []
@@ -47,7 +48,8 @@ class ScriptedCell(PickingCell):
         return list(self.free)
 
     def grasps(self, obs, seg):
-        return [Grasp(f, 1.0 - 0.1 * r, (f, r)) for f in seg[:1] for r in range(3)]
+        best = self.view_scores.get(self.view, 1.0)
+        return [Grasp(f, best - 0.1 * r, (f, r)) for f in seg[:1] for r in range(3)]
 
     def plan_grasp(self, g):
         self.calls.append(("plan", g.payload))
@@ -136,6 +138,17 @@ def test_views_that_cannot_be_used_end_the_loop_with_their_reasons_not_as_nothin
     r = PickingLoop(ScriptedCell(fruit=2, views=("top", "left"), capture_failures=100)).run()
     assert r.attempts == [] and r.stop_reason.startswith("no view could be used")
     assert "top: capture: no frame since the motion ended" in r.stop_reason and "left: capture" in r.stop_reason
+
+
+def test_a_weak_best_grasp_sends_the_loop_to_the_other_views_first_then_back_to_the_best():
+    cell = ScriptedCell(fruit=1, views=("top", "left", "right"), view_scores={"top": 0.2, "left": 0.9})
+    r = PickingLoop(cell, min_grasp_score=0.3).run()
+    assert r.attempts[0].view == "left" and r.attempts[0].views_used == 2
+    cell = ScriptedCell(fruit=1, views=("top", "left", "right"), view_scores={"top": 0.2, "left": 0.25, "right": 0.1})
+    r = PickingLoop(cell, min_grasp_score=0.3).run()
+    a = r.attempts[0]
+    assert (a.view, a.views_used, a.grasp_score) == ("left", 4, pytest.approx(0.25))  # revisited: the best of three
+    assert PickingLoop(ScriptedCell(fruit=1, view_scores={"top": 0.2})).run().attempts[0].views_used == 1  # no minimum
 
 
 def test_nothing_graspable_in_one_view_tries_the_next():

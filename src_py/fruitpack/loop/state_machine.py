@@ -140,6 +140,7 @@ class PickingLoop:
     attempts_path: Optional[Path] = None
     max_placed: int = 1_000
     max_candidates: int = 5  # planner calls per target before the next view
+    min_grasp_score: float = 0.0  # a view whose best grasp scores less: the other views first, then the best of them
     limits: Dict[State, StepLimits] = field(default_factory=lambda: dict(DEFAULT_LIMITS))
     on_state: Optional[Callable[[State, str], None]] = None
     on_attempt: Optional[Callable[[Attempt], None]] = None
@@ -239,9 +240,15 @@ class PickingLoop:
         t0, sim0 = time.time(), c.sim_time()
         views_used = 0
         self._calls = 0
-        free: List[int] = []
         failures = []  # views that could not be looked at or asked (not "nothing graspable")
-        for view in c.views:
+        weak = []  # (best score, view) of views whose grasps all scored below min_grasp_score
+        order = [(v, False) for v in c.views]
+        k = 0
+        while k < len(order) or (weak and not order[-1][1]):
+            if k == len(order):  # every view tried: back to the one with the best weak grasp
+                order.append((max(weak)[1], True))
+            view, accept_weak = order[k]
+            k += 1
             views_used += 1
             try:
                 self._step(State.GO_TO_VIEW, c.go_to_view, view)
@@ -249,7 +256,7 @@ class PickingLoop:
                 t_seg = time.time()
                 seg = self._step(State.SEGMENT, c.segment, obs)
                 perception_s = time.time() - t_seg
-                free = [k for k in self._step(State.DETECT_GRID, c.detect_grid, obs) if k not in used_cells]
+                free = [f for f in self._step(State.DETECT_GRID, c.detect_grid, obs) if f not in used_cells]
                 if not free:
                     return None, "the tray grid is full"
                 t_grasp = time.time()
@@ -259,6 +266,11 @@ class PickingLoop:
                 self._enter(State.GO_TO_VIEW, f"view {view}: {e}")
                 if not isinstance(e, NothingGraspable):
                     failures.append(f"{view}: {e}")
+                continue
+            if candidates and candidates[0].score < self.min_grasp_score and not accept_weak:
+                weak.append((candidates[0].score, view))
+                self._enter(State.GO_TO_VIEW, f"view {view}: best grasp scores {candidates[0].score:.2f} "
+                                              f"(< {self.min_grasp_score:g}): the next view first")
                 continue
             tried, plan, grasp = 0, None, None
             for grasp in candidates[: self.max_candidates]:

@@ -20,7 +20,7 @@ grasping:
   remove_workcell_collisions: true  # hand or fingers in the known crate, table or tray
   under_table_filter: true     # roll and pitch from the straight-down grasp within [-pi/2, pi/2]
   grip:                        # per fruit kind (soft fingers): franka_gripper grasp force [N], closing speed [m/s]
-    apple: {force: 10.0, speed: 0.05}
+    apple: {force: 20.0, speed: 0.05}
     orange: {force: 10.0, speed: 0.05}
     lemon: {force: 8.0, speed: 0.05}
     peach: {force: 6.0, speed: 0.03}     # bruises above 15 N (fruit.yaml)
@@ -44,6 +44,7 @@ loop:
   final_view: tray             # where the arm goes when the loop ends (the operator sees the tray); empty: stay
   max_placed: 18               # stop after this many (the tray has 18 fruit cells)
   max_candidates: 5            # planner calls per view before the next view
+  min_grasp_score: 0.3         # a view whose best grasp scores less: the other views first, then back to the best
   held_min_width: 0.012        # m: fingers stopped at least this far apart = a fruit held
   release_height: 0.075        # m: TCP above the cell's centre where the gripper opens
   release_opening: 0.08        # m
