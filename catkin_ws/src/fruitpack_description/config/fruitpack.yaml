@@ -20,7 +20,7 @@ grasping:
   remove_workcell_collisions: true  # hand or fingers in the known crate, table or tray
   under_table_filter: true     # roll and pitch from the straight-down grasp within [-pi/2, pi/2]
   grip:                        # per fruit kind (soft fingers): franka_gripper grasp force [N], closing speed [m/s]
-    apple: {force: 20.0, speed: 0.05}
+    apple: {force: 10.0, speed: 0.05}
     orange: {force: 10.0, speed: 0.05}
     lemon: {force: 8.0, speed: 0.05}
     peach: {force: 6.0, speed: 0.03}     # bruises above 15 N (fruit.yaml)

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# `make test-long`: the scenarios too long or not yet reliable enough for CI's `make test`:
+# the end-to-end episode rostest (3 apples through sim.launch) and rt.launch + gpu.launch as
+# two roslaunch processes. Results as JUnit XML under build/test-results/long.
+set -uo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+# shellcheck disable=SC1091
+source ./env.sh || { echo "env.sh failed: run make setup"; exit 1; }
+export ROS_HOME="$ROOT/build/ros_home"
+export ROS_LOG_DIR="$ROS_HOME/log"
+export MPLCONFIGDIR="$ROOT/build/mpl"
+RESULTS="$ROOT/build/test-results/long"
+rm -rf "$RESULTS" && mkdir -p "$RESULTS" "$ROS_HOME"
+rc=0
+echo "=== rostest fruitpack_bringup picking_loop_sim.test ==="
+rostest --results-filename picking_loop_sim.xml --results-base-dir "$RESULTS" fruitpack_bringup picking_loop_sim.test || rc=1
+echo "=== pytest tests/long ==="
+python -m pytest -p no:cacheprovider -o addopts="-ra -p no:dash" --junitxml="$RESULTS/pytest-long.xml" -q tests/long || rc=1
+exit $rc
