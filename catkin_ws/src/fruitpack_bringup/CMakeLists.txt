@@ -6,7 +6,7 @@ catkin_package()
 
 catkin_install_python(PROGRAMS scripts/picking_loop scripts/episode_recorder DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(PROGRAMS env_loader.sh DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
