@@ -30,60 +30,62 @@ def median_spacing(cloud):
 
 
 class PickingLoopSimTest(unittest.TestCase):
-    def setUp(self):
-        self.lock = threading.Lock()
-        self.attempts, self.summary, self.truth, self.status = [], None, None, None
-        self.changed_at = None  # sim time of the dynparam change
-        self.before, self.after = [], []  # (kind, value) seen before / after the change
-        rospy.Subscriber("/fruitpack/loop/attempt", String, self.on_attempt, queue_size=10)
-        rospy.Subscriber("/fruitpack/loop/summary", String, self.on_summary, queue_size=1)
-        rospy.Subscriber("/sim/fruit", SimFruitArray, lambda m: setattr(self, "truth", m), queue_size=1)
-        rospy.Subscriber("/sim/status", SimStatus, lambda m: setattr(self, "status", m), queue_size=1)
-        rospy.Subscriber("/fruitpack/segmentation", InstanceSegmentation, self.on_segmentation, queue_size=5)
-        rospy.Subscriber("/fruitpack/cloud_world", PointCloud2, self.on_cloud, queue_size=1, buff_size=2 ** 24)
+    """One episode, watched from the start (setUpClass); the tests read what was seen."""
 
-    def on_attempt(self, msg):
-        a = json.loads(msg.data)
-        self.attempts.append(a)
-        if self.changed_at is None:
+    @classmethod
+    def setUpClass(cls):
+        cls.lock = threading.Lock()
+        cls.attempts, cls.summary, cls.truth, cls.status = [], None, None, None
+        cls.changed_at = None  # sim time of the dynparam change
+        cls.before, cls.after = [], []  # (kind, value) seen before / after the change
+        cls.clouds = 0
+        rospy.Subscriber("/fruitpack/loop/attempt", String, cls.on_attempt, queue_size=10)
+        rospy.Subscriber("/fruitpack/loop/summary", String, cls.on_summary, queue_size=1)
+        rospy.Subscriber("/sim/fruit", SimFruitArray, lambda m: setattr(cls, "truth", m), queue_size=1)
+        rospy.Subscriber("/sim/status", SimStatus, lambda m: setattr(cls, "status", m), queue_size=1)
+        rospy.Subscriber("/fruitpack/segmentation", InstanceSegmentation, cls.on_segmentation, queue_size=5)
+        rospy.Subscriber("/fruitpack/cloud_world", PointCloud2, cls.on_cloud, queue_size=1, buff_size=2 ** 24)
+        start = time.time()
+        while cls.summary is None and time.time() - start < WALL_LIMIT_S and not rospy.is_shutdown():
+            time.sleep(0.5)
+        cls.wall = time.time() - start
+        time.sleep(1.5)
+        for a in cls.attempts:
+            rospy.loginfo("attempt %s: %s", a["index"], a["reason"])
+        rospy.loginfo("loop summary after %.0f s: %s", cls.wall, cls.summary)
+
+    @classmethod
+    def on_attempt(cls, msg):
+        cls.attempts.append(json.loads(msg.data))
+        if cls.changed_at is None:
             Client("/segmentation", timeout=10).update_configuration({"segmentation_threshold": 0.3})
             Client("/cloud_registration", timeout=10).update_configuration({"voxel_size": 0.008})
-            self.changed_at = rospy.Time.now()
+            cls.changed_at = rospy.Time.now()
 
-    def on_summary(self, msg):
-        self.summary = json.loads(msg.data)
+    @classmethod
+    def on_summary(cls, msg):
+        cls.summary = json.loads(msg.data)
 
-    def _seen(self, stamp, item):
-        with self.lock:
-            (self.after if self.changed_at is not None and stamp > self.changed_at else self.before).append(item)
+    @classmethod
+    def _seen(cls, stamp, item):
+        with cls.lock:
+            (cls.after if cls.changed_at is not None and stamp > cls.changed_at else cls.before).append(item)
 
-    def on_segmentation(self, msg):
+    @classmethod
+    def on_segmentation(cls, msg):
         if msg.scores:
-            self._seen(msg.header.stamp, ("min_score", min(msg.scores)))
+            cls._seen(msg.header.stamp, ("min_score", min(msg.scores)))
 
-    def on_cloud(self, msg):
-        self.clouds = getattr(self, "clouds", 0) + 1
-        if self.clouds % 5 == 0:
+    @classmethod
+    def on_cloud(cls, msg):
+        cls.clouds += 1
+        if cls.clouds % 5 == 0:
             spacing = median_spacing(msg)
             if spacing is not None:
-                self._seen(msg.header.stamp, ("spacing", spacing))
+                cls._seen(msg.header.stamp, ("spacing", spacing))
 
-    def test_three_apples_end_in_three_cells_without_arm_contact(self):
-        start = time.time()
-        while self.summary is None and time.time() - start < WALL_LIMIT_S and not rospy.is_shutdown():
-            time.sleep(0.5)
-        wall = time.time() - start
-        for a in self.attempts:
-            rospy.loginfo("attempt %s: %s", a["index"], a["reason"])
-        self.assertIsNotNone(self.summary, f"the loop did not finish in {WALL_LIMIT_S:.0f} s of wall time")
-        rospy.loginfo("loop summary after %.0f s: %s", wall, self.summary)
-        self.assertEqual(self.summary["placed"], 3, self.summary["stop_reason"])
-        time.sleep(1.5)
-        tray = [(f.cell_row, f.cell_col) for f in self.truth.fruit if f.location == "tray"]
-        self.assertEqual(len(tray), 3, [(f.id, f.location) for f in self.truth.fruit])
-        self.assertEqual(len(set(tray)), 3, f"two apples share a cell: {tray}")
-        self.assertEqual(self.status.arm_contact_steps, 0, self.status.last_arm_contact)
-
+    def test_1_dynparam_changes_take_effect_at_the_next_cycle(self):
+        self.assertIsNotNone(self.changed_at, "no attempt came, so nothing was changed")
         kinds = lambda seen, k: [v for kind, v in seen if kind == k]  # noqa: E731
         self.assertTrue(kinds(self.after, "min_score"), "no segmentation after the threshold change")
         self.assertGreaterEqual(min(kinds(self.after, "min_score")), 0.3)
@@ -92,6 +94,14 @@ class PickingLoopSimTest(unittest.TestCase):
         rospy.loginfo("median point spacing: %.4f m at voxel 0.005, %.4f m at 0.008", before, after)
         self.assertLess(before, 0.0062)
         self.assertGreater(after, 0.0068)
+
+    def test_2_three_apples_end_in_three_cells_without_arm_contact(self):
+        self.assertIsNotNone(self.summary, f"the loop did not finish in {WALL_LIMIT_S:.0f} s of wall time")
+        self.assertEqual(self.summary["placed"], 3, self.summary["stop_reason"])
+        tray = [(f.cell_row, f.cell_col) for f in self.truth.fruit if f.location == "tray"]
+        self.assertEqual(len(tray), 3, [(f.id, f.location) for f in self.truth.fruit])
+        self.assertEqual(len(set(tray)), 3, f"two apples share a cell: {tray}")
+        self.assertEqual(self.status.arm_contact_steps, 0, self.status.last_arm_contact)
 
 
 if __name__ == "__main__":
