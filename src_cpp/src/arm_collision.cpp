@@ -240,21 +240,27 @@ std::optional<Collision> ArmCollisionChecker::check(const JointVector& q, double
 
 std::optional<Collision> ArmCollisionChecker::checkPath(const std::vector<JointVector>& knots, int substeps,
                                                         double opening, int escape_knots) const {
-  // A plan that starts in collision may leave it within escape_knots: until its first free
-  // sample, collisions are tolerated; after that (or past escape_knots) every one counts.
-  bool escaping = !knots.empty() && escape_knots > 0 && check(knots.front(), opening).has_value();
+  // A plan that starts in collision, or touches within its first segment (an arm stopped
+  // against a crate wall), may leave it within escape_knots: that first run of collisions is
+  // tolerated; once a sample is free after it (or past escape_knots) every collision counts.
+  bool escaping = escape_knots > 0;
+  bool in_run = false;
   for (std::size_t k = 0; k < knots.size(); ++k) {
     const int n = (k + 1 < knots.size()) ? std::max(substeps, 1) : 1;
     for (int s = 0; s < n; ++s) {
       const double f = static_cast<double>(s) / n;
       const JointVector q = (k + 1 < knots.size()) ? JointVector((1.0 - f) * knots[k] + f * knots[k + 1]) : knots[k];
       if (auto c = check(q, opening)) {
-        if (escaping && static_cast<int>(k) < escape_knots) continue;
+        if (escaping && (k == 0 || in_run) && static_cast<int>(k) < escape_knots) {
+          in_run = true;
+          continue;
+        }
         c->knot = static_cast<int>(k);
         c->fraction = f;
         return c;
       }
-      escaping = false;
+      if (in_run || k > 0) escaping = false;
+      in_run = false;
     }
   }
   return std::nullopt;

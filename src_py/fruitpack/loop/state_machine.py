@@ -46,19 +46,21 @@ class StepLimits:
     retries: int  # further tries after the first
 
 
+# Wall-clock limits per state; a state whose call waits on another node (CLOSE, OPEN) gets more
+# than the ROS cell's own call timeout (loop.call_timeout, 20 s), so the cell reports first.
 DEFAULT_LIMITS: Dict[State, StepLimits] = {
     State.GO_TO_VIEW: StepLimits(30.0, 1),
-    State.CAPTURE: StepLimits(5.0, 2),
+    State.CAPTURE: StepLimits(10.0, 2),
     State.SEGMENT: StepLimits(10.0, 1),
     State.DETECT_GRID: StepLimits(10.0, 1),
     State.GENERATE_GRASPS: StepLimits(20.0, 1),
     State.PLAN_GRASP: StepLimits(20.0, 0),
     State.EXECUTE_GRASP: StepLimits(30.0, 0),
-    State.CLOSE: StepLimits(5.0, 1),
+    State.CLOSE: StepLimits(30.0, 1),
     State.CHECK_HELD: StepLimits(2.0, 1),
     State.PLAN_DISPOSE: StepLimits(20.0, 1),
     State.EXECUTE_DISPOSE: StepLimits(40.0, 0),
-    State.OPEN: StepLimits(5.0, 2),
+    State.OPEN: StepLimits(30.0, 2),
     State.RETURN: StepLimits(30.0, 1),
 }
 
