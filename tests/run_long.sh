@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # `make test-long`: the scenarios too long or not yet reliable enough for CI's `make test`:
 # the end-to-end episode rostest (3 apples through sim.launch) and rt.launch + gpu.launch as
-# two roslaunch processes. Results as JUnit XML under build/test-results/long.
+# two roslaunch processes, and the ROS-free check that the arm keeps a grasped apple through the
+# dispose (tests/long/test_arm_holds_fruit.py, failing until the planner lifts straight). Results as
+# JUnit XML under build/test-results/long.
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
