@@ -3,14 +3,9 @@
 # even when an earlier one failed, and junit_summary.py gives the verdict and the closing line.
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-cd "$ROOT"
-# shellcheck disable=SC1091
-source ./env.sh || { echo "env.sh failed: run make setup"; exit 1; }
-export ROS_HOME="$ROOT/build/ros_home"
-export ROS_LOG_DIR="$ROS_HOME/log"
-export MPLCONFIGDIR="$ROOT/build/mpl"
 RESULTS="$ROOT/build/test-results"
-rm -rf "$RESULTS" && mkdir -p "$RESULTS" "$ROS_HOME"
+# shellcheck disable=SC1091
+source "$ROOT/tests/test_env.sh"
 
 section() { printf '\n=== %s ===\n' "$*"; }
 

@@ -6,14 +6,9 @@
 # JUnit XML under build/test-results/long.
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-cd "$ROOT"
-# shellcheck disable=SC1091
-source ./env.sh || { echo "env.sh failed: run make setup"; exit 1; }
-export ROS_HOME="$ROOT/build/ros_home"
-export ROS_LOG_DIR="$ROS_HOME/log"
-export MPLCONFIGDIR="$ROOT/build/mpl"
 RESULTS="$ROOT/build/test-results/long"
-rm -rf "$RESULTS" && mkdir -p "$RESULTS" "$ROS_HOME"
+# shellcheck disable=SC1091
+source "$ROOT/tests/test_env.sh"
 rc=0
 echo "=== rostest fruitpack_bringup picking_loop_sim.test ==="
 rostest --results-filename picking_loop_sim.xml --results-base-dir "$RESULTS" fruitpack_bringup picking_loop_sim.test || rc=1
