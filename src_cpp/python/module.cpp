@@ -36,6 +36,10 @@ py::dict planToDict(const MotionPlan& p) {
   d["feasible"] = p.feasible;
   d["reason"] = p.reason;
   d["keypoint_steps"] = p.keypoint_steps;
+  py::list lines;
+  for (const auto& l : p.lines) lines.append(py::make_tuple(l.first, l.last, toMat(l.from), toMat(l.to)));
+  d["lines"] = lines;
+  d["line_deviation"] = p.line_deviation;
   d["states"] = p.ilqr.states;
   d["controls"] = p.ilqr.controls;
   d["gains"] = p.ilqr.gains;
@@ -338,7 +342,12 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("feasibility_threshold", &MotionOptions::feasibility_threshold)
       .def_readwrite("collision_substeps", &MotionOptions::collision_substeps)
       .def_readwrite("escape_knots", &MotionOptions::escape_knots)
-      .def_readwrite("gripper_opening", &MotionOptions::gripper_opening);
+      .def_readwrite("gripper_opening", &MotionOptions::gripper_opening)
+      .def_readwrite("straight_segments", &MotionOptions::straight_segments)
+      .def_readwrite("line_position_weight", &MotionOptions::line_position_weight)
+      .def_readwrite("line_orientation_weight", &MotionOptions::line_orientation_weight)
+      .def_readwrite("line_tolerance", &MotionOptions::line_tolerance)
+      .def_readwrite("carried_radius", &MotionOptions::carried_radius);
 
   py::class_<MotionPlanner>(m, "MotionPlanner")
       .def(py::init([](const std::string& urdf, const Eigen::Matrix4d& tcp_to_camera,
@@ -362,15 +371,17 @@ PYBIND11_MODULE(_core, m) {
                                 const Eigen::Matrix4d& cam) {
         return planToDict(p.returnToView(q0, toIso(cell), toIso(cam)));
       })
-      .def("back_off", [](const MotionPlanner& p, const Eigen::Matrix4d& pose) { return toMat(p.backOff(toIso(pose))); })
+      .def("back_off", [](const MotionPlanner& p, const Eigen::Matrix4d& pose, double extra_height) {
+        return toMat(p.backOff(toIso(pose), extra_height));
+      }, py::arg("pose"), py::arg("extra_height") = 0.0)
       .def("options", [](const MotionPlanner& p) { return p.options(); })
       .def("set_options", &MotionPlanner::setOptions, "new horizons, threshold, escape knots: the reason if refused")
       .def("allow_contact", [](MotionPlanner& p, const std::string& link, const std::string& box) {
         p.collisionChecker().allow(link, box);
       })
-      .def("collision", [](const MotionPlanner& p, const JointVector& q, double opening) -> py::object {
-        const auto c = p.collisionChecker().check(q, opening);
+      .def("collision", [](const MotionPlanner& p, const JointVector& q, double opening, double carried_radius) -> py::object {
+        const auto c = p.collisionChecker().check(q, opening, carried_radius);
         if (!c) return py::none();
         return py::make_tuple(c->link, c->obstacle);
-      }, py::arg("q"), py::arg("opening") = 0.08);
+      }, py::arg("q"), py::arg("opening") = 0.08, py::arg("carried_radius") = 0.0);
 }

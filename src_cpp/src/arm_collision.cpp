@@ -119,6 +119,7 @@ struct ArmCollisionChecker::Impl {
   KDL::Chain chain;
   std::unique_ptr<KDL::ChainFkSolverPos_recursive> fk;
   int hand_segment = -1;
+  Eigen::Isometry3d hand_to_tcp = Eigen::Isometry3d::Identity();
   std::vector<Body> bodies;
   std::vector<WorldBox> world;
   double margin = 0.0;
@@ -128,7 +129,7 @@ struct ArmCollisionChecker::Impl {
     return allowed.count({link, obstacle}) > 0 || allowed.count({link, "*"}) > 0;
   }
 
-  std::optional<Collision> checkConfiguration(const JointVector& q, double opening) const {
+  std::optional<Collision> checkConfiguration(const JointVector& q, double opening, double carried_radius) const {
     KDL::JntArray qk(chain.getNrOfJoints());
     qk.data = q;
     std::vector<Eigen::Isometry3d> frames(chain.getNrOfSegments());
@@ -160,6 +161,15 @@ struct ArmCollisionChecker::Impl {
           if (boxesOverlap(pose, b.half, box.pose, box.half_size, margin)) {
             return Collision{-1, 0.0, body.link + "/" + b.name, box.name};
           }
+        }
+      }
+    }
+    if (carried_radius > 0.0) {
+      const Eigen::Vector3d centre = (frames[static_cast<std::size_t>(hand_segment)] * hand_to_tcp).translation();
+      for (const WorldBox& box : world) {
+        if (isAllowed("carried", box.name)) continue;
+        if (pointBoxDistance(box.pose.inverse(Eigen::Isometry) * centre, box.half_size) < carried_radius + margin) {
+          return Collision{-1, 0.0, "carried", box.name};
         }
       }
     }
@@ -215,6 +225,11 @@ ArmCollisionChecker::ArmCollisionChecker(const std::string& urdf_xml, std::vecto
     impl_->bodies.push_back(body);
   }
   if (impl_->hand_segment < 0) throw std::invalid_argument("panda_hand is not on the arm chain");
+  const auto tcp = model->getLink("panda_hand_tcp");
+  if (!tcp || !tcp->parent_joint || tcp->parent_joint->parent_link_name != "panda_hand") {
+    throw std::invalid_argument("URDF has no panda_hand_tcp fixed to panda_hand");
+  }
+  impl_->hand_to_tcp = toEigen(tcp->parent_joint->parent_to_joint_origin_transform);
 }
 
 ArmCollisionChecker::~ArmCollisionChecker() = default;
@@ -231,15 +246,16 @@ int ArmCollisionChecker::numShapes() const {
   return n;
 }
 
-std::optional<Collision> ArmCollisionChecker::check(const JointVector& q, double opening) const {
+std::optional<Collision> ArmCollisionChecker::check(const JointVector& q, double opening, double carried_radius) const {
   if (q.size() != static_cast<Eigen::Index>(impl_->chain.getNrOfJoints()) || !q.allFinite()) {
     throw std::invalid_argument("configuration must hold 7 finite values");
   }
-  return impl_->checkConfiguration(q, opening);
+  return impl_->checkConfiguration(q, opening, carried_radius);
 }
 
 std::optional<Collision> ArmCollisionChecker::checkPath(const std::vector<JointVector>& knots, int substeps,
-                                                        double opening, int escape_knots) const {
+                                                        double opening, int escape_knots, double carried_radius,
+                                                        int carried_from) const {
   // A plan that starts in collision, or touches within its first segment (an arm stopped
   // against a crate wall), may leave it within escape_knots: that first run of collisions is
   // tolerated; once a sample is free after it (or past escape_knots) every collision counts.
@@ -250,7 +266,7 @@ std::optional<Collision> ArmCollisionChecker::checkPath(const std::vector<JointV
     for (int s = 0; s < n; ++s) {
       const double f = static_cast<double>(s) / n;
       const JointVector q = (k + 1 < knots.size()) ? JointVector((1.0 - f) * knots[k] + f * knots[k + 1]) : knots[k];
-      if (auto c = check(q, opening)) {
+      if (auto c = check(q, opening, static_cast<int>(k) >= carried_from ? carried_radius : 0.0)) {
         if (escaping && (k == 0 || in_run) && static_cast<int>(k) < escape_knots) {
           in_run = true;
           continue;

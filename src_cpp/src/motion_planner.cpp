@@ -52,6 +52,12 @@ std::string MotionPlanner::checkOptions(const MotionOptions& o) {
     return "the feasibility threshold must be positive";
   }
   if (o.escape_knots < 0) return "escape_knots must not be negative";
+  if (!(o.carried_radius >= 0.0) || !std::isfinite(o.carried_radius)) return "the carried radius must not be negative";
+  if (!(o.line_tolerance > 0.0) || !std::isfinite(o.line_tolerance)) return "the line tolerance must be positive";
+  if (!(o.line_position_weight > 0.0) || !(o.line_orientation_weight > 0.0) ||
+      !std::isfinite(o.line_position_weight) || !std::isfinite(o.line_orientation_weight)) {
+    return "the line weights must be positive";
+  }
   return "";
 }
 
@@ -63,11 +69,11 @@ std::string MotionPlanner::setOptions(const MotionOptions& options) {
   return "";
 }
 
-Eigen::Isometry3d MotionPlanner::backOff(const Eigen::Isometry3d& pose) const {
+Eigen::Isometry3d MotionPlanner::backOff(const Eigen::Isometry3d& pose, double extra_height) const {
   const Eigen::Vector3d approach = pose.linear().col(2);
   double distance = options_.z_offset;
   const double rise = -approach.z();  // height gained per metre backed off
-  if (rise > 0.1) distance = std::max(distance, (options_.clearance_height - pose.translation().z()) / rise);
+  if (rise > 0.1) distance = std::max(distance, (options_.clearance_height + extra_height - pose.translation().z()) / rise);
   Eigen::Isometry3d out = pose;
   out.translation() -= distance * approach;
   return out;
@@ -89,11 +95,59 @@ PoseKeypoint MotionPlanner::goal(int step, const Eigen::Isometry3d& target) cons
   return kp;
 }
 
+Eigen::Isometry3d MotionPlanner::liftFrom(const JointVector& q0, const Eigen::Isometry3d& reference,
+                                          double extra_height) const {
+  Eigen::Isometry3d out = kinematics_.forward(q0);
+  out.translation() += backOff(reference, extra_height).translation() - reference.translation();
+  return out;
+}
+
+bool MotionPlanner::startsLow(const JointVector& q0) const {
+  if (q0.size() != kArmDof || !q0.allFinite()) return false;
+  const Eigen::Isometry3d tcp = kinematics_.forward(q0);
+  return tcp.translation().z() < options_.clearance_height && -tcp.linear()(2, 2) > 0.1;
+}
+
+void MotionPlanner::addLineKeypoints(const LineSegment& line, std::vector<PoseKeypoint>& keypoints) const {
+  const Eigen::Quaterniond q_from(line.from.linear()), q_to(line.to.linear());
+  const int n = line.last - line.first;
+  for (int k = 1; k < n; ++k) {
+    const double tau = static_cast<double>(k) / n;
+    const double s = tau * tau * (3.0 - 2.0 * tau);  // zero speed at both ends
+    PoseKeypoint kp;
+    kp.step = line.first + k;
+    kp.target = Eigen::Isometry3d::Identity();
+    kp.target.translation() = (1.0 - s) * line.from.translation() + s * line.to.translation();
+    kp.target.linear() = q_from.slerp(s, q_to).toRotationMatrix();
+    kp.position_weight = options_.line_position_weight;
+    kp.orientation_weight = options_.line_orientation_weight;
+    keypoints.push_back(kp);
+  }
+}
+
+double MotionPlanner::lineDeviation(const std::vector<ArmVector>& states, const std::vector<LineSegment>& lines) const {
+  double worst = 0.0;
+  for (const auto& line : lines) {
+    const Eigen::Vector3d a = line.from.translation(), ab = line.to.translation() - a;
+    const double len2 = std::max(ab.squaredNorm(), 1e-12);
+    for (int t = line.first; t <= line.last && t < static_cast<int>(states.size()); ++t) {
+      const Eigen::Vector3d p = kinematics_.forward(states[static_cast<std::size_t>(t)]).translation();
+      const double s = std::clamp((p - a).dot(ab) / len2, 0.0, 1.0);
+      worst = std::max(worst, (p - (a + s * ab)).norm());
+    }
+  }
+  return worst;
+}
+
 MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int horizon,
-                              std::vector<PoseKeypoint> keypoints) const {
+                              std::vector<PoseKeypoint> keypoints, std::vector<LineSegment> lines,
+                              CarriedObject carried) const {
   MotionPlan plan;
   plan.type = type;
   for (const auto& kp : keypoints) plan.keypoint_steps.push_back(kp.step);
+  if (!options_.straight_segments) lines.clear();
+  for (const auto& line : lines) addLineKeypoints(line, keypoints);
+  plan.lines = lines;
   plan.ilqr = planner_.plan(q0, horizon, keypoints);
   if (plan.ilqr.reason == StopReason::InvalidInput) {
     plan.reason = plan.ilqr.message;
@@ -106,9 +160,17 @@ MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int ho
     plan.reason = s.str();
     return plan;
   }
+  plan.line_deviation = lineDeviation(plan.ilqr.states, plan.lines);
+  if (plan.line_deviation > options_.line_tolerance) {
+    std::ostringstream s;
+    s << "leaves its straight segment by " << plan.line_deviation * 1000.0 << " mm (tolerance "
+      << options_.line_tolerance * 1000.0 << " mm)";
+    plan.reason = s.str();
+    return plan;
+  }
   std::vector<JointVector> knots(plan.ilqr.states.begin(), plan.ilqr.states.end());
   plan.collision = collision_.checkPath(knots, options_.collision_substeps, options_.gripper_opening,
-                                        options_.escape_knots);
+                                        options_.escape_knots, carried.radius, carried.from_knot);
   if (plan.collision) {
     std::ostringstream s;
     s << plan.collision->link << " hits " << plan.collision->obstacle << " at knot " << plan.collision->knot;
@@ -123,19 +185,27 @@ MotionPlan MotionPlanner::viewpoint(const JointVector& q0, const Eigen::Isometry
   PoseKeypoint kp = goal(options_.viewpoint_horizon, camera_pose);
   kp.orientation_weight = options_.viewpoint_orientation_weight;
   kp.tool = tcp_to_camera_;
-  return run(TrajectoryType::Viewpoint, q0, options_.viewpoint_horizon, {kp});
+  if (!startsLow(q0)) return run(TrajectoryType::Viewpoint, q0, options_.viewpoint_horizon, {kp});
+  const int out = std::max(1, options_.viewpoint_horizon / 3);
+  const Eigen::Isometry3d tcp = kinematics_.forward(q0), clear = liftFrom(q0, tcp);
+  return run(TrajectoryType::Viewpoint, q0, options_.viewpoint_horizon, {via(out, clear), kp}, {{0, out, tcp, clear}});
 }
 
 MotionPlan MotionPlanner::grasp(const JointVector& q0, const Eigen::Isometry3d& grasp_pose) const {
   const auto& h = options_.grasp_horizon;
-  return run(TrajectoryType::Grasp, q0, h[1], {via(h[0], backOff(grasp_pose)), goal(h[1], grasp_pose)});
+  const Eigen::Isometry3d above = backOff(grasp_pose);
+  return run(TrajectoryType::Grasp, q0, h[1], {via(h[0], above), goal(h[1], grasp_pose)},
+             {{h[0], h[1], above, grasp_pose}});
 }
 
 MotionPlan MotionPlanner::dispose(const JointVector& q0, const Eigen::Isometry3d& grasp_pose,
                                   const Eigen::Isometry3d& cell_pose) const {
   const auto& h = options_.dispose_horizon;
-  return run(TrajectoryType::Dispose, q0, h[2],
-             {via(h[0], backOff(grasp_pose)), via(h[1], backOff(cell_pose)), goal(h[2], cell_pose)});
+  if (!q0.allFinite() || q0.size() != kArmDof) return run(TrajectoryType::Dispose, q0, h[2], {goal(h[2], cell_pose)});
+  const double r = options_.carried_radius;
+  const Eigen::Isometry3d lifted = liftFrom(q0, grasp_pose, r), above = backOff(cell_pose, r);
+  return run(TrajectoryType::Dispose, q0, h[2], {via(h[0], lifted), via(h[1], above), goal(h[2], cell_pose)},
+             {{0, h[0], kinematics_.forward(q0), lifted}, {h[1], h[2], above, cell_pose}}, {r, h[0]});
 }
 
 MotionPlan MotionPlanner::returnToView(const JointVector& q0, const Eigen::Isometry3d& cell_pose,
@@ -144,7 +214,9 @@ MotionPlan MotionPlanner::returnToView(const JointVector& q0, const Eigen::Isome
   PoseKeypoint view = goal(h[1], camera_pose);
   view.orientation_weight = options_.viewpoint_orientation_weight;
   view.tool = tcp_to_camera_;
-  return run(TrajectoryType::Return, q0, h[1], {via(h[0], backOff(cell_pose)), view});
+  if (!q0.allFinite() || q0.size() != kArmDof) return run(TrajectoryType::Return, q0, h[1], {view});
+  const Eigen::Isometry3d retreat = liftFrom(q0, cell_pose);
+  return run(TrajectoryType::Return, q0, h[1], {via(h[0], retreat), view}, {{0, h[0], kinematics_.forward(q0), retreat}});
 }
 
 }  // namespace fruitpack

@@ -37,6 +37,9 @@ def motion_options() -> "_core.MotionOptions":
     o.feasibility_threshold = float(cfg["feasibility_threshold"])
     o.z_offset = float(cfg["z_offset"])
     o.escape_knots = int(cfg["escape_knots"])
+    o.straight_segments = bool(cfg["straight_segments"])
+    o.line_tolerance = float(cfg["line_tolerance"])
+    o.carried_radius = float(cfg["carried_radius"])
     lo, hi = crate().inner_bounds()
     o.clearance_height = float(hi[2] + cfg["clearance_above_rim"])
     o.gripper_opening = g.max_opening

@@ -50,7 +50,8 @@ def test_the_four_trajectories_of_a_pick(planner, kin, robot):
 
     cell = top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])
     dispose = planner.dispose(grasp["states"][-1], grasp_pose, cell)
-    check_plan(dispose, kin, [planner.back_off(grasp_pose), planner.back_off(cell), cell])
+    carried = opts.carried_radius
+    check_plan(dispose, kin, [planner.back_off(grasp_pose, carried), planner.back_off(cell, carried), cell])
     assert dispose["keypoint_steps"] == [45, 100, 200] and len(dispose["controls"]) == 200
 
     ret = planner.return_to_view(dispose["states"][-1], cell, view_pose("top"))
@@ -123,3 +124,71 @@ def test_options_change_at_run_time_and_bad_ones_are_refused_with_a_reason(robot
     bad.feasibility_threshold = 0.0
     assert "threshold" in planner.set_options(bad)
     assert list(planner.options().grasp_horizon) == [50, 80] and planner.options().feasibility_threshold == 0.001
+
+
+def _distance_from_segment(kin, states, a, b):
+    """Largest TCP distance (m) from the segment a-b over the given knots and the midpoints between."""
+    states = np.asarray(states)
+    samples = np.concatenate([states, 0.5 * (states[1:] + states[:-1])])
+    worst = 0.0
+    for q in samples:
+        p = kin.forward(q)[:3, 3]
+        s = np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+        worst = max(worst, float(np.linalg.norm(p - a - s * (b - a))))
+    return worst
+
+
+@pytest.mark.parametrize("straight", [True, False])
+def test_approach_lift_descent_and_retreat_are_straight_lines(kin, robot, straight):
+    """Along the gripper's z: the approach from the pre-grasp, the lift out of the pile, the
+    descent into the cell and the retreat from it. The iLQR alone curves by several mm (a
+    curving lift drags the fruit out of the fingers against its neighbours)."""
+    opts = motion_options()
+    opts.straight_segments = straight
+    planner = make_motion_planner(opts)
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
+    grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.05])
+    cell = top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])
+    g = planner.grasp(view["states"][-1], grasp_pose)
+    d = planner.dispose(g["states"][-1], grasp_pose, cell)
+    r = planner.return_to_view(d["states"][-1], cell, view_pose("top"))
+    assert g["feasible"] and d["feasible"] and r["feasible"], (g["reason"], d["reason"], r["reason"])
+    (h0, h1), (l0, l1, l2) = opts.grasp_horizon, opts.dispose_horizon
+    grasp_at = kin.forward(g["states"][-1])[:3, 3]
+    released = kin.forward(d["states"][-1])[:3, 3]
+    lifted = grasp_at + planner.back_off(grasp_pose, opts.carried_radius)[:3, 3] - grasp_pose[:3, 3]
+    above_cell = planner.back_off(cell, opts.carried_radius)[:3, 3]
+    segments = {
+        "approach": _distance_from_segment(kin, g["states"][h0:h1 + 1], planner.back_off(grasp_pose)[:3, 3],
+                                           grasp_pose[:3, 3]),
+        "lift": _distance_from_segment(kin, d["states"][0:l0 + 1], grasp_at, lifted),
+        "descent": _distance_from_segment(kin, d["states"][l1:l2 + 1], above_cell, cell[:3, 3]),
+        "retreat": _distance_from_segment(kin, r["states"][0:opts.return_horizon[0] + 1], released,
+                                          released + planner.back_off(cell)[:3, 3] - cell[:3, 3]),
+    }
+    print({k: round(v * 1000, 2) for k, v in segments.items()})
+    if straight:
+        assert max(segments.values()) < 1e-3, segments
+        assert d["line_deviation"] < 1e-3 and len(d["lines"]) == 2 and len(g["lines"]) == 1
+    else:
+        assert max(segments.values()) > 3e-3, segments  # what the straight lines remove
+
+
+def test_the_held_fruit_is_checked_against_the_crate_after_the_lift(planner, kin, robot):
+    """A dispose carries the fruit as a sphere about the TCP: the lift rises by its radius, and
+    a hand passing just over a crate wall collides through the fruit it holds."""
+    opts = motion_options()
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
+    grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.05])
+    g = planner.grasp(view["states"][-1], grasp_pose)
+    cell = top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])
+    d = planner.dispose(g["states"][-1], grasp_pose, cell)
+    lift_end = kin.forward(d["states"][opts.dispose_horizon[0]])
+    assert lift_end[2, 3] >= opts.clearance_height + opts.carried_radius - 1e-3
+    # the TCP 3 cm over the rim of wall_ymax: the fingers clear it, a 45 mm fruit would not
+    over_wall = top_down_grasp_pose([0.45, -0.146, 0.158 + 0.03])
+    q = planner.grasp(view["states"][-1], over_wall)["states"][-1]
+    assert np.linalg.norm(kin.forward(q)[:3, 3] - over_wall[:3, 3]) < 1e-3
+    assert planner.collision(q, 0.08) is None
+    assert planner.collision(q, 0.08, opts.carried_radius) == ("carried", "crate/wall_ymax")
+    assert planner.collision(q, 0.08, 0.02) is None

@@ -1,11 +1,11 @@
 """The arm keeps a grasped apple through the planner's dispose trajectory (ROS-free: SimRunner
 with the arm, the plans followed by velocity feed-forward and feedback, no controller node).
 
-This isolates what the picking loop loses in the simulation. The same detector's grasps hold in
-the free-hand trial, and they hold here after a straight lift, but the iLQR's own lift between
-the grasp and its back-off curves and drags the fruit out (measured 3 of 8 kept). It is the
-acceptance check for straight approach and lift segments in the planner; it fails until they
-exist."""
+This isolates what the picking loop lost in the simulation. The fruit hangs about its radius
+below the TCP, and with the lift only to the fingers' clearance it struck the far crate wall
+on the way to the tray (3 of 8 kept). The planner now carries the fruit as a sphere about the
+TCP (motion.carried_radius): the lift rises by it and the plan is checked with it (8 of 8;
+straight segments alone still kept 3 of 8, the carried sphere without them 8 of 8)."""
 
 import numpy as np
 

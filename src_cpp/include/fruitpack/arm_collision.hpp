@@ -42,13 +42,16 @@ class ArmCollisionChecker {
   const std::vector<WorldBox>& world() const;
   int numShapes() const;
 
-  // First collision at configuration q with the fingers opened to `opening` (m).
-  std::optional<Collision> check(const JointVector& q, double opening = 0.08) const;
+  // First collision at configuration q with the fingers opened to `opening` (m). A held
+  // fruit is a sphere of `carried_radius` (m, 0: none) about panda_hand_tcp, link "carried".
+  std::optional<Collision> check(const JointVector& q, double opening = 0.08, double carried_radius = 0.0) const;
   // First collision along a plan: at every knot and at `substeps` points between knots. A
   // plan whose first knot collides (an arm stopped against the crate) may leave the collision
-  // within `escape_knots`; collisions before its first free sample are then not counted.
+  // within `escape_knots`; collisions before its first free sample are then not counted. The
+  // carried sphere is checked from knot `carried_from` on (after the lift out of the pile).
   std::optional<Collision> checkPath(const std::vector<JointVector>& knots, int substeps = 4,
-                                     double opening = 0.08, int escape_knots = 0) const;
+                                     double opening = 0.08, int escape_knots = 0, double carried_radius = 0.0,
+                                     int carried_from = 0) const;
 
  private:
   struct Impl;

@@ -30,6 +30,31 @@ struct MotionOptions {
   double goal_position_weight = 1.0e3;
   double goal_orientation_weight = 3.0e2;
   double viewpoint_orientation_weight = 1.0e3;  // a view needs a precise orientation
+  // The approach to a grasp, the lift out of the crate, the descent into a cell and the retreat
+  // from it follow straight lines along the gripper's z axis: a keypoint at every knot of the
+  // segment, on the line with a smooth time scaling. A curving lift drags a grasped fruit out of
+  // the fingers against its neighbours.
+  bool straight_segments = true;
+  double line_position_weight = 1.0e3;
+  double line_orientation_weight = 3.0e2;
+  double line_tolerance = 0.003;  // m: a plan leaving a straight segment by more is infeasible
+  // The fruit held during a dispose, a sphere about the TCP: the lift rises this much higher
+  // and the plan is checked with it from the end of the lift on (0: not modelled).
+  double carried_radius = 0.045;
+};
+
+// A held fruit as a sphere about the TCP, checked from a knot on.
+struct CarriedObject {
+  double radius = 0.0;
+  int from_knot = 0;
+};
+
+// A part of a plan that must follow a straight line, knots first..last.
+struct LineSegment {
+  int first = 0;
+  int last = 0;
+  Eigen::Isometry3d from = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d to = Eigen::Isometry3d::Identity();
 };
 
 struct MotionPlan {
@@ -38,7 +63,9 @@ struct MotionPlan {
   bool feasible = false;
   std::string reason;                     // why not feasible (empty when feasible)
   std::optional<Collision> collision;
-  std::vector<int> keypoint_steps;
+  std::vector<int> keypoint_steps;       // the via points and the goal (not the line knots)
+  std::vector<LineSegment> lines;
+  double line_deviation = 0.0;            // m: the largest TCP distance from its line at a knot
 };
 
 // The four trajectories of the picking loop (thesis 3.4.1) over the iLQR planner, each
@@ -60,8 +87,8 @@ class MotionPlanner {
                           const Eigen::Isometry3d& camera_pose) const;
 
   // The pose z_offset back along the gripper's z (approach) axis, or further, until the TCP
-  // is at the clearance height, when the approach comes from above.
-  Eigen::Isometry3d backOff(const Eigen::Isometry3d& pose) const;
+  // is at the clearance height (plus `extra_height`), when the approach comes from above.
+  Eigen::Isometry3d backOff(const Eigen::Isometry3d& pose, double extra_height = 0.0) const;
 
   const RobotKinematics& kinematics() const { return kinematics_; }
   const ArmCollisionChecker& collisionChecker() const { return collision_; }
@@ -73,7 +100,18 @@ class MotionPlanner {
   const Eigen::Isometry3d& tcpToCamera() const { return tcp_to_camera_; }
 
  private:
-  MotionPlan run(TrajectoryType type, const JointVector& q0, int horizon, std::vector<PoseKeypoint> keypoints) const;
+  MotionPlan run(TrajectoryType type, const JointVector& q0, int horizon, std::vector<PoseKeypoint> keypoints,
+                 std::vector<LineSegment> lines = {}, CarriedObject carried = {}) const;
+  // The line's knots strictly between its ends as keypoints (the ends are via points or goals).
+  void addLineKeypoints(const LineSegment& line, std::vector<PoseKeypoint>& keypoints) const;
+  double lineDeviation(const std::vector<ArmVector>& states, const std::vector<LineSegment>& lines) const;
+  // The current pose moved by the back-off of `reference` (a lift along the grasp's approach
+  // axis that starts where the hand is, not where it was asked to be).
+  Eigen::Isometry3d liftFrom(const JointVector& q0, const Eigen::Isometry3d& reference,
+                             double extra_height = 0.0) const;
+  // A hand below the clearance height pointing down (an approach cut short) first backs out
+  // straight along its approach axis, over the first third of a viewpoint plan.
+  bool startsLow(const JointVector& q0) const;
   PoseKeypoint via(int step, const Eigen::Isometry3d& target) const;
   PoseKeypoint goal(int step, const Eigen::Isometry3d& target) const;
 

@@ -35,6 +35,10 @@ motion:
   escape_knots: 10             # a plan that starts in collision (an aborted motion left the fingers
                                # against the crate) must be collision-free within these knots
   velocity_scaling: 1.0        # (0, 1], stretches the reference in time
+  straight_segments: true      # approach, lift, descent into the cell and retreat follow straight lines
+  line_tolerance: 0.003        # m: a plan leaving one of those lines by more is infeasible
+  carried_radius: 0.045        # m: the held fruit as a sphere about the TCP in dispose plans (the
+                               # lift rises this much more; checked against the workcell after the lift)
 loop:
   # The picking loop (fruitpack.loop, thesis 3.7). Wall-clock timeouts and retries per state
   # are in fruitpack.loop.state_machine.DEFAULT_LIMITS, overridden here by state name.

@@ -46,6 +46,9 @@ class PlannerNode {
       if (!pnh.hasParam(name)) pnh.setParam(name, value);
     }
     if (!pnh.hasParam("feasibility_threshold")) pnh.setParam("feasibility_threshold", o.feasibility_threshold);
+    if (!pnh.hasParam("straight_segments")) pnh.setParam("straight_segments", o.straight_segments);
+    if (!pnh.hasParam("line_tolerance")) pnh.setParam("line_tolerance", o.line_tolerance);
+    if (!pnh.hasParam("carried_radius")) pnh.setParam("carried_radius", o.carried_radius);
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<fruitpack_motion::PlannerConfig>>(pnh);
     reconfigure_->setCallback([this](fruitpack_motion::PlannerConfig& c, uint32_t) { onConfig(c); });
     service_ = nh.advertiseService("/fruitpack/plan_trajectory", &PlannerNode::plan, this);
@@ -61,6 +64,9 @@ class PlannerNode {
     o.dispose_horizon = {c.dispose_lift_knot, c.dispose_pre_dispose_knot, c.dispose_knot};
     o.feasibility_threshold = c.feasibility_threshold;
     o.escape_knots = c.escape_knots;
+    o.straight_segments = c.straight_segments;
+    o.line_tolerance = c.line_tolerance;
+    o.carried_radius = c.carried_radius;
     const std::string why = planner_->setOptions(o);
     if (!why.empty()) {
       ROS_ERROR("planner: reconfiguration refused (%s); the previous values stay", why.c_str());
@@ -72,11 +78,16 @@ class PlannerNode {
       c.dispose_knot = old.dispose_horizon[2];
       c.feasibility_threshold = old.feasibility_threshold;
       c.escape_knots = old.escape_knots;
+      c.straight_segments = old.straight_segments;
+      c.line_tolerance = old.line_tolerance;
+      c.carried_radius = old.carried_radius;
       return;
     }
-    ROS_INFO("planner: grasp horizon [%d, %d], dispose [%d, %d, %d], feasibility %.4f m, escape %d knots",
+    ROS_INFO("planner: grasp horizon [%d, %d], dispose [%d, %d, %d], feasibility %.4f m, escape %d knots, "
+             "straight segments %s (%.4f m), carried radius %.3f m",
              o.grasp_horizon[0], o.grasp_horizon[1], o.dispose_horizon[0], o.dispose_horizon[1], o.dispose_horizon[2],
-             o.feasibility_threshold, o.escape_knots);
+             o.feasibility_threshold, o.escape_knots, o.straight_segments ? "on" : "off", o.line_tolerance,
+             o.carried_radius);
   }
 
   bool plan(fruitpack_msgs::PlanTrajectory::Request& req, fruitpack_msgs::PlanTrajectory::Response& res) {

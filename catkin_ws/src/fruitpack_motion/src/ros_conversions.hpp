@@ -153,6 +153,9 @@ inline fruitpack::MotionOptions loadMotionOptions(const ros::NodeHandle& nh, con
   o.z_offset = nh.param(ns + "/z_offset", o.z_offset);
   o.feasibility_threshold = nh.param(ns + "/feasibility_threshold", o.feasibility_threshold);
   o.escape_knots = nh.param(ns + "/escape_knots", o.escape_knots);
+  o.straight_segments = nh.param(ns + "/straight_segments", o.straight_segments);
+  o.line_tolerance = nh.param(ns + "/line_tolerance", o.line_tolerance);
+  o.carried_radius = nh.param(ns + "/carried_radius", o.carried_radius);
   std::vector<int> h;
   if (nh.getParam(ns + "/grasp_horizon", h)) o.grasp_horizon = h;
   if (nh.getParam(ns + "/dispose_horizon", h)) o.dispose_horizon = h;
