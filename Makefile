@@ -9,7 +9,7 @@ help:
 	@echo "make demo   - set up, then run the picking loop in simulation (results/demo/)"
 	@echo "make test   - set up, build and run every test (what CI runs)"
 	@echo "make bench  - set up, then run the benchmarks (results/bench/bench.json)"
-	@echo "make test-long - the end-to-end episode and the two-launch test (not yet in CI)"
+	@echo "make test-long - the scenarios too long for CI (the full 15-apple episode)"
 	@echo "make setup  - only install what is missing and build"
 	@echo "make urdf   - regenerate the URDF from the description YAMLs"
 	@echo "make clean  - remove the builds (keeps the venv)"

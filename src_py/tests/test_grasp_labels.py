@@ -13,16 +13,8 @@ from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import crate
 
 
-def lone_apple(seed=0, xy=None):
-    world = SimWorld.build("apple", 1, seed, robot="free_hand")
-    adr = world.model.jnt_qposadr[world.model.body_jntadr[world.fruit_body_ids[0]]]
-    lo, hi = crate().inner_bounds()
-    world.data.qpos[adr:adr + 2] = (lo[:2] + hi[:2]) / 2 if xy is None else xy
-    world.settle()
-    return world
 
-
-def test_positive_grasps_are_antipodal_on_the_apple_and_point_down():
+def test_positive_grasps_are_antipodal_on_the_apple_and_point_down(lone_apple):
     world = lone_apple()
     labels = L.label_scene(world, np.random.default_rng(0))
     pos = np.nonzero(labels.positive)[0]
@@ -43,7 +35,7 @@ def test_positive_grasps_are_antipodal_on_the_apple_and_point_down():
     assert np.all(labels.widths[pos] <= 0.08)
 
 
-def test_a_wall_rules_out_grasps_that_reach_into_it():
+def test_a_wall_rules_out_grasps_that_reach_into_it(lone_apple):
     lo, hi = crate().inner_bounds()
     centre = lone_apple()
     against = lone_apple(xy=[(lo[0] + hi[0]) / 2, lo[1] + 0.04])  # against the crate's -y wall
@@ -55,7 +47,7 @@ def test_a_wall_rules_out_grasps_that_reach_into_it():
     assert np.median(np.abs(wall.poses[pos, 0, 1])) > 0.9
 
 
-def test_positive_labels_hold_in_mujoco_trials():
+def test_positive_labels_hold_in_mujoco_trials(lone_apple):
     world = lone_apple(seed=3)
     labels = L.label_scene(world, np.random.default_rng(0))
     outcomes = grasp_data.verify_labels(world, labels, np.random.default_rng(1), trials=5)

@@ -76,7 +76,8 @@ def test_grasps_into_the_crate_walls_are_dropped():
         return np.linalg.inv(T_world_cam) @ T
 
     fits = down_at(centre[0], centre[1], lo[2] + 0.04, [-1, 0, 0])  # hand along the crate's long side
-    across = down_at(centre[0], centre[1] + 0.03, lo[2] + 0.04, [0, 1, 0])  # 0.204 m hand, 3 cm off, across 0.22 m
+    off = (hi[1] - lo[1]) / 2 - 0.102 + 0.02  # the 0.204 m hand across the crate, 2 cm into the +y wall
+    across = down_at(centre[0], centre[1] + off, lo[2] + 0.04, [0, 1, 0])
     high = down_at(centre[0], centre[1], hi[2] + 0.12, [0, 1, 0])  # above the rim: nothing to hit
     grasps = GraspSet([fits, across, high], [0.07] * 3, [0.5, 0.9, 0.4])
     sel = select(grasps, np.zeros((0, 3)), None, T_world_cam)

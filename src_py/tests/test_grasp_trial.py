@@ -10,21 +10,12 @@ from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import crate
 
 
-def lone_apple(seed=0):
-    world = SimWorld.build("apple", 1, seed, robot="free_hand")
-    adr = world.model.jnt_qposadr[world.model.body_jntadr[world.fruit_body_ids[0]]]
-    lo, hi = crate().inner_bounds()
-    world.data.qpos[adr:adr + 2] = (lo[:2] + hi[:2]) / 2
-    world.settle()
-    return world
-
-
 # Straight down, closing along world x, the camera housing towards world -y (away from the
 # crate's near wall): the hand's long side along the crate's long side.
 DOWN_ALONG_X = dict(approach=np.array([0.0, 0.0, -1.0]), closing=np.array([-1.0, 0.0, 0.0]))
 
 
-def test_a_centred_top_grasp_lifts_the_apple():
+def test_a_centred_top_grasp_lifts_the_apple(lone_apple):
     world = lone_apple()
     p = world.fruit_positions()[0]
     result = FreeHandTrial(world).run(frame_from_axes(position=p, **DOWN_ALONG_X)[0], 0.08, 0)
@@ -33,17 +24,20 @@ def test_a_centred_top_grasp_lifts_the_apple():
     assert 0.06 < result.grasp_width < 0.08  # the apple between the pads
 
 
-def test_a_grasp_beside_the_apple_closes_on_nothing():
+def test_a_grasp_beside_the_apple_closes_on_nothing(lone_apple):
     world = lone_apple()
     p = world.fruit_positions()[0] + [0.0, 0.045, 0.0]  # the pads pass 11 mm beside it
     result = FreeHandTrial(world).run(frame_from_axes(position=p, **DOWN_ALONG_X)[0], 0.08, 0)
     assert not result.success and result.reason == "nothing between the fingers"
 
 
-def test_a_hand_across_the_crate_hits_its_walls():
-    world = lone_apple()
+def test_a_hand_across_the_crate_hits_its_walls(lone_apple):
+    """An apple 5 cm from the -y wall and the 0.204 m hand closing across the wall: its end
+    reaches 5 cm into the wall below the rim."""
+    lo, hi = crate().inner_bounds()
+    world = lone_apple(xy=[(lo[0] + hi[0]) / 2, lo[1] + 0.05])
     p = world.fruit_positions()[0]
-    across = frame_from_axes(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]), p)[0]  # 0.204 m hand in 0.22 m
+    across = frame_from_axes(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]), p)[0]
     result = FreeHandTrial(world).run(across, 0.08, 0)
     assert not result.success and "workcell" in result.reason
 

@@ -7,7 +7,7 @@ import pytest
 from fruitpack import _core, paths
 from fruitpack.motion import make_motion_planner, motion_options, tcp_to_camera
 from fruitpack.robot.ik import top_down_grasp_pose
-from fruitpack.workcell import tray, view_pose
+from fruitpack.workcell import crate, tray, view_pose
 
 
 @pytest.fixture(scope="module")
@@ -186,7 +186,8 @@ def test_the_held_fruit_is_checked_against_the_crate_after_the_lift(planner, kin
     lift_end = kin.forward(d["states"][opts.dispose_horizon[0]])
     assert lift_end[2, 3] >= opts.clearance_height + opts.carried_radius - 1e-3
     # the TCP 3 cm over the rim of wall_ymax: the fingers clear it, a 45 mm fruit would not
-    over_wall = top_down_grasp_pose([0.45, -0.146, 0.158 + 0.03])
+    lo, hi = crate().inner_bounds()
+    over_wall = top_down_grasp_pose([0.45, hi[1] + crate().wall / 2, hi[2] + 0.03])
     q = planner.grasp(view["states"][-1], over_wall)["states"][-1]
     assert np.linalg.norm(kin.forward(q)[:3, 3] - over_wall[:3, 3]) < 1e-3
     assert planner.collision(q, 0.08) is None

@@ -59,10 +59,12 @@ def _share_at_a_wall(layout, seeds, within=0.006):
 
 def test_the_walls_layout_puts_the_fruit_against_the_crate_walls():
     """Scenes for the target policy's wall case: every fruit dropped against a wall, and after
-    settling at least 80 % still within 6 mm of one; clearly more than the random layout."""
+    settling at least 65 % still within 6 mm of one (fruit landing on a neighbour roll off
+    it; 69 % in the 36 x 27 x 10 cm crate, 80 % or more in the former 30 x 22 x 15 cm one);
+    clearly more than the random layout."""
     walls, random = _share_at_a_wall("walls", (4, 5)), _share_at_a_wall("random", (4, 5))
     print(f"within 6 mm of a wall: walls layout {walls:.0%}, random {random:.0%}")
-    assert walls >= 0.8 and walls > random + 0.15
+    assert walls >= 0.65 and walls > random + 0.3
     with pytest.raises(ValueError, match="layout"):
         sample_scene("apple", 3, 0, layout="corners")
 

@@ -13,6 +13,6 @@ if(CATKIN_ENABLE_TESTING)
   # rt.launch's franka branch needs franka_ros and realsense2_camera, which only a lab's rt
   # machine has; the file check runs with the defaults (robot:=sim).
   roslaunch_add_file_check(launch)
-  # test/picking_loop_sim.test (the end-to-end episode) runs in `make test-long`
-  # (tests/run_long.sh) until the loop holds its fruit reliably enough for CI.
+  find_package(rostest REQUIRED)
+  add_rostest(test/picking_loop_sim.test)  # the end-to-end episode: 3 apples into 3 cells
 endif()

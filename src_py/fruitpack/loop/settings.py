@@ -23,6 +23,7 @@ class LoopSettings:
     max_candidates: int
     min_grasp_score: float
     held_min_width: float
+    max_approach_error: float
     release_height: float
     release_opening: float
     open_speed: float
@@ -58,7 +59,7 @@ class LoopSettings:
             fruit=cfg["fruit"], views=views, grid_view=cfg["grid_view"], final_view=cfg.get("final_view") or "",
             max_placed=int(cfg["max_placed"]),
             max_candidates=int(cfg["max_candidates"]), min_grasp_score=float(cfg["min_grasp_score"]),
-            held_min_width=float(cfg["held_min_width"]),
+            held_min_width=float(cfg["held_min_width"]), max_approach_error=float(cfg["max_approach_error"]),
             release_height=float(cfg["release_height"]), release_opening=float(cfg["release_opening"]),
             open_speed=float(cfg["open_speed"]), sensor_timeout=float(cfg["sensor_timeout"]),
             call_timeout=float(cfg["call_timeout"]), grip_force=force, grip_speed=speed, limits=limits)

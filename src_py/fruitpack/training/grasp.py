@@ -18,6 +18,9 @@ from typing import Dict
 
 import numpy as np
 
+from fruitpack.training import crate_provenance
+from fruitpack.workcell import crate
+
 
 WEIGHTS_NAME = "grasp_net.pt"
 CARD_NAME = "grasp_net.md"
@@ -178,6 +181,7 @@ def train_grasp(args) -> Dict:
     models.mkdir(parents=True, exist_ok=True)
     for name in (WEIGHTS_NAME, "grasp_net_training.csv", "grasp_net_training.png"):
         (models / name).write_bytes((work / name).read_bytes())
+    summary["crate_inner_size"] = [float(v) for v in crate().inner_size]
     record = {"data": summary, "data_minutes": round(summary["wall_s"] / 60, 1), "training": result,
               "train_minutes_budget": args.train_minutes, "command": "fruitpack train-grasp"}
     (models / "grasp_net_training.json").write_text(json.dumps(record, indent=1) + "\n")
@@ -240,6 +244,7 @@ workcell, the modified score) follows as for every generator.
 | labels | analytic antipodal grasps on the true primitive shapes (friction cone 30 deg, off-centre chords), positive when collision-free against the scene, the crate and the table on the approach; mapped to observed points within {data['label_radius_m'] * 1000:.0f} mm |
 | label precision | {data['label_precision']:.1%} of {data['trials']} positives held in the MuJoCo free-hand trial (close, lift 10 cm, hold 1 s) |
 | training | Adam, lr 1e-3 cosine over a {record.get('train_minutes_budget', tr['minutes'])} min budget, batch {tr['batch']}, seed {tr['seed']}, random yaw about the optical axis; {tr['steps']} steps; one shard ({tr['val_regions']} regions) held out, the weights with the best held-out top-50 contact precision kept (step {tr['best']['step']}: loss {tr['best']['val_loss']:.3f}, top-50 contact precision {tr['best']['val_top50_precision']:.1%}) |
+| crate | {crate_provenance(data.get('crate_inner_size'), 'training scenes and the held-out figures below')} |
 | wall time | data {record['data_minutes']} min + training {tr['minutes']} min (2 cores) |
 | reproduce | `{record['command']}` |
 

@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import List
 
 from fruitpack import paths
-from fruitpack.workcell import FRUIT_KINDS
+from fruitpack.training import crate_provenance
+from fruitpack.workcell import FRUIT_KINDS, crate
 
 SHARD_SEED_STRIDE = 100_000
 TRAIN_VENV = paths.REPO_ROOT / "build" / "train-venv"
@@ -89,7 +90,8 @@ def train(images: int, seed: int, imgsz: int, hours: float, epochs: int, batch: 
     record = {
         "model": result["model"], "imgsz": imgsz, "classes": list(FRUIT_KINDS),
         "data": {"images": sum(s["images"] for s in shards), "instances": sum(s["instances"] for s in shards),
-                 "scene_seeds": [s["scene_seeds"] for s in shards]},
+                 "scene_seeds": [s["scene_seeds"] for s in shards],
+                 "crate_inner_size": [float(v) for v in crate().inner_size]},
         "training": {"hours_budget": hours, "epochs_cap": epochs, "batch": batch, "epochs_run": result.get("epochs_run"),
                      "train_s": result["train_s"]},
         "data_s": round(data_s, 1), "total_s": round(time.time() - start, 1),
@@ -117,6 +119,7 @@ def write_card(models_dir: Path, eval_images: int = 200, eval_seed: int = 0) -> 
     if curves.exists():  # one row per epoch run (the checkpoint's own epoch count is reset on stripping)
         training["epochs_run"] = len(curves.read_text().strip().splitlines()) - 1
     seeds = ", ".join(f"{a:,} to {b:,}" for a, b in data["scene_seeds"])
+    crate_row = crate_provenance(data.get("crate_inner_size"))
     per_class = ", ".join(f"{k} {v:.3f}" for k, v in result["ap50_per_class"].items())
     card = f"""# fruit_seg: YOLOv8n-seg for the five fruit kinds
 
@@ -130,13 +133,14 @@ runs), `{MODEL_NAME}.pt` (the ultralytics checkpoint, for `backend:=ultralytics`
 | input | the crate's (or the tray's) region of the camera image, projected from workcell.yaml through the camera pose (`fruitpack.vision.roi.work_region`, as the segmentation node and the evaluation crop it), letterboxed to {record['imgsz']} px |
 | data | `fruitpack gen-yolo-data` ({data['images']} images, {data['instances']} instances): settled simulated scenes, scene seeds {seeds} (training seeds start at 1,000,000), bananas in twice as many scenes as each other kind |
 | training | ultralytics, CPU, {training.get('epochs_run')} epochs in a {training['hours_budget']} h budget, batch {training['batch']}, seed 0, AdamW (ultralytics `auto`), mosaic off for the last 5 epochs |
+| crate | {crate_row} |
 | wall time | data {record['data_s'] / 60:.1f} min + training {training['train_s'] / 60:.1f} min = {record['total_s'] / 60:.1f} min (2 cores) |
 | reproduce | `{record['command']}` (the training venv is `setup/setup-train.sh`; its exact packages: `{MODEL_NAME}_train_env.txt`) |
 
 ## Held-out figures
 
 `fruitpack eval-segmentation --images {eval_images} --seed {eval_seed}`: {eval_images} images generated from scene
-seeds below 1,000,000, which training never uses, through ONNX Runtime with the SPEC
+seeds below 1,000,000, which training never uses, in workcell.yaml's crate, through ONNX Runtime with the SPEC
 thresholds (score 0.05, NMS IoU 0.4):
 
 | metric | value | goal |

@@ -50,6 +50,8 @@ loop:
   max_candidates: 5            # planner calls per view before the next view
   min_grasp_score: 0.3         # a view whose best grasp scores less: the other views first, then back to the best
   held_min_width: 0.012        # m: fingers stopped at least this far apart = a fruit held
+  max_approach_error: 0.015    # m: an approach ending further from the grasp was blocked (fingers on
+                               # a neighbour): the gripper is not closed, the attempt does not count
   release_height: 0.075        # m: TCP above the cell's centre where the gripper opens
   release_opening: 0.08        # m
   open_speed: 0.1              # m/s

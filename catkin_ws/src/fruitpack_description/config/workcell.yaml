@@ -7,7 +7,8 @@ table:
 floor_depth: 0.75                # the floor is this far below the table top
 crate:
   center: [0.45, -0.26]          # x y of the inner floor's centre
-  inner_size: [0.30, 0.22, 0.15] # x y z inside
+  inner_size: [0.36, 0.27, 0.10] # x y z inside; 10 cm deep (as common fruit crates) so the hand reaches
+                                 # the floor: tools/crate_reach_study.py (0.30 x 0.22 x 0.15 left 4-5 of 15 unreachable)
   wall_thickness: 0.008
   floor_thickness: 0.008
   colour: [0.55, 0.38, 0.22]

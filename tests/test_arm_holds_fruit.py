@@ -3,7 +3,7 @@ with the arm, the plans followed by velocity feed-forward and feedback, no contr
 
 This isolates what the picking loop lost in the simulation. The fruit hangs about its radius
 below the TCP, and with the lift only to the fingers' clearance it struck the far crate wall
-on the way to the tray (3 of 8 kept). The planner now carries the fruit as a sphere about the
+on the way to the tray (3 of 8 kept, in the 15 cm deep crate of the time). The planner now carries the fruit as a sphere about the
 TCP (motion.carried_radius): the lift rises by it and the plan is checked with it (8 of 8;
 straight segments alone still kept 3 of 8, the carried sphere without them 8 of 8)."""
 
