@@ -102,6 +102,10 @@ Eigen::Isometry3d MotionPlanner::liftFrom(const JointVector& q0, const Eigen::Is
   return out;
 }
 
+bool MotionPlanner::startsAt(const JointVector& q0, const Eigen::Isometry3d& pose) const {
+  return (kinematics_.forward(q0).translation() - pose.translation()).norm() < options_.start_tolerance;
+}
+
 bool MotionPlanner::startsLow(const JointVector& q0) const {
   if (q0.size() != kArmDof || !q0.allFinite()) return false;
   const Eigen::Isometry3d tcp = kinematics_.forward(q0);
@@ -203,9 +207,15 @@ MotionPlan MotionPlanner::dispose(const JointVector& q0, const Eigen::Isometry3d
   const auto& h = options_.dispose_horizon;
   if (!q0.allFinite() || q0.size() != kArmDof) return run(TrajectoryType::Dispose, q0, h[2], {goal(h[2], cell_pose)});
   const double r = options_.carried_radius;
-  const Eigen::Isometry3d lifted = liftFrom(q0, grasp_pose, r), above = backOff(cell_pose, r);
-  return run(TrajectoryType::Dispose, q0, h[2], {via(h[0], lifted), via(h[1], above), goal(h[2], cell_pose)},
-             {{0, h[0], kinematics_.forward(q0), lifted}, {h[1], h[2], above, cell_pose}}, {r, h[0]});
+  const Eigen::Isometry3d above = backOff(cell_pose, r);
+  std::vector<LineSegment> lines{{h[1], h[2], above, cell_pose}};
+  Eigen::Isometry3d lifted = backOff(grasp_pose, r);
+  if (startsAt(q0, grasp_pose)) {  // the usual case: straight up out of the pile from where the hand is
+    lifted = liftFrom(q0, grasp_pose, r);
+    lines.push_back({0, h[0], kinematics_.forward(q0), lifted});
+  }
+  return run(TrajectoryType::Dispose, q0, h[2], {via(h[0], lifted), via(h[1], above), goal(h[2], cell_pose)}, lines,
+             {r, h[0]});
 }
 
 MotionPlan MotionPlanner::returnToView(const JointVector& q0, const Eigen::Isometry3d& cell_pose,
@@ -215,6 +225,7 @@ MotionPlan MotionPlanner::returnToView(const JointVector& q0, const Eigen::Isome
   view.orientation_weight = options_.viewpoint_orientation_weight;
   view.tool = tcp_to_camera_;
   if (!q0.allFinite() || q0.size() != kArmDof) return run(TrajectoryType::Return, q0, h[1], {view});
+  if (!startsAt(q0, cell_pose)) return run(TrajectoryType::Return, q0, h[1], {via(h[0], backOff(cell_pose)), view});
   const Eigen::Isometry3d retreat = liftFrom(q0, cell_pose);
   return run(TrajectoryType::Return, q0, h[1], {via(h[0], retreat), view}, {{0, h[0], kinematics_.forward(q0), retreat}});
 }

@@ -193,3 +193,16 @@ def test_the_held_fruit_is_checked_against_the_crate_after_the_lift(planner, kin
     assert planner.collision(q, 0.08) is None
     assert planner.collision(q, 0.08, opts.carried_radius) == ("carried", "crate/wall_ymax")
     assert planner.collision(q, 0.08, 0.02) is None
+
+
+def test_a_dispose_away_from_its_grasp_goes_through_the_back_off_without_a_lift_line(planner, robot):
+    """Only a hand at its grasp (within start_tolerance) lifts straight from where it is; from
+    elsewhere (here the top view, 0.4 m above) the plan passes the grasp's back-off instead."""
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
+    grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.12])
+    cell = top_down_grasp_pose(tray().cell_center_world(2, 3) + [0, 0, 0.075])
+    d = planner.dispose(view["states"][-1], grasp_pose, cell)
+    assert d["feasible"], d["reason"]
+    assert [(a, b) for a, b, _, _ in d["lines"]] == [tuple(motion_options().dispose_horizon[1:])]
+    at_grasp = planner.dispose(planner.grasp(view["states"][-1], grasp_pose)["states"][-1], grasp_pose, cell)
+    assert at_grasp["feasible"] and len(at_grasp["lines"]) == 2

@@ -38,6 +38,7 @@ struct MotionOptions {
   double line_position_weight = 1.0e3;
   double line_orientation_weight = 3.0e2;
   double line_tolerance = 0.003;  // m: a plan leaving a straight segment by more is infeasible
+  double start_tolerance = 0.02;  // m: a dispose (return) this close to its grasp (cell) lifts straight
   // The fruit held during a dispose, a sphere about the TCP: the lift rises this much higher
   // and the plan is checked with it from the end of the lift on (0: not modelled).
   double carried_radius = 0.045;
@@ -112,6 +113,9 @@ class MotionPlanner {
   // A hand below the clearance height pointing down (an approach cut short) first backs out
   // straight along its approach axis, over the first third of a viewpoint plan.
   bool startsLow(const JointVector& q0) const;
+  // Whether the TCP at q0 is within start_tolerance of `pose` (a dispose from its grasp, a
+  // return from its cell): then the lift or retreat starts straight from where the hand is.
+  bool startsAt(const JointVector& q0, const Eigen::Isometry3d& pose) const;
   PoseKeypoint via(int step, const Eigen::Isometry3d& target) const;
   PoseKeypoint goal(int step, const Eigen::Isometry3d& target) const;
 
