@@ -223,3 +223,23 @@ def test_pause_holds_the_loop_before_its_next_state_and_resume_and_stop_work():
     assert not worker.is_alive()
     assert result["r"].placed >= 1 and result["r"].attempts[0].placed
     assert [s for t, s in entered if t > box["paused_at"]]  # it went on after the resume
+
+
+def test_a_cell_the_dispose_cannot_reach_gives_way_to_the_next_free_one(tmp_path):
+    """The planner refuses the dispose into the first free cell (the transfer would carry the
+    fruit through a crate wall): the next free cell takes the fruit and is recorded."""
+    cell = ScriptedCell(fruit=2, cells=4)
+    refused = []
+
+    def plan_dispose(c):
+        if c == 0:
+            refused.append(c)
+            raise StepFailed("dispose into cell 0 infeasible: carried hits crate/wall_ymax at knot 56")
+        return ("dispose", c)
+
+    cell.plan_dispose = plan_dispose
+    r = PickingLoop(cell, tmp_path / "attempts.jsonl", max_placed=2).run()
+    assert r.placed == 2 and [a.cell for a in r.attempts] == [1, 2]
+    assert refused == [0, 0]  # cell 0 asked for first each time: it stays free
+    lines = [json.loads(l) for l in (tmp_path / "attempts.jsonl").read_text().splitlines()]
+    assert [(l["placed"], l["cell"]) for l in lines] == [(True, 1), (True, 2)]

@@ -65,6 +65,9 @@ DEFAULT_LIMITS: Dict[State, StepLimits] = {
 }
 
 
+DISPOSE_CELLS_TRIED = 3  # free cells planned for, in order, before a held fruit is given up
+
+
 class StepFailed(RuntimeError):
     """A cell call that could not be done (the reason is the message)."""
 
@@ -286,15 +289,27 @@ class PickingLoop:
                     break
             if plan is None:
                 continue  # nothing feasible from this view: the next one
-            attempt = self._attempt(index, view, grasp, tried, plan, free[0], views_used, t0, sim0)
+            attempt = self._attempt(index, view, grasp, tried, plan, free, views_used, t0, sim0)
             attempt.perception_ms = perception_s * 1e3
             return attempt, ""
         if len(failures) == len(c.views):
             return None, "no view could be used (" + "; ".join(failures) + ")"
         return None, "no graspable fruit from any view"
 
-    def _attempt(self, index, view, grasp, tried, plan, cell, views_used, t0, sim0) -> Attempt:
+    def _plan_dispose(self, free: Sequence[int]):
+        """The dispose into the first free cell the planner can reach (a transfer that would carry
+        the fruit through a crate wall towards one cell may clear it towards the next)."""
+        first = None
+        for cell in free[:DISPOSE_CELLS_TRIED]:
+            try:
+                return self._step(State.PLAN_DISPOSE, self.cell.plan_dispose, cell), cell
+            except StepFailed as e:
+                first = first or e
+        raise first
+
+    def _attempt(self, index, view, grasp, tried, plan, free, views_used, t0, sim0) -> Attempt:
         c = self.cell
+        cell = free[0]
         held = placed = dropped = closed = False
         width, reason, approach_error = 0.0, "", 0.0
         try:
@@ -306,7 +321,7 @@ class PickingLoop:
             if not held:
                 reason = "nothing held after closing"
             else:
-                dispose = self._step(State.PLAN_DISPOSE, c.plan_dispose, cell)
+                dispose, cell = self._plan_dispose(free)
                 self._step(State.EXECUTE_DISPOSE, c.execute, dispose)
                 if self._step(State.CHECK_HELD, c.still_held):
                     placed, reason = True, "placed"
