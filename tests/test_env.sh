@@ -1,4 +1,4 @@
-# Sourced by run_all.sh (and any other runner): the repository root, its environment, and ROS_HOME,
+# Sourced by run_all.sh and run_long.sh: the repository root, its environment, and ROS_HOME,
 # logs and caches inside the build tree; RESULTS (the JUnit directory) is made empty.
 # Needs ROOT and RESULTS set by the caller.
 cd "$ROOT"

@@ -95,20 +95,23 @@ PoseKeypoint MotionPlanner::goal(int step, const Eigen::Isometry3d& target) cons
   return kp;
 }
 
-Eigen::Isometry3d MotionPlanner::liftFrom(const JointVector& q0, const Eigen::Isometry3d& reference,
+std::optional<Eigen::Isometry3d> MotionPlanner::tcpAt(const JointVector& q0) const {
+  if (q0.size() != kArmDof || !q0.allFinite()) return std::nullopt;  // the iLQR refuses it with a reason
+  return kinematics_.forward(q0);
+}
+
+Eigen::Isometry3d MotionPlanner::liftFrom(const Eigen::Isometry3d& tcp, const Eigen::Isometry3d& reference,
                                           double extra_height) const {
-  Eigen::Isometry3d out = kinematics_.forward(q0);
+  Eigen::Isometry3d out = tcp;
   out.translation() += backOff(reference, extra_height).translation() - reference.translation();
   return out;
 }
 
-bool MotionPlanner::startsAt(const JointVector& q0, const Eigen::Isometry3d& pose) const {
-  return (kinematics_.forward(q0).translation() - pose.translation()).norm() < options_.start_tolerance;
+bool MotionPlanner::startsAt(const Eigen::Isometry3d& tcp, const Eigen::Isometry3d& pose) const {
+  return (tcp.translation() - pose.translation()).norm() < options_.start_tolerance;
 }
 
-bool MotionPlanner::startsLow(const JointVector& q0) const {
-  if (q0.size() != kArmDof || !q0.allFinite()) return false;
-  const Eigen::Isometry3d tcp = kinematics_.forward(q0);
+bool MotionPlanner::startsLow(const Eigen::Isometry3d& tcp) const {
   return tcp.translation().z() < options_.clearance_height && -tcp.linear()(2, 2) > 0.1;
 }
 
@@ -189,10 +192,11 @@ MotionPlan MotionPlanner::viewpoint(const JointVector& q0, const Eigen::Isometry
   PoseKeypoint kp = goal(options_.viewpoint_horizon, camera_pose);
   kp.orientation_weight = options_.viewpoint_orientation_weight;
   kp.tool = tcp_to_camera_;
-  if (!startsLow(q0)) return run(TrajectoryType::Viewpoint, q0, options_.viewpoint_horizon, {kp});
+  const auto tcp = tcpAt(q0);
+  if (!tcp || !startsLow(*tcp)) return run(TrajectoryType::Viewpoint, q0, options_.viewpoint_horizon, {kp});
   const int out = std::max(1, options_.viewpoint_horizon / 3);
-  const Eigen::Isometry3d tcp = kinematics_.forward(q0), clear = liftFrom(q0, tcp);
-  return run(TrajectoryType::Viewpoint, q0, options_.viewpoint_horizon, {via(out, clear), kp}, {{0, out, tcp, clear}});
+  const Eigen::Isometry3d clear = liftFrom(*tcp, *tcp);
+  return run(TrajectoryType::Viewpoint, q0, options_.viewpoint_horizon, {via(out, clear), kp}, {{0, out, *tcp, clear}});
 }
 
 MotionPlan MotionPlanner::grasp(const JointVector& q0, const Eigen::Isometry3d& grasp_pose) const {
@@ -205,14 +209,14 @@ MotionPlan MotionPlanner::grasp(const JointVector& q0, const Eigen::Isometry3d& 
 MotionPlan MotionPlanner::dispose(const JointVector& q0, const Eigen::Isometry3d& grasp_pose,
                                   const Eigen::Isometry3d& cell_pose) const {
   const auto& h = options_.dispose_horizon;
-  if (!q0.allFinite() || q0.size() != kArmDof) return run(TrajectoryType::Dispose, q0, h[2], {goal(h[2], cell_pose)});
   const double r = options_.carried_radius;
   const Eigen::Isometry3d above = backOff(cell_pose, r);
   std::vector<LineSegment> lines{{h[1], h[2], above, cell_pose}};
   Eigen::Isometry3d lifted = backOff(grasp_pose, r);
-  if (startsAt(q0, grasp_pose)) {  // the usual case: straight up out of the pile from where the hand is
-    lifted = liftFrom(q0, grasp_pose, r);
-    lines.push_back({0, h[0], kinematics_.forward(q0), lifted});
+  const auto tcp = tcpAt(q0);
+  if (tcp && startsAt(*tcp, grasp_pose)) {  // the usual case: straight up out of the pile from where the hand is
+    lifted = liftFrom(*tcp, grasp_pose, r);
+    lines.push_back({0, h[0], *tcp, lifted});
   }
   return run(TrajectoryType::Dispose, q0, h[2], {via(h[0], lifted), via(h[1], above), goal(h[2], cell_pose)}, lines,
              {r, h[0]});
@@ -224,10 +228,12 @@ MotionPlan MotionPlanner::returnToView(const JointVector& q0, const Eigen::Isome
   PoseKeypoint view = goal(h[1], camera_pose);
   view.orientation_weight = options_.viewpoint_orientation_weight;
   view.tool = tcp_to_camera_;
-  if (!q0.allFinite() || q0.size() != kArmDof) return run(TrajectoryType::Return, q0, h[1], {view});
-  if (!startsAt(q0, cell_pose)) return run(TrajectoryType::Return, q0, h[1], {via(h[0], backOff(cell_pose)), view});
-  const Eigen::Isometry3d retreat = liftFrom(q0, cell_pose);
-  return run(TrajectoryType::Return, q0, h[1], {via(h[0], retreat), view}, {{0, h[0], kinematics_.forward(q0), retreat}});
+  const auto tcp = tcpAt(q0);
+  if (!tcp || !startsAt(*tcp, cell_pose)) {
+    return run(TrajectoryType::Return, q0, h[1], {via(h[0], backOff(cell_pose)), view});
+  }
+  const Eigen::Isometry3d retreat = liftFrom(*tcp, cell_pose);
+  return run(TrajectoryType::Return, q0, h[1], {via(h[0], retreat), view}, {{0, h[0], *tcp, retreat}});
 }
 
 }  // namespace fruitpack

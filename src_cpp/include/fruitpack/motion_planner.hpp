@@ -32,8 +32,7 @@ struct MotionOptions {
   double viewpoint_orientation_weight = 1.0e3;  // a view needs a precise orientation
   // The approach to a grasp, the lift out of the crate, the descent into a cell and the retreat
   // from it follow straight lines along the gripper's z axis: a keypoint at every knot of the
-  // segment, on the line with a smooth time scaling. A curving lift drags a grasped fruit out of
-  // the fingers against its neighbours.
+  // segment, on the line with a smooth time scaling (the iLQR alone curves them by 8-18 mm).
   bool straight_segments = true;
   double line_position_weight = 1.0e3;
   double line_orientation_weight = 3.0e2;
@@ -106,16 +105,18 @@ class MotionPlanner {
   // The line's knots strictly between its ends as keypoints (the ends are via points or goals).
   void addLineKeypoints(const LineSegment& line, std::vector<PoseKeypoint>& keypoints) const;
   double lineDeviation(const std::vector<ArmVector>& states, const std::vector<LineSegment>& lines) const;
-  // The current pose moved by the back-off of `reference` (a lift along the grasp's approach
-  // axis that starts where the hand is, not where it was asked to be).
-  Eigen::Isometry3d liftFrom(const JointVector& q0, const Eigen::Isometry3d& reference,
+  // The TCP at q0, none when q0 is not 7 finite values (the iLQR then refuses the plan).
+  std::optional<Eigen::Isometry3d> tcpAt(const JointVector& q0) const;
+  // The TCP pose moved by the back-off of `reference` (a lift along the grasp's approach axis
+  // that starts where the hand is, not where it was asked to be).
+  Eigen::Isometry3d liftFrom(const Eigen::Isometry3d& tcp, const Eigen::Isometry3d& reference,
                              double extra_height = 0.0) const;
   // A hand below the clearance height pointing down (an approach cut short) first backs out
   // straight along its approach axis, over the first third of a viewpoint plan.
-  bool startsLow(const JointVector& q0) const;
-  // Whether the TCP at q0 is within start_tolerance of `pose` (a dispose from its grasp, a
-  // return from its cell): then the lift or retreat starts straight from where the hand is.
-  bool startsAt(const JointVector& q0, const Eigen::Isometry3d& pose) const;
+  bool startsLow(const Eigen::Isometry3d& tcp) const;
+  // Whether the TCP is within start_tolerance of `pose` (a dispose from its grasp, a return
+  // from its cell): then the lift or retreat starts straight from where the hand is.
+  bool startsAt(const Eigen::Isometry3d& tcp, const Eigen::Isometry3d& pose) const;
   PoseKeypoint via(int step, const Eigen::Isometry3d& target) const;
   PoseKeypoint goal(int step, const Eigen::Isometry3d& target) const;
 

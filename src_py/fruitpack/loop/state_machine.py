@@ -309,7 +309,7 @@ class PickingLoop:
 
     def _attempt(self, index, view, grasp, tried, plan, free, views_used, t0, sim0) -> Attempt:
         c = self.cell
-        cell = free[0]
+        cell = None  # the one planned for, once a dispose is planned
         held = placed = dropped = closed = False
         width, reason, approach_error = 0.0, "", 0.0
         try:

@@ -36,7 +36,7 @@ def take_snapshot(fruit: str, count: int, seed: int, out: Path, ideal_depth: boo
     K = frame.intrinsics
     scene = {
         "generator_version": world.scene.generator_version,
-        "crate_inner_size": [float(v) for v in crate().inner_size],  # an input of the scene, from workcell.yaml
+        "crate_inner_size": crate().inner_size.tolist(),  # an input of the scene, from workcell.yaml
         "fruit": fruit, "count": count, "seed": seed,
         "fruits": world.ground_truth(),
         "tray_cells": [{"row": r, "col": c, "position": t.cell_center_world(r, c).tolist()}

@@ -8,8 +8,9 @@ def crate_provenance(trained_in: Optional[Sequence[float]], what: str = "trainin
     record without one predates the record of it: the crate then is assumed unchanged)."""
     from fruitpack.workcell import crate
 
-    now = [round(float(v), 4) for v in crate().inner_size]
-    then = now if trained_in is None else [round(float(v), 4) for v in trained_in]
+    rounded = lambda v: [round(float(x), 4) for x in v]  # noqa: E731
+    now = rounded(crate().inner_size)
+    then = now if trained_in is None else rounded(trained_in)
     size = lambda v: " x ".join(f"{x:.2f}" for x in v) + " m"  # noqa: E731
     line = f"{what} in a crate of {size(then)} inside"
     if then == now:

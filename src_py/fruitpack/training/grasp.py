@@ -181,7 +181,7 @@ def train_grasp(args) -> Dict:
     models.mkdir(parents=True, exist_ok=True)
     for name in (WEIGHTS_NAME, "grasp_net_training.csv", "grasp_net_training.png"):
         (models / name).write_bytes((work / name).read_bytes())
-    summary["crate_inner_size"] = [float(v) for v in crate().inner_size]
+    summary["crate_inner_size"] = crate().inner_size.tolist()
     record = {"data": summary, "data_minutes": round(summary["wall_s"] / 60, 1), "training": result,
               "train_minutes_budget": args.train_minutes, "command": "fruitpack train-grasp"}
     (models / "grasp_net_training.json").write_text(json.dumps(record, indent=1) + "\n")

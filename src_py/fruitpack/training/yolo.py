@@ -91,7 +91,7 @@ def train(images: int, seed: int, imgsz: int, hours: float, epochs: int, batch: 
         "model": result["model"], "imgsz": imgsz, "classes": list(FRUIT_KINDS),
         "data": {"images": sum(s["images"] for s in shards), "instances": sum(s["instances"] for s in shards),
                  "scene_seeds": [s["scene_seeds"] for s in shards],
-                 "crate_inner_size": [float(v) for v in crate().inner_size]},
+                 "crate_inner_size": crate().inner_size.tolist()},
         "training": {"hours_budget": hours, "epochs_cap": epochs, "batch": batch, "epochs_run": result.get("epochs_run"),
                      "train_s": result["train_s"]},
         "data_s": round(data_s, 1), "total_s": round(time.time() - start, 1),
