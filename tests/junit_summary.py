@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Sum up JUnit XML results from every runner of `make test` into one closing line.
 
-Usage: junit_summary.py FILE_OR_DIR... Prints a line per suite file and ends with
+Usage: junit_summary.py FILE_OR_DIR... Prints a line per suite file, then each failed case
+with the start of its message (CI shows only the tail of a run), and ends with
 ``N passed, N failed, N skipped``. Exit status 1 when anything failed, when no test ran at
 all, or when a result file is missing or unreadable (a runner that died counts as a failure).
 rostest writes both a wrapper (``rostest-*.xml``) and the test's own cases
@@ -23,13 +24,24 @@ def result_files(args):
             yield path
 
 
-def count(path: Path):
-    """(passed, failed, skipped) of one JUnit file."""
+def failure_line(case, problem, limit=300):
+    """One line naming a failed case and the start of why it failed."""
+    text = " ".join(((problem.get("message") or "") + " " + (problem.text or "")).split())
+    if len(text) > limit:
+        text = text[:limit] + " ..."
+    return f"{case.get('classname', '')}.{case.get('name', '?')}: {text}"
+
+
+def count(path: Path, failures=None):
+    """(passed, failed, skipped) of one JUnit file; failed cases are appended to `failures`."""
     root = ET.parse(path).getroot()
     passed = failed = skipped = 0
     for case in root.iter("testcase"):
-        if case.find("failure") is not None or case.find("error") is not None:
+        problem = case.find("failure") if case.find("failure") is not None else case.find("error")
+        if problem is not None:
             failed += 1
+            if failures is not None:
+                failures.append(f"{path.name}: {failure_line(case, problem)}")
         elif case.find("skipped") is not None or case.get("status") == "notrun":
             skipped += 1
         else:
@@ -43,13 +55,14 @@ def main(argv):
     # (or rostest-NAME.xml) in the same folder.
     cases = {(f.parent, f.name[len("rosunit-"):]) for f in files if f.name.startswith("rosunit-")}
     totals = [0, 0, 0]
+    failures = []
     for f in files:
         if not f.exists():
             print(f"  {f}: missing (its runner did not finish)")
             totals[1] += 1
             continue
         try:
-            p, fl, s = count(f)
+            p, fl, s = count(f, failures)
         except ET.ParseError as err:
             print(f"  {f}: unreadable ({err})")
             totals[1] += 1
@@ -66,6 +79,10 @@ def main(argv):
         print(f"  {f}: {p} passed, {fl} failed, {s} skipped")
         for i, v in enumerate((p, fl, s)):
             totals[i] += v
+    if failures:
+        print("failed cases:")
+        for line in failures:
+            print(f"  {line}")
     passed, failed, skipped = totals
     if passed + failed == 0:
         print("no test ran")

@@ -40,7 +40,9 @@ class GraspingNodesTest(unittest.TestCase):
         assert plan["feasible"], plan["reason"]
         rospy.wait_for_service("/sim/set_joint_positions", 60)
         assert rospy.ServiceProxy("/sim/set_joint_positions", SimSetJointPositions)(list(plan["states"][-1])).success
-        cls.tf = tf2_ros.Buffer()
+        # The grasp is checked in `world` at the cloud's stamp, which can lie more than tf2's
+        # default 10 s of history back once detection has run on a slow machine.
+        cls.tf = tf2_ros.Buffer(cache_time=rospy.Duration(600))
         cls.listener = tf2_ros.TransformListener(cls.tf)
         time.sleep(1.0)
         rospy.wait_for_service("/fruitpack/detect_grasps", 90)
@@ -83,11 +85,13 @@ class GraspingNodesTest(unittest.TestCase):
                  if f.id == res.target_id - 1][0]
         centre = np.array([fruit.pose.position.x, fruit.pose.position.y, fruit.pose.position.z])
         offset = np.linalg.norm(T[:3, 3] - centre)
-        rospy.loginfo("best grasp %.1f mm from apple %d's centre, approach %s, width %.3f", 1000 * offset,
-                      fruit.id, np.round(T[:3, 2], 2), res.width)
-        self.assertLess(offset, 0.03)
-        self.assertLess(T[2, 2], -0.5, "the approach points down")
-        self.assertTrue(0.02 < res.width <= 0.08)
+        found = (f"best grasp {1000 * offset:.1f} mm from apple {fruit.id}'s centre, approach "
+                 f"{np.round(T[:3, 2], 2)}, width {res.width:.3f}, cloud {res.grasp.header.stamp.to_sec():.2f} s, "
+                 f"checked at {rospy.get_time():.2f} s")
+        rospy.loginfo(found)
+        self.assertLess(offset, 0.03, found)
+        self.assertLess(T[2, 2], -0.5, "the approach points down: " + found)
+        self.assertTrue(0.02 < res.width <= 0.08, found)
         markers = rospy.wait_for_message("/fruitpack/grasp_candidates", MarkerArray, timeout=10)
         self.assertGreater(len(markers.markers), 1)
 
