@@ -14,7 +14,10 @@ if [ -x "$VENV/bin/python" ] && [ "$(cat "$STAMP" 2>/dev/null)" = "$HASH" ]; the
 fi
 echo "== fruitpack setup: the training venv (torch 2.14.1, torchvision, ultralytics; several GB)" >&2
 mkdir -p "$ROOT/build"
-python3 -m venv "$VENV"
+# Debian's Python 3.11 whatever the caller's environment: from inside env.sh (as
+# `fruitpack train-yolo` calls this) python3 is .venv's, and ROS's PYTHONPATH makes ensurepip fail.
+unset PYTHONPATH VIRTUAL_ENV
+/usr/bin/python3 -m venv --clear "$VENV"
 "$VENV/bin/pip" install -q --disable-pip-version-check -r "$ROOT/setup/requirements-train.txt" \
   > "$ROOT/build/pip_train.log" 2>&1 || { grep -v "^WARNING: Location" "$ROOT/build/pip_train.log" >&2; exit 1; }
 "$VENV/bin/python" -c "import torch, torchvision, ultralytics; print('train venv:', torch.__version__, torchvision.__version__, ultralytics.__version__)"

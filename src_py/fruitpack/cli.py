@@ -164,6 +164,30 @@ def _eval_grasps(args: argparse.Namespace) -> int:
     return 0
 
 
+def _eval_nbv(args: argparse.Namespace) -> int:
+    from fruitpack.nbv import load_nbv_settings
+    from fruitpack.nbv.evaluation import evaluate
+
+    overrides = {k: v for k, v in (("method", args.method), ("normalisation", args.normalisation),
+                                   ("z_buffer", args.z_buffer),
+                                   ("min_gain", args.min_gain)) if v is not None}
+    try:
+        result = evaluate(args.fruit, args.scenes, args.seed, grasps=not args.no_grasps, out=args.out,
+                          settings=load_nbv_settings(**overrides))
+    except (FileNotFoundError, ValueError, RuntimeError) as err:
+        print(f"eval-nbv: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result))
+    else:
+        grasps = "" if args.no_grasps else (f", grasp success {result['success_without_nbv']:.0%} without NBV, "
+                                           f"{result['success_with_nbv']:.0%} with")
+        print(f"{result['scenes']} {result['fruit']} scenes: target coverage {result['coverage_before']:.3f} -> "
+              f"{result['coverage_after']:.3f} ({result['coverage_gain']:+.3f}) after one view{grasps}; "
+              f"{result['above_min_gain']} choices by gain, {result['latency_ms']:.1f} ms (report in {args.out})")
+    return 0
+
+
 def _demo(args: argparse.Namespace) -> int:
     from fruitpack.loop.episode import attempt_line, metrics_table, run_episode
 
@@ -272,6 +296,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "eval_grasps")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_eval_grasps)
+
+    p = sub.add_parser("eval-nbv", help="one next-best-view step on scenes whose top view occludes the target partly")
+    p.add_argument("--fruit", default="apple")
+    p.add_argument("--scenes", type=int, default=30)
+    p.add_argument("--seed", type=int, default=0, help="first scene seed (below 1,000,000)")
+    p.add_argument("--method", choices=["empty_pixels", "rear_side"], help="the gain: empty pixels of the target's "
+                   "box (thesis eq. 3.6) or where its rear side shows (default: fruitpack.yaml's nbv.method)")
+    p.add_argument("--normalisation", choices=["image", "box"], help="the gain over w * h or over the target's box "
+                   "(default: fruitpack.yaml's nbv.normalisation)")
+    p.add_argument("--z-buffer", dest="z_buffer", action=argparse.BooleanOptionalAction, default=None,
+                   help="points behind the target do not count as seen (default: fruitpack.yaml)")
+    p.add_argument("--min-gain", type=float, help="default: perception.min_information_gain")
+    p.add_argument("--no-grasps", action="store_true", help="coverage only, no grasp trials")
+    p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "eval_nbv")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_eval_nbv)
 
     p = sub.add_parser("bench", help="run the benchmarks (all, or those named)")
     p.add_argument("names", nargs="*", help="benchmark names (default: all)")

@@ -10,6 +10,20 @@ perception:
   outlier_removal: radius      # radius | statistical
   outlier_neighbours: 25
   outlier_radius: 0.015        # m
+nbv:
+  # Next-best-view (fruitpack.nbv, thesis 3.5). The minimum gain is perception.min_information_gain
+  # and a point's footprint in the gain images is perception.voxel_size.
+  method: empty_pixels         # empty_pixels: empty pixels of the target's box (thesis eq. 3.6) | rear_side:
+                               # pixels where the space just behind the target's seen surface shows
+  normalisation: image         # image: the count over w * h (thesis eq. 3.6) | box: over the target box's area
+  z_buffer: false              # empty_pixels: true = points behind the target do not count as seen
+  rear_depth: 0.02             # m: rear_side looks this far behind the seen surface
+  image_scale: 0.25            # gain images at this share of the camera's resolution
+  candidates:                  # after perception.initial_view: a half-sphere looking at the crate's centre at its rim
+    radius: 0.40               # m
+    polar_deg: [30, 45, 60]    # from the vertical, one ring of views each
+    azimuths: 8                # views per ring, the first on the robot's side
+  fusion_history: 4            # clouds kept in the fused cloud (it is cleared after each pick)
 grasping:
   generator: network           # network (models/grasp_net.pt) | geometric (the antipodal baseline)
   target_candidates: 6         # with no target id given, the most exposed fruit considered

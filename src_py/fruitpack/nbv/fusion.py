@@ -1,0 +1,62 @@
+"""Clouds from successive views fused in world by a voxel grid, with a bounded history."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+
+def _voxelise(points: np.ndarray, voxel: float):
+    """(centroids (M, 3), voxel index of every point (N,)) of finite points."""
+    if len(points) == 0:
+        return np.zeros((0, 3)), np.zeros(0, np.int64)
+    keys = np.floor(points / voxel).astype(np.int64)
+    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    sums = np.zeros((len(counts), 3))
+    np.add.at(sums, inverse, points)
+    return sums / counts[:, None], inverse
+
+
+def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
+    """One point per occupied voxel: the centroid of the points in it (non-finite rows dropped)."""
+    points = np.asarray(points, float).reshape(-1, 3)
+    return _voxelise(points[np.isfinite(points).all(axis=1)], voxel)[0]
+
+
+class CloudFusion:
+    """Keeps the last `max_clouds` clouds (world frame) and merges them on demand. Target flags
+    travel with the points, so the fused cloud says which voxels hold target points."""
+
+    def __init__(self, voxel: float = 0.005, max_clouds: int = 4):
+        if voxel <= 0 or max_clouds < 1:
+            raise ValueError("voxel must be positive and max_clouds at least 1")
+        self.voxel = float(voxel)
+        self.clouds = deque(maxlen=int(max_clouds))
+
+    def __len__(self) -> int:
+        return len(self.clouds)
+
+    def add(self, points_world: np.ndarray, target: np.ndarray = None) -> None:
+        points_world = np.asarray(points_world, float).reshape(-1, 3)
+        target = np.zeros(len(points_world), bool) if target is None else np.asarray(target, bool)
+        if target.shape != (len(points_world),):
+            raise ValueError(f"target must be one flag per point ({len(points_world)}), not {target.shape}")
+        keep = np.isfinite(points_world).all(axis=1)
+        self.clouds.append((points_world[keep], target[keep]))
+
+    def clear(self) -> None:
+        self.clouds.clear()
+
+    def fused(self):
+        """(points (M, 3), target (M,) bool): voxel centroids; a voxel is target when any of its
+        points is."""
+        if not self.clouds:
+            return np.zeros((0, 3)), np.zeros(0, bool)
+        pts = np.vstack([c[0] for c in self.clouds])
+        tgt = np.concatenate([c[1] for c in self.clouds])
+        centroids, inverse = _voxelise(pts, self.voxel)
+        flags = np.zeros(len(centroids), bool)
+        flags[inverse[tgt]] = True
+        return centroids, flags
