@@ -243,3 +243,49 @@ def test_a_cell_the_dispose_cannot_reach_gives_way_to_the_next_free_one(tmp_path
     assert refused == [0, 0]  # cell 0 asked for first each time: it stays free
     lines = [json.loads(l) for l in (tmp_path / "attempts.jsonl").read_text().splitlines()]
     assert [(l["placed"], l["cell"]) for l in lines] == [(True, 1), (True, 2)]
+
+
+class NbvCell(ScriptedCell):
+    """A cell whose next-best-view proposes views from a script; grasps exist only from `good`."""
+
+    def __init__(self, proposals, good, fail_nbv=False, **kw):
+        super().__init__(**kw)
+        self.proposals, self.good, self.fail_nbv, self.asked, self.visits = list(proposals), set(good), fail_nbv, [], []
+
+    def go_to_view(self, view):
+        super().go_to_view(view)
+        self.visits.append(view)
+
+    def grasps(self, obs, seg):
+        from fruitpack.loop.state_machine import NothingGraspable
+
+        if self.view not in self.good:
+            raise NothingGraspable("no grasp on any target")
+        return super().grasps(obs, seg)
+
+    def next_view(self, observation, segmentation, visited):
+        self.asked.append(list(visited))
+        if self.fail_nbv:
+            raise StepFailed("next_best_view service down")
+        return self.proposals.pop(0) if self.proposals else None
+
+
+def test_next_best_view_goes_before_the_predefined_views_and_is_bounded():
+    cell = NbvCell(["nbv_a", "nbv_b", "nbv_c"], good={"nbv_b"}, fruit=1, views=("top", "near", "far"))
+    r = PickingLoop(cell, max_nbv_views=2).run()
+    assert r.placed == 1 and r.attempts[0].view == "nbv_b" and r.attempts[0].views_used == 3
+    assert cell.visits[:3] == ["top", "nbv_a", "nbv_b"]
+    assert cell.asked[:2] == [["top"], ["top", "nbv_a"]]
+    # Nothing graspable anywhere: two next-best views, then the predefined ones, each once.
+    cell = NbvCell(["nbv_a", "near", "nbv_c"], good=set(), fruit=1, views=("top", "near", "far"))
+    r = PickingLoop(cell, max_nbv_views=2).run()
+    assert r.placed == 0 and r.stop_reason == "no graspable fruit from any view"
+    assert cell.visits == ["top", "nbv_a", "near", "far"]
+
+
+def test_a_failing_next_best_view_leaves_the_predefined_order():
+    states = []
+    cell = NbvCell([], good={"far"}, fail_nbv=True, fruit=1, views=("top", "near", "far"))
+    r = PickingLoop(cell, on_state=lambda s, n: states.append((s, n))).run()
+    assert r.placed == 1 and r.attempts[0].view == "far" and cell.visits[:3] == ["top", "near", "far"]
+    assert any("next-best-view failed" in n for s, n in states)

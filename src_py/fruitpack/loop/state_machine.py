@@ -1,6 +1,7 @@
 """The picking loop as a ROS-free state machine (thesis 3.7, figure 3.11).
 
-view -> capture -> segment -> grid -> choose target -> grasps (none: the next view) ->
+view -> capture -> segment -> grid -> choose target -> grasps (none: the next best view, then
+the predefined views) ->
 plan grasp (infeasible: the next candidate) -> execute -> close -> held? -> plan dispose
 into the next free cell -> execute -> open -> return, until the grid is full, `max_placed`
 fruit are placed, or no view gives a graspable fruit.
@@ -29,6 +30,7 @@ class State(enum.Enum):
     SEGMENT = "segment"
     DETECT_GRID = "detect_grid"
     GENERATE_GRASPS = "generate_grasps"
+    NEXT_BEST_VIEW = "next_best_view"
     PLAN_GRASP = "plan_grasp"
     EXECUTE_GRASP = "execute_grasp"
     CLOSE = "close"
@@ -54,6 +56,7 @@ DEFAULT_LIMITS: Dict[State, StepLimits] = {
     State.SEGMENT: StepLimits(10.0, 1),
     State.DETECT_GRID: StepLimits(10.0, 1),
     State.GENERATE_GRASPS: StepLimits(20.0, 1),
+    State.NEXT_BEST_VIEW: StepLimits(15.0, 0),
     State.PLAN_GRASP: StepLimits(20.0, 0),
     State.EXECUTE_GRASP: StepLimits(30.0, 0),
     State.CLOSE: StepLimits(30.0, 1),
@@ -119,6 +122,11 @@ class PickingCell:
     def segment(self, observation): raise NotImplementedError
     def detect_grid(self, observation) -> List[int]: raise NotImplementedError  # free cells, in fill order
     def grasps(self, observation, segmentation) -> List[Grasp]: raise NotImplementedError  # best first
+
+    def next_view(self, observation, segmentation, visited: Sequence[str]) -> Optional[str]:
+        """The view to look from next after this one gave nothing to pick (next-best-view), or
+        None for the predefined order; `visited` are this cycle's views so far, oldest first."""
+        return None
     def plan_grasp(self, grasp: Grasp): raise NotImplementedError  # a plan, or None when infeasible
     def execute(self, plan) -> None: raise NotImplementedError
     def close_gripper(self) -> float: raise NotImplementedError  # the width it closed to, m
@@ -146,6 +154,7 @@ class PickingLoop:
     max_placed: int = 1_000
     max_candidates: int = 5  # planner calls per target before the next view
     min_grasp_score: float = 0.0  # a view whose best grasp scores less: the other views first, then the best of them
+    max_nbv_views: int = 2  # views a cycle takes from cell.next_view before only the predefined ones are left
     limits: Dict[State, StepLimits] = field(default_factory=lambda: dict(DEFAULT_LIMITS))
     on_state: Optional[Callable[[State, str], None]] = None
     on_attempt: Optional[Callable[[Attempt], None]] = None
@@ -248,13 +257,29 @@ class PickingLoop:
         failures = []  # views that could not be looked at or asked (not "nothing graspable")
         weak = []  # (best score, view) of views whose grasps all scored below min_grasp_score
         order = [(v, False) for v in c.views]
+        visited: List[str] = []
+        nbv_views = 0
         k = 0
         while k < len(order) or (weak and not order[-1][1]):
             if k == len(order):  # every view tried: back to the one with the best weak grasp
                 order.append((max(weak)[1], True))
             view, accept_weak = order[k]
             k += 1
+            if view in visited and not accept_weak:
+                continue  # a predefined view next-best-view already chose
             views_used += 1
+            visited.append(view)
+            obs = seg = None
+
+            def next_best():
+                """Puts next-best-view's choice after this view, when it has one."""
+                nonlocal nbv_views
+                if nbv_views < self.max_nbv_views:
+                    chosen = self._next_best_view(obs, seg, visited)
+                    if chosen:
+                        nbv_views += 1
+                        order.insert(k, (chosen, False))
+
             try:
                 self._step(State.GO_TO_VIEW, c.go_to_view, view)
                 obs = self._step(State.CAPTURE, c.capture)
@@ -271,11 +296,14 @@ class PickingLoop:
                 self._enter(State.GO_TO_VIEW, f"view {view}: {e}")
                 if not isinstance(e, NothingGraspable):
                     failures.append(f"{view}: {e}")
+                else:
+                    next_best()
                 continue
             if candidates and candidates[0].score < self.min_grasp_score and not accept_weak:
                 weak.append((candidates[0].score, view))
                 self._enter(State.GO_TO_VIEW, f"view {view}: best grasp scores {candidates[0].score:.2f} "
                                               f"(< {self.min_grasp_score:g}): the next view first")
+                next_best()
                 continue
             tried, plan, grasp = 0, None, None
             for grasp in candidates[: self.max_candidates]:
@@ -288,13 +316,26 @@ class PickingLoop:
                 if plan is not None:
                     break
             if plan is None:
+                next_best()
                 continue  # nothing feasible from this view: the next one
             attempt = self._attempt(index, view, grasp, tried, plan, free, views_used, t0, sim0)
             attempt.perception_ms = perception_s * 1e3
             return attempt, ""
-        if len(failures) == len(c.views):
+        if len(failures) == views_used:
             return None, "no view could be used (" + "; ".join(failures) + ")"
         return None, "no graspable fruit from any view"
+
+    def _next_best_view(self, obs, seg, visited: List[str]) -> Optional[str]:
+        """cell.next_view's choice, or None (no observation, no choice, a visited view, or the
+        call failed: the predefined views go on)."""
+        if obs is None or seg is None:
+            return None
+        try:
+            chosen = self._step(State.NEXT_BEST_VIEW, self.cell.next_view, obs, seg, list(visited))
+        except StepFailed as e:
+            self._enter(State.GO_TO_VIEW, f"next-best-view failed ({e}): the predefined views")
+            return None
+        return chosen if chosen and chosen not in visited else None
 
     def _plan_dispose(self, free: Sequence[int]):
         """The dispose into the first free cell the planner can reach (a transfer that would carry
