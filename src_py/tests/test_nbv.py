@@ -260,3 +260,42 @@ def test_one_chosen_view_covers_a_tenth_more_of_a_partly_hidden_target_in_the_si
     assert thesis["seeds_used"] == rear["seeds_used"]
     assert thesis["above_min_gain"] == 0, thesis
     assert thesis["coverage_gain"] < rear["coverage_gain"], (thesis, rear)
+
+
+def test_the_planner_finds_the_target_in_the_fused_cloud_through_the_latest_mask():
+    """The target in a fused cloud through the latest view's mask: points on the apple's hidden
+    side are taken, the floor 3 cm below it (inside the mask's cone) is not; the planner chooses
+    by gain, and with no target the next view in the list."""
+    from fruitpack.nbv import CandidateView, load_nbv_settings
+    from fruitpack.nbv.planner import NextBestViewPlanner, target_in_view
+
+    apple = hemisphere(0.04, center=(0.0, 0.0, 0.04))
+    floor = plane((-0.1, -0.1, -0.03), (0.1, 0.1, -0.03), 0.005, axis=2)  # 3 cm below the apple, under it too
+    top = look_from((0.0, 0.0, 0.5))
+    T_cw = np.linalg.inv(top)
+    cam = lambda pts: pts @ T_cw[:3, :3].T + T_cw[:3, 3]  # noqa: E731
+    # The true mask: the apple's disc in the top view.
+    vv, uu = np.mgrid[0:480, 0:640]
+    c = cam(np.array([[0.0, 0.0, 0.04]]))[0]
+    centre = CAM.K @ (c / c[2])
+    r_px = CAM.fx * 0.04 / np.sqrt(c[2] ** 2 - 0.04 ** 2) + 1.5  # the sphere's silhouette, a pixel's rounding more
+    mask = (uu - centre[0]) ** 2 + (vv - centre[1]) ** 2 <= r_px ** 2
+    seen = cam(apple)[:, 2]
+    hidden_side = np.array([[0.04, 0.0, 0.03], [-0.035, 0.01, 0.025]])  # below the apple's equator
+    flags = target_in_view(np.vstack([apple, hidden_side, floor]), top, CAM.K, mask, seen)
+    assert flags[:len(apple) + 2].all() and not flags[len(apple) + 2:].any()
+
+    settings = load_nbv_settings(method="rear_side", min_gain=0.0)
+    views = [CandidateView("top", top)] + [CandidateView(f"v{k}", v.pose)
+                                           for k, v in enumerate(sphere_views((0, 0, 0), 0.45, [50], 4))]
+    planner = NextBestViewPlanner(settings, views)
+    instances = mask.astype(np.uint8)
+    planner.add_view(cam(np.vstack([apple, floor])), top, CAM.K, instances, 1)
+    res = planner.choose(640, 480, ["top"])
+    assert res.view is not None and res.view.name != "top" and "best gain" in res.reason
+    assert res.target_points >= 0.9 * len(apple) and res.gains.max() > 0
+    planner.add_view(cam(floor), top, CAM.K, instances, 0)
+    res = planner.choose(640, 480, ["top", "v0"])
+    assert res.view.name == "v1" and "no target" in res.reason
+    planner.reset()
+    assert planner.choose(640, 480, []).fused_points == 0

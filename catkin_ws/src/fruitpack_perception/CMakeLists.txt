@@ -5,7 +5,7 @@ find_package(catkin REQUIRED COMPONENTS dynamic_reconfigure roscpp sensor_msgs t
 # The C++ core, built once by src_cpp and linked here (not copied).
 find_package(fruitpack_core CONFIG REQUIRED)
 
-generate_dynamic_reconfigure_options(cfg/CloudRegistration.cfg cfg/Segmentation.cfg)
+generate_dynamic_reconfigure_options(cfg/CloudRegistration.cfg cfg/NextBestView.cfg cfg/Segmentation.cfg)
 catkin_package(CATKIN_DEPENDS dynamic_reconfigure roscpp sensor_msgs tf2_ros)
 
 add_executable(cloud_registration_node src/cloud_registration_node.cpp)
@@ -15,7 +15,7 @@ add_dependencies(cloud_registration_node ${PROJECT_NAME}_gencfg)
 fruitpack_set_compile_options(cloud_registration_node)
 
 install(TARGETS cloud_registration_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-catkin_install_python(PROGRAMS scripts/grid_detector scripts/segmentation_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS scripts/grid_detector scripts/next_best_view scripts/segmentation_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
@@ -24,5 +24,6 @@ if(CATKIN_ENABLE_TESTING)
   roslaunch_add_file_check(launch)
   add_rostest(test/cloud_registration.test DEPENDENCIES cloud_registration_node)
   add_rostest(test/grid_detector.test)
+  add_rostest(test/next_best_view.test)
   add_rostest(test/segmentation.test)
 endif()

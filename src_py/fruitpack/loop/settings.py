@@ -31,6 +31,8 @@ class LoopSettings:
     call_timeout: float
     grip_force: float
     grip_speed: float
+    next_best_view: bool = True
+    max_nbv_views: int = 2
     limits: Dict[State, StepLimits] = field(default_factory=dict)
 
     @staticmethod
@@ -62,7 +64,8 @@ class LoopSettings:
             held_min_width=float(cfg["held_min_width"]), max_approach_error=float(cfg["max_approach_error"]),
             release_height=float(cfg["release_height"]), release_opening=float(cfg["release_opening"]),
             open_speed=float(cfg["open_speed"]), sensor_timeout=float(cfg["sensor_timeout"]),
-            call_timeout=float(cfg["call_timeout"]), grip_force=force, grip_speed=speed, limits=limits)
+            call_timeout=float(cfg["call_timeout"]), grip_force=force, grip_speed=speed,
+            next_best_view=bool(cfg["next_best_view"]), max_nbv_views=int(cfg["max_nbv_views"]), limits=limits)
 
 
 def release_pose(cell_centre_world, grasp_world: np.ndarray, height: float) -> np.ndarray:

@@ -4,9 +4,8 @@ target partly occluded, measured against the simulation's true fruit surfaces.
 Per scene (seeds from `seed` up, below the training seeds; a seed whose top view shows no
 fruit partly is skipped, and the next one taken): settle, render the top view with the sensor
 model, register its cloud (C++), pick the target (the most visible fruit whose top-view
-visibility, visible over unoccluded silhouette pixels, lies in `VISIBILITY`), compute the gain
-of every reachable candidate view on the cloud in world, choose one (fruitpack.nbv.choose_view),
-render it and fuse the two clouds. Coverage is the share of the target's true surface (samples
+visibility, visible over unoccluded silhouette pixels, lies in `VISIBILITY`), let the
+NextBestViewPlanner (what the node runs) choose among the reachable candidate views, render it and fuse the two clouds. Coverage is the share of the target's true surface (samples
 every 4 mm on its geoms) with a target point of the cloud within `COVERAGE_RADIUS`.
 
 With grasps on, the best grasp on the target is tried with the free-floating hand twice on
@@ -17,7 +16,6 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Dict, List, Optional
@@ -29,10 +27,9 @@ from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
 from fruitpack.nbv.fusion import CloudFusion
-from fruitpack.nbv.gain import view_gains
-from fruitpack.nbv.policy import choose_view
+from fruitpack.nbv.planner import NextBestViewPlanner
 from fruitpack.nbv.settings import NbvSettings, load_nbv_settings
-from fruitpack.nbv.views import CandidateView, feasible_views
+from fruitpack.nbv.views import reachable_views
 
 FRUIT_PER_SCENE = 15
 VISIBILITY = (0.3, 0.85)
@@ -142,15 +139,6 @@ def pick_target(world, frame, visibility=VISIBILITY):
     return int(best), float(share[best])
 
 
-def reachable_views(settings: NbvSettings) -> List[CandidateView]:
-    """The candidate views the arm reaches from its ready pose (the planner's viewpoint plan)."""
-    from fruitpack.motion import make_motion_planner
-    from fruitpack.robot import load_robot_params
-
-    planner, q0 = make_motion_planner(), load_robot_params().ready_pose
-    return feasible_views(settings.views(), lambda T: bool(planner.viewpoint(q0, T)["feasible"]))
-
-
 class NbvEvaluation:
     def __init__(self, fruit: str, settings: Optional[NbvSettings] = None, views=None, grasps: bool = False,
                  generator: Optional[str] = None):
@@ -191,23 +179,20 @@ class NbvEvaluation:
             before = coverage(surface, before_pts[before_flags])
 
             K, W, H = top.intrinsics.K, top.intrinsics.width, top.intrinsics.height
-            t0 = time.perf_counter()
-            gains = view_gains(before_pts, before_flags, np.array([v.pose for v in self.views]), K, W, H,
-                               self.settings.gain, origin=top.camera_pose[:3, 3])
-            choice = choose_view([v.name for v in self.views], gains.gains, self.settings.min_gain,
-                                 visited=[self.settings.initial_view])
-            latency = (time.perf_counter() - t0) * 1e3
-            if choice.index is None:
-                return NbvSceneOutcome(seed, target, vis, "", 0.0, choice.reason, before, before, latency)
-            view = self.views[choice.index]
+            planner = NextBestViewPlanner(self.settings, self.views)
+            planner.add_view(pts_c, top.camera_pose, K, top.instances, target + 1)
+            choice = planner.choose(W, H, [self.settings.initial_view])
+            if choice.view is None:
+                return NbvSceneOutcome(seed, target, vis, "", 0.0, choice.reason, before, before, choice.latency_ms)
+            view = choice.view
             eye = view.pose[:3, 3]
             world.set_view_camera(eye, eye + view.pose[:3, 2], "top_view")
             nxt = world.render("top_view", rng=np.random.default_rng(seed + 1))
             n_w, n_c = world_cloud(nxt)
             fusion.add(n_w, target_flags(n_c, nxt.instances == target + 1, nxt.intrinsics.K))
             after_pts, after_flags = fusion.fused()
-            out = NbvSceneOutcome(seed, target, vis, view.name, float(gains.gains[choice.index]), choice.reason,
-                                  before, coverage(surface, after_pts[after_flags]), latency)
+            out = NbvSceneOutcome(seed, target, vis, view.name, float(choice.gains[choice.names.index(view.name)]),
+                                  choice.reason, before, coverage(surface, after_pts[after_flags]), choice.latency_ms)
         finally:
             world.close()
         if self.grasps:

@@ -59,3 +59,13 @@ def feasible_views(views: Sequence[CandidateView], is_reachable: Callable[[np.nd
     """The views the arm can reach (`is_reachable(camera pose)`, e.g. the planner's viewpoint
     plan from the ready pose), order kept."""
     return [v for v in views if is_reachable(v.pose)]
+
+
+def reachable_views(settings) -> List[CandidateView]:
+    """The candidate views of `settings` (an NbvSettings) the arm reaches from its ready pose
+    (the planner's viewpoint plan)."""
+    from fruitpack.motion import make_motion_planner
+    from fruitpack.robot import load_robot_params
+
+    planner, q0 = make_motion_planner(), load_robot_params().ready_pose
+    return feasible_views(settings.views(), lambda T: bool(planner.viewpoint(q0, T)["feasible"]))

@@ -2,7 +2,7 @@
   <!-- The lab's two machines from one roslaunch on the rt machine (where the master runs):
        SPEC's rt group (robot drivers, cloud registration, collision scoring, planner,
        controller, picking loop) on rt_host and its gpu group (segmentation, grasp detector,
-       grid) on gpu_host. Each machine needs this repository at the same path, set up, and
+       grid, next-best-view) on gpu_host. Each machine needs this repository at the same path, set up, and
        env_loader (fruitpack_bringup/env_loader.sh: sources env.sh, then runs the node). -->
   <arg name="rt_host" default="localhost"/>
   <arg name="gpu_host" default="localhost"/>

@@ -62,6 +62,8 @@ loop:
   final_view: tray             # where the arm goes when the loop ends (the operator sees the tray); empty: stay
   max_placed: 18               # stop after this many (the tray has 18 fruit cells)
   max_candidates: 5            # planner calls per view before the next view
+  next_best_view: true         # a view with nothing to pick asks next_best_view where to look next
+  max_nbv_views: 2             # views a cycle takes from next_best_view before only loop.views are left
   min_grasp_score: 0.3         # a view whose best grasp scores less: the other views first, then back to the best
   held_min_width: 0.012        # m: fingers stopped at least this far apart = a fruit held
   max_approach_error: 0.015    # m: an approach ending further from the grasp was blocked (fingers on

@@ -20,16 +20,10 @@ from visualization_msgs.msg import MarkerArray
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
-from fruitpack.robot.transforms import quaternion_to_matrix
 from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack.workcell import view_pose
+from fruitpack.robot.pose_fields import pose_matrix, transform_matrix
 
-
-def pose_matrix(p):
-    T = np.eye(4)
-    T[:3, :3] = quaternion_to_matrix([p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w])
-    T[:3, 3] = [p.position.x, p.position.y, p.position.z]
-    return T
 
 
 class GraspingNodesTest(unittest.TestCase):
@@ -79,7 +73,7 @@ class GraspingNodesTest(unittest.TestCase):
         self.assertEqual(len(res.scores), len(res.candidates.poses))
         self.assertTrue(all(a >= b for a, b in zip(res.scores, res.scores[1:])), "best first")
         t = self.tf.lookup_transform("world", res.grasp.header.frame_id, res.grasp.header.stamp, rospy.Duration(5))
-        T_world_cam = pose_matrix(Pose(position=t.transform.translation, orientation=t.transform.rotation))
+        T_world_cam = transform_matrix(t)
         T = T_world_cam @ pose_matrix(res.grasp.pose)
         fruit = [f for f in rospy.wait_for_message("/sim/fruit", SimFruitArray, timeout=30).fruit
                  if f.id == res.target_id - 1][0]

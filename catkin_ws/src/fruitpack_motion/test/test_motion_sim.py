@@ -20,10 +20,10 @@ from fruitpack import _core, paths
 from fruitpack.motion import tcp_to_camera
 from fruitpack.robot import load_robot_params
 from fruitpack.robot.ik import top_down_grasp_pose
-from fruitpack.sim.mjcf import mat_to_quat
 from fruitpack.workcell import tray, view_pose
 from fruitpack_msgs.msg import ControllerStatus, ExecutePlanAction, ExecutePlanGoal
 from fruitpack_msgs.srv import PlanTrajectory, PlanTrajectoryRequest, SimFault
+from fruitpack.robot.pose_fields import fill_pose
 
 ROBOT = load_robot_params()
 
@@ -42,13 +42,6 @@ class StatusWatch:
             time.sleep(0.05)
         return self.msg
 
-
-def to_pose(T):
-    p = Pose()
-    p.position.x, p.position.y, p.position.z = T[:3, 3]
-    w, x, y, z = mat_to_quat(T[:3, :3])
-    p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z = w, x, y, z
-    return p
 
 
 class MotionSimTest(unittest.TestCase):
@@ -92,7 +85,7 @@ class MotionSimTest(unittest.TestCase):
             cls.commands.append((time.perf_counter(), np.array(msg.data)))
 
     def plan(self, kind, targets):
-        req = PlanTrajectoryRequest(type=kind, targets=[to_pose(T) for T in targets])
+        req = PlanTrajectoryRequest(type=kind, targets=[fill_pose(Pose(), T) for T in targets])
         res = self.plan_srv(req)
         self.assertTrue(res.success and res.feasible, res.reason)
         return res
@@ -204,20 +197,20 @@ class MotionSimTest(unittest.TestCase):
         self.estop.publish(Bool(data=False))
 
     def test_4_bad_requests_are_refused_with_a_reason(self):
-        res = self.plan_srv(PlanTrajectoryRequest(type=PlanTrajectoryRequest.DISPOSE, targets=[to_pose(np.eye(4))]))
+        res = self.plan_srv(PlanTrajectoryRequest(type=PlanTrajectoryRequest.DISPOSE, targets=[fill_pose(Pose(), np.eye(4))]))
         self.assertFalse(res.success)
         self.assertIn("needs 2", res.reason)
         bad = Pose()
         bad.position.x = float("nan")
         res = self.plan_srv(PlanTrajectoryRequest(type=PlanTrajectoryRequest.GRASP, targets=[bad]))
         self.assertFalse(res.success)
-        res = self.plan_srv(PlanTrajectoryRequest(type=9, targets=[to_pose(np.eye(4))]))
+        res = self.plan_srv(PlanTrajectoryRequest(type=9, targets=[fill_pose(Pose(), np.eye(4))]))
         self.assertFalse(res.success)
 
     def test_5_dynparam_changes_the_grasp_horizon_of_the_next_plan_and_refuses_bad_values(self):
         client = Client("/planner", timeout=10)
         req = PlanTrajectoryRequest(type=PlanTrajectoryRequest.GRASP,
-                                    targets=[to_pose(top_down_grasp_pose([0.45, -0.26, 0.12]))])
+                                    targets=[fill_pose(Pose(), top_down_grasp_pose([0.45, -0.26, 0.12]))])
         knots = lambda: self.plan_srv(req).plan.knots  # noqa: E731 (feasible or not, from wherever the arm is)
         self.assertEqual(knots(), 65)
         client.update_configuration({"grasp_pre_grasp_knot": 50, "grasp_knot": 80})

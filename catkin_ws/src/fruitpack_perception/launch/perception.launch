@@ -1,5 +1,6 @@
 <launch>
-  <!-- All perception nodes: cloud registration (rt), tray grid and segmentation (gpu);
+  <!-- All perception nodes: cloud registration (rt), tray grid, segmentation and
+       next-best-view (gpu);
        gui:=true opens rviz with rviz/perception.rviz. The camera and TF come from the sim
        (fruitpack_sim sim_robot.launch) or the real drivers. -->
   <arg name="gui" default="false"/>
@@ -11,6 +12,7 @@
     <arg name="backend" value="$(arg backend)"/>
     <arg name="model" value="$(arg model)"/>
   </include>
+  <include file="$(find fruitpack_perception)/launch/next_best_view.launch"/>
   <node if="$(arg gui)" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find fruitpack_perception)/../../../rviz/perception.rviz"/>
 </launch>

@@ -1,0 +1,124 @@
+#!/usr/bin/env python3
+"""rostest: the next_best_view node on the sim's wrist camera over a 15-apple crate, the sim's
+true masks standing in for the segmentation. From the top view it chooses another reachable
+candidate, with a gain for each; after the arm goes there the fused cloud grows and a visited
+view is never chosen again; malformed requests get success = false with a reason and the node
+keeps answering."""
+import time
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+from fruitpack_msgs.msg import InstanceSegmentation
+from fruitpack_msgs.srv import NextBestView, NextBestViewRequest, SimSetJointPositions
+from sensor_msgs import point_cloud2
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2
+from visualization_msgs.msg import MarkerArray
+
+from fruitpack.grasping.detection import by_exposure
+from fruitpack.motion import make_motion_planner
+from fruitpack.nbv import load_nbv_settings
+from fruitpack.robot import load_robot_params
+from fruitpack.robot.pose_fields import pose_matrix
+from fruitpack.vision.image_codec import decode_image, encode_fields
+from fruitpack.workcell import view_pose
+
+
+class NextBestViewNodeTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_next_best_view_node")
+        cls.planner = make_motion_planner()
+        cls.q = load_robot_params().ready_pose
+        rospy.wait_for_service("/sim/set_joint_positions", 60)
+        cls.set_q = rospy.ServiceProxy("/sim/set_joint_positions", SimSetJointPositions)
+        rospy.wait_for_service("/fruitpack/next_best_view", 120)
+        cls.nbv = rospy.ServiceProxy("/fruitpack/next_best_view", NextBestView)
+        cls.candidates = {v.name: v.pose for v in load_nbv_settings().views()}
+
+    @classmethod
+    def look_from(cls, T_camera):
+        plan = cls.planner.viewpoint(cls.q, T_camera)
+        assert plan["feasible"], plan["reason"]
+        cls.q = np.array(plan["states"][-1])
+        assert cls.set_q(list(cls.q)).success
+        time.sleep(1.0)
+
+    @staticmethod
+    def request_now(visited, reset):
+        """A request from a cloud and the true masks of one moment, the target the most exposed fruit."""
+        masks = {}
+        sub = rospy.Subscriber("/sim/instance_mask", Image, lambda m: masks.__setitem__(m.header.stamp, m))
+        info = rospy.wait_for_message("/camera/color/camera_info", CameraInfo, timeout=60)
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            cloud = rospy.wait_for_message("/fruitpack/cloud", PointCloud2, timeout=60)
+            if cloud.header.stamp in masks:
+                break
+        sub.unregister()
+        truth = masks[cloud.header.stamp]
+        labels, why = decode_image(truth.encoding, truth.width, truth.height, truth.step, truth.data, ("mono16",))
+        assert labels is not None, why
+        seg = InstanceSegmentation(header=cloud.header)
+        seg.instances = Image(header=cloud.header, **encode_fields(labels.astype(np.uint8), "mono8"))
+        return NextBestViewRequest(cloud=cloud, camera_info=info, segmentation=seg,
+                                   target_id=by_exposure(labels.astype(np.uint8))[0], visited=visited, reset=reset)
+
+    def test_1_a_view_is_chosen_the_cloud_fuses_and_visited_views_are_skipped(self):
+        self.look_from(view_pose("top"))
+        res = self.nbv(self.request_now(["top"], True))
+        self.assertTrue(res.success, res.message)
+        rospy.loginfo("first choice %s (%s), %d fused points", res.view, res.reason, res.fused_points)
+        self.assertIn(res.view, self.candidates)
+        self.assertNotEqual(res.view, "top")
+        self.assertEqual(len(res.gains), len(res.names))
+        self.assertGreater(max(res.gains), 0.0)
+        self.assertEqual(res.pose.header.frame_id, "world")
+        self.assertLess(np.abs(pose_matrix(res.pose.pose) - self.candidates[res.view]).max(), 1e-6)
+        markers = rospy.wait_for_message("/fruitpack/nbv_views", MarkerArray, timeout=10)
+        self.assertEqual(len(markers.markers), len(res.names))
+        first_points = res.fused_points
+
+        self.look_from(self.candidates[res.view])
+        visited = ["top", res.view]
+        again = self.nbv(self.request_now(visited, False))
+        self.assertTrue(again.success, again.message)
+        rospy.loginfo("second choice %s (%s), %d fused points", again.view, again.reason, again.fused_points)
+        self.assertGreater(again.fused_points, first_points * 1.1, "the second view's cloud is fused in")
+        self.assertNotIn(again.view, visited)
+        fresh = self.nbv(self.request_now(["top"], True))
+        self.assertLess(fresh.fused_points, again.fused_points, "reset forgets the earlier views")
+
+    def test_2_malformed_requests_get_a_reason_and_the_node_stays_up(self):
+        good = self.request_now(["top"], True)
+
+        def variant(**changes):
+            req = NextBestViewRequest(**{k: getattr(good, k) for k in good.__slots__})
+            for k, v in changes.items():
+                setattr(req, k, v)
+            return self.nbv(req)
+
+        res = variant(camera_info=CameraInfo(header=good.camera_info.header))
+        self.assertFalse(res.success)
+        self.assertIn("intrinsics", res.message)
+        pts = np.array(list(point_cloud2.read_points(good.cloud, ("x", "y", "z"))))
+        pts[::40] = np.nan
+        res = variant(cloud=point_cloud2.create_cloud_xyz32(good.cloud.header, pts))
+        self.assertFalse(res.success)
+        self.assertIn("non-finite", res.message)
+        header = type(good.cloud.header)(stamp=good.cloud.header.stamp, frame_id="panda_hand")
+        res = variant(cloud=point_cloud2.create_cloud_xyz32(header, pts[:10]))
+        self.assertFalse(res.success)
+        self.assertIn("is not the camera's", res.message)
+        res = variant(target_id=200)
+        self.assertFalse(res.success)
+        self.assertIn("unknown target id 200", res.message)
+        none = variant(target_id=0)
+        self.assertTrue(none.success, none.message)
+        self.assertIn("no target", none.reason)
+        self.assertTrue(variant().success)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("fruitpack_perception", "next_best_view_node", NextBestViewNodeTest)

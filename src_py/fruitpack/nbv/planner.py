@@ -1,0 +1,96 @@
+"""NextBestViewPlanner: what the next_best_view node does, without ROS. Clouds from successive
+views are fused in world; on request the target is found in the fused cloud through the latest
+view's mask, every candidate view's gain is computed and one is chosen (fruitpack.nbv.policy)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import List, Optional, Sequence
+
+import numpy as np
+
+from fruitpack.grasping.detection import target_flags
+from fruitpack.nbv.fusion import CloudFusion
+from fruitpack.nbv.gain import view_gains
+from fruitpack.nbv.policy import choose_view
+from fruitpack.nbv.settings import NbvSettings
+from fruitpack.nbv.views import CandidateView
+
+TARGET_DEPTH_MARGIN = 0.01  # m, beyond the target's own depth extent (see target_in_view)
+
+
+@dataclass
+class NbvResult:
+    view: Optional[CandidateView]  # None: every candidate has been visited
+    reason: str
+    names: List[str]
+    gains: np.ndarray  # one per candidate, zeros when no target was detected
+    fused_points: int
+    target_points: int
+    latency_ms: float  # the gains and the choice
+
+
+def target_in_view(points_world: np.ndarray, T_world_cam: np.ndarray, K: np.ndarray, mask: np.ndarray,
+                   seen_depths: np.ndarray) -> np.ndarray:
+    """Fused points that belong to the target the latest view's mask shows: in front of that
+    camera, projecting into the mask, and no deeper than the target's seen points by more than
+    their own depth extent (the hidden back of a round fruit is about as deep behind its
+    silhouette as its front is before it; the floor or fruit further behind are not taken)."""
+    if len(points_world) == 0 or len(seen_depths) == 0:
+        return np.zeros(len(points_world), bool)
+    T = np.linalg.inv(T_world_cam)
+    pc = points_world @ T[:3, :3].T + T[:3, 3]
+    flags = target_flags(pc, mask, K)
+    z = pc[:, 2]
+    extent = float(seen_depths.max() - seen_depths.min())
+    return flags & (z <= seen_depths.max() + extent + TARGET_DEPTH_MARGIN)
+
+
+class NextBestViewPlanner:
+    def __init__(self, settings: NbvSettings, views: Sequence[CandidateView]):
+        if not views:
+            raise ValueError("no candidate views")
+        self.settings = settings
+        self.views = list(views)
+        self.fusion = CloudFusion(settings.fusion_voxel, settings.fusion_history)
+        self._last = None  # (T_world_cam, K, mask, target depths) of the latest view with a target
+
+    def reset(self) -> None:
+        self.fusion.clear()
+        self._last = None
+
+    def add_view(self, points_cam: np.ndarray, T_world_cam: np.ndarray, K: np.ndarray,
+                 instances: Optional[np.ndarray], target_id: int) -> None:
+        """One view's cloud (its camera frame), the camera's pose in world, and its instance
+        image with the target's id (0: no target detected)."""
+        points_cam = np.asarray(points_cam, float).reshape(-1, 3)
+        points_cam = points_cam[np.isfinite(points_cam).all(axis=1)]
+        T_world_cam = np.asarray(T_world_cam, float)
+        world = points_cam @ T_world_cam[:3, :3].T + T_world_cam[:3, 3]
+        self.fusion.add(world)
+        self._last = None
+        if target_id and instances is not None:
+            mask = np.asarray(instances) == target_id
+            own = target_flags(points_cam, mask, K)
+            if own.any():
+                self._last = (T_world_cam, np.asarray(K, float), mask, points_cam[own, 2])
+
+    def choose(self, width: int, height: int, visited: Sequence[str]) -> NbvResult:
+        """The next view from the fused cloud; `width`, `height` with the K of add_view."""
+        names = [v.name for v in self.views]
+        points, _ = self.fusion.fused()
+        t0 = time.perf_counter()
+        if self._last is None:
+            choice = choose_view(names, None, self.settings.min_gain, visited)
+            gains, n_target = np.zeros(len(names)), 0
+        else:
+            T, K, mask, depths = self._last
+            target = target_in_view(points, T, K, mask, depths)
+            n_target = int(target.sum())
+            gains = view_gains(points, target, np.array([v.pose for v in self.views]), K, width, height,
+                               self.settings.gain, origin=T[:3, 3]).gains
+            choice = choose_view(names, gains, self.settings.min_gain, visited)
+        latency = (time.perf_counter() - t0) * 1e3
+        view = None if choice.index is None else self.views[choice.index]
+        return NbvResult(view, choice.reason, names, gains, len(points), n_target, latency)
