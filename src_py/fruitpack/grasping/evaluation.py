@@ -10,10 +10,9 @@ none gets a grasp is a failure (SPEC)."""
 
 from __future__ import annotations
 
-import json
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, Optional
 
@@ -21,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
+from fruitpack.results import write_results
 from fruitpack.grasping.detection import GraspDetector
 from fruitpack.grasping.trial import FreeHandTrial
 
@@ -107,9 +107,5 @@ def evaluate(fruit: str, scenes: int, seed: int, generator: str, perception: str
         "reasons": {r: sum(o.reason == r for o in outcomes) for r in sorted({o.reason for o in outcomes})},
     }
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        with open(out / f"eval_grasps_{generator}_{fruit}.jsonl", "w") as f:
-            for o in outcomes:
-                f.write(json.dumps(asdict(o)) + "\n")
-        (out / f"eval_grasps_{generator}_{fruit}.json").write_text(json.dumps(result, indent=1) + "\n")
+        write_results(out, f"eval_grasps_{generator}_{fruit}", outcomes, result)
     return result

@@ -14,7 +14,6 @@ the chosen view."""
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -26,6 +25,7 @@ from scipy.spatial import cKDTree
 from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
+from fruitpack.results import write_results
 from fruitpack.nbv.fusion import CloudFusion
 from fruitpack.nbv.planner import NextBestViewPlanner
 from fruitpack.nbv.settings import NbvSettings, load_nbv_settings
@@ -259,9 +259,5 @@ def evaluate(fruit: str, scenes: int, seed: int, grasps: bool = True, out: Optio
         "settings": {**asdict(ev.settings.gain), "min_gain": ev.settings.min_gain},
     }
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        with open(out / f"eval_nbv_{fruit}.jsonl", "w") as f:
-            for o in outcomes:
-                f.write(json.dumps(asdict(o)) + "\n")
-        (out / f"eval_nbv_{fruit}.json").write_text(json.dumps(result, indent=1) + "\n")
+        write_results(out, f"eval_nbv_{fruit}", outcomes, result)
     return result

@@ -12,6 +12,7 @@
   <arg name="loop" default="true" doc="start the picking loop"/>
   <arg name="attempts_path" default="" doc="the loop's attempts.jsonl (appended; a run resumes from it); empty: results/loop/attempts.jsonl"/>
   <arg name="max_placed" default="18"/>
+  <arg name="nbv" default="" doc="true/false: the loop asks next_best_view when a view gives nothing to pick (empty: fruitpack.yaml's loop.next_best_view)"/>
   <arg name="exit_when_done" default="false" doc="end the launch when the loop ends"/>
   <!-- The controller's wall-clock watchdog: 10 ms on the real robot. The lockstep simulation
        pauses sim time with its joint states when the machine is busy, so it gets 100 ms. -->
@@ -52,6 +53,7 @@
     <param name="fruit" value="$(arg fruit)"/>
     <param if="$(eval attempts_path != '')" name="attempts_path" value="$(arg attempts_path)"/>
     <param name="max_placed" value="$(arg max_placed)"/>
+    <param if="$(eval nbv != '')" name="next_best_view" value="$(arg nbv)"/>
     <param name="fruit_present" value="$(arg count)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
   </node>

@@ -11,6 +11,7 @@
   <arg name="generator" default=""/>
   <arg name="attempts_path" default=""/>
   <arg name="max_placed" default="18"/>
+  <arg name="nbv" default="" doc="true/false: next-best-view in the loop (empty: fruitpack.yaml)"/>
   <arg name="exit_when_done" default="false"/>
   <arg name="record_dir" default="" doc="set: the episode recorder writes the sim's truth and images there, and the launch ends when the loop has"/>
   <arg name="show_grasp" default="false"/>
@@ -25,6 +26,7 @@
     <arg name="loop" value="$(arg loop)"/>
     <arg name="attempts_path" value="$(arg attempts_path)"/>
     <arg name="max_placed" value="$(arg max_placed)"/>
+    <arg name="nbv" value="$(arg nbv)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
   </include>
   <include file="$(find fruitpack_bringup)/launch/gpu.launch">
