@@ -260,4 +260,32 @@ def evaluate(fruit: str, scenes: int, seed: int, grasps: bool = True, out: Optio
     }
     if out is not None:
         write_results(out, f"eval_nbv_{fruit}", outcomes, result)
+        plot_outcomes(out / f"eval_nbv_{fruit}.png", outcomes, result)
     return result
+
+
+def plot_outcomes(path: Path, outcomes: List[NbvSceneOutcome], result: Dict) -> None:
+    """Coverage before and after the chosen view per scene, and the gain against what it added."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8))
+    k = np.arange(len(outcomes))
+    a.bar(k, [o.coverage_before for o in outcomes], color="0.6", label="top view")
+    a.bar(k, [o.coverage_after - o.coverage_before for o in outcomes], bottom=[o.coverage_before for o in outcomes],
+          color="tab:green", label="+ chosen view")
+    a.set_xticks(k, [str(o.seed) for o in outcomes], rotation=90, fontsize=6)
+    a.set_xlabel("scene seed")
+    a.set_ylabel("share of the target's true surface seen")
+    a.set_title(f"{result['fruit']}: {result['coverage_before']:.3f} -> {result['coverage_after']:.3f}")
+    a.legend(fontsize=8)
+    b.scatter([o.gain for o in outcomes], [o.coverage_after - o.coverage_before for o in outcomes], s=12)
+    b.axvline(result["settings"]["min_gain"], color="tab:red", lw=0.8, label="minimum gain")
+    b.set_xlabel(f"gain of the chosen view ({result['settings']['method']}, over {result['settings']['normalisation']})")
+    b.set_ylabel("coverage added")
+    b.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
