@@ -289,3 +289,18 @@ def test_a_failing_next_best_view_leaves_the_predefined_order():
     r = PickingLoop(cell, on_state=lambda s, n: states.append((s, n))).run()
     assert r.placed == 1 and r.attempts[0].view == "far" and cell.visits[:3] == ["top", "near", "far"]
     assert any("next-best-view failed" in n for s, n in states)
+
+
+def test_two_failures_in_a_row_end_a_vgn_round_and_count_across_a_resume(tmp_path):
+    # Attempts 1 and 2 drop their fruit: the round ends after them, with fruit left.
+    r = PickingLoop(ScriptedCell(fruit=5, slip_on={1, 2}), max_consecutive_failures=2).run()
+    assert [a.placed for a in r.attempts] == [True, False, False]
+    assert r.stop_reason == "2 failed attempts in a row"
+    # One failure, then success, resets the count; without the rule the loop goes on.
+    r = PickingLoop(ScriptedCell(fruit=4, slip_on={1, 3}), max_consecutive_failures=2).run()
+    assert len(r.attempts) == 4 and r.stop_reason == "no graspable fruit from any view"
+    path = tmp_path / "attempts.jsonl"
+    path.write_text("".join(json.dumps({"index": i, "placed": False, "closed": True, "cell": None}) + "\n"
+                            for i in range(2)))
+    r = PickingLoop(ScriptedCell(fruit=3), path, max_consecutive_failures=2).run()
+    assert r.attempts == [] and r.stop_reason == "2 failed attempts in a row"

@@ -33,6 +33,7 @@ class LoopSettings:
     grip_speed: float
     next_best_view: bool = True
     max_nbv_views: int = 2
+    max_consecutive_failures: int = 0
     limits: Dict[State, StepLimits] = field(default_factory=dict)
 
     @staticmethod
@@ -65,7 +66,8 @@ class LoopSettings:
             release_height=float(cfg["release_height"]), release_opening=float(cfg["release_opening"]),
             open_speed=float(cfg["open_speed"]), sensor_timeout=float(cfg["sensor_timeout"]),
             call_timeout=float(cfg["call_timeout"]), grip_force=force, grip_speed=speed,
-            next_best_view=bool(cfg["next_best_view"]), max_nbv_views=int(cfg["max_nbv_views"]), limits=limits)
+            next_best_view=bool(cfg["next_best_view"]), max_nbv_views=int(cfg["max_nbv_views"]),
+            max_consecutive_failures=int(cfg["max_consecutive_failures"]), limits=limits)
 
 
 def release_pose(cell_centre_world, grasp_world: np.ndarray, height: float) -> np.ndarray:

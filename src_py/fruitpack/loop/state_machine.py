@@ -155,6 +155,7 @@ class PickingLoop:
     max_candidates: int = 5  # planner calls per target before the next view
     min_grasp_score: float = 0.0  # a view whose best grasp scores less: the other views first, then the best of them
     max_nbv_views: int = 2  # views a cycle takes from cell.next_view before only the predefined ones are left
+    max_consecutive_failures: int = 0  # > 0: stop after this many attempts in a row placed nothing (VGN's rule)
     limits: Dict[State, StepLimits] = field(default_factory=lambda: dict(DEFAULT_LIMITS))
     on_state: Optional[Callable[[State, str], None]] = None
     on_attempt: Optional[Callable[[Attempt], None]] = None
@@ -225,6 +226,10 @@ class PickingLoop:
         placed = sum(a["placed"] for a in previous)
         used_cells = {a["cell"] for a in previous if a["placed"]}
         index = len(previous)
+        failures_in_a_row = 0
+        for a in previous:
+            if a.get("closed", True):
+                failures_in_a_row = 0 if a["placed"] else failures_in_a_row + 1
         stop_reason = ""
         while not stop_reason:
             if self._stop.is_set():
@@ -232,6 +237,9 @@ class PickingLoop:
                 break
             if placed >= self.max_placed:
                 stop_reason = f"{placed} fruit placed"
+                break
+            if 0 < self.max_consecutive_failures <= failures_in_a_row:
+                stop_reason = f"{failures_in_a_row} failed attempts in a row"
                 break
             attempt, stop_reason = self._one_cycle(index, used_cells)
             if attempt is None:
@@ -241,6 +249,8 @@ class PickingLoop:
             if self.on_attempt:
                 self.on_attempt(attempt)
             index += 1
+            if attempt.closed:  # a blocked approach is not an attempt (SPEC)
+                failures_in_a_row = 0 if attempt.placed else failures_in_a_row + 1
             if attempt.placed:
                 placed += 1
                 used_cells.add(attempt.cell)

@@ -12,6 +12,7 @@
   <arg name="loop" default="true" doc="start the picking loop"/>
   <arg name="attempts_path" default="" doc="the loop's attempts.jsonl (appended; a run resumes from it); empty: results/loop/attempts.jsonl"/>
   <arg name="max_placed" default="18"/>
+  <arg name="max_consecutive_failures" default="" doc="> 0: the loop stops after this many failed attempts in a row (2: VGN's protocol; empty: fruitpack.yaml)"/>
   <arg name="nbv" default="" doc="true/false: the loop asks next_best_view when a view gives nothing to pick (empty: fruitpack.yaml's loop.next_best_view)"/>
   <arg name="exit_when_done" default="false" doc="end the launch when the loop ends"/>
   <!-- The controller's wall-clock watchdog: 10 ms on the real robot. The lockstep simulation
@@ -54,6 +55,7 @@
     <param if="$(eval attempts_path != '')" name="attempts_path" value="$(arg attempts_path)"/>
     <param name="max_placed" value="$(arg max_placed)"/>
     <param if="$(eval nbv != '')" name="next_best_view" value="$(arg nbv)"/>
+    <param if="$(eval max_consecutive_failures != '')" name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
     <param name="fruit_present" value="$(arg count)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
   </node>

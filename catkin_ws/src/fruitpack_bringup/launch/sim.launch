@@ -12,6 +12,7 @@
   <arg name="attempts_path" default=""/>
   <arg name="max_placed" default="18"/>
   <arg name="nbv" default="" doc="true/false: next-best-view in the loop (empty: fruitpack.yaml)"/>
+  <arg name="max_consecutive_failures" default="" doc="> 0: stop after this many failed attempts in a row (empty: fruitpack.yaml)"/>
   <arg name="exit_when_done" default="false"/>
   <arg name="record_dir" default="" doc="set: the episode recorder writes the sim's truth and images there, and the launch ends when the loop has"/>
   <arg name="show_grasp" default="false"/>
@@ -27,6 +28,7 @@
     <arg name="attempts_path" value="$(arg attempts_path)"/>
     <arg name="max_placed" value="$(arg max_placed)"/>
     <arg name="nbv" value="$(arg nbv)"/>
+    <arg name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
   </include>
   <include file="$(find fruitpack_bringup)/launch/gpu.launch">

@@ -61,6 +61,7 @@ loop:
   grid_view: tray              # where the tray grid is detected, once a run (placements are tracked)
   final_view: tray             # where the arm goes when the loop ends (the operator sees the tray); empty: stay
   max_placed: 18               # stop after this many (the tray has 18 fruit cells)
+  max_consecutive_failures: 0  # > 0: stop after this many attempts in a row placed nothing (2: VGN's clutter removal)
   max_candidates: 5            # planner calls per view before the next view
   next_best_view: true         # a view with nothing to pick asks next_best_view where to look next
   max_nbv_views: 2             # views a cycle takes from next_best_view before only loop.views are left
