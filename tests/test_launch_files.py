@@ -11,7 +11,7 @@ rospkg = pytest.importorskip("rospkg")
 
 RT = {"/fruitpack_sim", "/robot_state_publisher", "/hand_eye_publisher", "/planner", "/controller",
       "/cloud_registration", "/collision_scoring", "/picking_loop"}
-GPU = {"/segmentation", "/grid_detector", "/grasp_detector"}
+GPU = {"/segmentation", "/grid_detector", "/grasp_detector", "/next_best_view"}
 
 
 def _load(name, *args):
