@@ -7,6 +7,8 @@
   <arg name="generator" default="" doc="grasps: network | geometric (empty: fruitpack.yaml)"/>
   <arg name="show_grasp" default="false" doc="a PNG of each detection's candidates in preview_dir"/>
   <arg name="preview_dir" default=""/>
+  <arg name="modified_score" default="" doc="true/false (empty: true)"/>
+  <arg name="collision_check" default="" doc="true/false: drop grasps whose hand hits scene points (empty: fruitpack.yaml)"/>
   <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
   <include file="$(find fruitpack_perception)/launch/segmentation.launch">
     <arg name="backend" value="$(arg backend)"/>
@@ -21,5 +23,7 @@
     <arg name="generator" value="$(arg generator)"/>
     <arg name="show_grasp" value="$(arg show_grasp)"/>
     <arg name="preview_dir" value="$(arg preview_dir)"/>
+    <arg name="modified_score" value="$(arg modified_score)"/>
+    <arg name="collision_check" value="$(arg collision_check)"/>
   </include>
 </launch>

@@ -17,6 +17,8 @@
   <arg name="record_dir" default="" doc="set: the episode recorder writes the sim's truth and images there, and the launch ends when the loop has"/>
   <arg name="show_grasp" default="false"/>
   <arg name="preview_dir" default=""/>
+  <arg name="modified_score" default="" doc="true/false: the thesis's modified grasp score (empty: true)"/>
+  <arg name="collision_check" default="" doc="true/false: drop grasps whose hand hits scene points (empty: fruitpack.yaml)"/>
   <include file="$(find fruitpack_bringup)/launch/rt.launch">
     <arg name="robot" value="sim"/>
     <arg name="fruit" value="$(arg fruit)"/>
@@ -35,6 +37,8 @@
     <arg name="generator" value="$(arg generator)"/>
     <arg name="show_grasp" value="$(arg show_grasp)"/>
     <arg name="preview_dir" value="$(arg preview_dir)"/>
+    <arg name="modified_score" value="$(arg modified_score)"/>
+    <arg name="collision_check" value="$(arg collision_check)"/>
   </include>
   <node if="$(eval record_dir != '')" pkg="fruitpack_bringup" type="episode_recorder" name="episode_recorder"
         output="screen" required="true">

@@ -7,12 +7,16 @@
   <arg name="preview_dir" default="" doc="where show_grasp writes its PNGs (empty: results/grasp_previews)"/>
   <arg name="scorer" default="true" doc="start the collision scoring node (rt machine)"/>
   <arg name="detector" default="true" doc="start the grasp detector (gpu machine)"/>
+  <arg name="modified_score" default="" doc="true/false: the thesis's modified score (empty: true)"/>
+  <arg name="collision_check" default="" doc="true/false: drop grasps whose hand hits scene points (empty: fruitpack.yaml)"/>
   <node if="$(arg scorer)" pkg="fruitpack_grasping" type="collision_scoring_node" name="collision_scoring" output="screen">
     <rosparam command="load" file="$(find fruitpack_description)/config/gripper.yaml" ns="gripper"/>
   </node>
   <node if="$(arg detector)" pkg="fruitpack_grasping" type="grasp_detector" name="grasp_detector" output="screen">
     <param if="$(eval generator != '')" name="generator" value="$(arg generator)"/>
     <param name="show_grasp" value="$(arg show_grasp)"/>
+    <param if="$(eval modified_score != '')" name="modified_score" value="$(arg modified_score)"/>
+    <param if="$(eval collision_check != '')" name="remove_body_collisions" value="$(arg collision_check)"/>
     <param if="$(eval preview_dir != '')" name="preview_dir" value="$(arg preview_dir)"/>
   </node>
 </launch>
