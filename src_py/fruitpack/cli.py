@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from typing import Callable, List, Optional
 
@@ -209,6 +210,44 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _experiment(args: argparse.Namespace) -> int:
+    from fruitpack.experiments import Experiment, ExperimentSpec
+    from fruitpack.experiments.report import metric_lines
+    from fruitpack.experiments.table import run_table
+    from fruitpack.loop.episode import attempt_line
+
+    show = sys.stderr if args.json else sys.stdout
+
+    def terminated(_signum, _frame):  # `kill`: end the running launch as Ctrl-C would, then exit
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, terminated)
+
+    def line(a):
+        print(f"scene {a['scene']} (seed {a['seed']}) {attempt_line(a)}", file=show, flush=True)
+
+    try:
+        if args.table:
+            table = run_table(args.out, quick=args.quick, seed=args.seed, jobs=args.jobs, on_attempt=line,
+                              minutes_per_scene=args.minutes)
+            print(json.dumps(table) if args.json else (args.out / "report.md").read_text())
+            return 0
+        spec = ExperimentSpec(fruit=args.fruit, scenes=args.scenes, count=args.count, seed=args.seed,
+                              protocol=args.protocol, grasp=args.grasp, nbv=args.nbv == "on",
+                              collision_check=args.collision_check == "on", modified_score=args.modified_score == "on",
+                              minutes_per_scene=args.minutes)
+        summary = Experiment(spec, args.out, on_attempt=line).run(resume=args.resume, jobs=args.jobs)
+    except (RuntimeError, ValueError) as err:
+        print(f"fruitpack experiment: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print("\n".join(metric_lines(summary)))
+        print(f"report: {args.out / 'report.md'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fruitpack", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"fruitpack {__version__}")
@@ -312,6 +351,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "eval_nbv")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_eval_nbv)
+
+    p = sub.add_parser("experiment", help="scenes through the whole pipeline (sim.launch), a protocol, ablations, "
+                       "the thesis's table")
+    p.add_argument("--fruit", default="apple", help="apple, orange, banana, lemon or peach")
+    p.add_argument("--scenes", type=int, default=1)
+    p.add_argument("--count", type=int, default=15, help="fruit per scene")
+    p.add_argument("--seed", type=int, default=0, help="first scene seed (below 1,000,000)")
+    p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "experiment")
+    p.add_argument("--protocol", default="thesis", choices=["thesis", "vgn"],
+                   help="vgn: a scene also ends after two failed attempts in a row (VGN's clutter removal)")
+    p.add_argument("--grasp", default="network", choices=["network", "geometric"])
+    p.add_argument("--nbv", default="on", choices=["on", "off"])
+    p.add_argument("--collision-check", dest="collision_check", default="on", choices=["on", "off"])
+    p.add_argument("--modified-score", dest="modified_score", default="on", choices=["on", "off"])
+    p.add_argument("--resume", action="store_true", help="keep the finished scenes in --out, run the others anew")
+    p.add_argument("--jobs", type=int, default=1, help="scenes at once, each on its own ROS master")
+    p.add_argument("--minutes", type=float, default=30.0, help="wall-time limit of one scene")
+    p.add_argument("--table", action="store_true", help="the thesis's Table 5.1 (network and geometric rows) in --out")
+    p.add_argument("--quick", action="store_true", help="with --table: one scene a row, at most 5 fruit")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_experiment)
 
     p = sub.add_parser("bench", help="run the benchmarks (all, or those named)")
     p.add_argument("names", nargs="*", help="benchmark names (default: all)")

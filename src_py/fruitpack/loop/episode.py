@@ -21,7 +21,7 @@ from fruitpack.loop.state_machine import summarise
 from fruitpack.workcell import load_fruit_catalogue
 
 EPISODE_FILES = ("attempts.jsonl", "truth.jsonl", "first_view_masks.png", "tray_end.png", "summary.json",
-                 "roslaunch.log", "grasp_candidates.png")
+                 "roslaunch.log", "grasp_candidates.png", "roslaunch.pid")
 
 
 def read_jsonl(path: Path) -> List[dict]:
@@ -43,7 +43,8 @@ def summarise_episode(attempts: Sequence[dict], truth: Sequence[dict], fruit: st
     the sim finds in tray cells over the fruit present, and the damage figures are its largest
     contact forces (fingers, arm or drops, since the scene settled)."""
     m = summarise(attempts, count, unattempted_planner_calls)
-    m.update(fruit=fruit, count=count, scenes=[{"fruit": fruit, "count": count, "seed": seed}], wall_s=wall_s)
+    m.update(fruit=fruit, count=count, scenes=[{"fruit": fruit, "count": count, "seed": seed}], wall_s=wall_s,
+             unattempted_planner_calls=unattempted_planner_calls)
     final = truth[-1]["fruit"] if truth else []
     if final:
         limit = {k: v["bruise_force_n"] for k, v in load_fruit_catalogue().items()}
@@ -89,10 +90,11 @@ def _free_port() -> int:
 
 def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False, timeout_s: float = 3600.0,
                 resume: bool = False, on_attempt: Optional[Callable[[dict], None]] = None,
-                layout: str = "random", extra_args: Sequence[str] = ()) -> Dict:
+                layout: str = "random", extra_args: Sequence[str] = (), stop=None) -> Dict:
     """Run sim.launch on (fruit, count, seed) until the loop ends (or timeout_s of wall time),
-    printing nothing itself; `on_attempt` gets each attempts.jsonl line as it is appended.
-    Returns the summary, also written to out/summary.json."""
+    printing nothing itself; `on_attempt` gets each attempts.jsonl line as it is appended;
+    `stop` (a threading.Event) set ends the launch early. Returns the summary, also written to
+    out/summary.json."""
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     if not resume:
@@ -114,10 +116,13 @@ def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False,
     t0 = time.time()
     with open(out / "roslaunch.log", "a") as log:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        (out / "roslaunch.pid").write_text(f"{proc.pid}\n")  # its process group, should this process die hard
         try:
             while proc.poll() is None:
                 if time.time() - t0 > timeout_s:
                     print(f"episode: {timeout_s:.0f} s of wall time used up; stopping the launch", file=sys.stderr)
+                    break
+                if stop is not None and stop.is_set():
                     break
                 lines = read_jsonl(attempts_path)
                 for a in lines[seen:]:
@@ -133,6 +138,7 @@ def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False,
                 except subprocess.TimeoutExpired:
                     os.killpg(proc.pid, signal.SIGKILL)
                     proc.wait()
+    (out / "roslaunch.pid").unlink(missing_ok=True)
     wall = time.time() - t0
     lines = read_jsonl(attempts_path)
     for a in lines[seen:]:

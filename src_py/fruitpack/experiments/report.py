@@ -1,0 +1,109 @@
+"""An experiment's report.md: the metrics table, the scenes, the failure reasons, and plots
+(outcome per attempt, cycle-time histogram, failure reasons) with a tray image per scene."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+from typing import Dict, List, Sequence
+
+METRIC_ROWS = [  # (key, label, format)
+    ("trials", "trials (gripper closed)", "{}"), ("placed", "placed (loop)", "{}"),
+    ("placed_in_cells", "placed in cells (sim truth)", "{}"), ("dropped", "dropped", "{}"),
+    ("success_rate", "success rate", "{:.1%}"), ("clearance", "clearance", "{:.1%}"),
+    ("grasp_feasibility", "grasp feasibility", "{:.1%}"), ("views_per_grasp", "views per grasp", "{:.2f}"),
+    ("cycle_time_s", "cycle time (sim s / placed)", "{:.1f}"), ("wall_per_attempt_s", "wall s / attempt", "{:.1f}"),
+    ("wall_per_attempt_total_s", "wall s / attempt, launches included", "{:.1f}"),
+    ("perception_latency_ms", "perception latency (ms)", "{:.0f}"), ("max_grip_force_n", "max contact force (N)", "{:.1f}"),
+    ("bruise_events", "bruise events", "{}"), ("vgn_success_rate_pct", "VGN success rate (%)", "{:.1f}"),
+    ("vgn_percent_cleared_pct", "VGN percent cleared (%)", "{:.1f}"), ("wall_s", "wall time of the scenes (s)", "{:.0f}"),
+]
+
+
+def metric_lines(m: Dict) -> List[str]:
+    out = ["| metric | value |", "|---|---|"]
+    for key, label, fmt in METRIC_ROWS:
+        if m.get(key) is not None:
+            out.append(f"| {label} | {fmt.format(m[key])} |")
+    return out
+
+
+def outcome(a: dict) -> str:
+    if a["placed"]:
+        return "placed"
+    if a["dropped"]:
+        return "dropped"
+    return a.get("reason") or "failed"
+
+
+def write_report(out: Path, summary: Dict, attempts: Sequence[dict]) -> Path:
+    figures = out / "report"
+    figures.mkdir(parents=True, exist_ok=True)
+    closed = [a for a in attempts if a.get("closed", True)]
+    _plots(figures, closed)
+    spec = summary["spec"]
+    lines = [f"# Experiment: {spec['fruit']}, {spec['scenes']} scene(s) of {spec['count']}, seeds from {spec['seed']}",
+             "",
+             f"Protocol `{spec['protocol']}`, grasps `{spec['grasp']}`, next-best-view {'on' if spec['nbv'] else 'off'}, "
+             f"collision check {'on' if spec['collision_check'] else 'off'}, modified score "
+             f"{'on' if spec['modified_score'] else 'off'}. {summary['scenes_finished']} of {len(summary['scenes'])} "
+             f"scenes finished; the figures count those.", "", *metric_lines(summary), "",
+             "## Scenes", "", "| scene | seed | finished | trials | placed | in cells | stop | tray |", "|---|---|---|---|---|---|---|---|"]
+    for s in summary["scenes"]:
+        tray = f"scene_{s['scene']:03d}_seed_{s['seed']}/tray_end.png"
+        shown = f"![tray]({tray})" if (out / tray).exists() else "-"
+        lines.append(f"| {s['scene']} | {s['seed']} | {'yes' if s['finished'] else 'no'} | {s['trials']} | "
+                     f"{s['placed']} | {'-' if s['placed_in_cells'] is None else s['placed_in_cells']} | "
+                     f"{s['stop_reason']} | {shown} |")
+    reasons = Counter(outcome(a) for a in closed if not a["placed"])
+    lines += ["", "## Why attempts failed", ""]
+    lines += [f"- {r}: {n}" for r, n in reasons.most_common()] or ["- none"]
+    lines += ["", "![outcome per attempt](report/outcomes.png)", "", "![cycle times](report/cycle_times.png)", "",
+              "![failure reasons](report/failures.png)", ""]
+    path = out / "report.md"
+    path.write_text("\n".join(lines))
+    return path
+
+
+def _plots(figures: Path, attempts: Sequence[dict]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colours = {"placed": "tab:green", "dropped": "tab:orange"}
+    fig, ax = plt.subplots(figsize=(8, 2.6))
+    for i, a in enumerate(attempts):
+        o = outcome(a)
+        ax.bar(i, 1, color=colours.get(o, "tab:red"), width=0.9)
+        if i and a.get("scene") != attempts[i - 1].get("scene"):
+            ax.axvline(i - 0.5, color="k", lw=0.6)
+    ax.set_yticks([])
+    ax.set_xlabel("attempt (scenes split by black lines)")
+    ax.set_title("outcome per attempt: green placed, orange dropped, red failed")
+    fig.tight_layout()
+    fig.savefig(figures / "outcomes.png", dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 3.2))
+    if attempts:
+        ax.hist([a["sim_time_s"] for a in attempts], bins=15, alpha=0.7, label="sim time")
+        ax.hist([a["wall_s"] for a in attempts], bins=15, alpha=0.7, label="wall time")
+        ax.legend()
+    ax.set_xlabel("seconds per attempt")
+    ax.set_ylabel("attempts")
+    fig.tight_layout()
+    fig.savefig(figures / "cycle_times.png", dpi=110)
+    plt.close(fig)
+
+    reasons = Counter(outcome(a) for a in attempts if not a["placed"])
+    fig, ax = plt.subplots(figsize=(6, 3.2))
+    if reasons:
+        names, counts = zip(*reasons.most_common())
+        ax.barh(range(len(names)), counts, color="tab:red")
+        ax.set_yticks(range(len(names)), [n[:40] for n in names], fontsize=7)
+    ax.set_xlabel("attempts")
+    ax.set_title("why attempts failed")
+    fig.tight_layout()
+    fig.savefig(figures / "failures.png", dpi=110)
+    plt.close(fig)

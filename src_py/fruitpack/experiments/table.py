@@ -1,0 +1,91 @@
+"""`fruitpack experiment --table`: the layout of the thesis's Table 5.1, each row an experiment
+(for the grasp network and the geometric baseline), next to the thesis's own figures, in
+DIR/report.md. Every row resumes, so the table can be run in parts."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence
+
+from fruitpack.experiments.runner import Experiment, ExperimentSpec, GRASPS
+from fruitpack.loop.episode import run_episode
+
+
+@dataclass(frozen=True)
+class TableRow:
+    name: str
+    fruit: str
+    scenes: int
+    count: int
+    modified_score: bool
+    thesis: Dict[str, float]  # the thesis's success rate, clearance, grasp feasibility (Table 5.1)
+
+    def slug(self) -> str:
+        return self.name.replace(" ", "_")
+
+
+THESIS_TABLE = [
+    TableRow("apple", "apple", 8, 15, True, {"success_rate": 0.817, "clearance": 0.92, "grasp_feasibility": 0.93}),
+    TableRow("orange", "orange", 3, 14, True, {"success_rate": 0.77, "clearance": 0.85, "grasp_feasibility": 0.92}),
+    TableRow("banana", "banana", 3, 4, True, {"success_rate": 0.27, "clearance": 0.77, "grasp_feasibility": 0.90}),
+    TableRow("apple without modified score", "apple", 3, 15, False,
+             {"success_rate": 0.79, "clearance": 0.93, "grasp_feasibility": 0.91}),
+]
+QUICK_COUNT = 5  # --quick: one scene a row, at most this many fruit
+
+
+def table_rows(quick: bool) -> List[TableRow]:
+    if not quick:
+        return list(THESIS_TABLE)
+    return [TableRow(r.name, r.fruit, 1, min(r.count, QUICK_COUNT), r.modified_score, r.thesis) for r in THESIS_TABLE]
+
+
+def thesis_layout(name: str) -> str:
+    r = next(r for r in THESIS_TABLE if r.name == name)
+    return f"{r.scenes} scenes of {r.count}"
+
+
+def run_table(out: Path, quick: bool = False, seed: int = 0, grasps: Sequence[str] = GRASPS, jobs: int = 1,
+              episode=run_episode, on_attempt=None, progress: bool = True,
+              minutes_per_scene: float = 30.0) -> Dict:
+    out = Path(out)
+    results = []
+    for grasp in grasps:
+        for row in table_rows(quick):
+            spec = ExperimentSpec(fruit=row.fruit, scenes=row.scenes, count=row.count, seed=seed, grasp=grasp,
+                                  modified_score=row.modified_score, minutes_per_scene=minutes_per_scene)
+            summary = Experiment(spec, out / f"{grasp}_{row.slug()}", episode, on_attempt, progress).run(
+                resume=True, jobs=jobs)
+            results.append((row, grasp, summary))
+    table = {"quick": quick, "seed": seed, "rows": [
+        {"row": row.name, "grasp": grasp, "scenes": row.scenes, "count": row.count, "thesis": row.thesis,
+         **{k: s.get(k) for k in ("trials", "placed", "success_rate", "clearance", "grasp_feasibility",
+                                  "wall_per_attempt_s", "wall_s", "scenes_finished", "bruise_events")}}
+        for row, grasp, s in results]}
+    (out / "table.json").write_text(json.dumps(table, indent=1) + "\n")
+    (out / "report.md").write_text(table_markdown(table))
+    return table
+
+
+def _pct(v: Optional[float]) -> str:
+    return "-" if v is None else f"{v:.1%}"
+
+
+def table_markdown(table: Dict) -> str:
+    lines = ["# The thesis's Table 5.1 in simulation" + (" (quick: one scene a row)" if table["quick"] else ""), "",
+             "Each row: scenes of `count` fruit from seed "
+             f"{table['seed']} on, through sim.launch (the full ROS pipeline, headless). The thesis's "
+             "figures are from its real Panda; the simulation's are not the same test, so compare "
+             "with care. Each row's own report is in its folder.", "",
+             "| row | grasps | trials | success | clearance | feasibility | wall s / attempt | thesis: trials | success | clearance | feasibility |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in table["rows"]:
+        t = r["thesis"]
+        wall = "-" if r["wall_per_attempt_s"] is None else f"{r['wall_per_attempt_s']:.1f}"
+        lines.append(f"| {r['row']} | {r['grasp']} | {r['trials']} ({r['scenes_finished']} of {r['scenes']} scenes of "
+                     f"{r['count']}) | {_pct(r['success_rate'])} | {_pct(r['clearance'])} | "
+                     f"{_pct(r['grasp_feasibility'])} | {wall} | {thesis_layout(r['row'])} | "
+                     f"{_pct(t['success_rate'])} | {_pct(t['clearance'])} | {_pct(t['grasp_feasibility'])} |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,99 @@
+"""The experiment runner on a scripted episode: a run killed in its second scene and resumed
+keeps the first scene as recorded, runs the second once, and counts every attempt once;
+protocols and ablations reach the launch; a resume must ask for the same experiment."""
+import json
+
+import pytest
+
+from fruitpack.experiments import Experiment, ExperimentSpec
+from fruitpack.loop.episode import read_jsonl, summarise_episode
+
+
+class ScriptedEpisodes:
+    """Episodes of `count` attempts (the last of each scene dropped); `kill_at` (scene seed,
+    attempt) raises KeyboardInterrupt there, as a kill of the experiment would stop it."""
+
+    def __init__(self, kill_at=None):
+        self.kill_at, self.runs, self.args = kill_at, [], []
+
+    def __call__(self, fruit, count, seed, out, timeout_s, on_attempt, extra_args, stop):
+        self.runs.append(seed)
+        self.args.append(list(extra_args))
+        out.mkdir(parents=True, exist_ok=True)
+        lines = []
+        for i in range(count):
+            if self.kill_at == (seed, i):
+                self.kill_at = None
+                raise KeyboardInterrupt
+            a = {"index": i, "view": "top", "target": i, "grasp_score": 0.9, "candidates_tried": 1, "held": True,
+                 "placed": i < count - 1, "dropped": i == count - 1, "cell": i, "reason": "placed",
+                 "grip_width": 0.07, "views_used": 1, "sim_time_s": 20.0 + seed, "wall_s": 30.0, "closed": True,
+                 "planner_calls": 1, "planner_reached": 1, "run": len(self.runs)}
+            with open(out / "attempts.jsonl", "a") as f:
+                f.write(json.dumps(a) + "\n")
+            lines.append(a)
+            on_attempt(a)
+        s = summarise_episode(lines, [], fruit, count, seed, 100.0)
+        s.update(finished=True, stop_reason="no graspable fruit from any view")
+        (out / "summary.json").write_text(json.dumps(s))
+        return s
+
+
+def test_a_killed_experiment_resumes_without_losing_or_repeating_an_attempt(tmp_path):
+    spec = ExperimentSpec(fruit="apple", scenes=3, count=4, seed=5)
+    episodes = ScriptedEpisodes(kill_at=(6, 2))
+    with pytest.raises(KeyboardInterrupt):
+        Experiment(spec, tmp_path, episodes, progress=False).run()
+    first = (tmp_path / "scene_000_seed_5" / "attempts.jsonl").read_bytes()
+    top = read_jsonl(tmp_path / "attempts.jsonl")
+    assert [(a["seed"], a["index"]) for a in top] == [(5, i) for i in range(4)] + [(6, 0), (6, 1)]
+
+    summary = Experiment(spec, tmp_path, episodes, progress=False).run(resume=True)
+    assert episodes.runs == [5, 6, 6, 7]  # the first scene is not run again
+    assert (tmp_path / "scene_000_seed_5" / "attempts.jsonl").read_bytes() == first
+    top = read_jsonl(tmp_path / "attempts.jsonl")
+    assert [(a["seed"], a["index"]) for a in top] == [(s, i) for s in (5, 6, 7) for i in range(4)]
+    assert {a["run"] for a in top if a["seed"] == 6} == {3}  # the second scene once, from its rerun
+    assert summary["trials"] == 12 and summary["placed"] == 9 and summary["dropped"] == 3
+    assert summary["success_rate"] == pytest.approx(0.75) and summary["clearance"] == pytest.approx(9 / 12)
+    assert summary["scenes_finished"] == 3 and summary["fruit_present"] == 12
+    assert summary["cycle_time_s"] == pytest.approx((4 * 25 + 4 * 26 + 4 * 27) / 9)
+    assert (tmp_path / "report.md").exists() and (tmp_path / "report" / "outcomes.png").exists()
+    # Resuming a finished experiment runs nothing and counts the same.
+    again = Experiment(spec, tmp_path, episodes, progress=False).run(resume=True)
+    assert episodes.runs == [5, 6, 6, 7] and again["trials"] == 12
+
+
+def test_protocols_and_ablations_reach_the_launch_and_a_resume_must_match(tmp_path):
+    episodes = ScriptedEpisodes()
+    spec = ExperimentSpec(scenes=1, count=2, protocol="vgn", grasp="geometric", nbv=False, modified_score=False)
+    s = Experiment(spec, tmp_path, episodes, progress=False).run()
+    assert episodes.args[0] == ["generator:=geometric", "nbv:=false", "collision_check:=true",
+                                "modified_score:=false", "max_consecutive_failures:=2"]
+    assert s["vgn_success_rate_pct"] == pytest.approx(50.0) and s["vgn_percent_cleared_pct"] == pytest.approx(50.0)
+    with pytest.raises(RuntimeError, match="already"):
+        Experiment(spec, tmp_path, episodes, progress=False).run()
+    with pytest.raises(RuntimeError, match="grasp differ"):
+        Experiment(ExperimentSpec(scenes=1, count=2, protocol="vgn", nbv=False, modified_score=False), tmp_path,
+                   episodes, progress=False).run(resume=True)
+    with pytest.raises(ValueError, match="protocol"):
+        ExperimentSpec(protocol="clutter")
+    with pytest.raises(ValueError, match="training"):
+        ExperimentSpec(seed=999_999, scenes=2)
+
+
+def test_the_table_has_every_row_of_the_thesis_for_both_grasps_and_resumes(tmp_path):
+    from fruitpack.experiments.table import run_table
+
+    episodes = ScriptedEpisodes()
+    table = run_table(tmp_path, quick=True, episode=episodes, progress=False)
+    rows = [(r["row"], r["grasp"]) for r in table["rows"]]
+    assert rows == [(n, g) for g in ("network", "geometric")
+                    for n in ("apple", "orange", "banana", "apple without modified score")]
+    assert len(episodes.runs) == 8
+    md = (tmp_path / "report.md").read_text()
+    assert "| apple | network | 5 (1 of 1 scenes of 5) | 80.0% |" in md  # the last of 5 dropped
+    assert "| 8 scenes of 15 | 81.7% | 92.0% | 93.0% |" in md and "| 3 scenes of 4 | 27.0% |" in md
+    assert "modified_score:=false" in episodes.args[3]
+    run_table(tmp_path, quick=True, episode=episodes, progress=False)
+    assert len(episodes.runs) == 8, "a finished table runs nothing again"
