@@ -138,7 +138,7 @@ def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False,
                 except subprocess.TimeoutExpired:
                     os.killpg(proc.pid, signal.SIGKILL)
                     proc.wait()
-    (out / "roslaunch.pid").unlink(missing_ok=True)
+            (out / "roslaunch.pid").unlink(missing_ok=True)
     wall = time.time() - t0
     lines = read_jsonl(attempts_path)
     for a in lines[seen:]:
