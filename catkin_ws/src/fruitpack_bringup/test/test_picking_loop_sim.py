@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """rostest, end to end: the picking loop through every node of sim.launch places all 3 apples
 of its crate in distinct tray cells, with no contact between the arm (beyond its fingers) and
-the table, crate or tray, within the test's time limit. On the way, dynparam changes of the
-segmentation threshold and of the cloud's voxel size take effect at the loop's next cycle."""
+the table, crate or tray, within the test's time limit. On the way, a dynparam change of the
+cloud's voxel size takes effect at the loop's next cycle; at the end, one of the segmentation
+threshold applies to the segmentation service's next request."""
 import json
 import threading
 import time
@@ -12,9 +13,10 @@ import numpy as np
 import rospy
 import rostest
 from dynamic_reconfigure.client import Client
-from fruitpack_msgs.msg import InstanceSegmentation, SimFruitArray, SimStatus
+from fruitpack_msgs.msg import SimFruitArray, SimStatus
+from fruitpack_msgs.srv import Segment
 from sensor_msgs import point_cloud2
-from sensor_msgs.msg import PointCloud2
+from sensor_msgs.msg import Image, PointCloud2
 from std_msgs.msg import String
 
 WALL_LIMIT_S = 840.0
@@ -43,12 +45,10 @@ class PickingLoopSimTest(unittest.TestCase):
         cls.changed_at = None  # sim time of the dynparam change
         cls.before, cls.after = [], []  # (kind, value) seen before / after the change
         cls.clouds = 0
-        cls.scores_before, cls.threshold = [], None
         rospy.Subscriber("/fruitpack/loop/attempt", String, cls.on_attempt, queue_size=10)
         rospy.Subscriber("/fruitpack/loop/summary", String, cls.on_summary, queue_size=1)
         rospy.Subscriber("/sim/fruit", SimFruitArray, lambda m: setattr(cls, "truth", m), queue_size=1)
         rospy.Subscriber("/sim/status", SimStatus, lambda m: setattr(cls, "status", m), queue_size=1)
-        rospy.Subscriber("/fruitpack/segmentation", InstanceSegmentation, cls.on_segmentation, queue_size=5)
         rospy.Subscriber("/fruitpack/cloud", PointCloud2, cls.on_cloud, queue_size=1, buff_size=2 ** 24)
         start = time.time()
         while cls.summary is None and time.time() - start < WALL_LIMIT_S and not rospy.is_shutdown():
@@ -63,13 +63,10 @@ class PickingLoopSimTest(unittest.TestCase):
     def on_attempt(cls, msg):
         cls.attempts.append(json.loads(msg.data))
         if cls.changed_at is None:
-            # The threshold: the lower quartile of the instance scores seen so far (the shipped
-            # model is confident: a fixed value may lie below all of them). The voxel: finer,
-            # as a coarser one leaves fewer than the radius filter's 25 neighbours in 15 mm.
-            with cls.lock:
-                scores = sorted(cls.scores_before)
-            cls.threshold = round(float(np.percentile(scores, 25)), 3) if scores else 0.3
-            Client("/segmentation", timeout=10).update_configuration({"segmentation_threshold": cls.threshold})
+            # A finer voxel, as a coarser one leaves fewer than the radius filter's 25
+            # neighbours in 15 mm. (The segmentation threshold is changed at the end, test_3:
+            # the shipped model scores every apple above 0.9, so no threshold that keeps the
+            # loop going shows a change in its segmentations.)
             Client("/cloud_registration", timeout=10).update_configuration({"voxel_size": VOXEL_AFTER})
             cls.changed_at = rospy.Time.now()
 
@@ -83,14 +80,6 @@ class PickingLoopSimTest(unittest.TestCase):
             (cls.after if cls.changed_at is not None and stamp > cls.changed_at else cls.before).append(item)
 
     @classmethod
-    def on_segmentation(cls, msg):
-        if msg.scores:
-            cls._seen(msg.header.stamp, ("min_score", min(msg.scores)))
-            if cls.changed_at is None:
-                with cls.lock:
-                    cls.scores_before.extend(msg.scores)
-
-    @classmethod
     def on_cloud(cls, msg):
         cls.clouds += 1
         if cls.clouds % 5 == 0:
@@ -98,14 +87,9 @@ class PickingLoopSimTest(unittest.TestCase):
             if shared is not None:
                 cls._seen(msg.header.stamp, ("shared_5mm", shared))
 
-    def test_1_dynparam_changes_take_effect_at_the_next_cycle(self):
+    def test_1_a_voxel_size_change_takes_effect_at_the_next_cycle(self):
         self.assertIsNotNone(self.changed_at, "no attempt came, so nothing was changed")
         kinds = lambda seen, k: [v for kind, v in seen if kind == k]  # noqa: E731
-        self.assertTrue(kinds(self.after, "min_score"), "no segmentation after the threshold change")
-        rospy.loginfo("segmentation threshold set to %.3f; lowest score before %.3f, after %.3f", self.threshold,
-                      min(kinds(self.before, "min_score")), min(kinds(self.after, "min_score")))
-        self.assertGreaterEqual(min(kinds(self.after, "min_score")), self.threshold)
-        self.assertLess(min(kinds(self.before, "min_score")), self.threshold)  # the old 0.05 let lower ones through
         before, after = kinds(self.before, "shared_5mm"), kinds(self.after, "shared_5mm")
         # Medians over the clouds: a depth frame stamped just before the change may be filtered
         # just after it.
@@ -121,6 +105,29 @@ class PickingLoopSimTest(unittest.TestCase):
         self.assertEqual(len(tray), 3, [(f.id, f.location) for f in self.truth.fruit])
         self.assertEqual(len(set(tray)), 3, f"two apples share a cell: {tray}")
         self.assertEqual(self.status.arm_contact_steps, 0, self.status.last_arm_contact)
+
+    def test_3_a_segmentation_threshold_change_applies_to_the_next_request(self):
+        """The camera's image now (the final view: the placed apples in the tray) segmented, the
+        threshold set between its two lowest scores, segmented again: one instance fewer."""
+        segment = rospy.ServiceProxy("/fruitpack/segment", Segment)
+        image = rospy.wait_for_message("/camera/color/image_raw", Image, timeout=30)
+        first = segment(image)
+        self.assertTrue(first.success, first.message)
+        scores = sorted(first.segmentation.scores)
+        self.assertGreaterEqual(len(scores), 2, f"the tray view shows {len(scores)} instances")
+        threshold = (scores[0] + scores[1]) / 2
+        client = Client("/segmentation", timeout=10)
+        old = client.get_configuration(timeout=10)["segmentation_threshold"]
+        try:
+            client.update_configuration({"segmentation_threshold": threshold})
+            second = segment(image)
+        finally:
+            client.update_configuration({"segmentation_threshold": old})
+        rospy.loginfo("scores %s; threshold %.3f: %d instances", np.round(scores, 3), threshold,
+                      len(second.segmentation.scores))
+        self.assertTrue(second.success, second.message)
+        self.assertEqual(len(second.segmentation.scores), len(scores) - 1)
+        self.assertGreaterEqual(min(second.segmentation.scores), threshold)
 
 
 if __name__ == "__main__":

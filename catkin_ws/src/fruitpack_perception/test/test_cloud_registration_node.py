@@ -42,6 +42,9 @@ def xyz(msg):
     return np.array(list(point_cloud2.read_points(msg, ("x", "y", "z"), skip_nans=True)))
 
 
+ROI_FRAMES = 8  # clouds within which an ROI change must show
+
+
 class CloudNodeTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -91,19 +94,28 @@ class CloudNodeTest(unittest.TestCase):
         pub = rospy.Publisher("/fruitpack/cloud_roi", RegionOfInterest, queue_size=1, latch=True)
         time.sleep(1.0)
         fx, cx = self.K[0, 0], self.K[0, 2]
+        def right_edge(wanted, frames=ROI_FRAMES):
+            """The largest column of the next clouds' points, once `wanted` holds for one (or the
+            last of `frames` clouds): a loaded machine may filter a frame or two before the ROI
+            message is in."""
+            for _ in range(frames):
+                pts = xyz(self.cam.next())
+                u = fx * pts[:, 0] / pts[:, 2] + cx
+                if wanted(u):
+                    break
+            return pts, u
+
         try:
             pub.publish(RegionOfInterest(x_offset=0, y_offset=0, width=320, height=480))
-            self.cam.next()
-            pts = xyz(self.cam.next())
-            u = fx * pts[:, 0] / pts[:, 2] + cx
+            pts, u = right_edge(lambda u: u.max() < 323)
             self.assertGreater(len(pts), 300)
             self.assertLess(u.max(), 320 + 3, "points right of the ROI (voxel centroids may shift a pixel)")
+            pts, u = right_edge(lambda u: True, 1)
+            self.assertLess(u.max(), 320 + 3, "the ROI holds for the following frames")
         finally:
             pub.publish(RegionOfInterest())  # zero width: the whole image again
-        time.sleep(0.3)
-        self.cam.next()
-        pts = xyz(self.cam.next())
-        self.assertGreater((fx * pts[:, 0] / pts[:, 2] + cx).max(), 400)
+        _, u = right_edge(lambda u: u.max() > 400)
+        self.assertGreater(u.max(), 400)
 
     def test_5_one_fruit_cloud_from_its_mask(self):
         target = Latest("/fruitpack/target_cloud_world")
