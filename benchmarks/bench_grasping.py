@@ -5,30 +5,19 @@ import sys
 
 import numpy as np
 
-from fruitpack import _core
 from fruitpack.bench import benchmark, figures, median_ms
-from fruitpack.grasping.detection import target_flags
 from fruitpack.grasping.generators import make_generator
 from fruitpack.grasping.scoring import gripper_geometry, make_scorer
-from fruitpack.sim.world import SimWorld
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
+from scenes import top_view_cloud  # noqa: E402
 from scorer_numpy import numpy_counts  # noqa: E402
 
 
 def _scene(points_wanted=20000, candidates=200):
     """A 15-apple top view: the registered cloud (subsampled to 20k points) and 200 geometric
     candidates on its most exposed apple."""
-    world = SimWorld.build("apple", 15, 3)
-    world.settle()
-    frame = world.render("top_view")
-    world.close()
-    points, _ = _core.CloudRegistration().process(frame.depth, frame.intrinsics.K)
-    rng = np.random.default_rng(0)
-    points = points[rng.choice(len(points), size=min(points_wanted, len(points)), replace=False)]
-    counts = np.bincount(frame.instances.ravel())
-    counts[0] = 0
-    flags = target_flags(points, frame.instances == np.argmax(counts), frame.intrinsics.K)
+    points, flags, frame, rng = top_view_cloud(points_wanted)
     grasps = make_generator("geometric").generate(points, flags, frame.camera_pose)
     pick = rng.choice(len(grasps), size=min(candidates, len(grasps)), replace=False)
     return points.astype(np.float32), flags.astype(np.uint8), grasps.poses[pick], grasps.widths[pick]

@@ -6,24 +6,17 @@ import sys
 
 import numpy as np
 
-from fruitpack import _core
 from fruitpack.bench import benchmark, figures, median_ms
-from fruitpack.grasping.detection import by_exposure, target_flags
 from fruitpack.nbv import GainSettings, sphere_views, view_gains
-from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import crate
+
+sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
+from scenes import top_view_cloud  # noqa: E402
 
 
 @benchmark("nbv_gain")
 def nbv_gain():
-    world = SimWorld.build("apple", 15, 3)
-    world.settle()
-    frame = world.render("top_view")
-    world.close()
-    points, _ = _core.CloudRegistration().process(frame.depth, frame.intrinsics.K)
-    rng = np.random.default_rng(0)
-    points = points[rng.choice(len(points), size=min(20000, len(points)), replace=False)]
-    flags = target_flags(points, frame.instances == by_exposure(frame.instances)[0], frame.intrinsics.K)
+    points, flags, frame, _ = top_view_cloud(20000)
     T = frame.camera_pose
     world_points = points @ T[:3, :3].T + T[:3, 3]
     lo, hi = crate().inner_bounds()

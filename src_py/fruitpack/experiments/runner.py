@@ -199,7 +199,7 @@ class Experiment:
 
     def summary(self, run_wall_s: float) -> Dict:
         """SPEC's metrics over the finished scenes (unfinished ones are listed, not counted)."""
-        scenes, lines, present, unattempted, wall = [], [], 0, 0, 0.0
+        scenes, lines, done = [], [], []
         for k, seed, d in self.scenes():
             s = json.loads((d / "summary.json").read_text()) if (d / "summary.json").exists() else {}
             finished = scene_finished(d)
@@ -207,14 +207,12 @@ class Experiment:
                            "finished": finished, "stop_reason": s.get("stop_reason", "not run"),
                            "trials": s.get("trials", 0), "placed": s.get("placed", 0),
                            "placed_in_cells": s.get("placed_in_cells"), "wall_s": s.get("wall_s")})
-            if not finished:
-                continue
-            lines += read_jsonl(d / "attempts.jsonl")
-            present += self.spec.count
-            unattempted += s.get("unattempted_planner_calls", 0)
-            wall += s.get("wall_s", 0.0)
-        m = summarise(lines, present, unattempted)
-        done = [json.loads((d / "summary.json").read_text()) for _, _, d in self.scenes() if scene_finished(d)]
+            if finished:
+                lines += read_jsonl(d / "attempts.jsonl")
+                done.append(s)
+        present = self.spec.count * len(done)
+        wall = sum(s.get("wall_s", 0.0) for s in done)
+        m = summarise(lines, present, sum(s.get("unattempted_planner_calls", 0) for s in done))
         if done and all("placed_in_cells" in s for s in done):
             m["placed_in_cells"] = sum(s["placed_in_cells"] for s in done)
             m["clearance"] = m["placed_in_cells"] / present

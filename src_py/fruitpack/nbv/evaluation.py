@@ -196,16 +196,17 @@ class NbvEvaluation:
         finally:
             world.close()
         if self.grasps:
-            out.success_without_nbv = self._trial(seed, target, [top], top)
-            out.success_with_nbv = self._trial(seed, target, [top, nxt], nxt)
+            out.success_without_nbv = self._trial(seed, target, [pts_w], top)
+            out.success_with_nbv = self._trial(seed, target, [pts_w, n_w], nxt)
         return out
 
-    def _trial(self, seed: int, target: int, frames, last) -> bool:
-        """The best grasp on the target from the fused cloud of `frames`, expressed in the last
-        frame's camera (whose true mask tells the detector the target), tried on a fresh copy."""
+    def _trial(self, seed: int, target: int, clouds, last) -> bool:
+        """The best grasp on the target from the fused `clouds` (registered, in world), expressed
+        in the last frame's camera (whose true mask tells the detector the target), tried on a
+        fresh copy of the scene."""
         fusion = CloudFusion(self.settings.fusion_voxel, self.settings.fusion_history)
-        for f in frames:
-            fusion.add(world_cloud(f)[0])
+        for points in clouds:
+            fusion.add(points)
         pts_w, _ = fusion.fused()
         T_cw = np.linalg.inv(last.camera_pose)
         pts_c = pts_w @ T_cw[:3, :3].T + T_cw[:3, 3]
