@@ -189,8 +189,18 @@ def _eval_nbv(args: argparse.Namespace) -> int:
     return 0
 
 
+def _stop_on_sigterm():
+    """`kill` ends the running launch as Ctrl-C would, then exits."""
+    def terminated(_signum, _frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, terminated)
+
+
 def _demo(args: argparse.Namespace) -> int:
     from fruitpack.loop.episode import attempt_line, metrics_table, run_episode
+
+    _stop_on_sigterm()
 
     if args.seed >= 1_000_000:
         print("fruitpack demo: seeds from 1,000,000 up are training data; use one below", file=sys.stderr)
@@ -218,11 +228,7 @@ def _experiment(args: argparse.Namespace) -> int:
 
     show = sys.stderr if args.json else sys.stdout
 
-    def terminated(_signum, _frame):  # `kill`: end the running launch as Ctrl-C would, then exit
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, terminated)
-
+    _stop_on_sigterm()
     def line(a):
         print(f"scene {a['scene']} (seed {a['seed']}) {attempt_line(a)}", file=show, flush=True)
 

@@ -17,4 +17,5 @@
   <exec_depend>fruitpack_description</exec_depend>
   <test_depend>fruitpack_sim</test_depend>
   <test_depend>rostest</test_depend>
+  <test_depend>std_srvs</test_depend>
 </package>

@@ -88,6 +88,28 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _stop_launch(proc: subprocess.Popen, grace_s: float = 30.0):
+    """SIGINT to the launch's process group (roslaunch shuts its nodes down), SIGKILL after
+    grace_s or when a second Ctrl-C / kill cuts the wait short: no node outlives the episode."""
+    def kill():
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait()
+
+    if proc.poll() is not None:
+        return
+    os.killpg(proc.pid, signal.SIGINT)
+    try:
+        proc.wait(timeout=grace_s)
+    except subprocess.TimeoutExpired:
+        kill()
+    except BaseException:  # a second Ctrl-C or kill while waiting
+        kill()
+        raise
+
+
 def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False, timeout_s: float = 3600.0,
                 resume: bool = False, on_attempt: Optional[Callable[[dict], None]] = None,
                 layout: str = "random", extra_args: Sequence[str] = (), stop=None) -> Dict:
@@ -109,7 +131,7 @@ def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False,
                ROS_LOG_DIR=str(ros_home / "log"), PYTHONUNBUFFERED="1")
     cmd = ["roslaunch", "-p", str(port), "fruitpack_bringup", "sim.launch", f"fruit:={fruit}", f"count:={count}",
            f"seed:={seed}", f"layout:={layout}", f"max_placed:={count}", f"gui:={str(gui).lower()}", f"record_dir:={out}",
-           f"attempts_path:={out / 'attempts.jsonl'}", "show_grasp:=true", f"preview_dir:={out / 'grasps'}",
+           f"attempts_path:={out / 'attempts.jsonl'}", "show_grasp:=true", "max_previews:=1", f"preview_dir:={out / 'grasps'}",
            *extra_args]
     attempts_path = out / "attempts.jsonl"
     seen = len(read_jsonl(attempts_path))
@@ -131,13 +153,7 @@ def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False,
                 seen = max(seen, len(lines))
                 time.sleep(0.5)
         finally:
-            if proc.poll() is None:
-                os.killpg(proc.pid, signal.SIGINT)  # roslaunch shuts its nodes down on SIGINT
-                try:
-                    proc.wait(timeout=30)
-                except subprocess.TimeoutExpired:
-                    os.killpg(proc.pid, signal.SIGKILL)
-                    proc.wait()
+            _stop_launch(proc)
             (out / "roslaunch.pid").unlink(missing_ok=True)
     wall = time.time() - t0
     lines = read_jsonl(attempts_path)

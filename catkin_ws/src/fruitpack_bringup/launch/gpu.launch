@@ -7,6 +7,7 @@
   <arg name="generator" default="" doc="grasps: network | geometric (empty: fruitpack.yaml)"/>
   <arg name="show_grasp" default="false" doc="a PNG of each detection's candidates in preview_dir"/>
   <arg name="preview_dir" default=""/>
+  <arg name="max_previews" default="0" doc="show_grasp writes at most this many PNGs (0: one per request)"/>
   <arg name="modified_score" default="" doc="true/false (empty: true)"/>
   <arg name="collision_check" default="" doc="true/false: drop grasps whose hand hits scene points (empty: fruitpack.yaml)"/>
   <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
@@ -23,6 +24,7 @@
     <arg name="generator" value="$(arg generator)"/>
     <arg name="show_grasp" value="$(arg show_grasp)"/>
     <arg name="preview_dir" value="$(arg preview_dir)"/>
+    <arg name="max_previews" value="$(arg max_previews)"/>
     <arg name="modified_score" value="$(arg modified_score)"/>
     <arg name="collision_check" value="$(arg collision_check)"/>
   </include>

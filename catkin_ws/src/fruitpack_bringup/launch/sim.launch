@@ -17,6 +17,7 @@
   <arg name="record_dir" default="" doc="set: the episode recorder writes the sim's truth and images there, and the launch ends when the loop has"/>
   <arg name="show_grasp" default="false"/>
   <arg name="preview_dir" default=""/>
+  <arg name="max_previews" default="0" doc="show_grasp writes at most this many PNGs (0: one per request)"/>
   <arg name="modified_score" default="" doc="true/false: the thesis's modified grasp score (empty: true)"/>
   <arg name="collision_check" default="" doc="true/false: drop grasps whose hand hits scene points (empty: fruitpack.yaml)"/>
   <include file="$(find fruitpack_bringup)/launch/rt.launch">
@@ -37,6 +38,7 @@
     <arg name="generator" value="$(arg generator)"/>
     <arg name="show_grasp" value="$(arg show_grasp)"/>
     <arg name="preview_dir" value="$(arg preview_dir)"/>
+    <arg name="max_previews" value="$(arg max_previews)"/>
     <arg name="modified_score" value="$(arg modified_score)"/>
     <arg name="collision_check" value="$(arg collision_check)"/>
   </include>

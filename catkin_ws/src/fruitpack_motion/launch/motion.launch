@@ -2,7 +2,7 @@
   <!-- The rt machine's motion nodes: the iLQR planner service and the 1 kHz controller.
        Needs /robot_description and TF (fruitpack_description/launch/description.launch). -->
   <arg name="loop" default="" doc="lockstep (simulation: one cycle per joint state) or realtime; empty: by /use_sim_time"/>
-  <arg name="stale_timeout" default="0.010" doc="s of wall time without joint states before the controller stops"/>
+  <arg name="stale_timeout" default="0.010" doc="s without joint states before the controller stops (wall time; sim time in lockstep)"/>
   <rosparam command="load" file="$(find fruitpack_description)/config/workcell.yaml" ns="fruitpack/workcell"/>
   <rosparam command="load" file="$(find fruitpack_description)/config/panda_kinematics.yaml" ns="fruitpack/robot"/>
   <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>

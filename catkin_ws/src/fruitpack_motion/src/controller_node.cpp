@@ -82,6 +82,7 @@ class ControllerNode {
     const bool sim_time = nh.param("/use_sim_time", false);
     lockstep_ = pnh.param<std::string>("loop", sim_time ? "lockstep" : "realtime") == "lockstep";
     stale_timeout_ = pnh.param("stale_timeout", 0.010);
+    stale_wall_timeout_ = pnh.param("stale_wall_timeout", 1.0);
     command_pub_ = nh.advertise<std_msgs::Float64MultiArray>("/joint_velocity_controller/command", 1);
     stamped_pub_ = nh.advertise<sensor_msgs::JointState>("/joint_velocity_controller/command_stamped", 1);
     status_pub_ = nh.advertise<fruitpack_msgs::ControllerStatus>("/fruitpack/controller_status", 1);
@@ -97,7 +98,8 @@ class ControllerNode {
     if (lockstep_) {
       // Joint states drive the cycles; this wall-clock watchdog takes over when they stop.
       watchdog_ = nh.createWallTimer(ros::WallDuration(0.001), [this](const ros::WallTimerEvent&) { watchdog(); });
-      ROS_INFO("controller: lockstep loop (one cycle per joint state), stale after %.0f ms", 1000 * stale_timeout_);
+      ROS_INFO("controller: lockstep loop (one cycle per joint state), stale after %.0f ms of sim time or %.1f s of wall time",
+               1000 * stale_timeout_, stale_wall_timeout_);
     } else {
       rt_thread_ = std::thread([this] { realtimeLoop(); });
     }
@@ -128,6 +130,7 @@ class ControllerNode {
     q_ = q;
     have_state_ = true;
     state_wall_ = Clock::now();
+    state_stamp_ = msg->header.stamp;
     if (lockstep_) cycle(msg->header.stamp, true);
   }
 
@@ -158,12 +161,19 @@ class ControllerNode {
   void watchdog() {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!have_state_) return;
-    const double age = std::chrono::duration<double>(Clock::now() - state_wall_).count();
-    if (age <= stale_timeout_) return;
+    const double wall_age = std::chrono::duration<double>(Clock::now() - state_wall_).count();
+    // In lockstep the arm moves only while the sim steps, and the sim's clock runs on when its
+    // joint states stop: states are stale once that clock is stale_timeout past the last one.
+    // A sim that stalls (a loaded machine) stops its clock and its arm alike, which is no
+    // reason to stop; a sim silent for stale_wall_timeout of wall time is taken for dead.
+    const double sim_age = (ros::Time::now() - state_stamp_).toSec();
+    const bool stale = lockstep_ ? sim_age > stale_timeout_ || wall_age > stale_wall_timeout_ : wall_age > stale_timeout_;
+    if (!stale) return;
     if (controller_.mode() == ControllerMode::Tracking) {
       controller_.stop("stale joint states");
       ++stale_stops_;
-      ROS_WARN("controller: joint states stale for %.1f ms: stopping", 1000 * age);
+      ROS_WARN("controller: joint states stale for %.1f ms (%.1f ms of wall time): stopping",
+               1000 * (lockstep_ ? sim_age : wall_age), 1000 * wall_age);
     }
     if (controller_.lastCommand().cwiseAbs().maxCoeff() > 0.0) {
       last_stamp_ += 0.001;  // ramp down on the wall clock, 1 ms of control time per cycle
@@ -303,7 +313,8 @@ class ControllerNode {
   std::atomic<bool> running_{true};
   std::mutex mutex_;
   bool lockstep_ = true, have_state_ = false, estop_ = false;
-  double stale_timeout_ = 0.01, last_stamp_ = 0.0;
+  double stale_timeout_ = 0.01, stale_wall_timeout_ = 1.0, last_stamp_ = 0.0;
+  ros::Time state_stamp_;
   fruitpack::JointVector q_ = fruitpack::JointVector::Zero(7);
   Clock::time_point state_wall_;
   std::optional<Clock::time_point> last_cycle_;

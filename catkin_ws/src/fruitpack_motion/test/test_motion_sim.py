@@ -2,7 +2,8 @@
 """rostest: the planner and the 1 kHz controller against the simulated Panda. Each of the
 four trajectory types runs through the controller and ends within 2 mm of its planned
 final pose, joints stay inside their limits, and when joint states stop or the e-stop is
-set the commanded velocity ramps to zero within the limits and the SPEC stop-time bound."""
+set the commanded velocity ramps to zero within the limits and the SPEC stop-time bound; a
+sim that stalls (clock and arm alike) does not stop a plan."""
 import threading
 import time
 import unittest
@@ -15,6 +16,7 @@ from dynamic_reconfigure.client import Client
 from geometry_msgs.msg import Pose
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
+from std_srvs.srv import SetBool
 
 from fruitpack import _core, paths
 from fruitpack.motion import tcp_to_camera
@@ -220,6 +222,26 @@ class MotionSimTest(unittest.TestCase):
         self.assertEqual(knots(), 80)
         client.update_configuration({"grasp_pre_grasp_knot": 40, "grasp_knot": 65})
         self.assertEqual(knots(), 65)
+
+    def test_6_a_stalled_sim_does_not_stop_the_plan(self):
+        """Paused for 0.4 s of wall time (the sim's clock and arm stop alike, as on a loaded
+        machine): longer than stale_timeout, shorter than stale_wall_timeout."""
+        pause = rospy.ServiceProxy("/sim/pause", SetBool)
+        before = self.status.wait_newer(timeout=5).stale_stops
+        res = self.plan(PlanTrajectoryRequest.DISPOSE,
+                        [top_down_grasp_pose([0.45, -0.26, 0.12]),
+                         top_down_grasp_pose(tray().cell_center_world(0, 1) + [0, 0, 0.075])])
+        self.execute.send_goal(ExecutePlanGoal(plan=res.plan, velocity_scaling=1.0))
+        time.sleep(1.0)
+        try:
+            self.assertTrue(pause(True).success)
+            time.sleep(0.4)
+        finally:
+            pause(False)
+        self.assertTrue(self.execute.wait_for_result(rospy.Duration(60)))
+        result = self.execute.get_result()
+        self.assertTrue(result.success, result.reason)
+        self.assertEqual(self.status.wait_newer(timeout=5).stale_stops, before)
 
 
 if __name__ == "__main__":
