@@ -34,6 +34,8 @@ def motion_options() -> "_core.MotionOptions":
     o.dt = float(cfg["dt"])
     o.grasp_horizon = [int(v) for v in cfg["grasp_horizon"]]
     o.dispose_horizon = [int(v) for v in cfg["dispose_horizon"]]
+    o.return_horizon = [int(v) for v in cfg["return_horizon"]]
+    o.viewpoint_horizon = int(cfg["viewpoint_horizon"])
     o.feasibility_threshold = float(cfg["feasibility_threshold"])
     o.z_offset = float(cfg["z_offset"])
     o.escape_knots = int(cfg["escape_knots"])

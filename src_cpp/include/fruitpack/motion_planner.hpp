@@ -20,7 +20,7 @@ struct MotionOptions {
   std::vector<int> grasp_horizon{40, 65};    // knots: pre-grasp, grasp
   std::vector<int> dispose_horizon{45, 100, 200};  // knots: pre-grasp (lift), pre-dispose, cell
   int viewpoint_horizon = 60;
-  std::vector<int> return_horizon{45, 100};  // knots: pre-dispose, the first viewpoint
+  std::vector<int> return_horizon{30, 70};   // knots: pre-dispose (the retreat), the first viewpoint
   double feasibility_threshold = 0.001;      // m, final end-effector position error (thesis section 5)
   int collision_substeps = 4;                // checks between knots
   int escape_knots = 10;                     // a plan starting in collision must be free within these

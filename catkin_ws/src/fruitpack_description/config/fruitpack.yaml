@@ -43,6 +43,8 @@ motion:
   dt: 0.05                     # s between plan knots
   grasp_horizon: [40, 65]      # knots: pre-grasp, grasp
   dispose_horizon: [45, 100, 200]
+  return_horizon: [30, 70]     # knots: retreat above the cell, the view (not the thesis's; 1.5 s + 2 s)
+  viewpoint_horizon: 60        # knots to a view from anywhere else
   feasibility_threshold: 0.001 # m, final end-effector position error
   z_offset: 0.10               # m, pre-grasp and pre-dispose back along the gripper z
   clearance_above_rim: 0.04    # m, via points keep the TCP this high above the crate rim

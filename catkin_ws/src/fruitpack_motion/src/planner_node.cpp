@@ -41,7 +41,9 @@ class PlannerNode {
     const std::vector<std::pair<std::string, int>> knots{
         {"grasp_pre_grasp_knot", o.grasp_horizon[0]},      {"grasp_knot", o.grasp_horizon[1]},
         {"dispose_lift_knot", o.dispose_horizon[0]},       {"dispose_pre_dispose_knot", o.dispose_horizon[1]},
-        {"dispose_knot", o.dispose_horizon[2]},            {"escape_knots", o.escape_knots}};
+        {"dispose_knot", o.dispose_horizon[2]},            {"escape_knots", o.escape_knots},
+        {"return_retreat_knot", o.return_horizon[0]},      {"return_knot", o.return_horizon[1]},
+        {"viewpoint_knot", o.viewpoint_horizon}};
     for (const auto& [name, value] : knots) {
       if (!pnh.hasParam(name)) pnh.setParam(name, value);
     }
@@ -62,6 +64,8 @@ class PlannerNode {
     fruitpack::MotionOptions o = planner_->options();
     o.grasp_horizon = {c.grasp_pre_grasp_knot, c.grasp_knot};
     o.dispose_horizon = {c.dispose_lift_knot, c.dispose_pre_dispose_knot, c.dispose_knot};
+    o.return_horizon = {c.return_retreat_knot, c.return_knot};
+    o.viewpoint_horizon = c.viewpoint_knot;
     o.feasibility_threshold = c.feasibility_threshold;
     o.escape_knots = c.escape_knots;
     o.straight_segments = c.straight_segments;
@@ -76,6 +80,9 @@ class PlannerNode {
       c.dispose_lift_knot = old.dispose_horizon[0];
       c.dispose_pre_dispose_knot = old.dispose_horizon[1];
       c.dispose_knot = old.dispose_horizon[2];
+      c.return_retreat_knot = old.return_horizon[0];
+      c.return_knot = old.return_horizon[1];
+      c.viewpoint_knot = old.viewpoint_horizon;
       c.feasibility_threshold = old.feasibility_threshold;
       c.escape_knots = old.escape_knots;
       c.straight_segments = old.straight_segments;
@@ -83,9 +90,10 @@ class PlannerNode {
       c.carried_radius = old.carried_radius;
       return;
     }
-    ROS_INFO("planner: grasp horizon [%d, %d], dispose [%d, %d, %d], feasibility %.4f m, escape %d knots, "
-             "straight segments %s (%.4f m), carried radius %.3f m",
+    ROS_INFO("planner: grasp horizon [%d, %d], dispose [%d, %d, %d], return [%d, %d], viewpoint %d, "
+             "feasibility %.4f m, escape %d knots, straight segments %s (%.4f m), carried radius %.3f m",
              o.grasp_horizon[0], o.grasp_horizon[1], o.dispose_horizon[0], o.dispose_horizon[1], o.dispose_horizon[2],
+             o.return_horizon[0], o.return_horizon[1], o.viewpoint_horizon,
              o.feasibility_threshold, o.escape_knots, o.straight_segments ? "on" : "off", o.line_tolerance,
              o.carried_radius);
   }

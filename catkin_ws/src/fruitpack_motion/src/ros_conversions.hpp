@@ -159,6 +159,8 @@ inline fruitpack::MotionOptions loadMotionOptions(const ros::NodeHandle& nh, con
   std::vector<int> h;
   if (nh.getParam(ns + "/grasp_horizon", h)) o.grasp_horizon = h;
   if (nh.getParam(ns + "/dispose_horizon", h)) o.dispose_horizon = h;
+  if (nh.getParam(ns + "/return_horizon", h)) o.return_horizon = h;
+  o.viewpoint_horizon = nh.param(ns + "/viewpoint_horizon", o.viewpoint_horizon);
   return o;
 }
 
