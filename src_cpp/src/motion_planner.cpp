@@ -211,15 +211,33 @@ MotionPlan MotionPlanner::dispose(const JointVector& q0, const Eigen::Isometry3d
   const auto& h = options_.dispose_horizon;
   const double r = options_.carried_radius;
   const Eigen::Isometry3d above = backOff(cell_pose, r);
-  std::vector<LineSegment> lines{{h[1], h[2], above, cell_pose}};
-  Eigen::Isometry3d lifted = backOff(grasp_pose, r);
+  const auto through = [&](const Eigen::Isometry3d& lifted, const std::optional<Eigen::Isometry3d>& lift_from) {
+    std::vector<LineSegment> lines{{h[1], h[2], above, cell_pose}};
+    if (lift_from) lines.push_back({0, h[0], *lift_from, lifted});
+    return run(TrajectoryType::Dispose, q0, h[2], {via(h[0], lifted), via(h[1], above), goal(h[2], cell_pose)}, lines,
+               {r, h[0]});
+  };
   const auto tcp = tcpAt(q0);
-  if (tcp && startsAt(*tcp, grasp_pose)) {  // the usual case: straight up out of the pile from where the hand is
-    lifted = liftFrom(*tcp, grasp_pose, r);
-    lines.push_back({0, h[0], *tcp, lifted});
+  if (!tcp || !startsAt(*tcp, grasp_pose)) return through(backOff(grasp_pose, r), std::nullopt);
+  // The usual case: straight out of the pile from where the hand is, back along the approach.
+  MotionPlan along = through(liftFrom(*tcp, grasp_pose, r), tcp);
+  if (along.feasible || along.ilqr.reason == StopReason::InvalidInput) return along;
+  // A tilted approach near the crate wall may have no straight way back along it within the
+  // joint limits, or carry the fruit into the wall on the way over: then straight up, and
+  // higher still (the iLQR's path from the lift to the cell sags below its ends).
+  for (const double extra : {r, r + options_.z_offset}) {
+    MotionPlan up = through(liftUp(*tcp, extra), tcp);
+    if (up.feasible) return up;
+    along.reason += "; lifted " + std::to_string(static_cast<int>(std::lround(extra * 1000.0))) +
+                    " mm above the clearance height instead: " + up.reason;
   }
-  return run(TrajectoryType::Dispose, q0, h[2], {via(h[0], lifted), via(h[1], above), goal(h[2], cell_pose)}, lines,
-             {r, h[0]});
+  return along;
+}
+
+Eigen::Isometry3d MotionPlanner::liftUp(const Eigen::Isometry3d& tcp, double extra_height) const {
+  Eigen::Isometry3d out = tcp;
+  out.translation().z() = std::max(tcp.translation().z() + options_.z_offset, options_.clearance_height + extra_height);
+  return out;
 }
 
 MotionPlan MotionPlanner::returnToView(const JointVector& q0, const Eigen::Isometry3d& cell_pose,

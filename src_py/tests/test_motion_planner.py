@@ -206,3 +206,26 @@ def test_a_dispose_away_from_its_grasp_goes_through_the_back_off_without_a_lift_
     assert [(a, b) for a, b, _, _ in d["lines"]] == [tuple(motion_options().dispose_horizon[1:])]
     at_grasp = planner.dispose(planner.grasp(view["states"][-1], grasp_pose)["states"][-1], grasp_pose, cell)
     assert at_grasp["feasible"] and len(at_grasp["lines"]) == 2
+
+
+def test_a_dispose_whose_lift_along_the_approach_fails_lifts_straight_up(planner, kin, robot):
+    """A slightly tilted grasp at the crate's -y side (found by scanning random tilted grasps:
+    7 of 94 reachable ones needed this): back along its approach, and straight up to the
+    clearance height, the held fruit meets the crate on the way over; lifted higher, straight
+    up, the dispose is feasible."""
+    opts = motion_options()
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
+    T = np.array([[-0.471, -0.877, -0.094, 0.413], [-0.874, 0.479, -0.082, -0.307],
+                  [0.117, 0.043, -0.992, 0.077], [0.0, 0.0, 0.0, 1.0]])
+    u, _, vt = np.linalg.svd(T[:3, :3])
+    T[:3, :3] = u @ vt
+    g = planner.grasp(view["states"][-1], T)
+    assert g["feasible"], g["reason"]
+    cell = top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])
+    d = planner.dispose(g["states"][-1], T, cell)
+    check_plan(d, kin, [None, planner.back_off(cell, opts.carried_radius), cell])
+    (_, last, start, end), = [line for line in d["lines"] if line[0] == 0]
+    assert last == opts.dispose_horizon[0]
+    assert np.allclose(end[:3, 3] - start[:3, 3], [0, 0, end[2, 3] - start[2, 3]], atol=1e-9)  # vertical
+    assert end[2, 3] == pytest.approx(opts.clearance_height + opts.carried_radius + opts.z_offset, abs=1e-6)
+    assert d["line_deviation"] < opts.line_tolerance

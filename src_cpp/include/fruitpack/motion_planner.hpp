@@ -111,6 +111,9 @@ class MotionPlanner {
   // that starts where the hand is, not where it was asked to be).
   Eigen::Isometry3d liftFrom(const Eigen::Isometry3d& tcp, const Eigen::Isometry3d& reference,
                              double extra_height = 0.0) const;
+  // The TCP pose raised vertically by z_offset, or up to the clearance height (plus
+  // `extra_height`) where that is higher: a dispose's second choice of lift.
+  Eigen::Isometry3d liftUp(const Eigen::Isometry3d& tcp, double extra_height) const;
   // A hand below the clearance height pointing down (an approach cut short) first backs out
   // straight along its approach axis, over the first third of a viewpoint plan.
   bool startsLow(const Eigen::Isometry3d& tcp) const;
