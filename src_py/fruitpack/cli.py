@@ -148,6 +148,31 @@ def _eval_segmentation(args: argparse.Namespace) -> int:
     return 0
 
 
+def _calibrate_handeye(args: argparse.Namespace) -> int:
+    from fruitpack.calibration.run import calibrate_in_sim, calibrate_through_ros
+    from fruitpack.calibration.verify import verify_grid_through_ros
+
+    run = calibrate_in_sim if args.sim else calibrate_through_ros
+    try:
+        result = verify_grid_through_ros(args.timeout) if args.verify else run(args)
+    except (ValueError, RuntimeError, TimeoutError) as err:  # DegenerateSamples is a ValueError
+        print(f"calibrate-handeye: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result))
+    elif args.verify:
+        print(f"{result['cells']} tray cells seen from the {result['view']} view: {result['mean_mm']:.2f} mm on "
+              f"average and {result['max_mm']:.2f} mm at most from workcell.yaml's, {result['max_deg']:.2f} deg")
+    else:
+        line = (f"{result['method']}: {result['samples']} samples, residual {result['residual_mm']:.2f} mm "
+                f"{result['residual_deg']:.3f} deg")
+        if "error_mm" in result:
+            line += (f"; against the sim's true mount {result['error_mm']:.2f} mm {result['error_deg']:.3f} deg "
+                     f"(nominal was {result['nominal_error_mm']:.2f} mm {result['nominal_error_deg']:.3f} deg)")
+        print(line + f"; wrote {result['yaml']}")
+    return 0
+
+
 def _eval_grasps(args: argparse.Namespace) -> int:
     from fruitpack.grasping.evaluation import evaluate
 
@@ -330,6 +355,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "eval_segmentation")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_eval_segmentation)
+
+    p = sub.add_parser("calibrate-handeye", help="hand-eye calibration from board views (in the sim, or through "
+                                                 "a running calibration node)")
+    p.add_argument("--sim", action="store_true", help="in-process simulation (no ROS) with a perturbed true mount")
+    p.add_argument("--seed", type=int, default=0, help="--sim: the sample poses' (and a random mount offset's) seed")
+    p.add_argument("--samples", type=int, default=15)
+    p.add_argument("--method", default="tsai", choices=["tsai", "park", "horaud", "andreff", "daniilidis"])
+    p.add_argument("--mount-offset", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+                   default=None, help="--sim: true mount = nominal * this (m, rad); default random, a few mm and deg")
+    p.add_argument("--manual", action="store_true", help="ROS: the operator moves the arm; Enter takes a sample")
+    p.add_argument("--timeout", type=float, default=60.0, help="ROS: seconds to wait for each service call")
+    p.add_argument("--verify", action="store_true", help="ROS, no calibration: on a running pipeline with the grid "
+                   "detector, compare the tray cells it places in world with workcell.yaml's")
+    p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "calibration" / "hand_eye_calibration.yaml")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_calibrate_handeye)
 
     p = sub.add_parser("eval-grasps", help="grasp generators on fresh scenes, executed with a free-floating hand")
     p.add_argument("--fruit", default="apple")

@@ -4,7 +4,7 @@ project(fruitpack_bringup)
 find_package(catkin REQUIRED)
 catkin_package()
 
-catkin_install_python(PROGRAMS scripts/picking_loop scripts/episode_recorder DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS scripts/picking_loop scripts/episode_recorder scripts/hand_eye_calibrator DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(PROGRAMS env_loader.sh DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 

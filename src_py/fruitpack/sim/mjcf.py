@@ -138,6 +138,18 @@ def _find_body(el: ET.Element, name: str) -> ET.Element:
     raise KeyError(name)
 
 
+def mount_offset_matrix(xyz_rpy) -> np.ndarray:
+    """4x4 offset of a camera mount from [x y z (m) roll pitch yaw (rad)] (as sim.yaml's
+    true_mount_offset)."""
+    values = [float(v) for v in xyz_rpy]
+    if len(values) != 6 or not all(np.isfinite(values)):
+        raise ValueError("a mount offset needs 6 finite values: x y z roll pitch yaw")
+    T = np.eye(4)
+    T[:3, :3] = rpy_to_mat(values[3:])
+    T[:3, 3] = values[:3]
+    return T
+
+
 def camera_mount_matrix(true_mount_offset: Optional[np.ndarray] = None) -> np.ndarray:
     """4x4 pose of camera_link in panda_link8: the calibration YAML, optionally perturbed by
     a 4x4 offset (the sim's true mount may differ from the nominal calibration)."""
@@ -216,6 +228,26 @@ def _workcell(root: ET.Element, worldbody: ET.Element, assets: Dict[str, bytes])
         ET.SubElement(body, "geom", name=f"tray/marker{mid}", type="plane", material=f"aruco{mid}",
                       pos=_f([cc[0], cc[1], top + 0.0005]), size=_f([tr.marker_size / 2, tr.marker_size / 2, 0.01]),
                       contype="0", conaffinity="0", group="2")
+
+
+BOARD_THICKNESS = 0.002  # m: the printed calibration board lying on the table
+
+
+def _calibration_board(root: ET.Element, worldbody: ET.Element, assets: Dict[str, bytes]):
+    """The hand-eye calibration board of workcell.yaml, visual only (it collides with nothing)."""
+    from fruitpack.calibration.board import CalibrationBoard
+
+    board = CalibrationBoard.from_config()
+    ok, png = cv2.imencode(".png", cv2.cvtColor(board.image(), cv2.COLOR_GRAY2RGB))
+    assert ok
+    assets["calibration_board.png"] = png.tobytes()
+    asset = root.find("asset")
+    ET.SubElement(asset, "texture", name="calibration_board", type="2d", file="calibration_board.png")
+    ET.SubElement(asset, "material", name="calibration_board", texture="calibration_board", specular="0",
+                  shininess="0", reflectance="0", emission="0.25")
+    T = board.world_pose(BOARD_THICKNESS)
+    ET.SubElement(worldbody, "geom", name="calibration_board", type="plane", material="calibration_board",
+                  pos=_f(T[:3, 3]), size=_f([*(board.size / 2), 0.01]), contype="0", conaffinity="0", group="2")
 
 
 def _camera(parent: ET.Element, name: str, pos, R_optical: np.ndarray, fovy: float):
@@ -297,9 +329,11 @@ def free_hand_bodies(root: ET.Element, worldbody: ET.Element, urdf_text: str) ->
 
 
 def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
-               timestep: float = 0.001, robot: str = "arm") -> Tuple[str, Dict[str, bytes]]:
+               timestep: float = 0.001, robot: str = "arm",
+               calibration_board: bool = False) -> Tuple[str, Dict[str, bytes]]:
     """MJCF text and its in-memory assets for one scene, with the Panda (`arm`) or only its
-    hand floating free (`free_hand`, for grasp trials)."""
+    hand floating free (`free_hand`, for grasp trials), and optionally the hand-eye
+    calibration board on the table."""
     if robot not in ("arm", "free_hand"):
         raise ValueError(f"robot must be 'arm' or 'free_hand', not '{robot}'")
     wc = load_workcell()
@@ -321,6 +355,8 @@ def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
     ET.SubElement(worldbody, "light", name="sun", directional="true", castshadow="false",
                   dir=_f(light.direction), diffuse=_f([light.diffuse] * 3), specular="0.1 0.1 0.1")
     _workcell(root, worldbody, assets)
+    if calibration_board:
+        _calibration_board(root, worldbody, assets)
 
     if robot == "arm":
         robot_bodies(worldbody, paths.URDF_PATH.read_text())

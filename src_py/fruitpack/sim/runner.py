@@ -53,13 +53,15 @@ class RunnerStats:
 
 class SimRunner:
     def __init__(self, fruit: str = "apple", count: int = 15, seed: int = 0, command_timeout: float = 0.02,
-                 ideal_depth: bool = False, true_mount_offset: Optional[np.ndarray] = None, layout: str = "random"):
+                 ideal_depth: bool = False, true_mount_offset: Optional[np.ndarray] = None, layout: str = "random",
+                 calibration_board: bool = False):
         self.robot = load_robot_params()
         self.gripper_params = load_gripper_params()
         self.command_timeout = command_timeout
         self.ideal_depth = ideal_depth
         self.true_mount_offset = true_mount_offset
         self.layout = layout  # scene layout (sim.scene.LAYOUTS) of every scene built
+        self.calibration_board = calibration_board  # the hand-eye calibration board on the table
         self.stats = RunnerStats()
         self.reset(fruit, count, seed)
 
@@ -73,7 +75,7 @@ class SimRunner:
     def build_scene(self, fruit: str, count: int, seed: int):
         """A new settled world, not yet installed (slow: the node does this outside its lock)."""
         world = SimWorld.build(fruit, count, seed, layout=self.layout, ideal_depth=self.ideal_depth,
-                               true_mount_offset=self.true_mount_offset)
+                               true_mount_offset=self.true_mount_offset, calibration_board=self.calibration_board)
         return world, world.settle()
 
     def install(self, world: SimWorld):

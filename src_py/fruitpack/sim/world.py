@@ -93,11 +93,12 @@ class Frame:
 
 class SimWorld:
     def __init__(self, scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None, ideal_depth: bool = False,
-                 robot: str = "arm"):
-        """robot: `arm` (the Panda) or `free_hand` (its hand alone as a mocap body)."""
+                 robot: str = "arm", calibration_board: bool = False):
+        """robot: `arm` (the Panda) or `free_hand` (its hand alone as a mocap body);
+        calibration_board: the hand-eye calibration board lies on the table."""
         self.scene = scene
         self.robot_kind = robot
-        xml, assets = build_mjcf(scene, true_mount_offset, robot=robot)
+        xml, assets = build_mjcf(scene, true_mount_offset, robot=robot, calibration_board=calibration_board)
         self.model = mujoco.MjModel.from_xml_string(xml, assets)
         self.data = mujoco.MjData(self.model)
         robot_params = load_robot_params()

@@ -15,6 +15,10 @@
   <arg name="max_consecutive_failures" default="" doc="> 0: the loop stops after this many failed attempts in a row (2: VGN's protocol; empty: fruitpack.yaml)"/>
   <arg name="nbv" default="" doc="true/false: the loop asks next_best_view when a view gives nothing to pick (empty: fruitpack.yaml's loop.next_best_view)"/>
   <arg name="exit_when_done" default="false" doc="end the launch when the loop ends"/>
+  <arg name="hand_eye_calibration" default="$(find fruitpack_description)/config/hand_eye_calibration.yaml"
+       doc="the camera mount TF publishes: fruitpack calibrate-handeye's YAML once calibrated"/>
+  <arg name="true_mount_offset" default="[0, 0, 0, 0, 0, 0]" doc="robot=sim: the camera's true mount = nominal * this"/>
+  <arg name="calibration_board" default="false" doc="robot=sim: the hand-eye calibration board on the table"/>
   <!-- The controller's wall-clock watchdog: 10 ms on the real robot. The lockstep simulation
        pauses sim time with its joint states when the machine is busy, so it gets 100 ms. -->
   <arg name="stale_timeout" default="$(eval 0.1 if robot == 'sim' else 0.010)"/>
@@ -27,11 +31,16 @@
       <arg name="seed" value="$(arg seed)"/>
       <arg name="layout" value="$(arg layout)"/>
       <arg name="gui" value="$(arg viewer)"/>
+      <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
+      <arg name="true_mount_offset" value="$(arg true_mount_offset)"/>
+      <arg name="calibration_board" value="$(arg calibration_board)"/>
     </include>
   </group>
   <group if="$(eval robot == 'franka')">
     <!-- franka_ros and realsense2_camera, installed on the rt machine (not in this repo's CI). -->
-    <include file="$(find fruitpack_description)/launch/description.launch"/>
+    <include file="$(find fruitpack_description)/launch/description.launch">
+      <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
+    </include>
     <include file="$(find franka_control)/launch/franka_control.launch">
       <arg name="robot_ip" value="$(arg robot_ip)"/>
       <arg name="load_gripper" value="true"/>

@@ -20,6 +20,10 @@
   <arg name="max_previews" default="0" doc="show_grasp writes at most this many PNGs (0: one per request)"/>
   <arg name="modified_score" default="" doc="true/false: the thesis's modified grasp score (empty: true)"/>
   <arg name="collision_check" default="" doc="true/false: drop grasps whose hand hits scene points (empty: fruitpack.yaml)"/>
+  <arg name="hand_eye_calibration" default="$(find fruitpack_description)/config/hand_eye_calibration.yaml"
+       doc="the camera mount TF publishes: fruitpack calibrate-handeye's YAML once calibrated"/>
+  <arg name="true_mount_offset" default="[0, 0, 0, 0, 0, 0]" doc="the simulated camera's true mount = nominal * this (x y z m, r p y rad)"/>
+  <arg name="calibration_board" default="false" doc="the hand-eye calibration board on the table"/>
   <include file="$(find fruitpack_bringup)/launch/rt.launch">
     <arg name="robot" value="sim"/>
     <arg name="fruit" value="$(arg fruit)"/>
@@ -33,6 +37,9 @@
     <arg name="nbv" value="$(arg nbv)"/>
     <arg name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
+    <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
+    <arg name="true_mount_offset" value="$(arg true_mount_offset)"/>
+    <arg name="calibration_board" value="$(arg calibration_board)"/>
   </include>
   <include file="$(find fruitpack_bringup)/launch/gpu.launch">
     <arg name="generator" value="$(arg generator)"/>

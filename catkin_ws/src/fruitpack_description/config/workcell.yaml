@@ -30,6 +30,16 @@ tray:
     cells:
       - [0, 0, 1]
       - [3, 4, 2]
+calibration_board:
+  # ArUco grid board for hand-eye calibration, flat on the table between crate and tray. The
+  # simulation adds it only when asked (calibrate-handeye --sim, sim.launch calibration_board:=true).
+  dictionary: DICT_4X4_50
+  markers: [4, 3]                # columns (along x), rows (along y)
+  marker_size: 0.04              # black square side
+  separation: 0.01               # between neighbouring markers
+  margin: 0.01                   # white border around the grid
+  first_id: 10                   # ids first_id.. row by row from the board's -x, +y corner
+  center: [0.50, -0.01]          # x y of the board's centre on the table; its axes along world's
 camera:
   # Wrist camera like an L515 at 640 x 480: colour with aligned depth.
   width: 640

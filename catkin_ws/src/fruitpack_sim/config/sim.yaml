@@ -12,4 +12,7 @@ ideal_depth: false        # true: rendered depth without the sensor model
 gripper_rate: 30.0        # Hz, /franka_gripper/joint_states
 ground_truth_rate: 10.0   # Hz, /sim/fruit
 gui: false                # the MuJoCo viewer, where a display exists
-true_mount_offset: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # true camera mount = nominal calibration * this (x y z m, r p y rad)
+true_mount_offset: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # true camera mount = nominal mount * this (x y z m, r p y rad);
+                          # the nominal is fruitpack_description's hand_eye_calibration.yaml, whatever
+                          # calibration the launch publishes
+calibration_board: false  # the hand-eye calibration board (workcell.yaml) on the table

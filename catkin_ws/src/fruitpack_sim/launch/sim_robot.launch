@@ -11,6 +11,11 @@
   <arg name="ideal_depth" default="false"/>
   <arg name="lockstep_timeout" default="0.003" doc="s of wall time the sim waits for the stamped command"/>
   <arg name="gui" default="false" doc="open the MuJoCo viewer where a display exists"/>
+  <arg name="true_mount_offset" default="[0, 0, 0, 0, 0, 0]"
+       doc="the simulated camera's true mount = the nominal one * this (x y z m, roll pitch yaw rad)"/>
+  <arg name="calibration_board" default="false" doc="the hand-eye calibration board on the table"/>
+  <arg name="hand_eye_calibration" default="$(find fruitpack_description)/config/hand_eye_calibration.yaml"
+       doc="the calibration TF publishes (panda_link8 -> camera_link)"/>
 
   <param name="/use_sim_time" value="true"/>
   <node pkg="fruitpack_sim" type="sim_node" name="fruitpack_sim" output="screen" required="true">
@@ -27,6 +32,10 @@
     <param name="ideal_depth" value="$(arg ideal_depth)"/>
     <param name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
     <param name="gui" value="$(arg gui)"/>
+    <rosparam param="true_mount_offset" subst_value="true">$(arg true_mount_offset)</rosparam>
+    <param name="calibration_board" value="$(arg calibration_board)"/>
   </node>
-  <include file="$(find fruitpack_description)/launch/description.launch"/>
+  <include file="$(find fruitpack_description)/launch/description.launch">
+    <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
+  </include>
 </launch>
