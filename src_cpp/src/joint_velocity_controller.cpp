@@ -134,29 +134,35 @@ void JointVelocityController::accountStop(double period, const ArmVector& out) {
   }
 }
 
-ArmVector JointVelocityController::limit(const ArmVector& target_in, const ArmVector& q, double dt) {
+ArmVector JointVelocityController::limit(const ArmVector& target, const ArmVector& q, double dt) {
+  // While tracking, the acceleration keeps a reserve (kTrackingAccelerationFraction) so that a
+  // stop that starts mid-acceleration still ends within the SPEC bound; a stop may use the full limit.
+  const bool tracking = mode_ == ControllerMode::Tracking;
+  return limitedVelocityStep(limits_, tracking ? target : ArmVector::Zero(), q, dt,
+                             tracking ? kTrackingAccelerationFraction : 1.0, v_, a_);
+}
+
+ArmVector limitedVelocityStep(const ControllerLimits& limits, const ArmVector& target_in, const ArmVector& q,
+                              double dt, double acceleration_fraction, ArmVector& v_io, ArmVector& a_io) {
   ArmVector out;
   for (int j = 0; j < kArmDof; ++j) {
-    const double vmax = limits_.velocity_max[j], amax = limits_.acceleration_max[j], jmax = limits_.jerk_max[j];
+    const double vmax = limits.velocity_max[j], amax = limits.acceleration_max[j], jmax = limits.jerk_max[j];
     double target = std::isfinite(target_in[j]) ? target_in[j] : 0.0;
-    if (mode_ != ControllerMode::Tracking) target = 0.0;
     // Velocity limit, with a small reserve so that the braking below never needs a hard clamp.
     const double vcap = 0.995 * vmax;
     target = std::clamp(target, -vcap, vcap);
     // Position limits: only velocities from which the joint can still stop before the limit
     // (less the margin) at half the acceleration limit.
-    const double hi = limits_.position_max[j] - limits_.position_margin - q[j];
-    const double lo = q[j] - (limits_.position_min[j] + limits_.position_margin);
+    const double hi = limits.position_max[j] - limits.position_margin - q[j];
+    const double lo = q[j] - (limits.position_min[j] + limits.position_margin);
     target = std::min(target, hi > 0 ? std::sqrt(amax * hi) : 0.0);
     target = std::max(target, lo > 0 ? -std::sqrt(amax * lo) : 0.0);
     // Jerk-limited approach of the target velocity: the acceleration may only be as large as
     // still lets it return to zero at the jerk limit by the time the target is reached. In
-    // discrete time (steps of dt) that is a (a + j dt) <= 2 j gap. While tracking, the
-    // acceleration keeps a reserve (kTrackingAccelerationFraction) so that a stop that starts
-    // mid-acceleration still ends within the SPEC bound; a stop may use the full limit.
-    const double v = v_[j], a = a_[j];
+    // discrete time (steps of dt) that is a (a + j dt) <= 2 j gap.
+    const double v = v_io[j], a = a_io[j];
     const double gap = target - v;
-    const double aj = (mode_ == ControllerMode::Tracking ? kTrackingAccelerationFraction : 1.0) * amax;
+    const double aj = acceleration_fraction * amax;
     const double h = 0.5 * jmax * dt;
     double a_hi = -h + std::sqrt(h * h + 2.0 * jmax * std::max(gap, 0.0));
     double a_lo = h - std::sqrt(h * h + 2.0 * jmax * std::max(-gap, 0.0));
@@ -169,10 +175,10 @@ ArmVector JointVelocityController::limit(const ArmVector& target_in, const ArmVe
     double v_new = v + a_new * dt;
     // Settle exactly on the target once within one step of it, if the jerk allows.
     if (std::abs(target - v_new) < 1e-12 && std::abs(target - v) / dt - std::abs(a) <= jmax * dt) v_new = target;
-    a_[j] = (v_new - v) / dt;
+    a_io[j] = (v_new - v) / dt;
     out[j] = v_new;
   }
-  v_ = out;
+  v_io = out;
   return out;
 }
 

@@ -173,6 +173,25 @@ def _calibrate_handeye(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_hw_launch(args: argparse.Namespace) -> int:
+    from fruitpack.launch_check import check
+
+    try:
+        result = check(args.controller, args.robot_ip)
+    except (ValueError, RuntimeError, ImportError) as err:
+        print(f"check-hw-launch: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result))
+    elif result["missing"]:
+        print(f"{result['launch']} cannot start here: missing")
+        for m in result["missing"]:
+            print(f"  {m['package']}: {m['from']}")
+    else:
+        print(f"{result['launch']} passes roslaunch's check; nodes: {' '.join(result['nodes'])}")
+    return 1 if result["missing"] else 0
+
+
 def _eval_grasps(args: argparse.Namespace) -> int:
     from fruitpack.grasping.evaluation import evaluate
 
@@ -371,6 +390,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "calibration" / "hand_eye_calibration.yaml")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_calibrate_handeye)
+
+    p = sub.add_parser("check-hw-launch", help="the packages hw.launch needs that this machine lacks, then "
+                                               "roslaunch's own check of it")
+    p.add_argument("--controller", default="guarded", choices=["guarded", "plain"])
+    p.add_argument("--robot-ip", default="172.16.0.2", help="only to fill the launch's required argument")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_check_hw_launch)
 
     p = sub.add_parser("eval-grasps", help="grasp generators on fresh scenes, executed with a free-floating hand")
     p.add_argument("--fruit", default="apple")

@@ -23,6 +23,14 @@ struct ReferencePlan {
   double dt = 0.05;
 };
 
+// One control period of the velocity limits shared by every fruitpack controller: the command
+// moves from v_io towards `target` (non-finite entries count as zero) within the velocity,
+// acceleration (times acceleration_fraction) and jerk limits, and only at speeds from which
+// each joint can still stop before its position limit less the margin. v_io and a_io (the
+// last command and its acceleration) are updated; the new command is returned.
+ArmVector limitedVelocityStep(const ControllerLimits& limits, const ArmVector& target, const ArmVector& q, double dt,
+                              double acceleration_fraction, ArmVector& v_io, ArmVector& a_io);
+
 enum class ControllerMode { Idle, Tracking, Stopping };
 std::string toString(ControllerMode mode);
 

@@ -45,13 +45,21 @@ class HandEyeResult:
     residual_mm: float  # RMS spread of the board's pose in the base frame over the samples
     residual_deg: float
     board_in_base: np.ndarray = field(repr=False)  # the board's mean pose in the base frame
+    # camera_link -> the optical frame the board was seen in: the sim's and the URDF's fixed
+    # rotation by default; on a RealSense the driver's TF, which adds the colour-to-depth
+    # extrinsic (set it from TF before writing the calibration).
+    T_link_optical: np.ndarray = field(default_factory=lambda: _optical_rotation(), repr=False)
 
     @property
     def T_flange_link(self) -> np.ndarray:
-        """panda_link8 -> camera_link (the optical frame's fixed rotation undone)."""
-        T = self.T_flange_optical.copy()
-        T[:3, :3] = T[:3, :3] @ R_LINK_TO_OPTICAL.T
-        return T
+        """panda_link8 -> camera_link, the frame the calibration YAML holds."""
+        return self.T_flange_optical @ np.linalg.inv(self.T_link_optical)
+
+
+def _optical_rotation() -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = R_LINK_TO_OPTICAL
+    return T
 
 
 class DegenerateSamples(ValueError):

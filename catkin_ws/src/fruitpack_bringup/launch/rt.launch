@@ -19,6 +19,11 @@
        doc="the camera mount TF publishes: fruitpack calibrate-handeye's YAML once calibrated"/>
   <arg name="true_mount_offset" default="[0, 0, 0, 0, 0, 0]" doc="robot=sim: the camera's true mount = nominal * this"/>
   <arg name="calibration_board" default="false" doc="robot=sim: the hand-eye calibration board on the table"/>
+  <arg name="rt_host" default="localhost" doc="robot=franka: this machine, for hw.launch's machine tags"/>
+  <arg name="camera_host" default="localhost" doc="robot=franka: the machine the camera is plugged into (the gpu machine)"/>
+  <arg name="user" default="$(optenv USER)" doc="robot=franka: ssh user on camera_host"/>
+  <arg name="env_loader" default="$(find fruitpack_bringup)/env_loader.sh" doc="robot=franka: env-loader on camera_host"/>
+  <arg name="controller" default="guarded" doc="robot=franka: guarded (fruitpack_control, brakes without commands) or plain"/>
   <!-- The controller's wall-clock watchdog: 10 ms on the real robot. The lockstep simulation
        pauses sim time with its joint states when the machine is busy, so it gets 100 ms. -->
   <arg name="stale_timeout" default="$(eval 0.1 if robot == 'sim' else 0.010)"/>
@@ -37,21 +42,21 @@
     </include>
   </group>
   <group if="$(eval robot == 'franka')">
-    <!-- franka_ros and realsense2_camera, installed on the rt machine (not in this repo's CI). -->
-    <include file="$(find fruitpack_description)/launch/description.launch">
-      <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
-    </include>
-    <include file="$(find franka_control)/launch/franka_control.launch">
+    <!-- franka_ros, fruitpack_control and realsense2_camera: hw.launch (docs/hardware.md). -->
+    <include file="$(find fruitpack_bringup)/launch/hw.launch">
       <arg name="robot_ip" value="$(arg robot_ip)"/>
-      <arg name="load_gripper" value="true"/>
-    </include>
-    <include file="$(find realsense2_camera)/launch/rs_camera.launch">
-      <arg name="align_depth" value="true"/>
+      <arg name="rt_host" value="$(arg rt_host)"/>
+      <arg name="gpu_host" value="$(arg camera_host)"/>
+      <arg name="user" value="$(arg user)"/>
+      <arg name="env_loader" value="$(arg env_loader)"/>
+      <arg name="controller" value="$(arg controller)"/>
+      <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
     </include>
   </group>
 
   <include file="$(find fruitpack_motion)/launch/motion.launch">
     <arg name="stale_timeout" value="$(arg stale_timeout)"/>
+    <arg name="joint_states" value="$(eval '/franka_state_controller/joint_states' if robot == 'franka' else '/joint_states')"/>
   </include>
   <include file="$(find fruitpack_perception)/launch/cloud_registration.launch"/>
   <include file="$(find fruitpack_grasping)/launch/grasping.launch">

@@ -23,6 +23,10 @@
       <arg name="fruit" value="$(arg fruit)"/>
       <arg name="count" value="$(arg count)"/>
       <arg name="seed" value="$(arg seed)"/>
+      <arg name="rt_host" value="$(arg rt_host)"/>
+      <arg name="camera_host" value="$(arg gpu_host)"/>
+      <arg name="user" value="$(arg user)"/>
+      <arg name="env_loader" value="$(arg env_loader)"/>
     </include>
   </group>
   <group>
