@@ -50,21 +50,26 @@ class StepLimits:
 
 # Wall-clock limits per state; a state whose call waits on another node (CLOSE, OPEN) gets more
 # than the ROS cell's own call timeout (loop.call_timeout, 20 s), so the cell reports first.
+# A motion's own deadline is the cell's, on the robot's clock (call_timeout + 4 x the plan's
+# duration, in sim time in the simulation), so that a loaded machine slowing the simulation
+# does not end a dispose midway (and open the fingers over the crate wall); the motion
+# states' wall limits are only the backstop for a clock that stopped.
+MOTION_BACKSTOP_S = 240.0
 DEFAULT_LIMITS: Dict[State, StepLimits] = {
-    State.GO_TO_VIEW: StepLimits(30.0, 1),
+    State.GO_TO_VIEW: StepLimits(MOTION_BACKSTOP_S, 1),
     State.CAPTURE: StepLimits(10.0, 2),
     State.SEGMENT: StepLimits(10.0, 1),
     State.DETECT_GRID: StepLimits(10.0, 1),
     State.GENERATE_GRASPS: StepLimits(20.0, 1),
     State.NEXT_BEST_VIEW: StepLimits(15.0, 0),
     State.PLAN_GRASP: StepLimits(20.0, 0),
-    State.EXECUTE_GRASP: StepLimits(30.0, 0),
+    State.EXECUTE_GRASP: StepLimits(MOTION_BACKSTOP_S, 0),
     State.CLOSE: StepLimits(30.0, 1),
     State.CHECK_HELD: StepLimits(2.0, 1),
     State.PLAN_DISPOSE: StepLimits(20.0, 1),
-    State.EXECUTE_DISPOSE: StepLimits(40.0, 0),
+    State.EXECUTE_DISPOSE: StepLimits(MOTION_BACKSTOP_S, 0),
     State.OPEN: StepLimits(30.0, 2),
-    State.RETURN: StepLimits(30.0, 1),
+    State.RETURN: StepLimits(MOTION_BACKSTOP_S, 1),
 }
 
 
