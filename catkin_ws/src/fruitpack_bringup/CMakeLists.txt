@@ -10,9 +10,12 @@ install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
-  # rt.launch's franka branch needs franka_ros and realsense2_camera, which only a lab's rt
-  # machine has; the file check runs with the defaults (robot:=sim).
-  roslaunch_add_file_check(launch)
+  # hw.launch (and rt.launch's franka branch, which includes it) needs franka_ros, ros_control
+  # and realsense2_camera, which only a lab's machines have: the file checks run with the
+  # defaults (robot:=sim), and tests/test_hw_launch.py checks hw.launch against stand-ins.
+  foreach(launch_file sim.launch rt.launch gpu.launch two_machines.launch robot.launch calibration.launch)
+    roslaunch_add_file_check(launch/${launch_file})
+  endforeach()
   find_package(rostest REQUIRED)
   add_rostest(test/picking_loop_sim.test)  # the end-to-end episode: 3 apples into 3 cells
 endif()
