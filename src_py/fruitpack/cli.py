@@ -251,9 +251,15 @@ def _demo(args: argparse.Namespace) -> int:
         return 1
     print(f"demo: {args.count} {args.fruit}s, seed {args.seed}, through sim.launch (log: {args.out}/roslaunch.log)",
           file=sys.stderr)
+    extra = []
+    if args.hand_eye_calibration is not None:
+        extra.append(f"hand_eye_calibration:={args.hand_eye_calibration.resolve()}")
+    if args.mount_offset is not None:
+        extra.append("true_mount_offset:=[" + ", ".join(f"{v:g}" for v in args.mount_offset) + "]")
     try:
         summary = run_episode(args.fruit, args.count, args.seed, args.out, gui=args.gui, timeout_s=args.minutes * 60,
-                              on_attempt=lambda a: print(attempt_line(a), flush=True), layout=args.layout)
+                              on_attempt=lambda a: print(attempt_line(a), flush=True), layout=args.layout,
+                              extra_args=extra)
     except RuntimeError as err:
         print(f"fruitpack demo: {err}", file=sys.stderr)
         return 1
@@ -460,6 +466,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="walls: every fruit dropped against a crate wall")
     p.add_argument("--minutes", type=float, default=45.0, help="wall-time limit of the episode")
     p.add_argument("--gui", action="store_true", help="open rviz and the MuJoCo viewer")
+    p.add_argument("--hand-eye-calibration", type=Path, default=None,
+                   help="the camera mount TF publishes (fruitpack calibrate-handeye's YAML); default the nominal one")
+    p.add_argument("--mount-offset", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+                   default=None, help="the simulated camera's true mount = nominal * this (m, rad)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_demo)
     return parser
