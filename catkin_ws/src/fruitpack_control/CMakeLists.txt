@@ -4,10 +4,15 @@ project(fruitpack_control)
 find_package(catkin REQUIRED COMPONENTS roscpp std_msgs)
 find_package(fruitpack_core CONFIG REQUIRED)
 # ros_control is not in Debian: build the plugin only where it is (a franka_ros machine).
+# controller_interface is looked for first: Debian's pluginlib is ROS 2's (ament), whose
+# CMake config fails outside an ament environment, so it is only looked for beside ROS 1's
+# controller_interface.
 find_package(controller_interface QUIET)
-find_package(hardware_interface QUIET)
-find_package(pluginlib QUIET)
-find_package(realtime_tools QUIET)
+if(controller_interface_FOUND)
+  find_package(hardware_interface QUIET)
+  find_package(pluginlib QUIET)
+  find_package(realtime_tools QUIET)
+endif()
 
 catkin_package()
 
