@@ -18,6 +18,7 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>fruitpack_control</exec_depend>
   <exec_depend>fruitpack_grasping</exec_depend>
   <exec_depend>fruitpack_motion</exec_depend>
   <exec_depend>fruitpack_perception</exec_depend>

@@ -14,7 +14,7 @@ if(controller_interface_FOUND)
   find_package(realtime_tools QUIET)
 endif()
 
-catkin_package()
+catkin_package(CATKIN_DEPENDS roscpp std_msgs)
 
 if(controller_interface_FOUND AND hardware_interface_FOUND AND pluginlib_FOUND AND realtime_tools_FOUND)
   add_library(${PROJECT_NAME} src/guarded_velocity_controller.cpp)
@@ -24,9 +24,9 @@ if(controller_interface_FOUND AND hardware_interface_FOUND AND pluginlib_FOUND A
                         ${hardware_interface_LIBRARIES} ${pluginlib_LIBRARIES} ${realtime_tools_LIBRARIES})
   fruitpack_set_compile_options(${PROJECT_NAME})
   install(TARGETS ${PROJECT_NAME} LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-  install(FILES fruitpack_control_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+  install(FILES ${PROJECT_NAME}_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 else()
-  message(STATUS "fruitpack_control: controller_interface, hardware_interface, pluginlib or realtime_tools not "
+  message(STATUS "${PROJECT_NAME}: controller_interface, hardware_interface, pluginlib or realtime_tools not "
                  "found: GuardedVelocityController is not built (its logic, fruitpack::VelocityCommandGuard, is "
                  "built and tested in src_cpp)")
 endif()
