@@ -285,7 +285,7 @@ def _experiment(args: argparse.Namespace) -> int:
     try:
         if args.table:
             table = run_table(args.out, quick=args.quick, seed=args.seed, jobs=args.jobs, on_attempt=line,
-                              minutes_per_scene=args.minutes)
+                              minutes_per_scene=args.minutes, report_only=args.report_only)
             print(json.dumps(table) if args.json else (args.out / "report.md").read_text())
             return 0
         spec = ExperimentSpec(fruit=args.fruit, scenes=args.scenes, count=args.count, seed=args.seed,
@@ -449,6 +449,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--minutes", type=float, default=30.0, help="wall-time limit of one scene")
     p.add_argument("--table", action="store_true", help="the thesis's Table 5.1 (network and geometric rows) in --out")
     p.add_argument("--quick", action="store_true", help="with --table: one scene a row, at most 5 fruit")
+    p.add_argument("--report-only", action="store_true", help="with --table: run nothing, write the table of the "
+                   "scenes finished so far")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_experiment)
 

@@ -97,3 +97,20 @@ def test_the_table_has_every_row_of_the_thesis_for_both_grasps_and_resumes(tmp_p
     assert "modified_score:=false" in episodes.args[3]
     run_table(tmp_path, quick=True, episode=episodes, progress=False)
     assert len(episodes.runs) == 8, "a finished table runs nothing again"
+
+
+def test_a_table_run_in_parts_reports_the_scenes_finished_so_far(tmp_path):
+    from fruitpack.experiments.table import run_table
+
+    episodes = ScriptedEpisodes(kill_at=(0, 2))  # the first row's only scene killed at its third attempt
+    with pytest.raises(KeyboardInterrupt):
+        run_table(tmp_path, quick=True, episode=episodes, progress=False)
+    table = run_table(tmp_path, quick=True, episode=episodes, progress=False, report_only=True)
+    assert len(episodes.runs) == 1, "report_only runs nothing"
+    first = table["rows"][0]
+    assert (first["row"], first["grasp"], first["scenes_finished"], first["trials"]) == ("apple", "network", 0, 0)
+    assert all(r["scenes_finished"] == 0 for r in table["rows"])
+    assert "| apple | network | 0 (0 of 1 scenes of 5) | - |" in (tmp_path / "report.md").read_text()
+    run_table(tmp_path, quick=True, episode=episodes, progress=False)  # the rest, resumed
+    table = run_table(tmp_path, quick=True, episode=episodes, progress=False, report_only=True)
+    assert [r["scenes_finished"] for r in table["rows"]] == [1] * 8 and len(episodes.runs) == 9

@@ -197,6 +197,18 @@ class Experiment:
         write_report(self.out, summary, read_jsonl(self.attempts_path))
         return summary
 
+    def report_finished(self) -> Dict:
+        """The summary and report of the scenes finished so far, running nothing (the scenes'
+        own files are only read: a run may still be going)."""
+        from fruitpack.experiments.report import write_report
+
+        summary = self.summary(0.0)
+        if summary["scenes_finished"]:
+            lines = [{**a, "scene": k, "seed": seed} for k, seed, d in self.scenes() if scene_finished(d)
+                     for a in read_jsonl(d / "attempts.jsonl")]
+            write_report(self.out, summary, lines)
+        return summary
+
     def summary(self, run_wall_s: float) -> Dict:
         """SPEC's metrics over the finished scenes (unfinished ones are listed, not counted)."""
         scenes, lines, done = [], [], []

@@ -49,15 +49,17 @@ def thesis_layout(name: str) -> str:
 
 def run_table(out: Path, quick: bool = False, seed: int = 0, grasps: Sequence[str] = GRASPS, jobs: int = 1,
               episode=run_episode, on_attempt=None, progress: bool = True,
-              minutes_per_scene: float = 30.0) -> Dict:
+              minutes_per_scene: float = 30.0, report_only: bool = False) -> Dict:
+    """Every row, resumed; report_only: run nothing, the table of the scenes finished so far
+    (a table run in parts, or one still going in another process)."""
     out = Path(out)
     results = []
     for grasp in grasps:
         for row in table_rows(quick):
             spec = ExperimentSpec(fruit=row.fruit, scenes=row.scenes, count=row.count, seed=seed, grasp=grasp,
                                   modified_score=row.modified_score, minutes_per_scene=minutes_per_scene)
-            summary = Experiment(spec, out / f"{grasp}_{row.slug()}", episode, on_attempt, progress).run(
-                resume=True, jobs=jobs)
+            experiment = Experiment(spec, out / f"{grasp}_{row.slug()}", episode, on_attempt, progress)
+            summary = experiment.report_finished() if report_only else experiment.run(resume=True, jobs=jobs)
             results.append((row, grasp, summary))
     table = {"quick": quick, "seed": seed, "rows": [
         {"row": row.name, "grasp": grasp, "scenes": row.scenes, "count": row.count, "thesis": row.thesis,
@@ -84,8 +86,9 @@ def table_markdown(table: Dict) -> str:
     for r in table["rows"]:
         t = r["thesis"]
         wall = "-" if r["wall_per_attempt_s"] is None else f"{r['wall_per_attempt_s']:.1f}"
+        ran = bool(r["scenes_finished"])  # a row not run yet has no rates, not zero ones
+        rates = [_pct(r[k] if ran else None) for k in ("success_rate", "clearance", "grasp_feasibility")]
         lines.append(f"| {r['row']} | {r['grasp']} | {r['trials']} ({r['scenes_finished']} of {r['scenes']} scenes of "
-                     f"{r['count']}) | {_pct(r['success_rate'])} | {_pct(r['clearance'])} | "
-                     f"{_pct(r['grasp_feasibility'])} | {wall} | {thesis_layout(r['row'])} | "
+                     f"{r['count']}) | {rates[0]} | {rates[1]} | {rates[2]} | {wall} | {thesis_layout(r['row'])} | "
                      f"{_pct(t['success_rate'])} | {_pct(t['clearance'])} | {_pct(t['grasp_feasibility'])} |")
     return "\n".join(lines) + "\n"
