@@ -11,7 +11,7 @@ from typing import Dict, Optional
 import cv2
 import numpy as np
 
-from fruitpack.vision.markers import detect_markers, make_detector
+from fruitpack.vision.markers import detect_markers, make_detector, pose_from_corners
 from fruitpack.workcell import load_workcell
 
 MIN_MARKERS = 4  # fewer visible markers give too coarse a board pose for calibration
@@ -106,14 +106,5 @@ def observe_board(image: np.ndarray, K: np.ndarray, dist: Optional[np.ndarray] =
         return None
     obj = np.concatenate([board.marker_corners(i) for i in ids])
     img = np.concatenate([found[i] for i in ids])
-    dist = np.zeros(5) if dist is None else np.asarray(dist, dtype=float)
-    ok, rvec, tvec = cv2.solvePnP(obj, img, K, dist, flags=cv2.SOLVEPNP_IPPE)
-    if not ok:
-        return None
-    rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, dist, rvec, tvec)
-    proj, _ = cv2.projectPoints(obj, rvec, tvec, K, dist)
-    rms = float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - img) ** 2, axis=1))))
-    T = np.eye(4)
-    T[:3, :3] = cv2.Rodrigues(rvec)[0]
-    T[:3, 3] = tvec.ravel()
-    return BoardObservation(T, ids, rms)
+    solved = pose_from_corners(obj, img, K, dist, cv2.SOLVEPNP_IPPE)
+    return None if solved is None else BoardObservation(solved[0], ids, solved[1])

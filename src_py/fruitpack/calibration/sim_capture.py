@@ -21,6 +21,7 @@ from fruitpack.sim.mjcf import BOARD_THICKNESS, R_LINK_TO_OPTICAL, camera_mount_
 DISTANCE_M = (0.32, 0.48)  # camera to board centre
 TILT_DEG = (5.0, 35.0)  # optical axis from the vertical
 ROLL_DEG = 40.0  # about the optical axis, either way, from the crate views' roll
+POSES_PER_SAMPLE = 4  # generated views per wanted sample (some are out of reach)
 
 
 def nominal_flange_to_optical() -> np.ndarray:
@@ -59,7 +60,7 @@ class SimCapture:
 
 def capture_sim_samples(world, n: int, seed: int, board: Optional[CalibrationBoard] = None,
                         collision: Optional[Callable[[np.ndarray], object]] = None,
-                        progress: Optional[Callable[[str], None]] = None, max_tries: int = 4) -> SimCapture:
+                        progress: Optional[Callable[[str], None]] = None, max_tries: int = POSES_PER_SAMPLE) -> SimCapture:
     """n samples from `world` (a SimWorld built with calibration_board=True): each pose's IK
     from the ready pose, refused if it does not converge or (with `collision`) collides; the
     flange pose read from the kinematics at the joint angles, as TF would give it."""

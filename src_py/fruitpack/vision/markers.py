@@ -4,7 +4,7 @@ from the corners of both markers together (one 4 cm marker alone gives mm-level 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, Optional
+from typing import Dict, Optional, Tuple
 
 import cv2
 import numpy as np
@@ -58,8 +58,16 @@ def solve_tray_pose(corners: Dict[int, np.ndarray], K: np.ndarray, dist: Optiona
         return None
     obj = np.concatenate([marker_corners_in_tray(t, mid) for mid in wanted])
     img = np.concatenate([corners[mid] for mid in wanted])
-    dist = np.zeros(5) if dist is None else dist
-    ok, rvec, tvec = cv2.solvePnP(obj, img, K, dist, flags=cv2.SOLVEPNP_SQPNP)
+    solved = pose_from_corners(obj, img, K, dist, cv2.SOLVEPNP_SQPNP)
+    return None if solved is None else TrayPoseEstimate(solved[0], wanted, solved[1])
+
+
+def pose_from_corners(obj: np.ndarray, img: np.ndarray, K: np.ndarray, dist: Optional[np.ndarray],
+                      flags: int) -> Optional[Tuple[np.ndarray, float]]:
+    """(4x4 pose of the object frame in the camera, RMS reprojection px) from matching object
+    and image corners: one PnP (`flags`), refined by Levenberg-Marquardt; None if PnP fails."""
+    dist = np.zeros(5) if dist is None else np.asarray(dist, dtype=float)
+    ok, rvec, tvec = cv2.solvePnP(obj, img, K, dist, flags=flags)
     if not ok:
         return None
     rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, dist, rvec, tvec)
@@ -68,4 +76,4 @@ def solve_tray_pose(corners: Dict[int, np.ndarray], K: np.ndarray, dist: Optiona
     T = np.eye(4)
     T[:3, :3] = cv2.Rodrigues(rvec)[0]
     T[:3, 3] = tvec.ravel()
-    return TrayPoseEstimate(T, wanted, err)
+    return T, err
