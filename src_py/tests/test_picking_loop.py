@@ -7,8 +7,8 @@ import time
 
 import pytest
 
-from fruitpack.loop.state_machine import (DEFAULT_LIMITS, Grasp, PickingCell, PickingLoop, State, StepFailed,
-                                          StepLimits, summarise)
+from fruitpack.loop.state_machine import (DEFAULT_LIMITS, Backoff, DependencyDown, Grasp, PickingCell, PickingLoop,
+                                          State, StepFailed, StepLimits, summarise)
 
 
 class ScriptedCell(PickingCell):
@@ -186,6 +186,65 @@ def test_failed_and_hanging_steps_are_retried_within_their_limits():
     assert r.placed == 0 and r.stop_reason == "no view could be used (top: capture: no frame since the motion ended)"
 
 
+class OutageCell(ScriptedCell):
+    """A cell whose segmentation node is down for `down_s` of wall time from the n-th
+    segment call on; every motion is logged with its time."""
+
+    def __init__(self, down_from_call=1, down_s=0.3, **kw):
+        super().__init__(**kw)
+        self.down_from_call, self.down_s = down_from_call, down_s
+        self.segment_calls, self.down_window, self.motions = 0, None, []
+
+    def segment(self, obs):
+        self.segment_calls += 1
+        now = time.time()
+        if self.down_window is None and self.segment_calls > self.down_from_call:
+            self.down_window = (now, now + self.down_s)
+        if self.down_window and self.down_window[0] <= now < self.down_window[1]:
+            raise DependencyDown("/fruitpack/segment is down")
+        return super().segment(obs)
+
+    def execute(self, plan):
+        self.motions.append(time.time())
+        super().execute(plan)
+
+
+def test_a_dependency_down_is_waited_for_with_backoff_and_no_motion_meanwhile(tmp_path):
+    cell, notes = OutageCell(fruit=3, down_from_call=1, down_s=0.4), []
+    loop = PickingLoop(cell, tmp_path / "attempts.jsonl", backoff=Backoff(0.02, 0.1),
+                       on_state=lambda s, n: notes.append((s, n)))
+    r = loop.run()
+    # segment allows one retry only, yet an outage of 0.4 s (many tries) loses no fruit
+    assert r.placed == 3 and r.stop_reason == "no graspable fruit from any view"
+    waits = [n for s, n in notes if s is State.SEGMENT and n.startswith("waiting: /fruitpack/segment is down")]
+    assert len(waits) >= 4, notes
+    delays = [float(n.split("next try in ")[1].split(" s")[0]) for n in waits]
+    assert delays[:5] == [0.02, 0.04, 0.08, 0.1, 0.1]  # doubling, capped
+    assert any(n.startswith("resumed after") for s, n in notes if s is State.SEGMENT)
+    start, end = cell.down_window
+    assert not [t for t in cell.motions if start <= t < end], "a motion was commanded while segmentation was down"
+    second = r.attempts[1]
+    assert second.dependency_wait_s == pytest.approx(0.4, abs=0.15)
+    assert second.dependency_waits == ["segment: /fruitpack/segment is down"]
+    assert r.attempts[0].dependency_wait_s == 0.0 and r.attempts[2].dependency_waits == []
+    lines = [json.loads(x) for x in (tmp_path / "attempts.jsonl").read_text().splitlines()]
+    assert [x["index"] for x in lines] == [0, 1, 2] and lines[1]["dependency_wait_s"] > 0.25
+
+
+def test_a_dependency_down_for_too_long_fails_the_step_with_its_reason_and_stop_ends_a_wait():
+    cell = OutageCell(fruit=1, down_from_call=0, down_s=60.0)
+    r = PickingLoop(cell, backoff=Backoff(0.02, 0.05), dependency_wait_s=0.2).run()
+    assert r.placed == 0 and cell.motions == []
+    assert r.stop_reason.startswith("no view could be used (top: segment: /fruitpack/segment is down (waited 0 s)")
+    import threading
+    cell = OutageCell(fruit=1, down_from_call=0, down_s=60.0)
+    loop = PickingLoop(cell, backoff=Backoff(0.5, 0.5))
+    threading.Timer(0.3, loop.stop).start()
+    t0 = time.time()
+    r = loop.run()
+    assert time.time() - t0 < 0.45 and r.placed == 0 and cell.motions == []
+
+
 def test_a_run_resumes_from_its_attempts_file(tmp_path):
     path = tmp_path / "attempts.jsonl"
     PickingLoop(ScriptedCell(fruit=5), path, max_placed=2).run()
@@ -304,3 +363,24 @@ def test_two_failures_in_a_row_end_a_vgn_round_and_count_across_a_resume(tmp_pat
                             for i in range(2)))
     r = PickingLoop(ScriptedCell(fruit=3), path, max_consecutive_failures=2).run()
     assert r.attempts == [] and r.stop_reason == "2 failed attempts in a row"
+
+
+def test_the_dependency_monitor_names_every_dependency_down_and_survives_a_failing_probe():
+    from fruitpack.loop.health import Dependency, DependencyMonitor
+
+    state = {"seg": None, "grid": "no publisher"}
+
+    def broken():
+        raise OSError("connection refused")
+
+    m = DependencyMonitor([Dependency("/fruitpack/segment", lambda: state["seg"]),
+                           Dependency("/grid_generator/Posearray_pub", lambda: state["grid"]),
+                           Dependency("/fruitpack/cloud", broken)])
+    assert m.down(["/fruitpack/segment"]) == []
+    with pytest.raises(DependencyDown) as err:
+        m.require()
+    assert str(err.value) == ("/grid_generator/Posearray_pub is down (no publisher); "
+                              "/fruitpack/cloud is down (probe failed: connection refused)")
+    m.require(["/fruitpack/segment"])  # only the named ones
+    state["grid"] = None
+    assert [name for name, _ in m.down()] == ["/fruitpack/cloud"]

@@ -112,11 +112,11 @@ def _stop_launch(proc: subprocess.Popen, grace_s: float = 30.0):
 
 def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False, timeout_s: float = 3600.0,
                 resume: bool = False, on_attempt: Optional[Callable[[dict], None]] = None,
-                layout: str = "random", extra_args: Sequence[str] = (), stop=None) -> Dict:
+                layout: str = "random", extra_args: Sequence[str] = (), stop=None, port: Optional[int] = None) -> Dict:
     """Run sim.launch on (fruit, count, seed) until the loop ends (or timeout_s of wall time),
     printing nothing itself; `on_attempt` gets each attempts.jsonl line as it is appended;
-    `stop` (a threading.Event) set ends the launch early. Returns the summary, also written to
-    out/summary.json."""
+    `stop` (a threading.Event) set ends the launch early; `port`: the master's (default: a free
+    one). Returns the summary, also written to out/summary.json."""
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     if not resume:
@@ -125,7 +125,7 @@ def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False,
         shutil.rmtree(out / "grasps", ignore_errors=True)
     if shutil.which("roslaunch") is None:
         raise RuntimeError("roslaunch is not on PATH: run `source ./env.sh` (or `make demo`)")
-    port = _free_port()
+    port = port or _free_port()
     ros_home = paths.REPO_ROOT / "build" / "ros_home"
     env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_HOME=str(ros_home),
                ROS_LOG_DIR=str(ros_home / "log"), PYTHONUNBUFFERED="1")

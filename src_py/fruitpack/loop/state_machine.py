@@ -84,6 +84,23 @@ class NothingGraspable(StepFailed):
     """The call worked and found nothing to grasp (no fruit segmented, no grasp on any)."""
 
 
+class DependencyDown(StepFailed):
+    """Something the step needs is not there (a node that died or does not answer, a camera
+    that sends no fresh frames). Not a failure of the step: the loop waits with backoff, says
+    so in its state, and runs the step again once the dependency is back, up to
+    `PickingLoop.dependency_wait_s`."""
+
+
+@dataclass
+class Backoff:
+    """Waits between tries while a dependency is down: first_s, doubling, at most max_s."""
+    first_s: float = 0.5
+    max_s: float = 8.0
+
+    def delay(self, tries: int) -> float:
+        return min(self.max_s, self.first_s * 2.0 ** tries)
+
+
 @dataclass
 class Grasp:
     """One candidate as the loop sees it: opaque to the loop but for its target and score."""
@@ -114,6 +131,8 @@ class Attempt:
     closed: bool = True  # the gripper closed on the target (SPEC's attempt); False: the approach failed
     planner_calls: int = 0  # grasps sent to the planner since the last attempt, every view
     planner_reached: int = 0  # of them, plans the planner reached (feasible)
+    dependency_wait_s: float = 0.0  # wall time this attempt spent waiting for a dependency to come back
+    dependency_waits: List[str] = field(default_factory=list)  # what was down, one entry per outage
 
 
 class PickingCell:
@@ -161,6 +180,8 @@ class PickingLoop:
     min_grasp_score: float = 0.0  # a view whose best grasp scores less: the other views first, then the best of them
     max_nbv_views: int = 2  # views a cycle takes from cell.next_view before only the predefined ones are left
     max_consecutive_failures: int = 0  # > 0: stop after this many attempts in a row placed nothing (VGN's rule)
+    dependency_wait_s: float = 600.0  # longest wait for one dependency to come back before the step fails
+    backoff: Backoff = field(default_factory=Backoff)
     limits: Dict[State, StepLimits] = field(default_factory=lambda: dict(DEFAULT_LIMITS))
     on_state: Optional[Callable[[State, str], None]] = None
     on_attempt: Optional[Callable[[Attempt], None]] = None
@@ -172,6 +193,9 @@ class PickingLoop:
         self._pool = ThreadPoolExecutor(max_workers=1)
         self.state = State.GO_TO_VIEW
         self._calls = 0  # planner calls of the cycle under way
+        self._waited_s = 0.0  # dependency waits of the cycle under way
+        self._waits: List[str] = []
+        self.waiting = ""  # what the loop waits for now ("" while nothing is down)
 
     # ------------------------------------------------------------- control
     def pause(self):
@@ -192,23 +216,52 @@ class PickingLoop:
 
     def _step(self, state: State, fn: Callable, *args):
         """fn(*args) under the state's timeout, retried up to its limit; the last failure's
-        reason is raised as StepFailed."""
+        reason is raised as StepFailed. A DependencyDown uses no retry: the step waits with
+        backoff and runs again once the dependency answers (up to dependency_wait_s)."""
         self._pause.wait()
         self._enter(state)
         lim = self.limits[state]
         reason, kind = "", StepFailed
-        for _ in range(lim.retries + 1):
+        tries, down_since, waits = 0, None, 0
+        while tries <= lim.retries:
             future = self._pool.submit(fn, *args)
             try:
-                return future.result(timeout=lim.timeout_s)
+                result = future.result(timeout=lim.timeout_s)
+                self._back_up(state, down_since)
+                return result
             except FutureTimeout:
                 reason = f"{state.value} timed out after {lim.timeout_s:g} s"
                 # the stuck call keeps the worker; later steps get a fresh one
                 self._pool.shutdown(wait=False)
                 self._pool = ThreadPoolExecutor(max_workers=1)
+            except DependencyDown as e:
+                now = time.time()
+                if down_since is None:
+                    down_since = now
+                    self._waits.append(f"{state.value}: {e}")
+                if now - down_since >= self.dependency_wait_s:
+                    self._back_up(state, down_since)
+                    raise StepFailed(f"{state.value}: {e} (waited {now - down_since:.0f} s)")
+                delay = self.backoff.delay(waits)
+                waits += 1
+                self.waiting = str(e)
+                self._enter(state, f"waiting: {e}; next try in {delay:.2f} s")
+                if self._stop.wait(delay):
+                    self._back_up(state, down_since)
+                    raise StepFailed(f"{state.value}: stopped while waiting ({e})")
+                continue
             except StepFailed as e:
                 reason, kind = f"{state.value}: {e}", type(e)
+            tries += 1
+        self._back_up(state, down_since)
         raise kind(reason)
+
+    def _back_up(self, state: State, down_since: Optional[float]):
+        if down_since is not None:
+            waited = time.time() - down_since
+            self._waited_s += waited
+            self.waiting = ""
+            self._enter(state, f"resumed after {waited:.1f} s")
 
     # ------------------------------------------------------------- bookkeeping
     def _previous(self) -> List[dict]:
@@ -269,6 +322,7 @@ class PickingLoop:
         t0, sim0 = time.time(), c.sim_time()
         views_used = 0
         self._calls = 0
+        self._waited_s, self._waits = 0.0, []
         failures = []  # views that could not be looked at or asked (not "nothing graspable")
         weak = []  # (best score, view) of views whose grasps all scored below min_grasp_score
         order = [(v, False) for v in c.views]
@@ -394,7 +448,7 @@ class PickingLoop:
         return Attempt(index, view, grasp.target, float(grasp.score), tried, held, placed, dropped,
                        cell if placed else None, reason, width, views_used, c.sim_time() - sim0,
                        time.time() - t0, t0, approach_error_mm=approach_error, closed=closed, planner_calls=calls,
-                       planner_reached=1)
+                       planner_reached=1, dependency_wait_s=self._waited_s, dependency_waits=list(self._waits))
 
 
 def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_calls: int = 0) -> Dict:

@@ -7,7 +7,7 @@ tests against (SPEC "fault hooks")."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Dict, List, Optional
 
 import mujoco
@@ -18,7 +18,11 @@ from fruitpack.sim.driver import ArmDriver, GripperModel
 from fruitpack.sim.world import Frame, SimWorld
 from fruitpack.workcell import crate, tray
 
-FAULTS = ("freeze_camera", "stop_joint_states", "nan_depth", "zero_depth", "slip_held_fruit")
+FAULTS = ("freeze_camera", "stop_joint_states", "nan_depth", "zero_depth", "slip_held_fruit",
+          # applied where the frames are published (sim_node): no frames at all, frames without
+          # camera_info, frames stamped CAMERA_STAMP_SHIFT_S in the past or in the future
+          "stop_camera", "drop_camera_info", "stale_camera_stamps", "future_camera_stamps")
+CAMERA_STAMP_SHIFT_S = 5.0
 
 
 @dataclass
@@ -167,17 +171,18 @@ class SimRunner:
     def render(self, renderer=None, data: Optional[mujoco.MjData] = None, with_instances: bool = True) -> Frame:
         """The wrist camera's frame, with the camera faults applied."""
         if self.stats.faults["freeze_camera"] and self._frozen_frame is not None:
-            return self._frozen_frame
-        if renderer is None:
-            frame = self.world.render("wrist", with_instances=with_instances)
+            frame = self._frozen_frame
         else:
-            frame = renderer.render(self.world.data if data is None else data, "wrist", with_instances=with_instances)
-        if self.stats.faults["nan_depth"]:
-            frame.depth[:] = np.nan
-        elif self.stats.faults["zero_depth"]:
-            frame.depth[:] = 0.0
-        if self.stats.faults["freeze_camera"]:
-            self._frozen_frame = frame
+            if renderer is None:
+                frame = self.world.render("wrist", with_instances=with_instances)
+            else:
+                frame = renderer.render(self.world.data if data is None else data, "wrist",
+                                        with_instances=with_instances)
+            if self.stats.faults["freeze_camera"]:
+                self._frozen_frame = frame  # the scene as it was: the depth faults still apply on top
+        if self.stats.faults["nan_depth"] or self.stats.faults["zero_depth"]:
+            frame = replace(frame, depth=np.full_like(frame.depth, np.nan if self.stats.faults["nan_depth"]
+                                                                  else 0.0))
         return frame
 
     # ----------------------------------------------------------------- ground truth

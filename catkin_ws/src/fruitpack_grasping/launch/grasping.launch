@@ -10,10 +10,10 @@
   <arg name="detector" default="true" doc="start the grasp detector (gpu machine)"/>
   <arg name="modified_score" default="" doc="true/false: the thesis's modified score (empty: true)"/>
   <arg name="collision_check" default="" doc="true/false: drop grasps whose hand hits scene points (empty: fruitpack.yaml)"/>
-  <node if="$(arg scorer)" pkg="fruitpack_grasping" type="collision_scoring_node" name="collision_scoring" output="screen">
+  <node if="$(arg scorer)" pkg="fruitpack_grasping" type="collision_scoring_node" name="collision_scoring" output="screen" respawn="true" respawn_delay="1">
     <rosparam command="load" file="$(find fruitpack_description)/config/gripper.yaml" ns="gripper"/>
   </node>
-  <node if="$(arg detector)" pkg="fruitpack_grasping" type="grasp_detector" name="grasp_detector" output="screen">
+  <node if="$(arg detector)" pkg="fruitpack_grasping" type="grasp_detector" name="grasp_detector" output="screen" respawn="true" respawn_delay="1">
     <param if="$(eval generator != '')" name="generator" value="$(arg generator)"/>
     <param name="show_grasp" value="$(arg show_grasp)"/>
     <param name="max_previews" value="$(arg max_previews)"/>

@@ -8,7 +8,7 @@
   <rosparam command="load" file="$(find fruitpack_description)/config/workcell.yaml" ns="fruitpack/workcell"/>
   <rosparam command="load" file="$(find fruitpack_description)/config/panda_kinematics.yaml" ns="fruitpack/robot"/>
   <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
-  <node pkg="fruitpack_motion" type="planner_node" name="planner" output="screen" required="true"/>
+  <node pkg="fruitpack_motion" type="planner_node" name="planner" output="screen" respawn="true" respawn_delay="1"/>
   <node pkg="fruitpack_motion" type="controller_node" name="controller" output="screen" required="true">
     <param name="loop" value="$(arg loop)" if="$(eval arg('loop') != '')"/>
     <param name="stale_timeout" value="$(arg stale_timeout)"/>

@@ -1,0 +1,47 @@
+"""Which of the picking loop's dependencies answer now.
+
+A `Dependency` is a name and a probe that returns None while the dependency is up and the
+reason while it is not (a service that does not accept a connection, a topic whose publishers
+are all gone). `DependencyMonitor.require()` raises `DependencyDown` naming every dependency
+that is down, so the loop waits (with backoff, see `PickingLoop._step`) instead of commanding
+the robot on a pipeline with a hole in it. ROS-free: the ROS probes are built by the node
+(`fruitpack_bringup/scripts/picking_loop`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Iterable, List, Optional, Sequence, Tuple
+
+from fruitpack.loop.state_machine import DependencyDown
+
+
+@dataclass
+class Dependency:
+    name: str
+    probe: Callable[[], Optional[str]]  # None: up; otherwise why it is not
+
+
+class DependencyMonitor:
+    def __init__(self, dependencies: Sequence[Dependency]):
+        self.dependencies = list(dependencies)
+
+    def down(self, names: Optional[Iterable[str]] = None) -> List[Tuple[str, str]]:
+        """(name, reason) of every dependency (of `names`, if given) that is down now; a probe
+        that raises counts as down with its error."""
+        wanted = None if names is None else set(names)
+        out = []
+        for d in self.dependencies:
+            if wanted is not None and d.name not in wanted:
+                continue
+            try:
+                why = d.probe()
+            except Exception as err:  # a probe must never take the loop down with it
+                why = f"probe failed: {err}"
+            if why:
+                out.append((d.name, why))
+        return out
+
+    def require(self, names: Optional[Iterable[str]] = None) -> None:
+        down = self.down(names)
+        if down:
+            raise DependencyDown("; ".join(f"{name} is down ({why})" for name, why in down))

@@ -1,0 +1,228 @@
+#!/usr/bin/env python
+"""The fault injector of the fault scenarios: a ROS node beside a running sim.launch that
+watches the picking loop's state, injects faults when the loop enters given states, and
+writes what it saw to a JSON report (rewritten after every event, so a killed run still
+leaves one).
+
+    ROS_MASTER_URI=... python tests/faults/injector.py PLAN REPORT.json
+
+PLAN is one of PLANS: node_death (SIGKILL of segmentation, grasp detection, grid detection
+and the planner at set points of the loop, each respawned by roslaunch) or sensors (the
+camera faults in turn while the loop waits to capture, then a slip of the held fruit during a
+dispose). The report holds every loop state line and every action goal the robot was sent
+(arm trajectories, finger moves and grasps, with the wall time they were seen), and for each
+fault the window in which it was in force."""
+
+import json
+import os
+import signal
+import sys
+import threading
+import time
+import xmlrpc.client
+
+import rosgraph
+import rospy
+from fruitpack_msgs.msg import ExecutePlanActionGoal, GraspActionGoal, MoveActionGoal
+from fruitpack_msgs.srv import SimFault
+from std_msgs.msg import String
+
+GOAL_TOPICS = {"/fruitpack/execute_plan/goal": ExecutePlanActionGoal, "/franka_gripper/move/goal": MoveActionGoal,
+               "/franka_gripper/grasp/goal": GraspActionGoal}
+
+# (the state's n-th plain entry, node to kill, the dependency to watch until it is back)
+NODE_DEATH = [
+    ("segment", 1, "/segmentation", ("service", "/fruitpack/segment")),
+    ("execute_dispose", 1, "/grid_detector", ("topic", "/grid_generator/Posearray_pub")),
+    ("generate_grasps", 2, "/grasp_detector", ("service", "/fruitpack/detect_grasps")),
+    ("plan_grasp", 3, "/planner", ("service", "/fruitpack/plan_trajectory")),
+]
+# Camera faults switched in turn (the next on before the last off) while the loop waits to
+# capture; each stays on until the loop says it is waiting for the camera.
+# freeze_camera last: it repeats the first frame rendered after it goes on, a good frame of the
+# crate while the loop waits there (a frozen camera shows itself from its second frame on).
+CAMERA_FAULTS = ["stop_camera", "stale_camera_stamps", "future_camera_stamps", "drop_camera_info", "zero_depth",
+                 "nan_depth", "freeze_camera"]
+PLANS = ("node_death", "sensors")
+
+
+class Injector:
+    def __init__(self, plan, report_path):
+        self.plan, self.report_path = plan, report_path
+        self.lock = threading.Lock()
+        self.t0 = time.time()
+        self.report = {"plan": plan, "states": [], "goals": [], "faults": [], "summary": None, "errors": []}
+        self.entries = {}  # state -> plain entries so far
+        self.events = []  # (state, n) -> threading.Event, set on that entry
+        self.waiting = threading.Event()
+        self.last_waiting = ""
+        self.done = threading.Event()
+        self.master = rosgraph.Master("/fault_injector")
+        rospy.Subscriber("/fruitpack/loop/state", String, self.on_state, queue_size=50)
+        rospy.Subscriber("/fruitpack/loop/summary", String, self.on_summary, queue_size=1)
+        for topic, cls in GOAL_TOPICS.items():
+            rospy.Subscriber(topic, cls, lambda msg, t=topic: self.on_goal(t), queue_size=20)
+
+    # ------------------------------------------------------------------ records
+    def now(self):
+        return time.time() - self.t0
+
+    def save(self):
+        with self.lock:
+            text = json.dumps(self.report, indent=1)
+        tmp = self.report_path + ".tmp"
+        with open(tmp, "w") as f:
+            f.write(text)
+        os.replace(tmp, self.report_path)
+
+    def on_state(self, msg):
+        line = msg.data
+        state, _, note = line.partition(": ")
+        with self.lock:
+            self.report["states"].append([self.now(), line])
+            if not note:
+                self.entries[state] = self.entries.get(state, 0) + 1
+                for (s, n), ev in self.events:
+                    if s == state and n == self.entries[state]:
+                        ev.set()
+            if note.startswith("waiting: "):
+                self.last_waiting = note
+                self.waiting.set()
+
+    def on_summary(self, msg):
+        with self.lock:
+            self.report["summary"] = json.loads(msg.data)
+        self.done.set()
+
+    def on_goal(self, topic):
+        with self.lock:
+            self.report["goals"].append([self.now(), topic])
+
+    def when(self, state, n):
+        ev = threading.Event()
+        with self.lock:
+            if self.entries.get(state, 0) >= n:
+                ev.set()
+            self.events.append(((state, n), ev))
+        return ev
+
+    def wait_for(self, ev, timeout):
+        t_end = time.time() + timeout
+        while not rospy.is_shutdown() and not self.done.is_set() and time.time() < t_end:
+            if ev.wait(0.1):
+                return True
+        return False
+
+    # ------------------------------------------------------------------ faults
+    def node_pid(self, node):
+        uri = self.master.lookupNode(node)
+        code, _, pid = xmlrpc.client.ServerProxy(uri).getPid("/fault_injector")
+        if code != 1:
+            raise RuntimeError(f"{node} gave no pid")
+        return int(pid)
+
+    def up(self, kind, name):
+        if kind == "service":
+            try:
+                rospy.wait_for_service(name, timeout=0.1)
+                return True
+            except rospy.ROSException:
+                return False
+        try:
+            publishers, _, _ = self.master.getSystemState()
+            nodes = next((n for t, n in publishers if t == name), [])
+            for node in nodes:
+                try:
+                    code, _, _ = xmlrpc.client.ServerProxy(self.master.lookupNode(node)).getPid("/fault_injector")
+                    if code == 1:
+                        return True
+                except OSError:
+                    continue
+        except (rosgraph.MasterError, OSError):
+            pass
+        return False
+
+    def kill(self, state, n, node, dependency):
+        if not self.wait_for(self.when(state, n), 900):
+            self.report["errors"].append(f"the loop never entered {state} {n} time(s)")
+            return
+        pid = self.node_pid(node)
+        os.kill(pid, signal.SIGKILL)
+        fault = {"fault": f"kill {node}", "at_state": state, "start": self.now(), "end": None, "dependency": dependency[1]}
+        with self.lock:
+            self.report["faults"].append(fault)
+        self.save()
+        time.sleep(0.5)  # the old process gone for sure before looking for the new one
+        while not rospy.is_shutdown() and not self.up(*dependency):
+            time.sleep(0.02)
+        fault["end"] = self.now()
+        self.save()
+
+    def set_fault(self, name, enable):
+        res = rospy.ServiceProxy("/sim/fault", SimFault)(name, enable)
+        if not res.success:
+            raise RuntimeError(f"/sim/fault {name}: {res.message}")
+
+    def run_node_death(self):
+        for state, n, node, dependency in NODE_DEATH:
+            self.kill(state, n, node, dependency)
+
+    def run_sensors(self):
+        # Switched on during the first dispose: no frame the next capture could take is good.
+        # Each next fault goes on as soon as the loop says it waits (it then sleeps its backoff
+        # delay before the next try, which sees only the new fault).
+        if not self.wait_for(self.when("execute_dispose", 1), 900):
+            self.report["errors"].append("the loop never disposed")
+            return
+        previous = None
+        for name in CAMERA_FAULTS:
+            self.waiting.clear()
+            self.set_fault(name, True)
+            if previous:
+                self.set_fault(previous["fault"], False)
+                previous["end"] = self.now()
+            fault = {"fault": name, "start": self.now(), "end": None, "waiting": None}
+            with self.lock:
+                self.report["faults"].append(fault)
+            self.save()
+            if self.wait_for(self.waiting, 120):
+                fault["waiting"], fault["waiting_at"] = self.last_waiting, self.now()
+            previous = fault
+        self.set_fault(previous["fault"], False)
+        previous["end"] = self.now()
+        self.save()
+        # Then a slip during the next dispose: the fruit must be counted as dropped.
+        if not self.wait_for(self.when("execute_dispose", 2), 900):
+            self.report["errors"].append("the loop never disposed a second time")
+            return
+        time.sleep(1.0)  # lifted clear of the crate's fruit
+        opened = self.when("open", self.entries.get("open", 0) + 1)
+        self.set_fault("slip_held_fruit", True)
+        fault = {"fault": "slip_held_fruit", "start": self.now(), "end": None}
+        self.report["faults"].append(fault)
+        self.wait_for(opened, 300)
+        self.set_fault("slip_held_fruit", False)
+        fault["end"] = self.now()
+        self.save()
+
+
+def main():
+    plan, report = sys.argv[1], sys.argv[2]
+    if plan not in PLANS:
+        sys.exit(f"unknown plan {plan!r}; known: {', '.join(PLANS)}")
+    while not rosgraph.is_master_online():
+        time.sleep(0.5)
+    rospy.init_node("fault_injector", disable_signals=True)
+    inj = Injector(plan, report)
+    inj.save()
+    try:
+        getattr(inj, "run_" + plan)()
+    except Exception as err:  # recorded: the test says what went wrong
+        inj.report["errors"].append(f"{type(err).__name__}: {err}")
+    inj.save()
+    inj.done.wait(1200)
+    inj.save()
+
+
+if __name__ == "__main__":
+    main()
