@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace fruitpack {
 
@@ -23,6 +24,26 @@ std::string toString(ControllerMode mode) {
       return "stopping";
   }
   return "unknown";
+}
+
+std::string planProblem(const ReferencePlan& plan, const ControllerLimits& limits, double tolerance) {
+  if (plan.controls.empty() || plan.states.size() != plan.controls.size() + 1) {
+    return "a plan needs N controls and N + 1 states";
+  }
+  for (std::size_t k = 0; k < plan.states.size(); ++k) {
+    const ArmVector& x = plan.states[k];
+    if (!x.allFinite()) return "plan states must be finite";
+    if ((x.array() < limits.position_min.array()).any() || (x.array() > limits.position_max.array()).any()) {
+      return "plan state " + std::to_string(k) + " is outside the joint limits";
+    }
+  }
+  for (std::size_t k = 0; k < plan.controls.size(); ++k) {
+    const ArmVector step = plan.states[k + 1] - plan.states[k] - plan.dt * plan.controls[k];
+    if (!step.allFinite() || step.cwiseAbs().maxCoeff() > tolerance) {
+      return "plan controls do not lead from state " + std::to_string(k) + " to state " + std::to_string(k + 1);
+    }
+  }
+  return {};
 }
 
 JointVelocityController::JointVelocityController(ControllerLimits limits) : limits_(std::move(limits)) {}

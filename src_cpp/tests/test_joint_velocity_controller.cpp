@@ -201,4 +201,35 @@ TEST(JointVelocityController, LimitsHoldAtOtherPeriodsAndStopsMidAccelerationMee
   }
 }
 
+TEST(PlanProblem, APlanMustFollowItsControlsAndStayInsideTheJointLimits) {
+  const ControllerLimits lim = pandaLimits();
+  std::mt19937 rng(4);
+  ReferencePlan plan = randomPlan(rng, 20, 0.2, false);
+  EXPECT_EQ(planProblem(plan, lim), "");
+  ReferencePlan fast = plan;  // the controls of a plan that stands still: 1e6 rad/s
+  for (std::size_t k = 1; k < fast.states.size(); ++k) fast.states[k] = kReady;
+  for (auto& u : fast.controls) u.setConstant(1e6);
+  EXPECT_EQ(planProblem(fast, lim), "plan controls do not lead from state 0 to state 1");
+  ReferencePlan off = plan;
+  off.states[7][3] += 0.01;  // one knot off by 10 mrad
+  EXPECT_EQ(planProblem(off, lim), "plan controls do not lead from state 6 to state 7");
+  ReferencePlan beyond = plan;
+  for (std::size_t k = 0; k < beyond.controls.size(); ++k) {  // consistent, but out through joint 4's limit
+    beyond.controls[k][3] = 1.0;
+    beyond.states[k + 1] = beyond.states[k] + beyond.dt * beyond.controls[k];
+  }
+  beyond.states.back()[3] = lim.position_max[3] + 0.1;
+  beyond.controls.back()[3] = (beyond.states.back()[3] - beyond.states[beyond.states.size() - 2][3]) / beyond.dt;
+  EXPECT_EQ(planProblem(beyond, lim), "plan state 20 is outside the joint limits");
+  ReferencePlan nan = plan;
+  nan.states[3][0] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(planProblem(nan, lim), "plan states must be finite");
+  nan = plan;
+  nan.controls[2][1] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(planProblem(nan, lim), "plan controls do not lead from state 2 to state 3");
+  ReferencePlan short_plan = plan;
+  short_plan.states.pop_back();
+  EXPECT_EQ(planProblem(short_plan, lim), "a plan needs N controls and N + 1 states");
+}
+
 }  // namespace

@@ -23,6 +23,13 @@ struct ReferencePlan {
   double dt = 0.05;
 };
 
+// Why `plan` cannot be a trajectory of this arm, or "" when it can: its states must follow its
+// controls (x[k+1] = x[k] + dt u[k], as the planner integrates, within `tolerance` rad a knot)
+// and stay inside the joint limits. The controller tracks any well-formed plan within its
+// limits; this check keeps a plan whose controls would carry the arm away from its own states
+// (or out of the workspace) from being started at all.
+std::string planProblem(const ReferencePlan& plan, const ControllerLimits& limits, double tolerance = 1e-3);
+
 // One control period of the velocity limits shared by every fruitpack controller: the command
 // moves from v_io towards `target` (non-finite entries count as zero) within the velocity,
 // acceleration (times acceleration_fraction) and jerk limits, and only at speeds from which

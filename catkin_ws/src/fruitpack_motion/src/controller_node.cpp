@@ -237,9 +237,12 @@ class ControllerNode {
       if (estop_) why = "e-stop is set";
       else if (!have_state_) why = "no joint states";
       else if ((q_ - plan.states.front()).cwiseAbs().maxCoeff() > 0.05) why = "the plan does not start at the current joints";
+      else why = fruitpack::planProblem(plan, controller_.limits());
       // The plan's clock starts at the latest state's stamp (lockstep) or now (realtime).
-      else why = controller_.start(plan, lockstep_ ? last_stamp_ : steadySeconds(),
-                                   goal->velocity_scaling > 0 ? goal->velocity_scaling : 1.0);
+      if (why.empty()) {
+        why = controller_.start(plan, lockstep_ ? last_stamp_ : steadySeconds(),
+                                goal->velocity_scaling == 0.0 ? 1.0 : goal->velocity_scaling);  // 0: the default
+      }
     }
     if (!why.empty()) {
       result.reason = why;
