@@ -384,3 +384,28 @@ def test_the_dependency_monitor_names_every_dependency_down_and_survives_a_faili
     m.require(["/fruitpack/segment"])  # only the named ones
     state["grid"] = None
     assert [name for name, _ in m.down()] == ["/fruitpack/cloud"]
+
+
+class ControllerOutageCell(ScriptedCell):
+    """The first grasp execution finds a dependency down (nothing commanded)."""
+
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self.outage, self.executed = True, []
+
+    def execute(self, plan):
+        if plan[0] == "grasp" and self.outage:
+            self.outage = False
+            raise DependencyDown("/fruitpack/segment is down")
+        self.executed.append(plan)
+        super().execute(plan)
+
+
+def test_a_grasp_plan_from_before_an_outage_is_not_executed_after_it():
+    cell = ControllerOutageCell(fruit=1)
+    r = PickingLoop(cell, backoff=Backoff(0.01, 0.01)).run()
+    first = r.attempts[0]
+    assert not first.closed and first.reason.startswith("execute_grasp: not run, planned before the outage")
+    assert first.dependency_waits == ["execute_grasp: /fruitpack/segment is down"]
+    assert r.placed == 1 and r.attempts[1].placed  # the next cycle planned anew and placed it
+    assert [p[0] for p in cell.executed] == ["grasp", "dispose"]

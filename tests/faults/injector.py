@@ -7,9 +7,9 @@ leaves one).
     ROS_MASTER_URI=... python tests/faults/injector.py PLAN REPORT.json
 
 PLAN is one of PLANS: node_death (SIGKILL of segmentation, grasp detection, grid detection
-and the planner at set points of the loop, each respawned by roslaunch) or sensors (the
+and the planner at set points of the loop, each respawned by roslaunch), sensors (the
 camera faults in turn while the loop waits to capture, then a slip of the held fruit during a
-dispose). The report holds every loop state line and every action goal the robot was sent
+dispose) or watch (no fault, the record only). The report holds every loop state line and every action goal the robot was sent
 (arm trajectories, finger moves and grasps, with the wall time they were seen), and for each
 fault the window in which it was in force."""
 
@@ -43,7 +43,7 @@ NODE_DEATH = [
 # crate while the loop waits there (a frozen camera shows itself from its second frame on).
 CAMERA_FAULTS = ["stop_camera", "stale_camera_stamps", "future_camera_stamps", "drop_camera_info", "zero_depth",
                  "nan_depth", "freeze_camera"]
-PLANS = ("node_death", "sensors")
+PLANS = ("node_death", "sensors", "watch")
 
 
 class Injector:
@@ -166,6 +166,9 @@ class Injector:
     def run_node_death(self):
         for state, n, node, dependency in NODE_DEATH:
             self.kill(state, n, node, dependency)
+
+    def run_watch(self):
+        """No fault: only the record of states and goals (the task-fault scenarios)."""
 
     def run_sensors(self):
         # Switched on during the first dispose: no frame the next capture could take is good.

@@ -73,6 +73,11 @@ DEFAULT_LIMITS: Dict[State, StepLimits] = {
 }
 
 
+# A plan made before an outage is not run after it for these states: the grasp was planned
+# on an observation from before, and the cycle starts over from a new one instead. (A dispose,
+# return or view plan starts where the arm still is and touches no fruit but the one held.)
+STALE_AFTER_OUTAGE = {State.EXECUTE_GRASP}
+
 DISPOSE_CELLS_TRIED = 3  # free cells planned for, in order, before a held fruit is given up
 
 
@@ -224,6 +229,9 @@ class PickingLoop:
         reason, kind = "", StepFailed
         tries, down_since, waits = 0, None, 0
         while tries <= lim.retries:
+            if down_since is not None and state in STALE_AFTER_OUTAGE:
+                self._back_up(state, down_since)
+                raise StepFailed(f"{state.value}: not run, planned before the outage ({self._waits[-1]})")
             future = self._pool.submit(fn, *args)
             try:
                 result = future.result(timeout=lim.timeout_s)
@@ -250,6 +258,9 @@ class PickingLoop:
                     self._back_up(state, down_since)
                     raise StepFailed(f"{state.value}: stopped while waiting ({e})")
                 continue
+            except NothingGraspable as e:
+                self._back_up(state, down_since)
+                raise NothingGraspable(f"{state.value}: {e}")  # an answer: asking again gives the same
             except StepFailed as e:
                 reason, kind = f"{state.value}: {e}", type(e)
             tries += 1

@@ -11,7 +11,7 @@ from typing import List
 import numpy as np
 
 from fruitpack.sim import GENERATOR_VERSION
-from fruitpack.workcell import FRUIT_KINDS, crate, load_fruit_catalogue
+from fruitpack.workcell import FRUIT_KINDS, crate, load_fruit_catalogue, tray
 
 
 @dataclass
@@ -85,12 +85,38 @@ def _yaw_tilt_quat(yaw: float, roll: float) -> List[float]:
     return [float(cy * cr), float(cy * sr), float(sy * sr), float(sy * cr)]
 
 
-LAYOUTS = ("random", "walls")
+LAYOUTS = ("random", "walls", "tray_full")
+
+
+def _sample_fruit(i: int, fruit: str, cat: dict, rng: np.random.Generator) -> FruitSpec:
+    """One fruit of the kind (size, mass, friction, colour, orientation), not yet placed."""
+    mass = float(rng.uniform(*cat["mass"]))
+    friction = float(rng.uniform(*cat["friction"]))
+    colours = cat["colours"]
+    base = np.array(colours[rng.integers(len(colours))], float)
+    colour = list(np.clip(base + rng.normal(scale=0.04, size=3), 0.0, 1.0))
+    if cat["shape"] == "banana":
+        size = [float(rng.uniform(*cat["length"])), float(rng.uniform(*cat["diameter"])),
+                float(rng.uniform(*cat["curvature"]))]
+    else:
+        d = float(rng.uniform(*cat["diameter"]))
+        r = float(rng.uniform(*cat["height_ratio"]))
+        a = d / 2.0 * float(rng.uniform(0.97, 1.03))
+        size = [a, d / 2.0, d / 2.0 * r]
+    if cat["shape"] == "banana":
+        # A banana is dropped lying down, roughly along the crate's long side, so it fits.
+        quat = _yaw_tilt_quat(float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-0.3, 0.3)))
+    else:
+        quat = _random_quat(rng)
+    return FruitSpec(id=i, kind=fruit, size=size, mass=mass, friction=friction, colour=[float(c) for c in colour],
+                     drop_pos=[0.0, 0.0, 0.0], drop_quat=quat)
 
 
 def sample_scene(fruit: str, count: int, seed: int, layout: str = "random") -> SceneSpec:
     """The scene of (fruit, count, seed). layout "walls" drops every fruit against one of the
-    four walls (the case where the thesis lost clearance, its figure 5.1); "random" anywhere."""
+    four walls (the case where the thesis lost clearance, its figure 5.1); "random" anywhere;
+    "tray_full" is "random" with one more fruit of the kind already in every tray cell (the
+    crate's fruit come first, as in "random" with the same seed)."""
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout '{layout}'; known: {', '.join(LAYOUTS)}")
     if fruit not in FRUIT_KINDS:
@@ -106,26 +132,7 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random") -> S
     lo, hi = box.inner_bounds()
     placed: List[FruitSpec] = []
     for i in range(count):
-        mass = float(rng.uniform(*cat["mass"]))
-        friction = float(rng.uniform(*cat["friction"]))
-        colours = cat["colours"]
-        base = np.array(colours[rng.integers(len(colours))], float)
-        colour = list(np.clip(base + rng.normal(scale=0.04, size=3), 0.0, 1.0))
-        if cat["shape"] == "banana":
-            size = [float(rng.uniform(*cat["length"])), float(rng.uniform(*cat["diameter"])),
-                    float(rng.uniform(*cat["curvature"]))]
-        else:
-            d = float(rng.uniform(*cat["diameter"]))
-            r = float(rng.uniform(*cat["height_ratio"]))
-            a = d / 2.0 * float(rng.uniform(0.97, 1.03))
-            size = [a, d / 2.0, d / 2.0 * r]
-        if cat["shape"] == "banana":
-            # A banana is dropped lying down, roughly along the crate's long side, so it fits.
-            quat = _yaw_tilt_quat(float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-0.3, 0.3)))
-        else:
-            quat = _random_quat(rng)
-        f = FruitSpec(id=i, kind=fruit, size=size, mass=mass, friction=friction, colour=[float(c) for c in colour],
-                      drop_pos=[0.0, 0.0, 0.0], drop_quat=quat)
+        f = _sample_fruit(i, fruit, cat, rng)
         # Drop positions: random x, y inside the crate, stacked upward without overlap.
         half_extent = f.half_extent
         margin_xy = np.minimum(half_extent[:2], (hi[:2] - lo[:2]) / 2.0 - 1e-3)
@@ -142,6 +149,13 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random") -> S
             z += 0.005
         f.drop_pos = [float(v) for v in p]
         placed.append(f)
+    if layout == "tray_full":
+        t = tray()
+        for row, col in t.fruit_cells():
+            f = _sample_fruit(len(placed), fruit, cat, rng)
+            centre = t.cell_center_world(row, col)
+            f.drop_pos = [float(centre[0]), float(centre[1]), float(t.top_z + f.half_extent[2] + 0.01)]
+            placed.append(f)
     spec.fruits = placed
     d = rng.normal(size=3)
     d[2] = -abs(d[2]) - 1.0
