@@ -3,12 +3,13 @@ SHELL := /bin/bash
 .DEFAULT_GOAL := help
 ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 
-.PHONY: help setup demo test test-long bench urdf clean
+.PHONY: help setup demo test test-faults test-long bench urdf clean
 
 help:
 	@echo "make demo   - set up, then run the picking loop in simulation (results/demo/)"
 	@echo "make test   - set up, build and run every test (what CI runs)"
 	@echo "make bench  - set up, then run the benchmarks (results/bench/bench.json)"
+	@echo "make test-faults - every fault scenario (tests/faults), the partition and the soak too"
 	@echo "make test-long - the scenarios too long for CI (the full 15-apple episode)"
 	@echo "make setup  - only install what is missing and build"
 	@echo "make urdf   - regenerate the URDF from the description YAMLs"
@@ -19,6 +20,9 @@ setup:
 
 test: setup
 	@bash $(ROOT)/tests/run_all.sh
+
+test-faults: setup
+	@bash $(ROOT)/tests/run_faults.sh
 
 test-long: setup
 	@bash $(ROOT)/tests/run_long.sh

@@ -1,8 +1,12 @@
 """The fault scenarios' own summary: at the end of any pytest run that ran some, the list of
 fault scenarios with their outcome and the line `N passed, N failed` (issue 11)."""
 
+import sys
+from pathlib import Path
+
 import pytest
 
+sys.path.insert(0, str(Path(__file__).parent))
 FAULTS_DIR = "tests/faults/"
 _outcomes = {}
 
@@ -27,6 +31,10 @@ def pytest_terminal_summary(terminalreporter):
     passed = sum(o == "passed" for o in _outcomes.values())
     failed = sum(o == "failed" for o in _outcomes.values())
     skipped = sum(o == "skipped" for o in _outcomes.values())
+    from metrics import WORST
+
+    for name, (value, unit, what) in sorted(WORST.items()):
+        tr.write_line(f"worst {name}: {value:.1f} {unit}" + (f" ({what})" if what else ""))
     tr.write_line(f"{passed} passed, {failed} failed" + (f" ({skipped} skipped)" if skipped else ""))
 
 

@@ -17,11 +17,13 @@ MARGIN_S = 0.3
 
 
 class Run:
-    def __init__(self, plan, out: Path, count: int, seed: int, layout: str = "random", extra_args=()):
+    def __init__(self, plan, out: Path, count: int, seed: int, layout: str = "random", extra_args=(),
+                 injector_env=None):
         self.out = out
+        out.mkdir(parents=True, exist_ok=True)
         port = _free_port()
         report = out / "report.json"
-        env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}")
+        env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", **(injector_env or {}))
         with open(out / "injector.log", "w") as log:
             inj = subprocess.Popen([sys.executable, str(INJECTOR), plan, str(report)], env=env, stdout=log,
                                    stderr=subprocess.STDOUT)

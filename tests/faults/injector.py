@@ -9,13 +9,16 @@ leaves one).
 PLAN is one of PLANS: node_death (SIGKILL of segmentation, grasp detection, grid detection
 and the planner at set points of the loop, each respawned by roslaunch), sensors (the
 camera faults in turn while the loop waits to capture, then a slip of the held fruit during a
-dispose) or watch (no fault, the record only). The report holds every loop state line and every action goal the robot was sent
+dispose), soak (a node drawn at random killed every minute of sim time), partition (the link between the rt and the gpu namespace cut, and the gpu side
+frozen, at set points; FP_LINK and FP_GPU_PGID name the link and the gpu launch's process
+group) or watch (no fault, the record only). The report holds every loop state line and every action goal the robot was sent
 (arm trajectories, finger moves and grasps, with the wall time they were seen), and for each
 fault the window in which it was in force."""
 
 import json
 import os
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -23,7 +26,7 @@ import xmlrpc.client
 
 import rosgraph
 import rospy
-from fruitpack_msgs.msg import ExecutePlanActionGoal, GraspActionGoal, MoveActionGoal
+from fruitpack_msgs.msg import ExecutePlanActionGoal, GraspActionGoal, MoveActionGoal, SimFruitArray
 from fruitpack_msgs.srv import SimFault
 from std_msgs.msg import String
 
@@ -43,7 +46,24 @@ NODE_DEATH = [
 # crate while the loop waits there (a frozen camera shows itself from its second frame on).
 CAMERA_FAULTS = ["stop_camera", "stale_camera_stamps", "future_camera_stamps", "drop_camera_info", "zero_depth",
                  "nan_depth", "freeze_camera"]
-PLANS = ("node_death", "sensors", "watch")
+# Partitions between the rt and the gpu machine (network namespaces, tests/faults/netns.py):
+# (state, n-th entry, delay after it s, kind, how long s). "cut": the rt side's end of the veth
+# link down; "freeze": SIGSTOP to every process of the gpu side, then SIGCONT.
+PARTITIONS = [
+    ("execute_dispose", 1, 0.5, "cut", 10.0),
+    ("execute_grasp", 2, 0.3, "cut", 10.0),
+    ("execute_dispose", 2, 0.5, "freeze", 12.0),
+]
+# The soak: every SOAK_PERIOD_S of sim time one of these, drawn with SOAK_SEED, is killed.
+SOAK_NODES = [("/segmentation", ("service", "/fruitpack/segment")),
+              ("/grasp_detector", ("service", "/fruitpack/detect_grasps")),
+              ("/grid_detector", ("topic", "/grid_generator/Posearray_pub")),
+              ("/planner", ("service", "/fruitpack/plan_trajectory")),
+              ("/next_best_view", ("service", "/fruitpack/next_best_view")),
+              ("/cloud_registration", ("topic", "/fruitpack/cloud"))]
+SOAK_PERIOD_S = 60.0
+SOAK_SEED = 11
+PLANS = ("node_death", "sensors", "partition", "soak", "watch")
 
 
 class Injector:
@@ -60,6 +80,7 @@ class Injector:
         self.master = rosgraph.Master("/fault_injector")
         rospy.Subscriber("/fruitpack/loop/state", String, self.on_state, queue_size=50)
         rospy.Subscriber("/fruitpack/loop/summary", String, self.on_summary, queue_size=1)
+        rospy.Subscriber("/sim/fruit", SimFruitArray, self.on_fruit, queue_size=1)
         for topic, cls in GOAL_TOPICS.items():
             rospy.Subscriber(topic, cls, lambda msg, t=topic: self.on_goal(t), queue_size=20)
 
@@ -88,6 +109,10 @@ class Injector:
             if note.startswith("waiting: "):
                 self.last_waiting = note
                 self.waiting.set()
+
+    def on_fruit(self, msg):
+        with self.lock:
+            self.report["fruit"] = [{"id": f.id, "location": f.location} for f in msg.fruit]
 
     def on_summary(self, msg):
         with self.lock:
@@ -146,9 +171,12 @@ class Injector:
         if not self.wait_for(self.when(state, n), 900):
             self.report["errors"].append(f"the loop never entered {state} {n} time(s)")
             return
+        self.kill_now(node, dependency, state)
+
+    def kill_now(self, node, dependency, at):
         pid = self.node_pid(node)
         os.kill(pid, signal.SIGKILL)
-        fault = {"fault": f"kill {node}", "at_state": state, "start": self.now(), "end": None, "dependency": dependency[1]}
+        fault = {"fault": f"kill {node}", "at_state": at, "start": self.now(), "end": None, "dependency": dependency[1]}
         with self.lock:
             self.report["faults"].append(fault)
         self.save()
@@ -166,6 +194,44 @@ class Injector:
     def run_node_death(self):
         for state, n, node, dependency in NODE_DEATH:
             self.kill(state, n, node, dependency)
+
+    def run_partition(self):
+        link, gpu_pgid = os.environ["FP_LINK"], int(os.environ["FP_GPU_PGID"])
+        for state, n, delay, kind, hold in PARTITIONS:
+            if not self.wait_for(self.when(state, n), 900):
+                self.report["errors"].append(f"the loop never entered {state} {n} time(s)")
+                return
+            time.sleep(delay)
+            fault = {"fault": f"{kind} during {state} {n}", "start": self.now(), "end": None}
+            with self.lock:
+                self.report["faults"].append(fault)
+            if kind == "cut":
+                subprocess.run(["ip", "link", "set", "dev", link, "down"], check=True)
+            else:
+                os.killpg(gpu_pgid, signal.SIGSTOP)
+            self.save()
+            time.sleep(hold)
+            if kind == "cut":
+                subprocess.run(["ip", "link", "set", "dev", link, "up"], check=True)
+            else:
+                os.killpg(gpu_pgid, signal.SIGCONT)
+            fault["end"] = self.now()
+            self.save()
+
+    def run_soak(self):
+        import random
+
+        rng = random.Random(SOAK_SEED + int(os.environ.get("FP_SOAK_SCENE", "0")))
+        next_kill = None
+        while not rospy.is_shutdown() and not self.done.is_set():
+            now = rospy.Time.now().to_sec()
+            if now > 0 and next_kill is None:
+                next_kill = now + SOAK_PERIOD_S
+            if next_kill is not None and now >= next_kill:
+                node, dependency = rng.choice(SOAK_NODES)
+                self.kill_now(node, dependency, f"sim {now:.0f} s")
+                next_kill = rospy.Time.now().to_sec() + SOAK_PERIOD_S
+            time.sleep(0.2)
 
     def run_watch(self):
         """No fault: only the record of states and goals (the task-fault scenarios)."""

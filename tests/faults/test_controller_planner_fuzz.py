@@ -9,6 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import metrics
 from fruitpack import _core, paths
 from fruitpack.motion import make_motion_planner
 
@@ -115,6 +116,7 @@ def test_on_estop_the_ramp_starts_in_the_next_cycle_and_ends_within_the_stop_bou
         check(v)
         q, t = q + PERIOD * v, t + PERIOD
     c.stop("e-stop")
+    q_stop = q.copy()
     # SPEC: per joint |v| / a_max + a_max / j_max + 2 ms, from the speed when the stop came
     spec_bound = float(np.max(np.abs(check.v) / LIM.acceleration_max + LIM.acceleration_max / LIM.jerk_max)) + 0.002
     bound = c.stop_time_bound()
@@ -130,6 +132,9 @@ def test_on_estop_the_ramp_starts_in_the_next_cycle_and_ends_within_the_stop_bou
             break
     assert not np.any(v), f"still moving {elapsed:.3f} s after the e-stop (bound {bound:.3f} s): {v}"
     assert elapsed <= spec_bound + PERIOD, (elapsed, spec_bound)  # its first period included
+    metrics.worst("stop time after an e-stop", 1e3 * elapsed, "ms", f"bound {1e3 * spec_bound:.1f} ms")
+    travel = np.linalg.norm(KIN.forward(q)[:3, 3] - KIN.forward(q_stop)[:3, 3])
+    metrics.worst("stop distance after an e-stop", 1e3 * travel, "mm", "TCP, from the e-stop to rest")
 
 
 @pytest.fixture(scope="module")

@@ -55,10 +55,18 @@ def test_node_death_every_attempt_recorded_once_and_every_fruit_accounted_for(no
     node_death.check_accounting()
 
 
+# What the loop's status must say while each camera fault is on.
+CAMERA_STATUS = {"stop_camera": "no image and cloud newer than the last motion",
+                 "stale_camera_stamps": "s in the past", "future_camera_stamps": "s in the future",
+                 "drop_camera_info": "no camera_info", "zero_depth": "no valid depth point",
+                 "nan_depth": "no valid depth point", "freeze_camera": "frozen"}
+
+
 @pytest.mark.parametrize("name", CAMERA_FAULTS)
 def test_camera_fault_gives_a_status_and_a_safe_wait(sensors, name):
     fault = sensors.fault(name)
-    assert fault["waiting"] and "camera: " in fault["waiting"], (fault, sensors.states_during(fault))
+    waiting = fault["waiting"] or ""
+    assert "camera: " in waiting and CAMERA_STATUS[name] in waiting, (fault, sensors.states_during(fault))
     # The first fault goes on during a dispose, whose last motions need no camera: from the
     # moment the loop waits for the camera. Each later one goes on while the loop waits.
     watched = dict(fault, start=fault["waiting_at"]) if name == CAMERA_FAULTS[0] else fault
