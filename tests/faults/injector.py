@@ -66,6 +66,25 @@ SOAK_SEED = 11
 PLANS = ("node_death", "sensors", "partition", "soak", "watch")
 
 
+def descendants(pid):
+    """Every process below pid (from /proc's parent links)."""
+    children = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry))
+    out, todo = [], [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            out.append(child)
+            todo.append(child)
+    return out
+
+
 class Injector:
     def __init__(self, plan, report_path):
         self.plan, self.report_path = plan, report_path
@@ -205,16 +224,23 @@ class Injector:
             fault = {"fault": f"{kind} during {state} {n}", "start": self.now(), "end": None}
             with self.lock:
                 self.report["faults"].append(fault)
+            frozen = []
             if kind == "cut":
                 subprocess.run(["ip", "link", "set", "dev", link, "down"], check=True)
-            else:
-                os.killpg(gpu_pgid, signal.SIGSTOP)
+            else:  # roslaunch starts each node in its own session: every descendant, one by one
+                frozen = [gpu_pgid] + descendants(gpu_pgid)
+                for pid in frozen:
+                    os.kill(pid, signal.SIGSTOP)
+                fault["processes"] = len(frozen)
             self.save()
             time.sleep(hold)
             if kind == "cut":
                 subprocess.run(["ip", "link", "set", "dev", link, "up"], check=True)
-            else:
-                os.killpg(gpu_pgid, signal.SIGCONT)
+            for pid in frozen:
+                try:
+                    os.kill(pid, signal.SIGCONT)
+                except ProcessLookupError:
+                    pass
             fault["end"] = self.now()
             self.save()
 

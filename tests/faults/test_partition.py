@@ -22,7 +22,7 @@ pytest.importorskip("rospkg")
 sys.path.insert(0, str(Path(__file__).parent))
 import netns  # noqa: E402
 from harness import MARGIN_S  # noqa: E402
-from injector import PARTITIONS  # noqa: E402
+from injector import PARTITIONS, descendants  # noqa: E402
 
 from fruitpack import paths  # noqa: E402
 from fruitpack.loop.episode import read_jsonl  # noqa: E402
@@ -35,7 +35,8 @@ PORT = 11411
 def _stop(proc):
     if proc.poll() is None:
         try:
-            os.killpg(proc.pid, signal.SIGCONT)
+            for pid in [proc.pid] + descendants(proc.pid):  # a frozen node would not shut down
+                os.kill(pid, signal.SIGCONT)
             os.killpg(proc.pid, signal.SIGINT)
             proc.wait(timeout=30)
         except subprocess.TimeoutExpired:
