@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from fruitpack import _core, paths
-from fruitpack.robot import load_robot_params
 from fruitpack.robot.ik import pose_error, resolved_rate, solve_ik, top_down_grasp_pose
 from fruitpack.sim.driver import ArmDriver
 from fruitpack.sim.runner import SimRunner
@@ -185,3 +184,20 @@ def test_a_true_mount_offset_moves_the_simulated_camera_only(robot):
     shifted = SimWorld.build("apple", 0, 0, true_mount_offset=offset)
     d = shifted.camera_pose("wrist")[:3, 3] - nominal.camera_pose("wrist")[:3, 3]
     assert np.linalg.norm(d) == pytest.approx(np.linalg.norm(offset[:3, 3]), abs=1e-9)
+
+
+def test_the_marker_fault_covers_the_first_tray_marker_and_restores_it():
+    from fruitpack.vision.grid import GridDetector
+    from fruitpack.workcell import tray
+
+    runner = SimRunner("apple", 0, 0)
+    world, detector = runner.world, GridDetector()
+    first = min(m for _, _, m in tray().marker_cells)
+    seen = detector.detect(world.render("tray_view").rgb, world.intrinsics.K)
+    assert seen.found
+    runner.set_fault("hide_tray_marker", True)
+    covered = detector.detect(world.render("tray_view").rgb, world.intrinsics.K)
+    assert not covered.found and str(first) in covered.status, covered.status
+    runner.set_fault("hide_tray_marker", False)
+    assert detector.detect(world.render("tray_view").rgb, world.intrinsics.K).found
+    runner.close()

@@ -263,6 +263,20 @@ class Injector:
         """No fault: only the record of states and goals (the task-fault scenarios)."""
 
     def run_sensors(self):
+        # The tray's marker covered before the loop first looks at the grid.
+        if not self.wait_for(self.when("detect_grid", 1), 900):
+            self.report["errors"].append("the loop never looked at the grid")
+            return
+        self.waiting.clear()
+        self.set_fault("hide_tray_marker", True)
+        fault = {"fault": "hide_tray_marker", "start": self.now(), "end": None, "waiting": None}
+        with self.lock:
+            self.report["faults"].append(fault)
+        if self.wait_for(self.waiting, 120):
+            fault["waiting"], fault["waiting_at"] = self.last_waiting, self.now()
+        self.set_fault("hide_tray_marker", False)
+        fault["end"] = self.now()
+        self.save()
         # Switched on during the first dispose: no frame the next capture could take is good.
         # Each next fault goes on as soon as the loop says it waits (it then sleeps its backoff
         # delay before the next try, which sees only the new fault).

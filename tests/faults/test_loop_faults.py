@@ -52,6 +52,7 @@ def test_node_death_every_attempt_recorded_once_and_every_fruit_accounted_for(no
     waited = [line for _, line in node_death.report["states"] if "waiting:" in line]
     assert waited, "no kill made the loop wait"
     assert node_death.summary["placed"] >= 2, node_death.summary
+    assert any(a["dependency_waits"] for a in node_death.attempts), "no attempt recorded its wait"
     node_death.check_accounting()
 
 
@@ -72,6 +73,17 @@ def test_camera_fault_gives_a_status_and_a_safe_wait(sensors, name):
     watched = dict(fault, start=fault["waiting_at"]) if name == CAMERA_FAULTS[0] else fault
     goals = sensors.goals_during(watched)
     assert not goals, f"robot commanded during {name} ({fault}): {goals}"
+
+
+def test_a_covered_tray_marker_gives_a_status_and_a_safe_wait(sensors):
+    fault = sensors.fault("hide_tray_marker")
+    waiting = fault["waiting"] or ""
+    assert waiting.startswith("waiting: tray grid: ") and "not visible" in waiting, fault
+    # the motion to the grid view may still be under way when the marker is covered
+    watched = dict(fault, start=fault["waiting_at"])
+    assert not sensors.goals_during(watched), sensors.goals_during(watched)
+    later = [line for t, line in sensors.report["states"] if t > fault["end"] and line == "generate_grasps"]
+    assert later, "the loop did not go on once the marker was seen again"
 
 
 def test_a_slip_during_disposal_is_a_drop_and_the_loop_goes_on(sensors):

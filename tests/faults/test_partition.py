@@ -116,3 +116,6 @@ def test_partition_every_attempt_recorded_once_and_every_fruit_accounted_for(par
     outside = sum(w in ("table", "floor", "other") for w in where)
     assert sum(w in ("tray", "crate") for w in where) + outside == COUNT, where
     assert outside <= sum(a["dropped"] for a in attempts), (where, attempts)
+    # each attempt says what it waited for: the three partitions fell into attempts 0 and 1
+    waited = [a["dependency_waits"] for a in attempts if a["dependency_wait_s"] > 0]
+    assert len(waited) >= 2, [(a["index"], a["dependency_waits"]) for a in attempts]

@@ -21,7 +21,9 @@ from fruitpack.workcell import crate, tray
 FAULTS = ("freeze_camera", "stop_joint_states", "nan_depth", "zero_depth", "slip_held_fruit",
           # applied where the frames are published (sim_node): no frames at all, frames without
           # camera_info, frames stamped CAMERA_STAMP_SHIFT_S in the past or in the future
-          "stop_camera", "drop_camera_info", "stale_camera_stamps", "future_camera_stamps")
+          "stop_camera", "drop_camera_info", "stale_camera_stamps", "future_camera_stamps",
+          # the tray's first ArUco marker covered (plain white), as by a leaf or a hand
+          "hide_tray_marker")
 CAMERA_STAMP_SHIFT_S = 5.0
 
 
@@ -97,6 +99,7 @@ class SimRunner:
         self.max_force = np.zeros(len(world.fruit_body_ids))
         self._arm_geoms, self._workcell_geoms = self._contact_groups(world)
         self._friction_backup = None
+        self._marker_backup = None
         for f in FAULTS:
             self.stats.faults[f] = False
         self._frozen_frame: Optional[Frame] = None
@@ -156,10 +159,24 @@ class SimRunner:
         self.stats.faults[name] = enabled
         if name == "freeze_camera" and not enabled:
             self._frozen_frame = None
+        if name == "hide_tray_marker":
+            self._cover_marker(enabled)
         if name == "slip_held_fruit" and not enabled and self._friction_backup is not None:
             self.world.model.geom_friction[:], self.world.model.geom_priority[:] = self._friction_backup
             self._friction_backup = None
         return None
+
+    def _cover_marker(self, covered: bool):
+        model = self.world.model
+        ids = sorted(m for _, _, m in tray().marker_cells)
+        gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"tray/marker{ids[0]}")
+        if covered and self._marker_backup is None:
+            self._marker_backup = (int(model.geom_matid[gid]), model.geom_rgba[gid].copy())
+            model.geom_matid[gid] = -1
+            model.geom_rgba[gid] = [0.95, 0.95, 0.95, 1.0]
+        elif not covered and self._marker_backup is not None:
+            model.geom_matid[gid], model.geom_rgba[gid] = self._marker_backup
+            self._marker_backup = None
 
     # ----------------------------------------------------------------- camera
     def snapshot(self) -> mujoco.MjData:
@@ -170,16 +187,15 @@ class SimRunner:
 
     def render(self, renderer=None, data: Optional[mujoco.MjData] = None, with_instances: bool = True) -> Frame:
         """The wrist camera's frame, with the camera faults applied."""
-        if self.stats.faults["freeze_camera"] and self._frozen_frame is not None:
-            frame = self._frozen_frame
+        # Rendered even while frozen: the camera's frame rate (and the sim's speed) stay as they are.
+        if renderer is None:
+            frame = self.world.render("wrist", with_instances=with_instances)
         else:
-            if renderer is None:
-                frame = self.world.render("wrist", with_instances=with_instances)
-            else:
-                frame = renderer.render(self.world.data if data is None else data, "wrist",
-                                        with_instances=with_instances)
-            if self.stats.faults["freeze_camera"]:
+            frame = renderer.render(self.world.data if data is None else data, "wrist", with_instances=with_instances)
+        if self.stats.faults["freeze_camera"]:
+            if self._frozen_frame is None:
                 self._frozen_frame = frame  # the scene as it was: the depth faults still apply on top
+            frame = self._frozen_frame
         if self.stats.faults["nan_depth"] or self.stats.faults["zero_depth"]:
             frame = replace(frame, depth=np.full_like(frame.depth, np.nan if self.stats.faults["nan_depth"]
                                                                   else 0.0))
