@@ -9,7 +9,7 @@ leaves one).
 PLAN is one of PLANS: node_death (SIGKILL of segmentation, grasp detection, grid detection
 and the planner at set points of the loop, each respawned by roslaunch), sensors (the
 camera faults in turn while the loop waits to capture, then a slip of the held fruit during a
-dispose), soak (a node drawn at random killed every minute of sim time), partition (the link between the rt and the gpu namespace cut, and the gpu side
+dispose, an e-stop during an approach and joint states that stop during a dispose), soak (a node drawn at random killed every minute of sim time), partition (the link between the rt and the gpu namespace cut, and the gpu side
 frozen, at set points; FP_LINK and FP_GPU_PGID name the link and the gpu launch's process
 group) or watch (no fault, the record only). The report holds every loop state line and every action goal the robot was sent
 (arm trajectories, finger moves and grasps, with the wall time they were seen), and for each
@@ -24,11 +24,13 @@ import threading
 import time
 import xmlrpc.client
 
+import numpy as np
 import rosgraph
 import rospy
-from fruitpack_msgs.msg import ExecutePlanActionGoal, GraspActionGoal, MoveActionGoal, SimFruitArray
+import tf2_ros
+from fruitpack_msgs.msg import ControllerStatus, ExecutePlanActionGoal, GraspActionGoal, MoveActionGoal, SimFruitArray
 from fruitpack_msgs.srv import SimFault
-from std_msgs.msg import String
+from std_msgs.msg import Bool, String
 
 GOAL_TOPICS = {"/fruitpack/execute_plan/goal": ExecutePlanActionGoal, "/franka_gripper/move/goal": MoveActionGoal,
                "/franka_gripper/grasp/goal": GraspActionGoal}
@@ -100,6 +102,11 @@ class Injector:
         rospy.Subscriber("/fruitpack/loop/state", String, self.on_state, queue_size=50)
         rospy.Subscriber("/fruitpack/loop/summary", String, self.on_summary, queue_size=1)
         rospy.Subscriber("/sim/fruit", SimFruitArray, self.on_fruit, queue_size=1)
+        self.controller_status = None
+        rospy.Subscriber("/fruitpack/controller_status", ControllerStatus, self.on_controller_status, queue_size=1)
+        self.estop_pub = rospy.Publisher("/fruitpack/estop", Bool, queue_size=1, latch=True)
+        self.tf = tf2_ros.Buffer()
+        self.tf_listener = tf2_ros.TransformListener(self.tf)
         for topic, cls in GOAL_TOPICS.items():
             rospy.Subscriber(topic, cls, lambda msg, t=topic: self.on_goal(t), queue_size=20)
 
@@ -128,6 +135,9 @@ class Injector:
             if note.startswith("waiting: "):
                 self.last_waiting = note
                 self.waiting.set()
+
+    def on_controller_status(self, msg):
+        self.controller_status = msg
 
     def on_fruit(self, msg):
         with self.lock:
@@ -313,6 +323,49 @@ class Injector:
         self.set_fault("slip_held_fruit", False)
         fault["end"] = self.now()
         self.save()
+        # An e-stop during the next approach, then joint states that stop during a dispose:
+        # the controller ramps the arm to rest (stop time and distance recorded), the loop waits.
+        self.stop_fault("estop", ("execute_grasp", self.entries.get("execute_grasp", 0) + 1), 1.0, 3.0)
+        self.stop_fault("stop_joint_states", ("execute_dispose", self.entries.get("execute_dispose", 0) + 1), 1.5, 3.0)
+
+    def stop_fault(self, name, when, delay, hold):
+        if not self.wait_for(self.when(*when), 900):
+            self.report["errors"].append(f"the loop never entered {when[0]} {when[1]} time(s)")
+            return
+        time.sleep(delay)
+        before = self.tcp()
+        self.waiting.clear()
+        fault = {"fault": name, "start": self.now(), "end": None, "waiting": None}
+        with self.lock:
+            self.report["faults"].append(fault)
+        if name == "estop":
+            self.estop_pub.publish(Bool(data=True))
+        else:
+            self.set_fault(name, True)
+        time.sleep(hold)
+        if self.waiting.is_set():
+            fault["waiting"] = self.last_waiting
+        if name == "estop":
+            self.estop_pub.publish(Bool(data=False))
+        else:
+            self.set_fault(name, False)
+        fault["end"] = self.now()
+        time.sleep(0.3)  # the arm's state after the fault, before the loop moves it again
+        after = self.tcp()
+        status = self.controller_status
+        if before is not None and after is not None:
+            fault["stop_distance_mm"] = 1000.0 * float(np.linalg.norm(after - before))
+        if status is not None:
+            fault.update(stop_ms=status.last_stop_duration_ms, stop_bound_ms=status.last_stop_bound_ms,
+                         stop_reason=status.last_stop_reason)
+        self.save()
+
+    def tcp(self):
+        try:
+            t = self.tf.lookup_transform("world", "panda_hand_tcp", rospy.Time(0), rospy.Duration(0.5)).transform
+            return np.array([t.translation.x, t.translation.y, t.translation.z])
+        except (tf2_ros.LookupException, tf2_ros.ExtrapolationException, tf2_ros.ConnectivityException):
+            return None
 
 
 def main():

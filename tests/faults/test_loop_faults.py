@@ -19,6 +19,7 @@ import pytest
 pytest.importorskip("rospkg")
 
 sys.path.insert(0, str(Path(__file__).parent))
+import metrics  # noqa: E402
 from harness import Run  # noqa: E402
 from injector import CAMERA_FAULTS, NODE_DEATH  # noqa: E402
 
@@ -84,6 +85,23 @@ def test_a_covered_tray_marker_gives_a_status_and_a_safe_wait(sensors):
     assert not sensors.goals_during(watched), sensors.goals_during(watched)
     later = [line for t, line in sensors.report["states"] if t > fault["end"] and line == "generate_grasps"]
     assert later, "the loop did not go on once the marker was seen again"
+
+
+@pytest.mark.parametrize("name", ["estop", "stop_joint_states"])
+def test_a_stop_mid_motion_ramps_to_rest_within_the_bound_and_the_loop_waits_and_goes_on(sensors, name):
+    fault = sensors.fault(name)
+    assert fault.get("stop_reason"), fault
+    assert ("e-stop" if name == "estop" else "stale") in fault["stop_reason"], fault
+    assert 0 < fault["stop_ms"] <= fault["stop_bound_ms"] + 1e-6, fault
+    assert "stop_distance_mm" in fault, fault
+    metrics.worst("stop time after a fault (ROS)", fault["stop_ms"], "ms",
+                  f"{name}: bound {fault['stop_bound_ms']:.1f} ms")
+    metrics.worst("stop distance after a fault (ROS)", fault["stop_distance_mm"], "mm", f"{name}: TCP")
+    waiting = fault["waiting"] or ""
+    assert ("e-stop is set" if name == "estop" else "/joint_states is down") in waiting, fault
+    assert not sensors.goals_during(dict(fault, start=fault["start"] + 0.5)), sensors.goals_during(fault)
+    later = [t for t, line in sensors.report["states"] if t > fault["end"] and "resumed after" in line]
+    assert later, "the loop did not go on"
 
 
 def test_a_slip_during_disposal_is_a_drop_and_the_loop_goes_on(sensors):
