@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <string>
 
 namespace fruitpack {
 
@@ -37,6 +38,9 @@ Eigen::Vector3d rotationError(const Eigen::Matrix3d& R, const Eigen::Matrix3d& R
 }
 
 bool finite(const JointVector& v) { return v.allFinite(); }
+// A start this far beyond a joint limit is no state of the arm (a measured state may sit a
+// little past a limit in simulation, whose joint ranges are soft constraints).
+constexpr double kStartLimitTolerance = 0.01;  // rad
 
 }  // namespace
 
@@ -133,6 +137,11 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
     return result;
   };
   if (q0_in.size() != kArmDof || !finite(q0_in)) return finish(StopReason::InvalidInput, "q0 must hold 7 finite values");
+  for (int j = 0; j < kArmDof; ++j) {
+    if (q0_in[j] < lower_[j] - kStartLimitTolerance || q0_in[j] > upper_[j] + kStartLimitTolerance) {
+      return finish(StopReason::InvalidInput, "q0 is outside the limits of joint " + std::to_string(j + 1));
+    }
+  }
   if (horizon < 1) return finish(StopReason::InvalidInput, "horizon must be at least 1");
   if (keypoints.empty()) return finish(StopReason::InvalidInput, "no keypoints");
   for (const auto& kp : keypoints) {
