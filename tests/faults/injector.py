@@ -47,7 +47,7 @@ NODE_DEATH = [
 # freeze_camera last: it repeats the first frame rendered after it goes on, a good frame of the
 # crate while the loop waits there (a frozen camera shows itself from its second frame on).
 CAMERA_FAULTS = ["stop_camera", "stale_camera_stamps", "future_camera_stamps", "drop_camera_info", "zero_depth",
-                 "nan_depth", "freeze_camera"]
+                 "nan_depth", "wrong_camera_encodings", "freeze_camera"]
 # Partitions between the rt and the gpu machine (network namespaces, tests/faults/netns.py):
 # (state, n-th entry, delay after it s, kind, how long s). "cut": the rt side's end of the veth
 # link down; "freeze": SIGSTOP to every process of the gpu side, then SIGCONT.

@@ -61,7 +61,8 @@ def test_node_death_every_attempt_recorded_once_and_every_fruit_accounted_for(no
 CAMERA_STATUS = {"stop_camera": "no image and cloud newer than the last motion",
                  "stale_camera_stamps": "s in the past", "future_camera_stamps": "s in the future",
                  "drop_camera_info": "no camera_info", "zero_depth": "no valid depth point",
-                 "nan_depth": "no valid depth point", "freeze_camera": "frozen"}
+                 "nan_depth": "no valid depth point", "freeze_camera": "frozen",
+                 "wrong_camera_encodings": "encoding"}
 
 
 @pytest.mark.parametrize("name", CAMERA_FAULTS)

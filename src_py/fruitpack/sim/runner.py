@@ -23,7 +23,9 @@ FAULTS = ("freeze_camera", "stop_joint_states", "nan_depth", "zero_depth", "slip
           # camera_info, frames stamped CAMERA_STAMP_SHIFT_S in the past or in the future
           "stop_camera", "drop_camera_info", "stale_camera_stamps", "future_camera_stamps",
           # the tray's first ArUco marker covered (plain white), as by a leaf or a hand
-          "hide_tray_marker")
+          "hide_tray_marker",
+          # colour and depth published under encodings that do not match their data (sim_node)
+          "wrong_camera_encodings")
 CAMERA_STAMP_SHIFT_S = 5.0
 
 

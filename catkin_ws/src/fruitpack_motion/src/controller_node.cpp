@@ -158,17 +158,23 @@ class ControllerNode {
     last_cycle_ = t0;
   }
 
+  // In lockstep the arm moves only while the sim steps, and the sim's clock runs on when its
+  // joint states stop: states are stale once that clock is stale_timeout past the last one.
+  // A sim that stalls (a loaded machine) stops its clock and its arm alike, which is no
+  // reason to stop; a sim silent for stale_wall_timeout of wall time is taken for dead.
+  // (Called with mutex_ held.)
+  bool statesStale() const {
+    const double wall_age = std::chrono::duration<double>(Clock::now() - state_wall_).count();
+    if (!lockstep_) return wall_age > stale_timeout_;
+    return (ros::Time::now() - state_stamp_).toSec() > stale_timeout_ || wall_age > stale_wall_timeout_;
+  }
+
   void watchdog() {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!have_state_) return;
     const double wall_age = std::chrono::duration<double>(Clock::now() - state_wall_).count();
-    // In lockstep the arm moves only while the sim steps, and the sim's clock runs on when its
-    // joint states stop: states are stale once that clock is stale_timeout past the last one.
-    // A sim that stalls (a loaded machine) stops its clock and its arm alike, which is no
-    // reason to stop; a sim silent for stale_wall_timeout of wall time is taken for dead.
     const double sim_age = (ros::Time::now() - state_stamp_).toSec();
-    const bool stale = lockstep_ ? sim_age > stale_timeout_ || wall_age > stale_wall_timeout_ : wall_age > stale_timeout_;
-    if (!stale) return;
+    if (!statesStale()) return;
     if (controller_.mode() == ControllerMode::Tracking) {
       controller_.stop("stale joint states");
       ++stale_stops_;
@@ -236,6 +242,7 @@ class ControllerNode {
       std::lock_guard<std::mutex> lock(mutex_);
       if (estop_) why = "e-stop is set";
       else if (!have_state_) why = "no joint states";
+      else if (statesStale()) why = "joint states are stale";
       else if ((q_ - plan.states.front()).cwiseAbs().maxCoeff() > 0.05) why = "the plan does not start at the current joints";
       else why = fruitpack::planProblem(plan, controller_.limits());
       // The plan's clock starts at the latest state's stamp (lockstep) or now (realtime).
