@@ -32,6 +32,8 @@ from fruitpack_msgs.msg import ControllerStatus, ExecutePlanActionGoal, GraspAct
 from fruitpack_msgs.srv import SimFault
 from std_msgs.msg import Bool, String
 
+from fruitpack.loop.ros_probes import service_dependency, topic_dependency
+
 GOAL_TOPICS = {"/fruitpack/execute_plan/goal": ExecutePlanActionGoal, "/franka_gripper/move/goal": MoveActionGoal,
                "/franka_gripper/grasp/goal": GraspActionGoal}
 
@@ -99,6 +101,7 @@ class Injector:
         self.last_waiting = ""
         self.done = threading.Event()
         self.master = rosgraph.Master("/fault_injector")
+        self.probes = {}  # dependency -> its probe
         rospy.Subscriber("/fruitpack/loop/state", String, self.on_state, queue_size=50)
         rospy.Subscriber("/fruitpack/loop/summary", String, self.on_summary, queue_size=1)
         rospy.Subscriber("/sim/fruit", SimFruitArray, self.on_fruit, queue_size=1)
@@ -176,25 +179,14 @@ class Injector:
         return int(pid)
 
     def up(self, kind, name):
-        if kind == "service":
-            try:
-                rospy.wait_for_service(name, timeout=0.1)
-                return True
-            except rospy.ROSException:
-                return False
+        """The picking loop's own probe of the dependency (fruitpack.loop.ros_probes), on a short timeout."""
+        if name not in self.probes:
+            make = service_dependency if kind == "service" else topic_dependency
+            self.probes[name] = make(name, timeout=0.1).probe
         try:
-            publishers, _, _ = self.master.getSystemState()
-            nodes = next((n for t, n in publishers if t == name), [])
-            for node in nodes:
-                try:
-                    code, _, _ = xmlrpc.client.ServerProxy(self.master.lookupNode(node)).getPid("/fault_injector")
-                    if code == 1:
-                        return True
-                except OSError:
-                    continue
+            return self.probes[name]() is None
         except (rosgraph.MasterError, OSError):
-            pass
-        return False
+            return False
 
     def kill(self, state, n, node, dependency):
         if not self.wait_for(self.when(state, n), 900):

@@ -12,7 +12,6 @@ import json
 import math
 import sys
 import time
-import xmlrpc.client
 
 import actionlib
 import numpy as np
@@ -27,6 +26,8 @@ from geometry_msgs.msg import Pose
 from sensor_msgs import point_cloud2
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2
 from std_msgs.msg import Header
+
+from fruitpack.loop.ros_probes import node_answers
 
 NAN = float("nan")
 SERVICES = {"/fruitpack/segment": Segment, "/fruitpack/detect_grasps": DetectGrasps,
@@ -192,9 +193,8 @@ class Checker:
 
     def node_up(self, node):
         try:
-            code, _, _ = xmlrpc.client.ServerProxy(self.master.lookupNode(node)).getPid("/malformed_requests")
-            return code == 1
-        except Exception:
+            return node_answers(self.master.lookupNode(node))
+        except rosgraph.MasterError:
             return False
 
     def call(self, name, case, req):
