@@ -20,5 +20,7 @@ unset PYTHONPATH VIRTUAL_ENV
 /usr/bin/python3 -m venv --clear "$VENV"
 "$VENV/bin/pip" install -q --disable-pip-version-check -r "$ROOT/setup/requirements-train.txt" \
   > "$ROOT/build/pip_train.log" 2>&1 || { grep -v "^WARNING: Location" "$ROOT/build/pip_train.log" >&2; exit 1; }
-"$VENV/bin/python" -c "import torch, torchvision, ultralytics; print('train venv:', torch.__version__, torchvision.__version__, ultralytics.__version__)"
+# ultralytics writes its settings on import: keep them in the build tree, offline.
+YOLO_OFFLINE=1 YOLO_CONFIG_DIR="$ROOT/build/ultralytics-config" \
+  "$VENV/bin/python" -c "import torch, torchvision, ultralytics; print('train venv:', torch.__version__, torchvision.__version__, ultralytics.__version__)"
 echo "$HASH" > "$STAMP"

@@ -28,7 +28,9 @@ class ScriptedEpisodes:
             a = {"index": i, "view": "top", "target": i, "grasp_score": 0.9, "candidates_tried": 1, "held": True,
                  "placed": i < count - 1, "dropped": i == count - 1, "cell": i, "reason": "placed",
                  "grip_width": 0.07, "views_used": 1, "sim_time_s": 20.0 + seed, "wall_s": 30.0, "closed": True,
-                 "planner_calls": 1, "planner_reached": 1, "run": len(self.runs)}
+                 "planner_calls": 1, "planner_reached": 1, "run": len(self.runs),
+                 "state_wall_s": {"execute_dispose": 12.0, "segment": 2.0 + i},
+                 "state_sim_s": {"execute_dispose": 10.0, "segment": 2.0}}
             with open(out / "attempts.jsonl", "a") as f:
                 f.write(json.dumps(a) + "\n")
             lines.append(a)
@@ -59,6 +61,10 @@ def test_a_killed_experiment_resumes_without_losing_or_repeating_an_attempt(tmp_
     assert summary["scenes_finished"] == 3 and summary["fruit_present"] == 12
     assert summary["cycle_time_s"] == pytest.approx((4 * 25 + 4 * 26 + 4 * 27) / 9)
     assert (tmp_path / "report.md").exists() and (tmp_path / "report" / "outcomes.png").exists()
+    # Where the time went, per state: wall means over the 12 attempts, the rest "between states".
+    md = (tmp_path / "report.md").read_text()
+    assert "| execute_dispose | 12.00 | 10.00 |" in md and "| segment | 3.50 | 2.00 |" in md
+    assert "| between states | 14.50 | " in md and (tmp_path / "report" / "time_per_state.png").exists()
     # Resuming a finished experiment runs nothing and counts the same.
     again = Experiment(spec, tmp_path, episodes, progress=False).run(resume=True)
     assert episodes.runs == [5, 6, 6, 7] and again["trials"] == 12

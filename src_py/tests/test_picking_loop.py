@@ -107,6 +107,26 @@ def test_all_fruit_are_placed_and_the_loop_ends_when_none_is_left(tmp_path):
     assert m["clearance"] == 1.0 and m["success_rate"] == 1.0 and m["cycle_time_s"] == pytest.approx(2 + 3 + 3 + 1)  # view, grasp, dispose, return
 
 
+def test_each_attempt_says_where_its_wall_and_robot_time_went_state_by_state(tmp_path):
+    class SlowSegmentation(ScriptedCell):
+        def segment(self, obs):
+            time.sleep(0.05)
+            return super().segment(obs)
+
+    result = PickingLoop(SlowSegmentation(fruit=1, views=("top", "side"), empty_views=("top",)),
+                         tmp_path / "attempts.jsonl").run()
+    a = result.attempts[0]
+    # Two views (the first shows nothing): both visits and both segmentations are counted.
+    assert a.state_sim_s["go_to_view"] == pytest.approx(4.0)
+    assert a.state_sim_s["execute_grasp"] + a.state_sim_s["execute_dispose"] == pytest.approx(6.0)
+    assert a.state_sim_s["return"] == pytest.approx(1.0)
+    assert sum(a.state_sim_s.values()) == pytest.approx(a.sim_time_s)
+    assert 0.1 <= a.state_wall_s["segment"] < 0.5
+    assert sum(a.state_wall_s.values()) <= a.wall_s
+    line = json.loads((tmp_path / "attempts.jsonl").read_text().splitlines()[0])
+    assert line["state_wall_s"]["segment"] == pytest.approx(a.state_wall_s["segment"], abs=1e-3)
+
+
 def test_a_full_grid_or_the_placed_limit_stops_the_loop():
     assert PickingLoop(ScriptedCell(fruit=5, cells=2)).run().stop_reason == "the tray grid is full"
     r = PickingLoop(ScriptedCell(fruit=5), max_placed=2).run()

@@ -1,11 +1,12 @@
 """An experiment's report.md: the metrics table, the scenes, the failure reasons, and plots
-(outcome per attempt, cycle-time histogram, failure reasons) with a tray image per scene."""
+(outcome per attempt, cycle-time histogram, failure reasons, time per loop state) with a tray
+image per scene."""
 
 from __future__ import annotations
 
 from collections import Counter
 from pathlib import Path
-from typing import Dict, List, Sequence
+from typing import Dict, List, Sequence, Tuple
 
 METRIC_ROWS = [  # (key, label, format)
     ("trials", "trials (gripper closed)", "{}"), ("placed", "placed (loop)", "{}"),
@@ -36,6 +37,27 @@ def outcome(a: dict) -> str:
     return a.get("reason") or "failed"
 
 
+def time_per_state(attempts: Sequence[dict]) -> List[Tuple[str, float, float]]:
+    """(state, mean wall s, mean robot-clock s) per attempt, slowest in wall time first, over
+    the attempts that recorded their states' times; the rest of an attempt's wall time (between
+    states) is "between states"."""
+    timed = [a for a in attempts if a.get("state_wall_s")]
+    if not timed:
+        return []
+    wall: Dict[str, float] = {}
+    sim: Dict[str, float] = {}
+    for a in timed:
+        for k, v in a["state_wall_s"].items():
+            wall[k] = wall.get(k, 0.0) + v
+        for k, v in a.get("state_sim_s", {}).items():
+            sim[k] = sim.get(k, 0.0) + v
+    rows = [(k, wall[k] / len(timed), sim.get(k, 0.0) / len(timed)) for k in wall]
+    between_wall = sum(a["wall_s"] - sum(a["state_wall_s"].values()) for a in timed) / len(timed)
+    between_sim = sum(a["sim_time_s"] - sum(a.get("state_sim_s", {}).values()) for a in timed) / len(timed)
+    rows.append(("between states", between_wall, between_sim))
+    return sorted(rows, key=lambda r: -r[1])
+
+
 def write_report(out: Path, summary: Dict, attempts: Sequence[dict]) -> Path:
     figures = out / "report"
     figures.mkdir(parents=True, exist_ok=True)
@@ -60,6 +82,14 @@ def write_report(out: Path, summary: Dict, attempts: Sequence[dict]) -> Path:
     lines += [f"- {r}: {n}" for r, n in reasons.most_common()] or ["- none"]
     lines += ["", "![outcome per attempt](report/outcomes.png)", "", "![cycle times](report/cycle_times.png)", "",
               "![failure reasons](report/failures.png)", ""]
+    states = time_per_state(closed)
+    if states:
+        lines += ["## Where an attempt's time went", "",
+                  f"Mean seconds per attempt in each state of the loop ({sum(1 for a in closed if a.get('state_wall_s'))} "
+                  "attempts; every view and retry of the cycle counted):", "",
+                  "| state | wall s | robot-clock s |", "|---|---|---|"]
+        lines += [f"| {k} | {w:.2f} | {t:.2f} |" for k, w, t in states]
+        lines += ["", "![time per state](report/time_per_state.png)", ""]
     path = out / "report.md"
     path.write_text("\n".join(lines))
     return path
@@ -95,6 +125,20 @@ def _plots(figures: Path, attempts: Sequence[dict]) -> None:
     fig.tight_layout()
     fig.savefig(figures / "cycle_times.png", dpi=110)
     plt.close(fig)
+
+    states = time_per_state(attempts)
+    if states:
+        fig, ax = plt.subplots(figsize=(6, 0.3 * len(states) + 1.2))
+        y = range(len(states))
+        ax.barh([v - 0.2 for v in y], [w for _, w, _ in states], height=0.4, label="wall")
+        ax.barh([v + 0.2 for v in y], [t for _, _, t in states], height=0.4, label="robot clock")
+        ax.set_yticks(list(y), [k for k, _, _ in states], fontsize=7)
+        ax.invert_yaxis()
+        ax.set_xlabel("mean seconds per attempt")
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(figures / "time_per_state.png", dpi=110)
+        plt.close(fig)
 
     reasons = Counter(outcome(a) for a in attempts if not a["placed"])
     fig, ax = plt.subplots(figsize=(6, 3.2))

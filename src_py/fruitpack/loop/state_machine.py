@@ -138,6 +138,10 @@ class Attempt:
     planner_reached: int = 0  # of them, plans the planner reached (feasible)
     dependency_wait_s: float = 0.0  # wall time this attempt spent waiting for a dependency to come back
     dependency_waits: List[str] = field(default_factory=list)  # what was down, one entry per outage
+    # Where the attempt's time went: wall and robot-clock (sim) seconds per state, every view
+    # and every try of the cycle included, so that a slow loop shows which step to make faster.
+    state_wall_s: Dict[str, float] = field(default_factory=dict)
+    state_sim_s: Dict[str, float] = field(default_factory=dict)
 
 
 class PickingCell:
@@ -200,6 +204,8 @@ class PickingLoop:
         self._calls = 0  # planner calls of the cycle under way
         self._waited_s = 0.0  # dependency waits of the cycle under way
         self._waits: List[str] = []
+        self._state_wall: Dict[str, float] = {}  # per state, for the cycle under way
+        self._state_sim: Dict[str, float] = {}
         self.waiting = ""  # what the loop waits for now ("" while nothing is down)
 
     # ------------------------------------------------------------- control
@@ -224,6 +230,15 @@ class PickingLoop:
         reason is raised as StepFailed. A DependencyDown uses no retry: the step waits with
         backoff and runs again once the dependency answers (up to dependency_wait_s)."""
         self._pause.wait()
+        wall0, sim0 = time.time(), self.cell.sim_time()
+        try:
+            return self._try_step(state, fn, *args)
+        finally:
+            key = state.value
+            self._state_wall[key] = self._state_wall.get(key, 0.0) + time.time() - wall0
+            self._state_sim[key] = self._state_sim.get(key, 0.0) + self.cell.sim_time() - sim0
+
+    def _try_step(self, state: State, fn: Callable, *args):
         self._enter(state)
         lim = self.limits[state]
         reason, kind = "", StepFailed
@@ -334,6 +349,7 @@ class PickingLoop:
         views_used = 0
         self._calls = 0
         self._waited_s, self._waits = 0.0, []
+        self._state_wall, self._state_sim = {}, {}
         failures = []  # views that could not be looked at or asked (not "nothing graspable")
         weak = []  # (best score, view) of views whose grasps all scored below min_grasp_score
         order = [(v, False) for v in c.views]
@@ -459,7 +475,12 @@ class PickingLoop:
         return Attempt(index, view, grasp.target, float(grasp.score), tried, held, placed, dropped,
                        cell if placed else None, reason, width, views_used, c.sim_time() - sim0,
                        time.time() - t0, t0, approach_error_mm=approach_error, closed=closed, planner_calls=calls,
-                       planner_reached=1, dependency_wait_s=self._waited_s, dependency_waits=list(self._waits))
+                       planner_reached=1, dependency_wait_s=self._waited_s, dependency_waits=list(self._waits),
+                       state_wall_s=_rounded(self._state_wall), state_sim_s=_rounded(self._state_sim))
+
+
+def _rounded(seconds: Dict[str, float]) -> Dict[str, float]:
+    return {k: round(v, 3) for k, v in seconds.items()}
 
 
 def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_calls: int = 0) -> Dict:

@@ -64,6 +64,8 @@ def main(argv=None) -> int:
     p.add_argument("--batch", type=int, default=16)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--val-every-epoch", action="store_true",
+                   help="validate after every epoch (default: only after the last, which leaves the budget to training)")
     p.add_argument("--project", type=Path, required=True, help="run directory parent")
     p.add_argument("--name", default="train")
     p.add_argument("--config-dir", type=Path, required=True)
@@ -80,7 +82,8 @@ def main(argv=None) -> int:
     train_args = dict(data=str(args.data), imgsz=args.imgsz, epochs=args.epochs, batch=args.batch,
                       workers=args.workers, device="cpu", amp=False, seed=args.seed, deterministic=True,
                       project=str(args.project.resolve()), name=args.name, exist_ok=True, pretrained=False,
-                      patience=1000, close_mosaic=5, plots=True, verbose=True)
+                      patience=1000, close_mosaic=5, plots=True, verbose=True,
+                      val=args.val_every_epoch)
     if args.hours:
         train_args["time"] = args.hours
     model.train(**train_args)
