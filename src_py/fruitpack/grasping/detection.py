@@ -6,13 +6,15 @@ there is none."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable, Optional, Tuple, Union
 
 import numpy as np
 
 from fruitpack.grasping.candidates import GraspSet
 from fruitpack.grasping.generators import make_generator
 from fruitpack.grasping.scoring import Selection, make_scorer, select
+
+PICK_REGION_MARGIN = 0.01  # m beyond the crate's inner walls (a fruit leaning on the rim)
 
 # (grasps, points, target flags) -> (N, 3) body, finger, collateral counts
 CountFn = Callable[[GraspSet, np.ndarray, np.ndarray], np.ndarray]
@@ -53,6 +55,7 @@ class Detection:
     selection: Optional[Selection] = None
     candidates: int = 0
     target_flags: Optional[np.ndarray] = None  # per cloud point: the target's
+    outside_pick_region: bool = False
 
     @property
     def finger_collision(self) -> bool:
@@ -62,10 +65,14 @@ class Detection:
 class GraspDetector:
     def __init__(self, generator: str = "geometric", count_fn: Optional[CountFn] = None, modified_score: bool = True,
                  min_target_points: int = 20, max_targets: Optional[int] = None,
-                 target_policy: Optional[str] = None):
+                 target_policy: Optional[str] = None, pick_region: Union[str, None, Tuple] = "crate"):
         """target_id 0 lets the detector choose among the `max_targets` most exposed fruit:
         `target_policy` "first" takes the most exposed one that has a grasp, "best" the one
-        whose best grasp scores highest after selection (defaults: fruitpack.yaml)."""
+        whose best grasp scores highest after selection (defaults: fruitpack.yaml).
+        `pick_region`: a target whose points' centroid lies outside it (in x and y, world) is
+        not grasped: "crate" (the crate's inside, PICK_REGION_MARGIN wider), (lo, hi) corners, or
+        None for anywhere. An oblique view sees the tray as well, and fruit already placed
+        there are segmented like any other."""
         from fruitpack.config import load_config
 
         cfg = load_config()["grasping"]
@@ -77,6 +84,14 @@ class GraspDetector:
         # Overrides of scoring.select's fruitpack.yaml defaults (a, b, under_table_filter,
         # remove_body_collisions, workcell_filter), e.g. from dynamic_reconfigure.
         self.selection_options = {}
+        if isinstance(pick_region, str):
+            if pick_region != "crate":
+                raise ValueError("pick_region must be 'crate', (lo, hi) or None")
+            from fruitpack.workcell import crate
+
+            lo, hi = crate().inner_bounds()
+            pick_region = (lo[:2] - PICK_REGION_MARGIN, hi[:2] + PICK_REGION_MARGIN)
+        self.pick_region = None if pick_region is None else tuple(np.asarray(c, float)[:2] for c in pick_region)
         self.generator = make_generator(generator)
         self.modified_score = modified_score
         self.min_target_points = min_target_points
@@ -106,9 +121,14 @@ class GraspDetector:
         order = by_exposure(instances)
         if not order:
             return Detection(False, "the segmentation found no fruit")
-        tried, candidates, best = [], 0, None
-        for tid in order[:self.max_targets]:
+        tried, candidates, best, considered = [], 0, None, 0
+        for tid in order:
+            if considered == self.max_targets:
+                break
             det = self._detect_one(points, K, instances, tid, T_world_cam)
+            if det.outside_pick_region:
+                continue  # fruit in the tray do not take the places of the crate's
+            considered += 1
             candidates += det.candidates
             if det.success:
                 if self.target_policy == "first":
@@ -121,6 +141,8 @@ class GraspDetector:
         if best is not None:
             best.candidates = candidates
             return best
+        if not considered:
+            return Detection(False, "the segmentation found no fruit in the crate", order[0], None, candidates)
         return Detection(False, f"none of the {len(tried)} most exposed fruit has a grasp: " + "; ".join(tried),
                          order[0], None, candidates)
 
@@ -129,6 +151,12 @@ class GraspDetector:
         if flags.sum() < self.min_target_points:
             return Detection(False, f"target {target_id} has {int(flags.sum())} cloud points "
                                     f"(at least {self.min_target_points} needed)", target_id)
+        if self.pick_region is not None:
+            centre = T_world_cam[:3, :3] @ points[flags].mean(axis=0) + T_world_cam[:3, 3]
+            lo, hi = self.pick_region
+            if np.any(centre[:2] < lo) or np.any(centre[:2] > hi):
+                return Detection(False, f"target {target_id} lies outside the crate (centre at x {centre[0]:.3f}, "
+                                        f"y {centre[1]:.3f} m in world)", target_id, outside_pick_region=True)
         grasps = self.generator.generate(points, flags, T_world_cam)
         if not len(grasps):
             return Detection(False, f"the {self.generator.name} generator found no grasp on target {target_id}"

@@ -76,6 +76,11 @@ def main(argv=None) -> int:
 
     _offline_config(args.config_dir, args.font)
     from ultralytics import YOLO  # after the environment is set
+    from ultralytics.utils import torch_utils
+
+    # ultralytics trains on CPU with cpu_count - 1 threads (and no loader workers): one thread
+    # on a 2-core machine. Every core, as the data loading runs in the training process anyway.
+    torch_utils.NUM_THREADS = os.cpu_count() or 1
 
     start = time.time()
     model = YOLO(args.model, task="segment")
@@ -100,6 +105,7 @@ def main(argv=None) -> int:
         "epochs_run": len((run_dir / "results.csv").read_text().strip().splitlines()) - 1,
         "val_mask_map50": float(metrics.seg.map50), "val_mask_map50_95": float(metrics.seg.map),
         "val_box_map50": float(metrics.box.map50), "imgsz": args.imgsz, "model": args.model,
+        "threads": torch_utils.NUM_THREADS, "val_every_epoch": args.val_every_epoch,
     }
     args.result.write_text(json.dumps(result, indent=1) + "\n")
     print(json.dumps(result))

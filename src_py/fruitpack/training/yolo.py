@@ -60,6 +60,7 @@ def train(images: int, seed: int, imgsz: int, hours: float, epochs: int, batch: 
           work: Path, models_dir: Path) -> dict:
     start = time.time()
     python = ensure_train_venv()
+    work, models_dir = Path(work).resolve(), Path(models_dir).resolve()  # the trainer runs in `work`
     work.mkdir(parents=True, exist_ok=True)
     data_dir = work / "data"
     if data_dir.exists():
@@ -93,7 +94,8 @@ def train(images: int, seed: int, imgsz: int, hours: float, epochs: int, batch: 
                  "scene_seeds": [s["scene_seeds"] for s in shards],
                  "crate_inner_size": crate().inner_size.tolist()},
         "training": {"hours_budget": hours, "epochs_cap": epochs, "batch": batch, "epochs_run": result.get("epochs_run"),
-                     "train_s": result["train_s"]},
+                     "train_s": result["train_s"], "threads": result.get("threads", 1),
+                     "val_every_epoch": result.get("val_every_epoch", True)},
         "data_s": round(data_s, 1), "total_s": round(time.time() - start, 1),
         "val": {k: result[k] for k in ("val_mask_map50", "val_mask_map50_95", "val_box_map50")},
         "command": "fruitpack train-yolo " + " ".join(sys.argv[2:]),
@@ -132,9 +134,9 @@ runs), `{MODEL_NAME}.pt` (the ultralytics checkpoint, for `backend:=ultralytics`
 | architecture | {record['model']} from scratch (no pretrained weights), input {record['imgsz']} x {record['imgsz']} |
 | input | the crate's (or the tray's) region of the camera image, projected from workcell.yaml through the camera pose (`fruitpack.vision.roi.work_region`, as the segmentation node and the evaluation crop it), letterboxed to {record['imgsz']} px |
 | data | `fruitpack gen-yolo-data` ({data['images']} images, {data['instances']} instances): settled simulated scenes, scene seeds {seeds} (training seeds start at 1,000,000), bananas in twice as many scenes as each other kind |
-| training | ultralytics, CPU, {training.get('epochs_run')} epochs in a {training['hours_budget']} h budget, batch {training['batch']}, seed 0, AdamW (ultralytics `auto`), mosaic off for the last 5 epochs |
+| training | ultralytics, CPU ({training.get('threads', 1)} thread(s)), {training.get('epochs_run')} epochs in a {training['hours_budget']} h budget, batch {training['batch']}, seed 0, AdamW (ultralytics `auto`), mosaic off for the last 5 epochs, {'validation after every epoch' if training.get('val_every_epoch', True) else 'validated once, after the last epoch'} |
 | crate | {crate_row} |
-| wall time | data {record['data_s'] / 60:.1f} min + training {training['train_s'] / 60:.1f} min = {record['total_s'] / 60:.1f} min (2 cores) |
+| wall time | data {record['data_s'] / 60:.1f} min + training {training['train_s'] / 60:.1f} min = {record['total_s'] / 60:.1f} min (2 cores; budget 2 h) |
 | reproduce | `{record['command']}` (the training venv is `setup/setup-train.sh`; its exact packages: `{MODEL_NAME}_train_env.txt`) |
 
 ## Held-out figures
@@ -152,9 +154,9 @@ thresholds (score 0.05, NMS IoU 0.4):
 | fruit >= 70% visible / all labelled | {result['visible_instances']} / {result['truth_instances']} | |
 | latency an image (decode included, this CPU) | {result['latency_ms']:.1f} ms | |
 
-AP50 per class: {per_class}. Validation during training (ultralytics, its own val split):
+AP50 per class: {per_class}. Ultralytics' validation of the final weights (its own val split):
 mask mAP50 {record['val']['val_mask_map50']:.3f}, mAP50-95 {record['val']['val_mask_map50_95']:.3f}.
-Training curves: `{MODEL_NAME}_results.png`; the IoU histogram and example masks:
+Training loss curves: `{MODEL_NAME}_results.png`; the IoU histogram and example masks:
 `{MODEL_NAME}_eval/`.
 
 ## Limits

@@ -1,0 +1,73 @@
+"""The grasp detector's choice of target: fruit outside the crate (one already placed in the
+tray, seen from an oblique view) are never grasped, however exposed."""
+
+import numpy as np
+
+from fruitpack.grasping.detection import GraspDetector
+from fruitpack.workcell import crate
+
+K = np.array([[300.0, 0.0, 320.0], [0.0, 300.0, 240.0], [0.0, 0.0, 1.0]])
+# A camera 0.9 m above the table between crate and tray, looking straight down: optical z =
+# world -z, x = world -y.
+T_WORLD_CAM = np.eye(4)
+T_WORLD_CAM[:3, :3] = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+T_WORLD_CAM[:3, 3] = [0.45, 0.0, 0.9]
+
+
+def fruit_points(centre_world, radius, rng, n=1500):
+    """The upper half of a sphere (what a camera above sees) and a patch of floor under it, in
+    the camera frame."""
+    d = rng.normal(size=(n, 3))
+    d[:, 2] = np.abs(d[:, 2])
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    sphere = np.asarray(centre_world) + radius * d
+    xy = rng.uniform(-2.5 * radius, 2.5 * radius, size=(n, 2))
+    floor = np.column_stack([centre_world[0] + xy[:, 0], centre_world[1] + xy[:, 1],
+                             np.full(n, centre_world[2] - radius)])
+    floor = floor[np.linalg.norm(xy, axis=1) > 1.1 * radius]
+    R, t = T_WORLD_CAM[:3, :3], T_WORLD_CAM[:3, 3]
+    return (sphere - t) @ R, (floor - t) @ R
+
+
+def paint(instances, points, label):
+    import cv2
+
+    u = np.round(K[0, 0] * points[:, 0] / points[:, 2] + K[0, 2]).astype(int)
+    v = np.round(K[1, 1] * points[:, 1] / points[:, 2] + K[1, 2]).astype(int)
+    ok = (u >= 0) & (u < instances.shape[1]) & (v >= 0) & (v < instances.shape[0])
+    instances[v[ok], u[ok]] = label
+    # close the gaps between projected points
+    mask = cv2.dilate((instances == label).astype(np.uint8), np.ones((3, 3), np.uint8))
+    instances[mask > 0] = label
+
+
+def test_a_fruit_in_the_tray_is_not_a_target_however_exposed():
+    rng = np.random.default_rng(0)
+    lo, hi = crate().inner_bounds()
+    in_crate = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2] + 0.035]
+    in_tray = [0.45, 0.27, 0.06]  # a placed apple (tray centre), bigger in the image
+    crate_fruit, crate_floor = fruit_points(in_crate, 0.035, rng)
+    tray_fruit, tray_floor = fruit_points(in_tray, 0.045, rng)
+    points = np.vstack([crate_fruit, crate_floor, tray_fruit, tray_floor])
+    instances = np.zeros((480, 640), np.uint8)
+    paint(instances, tray_fruit, 1)
+    paint(instances, crate_fruit, 2)
+    assert (instances == 1).sum() > (instances == 2).sum() > 200, "the tray fruit is the more exposed"
+
+    detector = GraspDetector("geometric")
+    chosen = detector.detect(points, K, instances, 0, T_WORLD_CAM)
+    assert chosen.success and chosen.target_id == 2, chosen.message
+    refused = detector.detect(points, K, instances, 1, T_WORLD_CAM)
+    assert not refused.success and "outside the crate" in refused.message
+    import re
+    x, y = map(float, re.search(r"x (-?[\d.]+), y (-?[\d.]+)", refused.message).groups())
+    assert np.hypot(x - in_tray[0], y - in_tray[1]) < 0.01, "the centre it names is the tray fruit's"
+    # The tray fruit does not take one of the max_targets places: with one place, the crate's.
+    assert GraspDetector("geometric", max_targets=1).detect(points, K, instances, 0, T_WORLD_CAM).target_id == 2
+    only_tray = np.where(instances == 1, 1, 0).astype(np.uint8)
+    none = detector.detect(points, K, only_tray, 0, T_WORLD_CAM)
+    assert not none.success and none.message == "the segmentation found no fruit in the crate"
+    # (the picking loop takes "found no fruit" for nothing graspable: the next view, not a failure)
+    # Without a pick region the tray fruit is a target like any other (the check is what refuses it).
+    anywhere = GraspDetector("geometric", pick_region=None).detect(points, K, instances, 1, T_WORLD_CAM)
+    assert "outside the crate" not in anywhere.message
