@@ -58,7 +58,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--data", type=Path, required=True, help="ultralytics data.yaml")
     p.add_argument("--model", default="yolov8n-seg.yaml", help="model YAML (from scratch)")
-    p.add_argument("--imgsz", type=int, default=320)
+    p.add_argument("--imgsz", type=int, default=416)
     p.add_argument("--epochs", type=int, default=100)
     p.add_argument("--hours", type=float, default=None, help="wall-time budget; overrides --epochs")
     p.add_argument("--batch", type=int, default=16)

@@ -161,6 +161,8 @@ Training loss curves: `{MODEL_NAME}_results.png`; the IoU histogram and example 
 
 ## Limits
 
+Bananas lying side by side along the crate are the weakest class (AP50 above): their boxes
+overlap and the masks of neighbours run into each other; the thin stem is often missed.
 Trained on the simulation's primitive-geometry fruit under its lighting and colour jitter
 only; on real images it needs fine-tuning on real data (or a COCO model through
 `backend:=ultralytics`, which maps apple, orange and banana by name).

@@ -1,7 +1,7 @@
 """The part of a camera image the segmentation model looks at: the crate (or the tray) as
 projected from the workcell's geometry through the camera's pose and intrinsics.
 
-Cropping to it lets the model's small input (320 px) see the fruit at two to three times the
+Cropping to it lets the model's small input (416 px) see the fruit at two to three times the
 resolution of the whole frame, at no extra cost. The same rule serves the training data, the
 evaluation and the segmentation node, so the model always sees what it was trained on."""
 
