@@ -8,6 +8,12 @@ namespace fruitpack {
 
 namespace {
 constexpr double kHoldTime = 1.0;  // s of plan time at most on the final state before stopping
+// The hold ends once the arm rests under the plan's last feedback: the command and the feedback
+// below kRestVelocity (rad/s) on every joint, a few tenths of a mrad of error under the iLQR's gains
+// of 15-20 /s. Not a joint-space tolerance: the gains act on the pose error, so the arm's null-space
+// direction is never pulled in (motions in the sim held the full second for 1e-4 rad); nor the
+// error alone: plans may end at speed, and a stop while passing the end would overshoot it.
+constexpr double kRestVelocity = 5e-3;
 // Stopping from the tracking acceleration a (in the direction of motion) takes a/j + a^2/(2 j a_max)
 // longer than from a = 0; with a = 0.7 a_max that is 1.9 a_max/j, inside the bound's 2 ms
 // for every Panda joint (a_max/j = 2 ms).
@@ -132,7 +138,8 @@ ArmVector JointVelocityController::update(double t, const ArmVector& q, double p
     }
     // After the plan's end, hold its final state (the feedback pulls the joints in) until the
     // joints are there or the hold time is up, then ramp to zero.
-    if (finished_ && (error.cwiseAbs().maxCoeff() < 1e-4 || s > duration + kHoldTime)) {
+    const bool at_rest = target.cwiseAbs().maxCoeff() < kRestVelocity && v_.cwiseAbs().maxCoeff() < kRestVelocity;
+    if (finished_ && (at_rest || s > duration + kHoldTime)) {
       mode_ = ControllerMode::Stopping;
       stop_elapsed_ = 0.0;
       stop_bound_ = stopTimeBound();

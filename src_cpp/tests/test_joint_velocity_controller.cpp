@@ -164,6 +164,92 @@ TEST(JointVelocityController, TracksAPlanAndStretchesItInTime) {
   }
 }
 
+TEST(JointVelocityController, EndsTheHoldOnceTheArmRestsUnderTheFeedback) {
+  // An arm with stiction (commands under 2 mrad/s do not move it) comes to rest up to 0.4 mrad
+  // from the end under gains of 5/s: the feedback has nothing left to do, so the controller
+  // stops right after the plan instead of holding for a second.
+  ReferencePlan plan;
+  plan.states.push_back(kReady);
+  for (int t = 0; t < 20; ++t) {
+    ArmVector u = ArmVector::Zero();
+    u[1] = 0.2 * std::sin(3.14159 * t / 20.0);
+    plan.controls.push_back(u);
+    plan.states.push_back(plan.states.back() + 0.05 * u);
+    plan.gains.push_back(-5.0 * ArmMatrix::Identity());
+  }
+  JointVelocityController c(pandaLimits());
+  ASSERT_EQ(c.start(plan, 0.0, 1.0), "");
+  ArmVector q = kReady;
+  int k = 0;
+  double error_at_stop = -1.0, stop_time = -1.0;
+  for (; c.mode() != ControllerMode::Idle && k < 5000; ++k) {
+    const bool tracking = c.mode() == ControllerMode::Tracking;
+    ArmVector v = c.update(k * 0.001, q, 0.001);
+    if (tracking && c.mode() != ControllerMode::Tracking) {
+      error_at_stop = (q - plan.states.back()).cwiseAbs().maxCoeff();
+      stop_time = k * 0.001;
+    }
+    for (int j = 0; j < kArmDof; ++j) {
+      if (std::abs(v[j]) < 2e-3) v[j] = 0.0;  // stiction
+    }
+    q += 0.001 * v;
+  }
+  EXPECT_TRUE(c.finished());
+  EXPECT_GT(stop_time, 1.0 - 1e-9);
+  EXPECT_LT(stop_time, 1.0 + 0.1) << "held " << stop_time - 1.0 << " s after the plan's end";
+  EXPECT_LT(error_at_stop, 5e-4);
+  EXPECT_GT(error_at_stop, 1e-4) << "stiction should leave an offset";
+}
+
+TEST(JointVelocityController, EndsTheHoldWhenOnlyTheNullSpaceErrorIsLeft) {
+  // Gains that act on the pose error leave the arm's self-motion uncorrected: an arm that starts
+  // 10 mrad off the plan along that direction stays there, and the hold must not wait for it.
+  const ArmVector n = ArmVector::Ones().normalized();
+  const ArmMatrix gains = -5.0 * (ArmMatrix::Identity() - n * n.transpose());
+  ReferencePlan plan;
+  plan.states.assign(21, kReady);
+  plan.controls.assign(20, ArmVector::Zero());
+  plan.gains.assign(20, gains);
+  JointVelocityController c(pandaLimits());
+  ASSERT_EQ(c.start(plan, 0.0, 1.0), "");
+  ArmVector q = kReady + 0.01 * n;
+  int k = 0;
+  for (; c.mode() != ControllerMode::Idle && k < 5000; ++k) q += 0.001 * c.update(k * 0.001, q, 0.001);
+  EXPECT_TRUE(c.finished());
+  EXPECT_LT(k * 0.001, 1.0 + 0.1) << "held " << k * 0.001 - 1.0 << " s after the plan's end";
+  EXPECT_NEAR((q - kReady).dot(n), 0.01, 1e-6);
+}
+
+TEST(JointVelocityController, APlanEndingAtSpeedIsHeldUntilTheArmRestsAtItsEnd) {
+  // The last knots still move joint 2 at 0.3 rad/s: the arm passes the end at speed, and
+  // stopping there would overshoot it by the braking distance.
+  ReferencePlan plan;
+  plan.states.push_back(kReady);
+  for (int t = 0; t < 20; ++t) {
+    ArmVector u = ArmVector::Zero();
+    u[1] = 0.3 * t / 19.0;
+    plan.controls.push_back(u);
+    plan.states.push_back(plan.states.back() + 0.05 * u);
+    plan.gains.push_back(-20.0 * ArmMatrix::Identity());  // as the iLQR's, 15-20 /s
+  }
+  JointVelocityController c(pandaLimits());
+  ASSERT_EQ(c.start(plan, 0.0, 1.0), "");
+  ArmVector q = kReady;
+  int k = 0;
+  double speed_at_stop = -1.0;
+  for (; c.mode() != ControllerMode::Idle && k < 5000; ++k) {
+    const bool tracking = c.mode() == ControllerMode::Tracking;
+    const ArmVector v = c.update(k * 0.001, q, 0.001);
+    if (tracking && c.mode() != ControllerMode::Tracking) speed_at_stop = v.cwiseAbs().maxCoeff();
+    q += 0.001 * v;
+  }
+  EXPECT_TRUE(c.finished());
+  EXPECT_GE(speed_at_stop, 0.0);
+  EXPECT_LT(speed_at_stop, 5e-3);
+  EXPECT_LT((q - plan.states.back()).cwiseAbs().maxCoeff(), 5e-3 / 20.0 + 1e-5);  // rest velocity / gain
+  EXPECT_LT(k * 0.001, 2.0) << "the hold ran out";
+}
+
 }  // namespace
 
 namespace {

@@ -58,6 +58,7 @@
   <include file="$(find fruitpack_motion)/launch/motion.launch">
     <arg name="stale_timeout" value="$(arg stale_timeout)"/>
     <arg name="joint_states" value="$(eval '/franka_state_controller/joint_states' if robot == 'franka' else '/joint_states')"/>
+    <arg name="planner_joint_states" value="$(eval '/joint_states' if robot == 'franka' else '/sim/joint_states_decimated')"/>
   </include>
   <include file="$(find fruitpack_perception)/launch/cloud_registration.launch"/>
   <include file="$(find fruitpack_grasping)/launch/grasping.launch">

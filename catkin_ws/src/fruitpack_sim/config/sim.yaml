@@ -5,6 +5,7 @@ seed: 0
 command_timeout: 0.02     # s of sim time; 0 keeps the last command forever (plain JointGroupVelocityController)
 camera_rate: 5.0          # Hz of sim time
 clock_rate: 100.0         # Hz of sim time, /clock (joint states stay at 1 kHz); 1000: every step
+decimated_state_rate: 100.0  # Hz of sim time, /sim/joint_states_decimated (TF and the planner read it)
 lockstep: true            # wait for the controller's stamped command after each state
 lockstep_timeout: 0.003   # s of wall time, then step on with the last command and count a miss
 realtime: false           # pace the simulation to wall time

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import rospy
 import rostest
-from sensor_msgs.msg import CameraInfo, Image
+from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from fruitpack_msgs.srv import SimFault, SimReset
 from fruitpack.sim.snapshot import take_snapshot
@@ -43,6 +43,46 @@ class SimInterfaceTest(unittest.TestCase):
         q1 = np.array(self.sim.q())
         self.assertTrue(np.all(np.isfinite(q1)))
         self.assertLess(np.max(np.abs(q1 - q0)), 1e-3)
+
+    def test_decimated_joint_states_are_every_tenth_state_and_drive_tf(self):
+        """robot_state_publisher reads the 100 Hz copy: its messages are /joint_states messages
+        (same stamps and positions), 10 ms of sim time apart, and TF follows a moving joint."""
+        import tf2_ros
+
+        full = Latest("/joint_states", JointState, history=3000)
+        decimated = Latest("/sim/joint_states_decimated", JointState, history=300)
+        decimated.wait(timeout=30)
+        full.wait(timeout=30)
+        self.sim.send([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3])
+        self.sim.wait_sim(0.5)
+        self.sim.send(None)
+        self.sim.wait_sim(0.2)
+        copies = [m for m in list(decimated.history) if m.header.stamp.to_sec() > 0]
+        by_stamp = {m.header.stamp.to_nsec(): m for m in list(full.history)}
+        stamps = np.array([m.header.stamp.to_sec() for m in copies])
+        self.assertGreater(len(stamps), 20)
+        self.assertAlmostEqual(float(np.median(np.diff(stamps))), 0.010, places=4)
+        matched = [m for m in copies if m.header.stamp.to_nsec() in by_stamp]
+        self.assertGreater(len(matched), 10, "no copy has the stamp of a /joint_states message")
+        for m in matched:
+            self.assertEqual(list(m.position), list(by_stamp[m.header.stamp.to_nsec()].position))
+        buffer = tf2_ros.Buffer()
+        tf2_ros.TransformListener(buffer)
+        q7 = self.sim.q()[6]  # the arm is at rest again: TF's latest pose is this one
+        self.assertGreater(abs(q7 - copies[0].position[6]), 0.1, "joint 7 did not move")
+        self.assertAlmostEqual(self._joint7_angle(buffer), q7, delta=0.01)
+
+    @staticmethod
+    def _joint7_angle(buffer):
+        """Joint 7's angle from TF: the yaw of link7 in link6 (the URDF's joint 7 turns about z)."""
+        t = buffer.lookup_transform("panda_link6", "panda_link7", rospy.Time(0), rospy.Duration(10.0))
+        r = t.transform.rotation
+        from scipy.spatial.transform import Rotation
+
+        m = Rotation.from_quat([r.x, r.y, r.z, r.w]).as_matrix()
+        # panda_joint7 has rpy (pi/2, 0, 0) then a rotation q about z: m = Rx(pi/2) Rz(q)
+        rz = Rotation.from_euler("x", -np.pi / 2).as_matrix() @ m
+        return float(np.arctan2(rz[1, 0], rz[0, 0]))
 
     def test_camera_publishes_colour_aligned_depth_and_intrinsics(self):
         color = Latest("/camera/color/image_raw", Image).wait(timeout=30)
