@@ -154,6 +154,30 @@ def test_planner_calls_of_a_view_with_no_feasible_grasp_count_against_feasibilit
     assert m["grasp_feasibility"] == pytest.approx(1 / 10)
 
 
+class RefusingCell(ScriptedCell):
+    """Its planner reaches every grasp but refuses some plans (a collision, a crooked approach)."""
+
+    def __init__(self, refused, **kw):
+        super().__init__(**kw)
+        self.refused = set(refused)
+
+    def plan_grasp(self, g):
+        self.last_grasp_reached = True
+        if g.payload in self.refused:
+            return None
+        return super().plan_grasp(g)
+
+
+def test_plans_reached_but_refused_count_as_feasible_and_not_as_accepted():
+    cell = RefusingCell(refused={(0, 0), (0, 1), (1, 0), (1, 1), (1, 2)}, fruit=2, views=("top",))
+    r = PickingLoop(cell).run()
+    assert len(r.attempts) == 1 and (r.attempts[0].planner_calls, r.attempts[0].planner_reached) == (3, 3)
+    assert (r.unattempted_planner_calls, r.unattempted_planner_reached) == (3, 3)
+    m = summarise([x.__dict__ for x in r.attempts], 2, r.unattempted_planner_calls, r.unattempted_planner_reached)
+    assert m["grasp_feasibility"] == pytest.approx(6 / 6)  # SPEC: the planner reached all six
+    assert m["grasp_plan_acceptance"] == pytest.approx(1 / 6)  # one plan was safe to execute
+
+
 def test_views_that_cannot_be_used_end_the_loop_with_their_reasons_not_as_nothing_graspable():
     r = PickingLoop(ScriptedCell(fruit=2, views=("top", "left"), capture_failures=100)).run()
     assert r.attempts == [] and r.stop_reason.startswith("no view could be used")

@@ -224,7 +224,8 @@ class Experiment:
                 done.append(s)
         present = self.spec.count * len(done)
         wall = sum(s.get("wall_s", 0.0) for s in done)
-        m = summarise(lines, present, sum(s.get("unattempted_planner_calls", 0) for s in done))
+        m = summarise(lines, present, sum(s.get("unattempted_planner_calls", 0) for s in done),
+                      sum(s.get("unattempted_planner_reached", 0) for s in done))
         if done and all("placed_in_cells" in s for s in done):
             m["placed_in_cells"] = sum(s["placed_in_cells"] for s in done)
             m["clearance"] = m["placed_in_cells"] / present

@@ -64,7 +64,7 @@ def run_table(out: Path, quick: bool = False, seed: int = 0, grasps: Sequence[st
     table = {"quick": quick, "seed": seed, "rows": [
         {"row": row.name, "grasp": grasp, "scenes": row.scenes, "count": row.count, "thesis": row.thesis,
          **{k: s.get(k) for k in ("trials", "placed", "success_rate", "clearance", "grasp_feasibility",
-                                  "wall_per_attempt_s", "wall_s", "scenes_finished", "bruise_events")}}
+                                  "grasp_plan_acceptance", "wall_per_attempt_s", "wall_s", "scenes_finished", "bruise_events")}}
         for row, grasp, s in results]}
     (out / "table.json").write_text(json.dumps(table, indent=1) + "\n")
     (out / "report.md").write_text(table_markdown(table))
@@ -81,14 +81,18 @@ def table_markdown(table: Dict) -> str:
              f"{table['seed']} on, through sim.launch (the full ROS pipeline, headless). The thesis's "
              "figures are from its real Panda; the simulation's are not the same test, so compare "
              "with care. Each row's own report is in its folder.", "",
-             "| row | grasps | trials | success | clearance | feasibility | wall s / attempt | thesis: trials | success | clearance | feasibility |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "Feasibility is SPEC's and the thesis's: grasps the planner reached (final error under "
+             "1 mm) over grasps sent. Plans accepted: of those sent, plans the planner also found "
+             "collision-free with a straight approach, the ones the loop executes.", "",
+             "| row | grasps | trials | success | clearance | feasibility | plans accepted | wall s / attempt | thesis: trials | success | clearance | feasibility |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in table["rows"]:
         t = r["thesis"]
         wall = "-" if r["wall_per_attempt_s"] is None else f"{r['wall_per_attempt_s']:.1f}"
         ran = bool(r["scenes_finished"])  # a row not run yet has no rates, not zero ones
-        rates = [_pct(r[k] if ran else None) for k in ("success_rate", "clearance", "grasp_feasibility")]
+        rates = [_pct(r.get(k) if ran else None)
+                 for k in ("success_rate", "clearance", "grasp_feasibility", "grasp_plan_acceptance")]
         lines.append(f"| {r['row']} | {r['grasp']} | {r['trials']} ({r['scenes_finished']} of {r['scenes']} scenes of "
-                     f"{r['count']}) | {rates[0]} | {rates[1]} | {rates[2]} | {wall} | {thesis_layout(r['row'])} | "
+                     f"{r['count']}) | {rates[0]} | {rates[1]} | {rates[2]} | {rates[3]} | {wall} | {thesis_layout(r['row'])} | "
                      f"{_pct(t['success_rate'])} | {_pct(t['clearance'])} | {_pct(t['grasp_feasibility'])} |")
     return "\n".join(lines) + "\n"

@@ -38,13 +38,13 @@ def read_jsonl(path: Path) -> List[dict]:
 
 
 def summarise_episode(attempts: Sequence[dict], truth: Sequence[dict], fruit: str, count: int, seed: int,
-                      wall_s: float, unattempted_planner_calls: int = 0) -> Dict:
+                      wall_s: float, unattempted_planner_calls: int = 0, unattempted_planner_reached: int = 0) -> Dict:
     """SPEC's metrics of one scene. Where the recorder's truth exists, `clearance` is the fruit
     the sim finds in tray cells over the fruit present, and the damage figures are its largest
     contact forces (fingers, arm or drops, since the scene settled)."""
-    m = summarise(attempts, count, unattempted_planner_calls)
+    m = summarise(attempts, count, unattempted_planner_calls, unattempted_planner_reached)
     m.update(fruit=fruit, count=count, scenes=[{"fruit": fruit, "count": count, "seed": seed}], wall_s=wall_s,
-             unattempted_planner_calls=unattempted_planner_calls)
+             unattempted_planner_calls=unattempted_planner_calls, unattempted_planner_reached=unattempted_planner_reached)
     final = truth[-1]["fruit"] if truth else []
     if final:
         limit = {k: v["bruise_force_n"] for k, v in load_fruit_catalogue().items()}
@@ -64,7 +64,8 @@ def metrics_table(m: Dict) -> str:
     rows = [("trials (gripper closed)", m["trials"]), ("placed (loop)", m["placed"]),
             ("placed in cells (sim truth)", m.get("placed_in_cells", "-")), ("dropped", m["dropped"]),
             ("success rate", f"{m['success_rate']:.1%}"), ("clearance", f"{m['clearance']:.1%}"),
-            ("grasp feasibility", f"{m['grasp_feasibility']:.1%}"), ("views per grasp", f"{m['views_per_grasp']:.2f}"),
+            ("grasp feasibility", f"{m['grasp_feasibility']:.1%}"),
+            ("grasp plans accepted", f"{m['grasp_plan_acceptance']:.1%}"), ("views per grasp", f"{m['views_per_grasp']:.2f}"),
             ("cycle time (sim s / placed)", "-" if m["cycle_time_s"] is None else f"{m['cycle_time_s']:.1f}"),
             ("wall s / attempt", "-" if m["wall_per_attempt_s"] is None else f"{m['wall_per_attempt_s']:.1f}"),
             ("perception latency (ms)", "-" if m.get("perception_latency_ms") is None
@@ -162,8 +163,9 @@ def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False,
             on_attempt(a)
     truth = read_jsonl(out / "truth.jsonl")
     end = [t for t in truth if t.get("event") == "end"]
-    unattempted = end[-1]["summary"].get("unattempted_planner_calls", 0) if end else 0
-    summary = summarise_episode(lines, truth, fruit, count, seed, wall, unattempted)
+    last = end[-1]["summary"] if end else {}
+    summary = summarise_episode(lines, truth, fruit, count, seed, wall, last.get("unattempted_planner_calls", 0),
+                                last.get("unattempted_planner_reached", 0))
     summary["scenes"][0]["layout"] = layout
     summary["finished"] = bool(end)
     summary["stop_reason"] = end[-1]["summary"].get("stop_reason") if end else "the launch ended before the loop did"

@@ -135,7 +135,7 @@ class Attempt:
     approach_error_mm: float = 0.0  # TCP to grasp pose when the fingers closed (cells that measure it)
     closed: bool = True  # the gripper closed on the target (SPEC's attempt); False: the approach failed
     planner_calls: int = 0  # grasps sent to the planner since the last attempt, every view
-    planner_reached: int = 0  # of them, plans the planner reached (feasible)
+    planner_reached: int = 0  # of them, grasps the planner reached (SPEC: final error under the threshold)
     dependency_wait_s: float = 0.0  # wall time this attempt spent waiting for a dependency to come back
     dependency_waits: List[str] = field(default_factory=list)  # what was down, one entry per outage
     # Where the attempt's time went: wall and robot-clock (sim) seconds per state, every view
@@ -161,6 +161,10 @@ class PickingCell:
         None for the predefined order; `visited` are this cycle's views so far, oldest first."""
         return None
     def plan_grasp(self, grasp: Grasp): raise NotImplementedError  # a plan, or None when infeasible
+    # Set by plan_grasp: whether the planner reached the grasp (final error under the feasibility
+    # threshold), also when it refused the plan for a collision or a crooked approach. None: a
+    # plan returned means reached, None not.
+    last_grasp_reached: Optional[bool] = None
     def execute(self, plan) -> None: raise NotImplementedError
     def close_gripper(self) -> float: raise NotImplementedError  # the width it closed to, m
     def is_held(self, width: float) -> bool: raise NotImplementedError
@@ -178,6 +182,7 @@ class LoopResult:
     stop_reason: str
     wall_s: float
     unattempted_planner_calls: int = 0  # sent after the last attempt, none feasible
+    unattempted_planner_reached: int = 0  # of them, reached but refused (collision, crooked approach)
 
 
 @dataclass
@@ -202,6 +207,7 @@ class PickingLoop:
         self._pool = ThreadPoolExecutor(max_workers=1)
         self.state = State.GO_TO_VIEW
         self._calls = 0  # planner calls of the cycle under way
+        self._reached = 0  # of them, grasps the planner reached
         self._waited_s = 0.0  # dependency waits of the cycle under way
         self._waits: List[str] = []
         self._state_wall: Dict[str, float] = {}  # per state, for the cycle under way
@@ -340,14 +346,14 @@ class PickingLoop:
                 used_cells.add(attempt.cell)
         self._enter(State.DONE, stop_reason)
         self._pool.shutdown(wait=False)
-        return LoopResult(attempts, placed, stop_reason, time.time() - t_start, self._calls)
+        return LoopResult(attempts, placed, stop_reason, time.time() - t_start, self._calls, self._reached)
 
     def _one_cycle(self, index: int, used_cells: set) -> Tuple[Optional[Attempt], str]:
         """One attempt, or None and the reason the loop ends."""
         c = self.cell
         t0, sim0 = time.time(), c.sim_time()
         views_used = 0
-        self._calls = 0
+        self._calls = self._reached = 0
         self._waited_s, self._waits = 0.0, []
         self._state_wall, self._state_sim = {}, {}
         failures = []  # views that could not be looked at or asked (not "nothing graspable")
@@ -405,10 +411,13 @@ class PickingLoop:
             for grasp in candidates[: self.max_candidates]:
                 tried += 1
                 self._calls += 1
+                c.last_grasp_reached = None
                 try:
                     plan = self._step(State.PLAN_GRASP, c.plan_grasp, grasp)
                 except StepFailed:
                     plan = None
+                reached = plan is not None if c.last_grasp_reached is None else c.last_grasp_reached
+                self._reached += int(reached or plan is not None)
                 if plan is not None:
                     break
             if plan is None:
@@ -471,11 +480,11 @@ class PickingLoop:
                 self._step(state, fn)
             except StepFailed as e:
                 reason += f"; {e}"
-        calls, self._calls = self._calls, 0
+        calls, reached, self._calls, self._reached = self._calls, self._reached, 0, 0
         return Attempt(index, view, grasp.target, float(grasp.score), tried, held, placed, dropped,
                        cell if placed else None, reason, width, views_used, c.sim_time() - sim0,
                        time.time() - t0, t0, approach_error_mm=approach_error, closed=closed, planner_calls=calls,
-                       planner_reached=1, dependency_wait_s=self._waited_s, dependency_waits=list(self._waits),
+                       planner_reached=reached, dependency_wait_s=self._waited_s, dependency_waits=list(self._waits),
                        state_wall_s=_rounded(self._state_wall), state_sim_s=_rounded(self._state_sim))
 
 
@@ -483,16 +492,20 @@ def _rounded(seconds: Dict[str, float]) -> Dict[str, float]:
     return {k: round(v, 3) for k, v in seconds.items()}
 
 
-def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_calls: int = 0) -> Dict:
+def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_calls: int = 0,
+              unattempted_planner_reached: int = 0) -> Dict:
     """SPEC's metrics from attempts.jsonl lines. An attempt is a line whose gripper closed;
     lines whose approach failed count only towards grasp_feasibility (their plan was reached),
-    which also counts the planner calls after the last line, which led to none."""
+    which also counts the planner calls after the last line, which led to none.
+    `grasp_feasibility` is SPEC's (grasps the planner reached, over grasps sent);
+    `grasp_plan_acceptance` is the share the planner also found collision-free and straight on
+    the approach: one plan per line, the one executed."""
     lines = attempts
     attempts = [a for a in lines if a.get("closed", True)]
     n = len(attempts)
     placed = sum(a["placed"] for a in attempts)
     sent = sum(a.get("planner_calls", a["candidates_tried"]) for a in lines) + unattempted_planner_calls
-    reached = sum(a.get("planner_reached", 1) for a in lines)
+    reached = sum(a.get("planner_reached", 1) for a in lines) + unattempted_planner_reached
     return {
         "trials": n,
         "placed": placed,
@@ -500,6 +513,7 @@ def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_
         "success_rate": placed / n if n else 0.0,
         "clearance": placed / fruit_present if fruit_present else 0.0,
         "grasp_feasibility": reached / sent if sent else 0.0,
+        "grasp_plan_acceptance": len(lines) / sent if sent else 0.0,
         "views_per_grasp": sum(a["views_used"] for a in attempts) / n if n else 0.0,
         "cycle_time_s": sum(a["sim_time_s"] for a in lines) / placed if placed else None,
         "wall_per_attempt_s": sum(a["wall_s"] for a in attempts) / n if n else None,
