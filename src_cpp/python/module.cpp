@@ -362,9 +362,13 @@ PYBIND11_MODULE(_core, m) {
       .def("viewpoint", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& cam) {
         return planToDict(p.viewpoint(q0, toIso(cam)));
       })
-      .def("grasp", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& g) {
-        return planToDict(p.grasp(q0, toIso(g)));
-      })
+      .def(
+          "grasp",
+          [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& g, double opening) {
+            return planToDict(p.grasp(q0, toIso(g), opening));
+          },
+          py::arg("q0"), py::arg("grasp_pose"), py::arg("opening") = 0.0,
+          "opening: the fingers' opening during the approach (m), for the collision check; 0: fully open")
       .def("dispose", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& g,
                          const Eigen::Matrix4d& cell) { return planToDict(p.dispose(q0, toIso(g), toIso(cell))); })
       .def("return_to_view", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& cell,

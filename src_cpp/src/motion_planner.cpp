@@ -148,7 +148,7 @@ double MotionPlanner::lineDeviation(const std::vector<ArmVector>& states, const 
 
 MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int horizon,
                               std::vector<PoseKeypoint> keypoints, std::vector<LineSegment> lines,
-                              CarriedObject carried) const {
+                              CarriedObject carried, double opening) const {
   MotionPlan plan;
   plan.type = type;
   for (const auto& kp : keypoints) plan.keypoint_steps.push_back(kp.step);
@@ -176,7 +176,7 @@ MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int ho
     return plan;
   }
   std::vector<JointVector> knots(plan.ilqr.states.begin(), plan.ilqr.states.end());
-  plan.collision = collision_.checkPath(knots, options_.collision_substeps, options_.gripper_opening,
+  plan.collision = collision_.checkPath(knots, options_.collision_substeps, opening > 0.0 ? opening : options_.gripper_opening,
                                         options_.escape_knots, carried.radius, carried.from_knot);
   if (plan.collision) {
     std::ostringstream s;
@@ -199,11 +199,20 @@ MotionPlan MotionPlanner::viewpoint(const JointVector& q0, const Eigen::Isometry
   return run(TrajectoryType::Viewpoint, q0, options_.viewpoint_horizon, {via(out, clear), kp}, {{0, out, *tcp, clear}});
 }
 
-MotionPlan MotionPlanner::grasp(const JointVector& q0, const Eigen::Isometry3d& grasp_pose) const {
+MotionPlan MotionPlanner::grasp(const JointVector& q0, const Eigen::Isometry3d& grasp_pose, double opening) const {
+  if (!(opening >= 0.0 && opening <= options_.gripper_opening)) {
+    MotionPlan refused;
+    refused.type = TrajectoryType::Grasp;
+    refused.ilqr.reason = StopReason::InvalidInput;
+    std::ostringstream s;
+    s << "gripper opening " << opening << " m outside [0, " << options_.gripper_opening << "]";
+    refused.reason = refused.ilqr.message = s.str();
+    return refused;
+  }
   const auto& h = options_.grasp_horizon;
   const Eigen::Isometry3d above = backOff(grasp_pose);
   return run(TrajectoryType::Grasp, q0, h[1], {via(h[0], above), goal(h[1], grasp_pose)},
-             {{h[0], h[1], above, grasp_pose}});
+             {{h[0], h[1], above, grasp_pose}}, {}, opening);
 }
 
 MotionPlan MotionPlanner::dispose(const JointVector& q0, const Eigen::Isometry3d& grasp_pose,

@@ -72,6 +72,22 @@ def test_a_grasp_whose_hand_hits_the_crate_wall_is_infeasible(planner, robot):
     assert "crate/wall_xmin" in plan["reason"]
 
 
+def test_the_approach_is_checked_at_the_opening_it_runs_with(planner, robot):
+    """The loop opens the fingers to the grasp's width before the approach: fully open (80 mm)
+    they would hit the crate wall 50 mm away across the closing direction, at 40 mm they clear it."""
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
+    lo, _ = crate().inner_bounds()
+    T = top_down_grasp_pose([0.45, lo[1] + 0.05, 0.08], closing_axis=(0.0, 1.0, 0.0))
+    wide = planner.grasp(view["states"][-1], T)
+    assert not wide["feasible"] and "finger" in wide["reason"] and "crate/wall_ymin" in wide["reason"]
+    narrow = planner.grasp(view["states"][-1], T, opening=0.04)
+    assert narrow["feasible"], narrow["reason"]
+    np.testing.assert_allclose(narrow["states"], wide["states"])  # the same plan, checked differently
+    for bad in (0.2, -0.01, float("nan")):
+        refused = planner.grasp(view["states"][-1], T, opening=bad)
+        assert not refused["feasible"] and "gripper opening" in refused["reason"]
+
+
 def test_an_unreachable_target_is_reported_infeasible(planner, robot):
     plan = planner.grasp(robot.ready_pose, top_down_grasp_pose([1.3, 0.0, 0.1]))
     assert not plan["feasible"] and "exceeds" in plan["reason"]

@@ -81,7 +81,9 @@ class MotionPlanner {
   MotionPlanner& operator=(const MotionPlanner&) = delete;
 
   MotionPlan viewpoint(const JointVector& q0, const Eigen::Isometry3d& camera_pose) const;
-  MotionPlan grasp(const JointVector& q0, const Eigen::Isometry3d& grasp_pose) const;
+  // `opening`: the fingers' opening during the approach (the loop opens them to the grasp's width
+  // first), for the collision check; 0: fully open (options().gripper_opening).
+  MotionPlan grasp(const JointVector& q0, const Eigen::Isometry3d& grasp_pose, double opening = 0.0) const;
   MotionPlan dispose(const JointVector& q0, const Eigen::Isometry3d& grasp_pose, const Eigen::Isometry3d& cell_pose) const;
   MotionPlan returnToView(const JointVector& q0, const Eigen::Isometry3d& cell_pose,
                           const Eigen::Isometry3d& camera_pose) const;
@@ -101,7 +103,7 @@ class MotionPlanner {
 
  private:
   MotionPlan run(TrajectoryType type, const JointVector& q0, int horizon, std::vector<PoseKeypoint> keypoints,
-                 std::vector<LineSegment> lines = {}, CarriedObject carried = {}) const;
+                 std::vector<LineSegment> lines = {}, CarriedObject carried = {}, double opening = 0.0) const;
   // The line's knots strictly between its ends as keypoints (the ends are via points or goals).
   void addLineKeypoints(const LineSegment& line, std::vector<PoseKeypoint>& keypoints) const;
   double lineDeviation(const std::vector<ArmVector>& states, const std::vector<LineSegment>& lines) const;

@@ -127,7 +127,7 @@ class PlannerNode {
         p = planner_->viewpoint(q0, targets[0]);
         break;
       case fruitpack_msgs::PlanTrajectory::Request::GRASP:
-        p = planner_->grasp(q0, targets[0]);
+        p = planner_->grasp(q0, targets[0], req.gripper_opening);
         break;
       case fruitpack_msgs::PlanTrajectory::Request::DISPOSE:
         p = planner_->dispose(q0, targets[0], targets[1]);

@@ -208,6 +208,10 @@ class MotionSimTest(unittest.TestCase):
         self.assertFalse(res.success)
         res = self.plan_srv(PlanTrajectoryRequest(type=9, targets=[fill_pose(Pose(), np.eye(4))]))
         self.assertFalse(res.success)
+        res = self.plan_srv(PlanTrajectoryRequest(type=PlanTrajectoryRequest.GRASP, gripper_opening=0.5,
+                                                  targets=[fill_pose(Pose(), top_down_grasp_pose([0.45, -0.26, 0.12]))]))
+        self.assertFalse(res.success)
+        self.assertIn("gripper opening", res.reason)
 
     def test_5_dynparam_changes_the_grasp_horizon_of_the_next_plan_and_refuses_bad_values(self):
         client = Client("/planner", timeout=10)
