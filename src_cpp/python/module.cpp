@@ -369,8 +369,12 @@ PYBIND11_MODULE(_core, m) {
           },
           py::arg("q0"), py::arg("grasp_pose"), py::arg("opening") = 0.0,
           "opening: the fingers' opening during the approach (m), for the collision check; 0: fully open")
-      .def("dispose", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& g,
-                         const Eigen::Matrix4d& cell) { return planToDict(p.dispose(q0, toIso(g), toIso(cell))); })
+      .def(
+          "dispose",
+          [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& g, const Eigen::Matrix4d& cell,
+             double opening) { return planToDict(p.dispose(q0, toIso(g), toIso(cell), opening)); },
+          py::arg("q0"), py::arg("grasp_pose"), py::arg("cell_pose"), py::arg("opening") = 0.0,
+          "opening: the fingers' opening while they carry the fruit (m); 0: fully open")
       .def("return_to_view", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& cell,
                                 const Eigen::Matrix4d& cam) {
         return planToDict(p.returnToView(q0, toIso(cell), toIso(cam)));

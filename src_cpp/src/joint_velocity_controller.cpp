@@ -13,7 +13,10 @@ constexpr double kHoldTime = 1.0;  // s of plan time at most on the final state 
 // of 15-20 /s. Not a joint-space tolerance: the gains act on the pose error, so the arm's null-space
 // direction is never pulled in (motions in the sim held the full second for 1e-4 rad); nor the
 // error alone: plans may end at speed, and a stop while passing the end would overshoot it.
+// An arm further than kRestErrorMax (rad) from the end on some joint is held the full second all
+// the same: that much offset is no null-space drift but something the feedback misses.
 constexpr double kRestVelocity = 5e-3;
+constexpr double kRestErrorMax = 0.05;
 // Stopping from the tracking acceleration a (in the direction of motion) takes a/j + a^2/(2 j a_max)
 // longer than from a = 0; with a = 0.7 a_max that is 1.9 a_max/j, inside the bound's 2 ms
 // for every Panda joint (a_max/j = 2 ms).
@@ -138,7 +141,8 @@ ArmVector JointVelocityController::update(double t, const ArmVector& q, double p
     }
     // After the plan's end, hold its final state (the feedback pulls the joints in) until the
     // joints are there or the hold time is up, then ramp to zero.
-    const bool at_rest = target.cwiseAbs().maxCoeff() < kRestVelocity && v_.cwiseAbs().maxCoeff() < kRestVelocity;
+    const bool at_rest = target.cwiseAbs().maxCoeff() < kRestVelocity && v_.cwiseAbs().maxCoeff() < kRestVelocity &&
+                         error.cwiseAbs().maxCoeff() < kRestErrorMax;
     if (finished_ && (at_rest || s > duration + kHoldTime)) {
       mode_ = ControllerMode::Stopping;
       stop_elapsed_ = 0.0;

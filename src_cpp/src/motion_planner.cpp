@@ -199,16 +199,19 @@ MotionPlan MotionPlanner::viewpoint(const JointVector& q0, const Eigen::Isometry
   return run(TrajectoryType::Viewpoint, q0, options_.viewpoint_horizon, {via(out, clear), kp}, {{0, out, *tcp, clear}});
 }
 
+std::optional<MotionPlan> MotionPlanner::refuseOpening(TrajectoryType type, double opening) const {
+  if (opening >= 0.0 && opening <= options_.gripper_opening) return std::nullopt;
+  MotionPlan refused;
+  refused.type = type;
+  refused.ilqr.reason = StopReason::InvalidInput;
+  std::ostringstream s;
+  s << "gripper opening " << opening << " m outside [0, " << options_.gripper_opening << "]";
+  refused.reason = refused.ilqr.message = s.str();
+  return refused;
+}
+
 MotionPlan MotionPlanner::grasp(const JointVector& q0, const Eigen::Isometry3d& grasp_pose, double opening) const {
-  if (!(opening >= 0.0 && opening <= options_.gripper_opening)) {
-    MotionPlan refused;
-    refused.type = TrajectoryType::Grasp;
-    refused.ilqr.reason = StopReason::InvalidInput;
-    std::ostringstream s;
-    s << "gripper opening " << opening << " m outside [0, " << options_.gripper_opening << "]";
-    refused.reason = refused.ilqr.message = s.str();
-    return refused;
-  }
+  if (auto refused = refuseOpening(TrajectoryType::Grasp, opening)) return *refused;
   const auto& h = options_.grasp_horizon;
   const Eigen::Isometry3d above = backOff(grasp_pose);
   return run(TrajectoryType::Grasp, q0, h[1], {via(h[0], above), goal(h[1], grasp_pose)},
@@ -216,7 +219,8 @@ MotionPlan MotionPlanner::grasp(const JointVector& q0, const Eigen::Isometry3d& 
 }
 
 MotionPlan MotionPlanner::dispose(const JointVector& q0, const Eigen::Isometry3d& grasp_pose,
-                                  const Eigen::Isometry3d& cell_pose) const {
+                                  const Eigen::Isometry3d& cell_pose, double opening) const {
+  if (auto refused = refuseOpening(TrajectoryType::Dispose, opening)) return *refused;
   const auto& h = options_.dispose_horizon;
   const double r = options_.carried_radius;
   const Eigen::Isometry3d above = backOff(cell_pose, r);
@@ -224,7 +228,7 @@ MotionPlan MotionPlanner::dispose(const JointVector& q0, const Eigen::Isometry3d
     std::vector<LineSegment> lines{{h[1], h[2], above, cell_pose}};
     if (lift_from) lines.push_back({0, h[0], *lift_from, lifted});
     return run(TrajectoryType::Dispose, q0, h[2], {via(h[0], lifted), via(h[1], above), goal(h[2], cell_pose)}, lines,
-               {r, h[0]});
+               {r, h[0]}, opening);
   };
   const auto tcp = tcpAt(q0);
   if (!tcp || !startsAt(*tcp, grasp_pose)) return through(backOff(grasp_pose, r), std::nullopt);

@@ -218,6 +218,14 @@ TEST(JointVelocityController, EndsTheHoldWhenOnlyTheNullSpaceErrorIsLeft) {
   EXPECT_TRUE(c.finished());
   EXPECT_LT(k * 0.001, 1.0 + 0.1) << "held " << k * 0.001 - 1.0 << " s after the plan's end";
   EXPECT_NEAR((q - kReady).dot(n), 0.01, 1e-6);
+
+  // 0.2 rad along it is more than self-motion drift: held for the whole second, as before.
+  JointVelocityController far(pandaLimits());
+  ASSERT_EQ(far.start(plan, 0.0, 1.0), "");
+  q = kReady + 0.2 * n;
+  k = 0;
+  for (; far.mode() == ControllerMode::Tracking && k < 5000; ++k) q += 0.001 * far.update(k * 0.001, q, 0.001);
+  EXPECT_NEAR(k * 0.001, 2.0, 0.005);
 }
 
 TEST(JointVelocityController, APlanEndingAtSpeedIsHeldUntilTheArmRestsAtItsEnd) {

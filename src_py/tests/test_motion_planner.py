@@ -88,6 +88,21 @@ def test_the_approach_is_checked_at_the_opening_it_runs_with(planner, robot):
         assert not refused["feasible"] and "gripper opening" in refused["reason"]
 
 
+def test_the_dispose_is_checked_at_the_opening_that_carries_the_fruit(planner, robot):
+    """Closed on a 35 mm fruit beside the crate wall, the fingers do not hit the wall on the lift
+    as fully open ones would (the banana rows' dispose refusals)."""
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
+    lo, _ = crate().inner_bounds()
+    T = top_down_grasp_pose([0.45, lo[1] + 0.05, 0.08], closing_axis=(0.0, 1.0, 0.0))
+    at_grasp = planner.grasp(view["states"][-1], T, opening=0.04)["states"][-1]
+    cell = top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])
+    wide = planner.dispose(at_grasp, T, cell)
+    assert not wide["feasible"] and wide["reason"].startswith("panda_rightfinger/finger hits crate/wall_ymin")
+    held = planner.dispose(at_grasp, T, cell, opening=0.035)
+    assert "finger" not in held["reason"], held["reason"]
+    assert "gripper opening" in planner.dispose(at_grasp, T, cell, opening=0.09)["reason"]
+
+
 def test_an_unreachable_target_is_reported_infeasible(planner, robot):
     plan = planner.grasp(robot.ready_pose, top_down_grasp_pose([1.3, 0.0, 0.1]))
     assert not plan["feasible"] and "exceeds" in plan["reason"]

@@ -84,7 +84,9 @@ class MotionPlanner {
   // `opening`: the fingers' opening during the approach (the loop opens them to the grasp's width
   // first), for the collision check; 0: fully open (options().gripper_opening).
   MotionPlan grasp(const JointVector& q0, const Eigen::Isometry3d& grasp_pose, double opening = 0.0) const;
-  MotionPlan dispose(const JointVector& q0, const Eigen::Isometry3d& grasp_pose, const Eigen::Isometry3d& cell_pose) const;
+  // `opening`: the fingers' opening while they carry the fruit (the grip's width); 0: fully open.
+  MotionPlan dispose(const JointVector& q0, const Eigen::Isometry3d& grasp_pose, const Eigen::Isometry3d& cell_pose,
+                     double opening = 0.0) const;
   MotionPlan returnToView(const JointVector& q0, const Eigen::Isometry3d& cell_pose,
                           const Eigen::Isometry3d& camera_pose) const;
 
@@ -102,6 +104,8 @@ class MotionPlanner {
   const Eigen::Isometry3d& tcpToCamera() const { return tcp_to_camera_; }
 
  private:
+  // A plan refused for an opening outside [0, gripper_opening], none when it is inside.
+  std::optional<MotionPlan> refuseOpening(TrajectoryType type, double opening) const;
   MotionPlan run(TrajectoryType type, const JointVector& q0, int horizon, std::vector<PoseKeypoint> keypoints,
                  std::vector<LineSegment> lines = {}, CarriedObject carried = {}, double opening = 0.0) const;
   // The line's knots strictly between its ends as keypoints (the ends are via points or goals).

@@ -130,7 +130,7 @@ class PlannerNode {
         p = planner_->grasp(q0, targets[0], req.gripper_opening);
         break;
       case fruitpack_msgs::PlanTrajectory::Request::DISPOSE:
-        p = planner_->dispose(q0, targets[0], targets[1]);
+        p = planner_->dispose(q0, targets[0], targets[1], req.gripper_opening);
         break;
       default:
         p = planner_->returnToView(q0, targets[0], targets[1]);
