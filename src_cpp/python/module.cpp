@@ -34,6 +34,7 @@ py::dict planToDict(const MotionPlan& p) {
   py::dict d;
   d["type"] = toString(p.type);
   d["feasible"] = p.feasible;
+  d["reached"] = p.reached;
   d["reason"] = p.reason;
   d["keypoint_steps"] = p.keypoint_steps;
   py::list lines;

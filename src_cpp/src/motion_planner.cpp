@@ -167,6 +167,7 @@ MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int ho
     plan.reason = s.str();
     return plan;
   }
+  plan.reached = true;
   plan.line_deviation = lineDeviation(plan.ilqr.states, plan.lines);
   if (plan.line_deviation > options_.line_tolerance) {
     std::ostringstream s;

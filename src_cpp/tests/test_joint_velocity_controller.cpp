@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
 
@@ -137,16 +138,23 @@ TEST(JointVelocityController, StopsWithinTheStopTimeBound) {
   }
 }
 
-TEST(JointVelocityController, TracksAPlanAndStretchesItInTime) {
+// A plan from kReady that moves `joint` at speed(t) rad/s for `knots` knots of 0.05 s, with
+// feedback gains of `gain` /s on every joint.
+ReferencePlan oneJointPlan(int joint, int knots, const std::function<double(int)>& speed, double gain) {
   ReferencePlan plan;
   plan.states.push_back(kReady);
-  for (int t = 0; t < 40; ++t) {
+  for (int t = 0; t < knots; ++t) {
     ArmVector u = ArmVector::Zero();
-    u[0] = 0.4 * std::sin(3.14159 * t / 40.0);
+    u[joint] = speed(t);
     plan.controls.push_back(u);
     plan.states.push_back(plan.states.back() + 0.05 * u);
-    plan.gains.push_back(-5.0 * ArmMatrix::Identity());
+    plan.gains.push_back(-gain * ArmMatrix::Identity());
   }
+  return plan;
+}
+
+TEST(JointVelocityController, TracksAPlanAndStretchesItInTime) {
+  const ReferencePlan plan = oneJointPlan(0, 40, [](int t) { return 0.4 * std::sin(3.14159 * t / 40.0); }, 5.0);
   for (double scaling : {1.0, 0.5}) {
     JointVelocityController c(pandaLimits());
     ASSERT_EQ(c.start(plan, 10.0, scaling), "");
@@ -168,15 +176,7 @@ TEST(JointVelocityController, EndsTheHoldOnceTheArmRestsUnderTheFeedback) {
   // An arm with stiction (commands under 2 mrad/s do not move it) comes to rest up to 0.4 mrad
   // from the end under gains of 5/s: the feedback has nothing left to do, so the controller
   // stops right after the plan instead of holding for a second.
-  ReferencePlan plan;
-  plan.states.push_back(kReady);
-  for (int t = 0; t < 20; ++t) {
-    ArmVector u = ArmVector::Zero();
-    u[1] = 0.2 * std::sin(3.14159 * t / 20.0);
-    plan.controls.push_back(u);
-    plan.states.push_back(plan.states.back() + 0.05 * u);
-    plan.gains.push_back(-5.0 * ArmMatrix::Identity());
-  }
+  const ReferencePlan plan = oneJointPlan(1, 20, [](int t) { return 0.2 * std::sin(3.14159 * t / 20.0); }, 5.0);
   JointVelocityController c(pandaLimits());
   ASSERT_EQ(c.start(plan, 0.0, 1.0), "");
   ArmVector q = kReady;
@@ -231,15 +231,7 @@ TEST(JointVelocityController, EndsTheHoldWhenOnlyTheNullSpaceErrorIsLeft) {
 TEST(JointVelocityController, APlanEndingAtSpeedIsHeldUntilTheArmRestsAtItsEnd) {
   // The last knots still move joint 2 at 0.3 rad/s: the arm passes the end at speed, and
   // stopping there would overshoot it by the braking distance.
-  ReferencePlan plan;
-  plan.states.push_back(kReady);
-  for (int t = 0; t < 20; ++t) {
-    ArmVector u = ArmVector::Zero();
-    u[1] = 0.3 * t / 19.0;
-    plan.controls.push_back(u);
-    plan.states.push_back(plan.states.back() + 0.05 * u);
-    plan.gains.push_back(-20.0 * ArmMatrix::Identity());  // as the iLQR's, 15-20 /s
-  }
+  const ReferencePlan plan = oneJointPlan(1, 20, [](int t) { return 0.3 * t / 19.0; }, 20.0);  // gains as the iLQR's
   JointVelocityController c(pandaLimits());
   ASSERT_EQ(c.start(plan, 0.0, 1.0), "");
   ArmVector q = kReady;

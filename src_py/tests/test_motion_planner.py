@@ -80,6 +80,7 @@ def test_the_approach_is_checked_at_the_opening_it_runs_with(planner, robot):
     T = top_down_grasp_pose([0.45, lo[1] + 0.05, 0.08], closing_axis=(0.0, 1.0, 0.0))
     wide = planner.grasp(view["states"][-1], T)
     assert not wide["feasible"] and "finger" in wide["reason"] and "crate/wall_ymin" in wide["reason"]
+    assert wide["reached"]  # SPEC's feasibility: the grasp was reached, the collision refused it
     narrow = planner.grasp(view["states"][-1], T, opening=0.04)
     assert narrow["feasible"], narrow["reason"]
     np.testing.assert_allclose(narrow["states"], wide["states"])  # the same plan, checked differently

@@ -61,6 +61,8 @@ struct MotionPlan {
   TrajectoryType type = TrajectoryType::Viewpoint;
   IlqrResult ilqr;
   bool feasible = false;
+  bool reached = false;                   // final position error under the threshold (SPEC's feasibility),
+                                          // whatever else (a collision, a crooked line) refused the plan
   std::string reason;                     // why not feasible (empty when feasible)
   std::optional<Collision> collision;
   std::vector<int> keypoint_steps;       // the via points and the goal (not the line knots)

@@ -162,8 +162,8 @@ class PickingCell:
         return None
     def plan_grasp(self, grasp: Grasp): raise NotImplementedError  # a plan, or None when infeasible
     # Set by plan_grasp: whether the planner reached the grasp (final error under the feasibility
-    # threshold), also when it refused the plan for a collision or a crooked approach. None: a
-    # plan returned means reached, None not.
+    # threshold), also when it refused the plan for a collision or a crooked approach. Left None:
+    # a plan returned means reached, None not.
     last_grasp_reached: Optional[bool] = None
     def execute(self, plan) -> None: raise NotImplementedError
     def close_gripper(self) -> float: raise NotImplementedError  # the width it closed to, m
@@ -416,8 +416,7 @@ class PickingLoop:
                     plan = self._step(State.PLAN_GRASP, c.plan_grasp, grasp)
                 except StepFailed:
                     plan = None
-                reached = plan is not None if c.last_grasp_reached is None else c.last_grasp_reached
-                self._reached += int(reached or plan is not None)
+                self._reached += int(plan is not None or bool(c.last_grasp_reached))
                 if plan is not None:
                     break
             if plan is None:

@@ -137,6 +137,7 @@ class PlannerNode {
     }
     res.success = p.ilqr.reason != fruitpack::StopReason::InvalidInput;
     res.feasible = p.feasible;
+    res.reached = p.reached;
     res.reason = p.reason;
     res.plan = fruitpack_ros::toMsg(p.ilqr, planner_->options().dt);
     res.final_position_error = p.ilqr.position_error;
