@@ -14,6 +14,7 @@ import sys
 import time
 
 import actionlib
+from actionlib import SimpleGoalState
 import numpy as np
 import rosgraph
 import rospy
@@ -128,6 +129,9 @@ def service_cases():
     ]
 
 
+ACTION_TIMEOUT_S = 60.0  # s of wall time for an action server to answer a malformed goal
+
+
 def plan_msg(knots=4, dt=0.05, states=None, controls=None, gains=None, q0=None):
     q0 = np.zeros(7) if q0 is None else np.asarray(q0)
     states = np.tile(q0, knots + 1) if states is None else states
@@ -214,12 +218,17 @@ class Checker:
 
     def act(self, name, case, goal):
         client = self.clients[name]
+        t0 = time.monotonic()
         client.send_goal(goal)
-        finished = client.wait_for_result(rospy.Duration(20.0))
+        # A wall-clock bound: a rospy.Duration runs on the sim's clock, whose pace follows the load.
+        while client.simple_state != SimpleGoalState.DONE and time.monotonic() - t0 < ACTION_TIMEOUT_S:
+            time.sleep(0.01)
+        finished = client.simple_state == SimpleGoalState.DONE
         res = client.get_result()
         success = bool(res.success) if finished and res is not None else None
         reason = (getattr(res, "reason", "") or getattr(res, "error", "")) if res is not None else "no result"
-        return {"target": name, "case": case, "success": success, "reason": reason, "node_up": finished}
+        return {"target": name, "case": case, "success": success, "reason": reason, "node_up": finished,
+                "answer_s": round(time.monotonic() - t0, 3)}
 
 
 def main():

@@ -29,7 +29,11 @@ class GridNodeTest(unittest.TestCase):
         assert plan["feasible"], plan["reason"]
         rospy.wait_for_service("/sim/set_joint_positions", 60)
         assert rospy.ServiceProxy("/sim/set_joint_positions", SimSetJointPositions)(list(plan["states"][-1])).success
-        time.sleep(1.0)
+        # The status is latched: wait until the detector has answered an image taken at the tray view.
+        at_view = rospy.Time.now()
+        deadline = time.monotonic() + 60.0
+        while wait_for("/grid_generator/result", Image).header.stamp <= at_view:
+            assert time.monotonic() < deadline, "no grid result from an image taken after the move"
 
     def test_1_cells_in_world_within_5_mm_and_all_free(self):
         self.assertEqual(wait_for("/grid_generator/status", String).data, "ok")
