@@ -101,6 +101,11 @@ def test_the_table_has_every_row_of_the_thesis_for_both_grasps_and_resumes(tmp_p
     assert "| apple | network | 5 (1 of 1 scenes of 5) | 80.0% |" in md  # the last of 5 dropped
     assert "| 8 scenes of 15 | 81.7% | 92.0% | 93.0% |" in md and "| 3 scenes of 4 | 27.0% |" in md
     assert "modified_score:=false" in episodes.args[3]
+    # Every scripted row drops its last fruit at 30 s an attempt: every ablation changed nothing.
+    assert "| apple: network - geometric | +0.0 | +0.0 | +0.0 | +0.0 | +0.0 |" in md
+    assert "| geometric: modified score - without | +0.0 |" in md
+    assert (table["trials"], table["wall_per_attempt_s"]) == (38, 30.0)  # banana rows have 4 fruit
+    assert "38 trials, **30.0 s of wall time per attempt**" in md
     run_table(tmp_path, quick=True, episode=episodes, progress=False)
     assert len(episodes.runs) == 8, "a finished table runs nothing again"
 

@@ -66,6 +66,7 @@ def run_table(out: Path, quick: bool = False, seed: int = 0, grasps: Sequence[st
          **{k: s.get(k) for k in ("trials", "placed", "success_rate", "clearance", "grasp_feasibility",
                                   "grasp_plan_acceptance", "wall_per_attempt_s", "wall_s", "scenes_finished", "bruise_events")}}
         for row, grasp, s in results]}
+    table["trials"], table["wall_per_attempt_s"] = table_wall_per_attempt(table["rows"])
     (out / "table.json").write_text(json.dumps(table, indent=1) + "\n")
     (out / "report.md").write_text(table_markdown(table))
     return table
@@ -95,4 +96,42 @@ def table_markdown(table: Dict) -> str:
         lines.append(f"| {r['row']} | {r['grasp']} | {r['trials']} ({r['scenes_finished']} of {r['scenes']} scenes of "
                      f"{r['count']}) | {rates[0]} | {rates[1]} | {rates[2]} | {rates[3]} | {wall} | {thesis_layout(r['row'])} | "
                      f"{_pct(t['success_rate'])} | {_pct(t['clearance'])} | {_pct(t['grasp_feasibility'])} |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + ablation_lines(table["rows"])) + "\n"
+
+
+ABLATION_METRICS = ("success_rate", "clearance", "grasp_feasibility", "grasp_plan_acceptance")
+
+
+def _ran(rows: List[Dict], name: str, grasp: str) -> Optional[Dict]:
+    return next((r for r in rows if r["row"] == name and r["grasp"] == grasp and r["scenes_finished"]), None)
+
+
+def ablation_lines(rows: List[Dict]) -> List[str]:
+    """What each ablation changed, row against row (percentage points; wall s an attempt), and
+    the wall time per attempt over every trial run so far."""
+    pairs = [(f"{name}: network - geometric", _ran(rows, name, "network"), _ran(rows, name, "geometric"))
+             for name in dict.fromkeys(r["row"] for r in rows)]
+    pairs += [(f"{grasp}: modified score - without", _ran(rows, "apple", grasp),
+               _ran(rows, "apple without modified score", grasp)) for grasp in dict.fromkeys(r["grasp"] for r in rows)]
+    out = ["", "## What each ablation changed", "",
+           "Row minus row, in percentage points (wall time in s an attempt); only rows with a finished scene.", "",
+           "| comparison | success | clearance | feasibility | plans accepted | wall s / attempt |",
+           "|---|---|---|---|---|---|"]
+    for label, a, b in pairs:
+        if a is None or b is None:
+            continue
+        diffs = [f"{100.0 * ((a.get(k) or 0.0) - (b.get(k) or 0.0)):+.1f}" for k in ABLATION_METRICS]
+        wall = ("-" if a["wall_per_attempt_s"] is None or b["wall_per_attempt_s"] is None
+                else f"{a['wall_per_attempt_s'] - b['wall_per_attempt_s']:+.1f}")
+        out.append(f"| {label} | " + " | ".join(diffs) + f" | {wall} |")
+    trials, wall = table_wall_per_attempt(rows)
+    if wall is not None:
+        out += ["", f"Over the whole table so far: {trials} trials, **{wall:.1f} s of wall time per attempt**."]
+    return out
+
+
+def table_wall_per_attempt(rows: List[Dict]):
+    """(trials, wall s per attempt) over every row with a finished scene, weighted by its trials."""
+    timed = [r for r in rows if r["scenes_finished"] and r["wall_per_attempt_s"] is not None and r["trials"]]
+    trials = sum(r["trials"] for r in timed)
+    return trials, (sum(r["wall_per_attempt_s"] * r["trials"] for r in timed) / trials if trials else None)
