@@ -5,13 +5,14 @@ import json
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from fruitpack.config import grip_for, load_config
 from fruitpack.loop.episode import metrics_table, read_jsonl, summarise_episode
-from fruitpack.loop.settings import LoopSettings, is_held, release_pose
+from fruitpack.loop.settings import LoopSettings, is_held, pose_offset, release_pose
 from fruitpack.loop.state_machine import DEFAULT_LIMITS, State
 from fruitpack.robot.ik import top_down_grasp_pose
-from fruitpack.workcell import load_fruit_catalogue
+from fruitpack.workcell import load_fruit_catalogue, view_pose
 
 
 def test_settings_come_from_fruitpack_yaml_with_overrides_and_checked_views():
@@ -30,6 +31,23 @@ def test_settings_come_from_fruitpack_yaml_with_overrides_and_checked_views():
         LoopSettings.from_config({"limits": {"dance": {"timeout_s": 1}}})
     with pytest.raises(ValueError, match="no grip"):
         LoopSettings.from_config({"fruit": "durian"})
+
+
+def test_a_camera_within_the_view_tolerances_is_at_the_view():
+    s = LoopSettings.from_config({"view_position_tolerance": 0.005, "view_angle_tolerance": 2.0})
+    view = view_pose("crate_near")
+    assert s.at_view(view, view)
+    moved = view.copy()
+    moved[:3, 3] += [0.003, 0.0, -0.002]  # 3.6 mm
+    assert pose_offset(moved, view)[0] == pytest.approx(np.hypot(0.003, 0.002))
+    assert s.at_view(moved, view)
+    moved[:3, 3] += [0.0, 0.003, 0.0]  # 4.7 mm
+    assert s.at_view(moved, view) and not LoopSettings.from_config({"view_position_tolerance": 0.004}).at_view(moved, view)
+    turned = view.copy()
+    turned[:3, :3] = view[:3, :3] @ Rotation.from_euler("x", 2.5, degrees=True).as_matrix()
+    assert pose_offset(turned, view)[1] == pytest.approx(2.5)
+    assert not s.at_view(turned, view)
+    assert LoopSettings.from_config({"view_angle_tolerance": 3.0}).at_view(turned, view)
 
 
 def test_the_release_pose_points_down_over_the_cell_and_keeps_the_grasp_yaw():

@@ -31,10 +31,17 @@ class LoopSettings:
     call_timeout: float
     grip_force: float
     grip_speed: float
+    view_position_tolerance: float  # m
+    view_angle_tolerance: float  # deg
     next_best_view: bool = True
     max_nbv_views: int = 2
     max_consecutive_failures: int = 0
     limits: Dict[State, StepLimits] = field(default_factory=dict)
+
+    def at_view(self, T_camera: np.ndarray, T_view: np.ndarray) -> bool:
+        """The camera is close enough to a view to take it from where it is."""
+        metres, degrees = pose_offset(T_camera, T_view)
+        return metres < self.view_position_tolerance and degrees < self.view_angle_tolerance
 
     @staticmethod
     def from_config(overrides: Optional[Mapping] = None) -> "LoopSettings":
@@ -67,7 +74,16 @@ class LoopSettings:
             open_speed=float(cfg["open_speed"]), sensor_timeout=float(cfg["sensor_timeout"]),
             call_timeout=float(cfg["call_timeout"]), grip_force=force, grip_speed=speed,
             next_best_view=bool(cfg["next_best_view"]), max_nbv_views=int(cfg["max_nbv_views"]),
-            max_consecutive_failures=int(cfg["max_consecutive_failures"]), limits=limits)
+            max_consecutive_failures=int(cfg["max_consecutive_failures"]),
+            view_position_tolerance=float(cfg["view_position_tolerance"]),
+            view_angle_tolerance=float(cfg["view_angle_tolerance"]), limits=limits)
+
+
+def pose_offset(T_a: np.ndarray, T_b: np.ndarray):
+    """(m, deg): the distance between two poses' origins and the angle between their rotations."""
+    T_a, T_b = np.asarray(T_a, float), np.asarray(T_b, float)
+    cos = (np.trace(T_a[:3, :3].T @ T_b[:3, :3]) - 1.0) / 2.0
+    return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])), float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
 
 
 def release_pose(cell_centre_world, grasp_world: np.ndarray, height: float) -> np.ndarray:

@@ -74,6 +74,8 @@ loop:
   release_height: 0.075        # m: TCP above the cell's centre where the gripper opens
   release_opening: 0.08        # m
   open_speed: 0.1              # m/s
+  view_position_tolerance: 0.005  # m: a camera this close to a view (and within the angle) is there: no
+  view_angle_tolerance: 2.0    # deg  motion (the return ends at the first view; the capture's pose is measured)
   sensor_timeout: 5.0          # s (wall) waiting for an image and cloud newer than the last motion
   call_timeout: 20.0           # s (wall) for any service or action of another node
   limits: {}                   # e.g. {execute_dispose: {timeout_s: 60, retries: 0}}
