@@ -58,6 +58,30 @@ def test_joint_velocity_is_tracked_and_stops_within_the_timeout(robot):
     assert np.max(np.abs(runner.joint_state().velocity[:7])) < 1e-3
 
 
+def test_settled_fruit_sleeps_while_the_arm_moves_and_wakes_when_the_hand_reaches_it(kin):
+    runner = SimRunner("apple", 15, 0)
+    w = runner.world
+    settled = w.fruit_positions().copy()
+    for k in range(600):
+        if k % 10 == 0:
+            runner.command([0.3, 0, 0, 0, 0, 0, 0])
+        runner.step()
+    assert w.data.ntree_awake == 1, "only the arm is awake"  # its tree never sleeps
+    assert np.abs(w.fruit_positions() - settled).max() < 1e-5  # 10 um: it moves a little before it sleeps
+    # The same scene without sleep: the settled pile stays within 1 mm too, so sleep froze nothing.
+    awake = SimWorld.build("apple", 15, 0)
+    awake.settle()
+    for _ in range(600):
+        mujoco.mj_step(awake.model, awake.data)
+    assert np.abs(awake.fruit_positions() - settled).max() < 0.001
+    top = int(np.argmax(settled[:, 2]))
+    q, ok = solve_ik(kin, top_down_grasp_pose(settled[top] + [0, 0, 0.12]), runner.robot.ready_pose)
+    assert ok and runner.set_joint_positions(q) is None
+    servo(runner, kin, top_down_grasp_pose(settled[top] + [0, 0, -0.03]), 1500)  # the hand pushes into it
+    assert w.data.ntree_awake > 1
+    assert np.linalg.norm(w.fruit_positions()[top] - settled[top]) > 0.001  # pushed: awake and simulated
+
+
 def pad_forces(runner):
     """Normal force each finger presses the fruit with (N)."""
     w = runner.world

@@ -84,7 +84,9 @@ class SimRunner:
         """A new settled world, not yet installed (slow: the node does this outside its lock)."""
         world = SimWorld.build(fruit, count, seed, layout=self.layout, ideal_depth=self.ideal_depth,
                                true_mount_offset=self.true_mount_offset, calibration_board=self.calibration_board)
-        return world, world.settle()
+        settle = world.settle()
+        world.sleep_at_rest()
+        return world, settle
 
     def install(self, world: SimWorld):
         """Make `world` the running scene, with fresh driver and gripper models."""

@@ -218,6 +218,15 @@ class SimWorld:
 
     # ----------------------------------------------------------------- camera
 
+    def sleep_at_rest(self, on: bool = True):
+        """Let fruit at rest sleep (MuJoCo's islands under its sleep_tolerance, 1 mm/s) until an
+        awake body touches it: a settled crate then costs little while the arm moves (a step of a
+        15-apple scene takes 390 us awake, 45 us asleep). The actuated arm never sleeps. A sleeping
+        body's contacts are not computed; call after settle(), so that the scene of a seed stays
+        the one every other user of SimWorld settles."""
+        flag = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        self.model.opt.enableflags = (self.model.opt.enableflags | flag) if on else (self.model.opt.enableflags & ~flag)
+
     def camera_pose(self, camera: str = "wrist", data: Optional[mujoco.MjData] = None) -> np.ndarray:
         """4x4 pose of the camera's optical frame (z forward, y down) in world."""
         data = self.data if data is None else data
