@@ -10,6 +10,7 @@ import numpy as np
 
 from fruitpack.config import grip_for, load_config
 from fruitpack.loop.state_machine import DEFAULT_LIMITS, State, StepLimits
+from fruitpack.robot.transforms import rotation_angle_between
 from fruitpack.workcell import load_workcell
 
 
@@ -82,8 +83,8 @@ class LoopSettings:
 def pose_offset(T_a: np.ndarray, T_b: np.ndarray):
     """(m, deg): the distance between two poses' origins and the angle between their rotations."""
     T_a, T_b = np.asarray(T_a, float), np.asarray(T_b, float)
-    cos = (np.trace(T_a[:3, :3].T @ T_b[:3, :3]) - 1.0) / 2.0
-    return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])), float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+    return (float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])),
+            float(np.degrees(rotation_angle_between(T_a[:3, :3], T_b[:3, :3]))))
 
 
 def release_pose(cell_centre_world, grasp_world: np.ndarray, height: float) -> np.ndarray:
