@@ -41,6 +41,7 @@ py::dict planToDict(const MotionPlan& p) {
   for (const auto& l : p.lines) lines.append(py::make_tuple(l.first, l.last, toMat(l.from), toMat(l.to)));
   d["lines"] = lines;
   d["line_deviation"] = p.line_deviation;
+  d["dt"] = p.dt;
   d["states"] = p.ilqr.states;
   d["controls"] = p.ilqr.controls;
   d["gains"] = p.ilqr.gains;
@@ -314,6 +315,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("limit_weight", &IlqrOptions::limit_weight)
       .def_readwrite("joint_margin", &IlqrOptions::joint_margin)
       .def_readwrite("velocity_fraction", &IlqrOptions::velocity_fraction)
+      .def_readwrite("smoothness_weight", &IlqrOptions::smoothness_weight)
       .def_readwrite("warm_start", &IlqrOptions::warm_start);
 
   py::class_<IlqrPlanner>(m, "IlqrPlanner")
@@ -348,17 +350,23 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("line_position_weight", &MotionOptions::line_position_weight)
       .def_readwrite("line_orientation_weight", &MotionOptions::line_orientation_weight)
       .def_readwrite("line_tolerance", &MotionOptions::line_tolerance)
-      .def_readwrite("carried_radius", &MotionOptions::carried_radius);
+      .def_readwrite("carried_radius", &MotionOptions::carried_radius)
+      .def_readwrite("smoothness_weight", &MotionOptions::smoothness_weight)
+      .def_readwrite("retime", &MotionOptions::retime)
+      .def_readwrite("retime_velocity_fraction", &MotionOptions::retime_velocity_fraction)
+      .def_readwrite("retime_tcp_speed", &MotionOptions::retime_tcp_speed)
+      .def_readwrite("retime_min_scale", &MotionOptions::retime_min_scale);
 
   py::class_<MotionPlanner>(m, "MotionPlanner")
       .def(py::init([](const std::string& urdf, const Eigen::Matrix4d& tcp_to_camera,
                        const std::vector<std::tuple<std::string, Eigen::Matrix4d, Eigen::Vector3d>>& boxes,
-                       const MotionOptions& options) {
+                       const MotionOptions& options, const IlqrOptions& ilqr) {
              std::vector<WorldBox> world;
              for (const auto& [name, pose, half] : boxes) world.push_back({name, toIso(pose), half});
-             return std::make_unique<MotionPlanner>(urdf, toIso(tcp_to_camera), world, options);
+             return std::make_unique<MotionPlanner>(urdf, toIso(tcp_to_camera), world, options, ilqr);
            }),
            py::arg("urdf_xml"), py::arg("tcp_to_camera"), py::arg("boxes"), py::arg("options") = MotionOptions{},
+           py::arg("ilqr") = IlqrOptions{},
            "boxes: (name, 4x4 pose of the box centre, half sizes) of the workcell")
       .def("viewpoint", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& cam) {
         return planToDict(p.viewpoint(q0, toIso(cam)));

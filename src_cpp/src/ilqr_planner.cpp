@@ -93,10 +93,18 @@ double IlqrPlanner::velocityCost(const ArmVector& u) const {
   return 0.5 * options_.control_weight * u.squaredNorm() + 0.5 * options_.limit_weight * over.squaredNorm();
 }
 
+double IlqrPlanner::smoothnessCost(const std::vector<ArmVector>& u) const {
+  if (options_.smoothness_weight <= 0.0 || u.empty()) return 0.0;
+  double sum = u.front().squaredNorm() + u.back().squaredNorm();
+  for (std::size_t t = 1; t < u.size(); ++t) sum += (u[t] - u[t - 1]).squaredNorm();
+  return 0.5 * options_.smoothness_weight * sum;
+}
+
 double IlqrPlanner::totalCost(const std::vector<ArmVector>& x, const std::vector<ArmVector>& u,
                               const std::vector<PoseKeypoint>& keypoints) const {
   double cost = 0.0;
   for (std::size_t t = 0; t < u.size(); ++t) cost += velocityCost(u[t]) + limitCost(x[t + 1]);
+  cost += smoothnessCost(u);
   for (const auto& kp : keypoints) cost += keypointCost(x[static_cast<std::size_t>(kp.step)], kp);
   return cost;
 }
@@ -222,6 +230,15 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
         // control cost at knot tt (effort + velocity limit penalty)
         ArmVector lu = options_.control_weight * u[tt];
         ArmMatrix luu = options_.control_weight * ArmMatrix::Identity();
+        if (options_.smoothness_weight > 0.0) {
+          // The change to both neighbours, with the neighbours held at their current values
+          // (the line search on the whole cost keeps each accepted step a descent).
+          const double w = options_.smoothness_weight;
+          const ArmVector before = tt > 0 ? u[tt - 1] : ArmVector::Zero();
+          const ArmVector after = tt + 1 < T ? u[tt + 1] : ArmVector::Zero();
+          lu += w * (2.0 * u[tt] - before - after);
+          luu.diagonal().array() += 2.0 * w;
+        }
         for (int j = 0; j < kArmDof; ++j) {
           const double over = std::abs(u[tt][j]) - vmax[j];
           if (over > 0) {

@@ -21,8 +21,9 @@ std::string toString(TrajectoryType type) {
 }
 
 namespace {
-IlqrOptions withDt(IlqrOptions o, double dt) {
-  o.dt = dt;
+IlqrOptions withMotion(IlqrOptions o, const MotionOptions& motion) {
+  o.dt = motion.dt;
+  o.smoothness_weight = motion.smoothness_weight;
   return o;
 }
 }  // namespace
@@ -33,7 +34,7 @@ MotionPlanner::MotionPlanner(const std::string& urdf_xml, const Eigen::Isometry3
       tcp_to_camera_(tcp_to_camera),
       collision_(urdf_xml, std::move(world)),
       options_(std::move(options)),
-      planner_(kinematics_, kinematics_.velocityLimits(), withDt(ilqr, options_.dt)) {
+      planner_(kinematics_, kinematics_.velocityLimits(), withMotion(ilqr, options_)) {
   const std::string why = checkOptions(options_);
   if (!why.empty()) throw std::invalid_argument(why);
 }
@@ -58,6 +59,14 @@ std::string MotionPlanner::checkOptions(const MotionOptions& o) {
       !std::isfinite(o.line_position_weight) || !std::isfinite(o.line_orientation_weight)) {
     return "the line weights must be positive";
   }
+  if (!(o.smoothness_weight >= 0.0) || !std::isfinite(o.smoothness_weight)) {
+    return "the smoothness weight must not be negative";
+  }
+  if (!(o.retime_velocity_fraction > 0.0 && o.retime_velocity_fraction <= 1.0)) {
+    return "the retime velocity fraction must be in (0, 1]";
+  }
+  if (!(o.retime_tcp_speed > 0.0) || !std::isfinite(o.retime_tcp_speed)) return "the retime TCP speed must be positive";
+  if (!(o.retime_min_scale > 0.0 && o.retime_min_scale <= 1.0)) return "the retime minimum scale must be in (0, 1]";
   return "";
 }
 
@@ -66,6 +75,7 @@ std::string MotionPlanner::setOptions(const MotionOptions& options) {
   if (!why.empty()) return why;
   if (options.dt != options_.dt) return "dt is fixed when the planner is built";
   options_ = options;
+  planner_.setOptions(withMotion(planner_.options(), options_));
   return "";
 }
 
@@ -156,6 +166,7 @@ MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int ho
   for (const auto& line : lines) addLineKeypoints(line, keypoints);
   plan.lines = lines;
   plan.ilqr = planner_.plan(q0, horizon, keypoints);
+  plan.dt = options_.dt;
   if (plan.ilqr.reason == StopReason::InvalidInput) {
     plan.reason = plan.ilqr.message;
     return plan;
@@ -186,7 +197,27 @@ MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int ho
     return plan;
   }
   plan.feasible = true;
+  // A grasp keeps its planned timing: its approach pushes into the pile.
+  if (options_.retime && type != TrajectoryType::Grasp) {
+    const double scale = timeScale(plan.ilqr);
+    plan.dt = options_.dt * scale;
+    for (auto& u : plan.ilqr.controls) u /= scale;  // the same states, reached sooner
+  }
   return plan;
+}
+
+double MotionPlanner::timeScale(const IlqrResult& r) const {
+  const ArmVector vmax = kinematics_.velocityLimits();
+  double scale = options_.retime_min_scale;
+  for (const auto& u : r.controls) {
+    scale = std::max(scale, u.cwiseAbs().cwiseQuotient(vmax).maxCoeff() / options_.retime_velocity_fraction);
+  }
+  for (std::size_t t = 0; t + 1 < r.states.size(); ++t) {
+    const double step = (kinematics_.forward(r.states[t + 1]).translation() -
+                         kinematics_.forward(r.states[t]).translation()).norm();
+    scale = std::max(scale, step / options_.dt / options_.retime_tcp_speed);
+  }
+  return std::min(scale, 1.0);
 }
 
 MotionPlan MotionPlanner::viewpoint(const JointVector& q0, const Eigen::Isometry3d& camera_pose) const {

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -101,6 +102,37 @@ TEST_F(IlqrPlannerTest, ViaPointsAreReachedAtTheirKnots) {
     EXPECT_LT(err.first, 2e-3) << "via point at knot " << kp.step;
   }
   EXPECT_LT(r.position_error, 1e-3);
+}
+
+// The largest change of a joint velocity from one knot to the next, starting and ending at rest.
+double largestVelocityStep(const IlqrResult& r) {
+  double worst = std::max(r.controls.front().cwiseAbs().maxCoeff(), r.controls.back().cwiseAbs().maxCoeff());
+  for (std::size_t t = 1; t < r.controls.size(); ++t) {
+    worst = std::max(worst, (r.controls[t] - r.controls[t - 1]).cwiseAbs().maxCoeff());
+  }
+  return worst;
+}
+
+TEST_F(IlqrPlannerTest, TheSmoothnessCostRemovesVelocityJumpsAndStillReachesTheTargets) {
+  // Without it, the velocities are constant between keypoints and jump at each one (the
+  // effort cost alone); with it, they change gradually and the plan starts and ends at rest.
+  fruitpack::IlqrOptions smooth;
+  smooth.smoothness_weight = 1.0;
+  const IlqrPlanner smooth_planner(kin_, kin_.velocityLimits(), smooth);
+  std::mt19937 rng(11);
+  for (int i = 0; i < 10; ++i) {
+    std::vector<PoseKeypoint> kps(2);
+    kps[0].step = 40;
+    kps[0].target = kin_.forward(randomConfiguration(rng, 0.3));
+    kps[1].step = 100;
+    kps[1].target = kin_.forward(randomConfiguration(rng, 0.3));
+    const IlqrResult jumpy = planner_.plan(ready_, 100, kps), gradual = smooth_planner.plan(ready_, 100, kps);
+    ASSERT_TRUE(allFinite(gradual));
+    EXPECT_LT(gradual.position_error, 1e-3) << "target " << i;
+    EXPECT_LT(smooth_planner.poseError(gradual.states[40], kps[0].target).first, 2e-3) << "via point of target " << i;
+    EXPECT_LT(largestVelocityStep(gradual), 0.25 * largestVelocityStep(jumpy))
+        << "target " << i << ": " << largestVelocityStep(gradual) << " rad/s against " << largestVelocityStep(jumpy);
+  }
 }
 
 TEST_F(IlqrPlannerTest, IsDeterministic) {

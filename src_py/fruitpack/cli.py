@@ -233,6 +233,26 @@ def _eval_nbv(args: argparse.Namespace) -> int:
     return 0
 
 
+def _eval_tracking(args: argparse.Namespace) -> int:
+    from fruitpack.motion_tracking import evaluate
+
+    try:
+        result = evaluate(args.grasps, args.seed, out=args.out)
+    except (ValueError, RuntimeError) as err:
+        print(f"eval-tracking: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    for s in result["settings"]:
+        dev = s["line_deviation_mm"].get("grasp", {})
+        print(f"{s['setting']}: feasible {s['feasible']}; approach off its line {dev.get('median', 0):.1f} mm median, "
+              f"{dev.get('p95', 0):.1f} p95, {dev.get('max', 0):.1f} max; mean seconds "
+              + ", ".join(f"{k} {v:.2f}" for k, v in s["mean_duration_s"].items()))
+    print(f"(report in {args.out})")
+    return 0
+
+
 def _stop_on_sigterm():
     """`kill` ends the running launch as Ctrl-C would, then exits."""
     def terminated(_signum, _frame):
@@ -430,6 +450,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "eval_nbv")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_eval_nbv)
+
+    p = sub.add_parser("eval-tracking", help="the controller following planned grasps, disposes and returns on an "
+                       "ideal arm: straight-line deviation and duration per planner setting")
+    p.add_argument("--grasps", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "eval_tracking")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_eval_tracking)
 
     p = sub.add_parser("experiment", help="scenes through the whole pipeline (sim.launch), a protocol, ablations, "
                        "the thesis's table")

@@ -42,6 +42,11 @@ def motion_options() -> "_core.MotionOptions":
     o.straight_segments = bool(cfg["straight_segments"])
     o.line_tolerance = float(cfg["line_tolerance"])
     o.carried_radius = float(cfg["carried_radius"])
+    o.smoothness_weight = float(cfg["smoothness_weight"])
+    o.retime = bool(cfg["retime"])
+    o.retime_velocity_fraction = float(cfg["retime_velocity_fraction"])
+    o.retime_tcp_speed = float(cfg["retime_tcp_speed"])
+    o.retime_min_scale = float(cfg["retime_min_scale"])
     lo, hi = crate().inner_bounds()
     o.clearance_height = float(hi[2] + cfg["clearance_above_rim"])
     o.gripper_opening = g.max_opening

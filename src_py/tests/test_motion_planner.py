@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from fruitpack import _core, paths
+from fruitpack import motion_tracking as tracking
 from fruitpack.motion import make_motion_planner, motion_options, tcp_to_camera
 from fruitpack.robot.ik import top_down_grasp_pose
 from fruitpack.workcell import crate, tray, view_pose
@@ -261,3 +262,50 @@ def test_a_dispose_whose_lift_along_the_approach_fails_lifts_straight_up(planner
     assert np.allclose(end[:3, 3] - start[:3, 3], [0, 0, end[2, 3] - start[2, 3]], atol=1e-9)  # vertical
     assert end[2, 3] == pytest.approx(opts.clearance_height + opts.carried_radius + opts.z_offset, abs=1e-6)
     assert d["line_deviation"] < opts.line_tolerance
+
+
+def test_the_controller_follows_the_straight_segments_and_a_dispose_runs_faster_than_planned(kin, robot):
+    """The smoothness cost keeps the plan's velocities from jumping at its via points, which the
+    controller (acceleration- and jerk-limited) could only follow by cutting the corner into
+    the approach. Retiming runs the dispose (10 s of knots at the thesis's pace) closer to the
+    limits, on the same path."""
+    opts = motion_options()
+    opts.retime = True  # off by default: SPEC's plans keep the thesis's horizons
+    thesis = motion_options()
+    thesis.smoothness_weight, thesis.retime = 0.0, False
+    limits = tracking.controller_limits(kin)
+    grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.05])
+    cell = top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])
+    deviation, seconds = {}, {}
+    for name, options in [("smooth", opts), ("thesis", thesis)]:
+        p = make_motion_planner(options)
+        view = p.viewpoint(robot.ready_pose, view_pose("top"))
+        g = p.grasp(view["states"][-1], grasp_pose)
+        d = p.dispose(g["states"][-1], grasp_pose, cell, 0.07)
+        assert g["feasible"] and d["feasible"], (g["reason"], d["reason"])
+        for kind, plan in [("grasp", g), ("dispose", d)]:
+            samples, times = tracking.track(plan, limits)
+            deviation[name, kind] = tracking.line_deviation(kin, plan, samples, times)
+            seconds[name, kind] = times[-1]
+            ended = np.linalg.norm(samples[-1] - np.asarray(plan["states"][-1]))
+            assert ended < (0.005 if name == "smooth" else 0.05), (name, kind, ended)
+        if name == "smooth":
+            assert np.max(np.abs(d["controls"]) / kin.velocity_limits) <= opts.retime_velocity_fraction + 1e-6
+            assert opts.retime_min_scale * opts.dt <= d["dt"] < opts.dt and g["dt"] == opts.dt
+    print({k: round(1000 * v, 1) for k, v in deviation.items()}, {k: round(v, 2) for k, v in seconds.items()})
+    assert deviation["smooth", "grasp"] < 3e-3 and deviation["smooth", "dispose"] < 3e-3, deviation
+    assert deviation["thesis", "grasp"] > 3 * deviation["smooth", "grasp"], deviation
+    # The grasp keeps its planned pace (it pushes into the pile); the dispose takes well under its 10 s.
+    assert seconds["smooth", "grasp"] == pytest.approx(opts.grasp_horizon[-1] * opts.dt, abs=0.05)
+    assert seconds["thesis", "dispose"] == pytest.approx(opts.dispose_horizon[-1] * opts.dt, abs=0.05)
+    assert seconds["smooth", "dispose"] < 0.7 * seconds["thesis", "dispose"], seconds
+
+
+def test_the_tracking_evaluation_compares_settings_on_the_same_grasps(tmp_path):
+    result = tracking.evaluate(grasps=6, seed=3, out=tmp_path)
+    thesis, ours, retimed = result["settings"]
+    assert thesis["feasible"]["grasp"].endswith("of 6") and ours["feasible"]["grasp"].endswith("of 6")
+    assert retimed["mean_duration_s"]["dispose"] < ours["mean_duration_s"]["dispose"] - 2.0, retimed
+    assert (tmp_path / "tracking.png").stat().st_size > 0
+    rows = (tmp_path / "tracking.jsonl").read_text().splitlines()
+    assert len(rows) >= 3 * 6

@@ -31,6 +31,9 @@ struct IlqrOptions {
   int max_iterations = 100;
   double tolerance = 1e-7;          // stop when the relative cost decrease falls below this
   double control_weight = 1e-2;     // effort, per (rad/s)^2 and knot
+  // Change of the joint velocities from knot to knot, per (rad/s)^2, counting a start and an
+  // end at rest: keeps the plan's accelerations ones the controller can follow (0: off).
+  double smoothness_weight = 0.0;
   double limit_weight = 1e4;        // joint-position and joint-velocity limit penalties
   double joint_margin = 0.05;       // rad inside each position limit
   double velocity_fraction = 0.8;   // fraction of Franka's velocity limit the plan may use
@@ -86,6 +89,7 @@ class IlqrPlanner {
   bool keypointsReached(const std::vector<ArmVector>& x, const std::vector<PoseKeypoint>& keypoints) const;
   double limitCost(const ArmVector& q) const;
   double velocityCost(const ArmVector& u) const;
+  double smoothnessCost(const std::vector<ArmVector>& u) const;
   std::vector<ArmVector> warmStart(const ArmVector& q0, int horizon, const std::vector<PoseKeypoint>& keypoints) const;
 
   const RobotKinematics& kinematics_;

@@ -41,6 +41,17 @@ struct MotionOptions {
   // The fruit held during a dispose, a sphere about the TCP: the lift rises this much higher
   // and the plan is checked with it from the end of the lift on (0: not modelled).
   double carried_radius = 0.045;
+  // The iLQR's cost on the change of joint velocities between knots (IlqrOptions): plans the
+  // controller can follow under Franka's acceleration and jerk limits, and that can be sped up.
+  double smoothness_weight = 0.5;
+  // Off by default (SPEC: knots at dt, the thesis's horizons). On: a feasible plan other than a
+  // grasp that is slower than these limits runs faster, its knots closer in time
+  // (MotionPlan::dt) on the same path. Peak joint speed as a fraction of Franka's limits, peak
+  // TCP speed, and the least fraction of its planned duration a plan may take.
+  bool retime = false;
+  double retime_velocity_fraction = 0.6;
+  double retime_tcp_speed = 0.7;  // m/s
+  double retime_min_scale = 0.3;
 };
 
 // A held fruit as a sphere about the TCP, checked from a knot on.
@@ -68,6 +79,8 @@ struct MotionPlan {
   std::vector<int> keypoint_steps;       // the via points and the goal (not the line knots)
   std::vector<LineSegment> lines;
   double line_deviation = 0.0;            // m: the largest TCP distance from its line at a knot
+  double dt = 0.0;                        // s between knots when executed (options' dt, or less when
+                                          // retimed); the controls are joint velocities at this dt
 };
 
 // The four trajectories of the picking loop (thesis 3.4.1) over the iLQR planner, each
@@ -113,6 +126,9 @@ class MotionPlanner {
   // The line's knots strictly between its ends as keypoints (the ends are via points or goals).
   void addLineKeypoints(const LineSegment& line, std::vector<PoseKeypoint>& keypoints) const;
   double lineDeviation(const std::vector<ArmVector>& states, const std::vector<LineSegment>& lines) const;
+  // The fraction of the planned duration the plan needs under the retime limits, in
+  // [retime_min_scale, 1] (1: as planned).
+  double timeScale(const IlqrResult& plan) const;
   // The TCP at q0, none when q0 is not 7 finite values (the iLQR then refuses the plan).
   std::optional<Eigen::Isometry3d> tcpAt(const JointVector& q0) const;
   // The TCP pose moved by the back-off of `reference` (a lift along the grasp's approach axis

@@ -55,6 +55,13 @@ motion:
   line_tolerance: 0.003        # m: a plan leaving one of those lines by more is infeasible
   carried_radius: 0.045        # m: the held fruit as a sphere about the TCP in dispose plans (the
                                # lift rises this much more; checked against the workcell after the lift)
+  smoothness_weight: 0.5       # iLQR cost on the change of joint velocities between knots: plans the
+                               # controller follows within a few mm (0: the thesis's cost, jumps at via points)
+  retime: false                # true: a feasible plan (not a grasp) slower than the limits below runs
+                               # faster on the same path (a dispose in about 6 s instead of 10 s)
+  retime_velocity_fraction: 0.6  # of Franka's joint velocity limits, at the plan's peak
+  retime_tcp_speed: 0.7        # m/s, the TCP's peak speed
+  retime_min_scale: 0.3        # a plan takes at least this fraction of its planned duration
 loop:
   # The picking loop (fruitpack.loop, thesis 3.7). Wall-clock timeouts and retries per state
   # are in fruitpack.loop.state_machine.DEFAULT_LIMITS, overridden here by state name.

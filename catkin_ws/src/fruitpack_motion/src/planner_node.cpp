@@ -51,6 +51,9 @@ class PlannerNode {
     if (!pnh.hasParam("straight_segments")) pnh.setParam("straight_segments", o.straight_segments);
     if (!pnh.hasParam("line_tolerance")) pnh.setParam("line_tolerance", o.line_tolerance);
     if (!pnh.hasParam("carried_radius")) pnh.setParam("carried_radius", o.carried_radius);
+    if (!pnh.hasParam("retime")) pnh.setParam("retime", o.retime);
+    if (!pnh.hasParam("retime_velocity_fraction")) pnh.setParam("retime_velocity_fraction", o.retime_velocity_fraction);
+    if (!pnh.hasParam("retime_tcp_speed")) pnh.setParam("retime_tcp_speed", o.retime_tcp_speed);
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<fruitpack_motion::PlannerConfig>>(pnh);
     reconfigure_->setCallback([this](fruitpack_motion::PlannerConfig& c, uint32_t) { onConfig(c); });
     service_ = nh.advertiseService("/fruitpack/plan_trajectory", &PlannerNode::plan, this);
@@ -71,6 +74,9 @@ class PlannerNode {
     o.straight_segments = c.straight_segments;
     o.line_tolerance = c.line_tolerance;
     o.carried_radius = c.carried_radius;
+    o.retime = c.retime;
+    o.retime_velocity_fraction = c.retime_velocity_fraction;
+    o.retime_tcp_speed = c.retime_tcp_speed;
     const std::string why = planner_->setOptions(o);
     if (!why.empty()) {
       ROS_ERROR("planner: reconfiguration refused (%s); the previous values stay", why.c_str());
@@ -88,14 +94,18 @@ class PlannerNode {
       c.straight_segments = old.straight_segments;
       c.line_tolerance = old.line_tolerance;
       c.carried_radius = old.carried_radius;
+      c.retime = old.retime;
+      c.retime_velocity_fraction = old.retime_velocity_fraction;
+      c.retime_tcp_speed = old.retime_tcp_speed;
       return;
     }
     ROS_INFO("planner: grasp horizon [%d, %d], dispose [%d, %d, %d], return [%d, %d], viewpoint %d, "
-             "feasibility %.4f m, escape %d knots, straight segments %s (%.4f m), carried radius %.3f m",
+             "feasibility %.4f m, escape %d knots, straight segments %s (%.4f m), carried radius %.3f m, "
+             "retime %s (%.2f of the velocity limits, %.2f m/s)",
              o.grasp_horizon[0], o.grasp_horizon[1], o.dispose_horizon[0], o.dispose_horizon[1], o.dispose_horizon[2],
              o.return_horizon[0], o.return_horizon[1], o.viewpoint_horizon,
              o.feasibility_threshold, o.escape_knots, o.straight_segments ? "on" : "off", o.line_tolerance,
-             o.carried_radius);
+             o.carried_radius, o.retime ? "on" : "off", o.retime_velocity_fraction, o.retime_tcp_speed);
   }
 
   bool plan(fruitpack_msgs::PlanTrajectory::Request& req, fruitpack_msgs::PlanTrajectory::Response& res) {
@@ -139,7 +149,7 @@ class PlannerNode {
     res.feasible = p.feasible;
     res.reached = p.reached;
     res.reason = p.reason;
-    res.plan = fruitpack_ros::toMsg(p.ilqr, planner_->options().dt);
+    res.plan = fruitpack_ros::toMsg(p.ilqr, p.dt > 0.0 ? p.dt : planner_->options().dt);
     res.final_position_error = p.ilqr.position_error;
     res.final_orientation_error = p.ilqr.orientation_error;
     res.solve_time_ms = p.ilqr.solve_time_ms;

@@ -156,6 +156,11 @@ inline fruitpack::MotionOptions loadMotionOptions(const ros::NodeHandle& nh, con
   o.straight_segments = nh.param(ns + "/straight_segments", o.straight_segments);
   o.line_tolerance = nh.param(ns + "/line_tolerance", o.line_tolerance);
   o.carried_radius = nh.param(ns + "/carried_radius", o.carried_radius);
+  o.smoothness_weight = nh.param(ns + "/smoothness_weight", o.smoothness_weight);
+  o.retime = nh.param(ns + "/retime", o.retime);
+  o.retime_velocity_fraction = nh.param(ns + "/retime_velocity_fraction", o.retime_velocity_fraction);
+  o.retime_tcp_speed = nh.param(ns + "/retime_tcp_speed", o.retime_tcp_speed);
+  o.retime_min_scale = nh.param(ns + "/retime_min_scale", o.retime_min_scale);
   std::vector<int> h;
   if (nh.getParam(ns + "/grasp_horizon", h)) o.grasp_horizon = h;
   if (nh.getParam(ns + "/dispose_horizon", h)) o.dispose_horizon = h;
