@@ -38,9 +38,6 @@ Eigen::Vector3d rotationError(const Eigen::Matrix3d& R, const Eigen::Matrix3d& R
 }
 
 bool finite(const JointVector& v) { return v.allFinite(); }
-// A start this far beyond a joint limit is no state of the arm (a measured state may sit a
-// little past a limit in simulation, whose joint ranges are soft constraints).
-constexpr double kStartLimitTolerance = 0.01;  // rad
 
 }  // namespace
 
@@ -146,7 +143,7 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
   };
   if (q0_in.size() != kArmDof || !finite(q0_in)) return finish(StopReason::InvalidInput, "q0 must hold 7 finite values");
   for (int j = 0; j < kArmDof; ++j) {
-    if (q0_in[j] < lower_[j] - kStartLimitTolerance || q0_in[j] > upper_[j] + kStartLimitTolerance) {
+    if (q0_in[j] < lower_[j] - kJointLimitTolerance || q0_in[j] > upper_[j] + kJointLimitTolerance) {
       return finish(StopReason::InvalidInput, "q0 is outside the limits of joint " + std::to_string(j + 1));
     }
   }

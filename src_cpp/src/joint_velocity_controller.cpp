@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <string>
 
 namespace fruitpack {
@@ -42,8 +43,13 @@ std::string planProblem(const ReferencePlan& plan, const ControllerLimits& limit
   for (std::size_t k = 0; k < plan.states.size(); ++k) {
     const ArmVector& x = plan.states[k];
     if (!x.allFinite()) return "plan states must be finite";
-    if ((x.array() < limits.position_min.array()).any() || (x.array() > limits.position_max.array()).any()) {
-      return "plan state " + std::to_string(k) + " is outside the joint limits";
+    for (int j = 0; j < kArmDof; ++j) {
+      if (x[j] < limits.position_min[j] - kJointLimitTolerance || x[j] > limits.position_max[j] + kJointLimitTolerance) {
+        std::ostringstream s;
+        s << "plan state " << k << " is outside the joint limits (joint " << j + 1 << " at " << x[j] << " rad, limits ["
+          << limits.position_min[j] << ", " << limits.position_max[j] << "])";
+        return s.str();
+      }
     }
   }
   for (std::size_t k = 0; k < plan.controls.size(); ++k) {

@@ -306,7 +306,16 @@ TEST(PlanProblem, APlanMustFollowItsControlsAndStayInsideTheJointLimits) {
   }
   beyond.states.back()[3] = lim.position_max[3] + 0.1;
   beyond.controls.back()[3] = (beyond.states.back()[3] - beyond.states[beyond.states.size() - 2][3]) / beyond.dt;
-  EXPECT_EQ(planProblem(beyond, lim), "plan state 20 is outside the joint limits");
+  EXPECT_EQ(planProblem(beyond, lim).rfind("plan state 20 is outside the joint limits (joint 4 at", 0), 0u)
+      << planProblem(beyond, lim);
+  // An arm a few mrad past a limit (a contact pushed it there in simulation) may start a plan
+  // back inside, as the planner plans one from there; 2 cm of a radian past is no arm state.
+  for (const double past : {0.005, 0.02}) {
+    ReferencePlan back = plan;
+    back.states[0][3] = lim.position_max[3] + past;
+    back.controls[0][3] = (back.states[1][3] - back.states[0][3]) / back.dt;
+    EXPECT_EQ(planProblem(back, lim).empty(), past < fruitpack::kJointLimitTolerance) << past << " rad past the limit";
+  }
   ReferencePlan nan = plan;
   nan.states[3][0] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(planProblem(nan, lim), "plan states must be finite");

@@ -25,8 +25,12 @@ def test_settings_come_from_fruitpack_yaml_with_overrides_and_checked_views():
     peach = LoopSettings.from_config({"fruit": "peach", "limits": {"execute_dispose": {"timeout_s": 90}}})
     assert peach.grip_force < s.grip_force  # peaches bruise at 15 N: a softer grip
     assert peach.limits[State.EXECUTE_DISPOSE].timeout_s == 90
+    assert s.recovery_view == cfg["recovery_view"] == "tray"
+    assert LoopSettings.from_config({"recovery_view": ""}).recovery_view == ""
     with pytest.raises(ValueError, match="not in workcell.yaml"):
         LoopSettings.from_config({"views": ["top", "from_the_moon"]})
+    with pytest.raises(ValueError, match="not in workcell.yaml"):
+        LoopSettings.from_config({"recovery_view": "from_the_moon"})
     with pytest.raises(ValueError, match="unknown state"):
         LoopSettings.from_config({"limits": {"dance": {"timeout_s": 1}}})
     with pytest.raises(ValueError, match="no grip"):

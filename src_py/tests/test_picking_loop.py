@@ -453,3 +453,45 @@ def test_a_grasp_plan_from_before_an_outage_is_not_executed_after_it():
     assert first.dependency_waits == ["execute_grasp: /fruitpack/segment is down"]
     assert r.placed == 1 and r.attempts[1].placed  # the next cycle planned anew and placed it
     assert [p[0] for p in cell.executed] == ["grasp", "dispose"]
+
+
+class StrandedCell(ScriptedCell):
+    """No view is reachable from where the arm starts; from the recovery view they all are."""
+
+    def __init__(self, recovery_view="tray", stranded=True, **kw):
+        super().__init__(**kw)
+        self.recovery_view = recovery_view
+        self.stranded = stranded
+        self.moves = []
+
+    def go_to_view(self, view):
+        self.moves.append(view)
+        if view == self.recovery_view:
+            self.stranded = False
+        elif self.stranded:
+            raise StepFailed(f"view {view} not reachable: final position error 18.4 mm exceeds 1 mm")
+        super().go_to_view(view)
+
+
+def test_no_view_reachable_from_where_the_arm_is_sends_it_to_the_recovery_view_and_the_views_again():
+    cell = StrandedCell(fruit=1, views=("top", "left"))
+    r = PickingLoop(cell).run()
+    assert r.placed == 1 and r.attempts[0].view == "top" and r.attempts[0].views_used == 1
+    # each motion is tried twice (DEFAULT_LIMITS); then the recovery view and the views from there
+    # (top for the attempt, top again after the return, then left: nothing left to pick)
+    assert cell.moves == ["top", "top", "left", "left", "tray", "top", "top", "left"]
+
+
+def test_without_a_recovery_view_or_when_it_fails_too_the_loop_ends_with_every_reason():
+    r = PickingLoop(StrandedCell(recovery_view=None, fruit=1, views=("top", "left"))).run()
+    assert r.placed == 0 and r.stop_reason.startswith("no view could be used (top: go_to_view: view top not reachable")
+    cell = StrandedCell(fruit=1, views=("top",))
+    cell.go_to_view = lambda view: (_ for _ in ()).throw(StepFailed(f"view {view} not reachable"))
+    r = PickingLoop(cell).run()
+    assert r.placed == 0 and "nor the tray view (go_to_view: view tray not reachable)" in r.stop_reason
+
+
+def test_views_that_fail_after_the_motion_do_not_send_the_arm_to_the_recovery_view():
+    cell = StrandedCell(fruit=2, views=("top",), stranded=False, capture_failures=100)
+    r = PickingLoop(cell).run()
+    assert r.placed == 0 and "tray" not in cell.moves and "capture: no frame" in r.stop_reason

@@ -25,7 +25,7 @@ struct ReferencePlan {
 
 // Why `plan` cannot be a trajectory of this arm, or "" when it can: its states must follow its
 // controls (x[k+1] = x[k] + dt u[k], as the planner integrates, within `tolerance` rad a knot)
-// and stay inside the joint limits. The controller tracks any well-formed plan within its
+// and stay inside the joint limits (within kJointLimitTolerance). The controller tracks any well-formed plan within its
 // limits; this check keeps a plan whose controls would carry the arm away from its own states
 // (or out of the workspace) from being started at all.
 std::string planProblem(const ReferencePlan& plan, const ControllerLimits& limits, double tolerance = 1e-3);

@@ -12,6 +12,12 @@ namespace fruitpack {
 using JointVector = Eigen::Matrix<double, Eigen::Dynamic, 1>;
 using Jacobian = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 
+// How far past a joint limit a measured state may sit and still be planned and tracked from:
+// in simulation the joint ranges are soft constraints, and a contact can push a joint a few
+// mrad beyond one. The planner starts from such a state, and the controller runs such a plan
+// (its commands only move a joint past its limit back inside).
+constexpr double kJointLimitTolerance = 0.01;  // rad
+
 // Forward kinematics and the geometric Jacobian of one frame of the robot, built with KDL
 // from the URDF (the robot's single description). ROS-free: it parses the URDF text itself.
 class RobotKinematics {

@@ -34,6 +34,7 @@ class LoopSettings:
     grip_speed: float
     view_position_tolerance: float  # m
     view_angle_tolerance: float  # deg
+    recovery_view: str = ""  # where the arm goes when no view is reachable from where it is ("": none)
     next_best_view: bool = True
     max_nbv_views: int = 2
     max_consecutive_failures: int = 0
@@ -54,7 +55,8 @@ class LoopSettings:
         initial = cfg.get("initial_view") or load_config()["perception"]["initial_view"]
         views = [initial] + [v for v in cfg["views"] if v != initial]
         known = load_workcell()["views"]
-        for v in views + [cfg["grid_view"]] + ([cfg["final_view"]] if cfg.get("final_view") else []):
+        extra = [cfg.get(k) for k in ("final_view", "recovery_view") if cfg.get(k)]
+        for v in views + [cfg["grid_view"]] + extra:
             if v not in known:
                 raise ValueError(f"loop view '{v}' is not in workcell.yaml's views ({', '.join(known)})")
         limits = dict(DEFAULT_LIMITS)
@@ -68,6 +70,7 @@ class LoopSettings:
         force, speed = grip_for(cfg["fruit"])
         return LoopSettings(
             fruit=cfg["fruit"], views=views, grid_view=cfg["grid_view"], final_view=cfg.get("final_view") or "",
+            recovery_view=cfg.get("recovery_view") or "",
             max_placed=int(cfg["max_placed"]),
             max_candidates=int(cfg["max_candidates"]), min_grasp_score=float(cfg["min_grasp_score"]),
             held_min_width=float(cfg["held_min_width"]), max_approach_error=float(cfg["max_approach_error"]),

@@ -149,6 +149,9 @@ class PickingCell:
     StepFailed; the loop runs each under the state's timeout."""
 
     views: Sequence[str] = ("top",)
+    # Where the arm goes when no view can be reached from where it is; then the views are tried
+    # once more from there. None: the loop ends ("no view could be used").
+    recovery_view: Optional[str] = None
 
     def go_to_view(self, view: str) -> None: raise NotImplementedError
     def capture(self): raise NotImplementedError  # an observation taken after the motion ended
@@ -352,10 +355,27 @@ class PickingLoop:
         """One attempt, or None and the reason the loop ends."""
         c = self.cell
         t0, sim0 = time.time(), c.sim_time()
-        views_used = 0
         self._calls = self._reached = 0
         self._waited_s, self._waits = 0.0, []
         self._state_wall, self._state_sim = {}, {}
+        attempt, reason, unreachable = self._look(index, used_cells, t0, sim0)
+        if unreachable and c.recovery_view:
+            # Plans from an odd pose (an arm left at a far tray cell) can all fail where the
+            # same views are reachable from a pose the loop knows.
+            self._enter(State.GO_TO_VIEW, f"no view reachable from here: through the {c.recovery_view} view")
+            try:
+                self._step(State.GO_TO_VIEW, c.go_to_view, c.recovery_view)
+            except StepFailed as e:
+                return None, f"{reason}; nor the {c.recovery_view} view ({e})"
+            attempt, reason, _ = self._look(index, used_cells, t0, sim0)
+        return attempt, reason
+
+    def _look(self, index: int, used_cells: set, t0: float, sim0: float) -> Tuple[Optional[Attempt], str, bool]:
+        """The views in turn until one gives a feasible grasp plan: the attempt, or None and the
+        reason the loop ends, and whether every view failed at the motion to it."""
+        c = self.cell
+        views_used = 0
+        unreachable = 0  # views whose motion failed
         failures = []  # views that could not be looked at or asked (not "nothing graspable")
         weak = []  # (best score, view) of views whose grasps all scored below min_grasp_score
         order = [(v, False) for v in c.views]
@@ -382,15 +402,17 @@ class PickingLoop:
                         nbv_views += 1
                         order.insert(k, (chosen, False))
 
+            moved = False
             try:
                 self._step(State.GO_TO_VIEW, c.go_to_view, view)
+                moved = True
                 obs = self._step(State.CAPTURE, c.capture)
                 t_seg = time.time()
                 seg = self._step(State.SEGMENT, c.segment, obs)
                 perception_s = time.time() - t_seg
                 free = [f for f in self._step(State.DETECT_GRID, c.detect_grid, obs) if f not in used_cells]
                 if not free:
-                    return None, "the tray grid is full"
+                    return None, "the tray grid is full", False
                 t_grasp = time.time()
                 candidates = self._step(State.GENERATE_GRASPS, c.grasps, obs, seg)
                 perception_s += time.time() - t_grasp
@@ -398,6 +420,7 @@ class PickingLoop:
                 self._enter(State.GO_TO_VIEW, f"view {view}: {e}")
                 if not isinstance(e, NothingGraspable):
                     failures.append(f"{view}: {e}")
+                    unreachable += int(not moved)
                 else:
                     next_best()
                 continue
@@ -424,10 +447,10 @@ class PickingLoop:
                 continue  # nothing feasible from this view: the next one
             attempt = self._attempt(index, view, grasp, tried, plan, free, views_used, t0, sim0)
             attempt.perception_ms = perception_s * 1e3
-            return attempt, ""
+            return attempt, "", False
         if len(failures) == views_used:
-            return None, "no view could be used (" + "; ".join(failures) + ")"
-        return None, "no graspable fruit from any view"
+            return None, "no view could be used (" + "; ".join(failures) + ")", unreachable == views_used
+        return None, "no graspable fruit from any view", False
 
     def _next_best_view(self, obs, seg, visited: List[str]) -> Optional[str]:
         """cell.next_view's choice, or None (no observation, no choice, a visited view, or the

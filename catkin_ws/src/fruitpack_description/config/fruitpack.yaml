@@ -69,6 +69,8 @@ loop:
   views: [crate_near, crate_far]  # after perception.initial_view, tried in order while a view gives no graspable fruit
   grid_view: tray              # where the tray grid is detected, once a run (placements are tracked)
   final_view: tray             # where the arm goes when the loop ends (the operator sees the tray); empty: stay
+  recovery_view: tray          # where the arm goes when none of the views can be reached from where it
+                               # is (plans from a far tray cell can all fail); then the views once more; empty: end
   max_placed: 18               # stop after this many (the tray has 18 fruit cells)
   max_consecutive_failures: 0  # > 0: stop after this many attempts in a row placed nothing (2: VGN's clutter removal)
   max_candidates: 5            # planner calls per view before the next view
