@@ -20,3 +20,18 @@ def require(path: Path) -> Path:
             "(installed editable by `make setup`)"
         )
     return path
+
+
+def code_version() -> str:
+    """The checkout's commit, with "+changes" when tracked files differ from it ("unknown"
+    outside a git checkout): results record the code they were measured on."""
+    import subprocess
+
+    try:
+        head = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10, check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return head + ("+changes" if dirty else "")

@@ -125,3 +125,25 @@ def test_a_table_run_in_parts_reports_the_scenes_finished_so_far(tmp_path):
     run_table(tmp_path, quick=True, episode=episodes, progress=False)  # the rest, resumed
     table = run_table(tmp_path, quick=True, episode=episodes, progress=False, report_only=True)
     assert [r["scenes_finished"] for r in table["rows"]] == [1] * 8 and len(episodes.runs) == 9
+
+
+def test_each_finished_scene_records_the_code_it_ran_on(tmp_path, monkeypatch):
+    import fruitpack.experiments.runner as runner
+
+    versions = iter(["abc1234", "def5678+changes"])
+    monkeypatch.setattr(runner, "code_version", lambda: next(versions))
+    spec = ExperimentSpec(fruit="apple", scenes=2, count=2, seed=0)
+    summary = Experiment(spec, tmp_path, ScriptedEpisodes(), progress=False).run()
+    assert [s["code"] for s in summary["scenes"]] == ["abc1234", "def5678+changes"]
+    assert summary["code"] == ["abc1234", "def5678+changes"]
+    assert "`abc1234`, `def5678+changes`" in (tmp_path / "report.md").read_text()
+
+
+def test_code_version_names_this_checkout_commit():
+    import subprocess
+
+    from fruitpack.paths import REPO_ROOT, code_version
+
+    head = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                          text=True).stdout.strip()
+    assert code_version().split("+")[0] == head

@@ -71,7 +71,9 @@ def write_report(out: Path, summary: Dict, attempts: Sequence[dict]) -> Path:
              f"Protocol `{spec['protocol']}`, grasps `{spec['grasp']}`, next-best-view {'on' if spec['nbv'] else 'off'}, "
              f"collision check {'on' if spec['collision_check'] else 'off'}, modified score "
              f"{'on' if spec['modified_score'] else 'off'}. {summary['scenes_finished']} of {len(summary['scenes'])} "
-             f"scenes finished; the figures count those.", "", *metric_lines(summary), "",
+             f"scenes finished; the figures count those."
+             + (" Code: " + ", ".join(f"`{c}`" for c in summary["code"]) + "." if summary.get("code") else ""),
+             "", *metric_lines(summary), "",
              "## Scenes", "", "| scene | seed | finished | trials | placed | in cells | stop | tray |", "|---|---|---|---|---|---|---|---|"]
     for s in summary["scenes"]:
         tray = f"scene_{s['scene']:03d}_seed_{s['seed']}/tray_end.png"

@@ -32,10 +32,12 @@ from tqdm import tqdm
 from fruitpack.datasets import TRAINING_SEED_START
 from fruitpack.loop.episode import read_jsonl, run_episode
 from fruitpack.loop.state_machine import summarise
+from fruitpack.paths import code_version
 
 PROTOCOLS = ("thesis", "vgn")
 GRASPS = ("network", "geometric")
 VGN_FAILURES_IN_A_ROW = 2
+CODE_VERSION_FILE = "code_version.txt"
 
 
 @dataclass(frozen=True)
@@ -85,6 +87,11 @@ EpisodeFn = Callable[..., Dict]
 
 def scene_dir(out: Path, k: int, seed: int) -> Path:
     return out / f"scene_{k:03d}_seed_{seed}"
+
+
+def _read_code_version(path: Path) -> Optional[str]:
+    f = path / CODE_VERSION_FILE
+    return f.read_text().strip() if f.exists() else None
 
 
 def scene_finished(path: Path) -> bool:
@@ -161,9 +168,13 @@ class Experiment:
     def _run_scene(self, k: int, seed: int, d: Path) -> Dict:
         stop_leftover_launch(d)  # a run killed hard may have left its roslaunch going
         shutil.rmtree(d, ignore_errors=True)  # an unfinished scene starts again from its seed
-        return self.episode(self.spec.fruit, self.spec.count, seed, d, timeout_s=self.spec.minutes_per_scene * 60,
-                            on_attempt=lambda a: self._append(k, seed, a), extra_args=self.spec.launch_args(),
-                            stop=self.stop)
+        code = code_version()
+        summary = self.episode(self.spec.fruit, self.spec.count, seed, d, timeout_s=self.spec.minutes_per_scene * 60,
+                               on_attempt=lambda a: self._append(k, seed, a), extra_args=self.spec.launch_args(),
+                               stop=self.stop)
+        if d.is_dir():  # a resumed table may mix commits: each scene says which code it ran
+            (d / CODE_VERSION_FILE).write_text(code + "\n")
+        return summary
 
     def run(self, resume: bool = False, jobs: int = 1) -> Dict:
         self._check_spec(resume)
@@ -218,7 +229,8 @@ class Experiment:
             scenes.append({"scene": k, "seed": seed, "fruit": self.spec.fruit, "count": self.spec.count,
                            "finished": finished, "stop_reason": s.get("stop_reason", "not run"),
                            "trials": s.get("trials", 0), "placed": s.get("placed", 0),
-                           "placed_in_cells": s.get("placed_in_cells"), "wall_s": s.get("wall_s")})
+                           "placed_in_cells": s.get("placed_in_cells"), "wall_s": s.get("wall_s"),
+                           "code": _read_code_version(d)})
             if finished:
                 lines += read_jsonl(d / "attempts.jsonl")
                 done.append(s)
@@ -232,7 +244,8 @@ class Experiment:
             for key in ("left_in_crate", "dropped_outside", "bruise_events", "cells_shared"):
                 m[key] = sum(s.get(key, 0) for s in done)
             m["max_grip_force_n"] = max(s.get("max_grip_force_n", 0.0) for s in done)
-        m.update(spec=self.spec.stored(), scenes=scenes, scenes_finished=len(done), fruit_present=present,
+        m.update(spec=self.spec.stored(), scenes=scenes,
+                 code=sorted({sc["code"] for sc in scenes if sc["finished"] and sc["code"]}), scenes_finished=len(done), fruit_present=present,
                  wall_s=wall, run_wall_s=run_wall_s,
                  wall_per_attempt_total_s=wall / m["trials"] if m["trials"] else None)
         if self.spec.protocol == "vgn":

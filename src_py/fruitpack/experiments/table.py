@@ -64,7 +64,7 @@ def run_table(out: Path, quick: bool = False, seed: int = 0, grasps: Sequence[st
     table = {"quick": quick, "seed": seed, "rows": [
         {"row": row.name, "grasp": grasp, "scenes": row.scenes, "count": row.count, "thesis": row.thesis,
          **{k: s.get(k) for k in ("trials", "placed", "success_rate", "clearance", "grasp_feasibility",
-                                  "grasp_plan_acceptance", "wall_per_attempt_s", "wall_s", "scenes_finished", "bruise_events")}}
+                                  "grasp_plan_acceptance", "wall_per_attempt_s", "wall_s", "scenes_finished", "bruise_events", "code")}}
         for row, grasp, s in results]}
     table["trials"], table["wall_per_attempt_s"] = table_wall_per_attempt(table["rows"])
     (out / "table.json").write_text(json.dumps(table, indent=1) + "\n")
@@ -96,6 +96,9 @@ def table_markdown(table: Dict) -> str:
         lines.append(f"| {r['row']} | {r['grasp']} | {r['trials']} ({r['scenes_finished']} of {r['scenes']} scenes of "
                      f"{r['count']}) | {rates[0]} | {rates[1]} | {rates[2]} | {rates[3]} | {wall} | {thesis_layout(r['row'])} | "
                      f"{_pct(t['success_rate'])} | {_pct(t['clearance'])} | {_pct(t['grasp_feasibility'])} |")
+    code = sorted({c for r in table["rows"] for c in (r.get("code") or [])})
+    if code:
+        lines += ["", "Code the finished scenes ran on: " + ", ".join(f"`{c}`" for c in code) + "."]
     return "\n".join(lines + ablation_lines(table["rows"])) + "\n"
 
 
