@@ -23,14 +23,15 @@ def require(path: Path) -> Path:
 
 
 def code_version() -> str:
-    """The checkout's commit, with "+changes" when tracked files differ from it ("unknown"
+    """The checkout's commit, with "+changes" when tracked files outside results/ differ from it ("unknown"
     outside a git checkout): results record the code they were measured on."""
     import subprocess
 
     try:
         head = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
                               text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no", "--",
+                                ".", ":!results"],  # the results an experiment rewrites are not code
                                capture_output=True, text=True, timeout=10, check=True).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return "unknown"
