@@ -12,7 +12,7 @@ import rospy
 import rostest
 import tf2_ros
 from fruitpack_msgs.msg import InstanceSegmentation, SimFruitArray
-from fruitpack_msgs.srv import DetectGrasps, DetectGraspsRequest, ScoreGrasps, ScoreGraspsRequest, SimSetJointPositions
+from fruitpack_msgs.srv import DetectGrasps, DetectGraspsRequest, ScoreGrasps, ScoreGraspsRequest
 from geometry_msgs.msg import Pose
 from sensor_msgs import point_cloud2
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
@@ -20,6 +20,7 @@ from visualization_msgs.msg import MarkerArray
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
+from fruitpack.sim.ros_setup import place_arm
 from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack.workcell import view_pose
 from fruitpack.robot.pose_fields import pose_matrix, transform_matrix
@@ -32,8 +33,7 @@ class GraspingNodesTest(unittest.TestCase):
         rospy.init_node("test_grasping_nodes")
         plan = make_motion_planner().viewpoint(load_robot_params().ready_pose, view_pose("top"))
         assert plan["feasible"], plan["reason"]
-        rospy.wait_for_service("/sim/set_joint_positions", 60)
-        assert rospy.ServiceProxy("/sim/set_joint_positions", SimSetJointPositions)(list(plan["states"][-1])).success
+        cls.at_view = place_arm(plan["states"][-1])
         # The grasp is checked in `world` at the cloud's stamp, which can lie more than tf2's
         # default 10 s of history back once detection has run on a slow machine.
         cls.tf = tf2_ros.Buffer(cache_time=rospy.Duration(600))
@@ -53,7 +53,7 @@ class GraspingNodesTest(unittest.TestCase):
         deadline = time.time() + 60
         while time.time() < deadline:
             cloud = rospy.wait_for_message("/fruitpack/cloud", PointCloud2, timeout=60)
-            if cloud.header.stamp in masks and cloud.header.stamp in colours:
+            if cloud.header.stamp >= cls.at_view and cloud.header.stamp in masks and cloud.header.stamp in colours:
                 break
         for s in subs:
             s.unregister()
@@ -90,24 +90,27 @@ class GraspingNodesTest(unittest.TestCase):
         self.assertGreater(len(markers.markers), 1)
 
     def test_2_bad_requests_get_a_reason_and_the_node_stays_up(self):
-        empty = DetectGraspsRequest(**{k: getattr(self.request, k) for k in self.request.__slots__})
-        empty.cloud = point_cloud2.create_cloud_xyz32(self.request.cloud.header, [])
+        # A fresh moment: with nothing to hold it back the sim runs at ten times real time or
+        # more, and test_1's request can lie past the detector's TF history by now.
+        request = self.matching_request()
+        empty = DetectGraspsRequest(**{k: getattr(request, k) for k in request.__slots__})
+        empty.cloud = point_cloud2.create_cloud_xyz32(request.cloud.header, [])
         res = self.detect(empty)
         self.assertFalse(res.success)
         self.assertIn("empty", res.message)
-        nan = DetectGraspsRequest(**{k: getattr(self.request, k) for k in self.request.__slots__})
-        pts = np.array(list(point_cloud2.read_points(self.request.cloud, ("x", "y", "z"))))
+        nan = DetectGraspsRequest(**{k: getattr(request, k) for k in request.__slots__})
+        pts = np.array(list(point_cloud2.read_points(request.cloud, ("x", "y", "z"))))
         pts[::50] = np.nan
-        nan.cloud = point_cloud2.create_cloud_xyz32(self.request.cloud.header, pts)
+        nan.cloud = point_cloud2.create_cloud_xyz32(request.cloud.header, pts)
         res = self.detect(nan)
         self.assertFalse(res.success)
         self.assertIn("non-finite", res.message)
-        unknown = DetectGraspsRequest(**{k: getattr(self.request, k) for k in self.request.__slots__})
+        unknown = DetectGraspsRequest(**{k: getattr(request, k) for k in request.__slots__})
         unknown.target_id = 99
         res = self.detect(unknown)
         self.assertFalse(res.success)
         self.assertIn("unknown target id 99", res.message)
-        self.assertTrue(self.detect(self.request).success)
+        self.assertTrue(self.detect(request).success)
 
     def test_3_the_scoring_service_refuses_mismatched_requests(self):
         score = rospy.ServiceProxy("/fruitpack/score_grasps", ScoreGrasps)

@@ -15,10 +15,10 @@ from sensor_msgs.msg import CameraInfo, Image, PointCloud2, RegionOfInterest
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
+from fruitpack.sim.ros_setup import place_arm
 from fruitpack.workcell import crate, view_pose
 from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack_msgs.msg import SimFruitArray
-from fruitpack_msgs.srv import SimSetJointPositions
 
 
 class Latest:
@@ -51,12 +51,13 @@ class CloudNodeTest(unittest.TestCase):
         rospy.init_node("test_cloud_registration_node")
         # The wrist camera over the crate: the arm at the top view.
         plan = make_motion_planner().viewpoint(load_robot_params().ready_pose, view_pose("top"))
-        rospy.wait_for_service("/sim/set_joint_positions", 60)
-        assert rospy.ServiceProxy("/sim/set_joint_positions", SimSetJointPositions)(list(plan["states"][-1])).success
+        at_view = place_arm(plan["states"][-1])
         info = rospy.wait_for_message("/camera/aligned_depth_to_color/camera_info", CameraInfo, timeout=60)
         cls.K = np.array(info.K).reshape(3, 3)
         cls.cam = Latest("/fruitpack/cloud")
         cls.world = Latest("/fruitpack/cloud_world")
+        while cls.cam.next().header.stamp < at_view or cls.world.next().header.stamp < at_view:
+            pass  # clouds of frames taken before the move
 
     def test_1_clouds_in_the_camera_frame_and_in_world(self):
         cam = self.cam.next()

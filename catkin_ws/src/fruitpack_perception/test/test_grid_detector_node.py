@@ -13,8 +13,8 @@ from std_msgs.msg import String
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
+from fruitpack.sim.ros_setup import place_arm
 from fruitpack.workcell import tray, view_pose
-from fruitpack_msgs.srv import SimSetJointPositions
 
 
 def wait_for(topic, msg_type, timeout=60.0):
@@ -27,12 +27,10 @@ class GridNodeTest(unittest.TestCase):
         rospy.init_node("test_grid_detector_node")
         plan = make_motion_planner().viewpoint(load_robot_params().ready_pose, view_pose("tray"))
         assert plan["feasible"], plan["reason"]
-        rospy.wait_for_service("/sim/set_joint_positions", 60)
-        assert rospy.ServiceProxy("/sim/set_joint_positions", SimSetJointPositions)(list(plan["states"][-1])).success
+        at_view = place_arm(plan["states"][-1])
         # The status is latched: wait until the detector has answered an image taken at the tray view.
-        at_view = rospy.Time.now()
         deadline = time.monotonic() + 60.0
-        while wait_for("/grid_generator/result", Image).header.stamp <= at_view:
+        while wait_for("/grid_generator/result", Image).header.stamp < at_view:
             assert time.monotonic() < deadline, "no grid result from an image taken after the move"
 
     def test_1_cells_in_world_within_5_mm_and_all_free(self):

@@ -11,7 +11,7 @@ import numpy as np
 import rospy
 import rostest
 from fruitpack_msgs.msg import InstanceSegmentation
-from fruitpack_msgs.srv import NextBestView, NextBestViewRequest, SimSetJointPositions
+from fruitpack_msgs.srv import NextBestView, NextBestViewRequest
 from sensor_msgs import point_cloud2
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 from visualization_msgs.msg import MarkerArray
@@ -21,6 +21,7 @@ from fruitpack.motion import make_motion_planner
 from fruitpack.nbv import load_nbv_settings
 from fruitpack.robot import load_robot_params
 from fruitpack.robot.pose_fields import pose_matrix
+from fruitpack.sim.ros_setup import place_arm
 from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack.workcell import view_pose
 
@@ -31,8 +32,6 @@ class NextBestViewNodeTest(unittest.TestCase):
         rospy.init_node("test_next_best_view_node")
         cls.planner = make_motion_planner()
         cls.q = load_robot_params().ready_pose
-        rospy.wait_for_service("/sim/set_joint_positions", 60)
-        cls.set_q = rospy.ServiceProxy("/sim/set_joint_positions", SimSetJointPositions)
         rospy.wait_for_service("/fruitpack/next_best_view", 120)
         cls.nbv = rospy.ServiceProxy("/fruitpack/next_best_view", NextBestView)
         cls.candidates = {v.name: v.pose for v in load_nbv_settings().views()}
@@ -42,19 +41,19 @@ class NextBestViewNodeTest(unittest.TestCase):
         plan = cls.planner.viewpoint(cls.q, T_camera)
         assert plan["feasible"], plan["reason"]
         cls.q = np.array(plan["states"][-1])
-        assert cls.set_q(list(cls.q)).success
-        time.sleep(1.0)
+        cls.at_view = place_arm(cls.q)
 
-    @staticmethod
-    def request_now(visited, reset):
-        """A request from a cloud and the true masks of one moment, the target the most exposed fruit."""
+    @classmethod
+    def request_now(cls, visited, reset):
+        """A request from a cloud and the true masks of one moment at the current view, the target
+        the most exposed fruit."""
         masks = {}
         sub = rospy.Subscriber("/sim/instance_mask", Image, lambda m: masks.__setitem__(m.header.stamp, m))
         info = rospy.wait_for_message("/camera/color/camera_info", CameraInfo, timeout=60)
         deadline = time.time() + 60
         while time.time() < deadline:
             cloud = rospy.wait_for_message("/fruitpack/cloud", PointCloud2, timeout=60)
-            if cloud.header.stamp in masks:
+            if cloud.header.stamp >= cls.at_view and cloud.header.stamp in masks:
                 break
         sub.unregister()
         truth = masks[cloud.header.stamp]

@@ -9,11 +9,12 @@ import numpy as np
 import rospy
 import rostest
 from fruitpack_msgs.msg import InstanceSegmentation
-from fruitpack_msgs.srv import Segment, SimSetJointPositions
+from fruitpack_msgs.srv import Segment
 from sensor_msgs.msg import Image
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
+from fruitpack.sim.ros_setup import place_arm
 from fruitpack.vision.image_codec import decode_image
 from fruitpack.workcell import view_pose
 
@@ -30,9 +31,7 @@ class SegmentationNodeTest(unittest.TestCase):
         rospy.init_node("test_segmentation_node")
         plan = make_motion_planner().viewpoint(load_robot_params().ready_pose, view_pose("top"))
         assert plan["feasible"], plan["reason"]
-        rospy.wait_for_service("/sim/set_joint_positions", 60)
-        assert rospy.ServiceProxy("/sim/set_joint_positions", SimSetJointPositions)(list(plan["states"][-1])).success
-        time.sleep(1.0)
+        cls.at_view = place_arm(plan["states"][-1])
         rospy.wait_for_service("/fruitpack/segment", 60)
         cls.segment = rospy.ServiceProxy("/fruitpack/segment", Segment)
 
@@ -40,7 +39,8 @@ class SegmentationNodeTest(unittest.TestCase):
         colours = {}
         sub = rospy.Subscriber("/camera/color/image_raw", Image, lambda m: colours.__setitem__(m.header.stamp, m))
         truth_msg = rospy.wait_for_message("/sim/instance_mask", Image, timeout=60)
-        while truth_msg.header.stamp not in colours:  # the colour frame of the same moment
+        # the colour frame of the same moment, taken at the view
+        while truth_msg.header.stamp not in colours or truth_msg.header.stamp < self.at_view:
             truth_msg = rospy.wait_for_message("/sim/instance_mask", Image, timeout=60)
         sub.unregister()
         colour = colours[truth_msg.header.stamp]
