@@ -10,6 +10,8 @@ perception:
   outlier_removal: radius      # radius | statistical
   outlier_neighbours: 25
   outlier_radius: 0.015        # m
+  grid_max_rate: 1.0           # Hz of camera stamps the grid detector processes at most (0: every frame);
+                               # the loop reads the grid once a run, and each frame costs ArUco on the whole image
 nbv:
   # Next-best-view (fruitpack.nbv, thesis 3.5). The minimum gain is perception.min_information_gain
   # and a point's footprint in the gain images is perception.voxel_size.
