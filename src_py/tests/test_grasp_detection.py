@@ -71,3 +71,49 @@ def test_a_fruit_in_the_tray_is_not_a_target_however_exposed():
     # Without a pick region the tray fruit is a target like any other (the check is what refuses it).
     anywhere = GraspDetector("geometric", pick_region=None).detect(points, K, instances, 1, T_WORLD_CAM)
     assert "outside the crate" not in anywhere.message
+
+
+def banana_points(centre_world, radius, length, rng, n=3000):
+    """The upper half of a horizontal cylinder along world x lying on the crate floor, and the
+    floor around it, in the camera frame."""
+    x = rng.uniform(-length / 2, length / 2, n)
+    a = rng.uniform(0.0, np.pi, n)
+    body = np.column_stack([centre_world[0] + x, centre_world[1] + radius * np.cos(a),
+                            centre_world[2] + radius * np.sin(a)])
+    xy = rng.uniform([-length / 2 - 0.03, -3 * radius], [length / 2 + 0.03, 3 * radius], size=(n, 2))
+    floor = np.column_stack([centre_world[0] + xy[:, 0], centre_world[1] + xy[:, 1],
+                             np.full(n, centre_world[2] - radius)])
+    floor = floor[np.abs(xy[:, 1]) > 1.1 * radius]
+    R, t = T_WORLD_CAM[:3, :3], T_WORLD_CAM[:3, 3]
+    return (body - t) @ R, (floor - t) @ R
+
+
+def test_a_banana_flat_on_the_crate_floor_is_grasped_once_its_grasps_may_back_off_the_floor():
+    from fruitpack.grasping.scoring import workcell_hits
+
+    rng = np.random.default_rng(1)
+    lo, hi = crate().inner_bounds()
+    radius = 0.017
+    centre = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2] + radius]  # lo[2]: the floor's top
+    body, floor = banana_points(centre, radius, 0.16, rng)
+    points = np.vstack([body, floor])
+    instances = np.zeros((480, 640), np.uint8)
+    paint(instances, body, 1)
+
+    # Grasped at its middle the fingertips reach into the floor: nearly every candidate is removed.
+    as_generated = GraspDetector("geometric", workcell_back_off=0.0).detect(points, K, instances, 1, T_WORLD_CAM)
+    det = GraspDetector("geometric", workcell_back_off=0.01).detect(points, K, instances, 1, T_WORLD_CAM)
+    assert det.success, det.message
+    kept_before = len(as_generated.selection.grasps) if as_generated.selection is not None else 0
+    assert as_generated.selection.removed_workcell > 0.8 * as_generated.candidates, as_generated.message
+    assert len(det.selection.grasps) > 4 * max(kept_before, 1), (as_generated.message, det.message)
+    assert det.selection.grasps.info["backed_off"] >= len(det.selection.grasps) - kept_before  # each extra one moved
+    grasps = det.selection.grasps
+    world = np.einsum("ij,njk->nik", T_WORLD_CAM, grasps.poses)
+    assert not workcell_hits(world, grasps.widths).any()
+    best = world[0]
+    tip, top = best[:3, 3] + 0.02 * best[:3, 2], best[:3, 3] - 0.02 * best[:3, 2]  # the 40 mm pad's ends
+    # The pads still span the banana's widest part (its centre height), the tips above the floor.
+    assert lo[2] < tip[2] <= centre[2] <= top[2]
+    assert abs(best[1, 3] - centre[1]) < 0.01, "closes across the banana"
+    assert best[2, 2] < -0.9, "from above"

@@ -115,3 +115,29 @@ def test_the_scorer_binding_matches_numpy_on_a_random_cloud():
     assert mismatches <= 1  # float32 against float64 at a box face, at most
     with pytest.raises(ValueError):
         make_scorer().score(poses, openings[:3], points, target)
+
+
+def test_back_off_moves_only_grasps_in_the_workcell_and_only_as_far_as_needed():
+    from fruitpack.grasping.candidates import GraspSet
+    from fruitpack.grasping.scoring import back_off_from_workcell, workcell_hits
+    from fruitpack.workcell import crate
+
+    lo, hi = crate().inner_bounds()
+    centre = (lo + hi) / 2
+    down = np.eye(4)
+    down[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    poses = np.tile(down, (3, 1, 1))
+    poses[0, :3, 3] = [centre[0], centre[1], lo[2] + 0.017]  # tips 3 mm into the floor
+    poses[1, :3, 3] = [centre[0], centre[1], lo[2] + 0.050]  # clear
+    poses[2, :3, 3] = [lo[0] - 0.01, centre[1], lo[2] + 0.050]  # in the wall: no back-off along z clears it
+    grasps = GraspSet(poses, np.full(3, 0.04), np.array([0.9, 0.8, 0.7]))
+    assert workcell_hits(grasps.poses, grasps.widths).tolist() == [True, False, True]
+
+    moved, n = back_off_from_workcell(grasps, np.eye(4), 0.02)
+    assert n == 1
+    dz = moved.poses[:, 2, 3] - grasps.poses[:, 2, 3]
+    assert dz[0] == pytest.approx(0.005) or dz[0] == pytest.approx(0.010)  # the first 5 mm step clear of it
+    assert dz[1] == 0.0 and dz[2] == 0.0
+    assert workcell_hits(moved.poses, moved.widths).tolist() == [False, False, True]
+    assert np.array_equal(moved.scores, grasps.scores)
+    assert back_off_from_workcell(grasps, np.eye(4), 0.0)[1] == 0

@@ -12,7 +12,7 @@ import numpy as np
 
 from fruitpack.grasping.candidates import GraspSet
 from fruitpack.grasping.generators import make_generator
-from fruitpack.grasping.scoring import Selection, make_scorer, select
+from fruitpack.grasping.scoring import Selection, back_off_from_workcell, make_scorer, select
 
 PICK_REGION_MARGIN = 0.01  # m beyond the crate's inner walls (a fruit leaning on the rim)
 
@@ -65,14 +65,16 @@ class Detection:
 class GraspDetector:
     def __init__(self, generator: str = "geometric", count_fn: Optional[CountFn] = None, modified_score: bool = True,
                  min_target_points: int = 20, max_targets: Optional[int] = None,
-                 target_policy: Optional[str] = None, pick_region: Union[str, None, Tuple] = "crate"):
+                 target_policy: Optional[str] = None, pick_region: Union[str, None, Tuple] = "crate",
+                 workcell_back_off: Optional[float] = None):
         """target_id 0 lets the detector choose among the `max_targets` most exposed fruit:
         `target_policy` "first" takes the most exposed one that has a grasp, "best" the one
         whose best grasp scores highest after selection (defaults: fruitpack.yaml).
         `pick_region`: a target whose points' centroid lies outside it (in x and y, world) is
         not grasped: "crate" (the crate's inside, PICK_REGION_MARGIN wider), (lo, hi) corners, or
         None for anywhere. An oblique view sees the tray as well, and fruit already placed
-        there are segmented like any other."""
+        there are segmented like any other. `workcell_back_off` (m, default fruitpack.yaml): how
+        far a candidate reaching into the workcell may be moved back along its approach."""
         from fruitpack.config import load_config
 
         cfg = load_config()["grasping"]
@@ -81,6 +83,8 @@ class GraspDetector:
         if target_policy not in ("first", "best"):
             raise ValueError("target_policy must be 'first' or 'best'")
         self.max_targets, self.target_policy = max_targets, target_policy
+        self.workcell_back_off = float(cfg["workcell_back_off"] if workcell_back_off is None else workcell_back_off)
+        self._workcell_filter_default = bool(cfg["remove_workcell_collisions"])
         # Overrides of scoring.select's fruitpack.yaml defaults (a, b, under_table_filter,
         # remove_body_collisions, workcell_filter), e.g. from dynamic_reconfigure.
         self.selection_options = {}
@@ -161,6 +165,9 @@ class GraspDetector:
         if not len(grasps):
             return Detection(False, f"the {self.generator.name} generator found no grasp on target {target_id}"
                                     + (f": {grasps.info['reason']}" if "reason" in grasps.info else ""), target_id)
+        if self.selection_options.get("workcell_filter", self._workcell_filter_default):
+            grasps, moved = back_off_from_workcell(grasps, T_world_cam, self.workcell_back_off)
+            grasps.info["backed_off"] = moved
         counts = self.count_fn(grasps, points, flags)
         sel = select(grasps, points, flags, T_world_cam, modified_score=self.modified_score, counts=counts,
                      **self.selection_options)

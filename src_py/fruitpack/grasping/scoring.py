@@ -1,7 +1,8 @@
 """Collision scoring and grasp selection (thesis 3.3, eq. 3.2 and 3.3).
 
 Counts come from the C++ `GripperCollisionScorer` (boxes from gripper.yaml, the one source).
-Selection: drop grasps from under the table (SPEC: roll and pitch from the straight-down grasp
+Before scoring, a candidate reaching into the workcell may be moved back along its approach
+(`back_off_from_workcell`, grasping.workcell_back_off). Selection: drop grasps from under the table (SPEC: roll and pitch from the straight-down grasp
 within [-pi/2, pi/2], i.e. the approach must point down in world), drop grasps whose hand or
 fingers would overlap the known workcell (crate walls, table, tray) at the grasp or on the
 approach from the pre-grasp (the cloud sees the walls only from one side), drop any body
@@ -13,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -113,6 +114,38 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     kept = grasps.subset(order)
     kept.scores = final[np.argsort(-final, kind="stable")]
     return Selection(kept, counts[order], grasps.scores[order], int(under.sum()), int(body.sum()), int(hits.sum()))
+
+
+BACK_OFF_STEP = 0.005  # m
+
+
+def back_off_from_workcell(grasps: GraspSet, T_world_cam: np.ndarray, max_back: float,
+                           step: float = BACK_OFF_STEP) -> Tuple[GraspSet, int]:
+    """Candidates whose gripper reaches into the workcell, moved back along their own approach in
+    `step`s up to `max_back` to the first pose clear of it; the others as they are. A fruit lying
+    low on the crate floor (a banana is 35 mm high) is grasped at its middle, and the fingertips
+    hang half a pad below the TCP, into the floor; a few millimetres higher the pads still close
+    on the fruit's widest part. A candidate still in the workcell at `max_back` is left for
+    `select` to remove. Returns the grasps and how many were moved."""
+    if max_back <= 0 or not len(grasps):
+        return grasps, 0
+    poses = grasps.poses.copy()
+    world = np.einsum("ij,njk->nik", T_world_cam, poses)
+    todo = workcell_hits(world, grasps.widths)
+    moved = 0
+    for back in np.arange(1, int(round(max_back / step)) + 1) * step:
+        idx = np.nonzero(todo)[0]
+        if not len(idx):
+            break
+        shifted = world[idx].copy()
+        shifted[:, :3, 3] -= back * shifted[:, :3, 2]
+        clear = ~workcell_hits(shifted, grasps.widths[idx])
+        done = idx[clear]
+        poses[done, :3, 3] -= back * poses[done, :3, 2]
+        todo[done] = False
+        moved += len(done)
+    out = GraspSet(poses, grasps.widths, grasps.scores, dict(grasps.info))
+    return out, moved
 
 
 def workcell_hits(poses_world: np.ndarray, widths: np.ndarray) -> np.ndarray:

@@ -34,6 +34,8 @@ grasping:
   score_weight_b: 5.0          # collateral grasps
   remove_body_collisions: true
   remove_workcell_collisions: true  # hand or fingers in the known crate, table or tray
+  workcell_back_off: 0.01      # m: a candidate reaching into the workcell moves back along its approach, 5 mm
+                               # at a time up to this, to its first pose clear of it (0: removed as it is)
   under_table_filter: true     # roll and pitch from the straight-down grasp within [-pi/2, pi/2]
   grip:                        # per fruit kind (soft fingers): franka_gripper grasp force [N], closing speed [m/s]
     apple: {force: 10.0, speed: 0.05}
