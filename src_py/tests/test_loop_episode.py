@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 
 from fruitpack.config import grip_for, load_config
 from fruitpack.loop.episode import metrics_table, read_jsonl, summarise_episode
-from fruitpack.loop.settings import LoopSettings, is_held, pose_offset, release_pose
+from fruitpack.loop.settings import LoopSettings, is_held, pose_offset, release_pose, release_poses
 from fruitpack.loop.state_machine import DEFAULT_LIMITS, State
 from fruitpack.robot.ik import top_down_grasp_pose
 from fruitpack.workcell import load_fruit_catalogue, view_pose
@@ -65,6 +65,20 @@ def test_the_release_pose_points_down_over_the_cell_and_keeps_the_grasp_yaw():
         assert np.isclose(np.linalg.det(T[:3, :3]), 1.0)
         yaw = np.arctan2(T[1, 1], T[0, 1])
         assert yaw == pytest.approx(0.7, abs=1e-9)  # the fingers close along the grasp's (horizontal) axis
+
+
+def test_the_other_release_poses_turn_the_hand_about_the_vertical_and_nothing_else():
+    grasp = top_down_grasp_pose([0.4, -0.2, 0.05], closing_axis=(np.cos(0.7), np.sin(0.7), 0.0))
+    poses = release_poses([0.45, 0.27, 0.01], grasp, 0.075)
+    np.testing.assert_array_equal(poses[0], release_pose([0.45, 0.27, 0.01], grasp, 0.075))
+    yaws = []
+    for T in poses:
+        np.testing.assert_allclose(T[:3, 3], [0.45, 0.27, 0.085])
+        np.testing.assert_allclose(T[:3, 2], [0, 0, -1], atol=1e-12)
+        np.testing.assert_allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-12)
+        yaws.append(np.degrees(np.arctan2(T[1, 1], T[0, 1])))
+    turned = [((y - yaws[0] + 180.0) % 360.0) - 180.0 for y in yaws[1:]]
+    assert turned == pytest.approx([-180.0, 90.0, -90.0])
 
 
 def test_held_means_the_fingers_stopped_between_closed_and_the_opening():

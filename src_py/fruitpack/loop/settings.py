@@ -106,6 +106,24 @@ def release_pose(cell_centre_world, grasp_world: np.ndarray, height: float) -> n
     return T
 
 
+RELEASE_YAW_ALTERNATIVES_DEG = (180.0, 90.0, -90.0)
+
+
+def release_poses(cell_centre_world, grasp_world: np.ndarray, height: float) -> list:
+    """`release_pose` first, then the same pose with the hand turned about the vertical by
+    RELEASE_YAW_ALTERNATIVES_DEG: a round fruit over a round cell can be let go at any yaw, and
+    a cell whose descent the wrist cannot keep straight at the first yaw (near a joint limit)
+    may be reached at another."""
+    first = release_pose(cell_centre_world, grasp_world, height)
+    out = [first]
+    for deg in RELEASE_YAW_ALTERNATIVES_DEG:
+        c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+        T = first.copy()
+        T[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ first[:3, :3]
+        out.append(T)
+    return out
+
+
 def is_held(width: float, held_min_width: float, opening: float) -> bool:
     """The fingers stopped on something: at least `held_min_width` apart (closed on nothing
     they meet) and short of the opening they closed from."""
