@@ -26,6 +26,9 @@ from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack.workcell import view_pose
 
 
+NODE_START_MARGIN_S = 0.5
+
+
 class NextBestViewNodeTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -33,6 +36,9 @@ class NextBestViewNodeTest(unittest.TestCase):
         cls.planner = make_motion_planner()
         cls.q = load_robot_params().ready_pose
         rospy.wait_for_service("/fruitpack/next_best_view", 120)
+        # The node's TF history starts when it does: clouds from before that cannot be put in
+        # world there (half a second of sim time covers this node's /clock trailing the sim's).
+        cls.node_ready = rospy.Time.now() + rospy.Duration(NODE_START_MARGIN_S)
         cls.nbv = rospy.ServiceProxy("/fruitpack/next_best_view", NextBestView)
         cls.candidates = {v.name: v.pose for v in load_nbv_settings().views()}
 
@@ -53,7 +59,7 @@ class NextBestViewNodeTest(unittest.TestCase):
         deadline = time.time() + 60
         while time.time() < deadline:
             cloud = rospy.wait_for_message("/fruitpack/cloud", PointCloud2, timeout=60)
-            if cloud.header.stamp >= cls.at_view and cloud.header.stamp in masks:
+            if cloud.header.stamp >= max(cls.at_view, cls.node_ready) and cloud.header.stamp in masks:
                 break
         sub.unregister()
         truth = masks[cloud.header.stamp]
