@@ -76,6 +76,7 @@ class LockstepController:
     def __init__(self):
         self.velocities = None
         self.answered = 0
+        self.first_stamp = self.last_stamp = None  # of the states answered with a command (s)
         self.pub = rospy.Publisher("/joint_velocity_controller/command_stamped", JointState, queue_size=1,
                                    tcp_nodelay=True)
         rospy.Subscriber("/joint_states", JointState, self._on_state, queue_size=1, tcp_nodelay=True)
@@ -90,3 +91,7 @@ class LockstepController:
         cmd.velocity = list(v)
         self.pub.publish(cmd)
         self.answered += 1
+        t = state.header.stamp.to_sec()
+        if self.first_stamp is None:
+            self.first_stamp = t
+        self.last_stamp = t

@@ -20,24 +20,33 @@ class LockstepTest(unittest.TestCase):
         cls.sim.joints.wait(timeout=60)
         time.sleep(1.0)  # let the sim see the stamped publisher
 
-    def run_for(self, velocities, seconds):
+    def run_for(self, velocities, seconds, min_wall_s=0.0):
+        """Command for `seconds` of sim time, and at least `min_wall_s` of wall time: how far
+        the sim runs ahead of the wall clock depends on the machine."""
+        start = time.monotonic()
+        self.controller.first_stamp = None
         self.controller.velocities = velocities
         self.sim.wait_sim(seconds)
+        while time.monotonic() - start < min_wall_s:
+            time.sleep(0.01)
         self.controller.velocities = None
 
     def test_1_joint1_at_0p2_rad_s_for_1_s_moves_0p2_rad_with_a_fresh_command_every_step(self):
         q0 = self.sim.q()[0]
-        t0 = self.sim.joints.wait().header.stamp.to_sec()
         self.run_for([0.2, 0, 0, 0, 0, 0, 0], 1.0)
-        t1 = self.sim.joints.wait().header.stamp.to_sec()
         self.sim.wait_sim(0.1)
         moved = self.sim.q()[0] - q0
-        self.assertAlmostEqual(moved, 0.2, delta=0.01, msg="joint 1 moved %.4f rad" % moved)
+        # Commanded from the first answered state to the last, then held up to the driver's
+        # command timeout (0.02 s); the test's own thread may stop it a little after 1 s.
+        commanded = self.controller.last_stamp - self.controller.first_stamp
+        self.assertGreaterEqual(commanded, 1.0 - 0.002)
+        self.assertAlmostEqual(moved, 0.2 * (commanded + 0.011), delta=0.006,
+                               msg="joint 1 moved %.4f rad in %.3f s of commands" % (moved, commanded))
         self.assertGreater(self.controller.answered, 900)
 
     def test_3_every_step_sees_a_fresh_command_while_the_controller_answers(self):
         t0 = self.sim.joints.wait().header.stamp.to_sec()
-        self.run_for([0.0] * 7, 4.0)
+        self.run_for([0.0] * 7, 4.0, min_wall_s=3.5)  # the sim reports its status once a second of wall time
         t1 = self.sim.joints.wait().header.stamp.to_sec()
         time.sleep(1.5)
         inside = [s for s in self.sim.status.history if t0 + 0.1 < s.header.stamp.to_sec() <= t1]
