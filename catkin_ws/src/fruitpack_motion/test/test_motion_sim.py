@@ -132,8 +132,11 @@ class MotionSimTest(unittest.TestCase):
         res = self.plan(PlanTrajectoryRequest.DISPOSE,
                         [top_down_grasp_pose([0.45, -0.26, 0.12]),
                          top_down_grasp_pose(tray().cell_center_world(2, 3) + [0, 0, 0.075])])
-        self.execute.send_goal(ExecutePlanGoal(plan=res.plan, velocity_scaling=1.0))
-        time.sleep(2.0)  # well into the motion
+        # Stretched to 20 s of sim time, and waited on in sim time: the stop must come mid-motion
+        # however far ahead of the wall clock the sim runs (the wall-clock waits below add
+        # seconds of sim time at ten times real time).
+        self.execute.send_goal(ExecutePlanGoal(plan=res.plan, velocity_scaling=0.5))
+        rospy.sleep(2.0)  # well into the motion
         # The 1 kHz command streams are only listened to around the stop (this test shares two
         # cores with the sim and the stack).
         with self.lock:

@@ -26,7 +26,7 @@ from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack.workcell import view_pose
 
 
-NODE_START_MARGIN_S = 0.5
+STARTUP_RETRIES = 5
 
 
 class NextBestViewNodeTest(unittest.TestCase):
@@ -36,9 +36,6 @@ class NextBestViewNodeTest(unittest.TestCase):
         cls.planner = make_motion_planner()
         cls.q = load_robot_params().ready_pose
         rospy.wait_for_service("/fruitpack/next_best_view", 120)
-        # The node's TF history starts when it does: clouds from before that cannot be put in
-        # world there (half a second of sim time covers this node's /clock trailing the sim's).
-        cls.node_ready = rospy.Time.now() + rospy.Duration(NODE_START_MARGIN_S)
         cls.nbv = rospy.ServiceProxy("/fruitpack/next_best_view", NextBestView)
         cls.candidates = {v.name: v.pose for v in load_nbv_settings().views()}
 
@@ -59,7 +56,7 @@ class NextBestViewNodeTest(unittest.TestCase):
         deadline = time.time() + 60
         while time.time() < deadline:
             cloud = rospy.wait_for_message("/fruitpack/cloud", PointCloud2, timeout=60)
-            if cloud.header.stamp >= max(cls.at_view, cls.node_ready) and cloud.header.stamp in masks:
+            if cloud.header.stamp >= cls.at_view and cloud.header.stamp in masks:
                 break
         sub.unregister()
         truth = masks[cloud.header.stamp]
@@ -73,6 +70,12 @@ class NextBestViewNodeTest(unittest.TestCase):
     def test_1_a_view_is_chosen_the_cloud_fuses_and_visited_views_are_skipped(self):
         self.look_from(view_pose("top"))
         res = self.nbv(self.request_now(["top"], True))
+        # The node's TF history starts when its listener first hears /tf, which at ten times real
+        # time can be seconds of sim time after its service is up: the first clouds may predate it.
+        for _ in range(STARTUP_RETRIES):
+            if res.success or "no transform" not in res.message:
+                break
+            res = self.nbv(self.request_now(["top"], True))
         self.assertTrue(res.success, res.message)
         rospy.loginfo("first choice %s (%s), %d fused points", res.view, res.reason, res.fused_points)
         self.assertIn(res.view, self.candidates)
