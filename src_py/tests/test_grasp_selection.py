@@ -83,6 +83,10 @@ def test_grasps_into_the_crate_walls_are_dropped():
     sel = select(grasps, np.zeros((0, 3)), None, T_world_cam)
     assert sel.removed_workcell == 1
     np.testing.assert_allclose(sel.original_scores, [0.5, 0.4])
+    # a mask already computed (back_off_from_workcell's) is taken as it is, not recomputed
+    known = select(grasps, np.zeros((0, 3)), None, T_world_cam, in_workcell=np.array([True, False, False]))
+    assert known.removed_workcell == 1
+    np.testing.assert_allclose(known.original_scores, [0.9, 0.4])
 
 
 def test_modified_score_formula():
@@ -133,11 +137,12 @@ def test_back_off_moves_only_grasps_in_the_workcell_and_only_as_far_as_needed():
     grasps = GraspSet(poses, np.full(3, 0.04), np.array([0.9, 0.8, 0.7]))
     assert workcell_hits(grasps.poses, grasps.widths).tolist() == [True, False, True]
 
-    moved, n = back_off_from_workcell(grasps, np.eye(4), 0.02)
+    moved, n, still_in = back_off_from_workcell(grasps, np.eye(4), 0.02)
     assert n == 1
     dz = moved.poses[:, 2, 3] - grasps.poses[:, 2, 3]
     assert dz[0] == pytest.approx(0.005) or dz[0] == pytest.approx(0.010)  # the first 5 mm step clear of it
     assert dz[1] == 0.0 and dz[2] == 0.0
     assert workcell_hits(moved.poses, moved.widths).tolist() == [False, False, True]
+    assert still_in.tolist() == [False, False, True]
     assert np.array_equal(moved.scores, grasps.scores)
-    assert back_off_from_workcell(grasps, np.eye(4), 0.0)[1] == 0
+    assert back_off_from_workcell(grasps, np.eye(4), 0.0)[1:] == (0, None)

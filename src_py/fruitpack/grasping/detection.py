@@ -165,12 +165,13 @@ class GraspDetector:
         if not len(grasps):
             return Detection(False, f"the {self.generator.name} generator found no grasp on target {target_id}"
                                     + (f": {grasps.info['reason']}" if "reason" in grasps.info else ""), target_id)
+        in_workcell = None
         if self.selection_options.get("workcell_filter", self._workcell_filter_default):
-            grasps, moved = back_off_from_workcell(grasps, T_world_cam, self.workcell_back_off)
+            grasps, moved, in_workcell = back_off_from_workcell(grasps, T_world_cam, self.workcell_back_off)
             grasps.info["backed_off"] = moved
         counts = self.count_fn(grasps, points, flags)
         sel = select(grasps, points, flags, T_world_cam, modified_score=self.modified_score, counts=counts,
-                     **self.selection_options)
+                     in_workcell=in_workcell, **self.selection_options)
         if not len(sel.grasps):
             return Detection(False, f"no grasp on target {target_id} survives selection ({len(grasps)} candidates: "
                                     f"{sel.removed_under_table} from under the table, {sel.removed_workcell} into the "

@@ -82,9 +82,12 @@ class Selection:
 def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T_world_cam: np.ndarray,
            a: Optional[float] = None, b: Optional[float] = None, modified_score: bool = True,
            under_table_filter: Optional[bool] = None, remove_body_collisions: Optional[bool] = None,
-           workcell_filter: Optional[bool] = None, scorer=None, counts: Optional[np.ndarray] = None) -> Selection:
+           workcell_filter: Optional[bool] = None, scorer=None, counts: Optional[np.ndarray] = None,
+           in_workcell: Optional[np.ndarray] = None) -> Selection:
     """`counts` (N, 3): body, finger, collateral per grasp when already computed (the rt
-    machine's scoring service); otherwise `scorer` (or the C++ scorer) computes them here."""
+    machine's scoring service); otherwise `scorer` (or the C++ scorer) computes them here.
+    `in_workcell` (N,): which grasps reach into the workcell, when already known (as
+    `back_off_from_workcell` returns it); otherwise computed here."""
     from fruitpack.config import load_config
 
     cfg = load_config()["grasping"]
@@ -97,7 +100,9 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     keep &= ~under
     workcell_filter = cfg["remove_workcell_collisions"] if workcell_filter is None else workcell_filter
     hits = np.zeros(len(grasps), bool)
-    if workcell_filter and keep.any():
+    if workcell_filter and in_workcell is not None:
+        hits = np.asarray(in_workcell, bool) & keep
+    elif workcell_filter and keep.any():
         hits[keep] = workcell_hits(np.einsum("ij,njk->nik", T_world_cam, grasps.poses[keep]), grasps.widths[keep])
     keep &= ~hits
     if counts is None:
@@ -120,15 +125,16 @@ BACK_OFF_STEP = 0.005  # m
 
 
 def back_off_from_workcell(grasps: GraspSet, T_world_cam: np.ndarray, max_back: float,
-                           step: float = BACK_OFF_STEP) -> Tuple[GraspSet, int]:
+                           step: float = BACK_OFF_STEP) -> Tuple[GraspSet, int, Optional[np.ndarray]]:
     """Candidates whose gripper reaches into the workcell, moved back along their own approach in
     `step`s up to `max_back` to the first pose clear of it; the others as they are. A fruit lying
     low on the crate floor (a banana is 35 mm high) is grasped at its middle, and the fingertips
     hang half a pad below the TCP, into the floor; a few millimetres higher the pads still close
     on the fruit's widest part. A candidate still in the workcell at `max_back` is left for
-    `select` to remove. Returns the grasps and how many were moved."""
+    `select` to remove. Returns the grasps, how many were moved and which are still in the
+    workcell (None where nothing was checked: `max_back` 0), for `select`'s `in_workcell`."""
     if max_back <= 0 or not len(grasps):
-        return grasps, 0
+        return grasps, 0, None
     poses = grasps.poses.copy()
     world = np.einsum("ij,njk->nik", T_world_cam, poses)
     todo = workcell_hits(world, grasps.widths)
@@ -145,7 +151,7 @@ def back_off_from_workcell(grasps: GraspSet, T_world_cam: np.ndarray, max_back: 
         todo[done] = False
         moved += len(done)
     out = GraspSet(poses, grasps.widths, grasps.scores, dict(grasps.info))
-    return out, moved
+    return out, moved, todo
 
 
 def workcell_hits(poses_world: np.ndarray, widths: np.ndarray) -> np.ndarray:
