@@ -36,8 +36,9 @@ def _free_port() -> int:
 
 
 def _node_rtfs(camera_rates, seconds: float = 20.0) -> dict:
-    """Start a master, then the sim node (15 apples, headless, free-running) once per camera
-    rate, and read its /sim/status for `seconds` each (the first report, start-up, skipped)."""
+    """Start a master, then the sim node (15 apples, headless, free-running: no limit on its
+    real-time factor) once per camera rate, and read its /sim/status for `seconds` each (the
+    first report, start-up, skipped)."""
     import rospy
     from fruitpack_msgs.msg import SimStatus
 
@@ -60,7 +61,7 @@ def _node_rtfs(camera_rates, seconds: float = 20.0) -> dict:
         rospy.Subscriber("/sim/status", SimStatus, lambda m: rtfs.append(m.real_time_factor))
         for rate in camera_rates:
             node = subprocess.Popen(["roslaunch", "fruitpack_sim", "sim_robot.launch", "count:=15",
-                                     f"camera_rate:={rate}"], env=env, stdout=subprocess.DEVNULL,
+                                     f"camera_rate:={rate}", "max_real_time_factor:=0"], env=env, stdout=subprocess.DEVNULL,
                                     stderr=subprocess.DEVNULL)
             try:
                 rtfs.clear()

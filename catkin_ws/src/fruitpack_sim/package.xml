@@ -7,14 +7,16 @@
   <license>Apache-2.0</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <build_depend>pybind11-dev</build_depend>
 
+  <depend>roscpp</depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <depend>sensor_msgs</depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>fruitpack_description</exec_depend>
   <exec_depend>fruitpack_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>tf2_ros</exec_depend>

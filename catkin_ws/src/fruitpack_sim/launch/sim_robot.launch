@@ -7,6 +7,7 @@
   <arg name="layout" default="random" doc="random, or walls: every fruit dropped against a crate wall"/>
   <arg name="command_timeout" default="0.02" doc="s; 0 keeps the last command (plain JointGroupVelocityController)"/>
   <arg name="realtime" default="false" doc="pace the simulation to wall time"/>
+  <arg name="max_real_time_factor" default="" doc="otherwise at most this many times real time (0: no limit); empty: sim.yaml's"/>
   <arg name="camera_rate" default="5.0"/>
   <arg name="ideal_depth" default="false"/>
   <arg name="lockstep_timeout" default="0.003" doc="s of wall time the sim waits for the stamped command"/>
@@ -28,6 +29,7 @@
     <param name="layout" value="$(arg layout)"/>
     <param name="command_timeout" value="$(arg command_timeout)"/>
     <param name="realtime" value="$(arg realtime)"/>
+    <param if="$(eval arg('max_real_time_factor') != '')" name="max_real_time_factor" value="$(arg max_real_time_factor)"/>
     <param name="camera_rate" value="$(arg camera_rate)"/>
     <param name="ideal_depth" value="$(arg ideal_depth)"/>
     <param name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
