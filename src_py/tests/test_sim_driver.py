@@ -58,6 +58,27 @@ def test_joint_velocity_is_tracked_and_stops_within_the_timeout(robot):
     assert np.max(np.abs(runner.joint_state().velocity[:7])) < 1e-3
 
 
+def test_the_runner_says_whether_the_arm_or_the_fingers_move():
+    # the sim node paces itself by it (max_real_time_factor while moving, idle_real_time_factor still)
+    runner = SimRunner("apple", 0, 0)
+    runner.step()
+    assert not runner.moving
+    runner.command([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05])
+    runner.step()
+    assert runner.moving
+    for _ in range(30):  # the command times out after 20 ms: the arm stands still
+        runner.step()
+    assert not runner.moving
+    assert runner.gripper.move(0.02, 0.05) is None
+    runner.step()
+    assert runner.moving
+    for _ in range(3000):
+        runner.step()
+        if runner.gripper.done is not None:
+            break
+    assert runner.gripper.done is not None and not runner.moving
+
+
 def test_settled_fruit_sleeps_while_the_arm_moves_and_wakes_when_the_hand_reaches_it(kin):
     runner = SimRunner("apple", 15, 0)
     w = runner.world

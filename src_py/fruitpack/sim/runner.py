@@ -27,6 +27,7 @@ FAULTS = ("freeze_camera", "stop_joint_states", "nan_depth", "zero_depth", "slip
           # colour and depth published under encodings that do not match their data (sim_node)
           "wrong_camera_encodings")
 CAMERA_STAMP_SHIFT_S = 5.0
+MOVING_JOINT_SPEED = 1e-4  # rad/s: a commanded joint velocity above this moves the arm
 
 
 @dataclass
@@ -71,6 +72,7 @@ class SimRunner:
         self.layout = layout  # scene layout (sim.scene.LAYOUTS) of every scene built
         self.calibration_board = calibration_board  # the hand-eye calibration board on the table
         self.stats = RunnerStats()
+        self._arm_commanded = False
         self.reset(fruit, count, seed)
 
     # ----------------------------------------------------------------- scene
@@ -119,9 +121,16 @@ class SimRunner:
         return float(self.world.model.opt.timestep)
 
     # ----------------------------------------------------------------- stepping
+    @property
+    def moving(self) -> bool:
+        """The arm was commanded to move in the last step, or a gripper action is running."""
+        return self._arm_commanded or self.gripper.busy
+
     def step(self):
         w = self.world
-        w.data.ctrl[: self.driver.dof] = self.driver.velocity(self.time)
+        v = self.driver.velocity(self.time)
+        self._arm_commanded = bool(np.any(np.abs(v) > MOVING_JOINT_SPEED))
+        w.data.ctrl[: self.driver.dof] = v
         self.gripper.update(self.dt)
         if self.stats.faults["slip_held_fruit"]:
             self._make_held_fruit_slip()

@@ -4,13 +4,16 @@ count: 15
 seed: 0
 command_timeout: 0.02     # s of sim time; 0 keeps the last command forever (plain JointGroupVelocityController)
 camera_rate: 5.0          # Hz of sim time, and at most this many frames per second of wall time
-clock_rate: 100.0         # Hz of sim time, /clock (joint states stay at 1 kHz); 1000: every step
-decimated_state_rate: 100.0  # Hz of sim time, /sim/joint_states_decimated (TF and the planner read it)
+clock_rate: 50.0          # Hz of sim time, /clock (joint states stay at 1 kHz); 1000: every step
+decimated_state_rate: 50.0   # Hz of sim time, /sim/joint_states_decimated (TF and the planner read it)
+                          # Both go to every Python node several times a wall second more at 2.5x
+                          # real time: at 100 Hz, the loop's own threads fell behind (false outages)
 lockstep: true            # wait for the controller's stamped command after each state
 lockstep_timeout: 0.003   # s of wall time, then step on with the last command and count a miss
 realtime: false           # pace the simulation to wall time
-max_real_time_factor: 2.5 # otherwise at most this fast (0: no limit): a sim racing while the arm stands
-                          # still takes the CPU perception needs; motions run at about 2-2.5x anyway
+max_real_time_factor: 2.5 # otherwise at most this fast while the arm or the fingers move (0: no limit)
+idle_real_time_factor: 1.0  # and this fast while they stand still: a sim racing while the arm waits
+                          # for perception takes the CPU perception needs
 ideal_depth: false        # true: rendered depth without the sensor model
 gripper_rate: 30.0        # Hz, /franka_gripper/joint_states
 ground_truth_rate: 10.0   # Hz, /sim/fruit

@@ -44,9 +44,10 @@ class SimInterfaceTest(unittest.TestCase):
         self.assertTrue(np.all(np.isfinite(q1)))
         self.assertLess(np.max(np.abs(q1 - q0)), 1e-3)
 
-    def test_decimated_joint_states_are_every_tenth_state_and_drive_tf(self):
-        """robot_state_publisher reads the 100 Hz copy: its messages are /joint_states messages
-        (same stamps and positions), 10 ms of sim time apart, and TF follows a moving joint."""
+    def test_decimated_joint_states_are_copies_at_their_rate_and_drive_tf(self):
+        """robot_state_publisher reads the decimated copy: its messages are /joint_states messages
+        (same stamps and positions), 1 / decimated_state_rate of sim time apart, and TF follows a
+        moving joint."""
         import tf2_ros
 
         full = Latest("/joint_states", JointState, history=3000)
@@ -61,7 +62,8 @@ class SimInterfaceTest(unittest.TestCase):
         by_stamp = {m.header.stamp.to_nsec(): m for m in list(full.history)}
         stamps = np.array([m.header.stamp.to_sec() for m in copies])
         self.assertGreater(len(stamps), 20)
-        self.assertAlmostEqual(float(np.median(np.diff(stamps))), 0.010, places=4)
+        period = 1.0 / float(rospy.get_param("/fruitpack_sim/decimated_state_rate"))
+        self.assertAlmostEqual(float(np.median(np.diff(stamps))), period, places=4)
         matched = [m for m in copies if m.header.stamp.to_nsec() in by_stamp]
         self.assertGreater(len(matched), 10, "no copy has the stamp of a /joint_states message")
         for m in matched:
