@@ -122,7 +122,7 @@ def test_each_attempt_says_where_its_wall_and_robot_time_went_state_by_state(tmp
     assert a.state_sim_s["return"] == pytest.approx(1.0)
     assert sum(a.state_sim_s.values()) == pytest.approx(a.sim_time_s)
     assert 0.1 <= a.state_wall_s["segment"] < 0.5
-    assert sum(a.state_wall_s.values()) <= a.wall_s
+    assert sum(a.state_wall_s.values()) <= a.wall_s + 0.0005 * len(a.state_wall_s)  # each rounded to 1 ms
     line = json.loads((tmp_path / "attempts.jsonl").read_text().splitlines()[0])
     assert line["state_wall_s"]["segment"] == pytest.approx(a.state_wall_s["segment"], abs=1e-3)
 
