@@ -342,6 +342,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("dispose_horizon", &MotionOptions::dispose_horizon)
       .def_readwrite("viewpoint_horizon", &MotionOptions::viewpoint_horizon)
       .def_readwrite("return_horizon", &MotionOptions::return_horizon)
+      .def_readwrite("push_horizon", &MotionOptions::push_horizon)
       .def_readwrite("feasibility_threshold", &MotionOptions::feasibility_threshold)
       .def_readwrite("collision_substeps", &MotionOptions::collision_substeps)
       .def_readwrite("escape_knots", &MotionOptions::escape_knots)
@@ -388,6 +389,12 @@ PYBIND11_MODULE(_core, m) {
                                 const Eigen::Matrix4d& cam) {
         return planToDict(p.returnToView(q0, toIso(cell), toIso(cam)));
       })
+      .def(
+          "push",
+          [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& start, const Eigen::Matrix4d& end) {
+            return planToDict(p.push(q0, toIso(start), toIso(end)));
+          },
+          py::arg("q0"), py::arg("start"), py::arg("end"), "the fingers closed: down to start, on to end")
       .def("back_off", [](const MotionPlanner& p, const Eigen::Matrix4d& pose, double extra_height) {
         return toMat(p.backOff(toIso(pose), extra_height));
       }, py::arg("pose"), py::arg("extra_height") = 0.0)

@@ -16,11 +16,16 @@ std::string toString(TrajectoryType type) {
       return "dispose";
     case TrajectoryType::Return:
       return "return";
+    case TrajectoryType::Push:
+      return "push";
   }
   return "unknown";
 }
 
 namespace {
+// The fingers closed (a push), for the collision check: run() reads an opening of 0 as fully open.
+constexpr double kClosedOpening = 1e-4;
+
 IlqrOptions withMotion(IlqrOptions o, const MotionOptions& motion) {
   o.dt = motion.dt;
   o.smoothness_weight = motion.smoothness_weight;
@@ -40,10 +45,11 @@ MotionPlanner::MotionPlanner(const std::string& urdf_xml, const Eigen::Isometry3
 }
 
 std::string MotionPlanner::checkOptions(const MotionOptions& o) {
-  if (o.grasp_horizon.size() != 2 || o.dispose_horizon.size() != 3 || o.return_horizon.size() != 2) {
-    return "horizons: grasp needs 2 knots, dispose 3, return 2";
+  if (o.grasp_horizon.size() != 2 || o.dispose_horizon.size() != 3 || o.return_horizon.size() != 2 ||
+      o.push_horizon.size() != 3) {
+    return "horizons: grasp needs 2 knots, dispose 3, return 2, push 3";
   }
-  for (const auto* h : {&o.grasp_horizon, &o.dispose_horizon, &o.return_horizon}) {
+  for (const auto* h : {&o.grasp_horizon, &o.dispose_horizon, &o.return_horizon, &o.push_horizon}) {
     for (std::size_t k = 0; k < h->size(); ++k) {
       if ((*h)[k] < 1 || (k > 0 && (*h)[k] <= (*h)[k - 1])) return "horizon knots must be positive and increasing";
     }
@@ -197,8 +203,8 @@ MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int ho
     return plan;
   }
   plan.feasible = true;
-  // A grasp keeps its planned timing: its approach pushes into the pile.
-  if (options_.retime && type != TrajectoryType::Grasp) {
+  // A grasp and a push keep their planned timing: they push into the pile.
+  if (options_.retime && type != TrajectoryType::Grasp && type != TrajectoryType::Push) {
     const double scale = timeScale(plan.ilqr);
     plan.dt = options_.dt * scale;
     for (auto& u : plan.ilqr.controls) u /= scale;  // the same states, reached sooner
@@ -297,6 +303,14 @@ MotionPlan MotionPlanner::returnToView(const JointVector& q0, const Eigen::Isome
   }
   const Eigen::Isometry3d retreat = liftFrom(*tcp, cell_pose);
   return run(TrajectoryType::Return, q0, h[1], {via(h[0], retreat), view}, {{0, h[0], *tcp, retreat}});
+}
+
+MotionPlan MotionPlanner::push(const JointVector& q0, const Eigen::Isometry3d& start,
+                               const Eigen::Isometry3d& end) const {
+  const auto& h = options_.push_horizon;
+  const Eigen::Isometry3d above = backOff(start);
+  return run(TrajectoryType::Push, q0, h[2], {via(h[0], above), goal(h[1], start), goal(h[2], end)},
+             {{h[0], h[1], above, start}, {h[1], h[2], start, end}}, {}, kClosedOpening);
 }
 
 }  // namespace fruitpack

@@ -492,8 +492,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--count", type=int, default=15)
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "demo")
-    p.add_argument("--layout", default="random", choices=["random", "walls"],
-                   help="walls: every fruit dropped against a crate wall")
+    p.add_argument("--layout", default="random", choices=["random", "walls", "corners"],
+                   help="walls: every fruit dropped against a crate wall; corners: into a corner")
     p.add_argument("--minutes", type=float, default=45.0, help="wall-time limit of the episode")
     p.add_argument("--gui", action="store_true", help="open rviz and the MuJoCo viewer")
     p.add_argument("--hand-eye-calibration", type=Path, default=None,

@@ -35,6 +35,7 @@ def motion_options() -> "_core.MotionOptions":
     o.grasp_horizon = [int(v) for v in cfg["grasp_horizon"]]
     o.dispose_horizon = [int(v) for v in cfg["dispose_horizon"]]
     o.return_horizon = [int(v) for v in cfg["return_horizon"]]
+    o.push_horizon = [int(v) for v in cfg["push_horizon"]]
     o.viewpoint_horizon = int(cfg["viewpoint_horizon"])
     o.feasibility_threshold = float(cfg["feasibility_threshold"])
     o.z_offset = float(cfg["z_offset"])

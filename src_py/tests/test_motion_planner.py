@@ -309,3 +309,34 @@ def test_the_tracking_evaluation_compares_settings_on_the_same_grasps(tmp_path):
     assert (tmp_path / "tracking.png").stat().st_size > 0
     rows = (tmp_path / "tracking.jsonl").read_text().splitlines()
     assert len(rows) >= 3 * 6
+
+
+def test_a_push_comes_down_in_a_crate_corner_and_runs_straight_along_the_floor_with_the_fingers_closed(planner, kin,
+                                                                                                   robot):
+    """The loop's nudge of an apple in the crate's corner (fruitpack.loop.nudge): down from above
+    the corner to the apple's top, then 60 mm towards the middle, both straight. With the fingers
+    closed they clear the walls that open ones would hit; into the wall, the push is refused."""
+    from fruitpack.loop.nudge import push_pose
+
+    opts = motion_options()
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
+    lo, _ = crate().inner_bounds()
+    u = np.array([1.0, 1.0]) / np.sqrt(2.0)
+    touch = lo[:2] + 0.037 - 0.010 * u  # 10 mm corner-side of an apple's centre that touches both walls
+    turned = np.diag([-1.0, -1.0, 1.0, 1.0])  # the wrist reaches this corner with the hand turned (Nudge.turned)
+    start = push_pose([*touch, lo[2] + 0.072 + 0.020], u) @ turned  # fingertips 3 mm into its top
+    end = push_pose([*(touch + 0.06 * u), lo[2] + 0.092], u) @ turned
+    push = planner.push(view["states"][-1], start, end)
+    check_plan(push, kin, [planner.back_off(start), start, end])
+    assert push["keypoint_steps"] == list(opts.push_horizon) == [40, 60, 100]
+    assert push["line_deviation"] < 1e-3 and len(push["lines"]) == 2
+    states = np.array(push["states"])
+    path = np.array([kin.forward(q)[:3, 3] for q in states[60:]])
+    assert np.ptp(path[:, 2]) < 1e-3  # level along the floor
+    # Fingers fully open at the same poses would reach into both walls.
+    for q in states[60::10]:
+        assert planner.collision(q, 1e-4, 0.0) is None
+    assert planner.collision(states[60], 0.08, 0.0) is not None
+    into_wall = planner.push(view["states"][-1], push_pose([lo[0] + 0.004, -0.26, lo[2] + 0.03], [1.0, 0.0]),
+                             push_pose([lo[0] + 0.064, -0.26, lo[2] + 0.03], [1.0, 0.0]))
+    assert not into_wall["feasible"] and "crate/wall_xmin" in into_wall["reason"], into_wall["reason"]

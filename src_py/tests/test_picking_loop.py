@@ -495,3 +495,72 @@ def test_views_that_fail_after_the_motion_do_not_send_the_arm_to_the_recovery_vi
     cell = StrandedCell(fruit=2, views=("top",), stranded=False, capture_failures=100)
     r = PickingLoop(cell).run()
     assert r.placed == 0 and "tray" not in cell.moves and "capture: no frame" in r.stop_reason
+
+
+class WallCell(ScriptedCell):
+    """Fruit `against` lie against a crate wall: no grasp on them until a nudge rolls one out."""
+
+    def __init__(self, against=(), nudge_fails=False, **kw):
+        super().__init__(**kw)
+        self.against = list(against)
+        self.nudge_fails = nudge_fails
+        self.nudged = []
+
+    def grasps(self, obs, seg):
+        free = [f for f in seg if f not in self.against]
+        return super().grasps(obs, free) if free else []
+
+    def plan_nudge(self, obs, seg):
+        candidates = [f for f in seg if f in self.against]
+        return ("nudge", candidates[0]) if candidates else None
+
+    def execute(self, plan):
+        if plan[0] == "nudge":
+            self.t += 5.0
+            if self.nudge_fails:
+                raise StepFailed("push trajectory not executed: stale joint states")
+            self.against.remove(plan[1])
+            self.nudged.append(plan[1])
+            return
+        super().execute(plan)
+
+
+def test_fruit_against_the_walls_are_nudged_out_one_by_one_and_then_picked(tmp_path):
+    cell = WallCell(fruit=3, against=(1, 2))
+    states = []
+    result = PickingLoop(cell, tmp_path / "attempts.jsonl", max_nudges=2,
+                         on_state=lambda s, n: states.append((s, n))).run()
+    assert result.placed == 3 and cell.nudged == [1, 2]
+    assert [a.nudges for a in result.attempts] == [0, 1, 1]
+    assert result.attempts[1].state_sim_s["nudge"] == pytest.approx(5.0)  # the nudge's time is the next attempt's
+    assert (State.PLAN_NUDGE, "nothing to nudge") in states  # the empty crate: nothing left to nudge
+    lines = [json.loads(x) for x in (tmp_path / "attempts.jsonl").read_text().splitlines()]
+    assert summarise(lines, 3)["nudges"] == 2 and summarise(lines, 3)["clearance"] == 1.0
+
+
+def test_without_nudges_fruit_against_the_walls_are_left(tmp_path):
+    cell = WallCell(fruit=3, against=(1, 2))
+    result = PickingLoop(cell, tmp_path / "attempts.jsonl", max_nudges=0).run()
+    assert result.placed == 1 and cell.nudged == [] and result.stop_reason == "no graspable fruit from any view"
+
+
+def test_nudges_are_bounded_per_cycle_and_a_failed_nudge_ends_the_loop_with_the_reason():
+    class Stubborn(WallCell):
+        def execute(self, plan):
+            if plan[0] == "nudge":
+                self.t += 5.0
+                self.nudged.append(plan[1])  # the fruit stays where it was
+                return
+            super().execute(plan)
+
+    cell = Stubborn(fruit=2, against=(1,))
+    result = PickingLoop(cell, max_nudges=2).run()
+    assert result.placed == 1 and cell.nudged == [1, 1]
+    assert result.stop_reason == "no graspable fruit from any view (2 nudges before)"
+
+    failing = WallCell(fruit=2, against=(1,), nudge_fails=True)
+    states = []
+    result = PickingLoop(failing, max_nudges=2, on_state=lambda s, n: states.append((s, n))).run()
+    assert result.placed == 1 and result.stop_reason == ("no graspable fruit from any view; the nudge failed "
+                                                          "(nudge: push trajectory not executed: stale joint states)")
+    assert any(s is State.NUDGE and "stale joint states" in n for s, n in states)

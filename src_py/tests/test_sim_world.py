@@ -66,7 +66,23 @@ def test_the_walls_layout_puts_the_fruit_against_the_crate_walls():
     print(f"within 6 mm of a wall: walls layout {walls:.0%}, random {random:.0%}")
     assert walls >= 0.65 and walls > random + 0.3
     with pytest.raises(ValueError, match="layout"):
-        sample_scene("apple", 3, 0, layout="corners")
+        sample_scene("apple", 3, 0, layout="spiral")
+
+
+def test_the_corners_layout_puts_the_fruit_into_the_crate_corners():
+    """The nudge's case: one apple dropped into each of two corners stays within 6 mm of both
+    walls of its corner after settling (seeds 2 and 3 draw two different corners)."""
+    from fruitpack.workcell import crate
+
+    lo, hi = crate().inner_bounds()
+    for seed in (2, 3):
+        world = SimWorld.build("apple", 2, seed, layout="corners")
+        world.settle()
+        p = world.fruit_positions()[:, :2]
+        r = np.array([f.size[1] for f in world.scene.fruits])[:, None]
+        gaps = np.minimum(p - lo[:2], hi[:2] - p) - r  # (fruit, axis) to the nearer wall
+        print(seed, np.round(gaps * 1000, 1))
+        assert np.all(gaps < 0.006), gaps
 
 
 def _settled_positions(fruit, seed):

@@ -9,7 +9,7 @@
 
 namespace fruitpack {
 
-enum class TrajectoryType { Viewpoint, Grasp, Dispose, Return };
+enum class TrajectoryType { Viewpoint, Grasp, Dispose, Return, Push };
 std::string toString(TrajectoryType type);
 
 struct MotionOptions {
@@ -21,6 +21,7 @@ struct MotionOptions {
   std::vector<int> dispose_horizon{45, 100, 200};  // knots: pre-grasp (lift), pre-dispose, cell
   int viewpoint_horizon = 60;
   std::vector<int> return_horizon{30, 70};   // knots: pre-dispose (the retreat), the first viewpoint
+  std::vector<int> push_horizon{40, 60, 100};  // knots: above the push's start, its start, its end
   double feasibility_threshold = 0.001;      // m, final end-effector position error (thesis section 5)
   int collision_substeps = 4;                // checks between knots
   int escape_knots = 10;                     // a plan starting in collision must be free within these
@@ -104,6 +105,9 @@ class MotionPlanner {
                      double opening = 0.0) const;
   MotionPlan returnToView(const JointVector& q0, const Eigen::Isometry3d& cell_pose,
                           const Eigen::Isometry3d& camera_pose) const;
+  // A push with the fingers closed (a nudge of a fruit away from a crate wall): down from
+  // above `start` (backOff) to `start` and on to `end`, both straight, `end` as the goal.
+  MotionPlan push(const JointVector& q0, const Eigen::Isometry3d& start, const Eigen::Isometry3d& end) const;
 
   // The pose z_offset back along the gripper's z (approach) axis, or further, until the TCP
   // is at the clearance height (plus `extra_height`), when the approach comes from above.

@@ -38,6 +38,7 @@ class LoopSettings:
     next_best_view: bool = True
     max_nbv_views: int = 2
     max_consecutive_failures: int = 0
+    max_nudges: int = 0  # nudges a cycle may make when no view gives a grasp (fruitpack.loop.nudge)
     limits: Dict[State, StepLimits] = field(default_factory=dict)
 
     def at_view(self, T_camera: np.ndarray, T_view: np.ndarray) -> bool:
@@ -78,7 +79,7 @@ class LoopSettings:
             open_speed=float(cfg["open_speed"]), sensor_timeout=float(cfg["sensor_timeout"]),
             call_timeout=float(cfg["call_timeout"]), grip_force=force, grip_speed=speed,
             next_best_view=bool(cfg["next_best_view"]), max_nbv_views=int(cfg["max_nbv_views"]),
-            max_consecutive_failures=int(cfg["max_consecutive_failures"]),
+            max_consecutive_failures=int(cfg["max_consecutive_failures"]), max_nudges=int(cfg["max_nudges"]),
             view_position_tolerance=float(cfg["view_position_tolerance"]),
             view_angle_tolerance=float(cfg["view_angle_tolerance"]), limits=limits)
 

@@ -39,6 +39,8 @@ class State(enum.Enum):
     EXECUTE_DISPOSE = "execute_dispose"
     OPEN = "open"
     RETURN = "return"
+    PLAN_NUDGE = "plan_nudge"
+    NUDGE = "nudge"
     DONE = "done"
 
 
@@ -70,6 +72,8 @@ DEFAULT_LIMITS: Dict[State, StepLimits] = {
     State.EXECUTE_DISPOSE: StepLimits(MOTION_BACKSTOP_S, 0),
     State.OPEN: StepLimits(30.0, 2),
     State.RETURN: StepLimits(MOTION_BACKSTOP_S, 1),
+    State.PLAN_NUDGE: StepLimits(20.0, 0),
+    State.NUDGE: StepLimits(MOTION_BACKSTOP_S, 0),
 }
 
 
@@ -79,6 +83,7 @@ DEFAULT_LIMITS: Dict[State, StepLimits] = {
 STALE_AFTER_OUTAGE = {State.EXECUTE_GRASP}
 
 DISPOSE_CELLS_TRIED = 3  # free cells planned for, in order, before a held fruit is given up
+NOTHING_GRASPABLE = "no graspable fruit from any view"
 
 
 class StepFailed(RuntimeError):
@@ -142,6 +147,7 @@ class Attempt:
     # and every try of the cycle included, so that a slow loop shows which step to make faster.
     state_wall_s: Dict[str, float] = field(default_factory=dict)
     state_sim_s: Dict[str, float] = field(default_factory=dict)
+    nudges: int = 0  # fruit nudged away from a crate wall during the cycle, before this attempt's grasp
 
 
 class PickingCell:
@@ -177,6 +183,12 @@ class PickingCell:
     def return_home(self) -> None: raise NotImplementedError
     def sim_time(self) -> float: return 0.0
 
+    def plan_nudge(self, observation, segmentation):
+        """When no view gives a grasp: a plan that rolls a fruit away from a crate wall (closed
+        fingers, fruitpack.loop.nudge), run with execute(); None when nothing is to be nudged
+        or no nudge is feasible. The next cycle starts at the first view."""
+        return None
+
 
 @dataclass
 class LoopResult:
@@ -197,6 +209,7 @@ class PickingLoop:
     min_grasp_score: float = 0.0  # a view whose best grasp scores less: the other views first, then the best of them
     max_nbv_views: int = 2  # views a cycle takes from cell.next_view before only the predefined ones are left
     max_consecutive_failures: int = 0  # > 0: stop after this many attempts in a row placed nothing (VGN's rule)
+    max_nudges: int = 0  # nudges a cycle may make when no view gives a grasp, before the loop ends
     dependency_wait_s: float = 600.0  # longest wait for one dependency to come back before the step fails
     backoff: Backoff = field(default_factory=Backoff)
     limits: Dict[State, StepLimits] = field(default_factory=lambda: dict(DEFAULT_LIMITS))
@@ -215,6 +228,7 @@ class PickingLoop:
         self._waits: List[str] = []
         self._state_wall: Dict[str, float] = {}  # per state, for the cycle under way
         self._state_sim: Dict[str, float] = {}
+        self._nudge_on = None  # (observation, segmentation) of the cycle's first view that segmented fruit
         self.waiting = ""  # what the loop waits for now ("" while nothing is down)
 
     # ------------------------------------------------------------- control
@@ -358,7 +372,23 @@ class PickingLoop:
         self._calls = self._reached = 0
         self._waited_s, self._waits = 0.0, []
         self._state_wall, self._state_sim = {}, {}
+        self._nudge_on = None
         attempt, reason, unreachable = self._look(index, used_cells, t0, sim0)
+        nudges, failed = 0, ""
+        while attempt is None and reason == NOTHING_GRASPABLE and nudges < self.max_nudges:
+            failed = self._nudge()
+            if failed is None:
+                break  # nothing to nudge
+            if failed:
+                reason += f"; the nudge failed ({failed})"
+                break
+            nudges += 1
+            self._nudge_on = None
+            attempt, reason, unreachable = self._look(index, used_cells, t0, sim0)
+        if nudges and attempt is None:
+            reason += f" ({nudges} nudge{'s' if nudges > 1 else ''} before)"
+        if attempt is not None:
+            attempt.nudges = nudges
         if unreachable and c.recovery_view:
             # Plans from an odd pose (an arm left at a far tray cell) can all fail where the
             # same views are reachable from a pose the loop knows.
@@ -369,6 +399,22 @@ class PickingLoop:
                 return None, f"{reason}; nor the {c.recovery_view} view ({e})"
             attempt, reason, _ = self._look(index, used_cells, t0, sim0)
         return attempt, reason
+
+    def _nudge(self) -> Optional[str]:
+        """A nudge from the cycle's first segmented view: "" once made, None when there is
+        nothing to nudge, else why its plan or motion failed (the loop then ends)."""
+        if self._nudge_on is None:
+            return None
+        try:
+            plan = self._step(State.PLAN_NUDGE, self.cell.plan_nudge, *self._nudge_on)
+            if plan is None:
+                self._enter(State.PLAN_NUDGE, "nothing to nudge")
+                return None
+            self._step(State.NUDGE, self.cell.execute, plan)
+        except StepFailed as e:
+            self._enter(State.NUDGE, f"nudge failed: {e}")
+            return str(e)
+        return ""
 
     def _look(self, index: int, used_cells: set, t0: float, sim0: float) -> Tuple[Optional[Attempt], str, bool]:
         """The views in turn until one gives a feasible grasp plan: the attempt, or None and the
@@ -409,6 +455,8 @@ class PickingLoop:
                 obs = self._step(State.CAPTURE, c.capture)
                 t_seg = time.time()
                 seg = self._step(State.SEGMENT, c.segment, obs)
+                if self._nudge_on is None:
+                    self._nudge_on = (obs, seg)
                 perception_s = time.time() - t_seg
                 free = [f for f in self._step(State.DETECT_GRID, c.detect_grid, obs) if f not in used_cells]
                 if not free:
@@ -450,7 +498,7 @@ class PickingLoop:
             return attempt, "", False
         if len(failures) == views_used:
             return None, "no view could be used (" + "; ".join(failures) + ")", unreachable == views_used
-        return None, "no graspable fruit from any view", False
+        return None, NOTHING_GRASPABLE, False
 
     def _next_best_view(self, obs, seg, visited: List[str]) -> Optional[str]:
         """cell.next_view's choice, or None (no observation, no choice, a visited view, or the
@@ -540,4 +588,5 @@ def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_
         "cycle_time_s": sum(a["sim_time_s"] for a in lines) / placed if placed else None,
         "wall_per_attempt_s": sum(a["wall_s"] for a in attempts) / n if n else None,
         "perception_latency_ms": sum(a.get("perception_ms", 0.0) for a in lines) / len(lines) if lines else None,
+        "nudges": sum(a.get("nudges", 0) for a in lines),  # those followed by an attempt
     }

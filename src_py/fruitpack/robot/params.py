@@ -81,6 +81,11 @@ class GripperParams:
         """panda_hand -> panda_hand_tcp along z: the centre of the pads' contact patch."""
         return self.finger_mount_z + self.finger_length - self.pad_length / 2.0
 
+    @property
+    def fingertip_below_tcp(self) -> float:
+        """How far the fingertips reach below panda_hand_tcp along z."""
+        return self.finger_mount_z + self.finger_length - self.tcp_z
+
 
 def _load_yaml(path: Path) -> dict:
     with open(paths.require(path)) as f:

@@ -85,7 +85,7 @@ def _yaw_tilt_quat(yaw: float, roll: float) -> List[float]:
     return [float(cy * cr), float(cy * sr), float(sy * sr), float(sy * cr)]
 
 
-LAYOUTS = ("random", "walls", "tray_full")
+LAYOUTS = ("random", "walls", "corners", "tray_full")
 
 
 def _sample_fruit(i: int, fruit: str, cat: dict, rng: np.random.Generator) -> FruitSpec:
@@ -114,7 +114,8 @@ def _sample_fruit(i: int, fruit: str, cat: dict, rng: np.random.Generator) -> Fr
 
 def sample_scene(fruit: str, count: int, seed: int, layout: str = "random") -> SceneSpec:
     """The scene of (fruit, count, seed). layout "walls" drops every fruit against one of the
-    four walls (the case where the thesis lost clearance, its figure 5.1); "random" anywhere;
+    four walls (the case where the thesis lost clearance, its figure 5.1); "corners" into one of
+    the four corners (where the hand cannot reach round a fruit: the loop's nudges); "random" anywhere;
     "tray_full" is "random" with one more fruit of the kind already in every tray cell (the
     crate's fruit come first, as in "random" with the same seed)."""
     if layout not in LAYOUTS:
@@ -138,12 +139,16 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random") -> S
         margin_xy = np.minimum(half_extent[:2], (hi[:2] - lo[:2]) / 2.0 - 1e-3)
         z = lo[2] + half_extent[2] + 0.005
         wall = int(rng.integers(4)) if layout == "walls" else -1
+        corner = int(rng.integers(4)) if layout == "corners" else -1
         for _ in range(400):
             p = np.array([rng.uniform(lo[0] + margin_xy[0], hi[0] - margin_xy[0]),
                           rng.uniform(lo[1] + margin_xy[1], hi[1] - margin_xy[1]), z])
             if wall >= 0:  # against the wall: x (walls 0, 1) or y (walls 2, 3) at its limit
                 axis, side = divmod(wall, 2)
                 p[axis] = hi[axis] - margin_xy[axis] - 1e-3 if side else lo[axis] + margin_xy[axis] + 1e-3
+            if corner >= 0:  # both x and y at a limit
+                for axis, side in enumerate(divmod(corner, 2)):
+                    p[axis] = hi[axis] - margin_xy[axis] - 1e-3 if side else lo[axis] + margin_xy[axis] + 1e-3
             if not any(_overlap(p, f, o) for o in placed):
                 break
             z += 0.005

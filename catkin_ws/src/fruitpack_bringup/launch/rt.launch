@@ -13,6 +13,7 @@
   <arg name="attempts_path" default="" doc="the loop's attempts.jsonl (appended; a run resumes from it); empty: results/loop/attempts.jsonl"/>
   <arg name="max_placed" default="18"/>
   <arg name="max_consecutive_failures" default="" doc="> 0: the loop stops after this many failed attempts in a row (2: VGN's protocol; empty: fruitpack.yaml)"/>
+  <arg name="max_nudges" default="" doc="nudges a cycle may make when no view gives a grasp (0: none; empty: fruitpack.yaml)"/>
   <arg name="nbv" default="" doc="true/false: the loop asks next_best_view when a view gives nothing to pick (empty: fruitpack.yaml's loop.next_best_view)"/>
   <arg name="exit_when_done" default="false" doc="end the launch when the loop ends"/>
   <arg name="hand_eye_calibration" default="$(find fruitpack_description)/config/hand_eye_calibration.yaml"
@@ -72,6 +73,7 @@
     <param name="max_placed" value="$(arg max_placed)"/>
     <param if="$(eval nbv != '')" name="next_best_view" value="$(arg nbv)"/>
     <param if="$(eval max_consecutive_failures != '')" name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
+    <param if="$(eval max_nudges != '')" name="max_nudges" value="$(arg max_nudges)"/>
     <param name="fruit_present" value="$(arg count)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param if="$(eval velocity_scaling != '')" name="velocity_scaling" value="$(arg velocity_scaling)"/>

@@ -13,6 +13,7 @@
   <arg name="max_placed" default="18"/>
   <arg name="nbv" default="" doc="true/false: next-best-view in the loop (empty: fruitpack.yaml)"/>
   <arg name="max_consecutive_failures" default="" doc="> 0: stop after this many failed attempts in a row (empty: fruitpack.yaml)"/>
+  <arg name="max_nudges" default="" doc="nudges a cycle may make when no view gives a grasp (0: none; empty: fruitpack.yaml)"/>
   <arg name="exit_when_done" default="false"/>
   <arg name="record_dir" default="" doc="set: the episode recorder writes the sim's truth and images there, and the launch ends when the loop has"/>
   <arg name="show_grasp" default="false"/>
@@ -36,6 +37,7 @@
     <arg name="max_placed" value="$(arg max_placed)"/>
     <arg name="nbv" value="$(arg nbv)"/>
     <arg name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
+    <arg name="max_nudges" value="$(arg max_nudges)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
     <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
     <arg name="true_mount_offset" value="$(arg true_mount_offset)"/>

@@ -48,6 +48,7 @@ motion:
   grasp_horizon: [40, 65]      # knots: pre-grasp, grasp
   dispose_horizon: [45, 100, 200]
   return_horizon: [30, 70]     # knots: retreat above the cell, the view (not the thesis's; 1.5 s + 2 s)
+  push_horizon: [40, 60, 100]  # knots: above a nudge's start, down to it, along the push (loop.nudge)
   viewpoint_horizon: 60        # knots to a view from anywhere else
   feasibility_threshold: 0.001 # m, final end-effector position error
   z_offset: 0.10               # m, pre-grasp and pre-dispose back along the gripper z
@@ -80,6 +81,8 @@ loop:
   max_candidates: 5            # planner calls per view before the next view
   next_best_view: true         # a view with nothing to pick asks next_best_view where to look next
   max_nbv_views: 2             # views a cycle takes from next_best_view before only loop.views are left
+  max_nudges: 2                # no view gives a grasp: up to this many fruit against a crate wall rolled
+                               # away from it by the closed fingers (fruitpack.loop.nudge) before the loop ends
   min_grasp_score: 0.3         # a view whose best grasp scores less: the other views first, then back to the best
   held_min_width: 0.012        # m: fingers stopped at least this far apart = a fruit held
   max_approach_error: 0.015    # m: an approach ending further from the grasp was blocked (fingers on

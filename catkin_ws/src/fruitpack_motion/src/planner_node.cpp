@@ -125,7 +125,7 @@ class PlannerNode {
       targets.push_back(t);
     }
     const std::size_t needed = (req.type == req.VIEWPOINT || req.type == req.GRASP) ? 1 : 2;
-    if (req.type > req.RETURN) return refuse(res, "unknown trajectory type " + std::to_string(req.type));
+    if (req.type > req.PUSH) return refuse(res, "unknown trajectory type " + std::to_string(req.type));
     if (targets.size() != needed) {
       return refuse(res, "trajectory type " + std::to_string(req.type) + " needs " + std::to_string(needed) +
                              " target poses, got " + std::to_string(targets.size()));
@@ -142,8 +142,11 @@ class PlannerNode {
       case fruitpack_msgs::PlanTrajectory::Request::DISPOSE:
         p = planner_->dispose(q0, targets[0], targets[1], req.gripper_opening);
         break;
-      default:
+      case fruitpack_msgs::PlanTrajectory::Request::RETURN:
         p = planner_->returnToView(q0, targets[0], targets[1]);
+        break;
+      default:
+        p = planner_->push(q0, targets[0], targets[1]);
     }
     res.success = p.ilqr.reason != fruitpack::StopReason::InvalidInput;
     res.feasible = p.feasible;

@@ -165,6 +165,7 @@ inline fruitpack::MotionOptions loadMotionOptions(const ros::NodeHandle& nh, con
   if (nh.getParam(ns + "/grasp_horizon", h)) o.grasp_horizon = h;
   if (nh.getParam(ns + "/dispose_horizon", h)) o.dispose_horizon = h;
   if (nh.getParam(ns + "/return_horizon", h)) o.return_horizon = h;
+  if (nh.getParam(ns + "/push_horizon", h)) o.push_horizon = h;
   o.viewpoint_horizon = nh.param(ns + "/viewpoint_horizon", o.viewpoint_horizon);
   return o;
 }

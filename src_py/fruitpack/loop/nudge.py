@@ -1,0 +1,117 @@
+"""Nudges: a fruit against a crate wall or in a corner, on which no view gives a grasp (the hand
+is too wide to reach round it below the rim, thesis 5.1, figure 5.1), is rolled away from the
+wall by the closed fingers: they come down onto its top on the wall side, press in a little and
+move towards the crate's middle, and the fruit rolls out under them. ROS-free: the loop's cell
+turns one observation's cloud and segmentation into candidates, best first, and plans them.
+
+Through sim.launch, two apples in two corners of the crate (tests/test_nudge_through_ros.py)
+each came out of its corner with one nudge and was placed; with the free hand alone, fruit
+against one wall rolled 28-30 mm out of a 60 mm push.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import List
+
+import numpy as np
+
+from fruitpack.workcell import Crate
+
+
+@dataclass(frozen=True)
+class NudgeSettings:
+    wall_gap: float = 0.015  # m: a fruit whose points come this close to an inner wall lies against it
+    offset: float = 0.010  # m from the fruit's centre towards the wall(s), where the fingers come down
+    press: float = 0.003  # m: the fingertips this far below the fruit's top under them
+    distance: float = 0.06  # m along the push
+    keep_from_walls: float = 0.03  # m: the push ends with the fingers at least this far from every wall
+    footprint_radius: float = 0.015  # m: the fruit's top under the fingers is its highest point this close
+    min_points: int = 30  # a segment with fewer cloud points in the crate is not nudged
+
+
+@dataclass
+class Nudge:
+    target: int  # instance id in the segmentation
+    start: np.ndarray  # 4x4 panda_hand_tcp pose where the fingers press on the fruit
+    end: np.ndarray  # 4x4, the end of the push
+    walls: int  # walls the fruit lies against (2: a corner)
+    gap_mm: float  # its points' least distance to those walls
+
+    def turned(self) -> "Nudge":
+        """The same push with the hand turned half a turn about its approach (the closed fingers
+        are symmetric; the wrist may reach one of the two)."""
+        flip = np.diag([-1.0, -1.0, 1.0, 1.0])
+        return Nudge(self.target, self.start @ flip, self.end @ flip, self.walls, self.gap_mm)
+
+
+def push_pose(position, direction_xy) -> np.ndarray:
+    """panda_hand_tcp pointing straight down, the closing axis (y) along the push."""
+    y = np.array([direction_xy[0], direction_xy[1], 0.0], float)
+    y /= np.linalg.norm(y)
+    z = np.array([0.0, 0.0, -1.0])
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([np.cross(y, z), y, z])
+    T[:3, 3] = position
+    return T
+
+
+def nudges(points_world: np.ndarray, labels: np.ndarray, crate: Crate, fingertip_below_tcp: float,
+           settings: NudgeSettings = NudgeSettings()) -> List[Nudge]:
+    """The nudges of the segmented fruit that lie against a wall, corners first, then the
+    closest to a wall. points_world (N, 3) and labels (N,) instance ids (0: background), one
+    observation's cloud and segmentation; fingertip_below_tcp: how far the closed fingertips
+    reach below panda_hand_tcp."""
+    points_world = np.asarray(points_world, float).reshape(-1, 3)
+    labels = np.asarray(labels).reshape(-1)
+    if len(points_world) != len(labels):
+        raise ValueError(f"{len(points_world)} points but {len(labels)} labels")
+    lo, hi = crate.inner_bounds()
+    inside = np.all((points_world[:, :2] >= lo[:2]) & (points_world[:, :2] <= hi[:2]), axis=1)
+    inward = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])  # from the walls xmin, xmax, ymin, ymax
+    out = []
+    for target in np.unique(labels[inside & (labels > 0)]):
+        pts = points_world[inside & (labels == target)]
+        if len(pts) < settings.min_points:
+            continue
+        gaps = np.array([pts[:, 0].min() - lo[0], hi[0] - pts[:, 0].max(), pts[:, 1].min() - lo[1],
+                         hi[1] - pts[:, 1].max()])
+        against = gaps < settings.wall_gap
+        if not against.any():
+            continue
+        u = inward[against].sum(axis=0)
+        if np.linalg.norm(u) < 1e-9:  # against opposite walls: wedged, nowhere to roll
+            continue
+        u /= np.linalg.norm(u)
+        centre = 0.5 * (pts[:, :2].min(axis=0) + pts[:, :2].max(axis=0))
+        touch = centre - settings.offset * u
+        near = np.linalg.norm(pts[:, :2] - touch, axis=1) < settings.footprint_radius
+        top = pts[near, 2].max() if near.any() else pts[:, 2].max()
+        z_tcp = top - settings.press + fingertip_below_tcp
+        end = touch + _reach(touch, u, settings.distance, lo, hi, settings.keep_from_walls) * u
+        out.append(Nudge(int(target), push_pose([*touch, z_tcp], u), push_pose([*end, z_tcp], u),
+                         int(against.sum()), float(gaps[against].min() * 1000.0)))
+    out.sort(key=lambda n: (-n.walls, n.gap_mm))
+    return out
+
+
+def nudges_in_view(points_camera: np.ndarray, instances: np.ndarray, K: np.ndarray, T_world_camera: np.ndarray,
+                   crate: Crate, fingertip_below_tcp: float, settings: NudgeSettings = NudgeSettings()) -> List[Nudge]:
+    """nudges() of a camera-frame cloud and the instance image of the same camera (K)."""
+    from fruitpack.grasping.detection import pixel_values
+
+    points_camera = np.asarray(points_camera, float).reshape(-1, 3)
+    labels = pixel_values(points_camera, np.asarray(instances), np.asarray(K, float))
+    T = np.asarray(T_world_camera, float)
+    return nudges(points_camera @ T[:3, :3].T + T[:3, 3], labels, crate, fingertip_below_tcp, settings)
+
+
+def _reach(start, u, distance, lo, hi, keep) -> float:
+    """How far from start along u (at most distance) the push stays `keep` inside the walls."""
+    s = distance
+    for k in range(2):
+        if u[k] > 1e-9:
+            s = min(s, (hi[k] - keep - start[k]) / u[k])
+        elif u[k] < -1e-9:
+            s = min(s, (lo[k] + keep - start[k]) / u[k])
+    return max(s, 0.0)
