@@ -99,6 +99,7 @@ def test_the_table_has_every_row_of_the_thesis_for_both_grasps_and_resumes(tmp_p
     assert len(episodes.runs) == 8
     md = (tmp_path / "report.md").read_text()
     assert "| apple | network | 5 (1 of 1 scenes of 5) | 80.0% |" in md  # the last of 5 dropped
+    assert "| 80.0% | 80.0% | 100.0% | 100.0% | - | 30.0 |" in md  # no nudges field in the scripted attempts: '-'
     assert "| 8 scenes of 15 | 81.7% | 92.0% | 93.0% |" in md and "| 3 scenes of 4 | 27.0% |" in md
     assert "modified_score:=false" in episodes.args[3]
     # Every scripted row drops its last fruit at 30 s an attempt: every ablation changed nothing.

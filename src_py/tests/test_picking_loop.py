@@ -536,6 +536,8 @@ def test_fruit_against_the_walls_are_nudged_out_one_by_one_and_then_picked(tmp_p
     assert (State.PLAN_NUDGE, "nothing to nudge") in states  # the empty crate: nothing left to nudge
     lines = [json.loads(x) for x in (tmp_path / "attempts.jsonl").read_text().splitlines()]
     assert summarise(lines, 3)["nudges"] == 2 and summarise(lines, 3)["clearance"] == 1.0
+    before_nudges = [{k: v for k, v in line.items() if k != "nudges"} for line in lines]
+    assert summarise(before_nudges, 3)["nudges"] is None  # logged by a loop without nudges: unknown, not 0
 
 
 def test_without_nudges_fruit_against_the_walls_are_left(tmp_path):

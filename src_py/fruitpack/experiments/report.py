@@ -15,6 +15,7 @@ METRIC_ROWS = [  # (key, label, format)
     ("grasp_feasibility", "grasp feasibility (reached)", "{:.1%}"),
     ("grasp_plan_acceptance", "grasp plans accepted (reached, collision-free, straight approach)", "{:.1%}"),
     ("views_per_grasp", "views per grasp", "{:.2f}"),
+    ("nudges", "nudges (fruit rolled off a crate wall, then an attempt)", "{}"),
     ("cycle_time_s", "cycle time (sim s / placed)", "{:.1f}"), ("wall_per_attempt_s", "wall s / attempt", "{:.1f}"),
     ("wall_per_attempt_total_s", "wall s / attempt, launches included", "{:.1f}"),
     ("perception_latency_ms", "perception latency (ms)", "{:.0f}"), ("max_grip_force_n", "max contact force (N)", "{:.1f}"),

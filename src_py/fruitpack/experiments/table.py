@@ -64,7 +64,8 @@ def run_table(out: Path, quick: bool = False, seed: int = 0, grasps: Sequence[st
     table = {"quick": quick, "seed": seed, "rows": [
         {"row": row.name, "grasp": grasp, "scenes": row.scenes, "count": row.count, "thesis": row.thesis,
          **{k: s.get(k) for k in ("trials", "placed", "success_rate", "clearance", "grasp_feasibility",
-                                  "grasp_plan_acceptance", "wall_per_attempt_s", "wall_s", "scenes_finished", "bruise_events", "code")}}
+                                  "grasp_plan_acceptance", "wall_per_attempt_s", "wall_s", "scenes_finished", "bruise_events", "nudges",
+                                  "code")}}
         for row, grasp, s in results]}
     table["trials"], table["wall_per_attempt_s"] = table_wall_per_attempt(table["rows"])
     (out / "table.json").write_text(json.dumps(table, indent=1) + "\n")
@@ -76,6 +77,11 @@ def _pct(v: Optional[float]) -> str:
     return "-" if v is None else f"{v:.1%}"
 
 
+def _nudges(row: Dict) -> str:
+    """The row's nudges; '-' where its scenes ran on code before nudges (no attempt has the field)."""
+    return "-" if not row.get("scenes_finished") or row.get("nudges") is None else str(row["nudges"])
+
+
 def table_markdown(table: Dict) -> str:
     lines = ["# The thesis's Table 5.1 in simulation" + (" (quick: one scene a row)" if table["quick"] else ""), "",
              "Each row: scenes of `count` fruit from seed "
@@ -85,8 +91,10 @@ def table_markdown(table: Dict) -> str:
              "Feasibility is SPEC's and the thesis's: grasps the planner reached (final error under "
              "1 mm) over grasps sent. Plans accepted: of those sent, plans the planner also found "
              "collision-free with a straight approach, the ones the loop executes.", "",
-             "| row | grasps | trials | success | clearance | feasibility | plans accepted | wall s / attempt | thesis: trials | success | clearance | feasibility |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "Nudges: fruit the loop rolled off a crate wall with the closed fingers when no view gave "
+             "a grasp (loop.max_nudges), each followed by an attempt; '-' for rows run before there were nudges.", "",
+             "| row | grasps | trials | success | clearance | feasibility | plans accepted | nudges | wall s / attempt | thesis: trials | success | clearance | feasibility |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in table["rows"]:
         t = r["thesis"]
         wall = "-" if r["wall_per_attempt_s"] is None else f"{r['wall_per_attempt_s']:.1f}"
@@ -94,7 +102,8 @@ def table_markdown(table: Dict) -> str:
         rates = [_pct(r.get(k) if ran else None)
                  for k in ("success_rate", "clearance", "grasp_feasibility", "grasp_plan_acceptance")]
         lines.append(f"| {r['row']} | {r['grasp']} | {r['trials']} ({r['scenes_finished']} of {r['scenes']} scenes of "
-                     f"{r['count']}) | {rates[0]} | {rates[1]} | {rates[2]} | {rates[3]} | {wall} | {thesis_layout(r['row'])} | "
+                     f"{r['count']}) | {rates[0]} | {rates[1]} | {rates[2]} | {rates[3]} | {_nudges(r)} | {wall} | "
+                     f"{thesis_layout(r['row'])} | "
                      f"{_pct(t['success_rate'])} | {_pct(t['clearance'])} | {_pct(t['grasp_feasibility'])} |")
     code = sorted({c for r in table["rows"] for c in (r.get("code") or [])})
     if code:

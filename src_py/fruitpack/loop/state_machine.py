@@ -588,5 +588,6 @@ def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_
         "cycle_time_s": sum(a["sim_time_s"] for a in lines) / placed if placed else None,
         "wall_per_attempt_s": sum(a["wall_s"] for a in attempts) / n if n else None,
         "perception_latency_ms": sum(a.get("perception_ms", 0.0) for a in lines) / len(lines) if lines else None,
-        "nudges": sum(a.get("nudges", 0) for a in lines),  # those followed by an attempt
+        # Nudges followed by an attempt; None for attempts logged before the loop had nudges.
+        "nudges": sum(a.get("nudges", 0) for a in lines) if any("nudges" in a for a in lines) else None,
     }
