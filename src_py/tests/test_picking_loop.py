@@ -566,3 +566,25 @@ def test_nudges_are_bounded_per_cycle_and_a_failed_nudge_ends_the_loop_with_the_
     assert result.placed == 1 and result.stop_reason == ("no graspable fruit from any view; the nudge failed "
                                                           "(nudge: push trajectory not executed: stale joint states)")
     assert any(s is State.NUDGE and "stale joint states" in n for s, n in states)
+
+
+def test_weak_grasps_wait_for_the_nudges_and_are_taken_when_nothing_is_left_to_nudge():
+    class WeakAtTheWall(WallCell):
+        """Fruit against the wall have a weak grasp (0.1) until nudged."""
+
+        def grasps(self, obs, seg):
+            strong = [f for f in seg if f not in self.against]
+            if strong:
+                return ScriptedCell.grasps(self, obs, strong)
+            return [Grasp(f, 0.1, (f, 0)) for f in seg[:1]]
+
+    cell = WeakAtTheWall(fruit=2, against=(1,), views=("top", "left"))
+    result = PickingLoop(cell, min_grasp_score=0.3, max_nudges=2).run()
+    assert cell.nudged == [1] and result.placed == 2
+    assert [(a.nudges, a.grasp_score) for a in result.attempts] == [(0, 1.0), (1, 1.0)]  # nudged, then a good grasp
+    assert result.attempts[1].views_used == 3  # top and left before the nudge, top after it
+
+    # Nothing to nudge: the best weak grasp is taken as without nudges, every view counted.
+    cell = ScriptedCell(fruit=1, views=("top", "left", "right"), view_scores={"top": 0.2, "left": 0.25, "right": 0.1})
+    a = PickingLoop(cell, min_grasp_score=0.3, max_nudges=2).run().attempts[0]
+    assert (a.view, a.views_used, a.grasp_score, a.nudges) == ("left", 4, pytest.approx(0.25), 0)

@@ -229,6 +229,8 @@ class PickingLoop:
         self._state_wall: Dict[str, float] = {}  # per state, for the cycle under way
         self._state_sim: Dict[str, float] = {}
         self._nudge_on = None  # (observation, segmentation) of the cycle's first view that segmented fruit
+        self._weak_views: List[Tuple[float, str]] = []  # the last look's views with only weak grasps
+        self._views_used = 0  # views the last look went to
         self.waiting = ""  # what the loop waits for now ("" while nothing is down)
 
     # ------------------------------------------------------------- control
@@ -373,7 +375,10 @@ class PickingLoop:
         self._waited_s, self._waits = 0.0, []
         self._state_wall, self._state_sim = {}, {}
         self._nudge_on = None
-        attempt, reason, unreachable = self._look(index, used_cells, t0, sim0)
+        # While a nudge is left to make, grasps scoring under min_grasp_score wait: a fruit rolled
+        # off the wall may give a good one.
+        attempt, reason, unreachable = self._look(index, used_cells, t0, sim0, take_weak=self.max_nudges == 0)
+        earlier = 0  # views of the cycle's looks before the last
         nudges, failed = 0, ""
         while attempt is None and reason == NOTHING_GRASPABLE and nudges < self.max_nudges:
             failed = self._nudge()
@@ -384,7 +389,14 @@ class PickingLoop:
                 break
             nudges += 1
             self._nudge_on = None
-            attempt, reason, unreachable = self._look(index, used_cells, t0, sim0)
+            earlier += self._views_used
+            attempt, reason, unreachable = self._look(index, used_cells, t0, sim0,
+                                                      take_weak=nudges >= self.max_nudges)
+        if attempt is None and reason == NOTHING_GRASPABLE and self._weak_views:
+            # Nothing (more) to nudge: the best of the weak grasps the views gave.
+            earlier += self._views_used
+            attempt, reason, unreachable = self._look(index, used_cells, t0, sim0,
+                                                      order=[(max(self._weak_views)[1], True)])
         if nudges and attempt is None:
             reason += f" ({nudges} nudge{'s' if nudges > 1 else ''} before)"
         if attempt is not None:
@@ -397,7 +409,10 @@ class PickingLoop:
                 self._step(State.GO_TO_VIEW, c.go_to_view, c.recovery_view)
             except StepFailed as e:
                 return None, f"{reason}; nor the {c.recovery_view} view ({e})"
+            earlier = 0  # the views could not be reached: none was used
             attempt, reason, _ = self._look(index, used_cells, t0, sim0)
+        if attempt is not None:
+            attempt.views_used += earlier
         return attempt, reason
 
     def _nudge(self) -> Optional[str]:
@@ -416,19 +431,24 @@ class PickingLoop:
             return str(e)
         return ""
 
-    def _look(self, index: int, used_cells: set, t0: float, sim0: float) -> Tuple[Optional[Attempt], str, bool]:
+    def _look(self, index: int, used_cells: set, t0: float, sim0: float, take_weak: bool = True,
+              order: Optional[List[Tuple[str, bool]]] = None) -> Tuple[Optional[Attempt], str, bool]:
         """The views in turn until one gives a feasible grasp plan: the attempt, or None and the
-        reason the loop ends, and whether every view failed at the motion to it."""
+        reason the loop ends, and whether every view failed at the motion to it. Views whose
+        best grasp is weak (under min_grasp_score) are gone back to at the end, the best first;
+        with take_weak False they are left in self._weak_views instead. `order`: (view, accept
+        weak grasps) to look from instead of cell.views."""
         c = self.cell
         views_used = 0
         unreachable = 0  # views whose motion failed
         failures = []  # views that could not be looked at or asked (not "nothing graspable")
-        weak = []  # (best score, view) of views whose grasps all scored below min_grasp_score
-        order = [(v, False) for v in c.views]
+        self._views_used = 0
+        weak = self._weak_views = []  # (best score, view) of views whose grasps all scored below min_grasp_score
+        order = list(order) if order is not None else [(v, False) for v in c.views]
         visited: List[str] = []
         nbv_views = 0
         k = 0
-        while k < len(order) or (weak and not order[-1][1]):
+        while k < len(order) or (weak and take_weak and not order[-1][1]):
             if k == len(order):  # every view tried: back to the one with the best weak grasp
                 order.append((max(weak)[1], True))
             view, accept_weak = order[k]
@@ -436,6 +456,7 @@ class PickingLoop:
             if view in visited and not accept_weak:
                 continue  # a predefined view next-best-view already chose
             views_used += 1
+            self._views_used = views_used
             visited.append(view)
             obs = seg = None
 
@@ -493,6 +514,7 @@ class PickingLoop:
             if plan is None:
                 next_best()
                 continue  # nothing feasible from this view: the next one
+            self._views_used = 0  # counted in the attempt
             attempt = self._attempt(index, view, grasp, tried, plan, free, views_used, t0, sim0)
             attempt.perception_ms = perception_s * 1e3
             return attempt, "", False
