@@ -5,7 +5,7 @@ move towards the crate's middle, and the fruit rolls out under them. ROS-free: t
 turns one observation's cloud and segmentation into candidates, best first, and plans them.
 
 Through sim.launch, two apples in two corners of the crate (tests/test_nudge_through_ros.py)
-each came out of its corner with one nudge and was placed; with the free hand alone, fruit
+came out of their corners after one or two nudges each and were placed; with the free hand alone, fruit
 against one wall rolled 28-30 mm out of a 60 mm push.
 """
 
@@ -16,6 +16,7 @@ from typing import List
 
 import numpy as np
 
+from fruitpack.robot.ik import top_down_grasp_pose
 from fruitpack.workcell import Crate
 
 
@@ -47,13 +48,7 @@ class Nudge:
 
 def push_pose(position, direction_xy) -> np.ndarray:
     """panda_hand_tcp pointing straight down, the closing axis (y) along the push."""
-    y = np.array([direction_xy[0], direction_xy[1], 0.0], float)
-    y /= np.linalg.norm(y)
-    z = np.array([0.0, 0.0, -1.0])
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([np.cross(y, z), y, z])
-    T[:3, 3] = position
-    return T
+    return top_down_grasp_pose(position, closing_axis=(direction_xy[0], direction_xy[1], 0.0))
 
 
 def nudges(points_world: np.ndarray, labels: np.ndarray, crate: Crate, fingertip_below_tcp: float,

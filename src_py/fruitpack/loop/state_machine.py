@@ -514,7 +514,6 @@ class PickingLoop:
             if plan is None:
                 next_best()
                 continue  # nothing feasible from this view: the next one
-            self._views_used = 0  # counted in the attempt
             attempt = self._attempt(index, view, grasp, tried, plan, free, views_used, t0, sim0)
             attempt.perception_ms = perception_s * 1e3
             return attempt, "", False
