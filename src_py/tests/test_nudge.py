@@ -104,3 +104,36 @@ def test_nudges_in_view_reads_the_instance_image_at_each_points_pixel():
     direct = nudges(world, np.full(len(world), 7), CRATE, TIP)
     assert [n.target for n in seen] == [7]
     np.testing.assert_allclose(seen[0].start, direct[0].start, atol=1e-9)
+
+
+def test_a_fruit_a_nudge_left_in_its_corner_is_pushed_away_from_one_wall_then_the_other():
+    centre = (LO[0] + R + 0.001, LO[1] + R + 0.001)
+    points, labels = cloud(apple(*centre))
+    first = nudges(points, labels, CRATE, TIP)[0]
+    second = nudges(points, labels, CRATE, TIP, earlier=[first])[0]
+    third = nudges(points, labels, CRATE, TIP, earlier=[first, second.turned()])[0]
+    assert (first.tries, second.tries, third.tries) == (0, 1, 2)
+    # Away from the x-min wall first: 0.36 m of crate ahead along x, 0.27 m along y.
+    np.testing.assert_allclose(second.start[:3, 1], [1, 0, 0], atol=1e-9)
+    np.testing.assert_allclose(third.start[:3, 1], [0, 1, 0], atol=1e-9)
+    np.testing.assert_allclose(second.start[:2, 3], [centre[0] - 0.010, centre[1]], atol=0.002)
+    assert np.linalg.norm(second.end[:3, 3] - second.start[:3, 3]) == pytest.approx(NudgeSettings().distance)
+    # Every way tried: nothing is left to nudge there.
+    assert nudges(points, labels, CRATE, TIP, earlier=[first, second, third]) == []
+    # A fruit that moved on (more than same_fruit) is a new start.
+    moved = cloud(apple(centre[0] + 0.025, centre[1]))
+    assert nudges(*moved, CRATE, TIP, earlier=[first])[0].tries == 0
+
+
+def test_fruit_not_yet_pushed_come_before_one_a_nudge_left_in_place():
+    stuck = apple(LO[0] + R + 0.001, LO[1] + R + 0.001)
+    wall = apple(0.45, HI[1] - R - 0.005, seed=4)
+    points, labels = cloud(stuck, wall)
+    first = nudges(points, labels, CRATE, TIP)
+    assert [n.target for n in first] == [1, 2]  # the corner first
+    again = nudges(points, labels, CRATE, TIP, earlier=first[:1])
+    assert [(n.target, n.tries) for n in again] == [(2, 0), (1, 1)]
+    # Off a single wall: the same push twice, then nothing.
+    on_wall = [n for n in again if n.target == 2]
+    twice = nudges(points, labels, CRATE, TIP, earlier=[first[0]] + on_wall * 2)
+    assert [(n.target, n.tries) for n in twice] == [(1, 1)]

@@ -505,12 +505,14 @@ class WallCell(ScriptedCell):
         self.against = list(against)
         self.nudge_fails = nudge_fails
         self.nudged = []
+        self.earlier = []  # per plan_nudge call, the fruit of the cycle's earlier nudges
 
     def grasps(self, obs, seg):
         free = [f for f in seg if f not in self.against]
         return super().grasps(obs, free) if free else []
 
-    def plan_nudge(self, obs, seg):
+    def plan_nudge(self, obs, seg, earlier):
+        self.earlier.append([plan[1] for plan in earlier])
         candidates = [f for f in seg if f in self.against]
         return ("nudge", candidates[0]) if candidates else None
 
@@ -531,6 +533,7 @@ def test_fruit_against_the_walls_are_nudged_out_one_by_one_and_then_picked(tmp_p
     result = PickingLoop(cell, tmp_path / "attempts.jsonl", max_nudges=2,
                          on_state=lambda s, n: states.append((s, n))).run()
     assert result.placed == 3 and cell.nudged == [1, 2]
+    assert cell.earlier == [[], [], []]  # each nudge opened a new cycle: none earlier in it
     assert [a.nudges for a in result.attempts] == [0, 1, 1]
     assert result.attempts[1].state_sim_s["nudge"] == pytest.approx(5.0)  # the nudge's time is the next attempt's
     assert (State.PLAN_NUDGE, "nothing to nudge") in states  # the empty crate: nothing left to nudge
@@ -558,6 +561,8 @@ def test_nudges_are_bounded_per_cycle_and_a_failed_nudge_ends_the_loop_with_the_
     cell = Stubborn(fruit=2, against=(1,))
     result = PickingLoop(cell, max_nudges=2).run()
     assert result.placed == 1 and cell.nudged == [1, 1]
+    # The second plan knows the cycle's first nudge (to push the fruit another way).
+    assert cell.earlier == [[], [1]]
     assert result.stop_reason == "no graspable fruit from any view (2 nudges before)"
 
     failing = WallCell(fruit=2, against=(1,), nudge_fails=True)

@@ -6,13 +6,17 @@ turns one observation's cloud and segmentation into candidates, best first, and 
 
 Through sim.launch, two apples in two corners of the crate (tests/test_nudge_through_ros.py)
 came out of their corners after one or two nudges each and were placed; with the free hand alone, fruit
-against one wall rolled 28-30 mm out of a 60 mm push.
+against one wall rolled 28-30 mm out of a 60 mm push. A diagonal push does not always free a corner
+fruit: with two apples in the x-min corners (seed 3), four diagonal pushes each stopped short on one
+of them (0.05 rad of joint error at the end) and it was left; pushed straight away from the x-min
+wall after the first failed, both were placed. Hence a fruit still where a nudge left it is pushed
+another way.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import List
+from typing import List, Sequence
 
 import numpy as np
 
@@ -29,6 +33,7 @@ class NudgeSettings:
     keep_from_walls: float = 0.03  # m: the push ends with the fingers at least this far from every wall
     footprint_radius: float = 0.015  # m: the fruit's top under the fingers is its highest point this close
     min_points: int = 30  # a segment with fewer cloud points in the crate is not nudged
+    same_fruit: float = 0.02  # m: a fruit centred this close to an earlier nudge's is the one it left there
 
 
 @dataclass
@@ -38,12 +43,14 @@ class Nudge:
     end: np.ndarray  # 4x4, the end of the push
     walls: int  # walls the fruit lies against (2: a corner)
     gap_mm: float  # its points' least distance to those walls
+    centre: np.ndarray = None  # (2,) the fruit's centre seen from above, world x, y
+    tries: int = 0  # earlier nudges of the cycle that left this fruit where it lies
 
     def turned(self) -> "Nudge":
         """The same push with the hand turned half a turn about its approach (the closed fingers
         are symmetric; the wrist may reach one of the two)."""
         flip = np.diag([-1.0, -1.0, 1.0, 1.0])
-        return Nudge(self.target, self.start @ flip, self.end @ flip, self.walls, self.gap_mm)
+        return Nudge(self.target, self.start @ flip, self.end @ flip, self.walls, self.gap_mm, self.centre, self.tries)
 
 
 def push_pose(position, direction_xy) -> np.ndarray:
@@ -52,18 +59,20 @@ def push_pose(position, direction_xy) -> np.ndarray:
 
 
 def nudges(points_world: np.ndarray, labels: np.ndarray, crate: Crate, fingertip_below_tcp: float,
-           settings: NudgeSettings = NudgeSettings()) -> List[Nudge]:
-    """The nudges of the segmented fruit that lie against a wall, corners first, then the
-    closest to a wall. points_world (N, 3) and labels (N,) instance ids (0: background), one
-    observation's cloud and segmentation; fingertip_below_tcp: how far the closed fingertips
-    reach below panda_hand_tcp."""
+           settings: NudgeSettings = NudgeSettings(), earlier: Sequence[Nudge] = ()) -> List[Nudge]:
+    """The nudges of the segmented fruit that lie against a wall: fruit no earlier nudge of the
+    cycle left in place first, then corners, then the closest to a wall. points_world (N, 3) and
+    labels (N,) instance ids (0: background), one observation's cloud and segmentation;
+    fingertip_below_tcp: how far the closed fingertips reach below panda_hand_tcp; earlier: the
+    nudges this cycle made. A fruit still where a nudge left it is pushed another way: out of a
+    corner diagonally first, then away from one wall (the one with more room ahead first), then
+    the other; off a single wall twice (a push rolled such fruit about half its length)."""
     points_world = np.asarray(points_world, float).reshape(-1, 3)
     labels = np.asarray(labels).reshape(-1)
     if len(points_world) != len(labels):
         raise ValueError(f"{len(points_world)} points but {len(labels)} labels")
     lo, hi = crate.inner_bounds()
     inside = np.all((points_world[:, :2] >= lo[:2]) & (points_world[:, :2] <= hi[:2]), axis=1)
-    inward = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])  # from the walls xmin, xmax, ymin, ymax
     out = []
     for target in np.unique(labels[inside & (labels > 0)]):
         pts = points_world[inside & (labels == target)]
@@ -72,33 +81,58 @@ def nudges(points_world: np.ndarray, labels: np.ndarray, crate: Crate, fingertip
         gaps = np.array([pts[:, 0].min() - lo[0], hi[0] - pts[:, 0].max(), pts[:, 1].min() - lo[1],
                          hi[1] - pts[:, 1].max()])
         against = gaps < settings.wall_gap
-        if not against.any():
-            continue
-        u = inward[against].sum(axis=0)
-        if np.linalg.norm(u) < 1e-9:  # against opposite walls: wedged, nowhere to roll
-            continue
-        u /= np.linalg.norm(u)
         centre = 0.5 * (pts[:, :2].min(axis=0) + pts[:, :2].max(axis=0))
+        ways = _push_directions(against, centre, lo, hi)
+        tries = sum(1 for n in earlier if n.centre is not None and
+                    np.linalg.norm(np.asarray(n.centre) - centre) < settings.same_fruit)
+        if tries >= len(ways):
+            continue  # against no wall, wedged between opposite ones, or every way tried
+        u = ways[tries]
         touch = centre - settings.offset * u
         near = np.linalg.norm(pts[:, :2] - touch, axis=1) < settings.footprint_radius
         top = pts[near, 2].max() if near.any() else pts[:, 2].max()
         z_tcp = top - settings.press + fingertip_below_tcp
         end = touch + _reach(touch, u, settings.distance, lo, hi, settings.keep_from_walls) * u
         out.append(Nudge(int(target), push_pose([*touch, z_tcp], u), push_pose([*end, z_tcp], u),
-                         int(against.sum()), float(gaps[against].min() * 1000.0)))
-    out.sort(key=lambda n: (-n.walls, n.gap_mm))
+                         int(against.sum()), float(gaps[against].min() * 1000.0), centre, tries))
+    out.sort(key=lambda n: (n.tries, -n.walls, n.gap_mm))
     return out
 
 
 def nudges_in_view(points_camera: np.ndarray, instances: np.ndarray, K: np.ndarray, T_world_camera: np.ndarray,
-                   crate: Crate, fingertip_below_tcp: float, settings: NudgeSettings = NudgeSettings()) -> List[Nudge]:
+                   crate: Crate, fingertip_below_tcp: float, settings: NudgeSettings = NudgeSettings(),
+                   earlier: Sequence[Nudge] = ()) -> List[Nudge]:
     """nudges() of a camera-frame cloud and the instance image of the same camera (K)."""
     from fruitpack.grasping.detection import pixel_values
 
     points_camera = np.asarray(points_camera, float).reshape(-1, 3)
     labels = pixel_values(points_camera, np.asarray(instances), np.asarray(K, float))
     T = np.asarray(T_world_camera, float)
-    return nudges(points_camera @ T[:3, :3].T + T[:3, 3], labels, crate, fingertip_below_tcp, settings)
+    return nudges(points_camera @ T[:3, :3].T + T[:3, 3], labels, crate, fingertip_below_tcp, settings, earlier)
+
+
+_INWARD = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])  # from the walls xmin, xmax, ymin, ymax
+
+
+def _push_directions(against, centre, lo, hi) -> List[np.ndarray]:
+    """The ways to push a fruit against the walls `against` (xmin, xmax, ymin, ymax), in the
+    order they are tried."""
+    if not against.any():
+        return []
+    u = _INWARD[against].sum(axis=0)
+    if np.linalg.norm(u) < 1e-9:  # against opposite walls: wedged, nowhere to roll
+        return []
+    u = u / np.linalg.norm(u)
+    if against.sum() == 1:
+        return [u, u]
+    if against.sum() > 2:  # in a narrow gap against three walls: only out of its open side
+        return [u]
+
+    def room(w):  # to the far wall along this wall's inward normal
+        k = 0 if w[0] != 0.0 else 1
+        return hi[k] - centre[k] if w[k] > 0 else centre[k] - lo[k]
+
+    return [u] + sorted(_INWARD[against], key=room, reverse=True)
 
 
 def _reach(start, u, distance, lo, hi, keep) -> float:

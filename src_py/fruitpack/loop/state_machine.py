@@ -183,10 +183,12 @@ class PickingCell:
     def return_home(self) -> None: raise NotImplementedError
     def sim_time(self) -> float: return 0.0
 
-    def plan_nudge(self, observation, segmentation):
+    def plan_nudge(self, observation, segmentation, earlier):
         """When no view gives a grasp: a plan that rolls a fruit away from a crate wall (closed
         fingers, fruitpack.loop.nudge), run with execute(); None when nothing is to be nudged
-        or no nudge is feasible. The next cycle starts at the first view."""
+        or no nudge is feasible. earlier: the plans of the nudges this cycle made, oldest first
+        (a fruit still where one left it is pushed another way). The next cycle starts at the
+        first view."""
         return None
 
 
@@ -379,9 +381,9 @@ class PickingLoop:
         # off the wall may give a good one.
         attempt, reason, unreachable = self._look(index, used_cells, t0, sim0, take_weak=self.max_nudges == 0)
         earlier = 0  # views of the cycle's looks before the last
-        nudges, failed = 0, ""
+        nudges, failed, made = 0, "", []
         while attempt is None and reason == NOTHING_GRASPABLE and nudges < self.max_nudges:
-            failed = self._nudge()
+            failed = self._nudge(made)
             if failed is None:
                 break  # nothing to nudge
             if failed:
@@ -415,16 +417,18 @@ class PickingLoop:
             attempt.views_used += earlier
         return attempt, reason
 
-    def _nudge(self) -> Optional[str]:
-        """A nudge from the cycle's first segmented view: "" once made, None when there is
-        nothing to nudge, else why its plan or motion failed (the loop then ends)."""
+    def _nudge(self, made: list) -> Optional[str]:
+        """A nudge from the last look's first segmented view: "" once made (its plan appended
+        to `made`, the cycle's nudges), None when there is nothing to nudge, else why its plan
+        or motion failed (the loop then ends)."""
         if self._nudge_on is None:
             return None
         try:
-            plan = self._step(State.PLAN_NUDGE, self.cell.plan_nudge, *self._nudge_on)
+            plan = self._step(State.PLAN_NUDGE, self.cell.plan_nudge, *self._nudge_on, list(made))
             if plan is None:
                 self._enter(State.PLAN_NUDGE, "nothing to nudge")
                 return None
+            made.append(plan)
             self._step(State.NUDGE, self.cell.execute, plan)
         except StepFailed as e:
             self._enter(State.NUDGE, f"nudge failed: {e}")

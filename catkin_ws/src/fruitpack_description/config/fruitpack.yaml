@@ -81,7 +81,7 @@ loop:
   max_candidates: 5            # planner calls per view before the next view
   next_best_view: true         # a view with nothing to pick asks next_best_view where to look next
   max_nbv_views: 2             # views a cycle takes from next_best_view before only loop.views are left
-  max_nudges: 2                # no view gives a grasp: up to this many fruit against a crate wall rolled
+  max_nudges: 3                # no view gives a grasp: up to this many fruit against a crate wall rolled
                                # away from it by the closed fingers (fruitpack.loop.nudge) before the loop ends
   min_grasp_score: 0.3         # a view whose best grasp scores less: the other views first, then back to the best
   held_min_width: 0.012        # m: fingers stopped at least this far apart = a fruit held
