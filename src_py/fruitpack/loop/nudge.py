@@ -15,7 +15,7 @@ another way.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import List, Sequence
 
 import numpy as np
@@ -43,14 +43,14 @@ class Nudge:
     end: np.ndarray  # 4x4, the end of the push
     walls: int  # walls the fruit lies against (2: a corner)
     gap_mm: float  # its points' least distance to those walls
-    centre: np.ndarray = None  # (2,) the fruit's centre seen from above, world x, y
-    tries: int = 0  # earlier nudges of the cycle that left this fruit where it lies
+    centre: np.ndarray  # (2,) the fruit's centre seen from above, world x, y
+    tries: int  # earlier nudges of the cycle that left this fruit where it lies
 
     def turned(self) -> "Nudge":
         """The same push with the hand turned half a turn about its approach (the closed fingers
         are symmetric; the wrist may reach one of the two)."""
         flip = np.diag([-1.0, -1.0, 1.0, 1.0])
-        return Nudge(self.target, self.start @ flip, self.end @ flip, self.walls, self.gap_mm, self.centre, self.tries)
+        return replace(self, start=self.start @ flip, end=self.end @ flip)
 
 
 def push_pose(position, direction_xy) -> np.ndarray:
@@ -83,8 +83,7 @@ def nudges(points_world: np.ndarray, labels: np.ndarray, crate: Crate, fingertip
         against = gaps < settings.wall_gap
         centre = 0.5 * (pts[:, :2].min(axis=0) + pts[:, :2].max(axis=0))
         ways = _push_directions(against, centre, lo, hi)
-        tries = sum(1 for n in earlier if n.centre is not None and
-                    np.linalg.norm(np.asarray(n.centre) - centre) < settings.same_fruit)
+        tries = sum(1 for n in earlier if np.linalg.norm(n.centre - centre) < settings.same_fruit)
         if tries >= len(ways):
             continue  # against no wall, wedged between opposite ones, or every way tried
         u = ways[tries]

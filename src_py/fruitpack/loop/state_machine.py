@@ -381,28 +381,27 @@ class PickingLoop:
         # off the wall may give a good one.
         attempt, reason, unreachable = self._look(index, used_cells, t0, sim0, take_weak=self.max_nudges == 0)
         earlier = 0  # views of the cycle's looks before the last
-        nudges, failed, made = 0, "", []
-        while attempt is None and reason == NOTHING_GRASPABLE and nudges < self.max_nudges:
+        made = []  # the plans of the cycle's nudges
+        while attempt is None and reason == NOTHING_GRASPABLE and len(made) < self.max_nudges:
             failed = self._nudge(made)
             if failed is None:
                 break  # nothing to nudge
             if failed:
                 reason += f"; the nudge failed ({failed})"
                 break
-            nudges += 1
             self._nudge_on = None
             earlier += self._views_used
             attempt, reason, unreachable = self._look(index, used_cells, t0, sim0,
-                                                      take_weak=nudges >= self.max_nudges)
+                                                      take_weak=len(made) >= self.max_nudges)
         if attempt is None and reason == NOTHING_GRASPABLE and self._weak_views:
             # Nothing (more) to nudge: the best of the weak grasps the views gave.
             earlier += self._views_used
             attempt, reason, unreachable = self._look(index, used_cells, t0, sim0,
                                                       order=[(max(self._weak_views)[1], True)])
-        if nudges and attempt is None:
-            reason += f" ({nudges} nudge{'s' if nudges > 1 else ''} before)"
+        if made and attempt is None:
+            reason += f" ({len(made)} nudge{'s' if len(made) > 1 else ''} before)"
         if attempt is not None:
-            attempt.nudges = nudges
+            attempt.nudges = len(made)
         if unreachable and c.recovery_view:
             # Plans from an odd pose (an arm left at a far tray cell) can all fail where the
             # same views are reachable from a pose the loop knows.
@@ -419,8 +418,8 @@ class PickingLoop:
 
     def _nudge(self, made: list) -> Optional[str]:
         """A nudge from the last look's first segmented view: "" once made (its plan appended
-        to `made`, the cycle's nudges), None when there is nothing to nudge, else why its plan
-        or motion failed (the loop then ends)."""
+        to `made`, the plans of the cycle's nudges), None when there is nothing to nudge, else
+        why its plan or motion failed (the loop then ends)."""
         if self._nudge_on is None:
             return None
         try:
@@ -428,11 +427,11 @@ class PickingLoop:
             if plan is None:
                 self._enter(State.PLAN_NUDGE, "nothing to nudge")
                 return None
-            made.append(plan)
             self._step(State.NUDGE, self.cell.execute, plan)
         except StepFailed as e:
             self._enter(State.NUDGE, f"nudge failed: {e}")
             return str(e)
+        made.append(plan)
         return ""
 
     def _look(self, index: int, used_cells: set, t0: float, sim0: float, take_weak: bool = True,
