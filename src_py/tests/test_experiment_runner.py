@@ -98,8 +98,9 @@ def test_the_table_has_every_row_of_the_thesis_for_both_grasps_and_resumes(tmp_p
                     for n in ("apple", "orange", "banana", "apple without modified score")]
     assert len(episodes.runs) == 8
     md = (tmp_path / "report.md").read_text()
-    assert "| apple | network | 5 (1 of 1 scenes of 5) | 80.0% |" in md  # the last of 5 dropped
-    assert "| 80.0% | 80.0% | 100.0% | 100.0% | - | 30.0 |" in md  # no nudges field in the scripted attempts: '-'
+    # the last of 5 dropped: 4 of 5 per attempt and per trial, each with its Wilson interval
+    assert "| apple | network | 5 | 5 (1 of 1 scenes of 5) | 80.0% [37.6, 96.4] | 80.0% [37.6, 96.4] |" in md
+    assert "| 100.0% [56.6, 100.0] | 100.0% [56.6, 100.0] | - | 30.0 |" in md  # no nudges field in the scripted attempts: '-'
     assert "| 8 scenes of 15 | 81.7% | 92.0% | 93.0% |" in md and "| 3 scenes of 4 | 27.0% |" in md
     assert "modified_score:=false" in episodes.args[3]
     # Every scripted row drops its last fruit at 30 s an attempt: every ablation changed nothing.
@@ -122,7 +123,7 @@ def test_a_table_run_in_parts_reports_the_scenes_finished_so_far(tmp_path):
     first = table["rows"][0]
     assert (first["row"], first["grasp"], first["scenes_finished"], first["trials"]) == ("apple", "network", 0, 0)
     assert all(r["scenes_finished"] == 0 for r in table["rows"])
-    assert "| apple | network | 0 (0 of 1 scenes of 5) | - |" in (tmp_path / "report.md").read_text()
+    assert "| apple | network | 0 | 0 (0 of 1 scenes of 5) | - |" in (tmp_path / "report.md").read_text()
     run_table(tmp_path, quick=True, episode=episodes, progress=False)  # the rest, resumed
     table = run_table(tmp_path, quick=True, episode=episodes, progress=False, report_only=True)
     assert [r["scenes_finished"] for r in table["rows"]] == [1] * 8 and len(episodes.runs) == 9

@@ -7,8 +7,9 @@ import time
 
 import pytest
 
+from fruitpack.loop.metrics import summarise
 from fruitpack.loop.state_machine import (DEFAULT_LIMITS, Backoff, DependencyDown, Grasp, PickingCell, PickingLoop,
-                                          State, StepFailed, StepLimits, summarise)
+                                          State, StepFailed, StepLimits)
 
 
 class ScriptedCell(PickingCell):

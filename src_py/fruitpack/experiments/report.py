@@ -8,10 +8,13 @@ from collections import Counter
 from pathlib import Path
 from typing import Dict, List, Sequence, Tuple
 
-METRIC_ROWS = [  # (key, label, format)
+METRIC_ROWS = [  # (key, label, format); a rate with a `<key>_ci95` is shown with its interval
+    ("attempts", "attempts (the hand moved towards a chosen grasp)", "{}"),
     ("trials", "trials (gripper closed)", "{}"), ("placed", "placed (loop)", "{}"),
     ("placed_in_cells", "placed in cells (sim truth)", "{}"), ("dropped", "dropped", "{}"),
-    ("success_rate", "success rate", "{:.1%}"), ("clearance", "clearance", "{:.1%}"),
+    ("reflexes", "collision reflexes", "{}"),
+    ("success_per_attempt", "success per attempt", "{:.1%}"),
+    ("success_rate", "success rate (per trial)", "{:.1%}"), ("clearance", "clearance", "{:.1%}"),
     ("grasp_feasibility", "grasp feasibility (reached)", "{:.1%}"),
     ("grasp_plan_acceptance", "grasp plans accepted (reached, collision-free, straight approach)", "{:.1%}"),
     ("views_per_grasp", "views per grasp", "{:.2f}"),
@@ -24,11 +27,20 @@ METRIC_ROWS = [  # (key, label, format)
 ]
 
 
+def rate_text(m: Dict, key: str, fmt: str = "{:.1%}") -> str:
+    """A rate with its Wilson 95 % interval where the summary has one: `96.0 % [92.1, 98.0]`."""
+    if m.get(key) is None:
+        return "-"
+    ci = m.get(f"{key}_ci95")
+    text = fmt.format(m[key])
+    return text if not ci else f"{text} [{100 * ci[0]:.1f}, {100 * ci[1]:.1f}]"
+
+
 def metric_lines(m: Dict) -> List[str]:
     out = ["| metric | value |", "|---|---|"]
     for key, label, fmt in METRIC_ROWS:
         if m.get(key) is not None:
-            out.append(f"| {label} | {fmt.format(m[key])} |")
+            out.append(f"| {label} | {rate_text(m, key, fmt)} |")
     return out
 
 
@@ -82,8 +94,12 @@ def write_report(out: Path, summary: Dict, attempts: Sequence[dict]) -> Path:
         lines.append(f"| {s['scene']} | {s['seed']} | {'yes' if s['finished'] else 'no'} | {s['trials']} | "
                      f"{s['placed']} | {'-' if s['placed_in_cells'] is None else s['placed_in_cells']} | "
                      f"{s['stop_reason']} | {shown} |")
-    reasons = Counter(outcome(a) for a in closed if not a["placed"])
-    lines += ["", "## Why attempts failed", ""]
+    reasons = Counter(outcome(a) for a in attempts if not a["placed"])
+    failures = {r: n for r, n in (summary.get("failures") or {}).items() if n}
+    lines += ["", "## Why attempts failed", "",
+              f"Outcomes of the {summary.get('attempts', len(attempts))} attempts by reason (SPEC's `failures`): "
+              + (", ".join(f"{r} {n}" for r, n in sorted(failures.items(), key=lambda x: -x[1])) or "none") + ".",
+              "", "In the loop's words:", ""]
     lines += [f"- {r}: {n}" for r, n in reasons.most_common()] or ["- none"]
     lines += ["", "![outcome per attempt](report/outcomes.png)", "", "![cycle times](report/cycle_times.png)", "",
               "![failure reasons](report/failures.png)", ""]

@@ -31,7 +31,7 @@ from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
 from fruitpack.loop.episode import read_jsonl, run_episode
-from fruitpack.loop.state_machine import summarise
+from fruitpack.loop.metrics import summarise, with_truth
 from fruitpack.paths import code_version
 
 PROTOCOLS = ("thesis", "vgn")
@@ -239,8 +239,7 @@ class Experiment:
         m = summarise(lines, present, sum(s.get("unattempted_planner_calls", 0) for s in done),
                       sum(s.get("unattempted_planner_reached", 0) for s in done))
         if done and all("placed_in_cells" in s for s in done):
-            m["placed_in_cells"] = sum(s["placed_in_cells"] for s in done)
-            m["clearance"] = m["placed_in_cells"] / present
+            with_truth(m, sum(s["placed_in_cells"] for s in done))
             for key in ("left_in_crate", "dropped_outside", "bruise_events", "cells_shared"):
                 m[key] = sum(s.get(key, 0) for s in done)
             m["max_grip_force_n"] = max(s.get("max_grip_force_n", 0.0) for s in done)

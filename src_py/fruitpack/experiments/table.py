@@ -63,9 +63,7 @@ def run_table(out: Path, quick: bool = False, seed: int = 0, grasps: Sequence[st
             results.append((row, grasp, summary))
     table = {"quick": quick, "seed": seed, "rows": [
         {"row": row.name, "grasp": grasp, "scenes": row.scenes, "count": row.count, "thesis": row.thesis,
-         **{k: s.get(k) for k in ("trials", "placed", "success_rate", "clearance", "grasp_feasibility",
-                                  "grasp_plan_acceptance", "wall_per_attempt_s", "wall_s", "scenes_finished", "bruise_events", "nudges",
-                                  "code")}}
+         **{k: s.get(k) for k in ROW_KEYS}}
         for row, grasp, s in results]}
     table["trials"], table["wall_per_attempt_s"] = table_wall_per_attempt(table["rows"])
     (out / "table.json").write_text(json.dumps(table, indent=1) + "\n")
@@ -73,8 +71,21 @@ def run_table(out: Path, quick: bool = False, seed: int = 0, grasps: Sequence[st
     return table
 
 
+RATES = ("success_per_attempt", "success_rate", "clearance", "grasp_feasibility", "grasp_plan_acceptance")
+ROW_KEYS = ("attempts", "trials", "placed", "placed_in_cells", *RATES, *(f"{k}_ci95" for k in RATES), "failures",
+            "reflexes", "wall_per_attempt_s", "wall_s", "scenes_finished", "bruise_events", "nudges", "code")
+
+
 def _pct(v: Optional[float]) -> str:
     return "-" if v is None else f"{v:.1%}"
+
+
+def _rate(row: Dict, key: str) -> str:
+    """A row's rate with its Wilson 95 % interval (rows logged before intervals show none)."""
+    if row.get(key) is None:
+        return "-"
+    ci = row.get(f"{key}_ci95")
+    return _pct(row[key]) + (f" [{100 * ci[0]:.1f}, {100 * ci[1]:.1f}]" if ci else "")
 
 
 def _nudges(row: Dict) -> str:
@@ -93,16 +104,19 @@ def table_markdown(table: Dict) -> str:
              "collision-free with a straight approach, the ones the loop executes.", "",
              "Nudges: fruit the loop rolled off a crate wall with the closed fingers when no view gave "
              "a grasp (loop.max_nudges), each followed by an attempt; '-' for rows run before there were nudges.", "",
-             "| row | grasps | trials | success | clearance | feasibility | plans accepted | nudges | wall s / attempt | thesis: trials | success | clearance | feasibility |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "Rates with their Wilson 95 % intervals. Success per attempt counts every fruit the loop "
+             "committed to (the hand moved towards its grasp), blocked approaches and reflexes included; "
+             "success per trial only those where the gripper closed (the thesis's rate).", "",
+             "| row | grasps | attempts | trials | success per attempt | success per trial | clearance | feasibility | plans accepted | nudges | wall s / attempt | thesis: trials | success | clearance | feasibility |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in table["rows"]:
         t = r["thesis"]
         wall = "-" if r["wall_per_attempt_s"] is None else f"{r['wall_per_attempt_s']:.1f}"
         ran = bool(r["scenes_finished"])  # a row not run yet has no rates, not zero ones
-        rates = [_pct(r.get(k) if ran else None)
-                 for k in ("success_rate", "clearance", "grasp_feasibility", "grasp_plan_acceptance")]
-        lines.append(f"| {r['row']} | {r['grasp']} | {r['trials']} ({r['scenes_finished']} of {r['scenes']} scenes of "
-                     f"{r['count']}) | {rates[0]} | {rates[1]} | {rates[2]} | {rates[3]} | {_nudges(r)} | {wall} | "
+        rates = [_rate(r, k) if ran else "-" for k in RATES]
+        attempts = "-" if r.get("attempts") is None else r["attempts"]
+        lines.append(f"| {r['row']} | {r['grasp']} | {attempts} | {r['trials']} ({r['scenes_finished']} of {r['scenes']} "
+                     f"scenes of {r['count']}) | " + " | ".join(rates) + f" | {_nudges(r)} | {wall} | "
                      f"{thesis_layout(r['row'])} | "
                      f"{_pct(t['success_rate'])} | {_pct(t['clearance'])} | {_pct(t['grasp_feasibility'])} |")
     code = sorted({c for r in table["rows"] for c in (r.get("code") or [])})

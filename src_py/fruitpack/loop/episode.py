@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence
 
 from fruitpack import paths
-from fruitpack.loop.state_machine import summarise
+from fruitpack.loop.metrics import summarise, with_truth
 from fruitpack.workcell import load_fruit_catalogue
 
 EPISODE_FILES = ("attempts.jsonl", "truth.jsonl", "first_view_masks.png", "tray_end.png", "summary.json",
@@ -49,8 +49,7 @@ def summarise_episode(attempts: Sequence[dict], truth: Sequence[dict], fruit: st
     if final:
         limit = {k: v["bruise_force_n"] for k, v in load_fruit_catalogue().items()}
         in_cells = [f for f in final if f["location"] == "tray"]
-        m["placed_in_cells"] = len(in_cells)
-        m["clearance"] = len(in_cells) / count if count else 0.0
+        with_truth(m, len(in_cells))
         m["left_in_crate"] = sum(f["location"] == "crate" for f in final)
         m["dropped_outside"] = sum(f["location"] in ("table", "floor", "other") for f in final)
         m["max_grip_force_n"] = max(f["max_contact_force"] for f in final)

@@ -584,34 +584,3 @@ class PickingLoop:
 
 def _rounded(seconds: Dict[str, float]) -> Dict[str, float]:
     return {k: round(v, 3) for k, v in seconds.items()}
-
-
-def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_calls: int = 0,
-              unattempted_planner_reached: int = 0) -> Dict:
-    """SPEC's metrics from attempts.jsonl lines. An attempt is a line whose gripper closed;
-    lines whose approach failed count only towards grasp_feasibility (their plan was reached),
-    which also counts the planner calls after the last line, which led to none.
-    `grasp_feasibility` is SPEC's (grasps the planner reached, over grasps sent);
-    `grasp_plan_acceptance` is the share the planner also found collision-free and straight on
-    the approach: one plan per line, the one executed."""
-    lines = attempts
-    attempts = [a for a in lines if a.get("closed", True)]
-    n = len(attempts)
-    placed = sum(a["placed"] for a in attempts)
-    sent = sum(a.get("planner_calls", a["candidates_tried"]) for a in lines) + unattempted_planner_calls
-    reached = sum(a.get("planner_reached", 1) for a in lines) + unattempted_planner_reached
-    return {
-        "trials": n,
-        "placed": placed,
-        "dropped": sum(a["dropped"] for a in attempts),
-        "success_rate": placed / n if n else 0.0,
-        "clearance": placed / fruit_present if fruit_present else 0.0,
-        "grasp_feasibility": reached / sent if sent else 0.0,
-        "grasp_plan_acceptance": len(lines) / sent if sent else 0.0,
-        "views_per_grasp": sum(a["views_used"] for a in attempts) / n if n else 0.0,
-        "cycle_time_s": sum(a["sim_time_s"] for a in lines) / placed if placed else None,
-        "wall_per_attempt_s": sum(a["wall_s"] for a in attempts) / n if n else None,
-        "perception_latency_ms": sum(a.get("perception_ms", 0.0) for a in lines) / len(lines) if lines else None,
-        # Nudges followed by an attempt; None for attempts logged before the loop had nudges.
-        "nudges": sum(a.get("nudges", 0) for a in lines) if any("nudges" in a for a in lines) else None,
-    }

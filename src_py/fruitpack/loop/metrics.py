@@ -1,0 +1,114 @@
+"""SPEC's metrics of a picking run from its attempts.jsonl lines, with honest denominators.
+
+An attempts.jsonl line is an *attempt* (SPEC additions): a fruit the loop committed to, its hand
+moved towards a chosen grasp, whatever happened next. A *trial* is an attempt whose gripper
+closed on the target (the thesis's attempt). Each attempt ends in one outcome: `placed` or one
+failure reason, so `failures` plus the placed count add up to `attempts`. Every rate carries its
+Wilson 95 % interval as `<rate>_ci95`."""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Dict, Optional, Sequence
+
+from fruitpack.stats import wilson_interval
+
+# Failure reasons every summary lists (0 where none happened), SPEC additions.
+FAILURES = ("reflex", "blocked", "approach_failed", "empty_close", "dropped", "not_disposed", "missed_cell")
+
+
+def outcome(line: dict) -> str:
+    """`placed` or the failure reason of one attempts.jsonl line. A line may carry its own
+    `failure` (the loop writes it); older lines are classified from their flags and reason."""
+    if line.get("failure"):
+        return str(line["failure"])
+    if line["placed"]:
+        return "placed"
+    reason = str(line.get("reason", ""))
+    if "reflex" in reason:
+        return "reflex"
+    if not line.get("closed", True):
+        return "blocked" if "blocked" in reason else "approach_failed"
+    if not line["held"]:
+        return "empty_close"
+    if line["dropped"]:
+        return "dropped"
+    return "not_disposed"  # held, but no dispose was planned or it did not run
+
+
+def _ratio(k: float, n: float) -> Optional[float]:
+    return k / n if n else 0.0
+
+
+def add_intervals(m: Dict) -> Dict:
+    """The Wilson 95 % interval of every rate of a summary, from the counts beside it. The
+    numerators are the ones the rates were computed from (the sim's truth where there is one)."""
+    placed = m.get("placed_in_cells", m["placed"])
+    counts = {
+        "success_rate": (min(placed, m["trials"]), m["trials"]),
+        "success_per_attempt": (min(placed, m["attempts"]), m["attempts"]),
+        "clearance": (min(placed, m["fruit_present"]), m["fruit_present"]),
+        "grasp_feasibility": (m["planner_reached"], m["planner_calls"]),
+        "grasp_plan_acceptance": (min(m["attempts"], m["planner_calls"]), m["planner_calls"]),
+    }
+    if m.get("bruise_share") is not None:
+        counts["bruise_share"] = (m["bruised_fruit"], m["placed_in_cells"])
+    for key, (k, n) in counts.items():
+        m[f"{key}_ci95"] = wilson_interval(k, n)
+    return m
+
+
+def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_calls: int = 0,
+              unattempted_planner_reached: int = 0) -> Dict:
+    """SPEC's metrics from attempts.jsonl lines. `trials` are the lines whose gripper closed;
+    lines whose approach failed count as attempts and towards grasp_feasibility (their plan
+    was reached), which also counts the planner calls after the last line, which led to none.
+    `grasp_feasibility` is SPEC's (grasps the planner reached, over grasps sent);
+    `grasp_plan_acceptance` is the share the planner also found collision-free and straight on
+    the approach: one plan per line, the one executed. `placed` is the loop's own count; where
+    the sim's truth is known, `with_truth` makes the rates count the fruit found in cells."""
+    lines = list(attempts)
+    trials = [a for a in lines if a.get("closed", True)]
+    n = len(trials)
+    placed = sum(a["placed"] for a in lines)
+    sent = sum(a.get("planner_calls", a["candidates_tried"]) for a in lines) + unattempted_planner_calls
+    reached = sum(a.get("planner_reached", 1) for a in lines) + unattempted_planner_reached
+    outcomes = Counter(outcome(a) for a in lines)
+    failures = {r: outcomes.get(r, 0) for r in FAILURES}
+    failures.update({r: c for r, c in outcomes.items() if r != "placed" and r not in failures})
+    m = {
+        "attempts": len(lines),
+        "trials": n,
+        "placed": placed,
+        "dropped": sum(a["dropped"] for a in trials),
+        "success_rate": _ratio(placed, n),
+        "success_per_attempt": _ratio(placed, len(lines)),
+        "clearance": _ratio(placed, fruit_present),
+        "fruit_present": fruit_present,
+        "failures": failures,
+        "reflexes": failures["reflex"],
+        "planner_calls": sent,
+        "planner_reached": reached,
+        "grasp_feasibility": _ratio(reached, sent),
+        "grasp_plan_acceptance": _ratio(len(lines), sent),
+        "views_per_grasp": sum(a["views_used"] for a in trials) / n if n else 0.0,
+        "cycle_time_s": sum(a["sim_time_s"] for a in lines) / placed if placed else None,
+        "wall_per_attempt_s": sum(a["wall_s"] for a in trials) / n if n else None,
+        "perception_latency_ms": sum(a.get("perception_ms", 0.0) for a in lines) / len(lines) if lines else None,
+        # Nudges followed by an attempt; None for attempts logged before the loop had nudges.
+        "nudges": sum(a.get("nudges", 0) for a in lines) if any("nudges" in a for a in lines) else None,
+    }
+    return add_intervals(m)
+
+
+def with_truth(m: Dict, placed_in_cells: int) -> Dict:
+    """The rates of a summary counted with the sim's truth: a fruit is placed when the sim finds
+    it in a tray cell. Fruit the loop reported placed that are in no cell are `missed_cell`
+    failures (taken from the loop's placed count, so the outcomes still add up to attempts)."""
+    m["placed_in_cells"] = placed_in_cells
+    missed = max(0, m["placed"] - placed_in_cells)
+    m["failures"]["missed_cell"] = m["failures"].get("missed_cell", 0) + missed
+    m["success_rate"] = _ratio(min(placed_in_cells, m["trials"]), m["trials"])
+    m["success_per_attempt"] = _ratio(min(placed_in_cells, m["attempts"]), m["attempts"])
+    m["clearance"] = _ratio(placed_in_cells, m["fruit_present"])
+    return add_intervals(m)
