@@ -380,9 +380,11 @@ def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
 
     actuator = ET.SubElement(root, "actuator")
     for i, name in enumerate(load_robot_params().joint_names if robot == "arm" else []):
-        # Stiff velocity tracking, like the Panda's joint velocity interface. No force clamp:
+        # Stiff velocity tracking, like the Panda's joint velocity interface. No force clamp here:
         # implicitfast treats the actuator's damping implicitly only while it is unclamped, and
-        # a clamped stiff servo chatters between its limits.
+        # a clamped stiff servo chatters between its limits (a joint-level actuatorfrcrange
+        # with actuatorgravcomp ran joint 7 away at its limit). The sim runner limits the
+        # torque through the command instead (franka_safety.torque_limited_command).
         kv = 2000.0 if i < 4 else 600.0
         ET.SubElement(actuator, "velocity", name=f"{name}_velocity", joint=name, kv=_f([kv]))
     # Fingers: a position servo on the half-opening, force-limited at run time, and a force

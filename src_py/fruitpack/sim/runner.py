@@ -15,6 +15,7 @@ import numpy as np
 
 from fruitpack.robot.params import load_gripper_params, load_robot_params
 from fruitpack.sim.driver import ArmDriver, GripperModel
+from fruitpack.sim.franka_safety import CollisionReflex, CollisionThresholds, SafetyState, torque_limited_command
 from fruitpack.sim.world import Frame, SimWorld
 from fruitpack.workcell import crate, tray
 
@@ -55,6 +56,7 @@ class RunnerStats:
     steps: int = 0
     lockstep_misses: int = 0
     rejected_commands: int = 0
+    refused_in_reflex: int = 0  # valid commands refused while the arm waited for error recovery
     arm_contact_steps: int = 0  # steps with the arm, hand or camera (not the fingers) touching the workcell
     last_arm_contact: str = ""  # "robot geom / workcell geom" of the latest such contact
     faults: Dict[str, bool] = field(default_factory=lambda: {f: False for f in FAULTS})
@@ -63,8 +65,12 @@ class RunnerStats:
 class SimRunner:
     def __init__(self, fruit: str = "apple", count: int = 15, seed: int = 0, command_timeout: float = 0.02,
                  ideal_depth: bool = False, true_mount_offset: Optional[np.ndarray] = None, layout: str = "random",
-                 calibration_board: bool = False):
+                 calibration_board: bool = False, collision_reflex: bool = True):
+        """collision_reflex: the Panda's reflex at franka_control's collision thresholds
+        (False: the arm pushes on up to its torque limits, for tests of those)."""
         self.robot = load_robot_params()
+        self.collision_reflex = collision_reflex
+        self.thresholds = CollisionThresholds.from_config()
         self.gripper_params = load_gripper_params()
         self.command_timeout = command_timeout
         self.ideal_depth = ideal_depth
@@ -104,6 +110,13 @@ class SimRunner:
         self.gripper = GripperModel(world.model, world.data, g.max_opening, g.finger_speed_max, g.finger_force_max)
         self.max_force = np.zeros(len(world.fruit_body_ids))
         self._arm_geoms, self._workcell_geoms = self._contact_groups(world)
+        self._robot_geoms = self._robot_geom_mask(world)
+        self.reflex = CollisionReflex(self.thresholds, self.dt, enabled=self.collision_reflex)
+        self._tcp_site = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_SITE, "tcp")
+        self._jac = (np.zeros((3, world.model.nv)), np.zeros((3, world.model.nv)))
+        self._qfrc_contact = np.zeros(world.model.nv)
+        self._servo_kv = world.model.actuator_gainprm[: self.driver.dof, 0].copy()  # velocity servos: gain = kv
+        self._gravity_load = np.zeros(self.driver.dof)  # the gravity torques the motors held in the last step
         self._friction_backup = None
         self._marker_backup = None
         for f in FAULTS:
@@ -128,22 +141,76 @@ class SimRunner:
 
     def step(self):
         w = self.world
-        v = self.driver.velocity(self.time)
+        # In REFLEX the arm is stopped and held (zero velocity) until error recovery.
+        v = np.zeros(self.driver.dof) if self.reflex.in_reflex else self.driver.velocity(self.time)
         self._arm_commanded = bool(np.any(np.abs(v) > MOVING_JOINT_SPEED))
-        w.data.ctrl[: self.driver.dof] = v
+        if self.driver.dof:
+            d = w.data
+            self._gravity_load = d.qfrc_gravcomp[w.arm_dof_adr].copy()
+            w.data.ctrl[: self.driver.dof] = torque_limited_command(
+                v, d.qvel[w.arm_dof_adr], self._gravity_load, self._servo_kv, self.robot.effort_max)
         self.gripper.update(self.dt)
         if self.stats.faults["slip_held_fruit"]:
             self._make_held_fruit_slip()
         mujoco.mj_step(w.model, w.data)
+        self._update_safety()
         self._record_forces()
         self._record_arm_contacts()
         self.stats.steps += 1
 
     def command(self, values) -> Optional[str]:
+        if self.reflex.in_reflex:
+            reason = self.driver.validate(values)
+            if reason is not None:
+                self.stats.rejected_commands += 1
+                return reason
+            self.stats.refused_in_reflex += 1
+            return f"robot in REFLEX ({self.reflex.cause}): motion refused until error recovery"
         reason = self.driver.command(values, self.time)
         if reason is not None:
             self.stats.rejected_commands += 1
         return reason
+
+    # ----------------------------------------------------------------- the Panda's safety
+    def external_forces(self):
+        """(tau_ext (7,), wrench at the TCP (6,), world axes) that contacts put on the arm this
+        step: the contact forces mapped through the contact Jacobians onto the arm's joints (the
+        held fruit's weight included, as the robot's estimate includes an unset load), and the
+        wrench at the TCP that explains them (the robot's K_F_ext_hat_K: pinv(J^T) tau_ext)."""
+        w = self.world
+        m, d = w.model, w.data
+        tau = np.zeros(self.driver.dof)
+        wrench = np.zeros(6)
+        n = d.ncon
+        if n == 0 or not self.driver.dof:
+            return tau, wrench
+        g = d.contact.geom[:n]
+        if not (self._robot_geoms[g[:, 0]] | self._robot_geoms[g[:, 1]]).any():
+            return tau, wrench
+        contact_rows = d.efc_type[: d.nefc] >= int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
+        force = np.where(contact_rows, d.efc_force[: d.nefc], 0.0)
+        mujoco.mj_mulJacTVec(m, d, self._qfrc_contact, force)
+        tau = self._qfrc_contact[w.arm_dof_adr].copy()
+        jacp, jacr = self._jac
+        mujoco.mj_jacSite(m, d, jacp, jacr, self._tcp_site)
+        J = np.vstack([jacp[:, w.arm_dof_adr], jacr[:, w.arm_dof_adr]])
+        wrench = np.linalg.lstsq(J.T, tau, rcond=1e-6)[0]
+        return tau, wrench
+
+    def _update_safety(self):
+        tau, wrench = self.external_forces()
+        if self.reflex.update(tau, wrench) is not None:
+            self.driver.reset()  # the running command is dropped: motion resumes only on new ones
+
+    def safety_state(self) -> SafetyState:
+        return self.reflex.state()
+
+    def error_recovery(self) -> Optional[str]:
+        """franka_control's error_recovery: leaves REFLEX (always succeeds, as on the robot; a
+        contact still pressing trips the reflex again at the next step)."""
+        self.reflex.recover()
+        self.driver.reset()
+        return None
 
     def set_joint_positions(self, q) -> Optional[str]:
         """Put the arm at rest at q (simulation set-up; commands are cleared)."""
@@ -160,7 +227,8 @@ class SimRunner:
         w = self.world
         q = w.data.qpos[w.arm_qpos_adr]
         v = w.data.qvel[w.arm_dof_adr]
-        tau = w.data.actuator_force[: self.driver.dof]
+        # tau_J: the joint's whole motor torque, servo and gravity load (within the effort limits).
+        tau = w.data.actuator_force[: self.driver.dof] + self._gravity_load
         fingers = self.gripper.finger_positions()
         names = list(self.robot.joint_names) + ["panda_finger_joint1", "panda_finger_joint2"]
         return JointStateSample(self.time, names, np.concatenate([q, fingers]), np.concatenate([v, [0.0, 0.0]]),
@@ -242,6 +310,12 @@ class SimRunner:
                 # The fruit's own (slippery) contact parameters must win over the pads'.
                 w.model.geom_friction[g, 0] = 0.02
                 w.model.geom_priority[g] = 10
+
+    @staticmethod
+    def _robot_geom_mask(world: SimWorld) -> np.ndarray:
+        m = world.model
+        names = [m.body(int(b)).name for b in m.geom_bodyid]
+        return np.array([(b.startswith("panda_") and b != "panda_link0") or b == "camera_link" for b in names])
 
     @staticmethod
     def _contact_groups(world: SimWorld):
