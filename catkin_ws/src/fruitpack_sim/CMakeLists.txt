@@ -21,7 +21,7 @@ install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  foreach(t sim_interface sim_no_timeout sim_gripper sim_lockstep)
+  foreach(t sim_interface sim_no_timeout sim_gripper sim_lockstep sim_reflex)
     add_rostest(test/${t}.test DEPENDENCIES ${PROJECT_NAME}_bridge)
   endforeach()
 endif()
