@@ -7,7 +7,7 @@ import pytest
 
 from fruitpack import _core, paths
 from fruitpack.robot.ik import pose_error, resolved_rate, solve_ik, top_down_grasp_pose
-from fruitpack.sim.franka_safety import CollisionReflex, CollisionThresholds, RobotMode
+from fruitpack.sim.franka_safety import CollisionReflex, CollisionThresholds, RobotMode, torque_limited_command
 from fruitpack.sim.runner import SimRunner
 from fruitpack.workcell import crate
 
@@ -133,3 +133,15 @@ def test_no_joint_ever_exceeds_its_effort_limit_in_a_blocked_approach(kin):
     assert np.all(worst <= limits * (1 + 1e-9)), (worst, limits)
     assert np.any(worst > 0.95 * limits), worst  # the wall really blocked it: some joint at its limit
     assert not runner.reflex.in_reflex and np.max(np.abs(runner.safety_state().tau_ext)) > 20.0
+
+
+def test_the_servo_setpoint_keeps_servo_plus_gravity_within_the_limit():
+    kv, limit = np.array([2000.0, 600.0]), np.array([87.0, 12.0])
+    gravity = np.array([40.0, -3.0])
+    qd = np.zeros(2)
+    # a small change passes unchanged: the torque it asks for is within the limit
+    assert np.allclose(torque_limited_command(np.array([0.01, 0.001]), qd, gravity, kv, limit), [0.01, 0.001])
+    # a step to 0.5 rad/s would ask 1000 Nm + 40 Nm of joint 1: the setpoint asks for 87 Nm in all
+    v = torque_limited_command(np.array([0.5, -0.5]), qd, gravity, kv, limit)
+    total = kv * (v - qd) + gravity
+    assert np.allclose(total, [87.0, -12.0])

@@ -4,7 +4,9 @@ import collections
 import threading
 import time
 
+import numpy as np
 import rospy
+from fruitpack.robot.ik import resolved_rate
 from fruitpack_msgs.msg import SimFruitArray, SimStatus
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -95,3 +97,20 @@ class LockstepController:
         if self.first_stamp is None:
             self.first_stamp = t
         self.last_stamp = t
+
+
+def move_tcp(sim, kin, target, limits, tol=0.002, timeout=15.0, until=None):
+    """Resolved-rate motion of the TCP to a position, orientation kept, a command every 5 ms of
+    wall time, until within tol, timeout s, or until() is true; returns the distance left (m)."""
+    start = time.time()
+    while time.time() - start < timeout and not (until and until()):
+        q = np.array(sim.q())
+        err = target - kin.forward(q)[:3, 3]
+        if np.linalg.norm(err) < tol:
+            break
+        v = err / max(np.linalg.norm(err), 1e-9) * min(0.1, 4 * np.linalg.norm(err))
+        sim.send(resolved_rate(kin, q, np.concatenate([v, np.zeros(3)]), limits=limits).tolist())
+        time.sleep(0.005)
+    sim.send(None)
+    sim.wait_sim(0.1)
+    return float(np.linalg.norm(target - kin.forward(np.array(sim.q()))[:3, 3]))

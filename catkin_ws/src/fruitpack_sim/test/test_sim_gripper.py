@@ -1,7 +1,6 @@
 #!/usr/bin/env python3
 """rostest: the franka_gripper grasp action on an apple under the fingers succeeds, and the
 apple stays in the hand through a 10 cm lift driven by joint-velocity commands."""
-import time
 import unittest
 
 import actionlib
@@ -11,10 +10,10 @@ import rostest
 
 from fruitpack import _core, paths
 from fruitpack.robot import load_robot_params
-from fruitpack.robot.ik import resolved_rate, solve_ik, top_down_grasp_pose
+from fruitpack.robot.ik import solve_ik, top_down_grasp_pose
 from fruitpack_msgs.msg import GraspAction, GraspEpsilon, GraspGoal, MoveAction, MoveGoal
 from fruitpack_msgs.srv import SimReset, SimSetJointPositions
-from sim_test_helpers import SimClient
+from sim_test_helpers import SimClient, move_tcp
 
 SEED = int(rospy.get_param("/grasp_test_seed", 0))
 
@@ -25,22 +24,6 @@ def fruit_state(sim):
 
 
 class GripperTest(unittest.TestCase):
-    def move_tcp(self, sim, kin, target, limits, tol=0.002, timeout=15.0):
-        """Resolved-rate motion of the TCP to a position, orientation kept."""
-        start = time.time()
-        while time.time() - start < timeout:
-            q = np.array(sim.q())
-            T = kin.forward(q)
-            err = target - T[:3, 3]
-            if np.linalg.norm(err) < tol:
-                break
-            v = err / max(np.linalg.norm(err), 1e-9) * min(0.1, 4 * np.linalg.norm(err))
-            sim.send(resolved_rate(kin, q, np.concatenate([v, np.zeros(3)]), limits=limits).tolist())
-            time.sleep(0.005)
-        sim.send(None)
-        sim.wait_sim(0.1)
-        return np.linalg.norm(target - kin.forward(np.array(sim.q()))[:3, 3])
-
     def test_grasp_and_lift_an_apple(self):
         rospy.init_node("test_sim_gripper")
         sim = SimClient()
@@ -63,14 +46,14 @@ class GripperTest(unittest.TestCase):
         self.assertTrue(move.get_result().success)
 
         limits = robot.velocity_max * 0.5
-        self.assertLess(self.move_tcp(sim, kin, apple + [0, 0, 0.0], limits), 0.004)
+        self.assertLess(move_tcp(sim, kin, apple + [0, 0, 0.0], limits), 0.004)
         diameter = 0.073  # nominal; epsilon covers the per-seed size range
         grasp.send_goal_and_wait(GraspGoal(width=diameter, epsilon=GraspEpsilon(inner=0.01, outer=0.01), speed=0.05,
                                            force=20.0), rospy.Duration(30))
         result = grasp.get_result()
         self.assertTrue(result.success, result.error)
 
-        self.move_tcp(sim, kin, apple + [0, 0, 0.10], limits)
+        move_tcp(sim, kin, apple + [0, 0, 0.10], limits)
         lifted, where = fruit_state(sim)
         self.assertEqual(where, "gripper")
         self.assertGreater(lifted[2] - apple[2], 0.09)

@@ -12,29 +12,14 @@ import rostest
 
 from fruitpack import _core, paths
 from fruitpack.robot import load_robot_params
-from fruitpack.robot.ik import resolved_rate, solve_ik, top_down_grasp_pose
+from fruitpack.robot.ik import solve_ik, top_down_grasp_pose
 from fruitpack.workcell import crate
 from fruitpack_msgs.msg import ErrorRecoveryAction, ErrorRecoveryGoal, FrankaState, MoveAction, MoveGoal
 from fruitpack_msgs.srv import SimSetJointPositions
-from sim_test_helpers import Latest, SimClient
+from sim_test_helpers import Latest, SimClient, move_tcp
 
 
 class ReflexTest(unittest.TestCase):
-    def move_tcp(self, sim, kin, target, limits, tol=0.002, timeout=10.0, until=None):
-        """Resolved-rate motion of the TCP to a position (orientation kept), commands every 5 ms
-        of wall time; stops early when until() is true."""
-        start = time.time()
-        while time.time() - start < timeout and not (until and until()):
-            q = np.array(sim.q())
-            err = target - kin.forward(q)[:3, 3]
-            if np.linalg.norm(err) < tol:
-                break
-            v = err / max(np.linalg.norm(err), 1e-9) * min(0.1, 4 * np.linalg.norm(err))
-            sim.send(resolved_rate(kin, q, np.concatenate([v, np.zeros(3)]), limits=limits).tolist())
-            time.sleep(0.005)
-        sim.send(None)
-        return float(np.linalg.norm(target - kin.forward(np.array(sim.q()))[:3, 3]))
-
     def test_the_arm_stops_on_the_crate_wall_and_moves_again_after_recovery(self):
         rospy.init_node("test_sim_reflex")
         sim = SimClient()
@@ -61,7 +46,7 @@ class ReflexTest(unittest.TestCase):
         # Down through the wall's top: the hand lands on it (the fingers straddle it, so the TCP
         # is some 4 cm below the rim when the hand's body touches).
         target = above[:3, 3] - [0, 0, 0.18]
-        self.move_tcp(sim, kin, target, limits, until=in_reflex)
+        move_tcp(sim, kin, target, limits, until=in_reflex)
         state = states.wait(newer_than=states.count, timeout=10)
         self.assertEqual(state.robot_mode, FrankaState.ROBOT_MODE_REFLEX)
         self.assertTrue(state.current_errors.joint_reflex or state.current_errors.cartesian_reflex)
@@ -82,7 +67,7 @@ class ReflexTest(unittest.TestCase):
         while in_reflex() and time.time() < deadline:
             time.sleep(0.02)
         self.assertFalse(in_reflex())
-        self.assertLess(self.move_tcp(sim, kin, above[:3, 3], limits), 0.004)
+        self.assertLess(move_tcp(sim, kin, above[:3, 3], limits), 0.004)
         self.assertEqual(states.wait(newer_than=states.count, timeout=10).robot_mode, FrankaState.ROBOT_MODE_MOVE)
 
 
