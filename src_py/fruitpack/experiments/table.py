@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
+from fruitpack.experiments.report import rate_text
 from fruitpack.experiments.runner import Experiment, ExperimentSpec, GRASPS
 from fruitpack.loop.episode import run_episode
 
@@ -80,14 +81,6 @@ def _pct(v: Optional[float]) -> str:
     return "-" if v is None else f"{v:.1%}"
 
 
-def _rate(row: Dict, key: str) -> str:
-    """A row's rate with its Wilson 95 % interval (rows logged before intervals show none)."""
-    if row.get(key) is None:
-        return "-"
-    ci = row.get(f"{key}_ci95")
-    return _pct(row[key]) + (f" [{100 * ci[0]:.1f}, {100 * ci[1]:.1f}]" if ci else "")
-
-
 def _nudges(row: Dict) -> str:
     """The row's nudges; '-' where its scenes ran on code before nudges (no attempt has the field)."""
     return "-" if not row.get("scenes_finished") or row.get("nudges") is None else str(row["nudges"])
@@ -113,7 +106,7 @@ def table_markdown(table: Dict) -> str:
         t = r["thesis"]
         wall = "-" if r["wall_per_attempt_s"] is None else f"{r['wall_per_attempt_s']:.1f}"
         ran = bool(r["scenes_finished"])  # a row not run yet has no rates, not zero ones
-        rates = [_rate(r, k) if ran else "-" for k in RATES]
+        rates = [rate_text(r, k) if ran else "-" for k in RATES]  # rows logged before intervals show none
         attempts = "-" if r.get("attempts") is None else r["attempts"]
         lines.append(f"| {r['row']} | {r['grasp']} | {attempts} | {r['trials']} ({r['scenes_finished']} of {r['scenes']} "
                      f"scenes of {r['count']}) | " + " | ".join(rates) + f" | {_nudges(r)} | {wall} | "

@@ -9,7 +9,7 @@ Wilson 95 % interval as `<rate>_ci95`."""
 from __future__ import annotations
 
 from collections import Counter
-from typing import Dict, Optional, Sequence
+from typing import Dict, Sequence
 
 from fruitpack.stats import wilson_interval
 
@@ -36,7 +36,7 @@ def outcome(line: dict) -> str:
     return "not_disposed"  # held, but no dispose was planned or it did not run
 
 
-def _ratio(k: float, n: float) -> Optional[float]:
+def _ratio(k: float, n: float) -> float:
     return k / n if n else 0.0
 
 
@@ -51,8 +51,6 @@ def add_intervals(m: Dict) -> Dict:
         "grasp_feasibility": (m["planner_reached"], m["planner_calls"]),
         "grasp_plan_acceptance": (min(m["attempts"], m["planner_calls"]), m["planner_calls"]),
     }
-    if m.get("bruise_share") is not None:
-        counts["bruise_share"] = (m["bruised_fruit"], m["placed_in_cells"])
     for key, (k, n) in counts.items():
         m[f"{key}_ci95"] = wilson_interval(k, n)
     return m

@@ -10,7 +10,13 @@ from __future__ import annotations
 import threading
 from typing import Optional
 
+from fruitpack.loop.state_machine import StepFailed
+
 REFLEX_MODE = 4  # franka_msgs/FrankaState.ROBOT_MODE_REFLEX
+
+
+class ReflexStop(StepFailed):
+    """A step ended by a collision reflex (the robot was recovered): the attempt has failed."""
 
 
 class ReflexWatch:

@@ -94,12 +94,10 @@ class CollisionReflex:
     contact is still there, the next update trips the reflex again)."""
 
     def __init__(self, thresholds: CollisionThresholds, dt: float,
-                 time_constant: float = ESTIMATE_TIME_CONSTANT_S, enabled: bool = True):
-        """enabled=False: the estimate is kept and reported, but never trips a reflex."""
+                 time_constant: float = ESTIMATE_TIME_CONSTANT_S):
         if dt <= 0 or time_constant < 0:
             raise ValueError("the step must be positive and the filter's time constant non-negative")
         self.thresholds = thresholds
-        self.enabled = enabled
         self.alpha = 1.0 if time_constant == 0 else dt / (time_constant + dt)
         self.tau_ext = np.zeros(7)
         self.wrench_ext = np.zeros(6)
@@ -116,7 +114,7 @@ class CollisionReflex:
         a = self.alpha
         self.tau_ext += a * (np.asarray(tau_ext, dtype=float) - self.tau_ext)
         self.wrench_ext += a * (np.asarray(wrench_ext, dtype=float) - self.wrench_ext)
-        if self.in_reflex or not self.enabled:
+        if self.in_reflex:
             return None
         joint = np.abs(self.tau_ext) > self.thresholds.joint_collision
         cart = np.abs(self.wrench_ext) > self.thresholds.cartesian_collision
@@ -137,6 +135,10 @@ class CollisionReflex:
             self.cause = (f"cartesian_reflex: {axis} {self.wrench_ext[k]:+.1f} over "
                           f"{self.thresholds.cartesian_collision[k]:.0f}")
         return self.cause
+
+    def observe(self, tau_ext: np.ndarray, wrench_ext: np.ndarray) -> None:
+        """Report this estimate as it is, unfiltered and without a reflex (the reflex is off)."""
+        self.tau_ext[:], self.wrench_ext[:] = tau_ext, wrench_ext
 
     def recover(self) -> None:
         self.in_reflex = False

@@ -111,7 +111,7 @@ class SimRunner:
         self.max_force = np.zeros(len(world.fruit_body_ids))
         self._arm_geoms, self._workcell_geoms = self._contact_groups(world)
         self._robot_geoms = self._robot_geom_mask(world)
-        self.reflex = CollisionReflex(self.thresholds, self.dt, enabled=self.collision_reflex)
+        self.reflex = CollisionReflex(self.thresholds, self.dt)
         self._tcp_site = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_SITE, "tcp")
         self._jac = (np.zeros((3, world.model.nv)), np.zeros((3, world.model.nv)))
         self._qfrc_contact = np.zeros(world.model.nv)
@@ -198,11 +198,17 @@ class SimRunner:
         return tau, wrench
 
     def _update_safety(self):
+        # Only an armed reflex needs the estimate every step (its filter, its trip); with the
+        # reflex off, safety_state() computes it when asked, off the 1 kHz step.
+        if not self.collision_reflex:
+            return
         tau, wrench = self.external_forces()
         if self.reflex.update(tau, wrench) is not None:
             self.driver.reset()  # the running command is dropped: motion resumes only on new ones
 
     def safety_state(self) -> SafetyState:
+        if not self.collision_reflex:
+            self.reflex.observe(*self.external_forces())
         return self.reflex.state()
 
     def error_recovery(self) -> Optional[str]:
