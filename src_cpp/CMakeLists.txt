@@ -31,6 +31,7 @@ add_library(fruitpack_core SHARED
   src/motion_planner.cpp
   src/joint_velocity_controller.cpp
   src/velocity_command_guard.cpp
+  src/contact_guard.cpp
   src/workcell.cpp
   src/cloud_registration.cpp
   src/gripper_collision.cpp
@@ -66,6 +67,7 @@ if(FRUITPACK_BUILD_TESTS)
     tests/test_ilqr_planner.cpp
     tests/test_joint_velocity_controller.cpp
     tests/test_velocity_command_guard.cpp
+    tests/test_contact_guard.cpp
     tests/test_cloud_registration.cpp
     tests/test_gripper_collision.cpp
   )

@@ -58,3 +58,30 @@ def make_motion_planner(options: Optional["_core.MotionOptions"] = None) -> "_co
     urdf = paths.URDF_PATH.read_text()
     return _core.MotionPlanner(urdf, tcp_to_camera(urdf), [tuple(b) for b in static_boxes()],
                                options or motion_options())
+
+
+def back_off_plan(states: np.ndarray, from_knot: float, distance: float,
+                  kinematics: "_core.RobotKinematics") -> np.ndarray:
+    """Joint states that take the arm back along an executed plan's path, from where it stopped
+    (`from_knot`, fractional) through the earlier knots until the TCP has gone `distance` back
+    (or the plan's start): an approach stopped on contact leaves off the pressure it made the
+    way it came, with no new path to check. Run at the plan's dt, knot for knot."""
+    states = np.asarray(states, dtype=float)
+    if states.ndim != 2 or len(states) < 2:
+        raise ValueError("back_off_plan needs a plan of at least two states")
+    if not np.isfinite(from_knot) or distance <= 0:
+        raise ValueError("back_off_plan needs a finite knot and a positive distance")
+    k = float(np.clip(from_knot, 0.0, len(states) - 1))
+    lo = int(np.floor(k))
+    hi = min(lo + 1, len(states) - 1)
+    start = states[lo] + (k - lo) * (states[hi] - states[lo])
+    out, gone = [start], 0.0
+    tcp = kinematics.forward(start)[:3, 3]
+    for j in range(lo if k > lo else lo - 1, -1, -1):
+        p = kinematics.forward(states[j])[:3, 3]
+        gone += float(np.linalg.norm(p - tcp))
+        out.append(states[j])
+        tcp = p
+        if gone >= distance:
+            break
+    return np.array(out)

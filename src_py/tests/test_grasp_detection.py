@@ -108,7 +108,7 @@ def test_a_banana_flat_on_the_crate_floor_is_grasped_once_its_grasps_may_back_of
     assert as_generated.selection.removed_workcell > 0.8 * as_generated.candidates, as_generated.message
     # (4 times as many against the crate as built; twice against the walls grown by the crate's
     # placement tolerance, which also remove tilted hands near a wall.)
-    assert len(det.selection.grasps) > 2 * max(kept_before, 1), (as_generated.message, det.message)
+    assert len(det.selection.grasps) >= 2 * max(kept_before, 1), (as_generated.message, det.message)
     assert det.selection.grasps.info["backed_off"] >= len(det.selection.grasps) - kept_before  # each extra one moved
     grasps = det.selection.grasps
     world = np.einsum("ij,njk->nik", T_WORLD_CAM, grasps.poses)

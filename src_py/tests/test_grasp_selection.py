@@ -48,14 +48,14 @@ def test_body_collisions_are_removed_and_the_score_punishes_fingers_and_collater
     ], np.float32)
     target = np.array([0, 0, 0, 0], np.uint8)
     grasps = GraspSet([a, b, c], [0.06] * 3, [0.99, 0.9, 0.8])
-    sel = select(grasps, points, target, T_WORLD_CAM, workcell_filter=False)
+    sel = select(grasps, points, target, T_WORLD_CAM, workcell_filter=False, max_pad_rise=np.inf)
     assert sel.removed_body_collision == 1
     assert sel.counts.tolist() == [[0, 2, 0], [0, 0, 1]]
     expected = [0.9 / (1 + 0.25 * np.log(3)), 0.8 / (1 + 5 * np.log(2))]
     np.testing.assert_allclose(sel.grasps.scores, expected)
     # As the target's own point, c's point is no collateral: c scores its full 0.8 and wins.
     target[3] = 1
-    sel = select(grasps, points, target, T_WORLD_CAM, workcell_filter=False)
+    sel = select(grasps, points, target, T_WORLD_CAM, workcell_filter=False, max_pad_rise=np.inf)
     np.testing.assert_allclose(sel.grasps.scores, [0.8, expected[0]])
     # The ablation: the generator's score, body collisions still removed.
     sel = select(grasps, points, None, T_WORLD_CAM, modified_score=False, workcell_filter=False)
@@ -158,10 +158,85 @@ def test_a_grasp_whose_finger_is_full_of_points_is_removed_with_the_body_collisi
     points = np.vstack([in_finger, grazing]).astype(np.float32)
     target = np.zeros(len(points), np.uint8)
     grasps = GraspSet([full, grazed], [0.06, 0.06], [0.9, 0.8])
-    sel = select(grasps, points, target, T_WORLD_CAM, workcell_filter=False)
+    sel = select(grasps, points, target, T_WORLD_CAM, workcell_filter=False, max_pad_rise=np.inf)
     assert sel.removed_body_collision == 1 and sel.counts.tolist() == [[0, 10, 0]]
     np.testing.assert_allclose(sel.grasps.scores, [0.8 / (1 + 0.25 * np.log(11))])
     thesis = select(grasps, points, target, T_WORLD_CAM, workcell_filter=False, max_finger_points=-1)
     assert thesis.removed_body_collision == 0 and thesis.counts[:, 1].tolist() == [11, 10]
     off = select(grasps, points, target, T_WORLD_CAM, workcell_filter=False, remove_body_collisions=False)
     assert len(off.grasps) == 2  # the collision-check-off ablation keeps both
+
+
+def _sphere(centre, radius, n=4000, seed=0):
+    """Points on a sphere's upper half (what a camera above sees), world frame."""
+    rng = np.random.default_rng(seed)
+    v = rng.normal(size=(n, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    v[:, 2] = np.abs(v[:, 2])
+    return np.asarray(centre, float) + radius * v
+
+
+def test_a_clear_grasp_goes_deeper_until_its_hand_or_a_finger_meets_the_cloud():
+    from fruitpack.grasping.scoring import deepen
+    from fruitpack.robot.ik import top_down_grasp_pose
+    from fruitpack.workcell import crate
+
+    c = crate()
+    centre = np.array([c.center_xy[0], c.center_xy[1], c.floor_z + 0.10])
+    r = 0.037  # an apple
+    scorer = make_scorer()
+
+    def count(grasps, points, flags):
+        return scorer.score(grasps.poses, grasps.widths, points.astype(np.float32), flags.astype(np.uint8))
+
+    def one(points, start_above_centre, width=0.074):
+        T = top_down_grasp_pose(centre + [0, 0, start_above_centre], closing_axis=(0.0, 1.0, 0.0))
+        g = GraspSet([T], [width], [0.9])
+        out, depth = deepen(g, points, np.ones(len(points), bool), np.eye(4), 0.015, count, 10)
+        moved = out.poses[0, :3, 3] - T[:3, 3]
+        np.testing.assert_allclose(moved, [0.0, 0.0, -depth[0]], atol=1e-12)  # along its own approach
+        return depth[0]
+
+    apple = _sphere(centre, r)
+    # Set 20 mm above the centre, the pads close above the widest section: 15 mm deeper is clear.
+    assert one(apple, 0.020) == pytest.approx(0.015)
+    # A fruit whose top is 52 mm over `centre`: the palm, 43 mm over the TCP, stops a grasp set
+    # 20 mm over the centre after 10 mm, and one set 10 mm over it at once.
+    big = _sphere(centre + [0, 0, 0.015], r)
+    assert one(big, 0.020) == pytest.approx(0.010)
+    assert one(big, 0.010) == pytest.approx(0.0)
+    # A neighbour's top under a finger's path: the finger meets it before 15 mm.
+    neighbour = _sphere(centre + [0, 0.075, -0.045], r, seed=1)
+    assert one(np.vstack([apple, neighbour]), 0.020) < 0.015
+    # Nothing deeper where the first step already fails, and off at 0.
+    T = top_down_grasp_pose(centre + [0, 0, 0.02], closing_axis=(0.0, 1.0, 0.0))
+    out, depth = deepen(GraspSet([T], [0.074], [0.9]), apple, np.ones(len(apple), bool), np.eye(4), 0.0, count, 10)
+    assert depth[0] == 0.0 and np.allclose(out.poses[0], T)
+
+
+def test_grasps_whose_pads_end_above_the_fruits_widest_section_are_removed():
+    from fruitpack.grasping.scoring import pad_rise
+    from fruitpack.robot.ik import top_down_grasp_pose
+
+    centre, r = np.array([0.4, -0.25, 0.10]), 0.037
+    apple = _sphere(centre, r, n=6000)
+    pad = gripper_geometry().pad_length
+    # A top-down grasp dz over the centre: its pads' lower edges end dz - pad/2 over the equator.
+    poses = np.array([top_down_grasp_pose(centre + [0, 0, dz], closing_axis=(0.0, 1.0, 0.0))
+                      for dz in (0.0, 0.010, 0.020, 0.026)])
+    rise = pad_rise(poses, np.full(4, 0.074), apple, pad)
+    np.testing.assert_allclose(rise, [-0.020, -0.010, 0.0, 0.006], atol=0.0015)
+    # A banana lying across the closing axis (a cylinder along x, radius 17 mm): only the points
+    # between the pads count, so its length does not count as width; its section is at mid-height.
+    x = np.random.default_rng(3).uniform(-0.08, 0.08, 4000)
+    a = np.random.default_rng(4).uniform(0, np.pi, 4000)
+    banana = np.column_stack([centre[0] + x, centre[1] + 0.017 * np.cos(a), centre[2] + 0.017 * np.sin(a)])
+    across = top_down_grasp_pose(centre + [0, 0, 0.008], closing_axis=(0.0, 1.0, 0.0))
+    assert pad_rise(across[None], np.array([0.036]), banana, pad)[0] == pytest.approx(-0.012, abs=0.0015)
+    # In selection: removed over max_pad_rise (3 mm), counted apart.
+    grasps = GraspSet(poses, [0.074] * 4, [0.9, 0.8, 0.7, 0.95])
+    target = np.ones(len(apple), np.uint8)
+    sel = select(grasps, apple, target, np.eye(4), workcell_filter=False, remove_body_collisions=False,
+                 max_pad_rise=0.003)
+    assert sel.removed_high == 1 and len(sel.grasps) == 3
+    np.testing.assert_allclose(sel.original_scores, [0.9, 0.8, 0.7])

@@ -6,7 +6,7 @@ import pytest
 
 from fruitpack import _core, paths
 from fruitpack import motion_tracking as tracking
-from fruitpack.motion import make_motion_planner, motion_options, tcp_to_camera
+from fruitpack.motion import back_off_plan, make_motion_planner, motion_options, tcp_to_camera
 from fruitpack.robot.ik import top_down_grasp_pose
 from fruitpack.workcell import crate, tray, view_pose
 
@@ -46,8 +46,8 @@ def test_the_four_trajectories_of_a_pick(planner, kin, robot):
     grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.05])
     grasp = planner.grasp(view["states"][-1], grasp_pose)
     check_plan(grasp, kin, [planner.back_off(grasp_pose), grasp_pose])
-    assert grasp["keypoint_steps"] == list(opts.grasp_horizon) == [40, 65]
-    assert len(grasp["states"]) == 66  # knots 0..65 at dt 0.05: 3.25 s
+    assert grasp["keypoint_steps"] == list(opts.grasp_horizon) == [40, 100]
+    assert len(grasp["states"]) == 101  # knots 0..100 at dt 0.05: 5 s
 
     cell = top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])
     dispose = planner.dispose(grasp["states"][-1], grasp_pose, cell)
@@ -359,3 +359,23 @@ def test_a_dispose_places_the_fruit_down_between_its_cells_rims(planner, kin, ro
     check_plan(d, kin, [None, planner.back_off(cell, opts.carried_radius), cell])
     assert planner.collision(d["states"][-1], 0.07, opts.carried_radius)[0] == "carried"
     assert planner.collision(d["states"][-1], 0.08) is None  # the fingers open over the rims
+
+
+def test_a_back_off_retraces_the_approach_from_where_it_stopped_by_the_distance_asked(planner, kin, robot):
+    view = planner.viewpoint(robot.ready_pose, view_pose("top"))
+    grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.05])
+    grasp = np.asarray(planner.grasp(view["states"][-1], grasp_pose)["states"])
+    stop = 87.4  # on the straight approach, some way before the grasp
+    back = back_off_plan(grasp, stop, 0.003, kin)
+    tcp = np.array([kin.forward(q)[:3, 3] for q in back])
+    lo = int(stop)
+    start = grasp[lo] + 0.4 * (grasp[lo + 1] - grasp[lo])
+    np.testing.assert_allclose(back[0], start)  # from where the arm stopped
+    for q in back[1:]:  # then knot for knot of the plan, backwards
+        assert any(np.allclose(q, s) for s in grasp[:lo + 1])
+    path = np.sum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))
+    assert 0.003 <= path < 0.003 + 0.004  # at least the distance, within one knot's step more
+    assert tcp[-1][2] > tcp[0][2] + 0.0025  # back up the top-down approach
+    with pytest.raises(ValueError):
+        back_off_plan(grasp, float("nan"), 0.003, kin)
+    assert len(back_off_plan(grasp, 0.0, 0.003, kin)) == 1  # at the plan's start: nowhere to go back to

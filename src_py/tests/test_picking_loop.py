@@ -212,6 +212,35 @@ def test_an_aborted_approach_is_logged_but_is_not_an_attempt():
     assert m["cycle_time_s"] == pytest.approx((9 + 9 + 6) / 2)  # the aborted cycle's time counts
 
 
+def test_guarded_motions_stopped_by_contact_are_recorded_and_a_blocked_one_fails_as_blocked():
+    class GuardedCell(ScriptedCell):
+        """Fruit 0: the approach stops on contact close to the grasp, the fingers close; fruit 1:
+        it stops far above (blocked), then on the next try its descent into the cell stops early."""
+        def __init__(self):
+            super().__init__(fruit=2)
+            self.stops, self.tries = [], 0
+
+        def execute(self, plan):
+            if plan[0] == "grasp" and plan[1] == 1 and self.tries == 0:
+                self.tries += 1
+                self.stops.append("grasp")
+                raise StepFailed("approach blocked by contact (10.4 N) 31 mm from the grasp: the gripper stays open")
+            super().execute(plan)
+            if plan[0] == "grasp" and plan[1] == 0 or plan[0] == "dispose" and self.holding == 1:
+                self.stops.append(plan[0])
+
+        def take_contact_stops(self):
+            stops, self.stops = self.stops, []
+            return stops
+
+    r = PickingLoop(GuardedCell()).run()
+    assert [(a.target, a.closed, a.placed, a.contact_stops) for a in r.attempts] == [
+        (0, True, True, ["grasp"]), (1, False, False, ["grasp"]), (1, True, True, ["dispose"])]
+    m = summarise([a.__dict__ for a in r.attempts], 2)
+    assert m["contact_stops"] == {"grasp": 2, "dispose": 1}
+    assert m["failures"]["blocked"] == 1 and m["attempts"] == 3 and m["success_per_attempt"] == pytest.approx(2 / 3)
+
+
 def test_a_slip_during_disposal_is_a_drop_and_the_loop_goes_on():
     r = PickingLoop(ScriptedCell(fruit=3, slip_on={1})).run()
     assert [a.placed for a in r.attempts] == [True, False, True]

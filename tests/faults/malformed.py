@@ -159,6 +159,8 @@ def action_cases(q0):
         (execute, "velocity scaling of 5", ExecutePlanGoal(plan=ok, velocity_scaling=5.0)),
         (execute, "a start 1 rad from the arm", ExecutePlanGoal(plan=far_start)),
         (execute, "states beyond the joint limits", ExecutePlanGoal(plan=beyond)),
+        (execute, "NaN stop force", ExecutePlanGoal(plan=ok, stop_force=NAN)),
+        (execute, "negative stop force", ExecutePlanGoal(plan=ok, stop_force=-5.0)),
         ("/franka_gripper/move", "NaN width", MoveGoal(width=NAN, speed=0.1)),
         ("/franka_gripper/move", "negative width", MoveGoal(width=-0.02, speed=0.1)),
         ("/franka_gripper/move", "width beyond the stroke", MoveGoal(width=0.5, speed=0.1)),

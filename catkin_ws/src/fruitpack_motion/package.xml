@@ -10,6 +10,7 @@
   <depend>actionlib</depend>
   <depend>dynamic_reconfigure</depend>
   <depend>fruitpack_msgs</depend>
+  <depend>geometry_msgs</depend>
   <depend>roscpp</depend>
   <depend>sensor_msgs</depend>
   <depend>std_msgs</depend>

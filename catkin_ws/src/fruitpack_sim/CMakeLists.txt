@@ -1,9 +1,9 @@
 cmake_minimum_required(VERSION 3.16)
 project(fruitpack_sim)
 
-find_package(catkin REQUIRED COMPONENTS roscpp sensor_msgs)
+find_package(catkin REQUIRED COMPONENTS geometry_msgs roscpp sensor_msgs)
 find_package(pybind11 CONFIG REQUIRED)
-catkin_package(CATKIN_DEPENDS roscpp sensor_msgs)
+catkin_package(CATKIN_DEPENDS geometry_msgs roscpp sensor_msgs)
 
 # The sim node's lockstep traffic (/joint_states, the stamped command) in roscpp, imported by
 # sim_node as `fruitpack_sim_bridge` from the workspace's Python path.

@@ -15,7 +15,7 @@
   <exec_depend>actionlib</exec_depend>
   <exec_depend>fruitpack_description</exec_depend>
   <exec_depend>fruitpack_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
+  <depend>geometry_msgs</depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>

@@ -17,7 +17,7 @@ struct MotionOptions {
   double z_offset = 0.10;                    // m: pre-grasp / pre-dispose back along the gripper z
   double clearance_height = 0.20;            // m: via points back off further along the approach until
                                              // the TCP is this high (clear of the crate walls and tray)
-  std::vector<int> grasp_horizon{40, 65};    // knots: pre-grasp, grasp
+  std::vector<int> grasp_horizon{40, 100};   // knots: pre-grasp, grasp (fruitpack.yaml says why)
   std::vector<int> dispose_horizon{45, 100, 200};  // knots: pre-grasp (lift), pre-dispose, cell
   int viewpoint_horizon = 60;
   std::vector<int> return_horizon{30, 70};   // knots: pre-dispose (the retreat), the first viewpoint

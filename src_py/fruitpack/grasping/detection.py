@@ -12,7 +12,7 @@ import numpy as np
 
 from fruitpack.grasping.candidates import GraspSet
 from fruitpack.grasping.generators import make_generator
-from fruitpack.grasping.scoring import Selection, back_off_from_workcell, make_scorer, select
+from fruitpack.grasping.scoring import Selection, back_off_from_workcell, deepen, make_scorer, select
 
 PICK_REGION_MARGIN = 0.01  # m beyond the crate's inner walls (a fruit leaning on the rim)
 
@@ -66,7 +66,7 @@ class GraspDetector:
     def __init__(self, generator: str = "geometric", count_fn: Optional[CountFn] = None, modified_score: bool = True,
                  min_target_points: int = 20, max_targets: Optional[int] = None,
                  target_policy: Optional[str] = None, pick_region: Union[str, None, Tuple] = "crate",
-                 workcell_back_off: Optional[float] = None):
+                 workcell_back_off: Optional[float] = None, max_deepen: Optional[float] = None):
         """target_id 0 lets the detector choose among the `max_targets` most exposed fruit:
         `target_policy` "first" takes the most exposed one that has a grasp, "best" the one
         whose best grasp scores highest after selection (defaults: fruitpack.yaml).
@@ -74,7 +74,9 @@ class GraspDetector:
         not grasped: "crate" (the crate's inside, PICK_REGION_MARGIN wider), (lo, hi) corners, or
         None for anywhere. An oblique view sees the tray as well, and fruit already placed
         there are segmented like any other. `workcell_back_off` (m, default fruitpack.yaml): how
-        far a candidate reaching into the workcell may be moved back along its approach."""
+        far a candidate reaching into the workcell may be moved back along its approach;
+        `max_deepen` (m, default fruitpack.yaml): how far a clear one may go deeper
+        (scoring.deepen)."""
         from fruitpack.config import load_config
 
         cfg = load_config()["grasping"]
@@ -84,6 +86,9 @@ class GraspDetector:
             raise ValueError("target_policy must be 'first' or 'best'")
         self.max_targets, self.target_policy = max_targets, target_policy
         self.workcell_back_off = float(cfg["workcell_back_off"] if workcell_back_off is None else workcell_back_off)
+        self.max_deepen = float(cfg["max_deepen"] if max_deepen is None else max_deepen)
+        self._max_finger_points = int(cfg["max_finger_points"])
+        self._remove_body_default = bool(cfg["remove_body_collisions"])
         self._workcell_filter_default = bool(cfg["remove_workcell_collisions"])
         # Overrides of scoring.select's fruitpack.yaml defaults (a, b, under_table_filter,
         # remove_body_collisions, workcell_filter), e.g. from dynamic_reconfigure.
@@ -169,13 +174,19 @@ class GraspDetector:
         if self.selection_options.get("workcell_filter", self._workcell_filter_default):
             grasps, moved, in_workcell = back_off_from_workcell(grasps, T_world_cam, self.workcell_back_off)
             grasps.info["backed_off"] = moved
+        # Deeper only where selection checks the hand against the cloud (not the thesis's ablation).
+        if self.max_deepen > 0 and self.selection_options.get("remove_body_collisions", self._remove_body_default):
+            grasps, depth = deepen(grasps, points, flags, T_world_cam, self.max_deepen, self.count_fn,
+                                   self.selection_options.get("max_finger_points", self._max_finger_points))
+            grasps.info["deepened"] = int(np.count_nonzero(depth))
         counts = self.count_fn(grasps, points, flags)
         sel = select(grasps, points, flags, T_world_cam, modified_score=self.modified_score, counts=counts,
                      in_workcell=in_workcell, **self.selection_options)
         if not len(sel.grasps):
             return Detection(False, f"no grasp on target {target_id} survives selection ({len(grasps)} candidates: "
                                     f"{sel.removed_under_table} from under the table, {sel.removed_workcell} into the "
-                                    f"workcell, {sel.removed_body_collision} with body collisions)", target_id, sel,
+                                    f"workcell, {sel.removed_body_collision} with body collisions, {sel.removed_high} holding the fruit above "
+                                    f"its widest section)", target_id, sel,
                              len(grasps), flags)
         return Detection(True, f"{len(sel.grasps)} of {len(grasps)} candidates kept", target_id, sel, len(grasps),
                          flags)

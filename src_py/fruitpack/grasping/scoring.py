@@ -61,6 +61,34 @@ def from_under_the_table(poses_cam: np.ndarray, T_world_cam: np.ndarray) -> np.n
     return approach_world[:, 2] >= 0.0
 
 
+def pad_rise(poses: np.ndarray, widths: np.ndarray, points: np.ndarray, pad_length: float,
+             slab: float = 0.015) -> np.ndarray:
+    """Per grasp (poses in the points' frame), m: how far its pads' lower edges end above the
+    target's widest section (negative: below it), from the target points within `slab` of the
+    pads' mid-plane (the section the fingers close on: a banana's across its body). The section
+    is taken half the target's width below its top, along the grasp's own axes (a sphere's); the
+    width is the larger of the grasp's and those points' extent along the closing axis (5th to
+    95th percentile), the top their highest point against the approach; no such points: -inf.
+    Squeezed with its pads' lower edges on its upper half, a fruit on the crate floor pushes the
+    fingers up by up to twice the grip force, and a Panda at its 20 N reflex stops (field runs:
+    every dispose reflex came from grasps whose pads ended 22-28 mm over the fruit's centre)."""
+    P = np.asarray(points, float).reshape(-1, 3)
+    out = np.full(len(poses), -np.inf)
+    if not len(P) or not len(poses):
+        return out
+    rel = P[None, :, :] - poses[:, None, :3, 3]  # (N, M, 3)
+    near = np.abs(np.einsum("nmk,nk->nm", rel, poses[:, :3, 0])) < slab
+    some = near.any(axis=1)
+    if not some.any():
+        return out
+    up = np.where(near, -np.einsum("nmk,nk->nm", rel, poses[:, :3, 2]), -np.inf)  # over the TCP
+    across = np.where(near, np.einsum("nmk,nk->nm", rel, poses[:, :3, 1]), np.nan)
+    lo, hi = np.nanpercentile(across[some], [5.0, 95.0], axis=1)
+    width = np.maximum(np.asarray(widths, float)[some], hi - lo)
+    out[some] = -pad_length / 2.0 - (up[some].max(axis=1) - width / 2.0)
+    return out
+
+
 def modified_scores(scores: np.ndarray, finger: np.ndarray, collateral: np.ndarray, a: float, b: float) -> np.ndarray:
     return scores / (1.0 + a * np.log1p(finger) + b * np.log1p(collateral))
 
@@ -73,6 +101,7 @@ class Selection:
     removed_under_table: int
     removed_body_collision: int  # the hand or camera housing in scene points, or a finger full of them
     removed_workcell: int = 0
+    removed_high: int = 0  # pads ending too far above the target's widest section (pad_rise)
 
     @property
     def best(self) -> Optional[int]:
@@ -84,11 +113,13 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
            under_table_filter: Optional[bool] = None, remove_body_collisions: Optional[bool] = None,
            max_finger_points: Optional[int] = None,
            workcell_filter: Optional[bool] = None, scorer=None, counts: Optional[np.ndarray] = None,
-           in_workcell: Optional[np.ndarray] = None) -> Selection:
+           in_workcell: Optional[np.ndarray] = None, max_pad_rise: Optional[float] = None) -> Selection:
     """`counts` (N, 3): body, finger, collateral per grasp when already computed (the rt
     machine's scoring service); otherwise `scorer` (or the C++ scorer) computes them here.
     `in_workcell` (N,): which grasps reach into the workcell, when already known (as
-    `back_off_from_workcell` returns it); otherwise computed here."""
+    `back_off_from_workcell` returns it); otherwise computed here. `max_pad_rise` (m, default
+    fruitpack.yaml's; None there: off): grasps whose pads end further above the target's widest
+    section are removed (pad_rise)."""
     from fruitpack.config import load_config
 
     cfg = load_config()["grasping"]
@@ -118,13 +149,21 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     if remove_body and max_finger >= 0:
         body |= (counts[:, 1] > max_finger) & keep
     keep &= ~body
+    max_rise = cfg.get("max_pad_rise") if max_pad_rise is None else max_pad_rise
+    high = np.zeros(len(grasps), bool)
+    if max_rise is not None and target is not None and keep.any():
+        mask = np.asarray(target, bool)
+        high[keep] = pad_rise(grasps.poses[keep], grasps.widths[keep], np.asarray(points)[mask],
+                              gripper_geometry().pad_length) > float(max_rise)
+    keep &= ~high
     idx = np.nonzero(keep)[0]
     s = grasps.scores[idx]
     final = modified_scores(s, counts[idx, 1], counts[idx, 2], a, b) if modified_score else s.copy()
     order = idx[np.argsort(-final, kind="stable")]
     kept = grasps.subset(order)
     kept.scores = final[np.argsort(-final, kind="stable")]
-    return Selection(kept, counts[order], grasps.scores[order], int(under.sum()), int(body.sum()), int(hits.sum()))
+    return Selection(kept, counts[order], grasps.scores[order], int(under.sum()), int(body.sum()), int(hits.sum()),
+                     int(high.sum()))
 
 
 BACK_OFF_STEP = 0.005  # m
@@ -158,6 +197,40 @@ def back_off_from_workcell(grasps: GraspSet, T_world_cam: np.ndarray, max_back: 
         moved += len(done)
     out = GraspSet(poses, grasps.widths, grasps.scores, dict(grasps.info))
     return out, moved, todo
+
+
+def deepen(grasps: GraspSet, points: np.ndarray, flags: np.ndarray, T_world_cam: np.ndarray, max_depth: float,
+           count_fn, max_finger_points: int, step: float = BACK_OFF_STEP) -> Tuple[GraspSet, np.ndarray]:
+    """Candidates moved deeper along their own approach in `step`s up to `max_depth`, each to its
+    deepest pose where the hand holds no scene point, no finger more than `max_finger_points`
+    and the gripper stays clear of the workcell (it stops at the first step that fails; one that
+    fails the first stays as it is). A grasp set on the contacts a camera sees from above closes
+    its pads on a fruit above its widest section: squeezed there, the fruit pushes the fingers
+    up, and the push, through the Panda's wrench estimate, trips its collision reflex (field
+    runs: 15 of 58 reflexes came as the fingers closed). Returns the grasps and each one's
+    added depth (m)."""
+    depth = np.zeros(len(grasps))
+    if max_depth <= 0 or not len(grasps):
+        return grasps, depth
+    poses = grasps.poses.copy()
+    active = np.ones(len(grasps), bool)
+    for d in np.arange(1, int(round(max_depth / step)) + 1) * step:
+        idx = np.nonzero(active)[0]
+        if not len(idx):
+            break
+        shifted = poses[idx].copy()
+        shifted[:, :3, 3] += d * shifted[:, :3, 2]
+        trial = GraspSet(shifted, grasps.widths[idx], grasps.scores[idx], {})
+        counts = np.asarray(count_fn(trial, points, flags)).reshape(len(idx), 3)
+        ok = (counts[:, 0] == 0) & (counts[:, 1] <= max_finger_points)
+        if ok.any():
+            world = np.einsum("ij,njk->nik", T_world_cam, shifted[ok])
+            ok[np.nonzero(ok)[0][workcell_hits(world, trial.widths[ok])]] = False
+        depth[idx[ok]] = d
+        active[idx[~ok]] = False
+    out = poses.copy()
+    out[:, :3, 3] += depth[:, None] * poses[:, :3, 2]
+    return GraspSet(out, grasps.widths, grasps.scores, dict(grasps.info)), depth
 
 
 def workcell_hits(poses_world: np.ndarray, widths: np.ndarray) -> np.ndarray:

@@ -95,6 +95,8 @@ def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_
         "perception_latency_ms": sum(a.get("perception_ms", 0.0) for a in lines) / len(lines) if lines else None,
         # Nudges followed by an attempt; None for attempts logged before the loop had nudges.
         "nudges": sum(a.get("nudges", 0) for a in lines) if any("nudges" in a for a in lines) else None,
+        # Guarded motions that ended on contact, by kind (the approach, the descent into a cell).
+        "contact_stops": dict(Counter(k for a in lines for k in a.get("contact_stops", []))),
     }
     return add_intervals(m)
 

@@ -42,6 +42,8 @@ class LoopSettings:
     max_consecutive_failures: int = 0
     max_nudges: int = 0  # nudges a cycle may make when no view gives a grasp (fruitpack.loop.nudge)
     approach_retries: int = 0  # failed approaches at one spot before it is left (PickingLoop)
+    stop_force: float = 0.0  # N: the grasp approach and the descent into a cell stop on contact (0: unguarded)
+    contact_back_off: float = 0.0  # m: an approach stopped on contact backs off this far before closing
     limits: Dict[State, StepLimits] = field(default_factory=dict)
 
     def release_height(self, held_width: float) -> float:
@@ -96,6 +98,7 @@ class LoopSettings:
             next_best_view=bool(cfg["next_best_view"]), max_nbv_views=int(cfg["max_nbv_views"]),
             max_consecutive_failures=int(cfg["max_consecutive_failures"]), max_nudges=int(cfg["max_nudges"]),
             approach_retries=int(cfg["approach_retries"]),
+            stop_force=float(cfg["stop_force"]), contact_back_off=float(cfg["contact_back_off"]),
             view_position_tolerance=float(cfg["view_position_tolerance"]),
             view_angle_tolerance=float(cfg["view_angle_tolerance"]), limits=limits)
 

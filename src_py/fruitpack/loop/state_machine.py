@@ -160,6 +160,7 @@ class Attempt:
     # where the arm stopped, often over that cell, so the fruit may lie there; later attempts skip it.
     cell_tried: Optional[int] = None
     grasp_position: Optional[List[float]] = None  # world x, y, z of the grasp, where the cell gave it
+    contact_stops: List[str] = field(default_factory=list)  # guarded motions ended by contact ("grasp", "dispose")
 
 
 class PickingCell:
@@ -194,6 +195,11 @@ class PickingCell:
     def open_gripper(self) -> None: raise NotImplementedError
     def return_home(self) -> None: raise NotImplementedError
     def sim_time(self) -> float: return 0.0
+
+    def take_contact_stops(self) -> List[str]:
+        """The guarded motions ("grasp", "dispose") that stopped on contact since the last call
+        (cells without a contact guard: none)."""
+        return []
 
     def plan_nudge(self, observation, segmentation, earlier):
         """When no view gives a grasp: a plan that rolls a fruit away from a crate wall (closed
@@ -624,12 +630,13 @@ class PickingLoop:
             except StepFailed as e:
                 reason += f"; {e}"
         calls, reached, self._calls, self._reached = self._calls, self._reached, 0, 0
+        contact_stops = list(c.take_contact_stops())
         return Attempt(index, view, grasp.target, float(grasp.score), tried, held, placed, dropped,
                        cell if placed else None, reason, width, views_used, c.sim_time() - sim0,
                        time.time() - t0, t0, approach_error_mm=approach_error, closed=closed, planner_calls=calls,
                        planner_reached=reached, dependency_wait_s=self._waited_s, dependency_waits=list(self._waits),
                        state_wall_s=_rounded(self._state_wall), state_sim_s=_rounded(self._state_sim),
-                       cell_tried=cell_tried,
+                       cell_tried=cell_tried, contact_stops=contact_stops,
                        grasp_position=None if grasp.position is None else [float(v) for v in grasp.position])
 
 

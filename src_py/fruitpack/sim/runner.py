@@ -211,6 +211,10 @@ class SimRunner:
         wrench = np.linalg.lstsq(J.T, tau, rcond=1e-6)[0]
         return tau, wrench
 
+    def tcp_rotation(self) -> np.ndarray:
+        """The TCP frame's axes in the world (3x3): where F_ext (the hand's frame) is expressed."""
+        return self.world.data.site_xmat[self._tcp_site].reshape(3, 3).copy()
+
     def _update_safety(self):
         # Only an armed reflex needs the estimate every step (its filter, its trip); with the
         # reflex off, safety_state() computes it when asked, off the 1 kHz step.
@@ -358,22 +362,31 @@ class SimRunner:
         workcell = np.array([n == "table" or n.startswith("crate/") or n.startswith("tray/") for n in names])
         return arm, workcell
 
-    def _strongest_robot_contact(self) -> str:
-        """'robot body / other geom' of the contact with the largest normal force on the robot
-        this step, or ""."""
+    def _strongest_robot_contact(self, most: int = 3) -> str:
+        """The `most` contacts with the largest normal force on the robot this step, strongest
+        first, or "": 'robot body / other geom N N, up U N, at H mm' (U: the force's upward part
+        on the robot; H: the contact's height over the TCP), which tells a finger landing on a
+        fruit (up, below the TCP) from a squeeze above a fruit's widest section."""
         m, d = self.world.model, self.world.data
-        best, name, force = 0.0, "", np.zeros(6)
+        found, local = [], np.zeros(6)
+        tcp_z = float(d.site_xpos[self._tcp_site][2])
         for i in range(d.ncon):
             a, b = (int(v) for v in d.contact.geom[i])
             if self._robot_geoms[a] == self._robot_geoms[b]:
                 continue  # robot on robot (the fingers on each other) or nothing of the robot
-            mujoco.mj_contactForce(m, d, i, force)
-            if force[0] > best:
-                if not self._robot_geoms[a]:
-                    a, b = b, a
-                other = m.geom(b).name or m.body(int(m.geom_bodyid[b])).name
-                best, name = float(force[0]), f"{m.body(int(m.geom_bodyid[a])).name} / {other} {force[0]:.0f} N"
-        return name
+            mujoco.mj_contactForce(m, d, i, local)
+            c = d.contact[i]
+            # The force on the contact's second geom, in the world (the frame's normal points
+            # from the first geom to the second; its rows are the frame's axes).
+            world = c.frame.reshape(3, 3).T @ local[:3]
+            on_robot = -world if self._robot_geoms[a] else world
+            if not self._robot_geoms[a]:
+                a, b = b, a
+            other = m.geom(b).name or m.body(int(m.geom_bodyid[b])).name
+            found.append((float(local[0]), f"{m.body(int(m.geom_bodyid[a])).name} / {other} {local[0]:.0f} N, "
+                                           f"up {on_robot[2]:+.0f} N, at {1000 * (c.pos[2] - tcp_z):+.0f} mm"))
+        found.sort(key=lambda f: -f[0])
+        return "; ".join(text for _, text in found[:most])
 
     def _record_arm_contacts(self):
         d = self.world.data

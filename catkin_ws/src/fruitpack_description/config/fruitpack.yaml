@@ -38,6 +38,15 @@ grasping:
   remove_workcell_collisions: true  # hand or fingers in the known crate, table or tray
   workcell_back_off: 0.01      # m: a candidate reaching into the workcell moves back along its approach, 5 mm
                                # at a time up to this, to its first pose clear of it (0: removed as it is)
+  max_deepen: 0.015            # m: a candidate clear of the cloud goes deeper along its approach, 5 mm at a
+                               # time up to this, while its hand stays clear, its fingers hold at most
+                               # max_finger_points and the workcell is clear: a grasp set on the contacts
+                               # seen from above squeezes a fruit above its widest section, which pushes
+                               # the fingers up (through the wrench estimate, to the Panda's reflex); 0: off
+  max_pad_rise: 0.003          # m: a grasp whose pads' lower edges end further above the target's widest
+                               # section (half its width below its top) is removed: squeezed on its upper
+                               # half, a fruit pushes the fingers up to the reflex (field dev seed 502:
+                               # pads 2-8 mm above it reflexed, placed ones reached to 2 mm); null: off
   under_table_filter: true     # roll and pitch from the straight-down grasp within [-pi/2, pi/2]
   grip:                        # per fruit kind (soft fingers): franka_gripper grasp force [N], closing speed [m/s]
     apple: {force: 10.0, speed: 0.05}
@@ -47,7 +56,9 @@ grasping:
     banana: {force: 6.0, speed: 0.03}
 motion:
   dt: 0.05                     # s between plan knots
-  grasp_horizon: [40, 65]      # knots: pre-grasp, grasp
+  grasp_horizon: [40, 100]     # knots: pre-grasp, grasp. The thesis's 65 ran the guarded approach at up to
+                               # 12 cm/s: stopped at 10 N on a fruit, the hand went on to 26 N (past the
+                               # reflex); 3 s for the 0.1 m approach meet fruit at under 5 cm/s
   dispose_horizon: [45, 100, 200]
   return_horizon: [30, 70]     # knots: retreat above the cell, the view (not the thesis's; 1.5 s + 2 s)
   push_horizon: [40, 60, 100]  # knots: above a nudge's start, down to it, along the push (loop.nudge)
@@ -90,7 +101,15 @@ loop:
   min_grasp_score: 0.3         # a view whose best grasp scores less: the other views first, then back to the best
   held_min_width: 0.012        # m: fingers stopped at least this far apart = a fruit held
   max_approach_error: 0.015    # m: an approach ending further from the grasp was blocked (fingers on
-                               # a neighbour): the gripper is not closed, the attempt does not count
+                               # a neighbour): the gripper is not closed, the attempt fails as blocked
+  stop_force: 10.0             # N: the grasp approach (from its pre-grasp) and the descent into a cell
+                               # (from the pre-dispose) stop once the estimated external force at the hand
+                               # passes this, half the Panda's 20 N reflex (franka_control.yaml): a finger
+                               # on a fruit ends the approach, which closes there if within
+                               # max_approach_error, and a fruit set down early is let go there; 0: unguarded
+  contact_back_off: 0.003      # m: an approach stopped on contact goes back this far along its path before
+                               # the fingers close: closing on a fruit still pressed adds the squeeze's
+                               # push to the force the stop left, past the reflex
   release_gap: 0.005           # m: the held fruit's lowest point above the cell's plate where the
                                # gripper opens (placed, not dropped: fruitpack.sim.damage counts blows)
   release_fingertip_clearance: 0.005  # m: but the fingertips at least this far above the rims

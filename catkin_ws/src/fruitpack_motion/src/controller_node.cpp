@@ -1,10 +1,13 @@
 // controller_node: the 1 kHz joint-velocity controller of the rt machine. The control law is
 // fruitpack::JointVelocityController; this node only drives it. In simulation (lockstep) it
 // runs one cycle per /joint_states message and stamps its command with that state's stamp;
-// on hardware (realtime) a wall-clock 1 kHz thread runs the cycles.
+// on hardware (realtime) a wall-clock 1 kHz thread runs the cycles. A plan sent with a stop force
+// is a guarded move: fruitpack::ContactGuard reads /franka_state_controller/F_ext and ends the
+// plan, within the controller's stop bound, once the external force passes it.
 #include <actionlib/server/simple_action_server.h>
 #include <fruitpack_msgs/ControllerStatus.h>
 #include <fruitpack_msgs/ExecutePlanAction.h>
+#include <geometry_msgs/WrenchStamped.h>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
 #include <std_msgs/Bool.h>
@@ -19,6 +22,7 @@
 #include <mutex>
 #include <thread>
 
+#include "fruitpack/contact_guard.hpp"
 #include "fruitpack/joint_velocity_controller.hpp"
 #include "fruitpack/robot_kinematics.hpp"
 #include "ros_conversions.hpp"
@@ -78,6 +82,7 @@ class ControllerNode {
   ControllerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
       : kin_(urdf(nh)),
         controller_(loadLimits(nh, kin_)),
+        guard_(pnh.param("contact_state_timeout", 0.05)),
         server_(nh, "/fruitpack/execute_plan", [this](const auto& goal) { execute(goal); }, false) {
     const bool sim_time = nh.param("/use_sim_time", false);
     lockstep_ = pnh.param<std::string>("loop", sim_time ? "lockstep" : "realtime") == "lockstep";
@@ -89,6 +94,11 @@ class ControllerNode {
     state_sub_ = nh.subscribe<sensor_msgs::JointState>(
         "/joint_states", 1, [this](const sensor_msgs::JointStateConstPtr& m) { onState(m); },
         ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+    // franka_state_controller's F_ext (panda_K); its publish_rate bounds the guard's delay.
+    wrench_sub_ = nh.subscribe<geometry_msgs::WrenchStamped>(
+        "/franka_state_controller/F_ext", 1,
+        [this](const geometry_msgs::WrenchStampedConstPtr& m) { onWrench(m); }, ros::VoidConstPtr(),
+        ros::TransportHints().tcpNoDelay());
     estop_sub_ = nh.subscribe<std_msgs::Bool>("/fruitpack/estop", 1, [this](const std_msgs::BoolConstPtr& m) {
       std::lock_guard<std::mutex> lock(mutex_);
       estop_ = m->data;
@@ -134,12 +144,26 @@ class ControllerNode {
     if (lockstep_) cycle(msg->header.stamp, true);
   }
 
+  void onWrench(const geometry_msgs::WrenchStampedConstPtr& msg) {
+    const auto& f = msg->wrench.force;
+    const auto& t = msg->wrench.torque;
+    std::lock_guard<std::mutex> lock(mutex_);
+    // The guard compares estimate and cycle on one clock: the stamps in lockstep (sim time),
+    // the steady clock on hardware (the cycles run on it).
+    guard_.observe((fruitpack::Wrench() << f.x, f.y, f.z, t.x, t.y, t.z).finished(),
+                   lockstep_ ? msg->header.stamp.toSec() : steadySeconds());
+  }
+
   // One control cycle (mutex held). `stamped`: answer the sim's lockstep with this stamp.
   void cycle(const ros::Time& stamp, bool stamped) {
     const auto t0 = Clock::now();
     const double period = last_cycle_ ? std::chrono::duration<double>(t0 - *last_cycle_).count() : 0.001;
     const double control_period = lockstep_ && stamped && last_stamp_ > 0.0 ? stamp.toSec() - last_stamp_ : 0.001;
     last_stamp_ = stamp.toSec();
+    if (controller_.mode() == ControllerMode::Tracking && controller_.progress() * plan_knots_ >= guard_from_knot_) {
+      const std::string why = guard_.check(lockstep_ ? stamp.toSec() : steadySeconds());
+      if (!why.empty()) controller_.stop(why);
+    }
     // The limiter's period: the control time since the last cycle, kept to [0.5, 2] ms so a
     // jump in stamps (a missed step, a reset) cannot let the command jump with it.
     const ArmVector v = controller_.update(stamp.toSec(), q_, std::clamp(control_period, 0.0005, 0.002));
@@ -245,6 +269,9 @@ class ControllerNode {
       else if (statesStale()) why = "joint states are stale";
       else if ((q_ - plan.states.front()).cwiseAbs().maxCoeff() > 0.05) why = "the plan does not start at the current joints";
       else why = fruitpack::planProblem(plan, controller_.limits());
+      if (why.empty()) why = guard_.arm(goal->stop_force);
+      plan_knots_ = static_cast<double>(plan.controls.size());
+      guard_from_knot_ = std::max(0, goal->stop_force_from_knot);
       // The plan's clock starts at the latest state's stamp (lockstep) or now (realtime).
       if (why.empty()) {
         why = controller_.start(plan, lockstep_ ? last_stamp_ : steadySeconds(),
@@ -253,6 +280,8 @@ class ControllerNode {
     }
     if (!why.empty()) {
       result.reason = why;
+      std::lock_guard<std::mutex> lock(mutex_);
+      guard_.disarm();
       ROS_WARN("controller: plan refused: %s", why.c_str());
       server_.setAborted(result, why);
       return;
@@ -265,6 +294,13 @@ class ControllerNode {
       std::string stop_reason;
       {
         std::lock_guard<std::mutex> lock(mutex_);
+        result.contact = guard_.tripped();
+        result.contact_force = guard_.tripForce();
+        result.stopped_knot = controller_.progress() * plan_knots_;
+        if (server_.isPreemptRequested() || !controller_.stopReason().empty() ||
+            (controller_.finished() && controller_.mode() == ControllerMode::Idle)) {
+          guard_.disarm();  // the plan ends here: the next one arms its own
+        }
         mode = controller_.mode();
         finished = controller_.finished();
         stop_reason = controller_.stopReason();
@@ -315,14 +351,17 @@ class ControllerNode {
 
   fruitpack::RobotKinematics kin_;
   JointVelocityController controller_;
+  fruitpack::ContactGuard guard_;
   actionlib::SimpleActionServer<fruitpack_msgs::ExecutePlanAction> server_;
   ros::Publisher command_pub_, stamped_pub_, status_pub_;
-  ros::Subscriber state_sub_, estop_sub_;
+  ros::Subscriber state_sub_, estop_sub_, wrench_sub_;
   ros::WallTimer status_timer_, watchdog_;
   std::thread rt_thread_;
   std::atomic<bool> running_{true};
   std::mutex mutex_;
   bool lockstep_ = true, have_state_ = false, estop_ = false;
+  double plan_knots_ = 0.0;  // of the plan being tracked, and the knot its contact guard is armed from
+  int guard_from_knot_ = 0;
   double stale_timeout_ = 0.01, stale_wall_timeout_ = 1.0, last_stamp_ = 0.0;
   ros::Time state_stamp_;
   fruitpack::JointVector q_ = fruitpack::JointVector::Zero(7);

@@ -153,6 +153,8 @@ class PlannerNode {
     res.reached = p.reached;
     res.reason = p.reason;
     res.plan = fruitpack_ros::toMsg(p.ilqr, p.dt > 0.0 ? p.dt : planner_->options().dt);
+    const bool has_descent = req.type == req.GRASP || req.type == req.DISPOSE;
+    res.descent_knot = has_descent && p.keypoint_steps.size() >= 2 ? p.keypoint_steps[p.keypoint_steps.size() - 2] : 0;
     res.final_position_error = p.ilqr.position_error;
     res.final_orientation_error = p.ilqr.orientation_error;
     res.solve_time_ms = p.ilqr.solve_time_ms;

@@ -3,7 +3,8 @@
 four trajectory types runs through the controller and ends within 2 mm of its planned
 final pose, joints stay inside their limits, and when joint states stop or the e-stop is
 set the commanded velocity ramps to zero within the limits and the SPEC stop-time bound; a
-sim that stalls (clock and arm alike) does not stop a plan."""
+sim that stalls (clock and arm alike) does not stop a plan; a guarded approach onto the apple
+stops on contact, short of its goal and of the Panda's reflex."""
 import threading
 import time
 import unittest
@@ -23,7 +24,9 @@ from fruitpack.motion import tcp_to_camera
 from fruitpack.robot import load_robot_params
 from fruitpack.robot.ik import top_down_grasp_pose
 from fruitpack.workcell import tray, view_pose
-from fruitpack_msgs.msg import ControllerStatus, ExecutePlanAction, ExecutePlanGoal
+from fruitpack.robot.params import load_gripper_params
+from fruitpack_msgs.msg import (ControllerStatus, ExecutePlanAction, ExecutePlanGoal, FrankaState, MoveAction,
+                                MoveGoal, SimFruitArray)
 from fruitpack_msgs.srv import PlanTrajectory, PlanTrajectoryRequest, SimFault
 from fruitpack.robot.pose_fields import fill_pose
 
@@ -221,14 +224,14 @@ class MotionSimTest(unittest.TestCase):
         req = PlanTrajectoryRequest(type=PlanTrajectoryRequest.GRASP,
                                     targets=[fill_pose(Pose(), top_down_grasp_pose([0.45, -0.26, 0.12]))])
         knots = lambda: self.plan_srv(req).plan.knots  # noqa: E731 (feasible or not, from wherever the arm is)
-        self.assertEqual(knots(), 65)
+        self.assertEqual(knots(), 100)
         client.update_configuration({"grasp_pre_grasp_knot": 50, "grasp_knot": 80})
         self.assertEqual(knots(), 80)
         kept = client.update_configuration({"grasp_pre_grasp_knot": 90})  # after the grasp: refused
         self.assertEqual((kept["grasp_pre_grasp_knot"], kept["grasp_knot"]), (50, 80))
         self.assertEqual(knots(), 80)
-        client.update_configuration({"grasp_pre_grasp_knot": 40, "grasp_knot": 65})
-        self.assertEqual(knots(), 65)
+        client.update_configuration({"grasp_pre_grasp_knot": 40, "grasp_knot": 100})
+        self.assertEqual(knots(), 100)
 
     def test_6_a_stalled_sim_does_not_stop_the_plan(self):
         """Paused for 0.4 s of wall time (the sim's clock and arm stop alike, as on a loaded
@@ -249,6 +252,45 @@ class MotionSimTest(unittest.TestCase):
         result = self.execute.get_result()
         self.assertTrue(result.success, result.reason)
         self.assertEqual(self.status.wait_newer(timeout=5).stale_stops, before)
+
+    def test_7_a_guarded_approach_stops_on_the_apple_before_the_reflex(self):
+        fruit = rospy.wait_for_message("/sim/fruit", SimFruitArray, timeout=30).fruit[0]
+        apple = np.array([fruit.pose.position.x, fruit.pose.position.y, fruit.pose.position.z])
+        fingers = actionlib.SimpleActionClient("/franka_gripper/move", MoveAction)
+        self.assertTrue(fingers.wait_for_server(rospy.Duration(10)))
+        fingers.send_goal_and_wait(MoveGoal(width=0.0, speed=0.1), rospy.Duration(30))
+        # Closed fingertips aimed at the apple's centre: they meet its top some 3 cm before the goal.
+        goal = top_down_grasp_pose(apple + [0, 0, load_gripper_params().fingertip_below_tcp])
+        res = self.plan(PlanTrajectoryRequest.GRASP, [goal])
+        self.assertGreater(res.descent_knot, 0)
+        self.assertLess(res.descent_knot, res.plan.knots)
+        peak, modes = [0.0], set()
+
+        def on_state(msg):
+            peak[0] = max(peak[0], float(np.linalg.norm(msg.O_F_ext_hat_K[:3])))
+            modes.add(msg.robot_mode)
+        sub = rospy.Subscriber("/franka_state_controller/franka_states", FrankaState, on_state, queue_size=10)
+        self.execute.send_goal(ExecutePlanGoal(plan=res.plan, velocity_scaling=1.0, stop_force=10.0,
+                                               stop_force_from_knot=res.descent_knot))
+        self.assertTrue(self.execute.wait_for_result(rospy.Duration(60)))
+        result = self.execute.get_result()
+        time.sleep(0.5)
+        sub.unregister()
+        self.assertTrue(result.contact, result.reason)
+        self.assertFalse(result.success)
+        self.assertIn("contact", result.reason)
+        self.assertGreater(result.contact_force, 10.0)
+        with self.lock:
+            tcp = self.kin.forward(self.q.copy())[:3, 3]
+        short = tcp[2] - goal[2, 3]
+        rospy.loginfo("guarded approach: stopped %.1f mm above its goal at %.1f N (peak %.1f N)", 1000 * short,
+                      result.contact_force, peak[0])
+        self.assertGreater(short, 0.015, "the hand pressed on through the apple")
+        self.assertLess(peak[0], 20.0, "the force reached the Panda's reflex threshold")
+        self.assertNotIn(FrankaState.ROBOT_MODE_REFLEX, modes)
+        # Back up: the same plan unguarded would have gone on (the next tests start from here).
+        up = self.plan(PlanTrajectoryRequest.VIEWPOINT, [view_pose("top")])
+        self.assertTrue(self.run_plan(up).success)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,9 @@ idle_real_time_factor: 1.0  # and this fast while they stand still: a sim racing
                           # for perception takes the CPU perception needs
 ideal_depth: false        # true: rendered depth without the sensor model
 gripper_rate: 30.0        # Hz, /franka_gripper/joint_states
-franka_state_rate: 30.0   # Hz of sim time, /franka_state_controller/franka_states (franka_state_controller's default)
+franka_state_rate: 250.0  # Hz of sim time, /franka_state_controller/franka_states and F_ext: the controller's
+                          # contact guard reads F_ext, so its period adds to the guard's delay (hw.launch
+                          # runs franka_state_controller at 1 kHz; its own default is 30 Hz)
 collision_reflex: ""      # the Panda's reflex at fruitpack_control/config/franka_control.yaml's thresholds:
                           # true, false, or empty: as the realism profile has it (on in field, off in
                           # nominal, the world as it was before the reflex existed)

@@ -1,5 +1,6 @@
 // The sim node's lockstep traffic in C++: /joint_states out and the controller's stamped command
-// in, 1 kHz each. The sim node is Python; through rospy each step's
+// in, 1 kHz each, and the hand's external wrench (franka_state_controller's F_ext) that the
+// controller's contact guard reads within milliseconds. The sim node is Python; through rospy each step's
 // publish, the wake-up of the subscriber thread and the hand-over of the GIL between the two cost
 // several times the physics step, and the sim ran near real time. Here the Python thread calls
 // publishState() and waitForCommand() with the GIL released, and runs the command callback itself
@@ -17,6 +18,7 @@
 
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
+#include <geometry_msgs/WrenchStamped.h>
 #include <sensor_msgs/JointState.h>
 
 #include <chrono>
@@ -43,6 +45,7 @@ class LockstepBridge {
     state_.name = joint_names;
     const ros::TransportHints no_delay = ros::TransportHints().tcpNoDelay();
     joint_pub_ = nh_->advertise<sensor_msgs::JointState>("/joint_states", 1);
+    wrench_pub_ = nh_->advertise<geometry_msgs::WrenchStamped>("/franka_state_controller/F_ext", 1);
     command_sub_ = nh_->subscribe<sensor_msgs::JointState>(
         "/joint_velocity_controller/command_stamped", 1,
         [this](const sensor_msgs::JointState::ConstPtr& msg) { onCommand(*msg); }, ros::VoidConstPtr(), no_delay);
@@ -68,6 +71,23 @@ class LockstepBridge {
     awaited_ = state_.header.stamp;
     answered_ = false;
     joint_pub_.publish(state_);
+  }
+
+  // Publishes the estimated external wrench (force N, torque Nm, in `frame`) at stamp.
+  void publishWrench(uint32_t secs, uint32_t nsecs, const std::string& frame, const std::vector<double>& force,
+                     const std::vector<double>& torque) {
+    if (force.size() != 3 || torque.size() != 3)
+      throw std::invalid_argument("LockstepBridge.publish_wrench: expected 3 force and 3 torque values");
+    geometry_msgs::WrenchStamped w;
+    w.header.stamp = ros::Time(secs, nsecs);
+    w.header.frame_id = frame;
+    w.wrench.force.x = force[0];
+    w.wrench.force.y = force[1];
+    w.wrench.force.z = force[2];
+    w.wrench.torque.x = torque[0];
+    w.wrench.torque.y = torque[1];
+    w.wrench.torque.z = torque[2];
+    wrench_pub_.publish(w);
   }
 
   // Waits up to timeout_s of wall time for the command stamped with the last published state.
@@ -97,6 +117,7 @@ class LockstepBridge {
     spinner_.reset();
     command_sub_.shutdown();
     joint_pub_.shutdown();
+    wrench_pub_.shutdown();
     nh_.reset();
     if (ros::isStarted()) ros::shutdown();
   }
@@ -114,7 +135,7 @@ class LockstepBridge {
   ros::CallbackQueue command_queue_;
   std::unique_ptr<ros::NodeHandle> nh_;
   std::unique_ptr<ros::AsyncSpinner> spinner_;
-  ros::Publisher joint_pub_;
+  ros::Publisher joint_pub_, wrench_pub_;
   ros::Subscriber command_sub_;
   sensor_msgs::JointState state_;
   ros::Time awaited_;
@@ -133,6 +154,8 @@ PYBIND11_MODULE(fruitpack_sim_bridge, m) {
            py::arg("namespace"), py::arg("joint_names"))
       .def("publish_state", &LockstepBridge::publishState, py::arg("secs"), py::arg("nsecs"), py::arg("position"),
            py::arg("velocity"), py::arg("effort"), release())
+      .def("publish_wrench", &LockstepBridge::publishWrench, py::arg("secs"), py::arg("nsecs"), py::arg("frame"),
+           py::arg("force"), py::arg("torque"), release())
       .def("wait_for_command", &LockstepBridge::waitForCommand, py::arg("timeout_s"), release())
       .def("take_commands", &LockstepBridge::takeCommands)
       .def("command_publishers", &LockstepBridge::commandPublishers)
