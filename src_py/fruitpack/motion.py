@@ -64,8 +64,9 @@ def back_off_plan(states: np.ndarray, from_knot: float, distance: float,
                   kinematics: "_core.RobotKinematics") -> np.ndarray:
     """Joint states that take the arm back along an executed plan's path, from where it stopped
     (`from_knot`, fractional) through the earlier knots until the TCP has gone `distance` back
-    (or the plan's start): an approach stopped on contact leaves off the pressure it made the
-    way it came, with no new path to check. Run at the plan's dt, knot for knot."""
+    (or the plan's start; the last step cut to the distance): an approach stopped on contact
+    leaves off the pressure it made the way it came, with no new path to check. Run at the
+    plan's dt, knot for knot."""
     states = np.asarray(states, dtype=float)
     if states.ndim != 2 or len(states) < 2:
         raise ValueError("back_off_plan needs a plan of at least two states")
@@ -79,9 +80,12 @@ def back_off_plan(states: np.ndarray, from_knot: float, distance: float,
     tcp = kinematics.forward(start)[:3, 3]
     for j in range(lo if k > lo else lo - 1, -1, -1):
         p = kinematics.forward(states[j])[:3, 3]
-        gone += float(np.linalg.norm(p - tcp))
+        step = float(np.linalg.norm(p - tcp))
+        if gone + step >= distance and step > 0:
+            f = (distance - gone) / step  # along the knot's step, nearly straight over a few mm
+            out.append(out[-1] + f * (states[j] - out[-1]))
+            break
+        gone += step
         out.append(states[j])
         tcp = p
-        if gone >= distance:
-            break
     return np.array(out)

@@ -224,7 +224,7 @@ def test_grasps_whose_pads_end_above_the_fruits_widest_section_are_removed():
     # A top-down grasp dz over the centre: its pads' lower edges end dz - pad/2 over the equator.
     poses = np.array([top_down_grasp_pose(centre + [0, 0, dz], closing_axis=(0.0, 1.0, 0.0))
                       for dz in (0.0, 0.010, 0.020, 0.026)])
-    rise = pad_rise(poses, np.full(4, 0.074), apple, pad)
+    rise = pad_rise(poses, apple, pad)
     np.testing.assert_allclose(rise, [-0.020, -0.010, 0.0, 0.006], atol=0.0015)
     # A banana lying across the closing axis (a cylinder along x, radius 17 mm): only the points
     # between the pads count, so its length does not count as width; its section is at mid-height.
@@ -232,7 +232,7 @@ def test_grasps_whose_pads_end_above_the_fruits_widest_section_are_removed():
     a = np.random.default_rng(4).uniform(0, np.pi, 4000)
     banana = np.column_stack([centre[0] + x, centre[1] + 0.017 * np.cos(a), centre[2] + 0.017 * np.sin(a)])
     across = top_down_grasp_pose(centre + [0, 0, 0.008], closing_axis=(0.0, 1.0, 0.0))
-    assert pad_rise(across[None], np.array([0.036]), banana, pad)[0] == pytest.approx(-0.012, abs=0.0015)
+    assert pad_rise(across[None], banana, pad)[0] == pytest.approx(-0.012, abs=0.0015)
     # In selection: removed over max_pad_rise (3 mm), counted apart.
     grasps = GraspSet(poses, [0.074] * 4, [0.9, 0.8, 0.7, 0.95])
     target = np.ones(len(apple), np.uint8)

@@ -371,10 +371,10 @@ def test_a_back_off_retraces_the_approach_from_where_it_stopped_by_the_distance_
     lo = int(stop)
     start = grasp[lo] + 0.4 * (grasp[lo + 1] - grasp[lo])
     np.testing.assert_allclose(back[0], start)  # from where the arm stopped
-    for q in back[1:]:  # then knot for knot of the plan, backwards
+    for q in back[1:-1]:  # then knot for knot of the plan, backwards, the last step cut short
         assert any(np.allclose(q, s) for s in grasp[:lo + 1])
     path = np.sum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))
-    assert 0.003 <= path < 0.003 + 0.004  # at least the distance, within one knot's step more
+    assert path == pytest.approx(0.003, abs=2e-4)
     assert tcp[-1][2] > tcp[0][2] + 0.0025  # back up the top-down approach
     with pytest.raises(ValueError):
         back_off_plan(grasp, float("nan"), 0.003, kin)

@@ -61,14 +61,14 @@ def from_under_the_table(poses_cam: np.ndarray, T_world_cam: np.ndarray) -> np.n
     return approach_world[:, 2] >= 0.0
 
 
-def pad_rise(poses: np.ndarray, widths: np.ndarray, points: np.ndarray, pad_length: float,
-             slab: float = 0.015) -> np.ndarray:
+def pad_rise(poses: np.ndarray, points: np.ndarray, pad_length: float, slab: float = 0.015) -> np.ndarray:
     """Per grasp (poses in the points' frame), m: how far its pads' lower edges end above the
     target's widest section (negative: below it), from the target points within `slab` of the
     pads' mid-plane (the section the fingers close on: a banana's across its body). The section
-    is taken half the target's width below its top, along the grasp's own axes (a sphere's); the
-    width is the larger of the grasp's and those points' extent along the closing axis (5th to
-    95th percentile), the top their highest point against the approach; no such points: -inf.
+    is taken half the target's width below its top, along the grasp's own axes (a sphere's): the
+    width is those points' extent along the closing axis (2nd to 98th percentile; not the grasp's
+    opening, which a generator may widen for clearance), the top their highest point against the
+    approach; no such points: -inf.
     Squeezed with its pads' lower edges on its upper half, a fruit on the crate floor pushes the
     fingers up by up to twice the grip force, and a Panda at its 20 N reflex stops (field runs:
     every dispose reflex came from grasps whose pads ended 22-28 mm over the fruit's centre)."""
@@ -83,9 +83,8 @@ def pad_rise(poses: np.ndarray, widths: np.ndarray, points: np.ndarray, pad_leng
         return out
     up = np.where(near, -np.einsum("nmk,nk->nm", rel, poses[:, :3, 2]), -np.inf)  # over the TCP
     across = np.where(near, np.einsum("nmk,nk->nm", rel, poses[:, :3, 1]), np.nan)
-    lo, hi = np.nanpercentile(across[some], [5.0, 95.0], axis=1)
-    width = np.maximum(np.asarray(widths, float)[some], hi - lo)
-    out[some] = -pad_length / 2.0 - (up[some].max(axis=1) - width / 2.0)
+    lo, hi = np.nanpercentile(across[some], [2.0, 98.0], axis=1)
+    out[some] = -pad_length / 2.0 - (up[some].max(axis=1) - (hi - lo) / 2.0)
     return out
 
 
@@ -118,8 +117,8 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     machine's scoring service); otherwise `scorer` (or the C++ scorer) computes them here.
     `in_workcell` (N,): which grasps reach into the workcell, when already known (as
     `back_off_from_workcell` returns it); otherwise computed here. `max_pad_rise` (m, default
-    fruitpack.yaml's; None there: off): grasps whose pads end further above the target's widest
-    section are removed (pad_rise)."""
+    fruitpack.yaml's; None there or inf here: off): grasps whose pads end further above the
+    target's widest section are removed (pad_rise)."""
     from fruitpack.config import load_config
 
     cfg = load_config()["grasping"]
@@ -153,8 +152,8 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     high = np.zeros(len(grasps), bool)
     if max_rise is not None and target is not None and keep.any():
         mask = np.asarray(target, bool)
-        high[keep] = pad_rise(grasps.poses[keep], grasps.widths[keep], np.asarray(points)[mask],
-                              gripper_geometry().pad_length) > float(max_rise)
+        high[keep] = pad_rise(grasps.poses[keep], np.asarray(points)[mask], gripper_geometry().pad_length) \
+            > float(max_rise)
     keep &= ~high
     idx = np.nonzero(keep)[0]
     s = grasps.scores[idx]
