@@ -95,8 +95,11 @@ class PickingLoopSimTest(unittest.TestCase):
         # just after it.
         rospy.loginfo("points sharing a 5 mm cell (median over clouds): %.3f before (voxel 0.005), %.3f after "
                       "(voxel %.3f)", np.median(before), np.median(after), VOXEL_AFTER)
-        self.assertLess(np.median(before), 0.02)  # one centroid a 5 mm cell
-        self.assertGreater(np.median(after), 0.2)  # 4 mm centroids: many 5 mm cells hold two
+        # One centroid a 5 mm cell, but for centroids at a cell's edge, which the float32 voxel grid
+        # and this float64 floor may place apart (0.000 to 0.035 measured); 4 mm centroids: many
+        # 5 mm cells hold two (0.75 to 0.79).
+        self.assertLess(np.median(before), 0.1)
+        self.assertGreater(np.median(after), 0.2)
 
     def test_2_three_apples_end_in_three_cells_without_arm_contact(self):
         self.assertIsNotNone(self.summary, f"the loop did not finish in {WALL_LIMIT_S:.0f} s of wall time")
