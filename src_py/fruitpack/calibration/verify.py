@@ -40,6 +40,11 @@ def wait_for_master(timeout: float) -> None:
         time.sleep(0.5)
 
 
+def _why(seen: dict) -> str:
+    return (f"grid detector status '{seen['status']}', {seen['stale']} grids from before the motion's end, "
+            f"{seen['empty']} with no free cell")
+
+
 def verify_grid_through_ros(timeout: float = 60.0) -> dict:
     """On a running pipeline (planner, controller, grid detector): view the tray from the loop's
     grid view and compare /grid_generator/free_cells_world, from a frame taken after the motion,
@@ -49,6 +54,7 @@ def verify_grid_through_ros(timeout: float = 60.0) -> dict:
     from fruitpack_msgs.msg import ExecutePlanAction, ExecutePlanGoal
     from fruitpack_msgs.srv import PlanTrajectory, PlanTrajectoryRequest
     from geometry_msgs.msg import Pose, PoseArray
+    from std_msgs.msg import String
 
     from fruitpack.robot.pose_fields import fill_pose, pose_matrix
 
@@ -70,16 +76,24 @@ def verify_grid_through_ros(timeout: float = 60.0) -> dict:
     if not execute.wait_for_result(rospy.Duration(timeout)) or not execute.get_result().success:
         raise RuntimeError(f"the motion to the {view} view did not finish")
     motion_end = rospy.Time.now() + rospy.Duration(0.02)
+    # Counts of what came instead of a grid, so that a timeout says why (detector status, stale or empty).
+    seen = {"stale": 0, "empty": 0, "status": "none"}
+    status_sub = rospy.Subscriber("/grid_generator/status", String, lambda m: seen.update(status=m.data))
     deadline = rospy.get_time() + timeout
-    while True:
-        try:
-            msg = rospy.wait_for_message("/grid_generator/free_cells_world", PoseArray, timeout=timeout)
-        except rospy.ROSException as err:
-            raise TimeoutError("no /grid_generator/free_cells_world: is the grid detector running?") from err
-        if msg.header.stamp > motion_end and msg.poses:
-            break
-        if rospy.get_time() > deadline:
-            raise TimeoutError("no grid seen after the motion to the tray view")
+    try:
+        while True:
+            try:
+                msg = rospy.wait_for_message("/grid_generator/free_cells_world", PoseArray,
+                                             timeout=max(1.0, deadline - rospy.get_time()))
+            except rospy.ROSException as err:
+                raise TimeoutError(f"no grid seen after the motion to the tray view ({_why(seen)})") from err
+            if msg.header.stamp > motion_end and msg.poses:
+                break
+            seen["stale" if msg.header.stamp <= motion_end else "empty"] += 1
+            if rospy.get_time() > deadline:
+                raise TimeoutError(f"no grid seen after the motion to the tray view ({_why(seen)})")
+    finally:
+        status_sub.unregister()
     out = cell_errors([pose_matrix(p) for p in msg.poses])
     out["view"] = view
     return out

@@ -3,9 +3,9 @@ grasp network and the geometric baseline), next to the thesis's own figures, in 
 Every row resumes, so the table can be run in parts.
 
 Two layouts. `thesis` (the nominal world's default): the thesis's scenes (8 of 15 apples, ...).
-`benchmark` (the field profile's default, SPEC's benchmark seeds from 100,000): enough scenes
-that an apple row has at least 120 attempts and a banana row at least 60, plus the apple row
-with next-best-view off and with the collision check off (network grasps); the thesis's layout
+`benchmark` (the field profile's default, SPEC's benchmark seeds from 100,000): the thesis's
+scenes with 60 bananas instead of 12, plus the apple row with next-best-view off and with the
+collision check off (network grasps, on the apple row's first scenes); the thesis's layout
 is reported as a labelled subset (its first scenes), and rows are compared pairwise on the
 scenes both ran (the same seeds), with the interval of the difference."""
 
@@ -48,12 +48,14 @@ THESIS_TABLE = [
 QUICK_COUNT = 5  # --quick: one scene a row, at most this many fruit
 LAYOUTS = ("thesis", "benchmark")
 BENCHMARK_SEED = 100_000  # SPEC: benchmark reports on seeds 100,000..199,999
-# Scenes a benchmark row runs: an apple row at least 120 attempts, a banana row at least 60, with
-# room for fruit left unattempted (150 apples; 80 bananas, a kind the loop has cleared 58 % of).
-BENCHMARK_SCENES = {"apple": 10, "orange": 4, "banana": 20}
+# Scenes a benchmark row runs, by row: the thesis's apple scenes (120 apples; under field realism
+# about 1.5 attempts an apple on development seeds), 15 scenes of 4 bananas (60; the thesis ran
+# 12), and the ablations on the apple row's first 3 scenes, for paired differences. Sized so the
+# field table runs in about 10 h on a 2-core machine (an apple scene about 14 min).
+BENCHMARK_SCENES = {"apple": 8, "orange": 3, "banana": 15, "apple without modified score": 3}
 BENCHMARK_ABLATIONS = [
-    TableRow("apple, next-best-view off", "apple", 10, 15, True, None, nbv=False, grasps=("network",)),
-    TableRow("apple, collision check off", "apple", 10, 15, True, None, collision_check=False, grasps=("network",)),
+    TableRow("apple, next-best-view off", "apple", 3, 15, True, None, nbv=False, grasps=("network",)),
+    TableRow("apple, collision check off", "apple", 3, 15, True, None, collision_check=False, grasps=("network",)),
 ]
 
 
@@ -62,7 +64,7 @@ def table_rows(quick: bool, layout: str = "thesis") -> List[TableRow]:
         raise ValueError(f"table layout must be one of {LAYOUTS}, not '{layout}'")
     rows = list(THESIS_TABLE)
     if layout == "benchmark":
-        rows = [replace(r, scenes=BENCHMARK_SCENES[r.fruit]) for r in rows] + BENCHMARK_ABLATIONS
+        rows = [replace(r, scenes=BENCHMARK_SCENES[r.name]) for r in rows] + BENCHMARK_ABLATIONS
     if not quick:
         return rows
     return [replace(r, scenes=1, count=min(r.count, QUICK_COUNT)) for r in rows]
