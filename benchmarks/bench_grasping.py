@@ -6,7 +6,7 @@ import sys
 import numpy as np
 
 from fruitpack.bench import benchmark, figures, median_ms
-from fruitpack.grasping.generators import make_generator
+from fruitpack.grasping.registry import make_generator
 from fruitpack.grasping.scoring import gripper_geometry, make_scorer
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))

@@ -11,7 +11,7 @@ import numpy as np
 
 from fruitpack import _core, paths
 from fruitpack.config import grip_for
-from fruitpack.grasping import evaluation
+from fruitpack.evaluation import grasps as evaluation
 from fruitpack.grasping.detection import GraspDetector
 from fruitpack.loop.settings import release_pose
 from fruitpack.motion import make_motion_planner

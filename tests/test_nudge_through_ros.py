@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("rospkg")
 
-from fruitpack.loop.episode import read_jsonl, run_episode  # noqa: E402
+from fruitpack.experiments.episode import read_jsonl, run_episode  # noqa: E402
 
 EPISODE_LIMIT_S = 600.0
 

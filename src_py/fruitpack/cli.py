@@ -129,7 +129,7 @@ def _train_yolo(args: argparse.Namespace) -> int:
 
 
 def _eval_segmentation(args: argparse.Namespace) -> int:
-    from fruitpack.vision.seg_eval import evaluate
+    from fruitpack.evaluation.segmentation import evaluate
     from fruitpack.vision.segmentation import make_segmenter
 
     try:
@@ -148,13 +148,33 @@ def _eval_segmentation(args: argparse.Namespace) -> int:
     return 0
 
 
-def _calibrate_handeye(args: argparse.Namespace) -> int:
-    from fruitpack.calibration.run import calibrate_in_sim, calibrate_through_ros
-    from fruitpack.calibration.verify import verify_grid_through_ros
-
-    run = calibrate_in_sim if args.sim else calibrate_through_ros
+def _ros_calibration():
+    """fruitpack_ros.calibration (the catkin workspace's Python), or RuntimeError saying what to source."""
     try:
-        result = verify_grid_through_ros(args.timeout) if args.verify else run(args)
+        from fruitpack_ros import calibration
+    except ImportError as err:
+        raise RuntimeError(f"ROS is not available ({err}): use --sim, or source env.sh after make setup") from err
+    return calibration
+
+
+def _calibrate_handeye(args: argparse.Namespace) -> int:
+    from fruitpack.config import load_config
+
+    try:
+        if args.sim and not args.verify:
+            from fruitpack.calibration.run import calibrate_in_sim
+
+            result = calibrate_in_sim(args)
+        else:
+            ros = _ros_calibration()
+            if args.verify:
+                from fruitpack.workcell import view_pose
+
+                view = load_config()["loop"]["grid_view"]
+                result = ros.verify_grid_through_ros(view, view_pose(view), args.timeout)
+            else:
+                result = ros.calibrate_through_ros(args.samples, args.method, args.out, args.timeout, args.manual,
+                                                   lambda line: print(line, file=sys.stderr, flush=True))
     except (ValueError, RuntimeError, TimeoutError) as err:  # DegenerateSamples is a ValueError
         print(f"calibrate-handeye: {err}", file=sys.stderr)
         return 1
@@ -193,7 +213,7 @@ def _check_hw_launch(args: argparse.Namespace) -> int:
 
 
 def _eval_grasps(args: argparse.Namespace) -> int:
-    from fruitpack.grasping.evaluation import evaluate
+    from fruitpack.evaluation.grasps import evaluate
 
     try:
         result = evaluate(args.fruit, args.scenes, args.seed, args.generator, args.perception, args.out,
@@ -212,7 +232,7 @@ def _eval_grasps(args: argparse.Namespace) -> int:
 
 def _eval_nbv(args: argparse.Namespace) -> int:
     from fruitpack.nbv import load_nbv_settings
-    from fruitpack.nbv.evaluation import evaluate
+    from fruitpack.evaluation.nbv import evaluate
 
     overrides = {k: v for k, v in (("method", args.method), ("normalisation", args.normalisation),
                                    ("z_buffer", args.z_buffer),
@@ -263,7 +283,7 @@ def _stop_on_sigterm():
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from fruitpack.loop.episode import attempt_line, metrics_table, run_episode
+    from fruitpack.experiments.episode import attempt_line, metrics_table, run_episode
 
     _stop_on_sigterm()
 
@@ -295,7 +315,7 @@ def _experiment(args: argparse.Namespace) -> int:
     from fruitpack.experiments import Experiment, ExperimentSpec
     from fruitpack.experiments.report import metric_lines
     from fruitpack.experiments.table import run_table
-    from fruitpack.loop.episode import attempt_line
+    from fruitpack.experiments.episode import attempt_line
 
     show = sys.stderr if args.json else sys.stdout
 

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from fruitpack.grasping.trial import FreeHandTrial
+from fruitpack.evaluation.grasp_trial import FreeHandTrial
 from fruitpack.loop.settings import LoopSettings
 from fruitpack.robot import load_gripper_params
 from fruitpack.sim.damage import DamageRecorder, bruise_energy

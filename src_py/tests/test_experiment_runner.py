@@ -6,7 +6,7 @@ import json
 import pytest
 
 from fruitpack.experiments import Experiment, ExperimentSpec
-from fruitpack.loop.episode import read_jsonl, summarise_episode
+from fruitpack.experiments.episode import read_jsonl, summarise_episode
 
 
 class ScriptedEpisodes:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from fruitpack.datasets import grasps as grasp_data
-from fruitpack.grasping import labels as L
+from fruitpack.evaluation import grasp_labels as L
 from fruitpack.grasping.candidates import frame_from_axes
 from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import crate

@@ -88,8 +88,8 @@ def test_training_batches_turn_labels_with_the_points():
 def test_the_shipped_network_grasps_held_out_apples():
     """The shipped weights through the whole path eval-grasps takes (the shipped segmentation
     model, selection, the free-floating hand's trial) on 20 scenes training never saw."""
-    from fruitpack.grasping.evaluation import evaluate
-    from fruitpack.grasping.generators import make_generator
+    from fruitpack.evaluation.grasps import evaluate
+    from fruitpack.grasping.registry import make_generator
 
     assert make_generator("network").model.training is False  # loads models/grasp_net.pt
     result = evaluate("apple", 20, 500, "network", perception="model")

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from fruitpack.grasping.candidates import frame_from_axes
-from fruitpack.grasping.trial import FreeHandTrial
+from fruitpack.evaluation.grasp_trial import FreeHandTrial
 from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import crate
 
@@ -49,7 +49,7 @@ def test_trials_need_the_free_hand():
 
 
 def test_geometric_baseline_grasps_apples_with_true_masks():
-    from fruitpack.grasping.evaluation import evaluate
+    from fruitpack.evaluation.grasps import evaluate
 
     result = evaluate("apple", 5, 100, "geometric", perception="truth")
     assert result["scenes"] == 5 and result["mean_candidates"] > 50

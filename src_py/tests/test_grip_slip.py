@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from fruitpack.grasping.trial import FreeHandTrial
+from fruitpack.evaluation.grasp_trial import FreeHandTrial
 from fruitpack.robot import load_gripper_params
 from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import crate

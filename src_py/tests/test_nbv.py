@@ -247,7 +247,7 @@ def test_one_chosen_view_covers_a_tenth_more_of_a_partly_hidden_target_in_the_si
     fused cloud, on average. With the thesis's gain (empty pixels over w * h) no view reaches
     0.05 on these scenes, as the thesis found (5.1): the predefined order takes over."""
     from fruitpack.nbv import load_nbv_settings
-    from fruitpack.nbv.evaluation import evaluate
+    from fruitpack.evaluation.nbv import evaluate
 
     rear = evaluate("apple", 10, 0, grasps=False,
                     settings=load_nbv_settings(method="rear_side", normalisation="image", min_gain=0.005))

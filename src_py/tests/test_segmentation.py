@@ -8,7 +8,7 @@ import pytest
 
 from fruitpack import paths
 from fruitpack.vision.image_codec import decode_image, encode_fields
-from fruitpack.vision.seg_eval import evaluate
+from fruitpack.evaluation.segmentation import evaluate
 from fruitpack.vision.segmentation import (Instance, check_image, class_map, draw_instances, instance_image,
                                            make_segmenter)
 from fruitpack.workcell import FRUIT_KINDS
@@ -104,7 +104,7 @@ def test_the_ultralytics_backend_finds_the_same_fruit(segmenter, tmp_path):
     import subprocess
 
     from fruitpack.sim.world import SimWorld
-    from fruitpack.vision.seg_eval import mask_ious
+    from fruitpack.evaluation.segmentation import mask_ious
 
     world = SimWorld.build("peach", 10, 33)
     world.settle()

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fruitpack.sim.world import SimWorld
-from fruitpack.vision.seg_eval import ImageRecord, TruthInstance, mask_ious, summarise
+from fruitpack.evaluation.segmentation import ImageRecord, TruthInstance, mask_ious, summarise
 from fruitpack.vision.segmentation import Instance
 
 

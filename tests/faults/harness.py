@@ -1,4 +1,4 @@
-"""The fault scenarios' harness: one sim.launch episode (fruitpack.loop.episode.run_episode)
+"""The fault scenarios' harness: one sim.launch episode (fruitpack.experiments.episode.run_episode)
 with tests/faults/injector.py beside it on the same master, and what both recorded."""
 
 import json
@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from fruitpack.loop.episode import _free_port, read_jsonl, run_episode
+from fruitpack.experiments.episode import _free_port, read_jsonl, run_episode
 
 INJECTOR = Path(__file__).with_name("injector.py")
 EPISODE_LIMIT_S = 900.0

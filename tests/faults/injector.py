@@ -32,7 +32,7 @@ from fruitpack_msgs.msg import ControllerStatus, ExecutePlanActionGoal, GraspAct
 from fruitpack_msgs.srv import SimFault
 from std_msgs.msg import Bool, String
 
-from fruitpack.loop.ros_probes import service_dependency, topic_dependency
+from fruitpack_ros.probes import service_dependency, topic_dependency
 
 GOAL_TOPICS = {"/fruitpack/execute_plan/goal": ExecutePlanActionGoal, "/franka_gripper/move/goal": MoveActionGoal,
                "/franka_gripper/grasp/goal": GraspActionGoal}
@@ -179,7 +179,7 @@ class Injector:
         return int(pid)
 
     def up(self, kind, name):
-        """The picking loop's own probe of the dependency (fruitpack.loop.ros_probes), on a short timeout."""
+        """The picking loop's own probe of the dependency (fruitpack_ros.probes), on a short timeout."""
         if name not in self.probes:
             make = service_dependency if kind == "service" else topic_dependency
             self.probes[name] = make(name, timeout=0.1).probe

@@ -28,7 +28,7 @@ from sensor_msgs import point_cloud2
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2
 from std_msgs.msg import Header
 
-from fruitpack.loop.ros_probes import node_answers
+from fruitpack_ros.probes import node_answers
 
 NAN = float("nan")
 SERVICES = {"/fruitpack/segment": Segment, "/fruitpack/detect_grasps": DetectGrasps,

@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("rospkg")
 
-from fruitpack.loop.episode import _free_port  # noqa: E402
+from fruitpack.experiments.episode import _free_port  # noqa: E402
 
 CHECKER = Path(__file__).with_name("malformed.py")
 sys.path.insert(0, str(CHECKER.parent))

@@ -25,7 +25,7 @@ from harness import MARGIN_S  # noqa: E402
 from injector import PARTITIONS, descendants  # noqa: E402
 
 from fruitpack import paths  # noqa: E402
-from fruitpack.loop.episode import read_jsonl  # noqa: E402
+from fruitpack.experiments.episode import read_jsonl  # noqa: E402
 
 LIMIT_S = 1200.0
 COUNT = 3

@@ -10,6 +10,7 @@
   <exec_depend>actionlib</exec_depend>
   <exec_depend>fruitpack_description</exec_depend>
   <exec_depend>fruitpack_msgs</exec_depend>
+  <exec_depend>fruitpack_ros</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>rviz</exec_depend>

@@ -16,6 +16,7 @@
   <exec_depend>rospy</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <test_depend>fruitpack_ros</test_depend>
   <test_depend>fruitpack_perception</test_depend>
   <test_depend>fruitpack_sim</test_depend>
   <test_depend>roslaunch</test_depend>

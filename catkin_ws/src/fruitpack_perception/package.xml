@@ -18,6 +18,7 @@
   <exec_depend>rviz</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <test_depend>fruitpack_sim</test_depend>
+  <test_depend>fruitpack_ros</test_depend>
   <test_depend>roslaunch</test_depend>
   <test_depend>rostest</test_depend>
 </package>

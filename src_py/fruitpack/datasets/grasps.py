@@ -1,6 +1,6 @@
 """`fruitpack gen-grasp-data`: training data for the grasp network from settled crate scenes.
 
-Per scene: analytic antipodal labels on the true fruit shapes (`grasping.labels`); VIEWS
+Per scene: analytic antipodal labels on the true fruit shapes (`evaluation.grasp_labels`); VIEWS
 partial clouds rendered with the depth sensor model from jittered top views and registered
 by the C++ CloudRegistration, as the pipeline sees them; each observed point within
 LABEL_RADIUS of a positive grasp's contact takes that grasp's approach, baseline and width
@@ -86,8 +86,9 @@ def _restore(model, data, snap):
 
 def verify_labels(world, labels, rng: np.random.Generator, trials: int) -> List[bool]:
     """Try `trials` random positives with the free-floating hand, each from the settled state."""
-    from fruitpack.grasping.labels import opening_for
-    from fruitpack.grasping.trial import FreeHandTrial
+    from fruitpack.grasping.candidates import opening_for
+    from fruitpack.grasping.scoring import gripper_geometry
+    from fruitpack.evaluation.grasp_trial import FreeHandTrial
 
     pos = np.nonzero(labels.positive)[0]
     if not len(pos):
@@ -95,7 +96,7 @@ def verify_labels(world, labels, rng: np.random.Generator, trials: int) -> List[
     snap = _snapshot(world.data)
     outcomes = []
     for i in rng.choice(pos, size=min(trials, len(pos)), replace=False):
-        opening = float(opening_for(labels.widths[i]))
+        opening = float(opening_for(labels.widths[i], gripper_geometry().max_opening))
         outcomes.append(FreeHandTrial(world).run(labels.poses[i], opening, int(labels.fruit[i])).success)
         _restore(world.model, world.data, snap)
     return outcomes
@@ -138,7 +139,7 @@ def _jittered_eye(rng: np.random.Generator):
 def generate_scene(seed: int, trials: int = TRIALS_PER_SCENE):
     """Samples of one scene and the outcomes of its verification trials."""
     from fruitpack import _core
-    from fruitpack.grasping.labels import label_scene
+    from fruitpack.evaluation.grasp_labels import label_scene
     from fruitpack.sim.world import SimWorld
 
     rng = np.random.default_rng(seed)

@@ -3,7 +3,7 @@ demo), one episode per scene seed, with the protocol and ablations of an Experim
 
 Layout of an experiment folder:
 - spec.json: what was asked (a resume must ask the same);
-- scene_NNN_seed_S/: one episode's files (fruitpack.loop.episode), its summary.json says
+- scene_NNN_seed_S/: one episode's files (fruitpack.experiments.episode), its summary.json says
   whether the loop finished;
 - attempts.jsonl: every attempt of every scene (with `scene` and `seed`), appended and flushed as
   it happens, and rewritten from the finished scenes when a run starts or ends;
@@ -30,7 +30,7 @@ from typing import Callable, Dict, List, Optional
 from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
-from fruitpack.loop.episode import read_jsonl, run_episode
+from fruitpack.experiments.episode import read_jsonl, run_episode
 from fruitpack.loop.metrics import merge_damage, summarise, with_damage, with_truth
 from fruitpack.paths import code_version
 from fruitpack.sim.realism import check_realism, provenance

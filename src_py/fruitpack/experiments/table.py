@@ -18,7 +18,7 @@ from typing import Dict, List, Optional, Sequence
 
 from fruitpack.experiments.report import rate_text
 from fruitpack.experiments.runner import Experiment, ExperimentSpec, GRASPS
-from fruitpack.loop.episode import run_episode
+from fruitpack.experiments.episode import run_episode
 from fruitpack.stats import paired_difference, wilson_interval
 
 

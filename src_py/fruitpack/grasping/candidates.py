@@ -55,3 +55,12 @@ def frame_from_axes(approach: np.ndarray, closing: np.ndarray, position: np.ndar
     T[:, :3, 0], T[:, :3, 1], T[:, :3, 2] = x, y, z
     T[:, :3, 3] = np.atleast_2d(position)
     return T
+
+
+CLEARANCE = 0.01  # m each side: the fingers open this much wider than the fruit
+
+
+def opening_for(widths, max_opening: float):
+    """The finger opening a grasp of contact-to-contact `widths` closes from: CLEARANCE wider
+    each side, at most the gripper's `max_opening`."""
+    return np.minimum(np.asarray(widths) + 2 * CLEARANCE, max_opening)

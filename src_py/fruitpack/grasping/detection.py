@@ -11,7 +11,7 @@ from typing import Callable, Optional, Tuple, Union
 import numpy as np
 
 from fruitpack.grasping.candidates import GraspSet
-from fruitpack.grasping.generators import make_generator
+from fruitpack.grasping.registry import make_generator
 from fruitpack.grasping.scoring import Selection, back_off_from_workcell, deepen, make_scorer, select
 
 PICK_REGION_MARGIN = 0.01  # m beyond the crate's inner walls (a fruit leaning on the rim)

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from fruitpack.grasping.candidates import GraspSet, frame_from_axes
-from fruitpack.grasping.generators import GraspGenerator, register
+from fruitpack.grasping.generators import GraspGenerator
 
 
 def estimate_normals(points: np.ndarray, k: int = 12, viewpoint=np.zeros(3)) -> np.ndarray:
@@ -33,8 +33,9 @@ def estimate_normals(points: np.ndarray, k: int = 12, viewpoint=np.zeros(3)) -> 
     return normals
 
 
-@register("geometric")
 class AntipodalGraspSampler(GraspGenerator):
+    name = "geometric"
+
     def __init__(self, samples: int = 48, rotations: int = 8, depths=(-0.01, 0.0, 0.01),
                  friction_deg: float = 35.0, full_support: int = 6, side_band: float = 0.006,
                  clearance: float = 0.01, min_clearance: float = 0.002, seed: int = 0):

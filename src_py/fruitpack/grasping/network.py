@@ -16,7 +16,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from fruitpack.grasping.generators import GraspGenerator, register
+from fruitpack.grasping.generators import GraspGenerator
 
 NUM_POINTS = 2048
 LOCAL_RADIUS = 0.12  # m
@@ -162,12 +162,13 @@ def predictions_to_grasps(xyz: np.ndarray, mean: np.ndarray, logit, a, b, wlog):
     return frame_from_axes(a, b, tcp), w, score
 
 
-@register("network")
 class ContactGraspNetGenerator(GraspGenerator):
     """The trained network behind the generator interface: the target's local region (or
     `region="scene"`: SCENE_POINTS of the whole cloud) in, the `top_k` most confident contacts
     on the target out as grasps in the cloud's frame, opened CLEARANCE wider than the
     predicted width each side, scored by the contact confidence."""
+
+    name = "network"
 
     SCENE_POINTS = 8192
 
@@ -184,7 +185,8 @@ class ContactGraspNetGenerator(GraspGenerator):
 
     def generate(self, points, target, T_world_cam, image=None):
         from fruitpack.grasping.candidates import GraspSet
-        from fruitpack.grasping.labels import opening_for
+        from fruitpack.grasping.candidates import opening_for
+        from fruitpack.grasping.scoring import gripper_geometry
 
         points = np.asarray(points, float)
         target = np.asarray(target, bool)
@@ -211,4 +213,4 @@ class ContactGraspNetGenerator(GraspGenerator):
             out = GraspSet.empty()
             out.info["reason"] = f"no contact on the target scored at least {self.min_score}"
             return out
-        return GraspSet(poses[keep], opening_for(widths[keep]), scores[keep], {"candidates_tried": int(target[idx].sum())})
+        return GraspSet(poses[keep], opening_for(widths[keep], gripper_geometry().max_opening), scores[keep], {"candidates_tried": int(target[idx].sum())})

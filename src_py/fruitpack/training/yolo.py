@@ -110,7 +110,7 @@ def train(images: int, seed: int, imgsz: int, hours: float, epochs: int, batch: 
 def write_card(models_dir: Path, eval_images: int = 200, eval_seed: int = 0) -> dict:
     """Evaluate the shipped ONNX model on held-out images and write its model card
     (models/fruit_seg.md) from the training record and these figures."""
-    from fruitpack.vision.seg_eval import evaluate
+    from fruitpack.evaluation.segmentation import evaluate
     from fruitpack.vision.segmentation import make_segmenter
 
     record = json.loads((models_dir / f"{MODEL_NAME}_training.json").read_text())

@@ -20,7 +20,7 @@ from visualization_msgs.msg import MarkerArray
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
-from fruitpack.sim.ros_setup import place_arm
+from fruitpack_ros.sim_arm import place_arm
 from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack.workcell import view_pose
 from fruitpack.robot.pose_fields import pose_matrix, transform_matrix

@@ -15,7 +15,7 @@ from sensor_msgs.msg import CameraInfo, Image, PointCloud2, RegionOfInterest
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
-from fruitpack.sim.ros_setup import place_arm
+from fruitpack_ros.sim_arm import place_arm
 from fruitpack.workcell import crate, view_pose
 from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack_msgs.msg import SimFruitArray

@@ -13,7 +13,7 @@ from std_msgs.msg import String
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
-from fruitpack.sim.ros_setup import place_arm
+from fruitpack_ros.sim_arm import place_arm
 from fruitpack.workcell import tray, view_pose
 
 

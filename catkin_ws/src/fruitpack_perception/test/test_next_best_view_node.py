@@ -21,7 +21,7 @@ from fruitpack.motion import make_motion_planner
 from fruitpack.nbv import load_nbv_settings
 from fruitpack.robot import load_robot_params
 from fruitpack.robot.pose_fields import pose_matrix
-from fruitpack.sim.ros_setup import place_arm
+from fruitpack_ros.sim_arm import place_arm
 from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack.workcell import view_pose
 

@@ -14,7 +14,7 @@ from sensor_msgs.msg import Image
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
-from fruitpack.sim.ros_setup import place_arm
+from fruitpack_ros.sim_arm import place_arm
 from fruitpack.vision.image_codec import decode_image
 from fruitpack.workcell import view_pose
 

@@ -21,7 +21,7 @@ from typing import List
 import mujoco
 import numpy as np
 
-from fruitpack.grasping.candidates import frame_from_axes
+from fruitpack.grasping.candidates import frame_from_axes, opening_for
 from fruitpack.grasping.scoring import gripper_geometry, make_scorer, workcell_hits
 
 FRICTION_CONE_DEG = 30.0
@@ -32,14 +32,7 @@ APPROACH_CONE_DEG = 35.0  # approaches within this of the most downward one
 # and neighbours; the antipodal test decides which of them hold.
 OFFSETS = np.array([(0.0, 0.0), (0.0, 0.2), (0.0, 0.4), (0.2, 0.0), (-0.2, 0.0), (0.4, 0.0), (-0.4, 0.0),
                     (0.2, 0.2), (-0.2, 0.2), (0.28, 0.28), (-0.28, 0.28)])
-CLEARANCE = 0.01  # m each side: the fingers open this much wider than the fruit
 SURFACE_SPACING = 0.004  # m between sampled surface points (collision checks)
-
-
-def opening_for(widths):
-    """The finger opening a grasp of contact-to-contact `widths` closes from: CLEARANCE wider
-    each side, at most the gripper's."""
-    return np.minimum(np.asarray(widths) + 2 * CLEARANCE, gripper_geometry().max_opening)
 
 
 @dataclass
@@ -196,7 +189,7 @@ def label_scene(world, rng: np.random.Generator, closings: int = 48, approaches:
     poses, widths, fruit = candidate_grasps(world, rng, closings, approaches)
     if not len(poses):
         return GraspLabels(poses, widths, fruit, np.zeros(0, bool))
-    openings = opening_for(widths)
+    openings = opening_for(widths, gripper_geometry().max_opening)
     fits = widths + 0.004 <= gripper_geometry().max_opening
     down = poses[:, 2, 2] < 0.0
     points, owner = surface_points(world)

@@ -1,5 +1,5 @@
-"""Probes of ROS dependencies for `fruitpack.loop.health` (imported by the picking_loop node
-only: this is the one module of the loop that needs rospy).
+"""Probes of ROS dependencies for `fruitpack.loop.health` (the picking_loop node's, and the
+fault tests').
 
 A service is up when the master knows it and its node accepts a connection (a node killed
 with SIGKILL leaves its registration behind; the connection is what fails). A topic is up when

@@ -217,7 +217,7 @@ class NbvEvaluation:
         det = self.detector.detect(pts_c, last.intrinsics.K, instances, target + 1, last.camera_pose)
         if not det.success:
             return False
-        from fruitpack.grasping.trial import FreeHandTrial
+        from fruitpack.evaluation.grasp_trial import FreeHandTrial
 
         world = self._build(seed)
         try:

@@ -22,7 +22,7 @@ from tqdm import tqdm
 from fruitpack.datasets import TRAINING_SEED_START
 from fruitpack.results import write_results
 from fruitpack.grasping.detection import GraspDetector
-from fruitpack.grasping.trial import FreeHandTrial
+from fruitpack.evaluation.grasp_trial import FreeHandTrial
 from fruitpack.sim.realism import provenance
 from fruitpack.stats import wilson_interval
 

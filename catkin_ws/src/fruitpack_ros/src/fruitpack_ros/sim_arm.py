@@ -1,11 +1,10 @@
 """Setting up the simulated arm through ROS, for rostests and tools that drive the sim node.
 
-The one module of ``fruitpack.sim`` that needs rospy. A camera frame in flight when the arm is
-put somewhere was taken before the move, and a node's clock (from /clock) can trail the sim's:
-"the time now" after the service call does not separate frames taken before the move from
-frames taken after it. The first /joint_states sample that shows the arm at its new place does:
-the sim reads the state and takes its camera snapshot in that order in every step, so every
-frame stamped at or after that sample's stamp shows the arm at rest there."""
+A camera frame in flight when the arm is put somewhere was taken before the move, and a node's
+clock (from /clock) can trail the sim's: "the time now" after the service call does not separate
+frames taken before the move from frames taken after it. The first /joint_states sample that shows the arm at its new place does:
+the sim reads the state and takes its camera snapshot in that order in every step, so every frame
+stamped at or after that sample's stamp shows the arm at rest there."""
 
 from __future__ import annotations
 
