@@ -1,30 +1,14 @@
-"""The picking loop's service calls (RosPickingCell.call, loaded from the node's script): a
-node killed while the request is written must make the loop wait for it, not end the loop.
+"""The picking loop's service calls (fruitpack_ros.cell_io.RosCellIO.call): a node killed while the request is written must make the loop wait for it, not end the loop.
 rospy raises TransportTerminated there, which is no ROSException (the node-death fault test
 once lost the loop to it)."""
-
-import importlib.machinery
-import importlib.util
-import sys
-from pathlib import Path
 
 import pytest
 
 rospy = pytest.importorskip("rospy")
 from rospy.exceptions import TransportTerminated  # noqa: E402
 
-from fruitpack import paths  # noqa: E402
-from fruitpack.loop.state_machine import DependencyDown, StepFailed  # noqa: E402
-
-SCRIPT = paths.CATKIN_SRC / "fruitpack_bringup" / "scripts" / "picking_loop"
-
-
-def load_node_module():
-    loader = importlib.machinery.SourceFileLoader("picking_loop_script", str(SCRIPT))
-    spec = importlib.util.spec_from_loader(loader.name, loader)
-    module = importlib.util.module_from_spec(spec)
-    loader.exec_module(module)
-    return module
+from fruitpack.loop.errors import DependencyDown, StepFailed  # noqa: E402
+from fruitpack_ros.cell_io import RosCellIO  # noqa: E402
 
 
 class FakeService:
@@ -50,8 +34,7 @@ class Health:
 
 
 def cell_with(health):
-    module = load_node_module()
-    cell = object.__new__(module.RosPickingCell)  # no ROS node: only what call() uses
+    cell = object.__new__(RosCellIO)  # no ROS node: only what call() uses
     cell.timeout, cell.health = 5.0, health
     return cell
 

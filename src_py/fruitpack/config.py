@@ -4,6 +4,7 @@ launch files, the dynamic_reconfigure defaults and the Python package all read."
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import Optional
 
 import yaml
 
@@ -18,9 +19,10 @@ def load_config() -> dict:
         return yaml.safe_load(f)
 
 
-def grip_for(kind: str):
-    """(force N, closing speed m/s) of the grasp on a fruit kind, from grasping.grip."""
-    grip = load_config()["grasping"]["grip"]
+def grip_for(kind: str, config: Optional[dict] = None):
+    """(force N, closing speed m/s) of the grasp on a fruit kind, from grasping.grip (of
+    `config`, a fruitpack.yaml mapping; default the file's)."""
+    grip = (config or load_config())["grasping"]["grip"]
     if kind not in grip:
         raise ValueError(f"no grip for fruit kind '{kind}' in fruitpack.yaml (grasping.grip: {', '.join(grip)})")
     return float(grip[kind]["force"]), float(grip[kind]["speed"])

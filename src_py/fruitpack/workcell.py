@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 import yaml
@@ -47,8 +47,9 @@ class Crate:
         return lo, hi
 
 
-def crate() -> Crate:
-    c = load_workcell()["crate"]
+def crate(cfg: Optional[dict] = None) -> Crate:
+    """cfg: a workcell.yaml mapping (a node's from the parameter server); default the file's."""
+    c = (cfg or load_workcell())["crate"]
     return Crate(np.array(c["center"], float), np.array(c["inner_size"], float),
                  float(c["wall_thickness"]), float(c["floor_thickness"]))
 
@@ -107,8 +108,9 @@ class Tray:
         return [(r, c) for r in range(self.rows) for c in range(self.cols) if (r, c) not in taken]
 
 
-def tray() -> Tray:
-    t = load_workcell()["tray"]
+def tray(cfg: Optional[dict] = None) -> Tray:
+    """cfg: a workcell.yaml mapping (a node's from the parameter server); default the file's."""
+    t = (cfg or load_workcell())["tray"]
     m = t["markers"]
     return Tray(
         center_xy=np.array(t["center"], float), yaw=float(t["yaw"]), rows=int(t["rows"]), cols=int(t["cols"]),
@@ -118,12 +120,13 @@ def tray() -> Tray:
     )
 
 
-def view_pose(name: str) -> np.ndarray:
+def view_pose(name: str, cfg: Optional[dict] = None) -> np.ndarray:
     """4x4 pose in world of the camera's optical frame at a named view of workcell.yaml
-    (`top`, `tray`): at `eye`, looking at `target`, optical x along world -y."""
+    (`top`, `tray`; cfg: a workcell mapping, default the file's): at `eye`, looking at `target`,
+    optical x along world -y."""
     from fruitpack.robot.transforms import look_at_matrix
 
-    views = load_workcell()["views"]
+    views = (cfg or load_workcell())["views"]
     if name not in views:
         raise ValueError(f"unknown view '{name}'; known: {', '.join(views)}")
     T = np.eye(4)

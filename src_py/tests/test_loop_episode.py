@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 from fruitpack.config import grip_for, load_config
 from fruitpack.experiments.episode import metrics_table, read_jsonl, summarise_episode
 from fruitpack.loop.settings import LoopSettings, is_held, pose_offset, release_pose, release_poses
-from fruitpack.loop.state_machine import DEFAULT_LIMITS, State
+from fruitpack.loop.steps import DEFAULT_LIMITS, State
 from fruitpack.robot.ik import top_down_grasp_pose
 from fruitpack.workcell import view_pose
 

@@ -2,14 +2,28 @@
 on an infeasible plan, the next view when nothing is graspable, drops, timeouts with
 retries, and attempts.jsonl written as it goes and resumed from."""
 
+import dataclasses
 import json
 import time
 
 import pytest
 
 from fruitpack.loop.metrics import summarise
-from fruitpack.loop.state_machine import (DEFAULT_LIMITS, Backoff, DependencyDown, Grasp, PickingCell, PickingLoop,
-                                          State, StepFailed, StepLimits)
+from fruitpack.loop.cell import Grasp, PickingCell
+from fruitpack.loop.errors import DependencyDown, StepFailed
+from fruitpack.loop.picking_loop import LoopRules, PickingLoop
+from fruitpack.loop.steps import DEFAULT_LIMITS, Backoff, State, StepLimits
+
+# The rules of these tests: every mechanism off (no minimum score, nudges or spot memory) unless
+# a test turns it on; fruitpack.yaml's own are checked in test_loop_episode.
+TEST_RULES = LoopRules(max_placed=1000, max_candidates=5, min_grasp_score=0.0, max_nbv_views=2,
+                       max_consecutive_failures=0, max_nudges=0, approach_retries=0)
+
+
+def make_loop(cell, attempts_path=None, **kwargs):
+    """A PickingLoop with TEST_RULES, the rules named in kwargs changed."""
+    rules = {k: kwargs.pop(k) for k in list(kwargs) if k in LoopRules.__dataclass_fields__}
+    return PickingLoop(cell, dataclasses.replace(TEST_RULES, **rules), attempts_path, **kwargs)
 
 
 class ScriptedCell(PickingCell):
@@ -97,7 +111,7 @@ class ScriptedCell(PickingCell):
 
 def test_all_fruit_are_placed_and_the_loop_ends_when_none_is_left(tmp_path):
     states = []
-    loop = PickingLoop(ScriptedCell(fruit=3), tmp_path / "attempts.jsonl", on_state=lambda s, n: states.append(s))
+    loop = make_loop(ScriptedCell(fruit=3), tmp_path / "attempts.jsonl", on_state=lambda s, n: states.append(s))
     result = loop.run()
     assert result.placed == 3 and result.stop_reason == "no graspable fruit from any view"
     assert [a.cell for a in result.attempts] == [0, 1, 2]
@@ -114,7 +128,7 @@ def test_each_attempt_says_where_its_wall_and_robot_time_went_state_by_state(tmp
             time.sleep(0.05)
             return super().segment(obs)
 
-    result = PickingLoop(SlowSegmentation(fruit=1, views=("top", "side"), empty_views=("top",)),
+    result = make_loop(SlowSegmentation(fruit=1, views=("top", "side"), empty_views=("top",)),
                          tmp_path / "attempts.jsonl").run()
     a = result.attempts[0]
     # Two views (the first shows nothing): both visits and both segmentations are counted.
@@ -129,14 +143,14 @@ def test_each_attempt_says_where_its_wall_and_robot_time_went_state_by_state(tmp
 
 
 def test_a_full_grid_or_the_placed_limit_stops_the_loop():
-    assert PickingLoop(ScriptedCell(fruit=5, cells=2)).run().stop_reason == "the tray grid is full"
-    r = PickingLoop(ScriptedCell(fruit=5), max_placed=2).run()
+    assert make_loop(ScriptedCell(fruit=5, cells=2)).run().stop_reason == "the tray grid is full"
+    r = make_loop(ScriptedCell(fruit=5), max_placed=2).run()
     assert r.placed == 2 and r.stop_reason == "2 fruit placed"
 
 
 def test_an_infeasible_plan_moves_to_the_next_candidate():
     cell = ScriptedCell(fruit=1, infeasible={(0, 0), (0, 1)})
-    r = PickingLoop(cell).run()
+    r = make_loop(cell).run()
     assert r.placed == 1 and r.attempts[0].candidates_tried == 3 and r.attempts[0].grasp_score == pytest.approx(0.8)
     assert summarise([a.__dict__ for a in r.attempts], 1)["grasp_feasibility"] == pytest.approx(1 / 3)
 
@@ -144,7 +158,7 @@ def test_an_infeasible_plan_moves_to_the_next_candidate():
 def test_planner_calls_of_a_view_with_no_feasible_grasp_count_against_feasibility():
     cell = ScriptedCell(fruit=2, views=("top", "left"), infeasible_views={"top"},
                         infeasible={(1, 0), (1, 1), (1, 2)})  # the second fruit: out of reach
-    r = PickingLoop(cell).run()
+    r = make_loop(cell).run()
     assert len(r.attempts) == 1 and r.stop_reason == "no graspable fruit from any view"
     a = r.attempts[0]
     assert a.view == "left" and a.candidates_tried == 1 and (a.planner_calls, a.planner_reached) == (4, 1)
@@ -171,7 +185,7 @@ class RefusingCell(ScriptedCell):
 
 def test_plans_reached_but_refused_count_as_feasible_and_not_as_accepted():
     cell = RefusingCell(refused={(0, 0), (0, 1), (1, 0), (1, 1), (1, 2)}, fruit=2, views=("top",))
-    r = PickingLoop(cell).run()
+    r = make_loop(cell).run()
     assert len(r.attempts) == 1 and (r.attempts[0].planner_calls, r.attempts[0].planner_reached) == (3, 3)
     assert (r.unattempted_planner_calls, r.unattempted_planner_reached) == (3, 3)
     m = summarise([x.__dict__ for x in r.attempts], 2, r.unattempted_planner_calls, r.unattempted_planner_reached)
@@ -180,30 +194,30 @@ def test_plans_reached_but_refused_count_as_feasible_and_not_as_accepted():
 
 
 def test_views_that_cannot_be_used_end_the_loop_with_their_reasons_not_as_nothing_graspable():
-    r = PickingLoop(ScriptedCell(fruit=2, views=("top", "left"), capture_failures=100)).run()
+    r = make_loop(ScriptedCell(fruit=2, views=("top", "left"), capture_failures=100)).run()
     assert r.attempts == [] and r.stop_reason.startswith("no view could be used")
     assert "top: capture: no frame since the motion ended" in r.stop_reason and "left: capture" in r.stop_reason
 
 
 def test_a_weak_best_grasp_sends_the_loop_to_the_other_views_first_then_back_to_the_best():
     cell = ScriptedCell(fruit=1, views=("top", "left", "right"), view_scores={"top": 0.2, "left": 0.9})
-    r = PickingLoop(cell, min_grasp_score=0.3).run()
+    r = make_loop(cell, min_grasp_score=0.3).run()
     assert r.attempts[0].view == "left" and r.attempts[0].views_used == 2
     cell = ScriptedCell(fruit=1, views=("top", "left", "right"), view_scores={"top": 0.2, "left": 0.25, "right": 0.1})
-    r = PickingLoop(cell, min_grasp_score=0.3).run()
+    r = make_loop(cell, min_grasp_score=0.3).run()
     a = r.attempts[0]
     assert (a.view, a.views_used, a.grasp_score) == ("left", 4, pytest.approx(0.25))  # revisited: the best of three
-    assert PickingLoop(ScriptedCell(fruit=1, view_scores={"top": 0.2})).run().attempts[0].views_used == 1  # no minimum
+    assert make_loop(ScriptedCell(fruit=1, view_scores={"top": 0.2})).run().attempts[0].views_used == 1  # no minimum
 
 
 def test_nothing_graspable_in_one_view_tries_the_next():
     cell = ScriptedCell(fruit=1, views=("top", "left"), empty_views={"top"})
-    r = PickingLoop(cell).run()
+    r = make_loop(cell).run()
     assert r.placed == 1 and r.attempts[0].view == "left" and r.attempts[0].views_used == 2
 
 
 def test_an_aborted_approach_is_logged_but_is_not_an_attempt():
-    r = PickingLoop(ScriptedCell(fruit=2, abort_approach=1)).run()
+    r = make_loop(ScriptedCell(fruit=2, abort_approach=1)).run()
     assert [(a.closed, a.placed) for a in r.attempts] == [(False, False), (True, True), (True, True)]
     assert "stale joint states" in r.attempts[0].reason
     m = summarise([a.__dict__ for a in r.attempts], 2)
@@ -233,7 +247,7 @@ def test_guarded_motions_stopped_by_contact_are_recorded_and_a_blocked_one_fails
             stops, self.stops = self.stops, []
             return stops
 
-    r = PickingLoop(GuardedCell()).run()
+    r = make_loop(GuardedCell()).run()
     assert [(a.target, a.closed, a.placed, a.contact_stops) for a in r.attempts] == [
         (0, True, True, ["grasp"]), (1, False, False, ["grasp"]), (1, True, True, ["dispose"])]
     m = summarise([a.__dict__ for a in r.attempts], 2)
@@ -242,21 +256,21 @@ def test_guarded_motions_stopped_by_contact_are_recorded_and_a_blocked_one_fails
 
 
 def test_a_slip_during_disposal_is_a_drop_and_the_loop_goes_on():
-    r = PickingLoop(ScriptedCell(fruit=3, slip_on={1})).run()
+    r = make_loop(ScriptedCell(fruit=3, slip_on={1})).run()
     assert [a.placed for a in r.attempts] == [True, False, True]
     assert r.attempts[1].dropped and r.attempts[1].reason == "dropped during disposal"
     assert summarise([a.__dict__ for a in r.attempts], 3)["clearance"] == pytest.approx(2 / 3)
 
 
 def test_failed_and_hanging_steps_are_retried_within_their_limits():
-    r = PickingLoop(ScriptedCell(fruit=1, capture_failures=2)).run()  # 2 retries allowed
+    r = make_loop(ScriptedCell(fruit=1, capture_failures=2)).run()  # 2 retries allowed
     assert r.placed == 1
     limits = dict(DEFAULT_LIMITS)
     limits[State.CAPTURE] = StepLimits(0.2, 1)
     t0 = time.time()
-    r = PickingLoop(ScriptedCell(fruit=1, hang_capture=1.0), limits=limits).run()
+    r = make_loop(ScriptedCell(fruit=1, hang_capture=1.0), limits=limits).run()
     assert r.placed == 1 and time.time() - t0 < 1.0  # the hung call was abandoned after 0.2 s
-    r = PickingLoop(ScriptedCell(fruit=1, capture_failures=5)).run()
+    r = make_loop(ScriptedCell(fruit=1, capture_failures=5)).run()
     assert r.placed == 0 and r.stop_reason == "no view could be used (top: capture: no frame since the motion ended)"
 
 
@@ -285,7 +299,7 @@ class OutageCell(ScriptedCell):
 
 def test_a_dependency_down_is_waited_for_with_backoff_and_no_motion_meanwhile(tmp_path):
     cell, notes = OutageCell(fruit=3, down_from_call=1, down_s=0.4), []
-    loop = PickingLoop(cell, tmp_path / "attempts.jsonl", backoff=Backoff(0.02, 0.1),
+    loop = make_loop(cell, tmp_path / "attempts.jsonl", backoff=Backoff(0.02, 0.1),
                        on_state=lambda s, n: notes.append((s, n)))
     r = loop.run()
     # segment allows one retry only, yet an outage of 0.4 s (many tries) loses no fruit
@@ -307,12 +321,12 @@ def test_a_dependency_down_is_waited_for_with_backoff_and_no_motion_meanwhile(tm
 
 def test_a_dependency_down_for_too_long_fails_the_step_with_its_reason_and_stop_ends_a_wait():
     cell = OutageCell(fruit=1, down_from_call=0, down_s=60.0)
-    r = PickingLoop(cell, backoff=Backoff(0.02, 0.05), dependency_wait_s=0.2).run()
+    r = make_loop(cell, backoff=Backoff(0.02, 0.05), dependency_wait_s=0.2).run()
     assert r.placed == 0 and cell.motions == []
     assert r.stop_reason.startswith("no view could be used (top: segment: /fruitpack/segment is down (waited 0 s)")
     import threading
     cell = OutageCell(fruit=1, down_from_call=0, down_s=60.0)
-    loop = PickingLoop(cell, backoff=Backoff(0.5, 0.5))
+    loop = make_loop(cell, backoff=Backoff(0.5, 0.5))
     threading.Timer(0.3, loop.stop).start()
     t0 = time.time()
     r = loop.run()
@@ -321,10 +335,10 @@ def test_a_dependency_down_for_too_long_fails_the_step_with_its_reason_and_stop_
 
 def test_a_run_resumes_from_its_attempts_file(tmp_path):
     path = tmp_path / "attempts.jsonl"
-    PickingLoop(ScriptedCell(fruit=5), path, max_placed=2).run()
+    make_loop(ScriptedCell(fruit=5), path, max_placed=2).run()
     cell = ScriptedCell(fruit=3, cells=5)
     cell.free = [2, 3, 4]  # the tray as the first run left it
-    r = PickingLoop(cell, path, max_placed=4).run()
+    r = make_loop(cell, path, max_placed=4).run()
     assert r.placed == 4 and [a.index for a in r.attempts] == [2, 3]
     assert len(path.read_text().splitlines()) == 4
 
@@ -340,7 +354,7 @@ def test_pause_holds_the_loop_before_its_next_state_and_resume_and_stop_work():
             box["loop"].pause()
             box["paused_at"] = time.time()
 
-    loop = PickingLoop(ScriptedCell(fruit=3), on_state=lambda s, n: entered.append((time.time(), s)),
+    loop = make_loop(ScriptedCell(fruit=3), on_state=lambda s, n: entered.append((time.time(), s)),
                        on_attempt=on_attempt)
     box["loop"] = loop
     result = {}
@@ -371,7 +385,7 @@ def test_a_cell_the_dispose_cannot_reach_gives_way_to_the_next_free_one(tmp_path
         return ("dispose", c)
 
     cell.plan_dispose = plan_dispose
-    r = PickingLoop(cell, tmp_path / "attempts.jsonl", max_placed=2).run()
+    r = make_loop(cell, tmp_path / "attempts.jsonl", max_placed=2).run()
     assert r.placed == 2 and [a.cell for a in r.attempts] == [1, 2]
     assert refused == [0, 0]  # cell 0 asked for first each time: it stays free
     lines = [json.loads(l) for l in (tmp_path / "attempts.jsonl").read_text().splitlines()]
@@ -390,7 +404,7 @@ class NbvCell(ScriptedCell):
         self.visits.append(view)
 
     def grasps(self, obs, seg):
-        from fruitpack.loop.state_machine import NothingGraspable
+        from fruitpack.loop.errors import NothingGraspable
 
         if self.view not in self.good:
             raise NothingGraspable("no grasp on any target")
@@ -405,13 +419,13 @@ class NbvCell(ScriptedCell):
 
 def test_next_best_view_goes_before_the_predefined_views_and_is_bounded():
     cell = NbvCell(["nbv_a", "nbv_b", "nbv_c"], good={"nbv_b"}, fruit=1, views=("top", "near", "far"))
-    r = PickingLoop(cell, max_nbv_views=2).run()
+    r = make_loop(cell, max_nbv_views=2).run()
     assert r.placed == 1 and r.attempts[0].view == "nbv_b" and r.attempts[0].views_used == 3
     assert cell.visits[:3] == ["top", "nbv_a", "nbv_b"]
     assert cell.asked[:2] == [["top"], ["top", "nbv_a"]]
     # Nothing graspable anywhere: two next-best views, then the predefined ones, each once.
     cell = NbvCell(["nbv_a", "near", "nbv_c"], good=set(), fruit=1, views=("top", "near", "far"))
-    r = PickingLoop(cell, max_nbv_views=2).run()
+    r = make_loop(cell, max_nbv_views=2).run()
     assert r.placed == 0 and r.stop_reason == "no graspable fruit from any view"
     assert cell.visits == ["top", "nbv_a", "near", "far"]
 
@@ -419,23 +433,23 @@ def test_next_best_view_goes_before_the_predefined_views_and_is_bounded():
 def test_a_failing_next_best_view_leaves_the_predefined_order():
     states = []
     cell = NbvCell([], good={"far"}, fail_nbv=True, fruit=1, views=("top", "near", "far"))
-    r = PickingLoop(cell, on_state=lambda s, n: states.append((s, n))).run()
+    r = make_loop(cell, on_state=lambda s, n: states.append((s, n))).run()
     assert r.placed == 1 and r.attempts[0].view == "far" and cell.visits[:3] == ["top", "near", "far"]
     assert any("next-best-view failed" in n for s, n in states)
 
 
 def test_two_failures_in_a_row_end_a_vgn_round_and_count_across_a_resume(tmp_path):
     # Attempts 1 and 2 drop their fruit: the round ends after them, with fruit left.
-    r = PickingLoop(ScriptedCell(fruit=5, slip_on={1, 2}), max_consecutive_failures=2).run()
+    r = make_loop(ScriptedCell(fruit=5, slip_on={1, 2}), max_consecutive_failures=2).run()
     assert [a.placed for a in r.attempts] == [True, False, False]
     assert r.stop_reason == "2 failed attempts in a row"
     # One failure, then success, resets the count; without the rule the loop goes on.
-    r = PickingLoop(ScriptedCell(fruit=4, slip_on={1, 3}), max_consecutive_failures=2).run()
+    r = make_loop(ScriptedCell(fruit=4, slip_on={1, 3}), max_consecutive_failures=2).run()
     assert len(r.attempts) == 4 and r.stop_reason == "no graspable fruit from any view"
     path = tmp_path / "attempts.jsonl"
     path.write_text("".join(json.dumps({"index": i, "placed": False, "closed": True, "cell": None}) + "\n"
                             for i in range(2)))
-    r = PickingLoop(ScriptedCell(fruit=3), path, max_consecutive_failures=2).run()
+    r = make_loop(ScriptedCell(fruit=3), path, max_consecutive_failures=2).run()
     assert r.attempts == [] and r.stop_reason == "2 failed attempts in a row"
 
 
@@ -477,7 +491,7 @@ class ControllerOutageCell(ScriptedCell):
 
 def test_a_grasp_plan_from_before_an_outage_is_not_executed_after_it():
     cell = ControllerOutageCell(fruit=1)
-    r = PickingLoop(cell, backoff=Backoff(0.01, 0.01)).run()
+    r = make_loop(cell, backoff=Backoff(0.01, 0.01)).run()
     first = r.attempts[0]
     assert not first.closed and first.reason.startswith("execute_grasp: not run, planned before the outage")
     assert first.dependency_waits == ["execute_grasp: /fruitpack/segment is down"]
@@ -505,7 +519,7 @@ class StrandedCell(ScriptedCell):
 
 def test_no_view_reachable_from_where_the_arm_is_sends_it_to_the_recovery_view_and_the_views_again():
     cell = StrandedCell(fruit=1, views=("top", "left"))
-    r = PickingLoop(cell).run()
+    r = make_loop(cell).run()
     assert r.placed == 1 and r.attempts[0].view == "top" and r.attempts[0].views_used == 1
     # each motion is tried twice (DEFAULT_LIMITS); then the recovery view and the views from there
     # (top for the attempt, top again after the return, then left: nothing left to pick)
@@ -513,17 +527,17 @@ def test_no_view_reachable_from_where_the_arm_is_sends_it_to_the_recovery_view_a
 
 
 def test_without_a_recovery_view_or_when_it_fails_too_the_loop_ends_with_every_reason():
-    r = PickingLoop(StrandedCell(recovery_view=None, fruit=1, views=("top", "left"))).run()
+    r = make_loop(StrandedCell(recovery_view=None, fruit=1, views=("top", "left"))).run()
     assert r.placed == 0 and r.stop_reason.startswith("no view could be used (top: go_to_view: view top not reachable")
     cell = StrandedCell(fruit=1, views=("top",))
     cell.go_to_view = lambda view: (_ for _ in ()).throw(StepFailed(f"view {view} not reachable"))
-    r = PickingLoop(cell).run()
+    r = make_loop(cell).run()
     assert r.placed == 0 and "nor the tray view (go_to_view: view tray not reachable)" in r.stop_reason
 
 
 def test_views_that_fail_after_the_motion_do_not_send_the_arm_to_the_recovery_view():
     cell = StrandedCell(fruit=2, views=("top",), stranded=False, capture_failures=100)
-    r = PickingLoop(cell).run()
+    r = make_loop(cell).run()
     assert r.placed == 0 and "tray" not in cell.moves and "capture: no frame" in r.stop_reason
 
 
@@ -560,7 +574,7 @@ class WallCell(ScriptedCell):
 def test_fruit_against_the_walls_are_nudged_out_one_by_one_and_then_picked(tmp_path):
     cell = WallCell(fruit=3, against=(1, 2))
     states = []
-    result = PickingLoop(cell, tmp_path / "attempts.jsonl", max_nudges=2,
+    result = make_loop(cell, tmp_path / "attempts.jsonl", max_nudges=2,
                          on_state=lambda s, n: states.append((s, n))).run()
     assert result.placed == 3 and cell.nudged == [1, 2]
     assert cell.earlier == [[], [], []]  # each nudge opened a new cycle: none earlier in it
@@ -575,7 +589,7 @@ def test_fruit_against_the_walls_are_nudged_out_one_by_one_and_then_picked(tmp_p
 
 def test_without_nudges_fruit_against_the_walls_are_left(tmp_path):
     cell = WallCell(fruit=3, against=(1, 2))
-    result = PickingLoop(cell, tmp_path / "attempts.jsonl", max_nudges=0).run()
+    result = make_loop(cell, tmp_path / "attempts.jsonl", max_nudges=0).run()
     assert result.placed == 1 and cell.nudged == [] and result.stop_reason == "no graspable fruit from any view"
 
 
@@ -589,7 +603,7 @@ def test_nudges_are_bounded_per_cycle_and_a_failed_nudge_ends_the_loop_with_the_
             super().execute(plan)
 
     cell = Stubborn(fruit=2, against=(1,))
-    result = PickingLoop(cell, max_nudges=2).run()
+    result = make_loop(cell, max_nudges=2).run()
     assert result.placed == 1 and cell.nudged == [1, 1]
     # The second plan knows the cycle's first nudge (to push the fruit another way).
     assert cell.earlier == [[], [1]]
@@ -597,7 +611,7 @@ def test_nudges_are_bounded_per_cycle_and_a_failed_nudge_ends_the_loop_with_the_
 
     failing = WallCell(fruit=2, against=(1,), nudge_fails=True)
     states = []
-    result = PickingLoop(failing, max_nudges=2, on_state=lambda s, n: states.append((s, n))).run()
+    result = make_loop(failing, max_nudges=2, on_state=lambda s, n: states.append((s, n))).run()
     assert result.placed == 1 and result.stop_reason == ("no graspable fruit from any view; the nudge failed "
                                                           "(nudge: push trajectory not executed: stale joint states)")
     assert any(s is State.NUDGE and "stale joint states" in n for s, n in states)
@@ -614,14 +628,14 @@ def test_weak_grasps_wait_for_the_nudges_and_are_taken_when_nothing_is_left_to_n
             return [Grasp(f, 0.1, (f, 0)) for f in seg[:1]]
 
     cell = WeakAtTheWall(fruit=2, against=(1,), views=("top", "left"))
-    result = PickingLoop(cell, min_grasp_score=0.3, max_nudges=2).run()
+    result = make_loop(cell, min_grasp_score=0.3, max_nudges=2).run()
     assert cell.nudged == [1] and result.placed == 2
     assert [(a.nudges, a.grasp_score) for a in result.attempts] == [(0, 1.0), (1, 1.0)]  # nudged, then a good grasp
     assert result.attempts[1].views_used == 3  # top and left before the nudge, top after it
 
     # Nothing to nudge: the best weak grasp is taken as without nudges, every view counted.
     cell = ScriptedCell(fruit=1, views=("top", "left", "right"), view_scores={"top": 0.2, "left": 0.25, "right": 0.1})
-    a = PickingLoop(cell, min_grasp_score=0.3, max_nudges=2).run().attempts[0]
+    a = make_loop(cell, min_grasp_score=0.3, max_nudges=2).run().attempts[0]
     assert (a.view, a.views_used, a.grasp_score, a.nudges) == ("left", 4, pytest.approx(0.25), 0)
 
 
@@ -629,7 +643,7 @@ def test_a_cell_whose_dispose_stopped_on_the_way_is_not_used_again(tmp_path):
     """A reflex ends the dispose over its cell and the fingers open there: the fruit may lie in
     that cell, so the next dispose goes to another (on a field scene the loop pressed fruit into
     an occupied cell eight times running)."""
-    from fruitpack.loop.state_machine import ReflexStop
+    from fruitpack.loop.errors import ReflexStop
 
     class StoppedOnce(ScriptedCell):
         stopped = False
@@ -641,7 +655,7 @@ def test_a_cell_whose_dispose_stopped_on_the_way_is_not_used_again(tmp_path):
                 raise ReflexStop("collision reflex (cartesian_reflex) during the dispose trajectory; recovered")
             super().execute(plan)
 
-    result = PickingLoop(StoppedOnce(fruit=3), tmp_path / "attempts.jsonl").run()
+    result = make_loop(StoppedOnce(fruit=3), tmp_path / "attempts.jsonl").run()
     first, *rest = result.attempts
     assert not first.placed and first.cell_tried == 0 and "collision reflex" in first.reason
     assert [a.cell for a in rest] == [1, 2] and result.placed == 2
@@ -655,7 +669,7 @@ class ReflexOnFruit0(ScriptedCell):
         return [Grasp(f, 1.0 - 0.1 * f - 0.01 * r, (f, r), (0.1 * f, 0.005 * r, 0.05)) for f in seg for r in range(3)]
 
     def execute(self, plan):
-        from fruitpack.loop.state_machine import ReflexStop
+        from fruitpack.loop.errors import ReflexStop
 
         if plan[0] == "grasp" and plan[1] == 0:
             self.t += 1.0
@@ -667,7 +681,7 @@ def test_a_spot_whose_approaches_trip_the_reflex_twice_is_left_for_the_other_fru
     """On a field scene one grasp on one fruit was approached 13 times, each a reflex: with
     approach_retries 2 the loop leaves that spot after two and picks the others."""
     path = tmp_path / "attempts.jsonl"
-    result = PickingLoop(ReflexOnFruit0(fruit=3), path, approach_retries=2).run()
+    result = make_loop(ReflexOnFruit0(fruit=3), path, approach_retries=2).run()
     reasons = [(a.target, a.closed, a.placed) for a in result.attempts]
     assert reasons == [(0, False, False), (0, False, False), (1, True, True), (2, True, True)]
     assert result.placed == 2 and result.stop_reason == "no graspable fruit from any view"
@@ -675,8 +689,8 @@ def test_a_spot_whose_approaches_trip_the_reflex_twice_is_left_for_the_other_fru
     m = summarise([json.loads(x) for x in path.read_text().splitlines()], 3)
     assert m["attempts"] == 4 and m["reflexes"] == 2
     # A resumed run remembers the spots: nothing more is tried on fruit 0.
-    again = PickingLoop(ReflexOnFruit0(fruit=1), path, approach_retries=2).run()
+    again = make_loop(ReflexOnFruit0(fruit=1), path, approach_retries=2).run()
     assert again.attempts == [] and again.stop_reason == "no graspable fruit from any view"
     # With one retry allowed, one reflex; the spot counts grasps within failed_spot_radius (2 cm).
-    one = PickingLoop(ReflexOnFruit0(fruit=3), tmp_path / "one.jsonl", approach_retries=1).run()
+    one = make_loop(ReflexOnFruit0(fruit=3), tmp_path / "one.jsonl", approach_retries=1).run()
     assert [a.target for a in one.attempts] == [0, 1, 2]

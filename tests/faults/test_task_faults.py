@@ -8,7 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from fruitpack.loop.state_machine import NothingGraspable, PickingCell, PickingLoop
+from fruitpack.loop.cell import PickingCell
+from fruitpack.loop.errors import NothingGraspable
+from fruitpack.loop.picking_loop import LoopRules, PickingLoop
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -78,7 +80,9 @@ class NoGraspCell(PickingCell):
 
 def test_no_grasp_from_any_view_ends_the_loop_after_every_view_with_nothing_executed():
     cell = NoGraspCell()
-    result = PickingLoop(cell, max_nbv_views=2).run()
+    rules = LoopRules(max_placed=18, max_candidates=5, min_grasp_score=0.0, max_nbv_views=2,
+                      max_consecutive_failures=0, max_nudges=0, approach_retries=0)
+    result = PickingLoop(cell, rules).run()
     assert result.stop_reason == "no graspable fruit from any view"
     assert result.attempts == []
     assert cell.moves == ["top", "nbv_1", "nbv_2", "crate_far", "crate_near"], cell.moves

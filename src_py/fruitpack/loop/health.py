@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Iterable, List, Optional, Sequence, Tuple
 
-from fruitpack.loop.state_machine import DependencyDown
+from fruitpack.loop.errors import DependencyDown
 
 
 @dataclass

@@ -10,7 +10,7 @@ from __future__ import annotations
 import threading
 from typing import Optional
 
-from fruitpack.loop.state_machine import ReflexStop, StepFailed  # noqa: F401 (ReflexStop: the nodes' import)
+from fruitpack.loop.errors import ReflexStop, StepFailed  # noqa: F401 (ReflexStop: the nodes' import)
 
 REFLEX_MODE = 4  # franka_msgs/FrankaState.ROBOT_MODE_REFLEX
 

@@ -9,7 +9,8 @@ from typing import Dict, List, Mapping, Optional
 import numpy as np
 
 from fruitpack.config import grip_for, load_config
-from fruitpack.loop.state_machine import DEFAULT_LIMITS, State, StepLimits
+from fruitpack.loop.picking_loop import LoopRules
+from fruitpack.loop.steps import DEFAULT_LIMITS, State, StepLimits
 from fruitpack.robot.transforms import rotation_angle_between
 from fruitpack.robot.params import load_gripper_params
 from fruitpack.workcell import load_workcell, tray
@@ -21,9 +22,7 @@ class LoopSettings:
     views: List[str]
     grid_view: str
     final_view: str
-    max_placed: int
-    max_candidates: int
-    min_grasp_score: float
+    rules: LoopRules  # what the loop core decides by
     held_min_width: float
     max_approach_error: float
     release_gap: float  # m: the held fruit's lowest point above the cell's plate when let go
@@ -37,24 +36,23 @@ class LoopSettings:
     view_position_tolerance: float  # m
     view_angle_tolerance: float  # deg
     recovery_view: str = ""  # where the arm goes when no view is reachable from where it is ("": none)
-    next_best_view: bool = True
-    max_nbv_views: int = 2
-    max_consecutive_failures: int = 0
-    max_nudges: int = 0  # nudges a cycle may make when no view gives a grasp (fruitpack.loop.nudge)
-    approach_retries: int = 0  # failed approaches at one spot before it is left (PickingLoop)
+    next_best_view: bool = True  # the next_best_view service is asked (rules.max_nbv_views is 0 without)
     stop_force: float = 0.0  # N: the grasp approach and the descent into a cell stop on contact (0: unguarded)
     contact_back_off: float = 0.0  # m: an approach stopped on contact backs off this far before closing
     limits: Dict[State, StepLimits] = field(default_factory=dict)
+    # of the workcell and the gripper, for the release height
+    rim_height: float = 0.0  # m, the tray's rims over its plate
+    fingertip_below_tcp: float = 0.0  # m
+    max_opening: float = 0.08  # m
 
     def release_height(self, held_width: float) -> float:
         """TCP height above the cell's plate where the fingers let go: the fruit placed, as a
         packer would, with its lowest point release_gap above the plate (a top-down grip holds
         a fruit about its middle, so that point is half the grip's width below the TCP), but
         never so low that the fingertips meet the rims (they open sideways over them)."""
-        t, g = tray(), load_gripper_params()
-        width = held_width if np.isfinite(held_width) and held_width > 0 else g.max_opening
+        width = held_width if np.isfinite(held_width) and held_width > 0 else self.max_opening
         return max(width / 2 + self.release_gap,
-                   t.rim_height + g.fingertip_below_tcp + self.release_fingertip_clearance)
+                   self.rim_height + self.fingertip_below_tcp + self.release_fingertip_clearance)
 
     def at_view(self, T_camera: np.ndarray, T_view: np.ndarray) -> bool:
         """The camera is close enough to a view to take it from where it is."""
@@ -63,14 +61,20 @@ class LoopSettings:
 
     @staticmethod
     def from_config(overrides: Optional[Mapping] = None) -> "LoopSettings":
-        """fruitpack.yaml's `loop` section, with `overrides` (e.g. a node's private
-        parameters) on top. The views are perception.initial_view (or an `initial_view`
-        override), then loop.views; the grip comes from grasping.grip for the fruit kind."""
-        cfg = dict(load_config()["loop"])
+        """from_mapping of fruitpack.yaml and workcell.yaml as the files say (the CLI's edge)."""
+        return LoopSettings.from_mapping(load_config(), load_workcell(), overrides)
+
+    @staticmethod
+    def from_mapping(config: Mapping, workcell: Mapping, overrides: Optional[Mapping] = None) -> "LoopSettings":
+        """fruitpack.yaml's `loop` section (`config`: the whole file's mapping, a node's from the
+        parameter server), with `overrides` (e.g. a node's private parameters) on top. The views
+        are perception.initial_view (or an `initial_view` override), then loop.views; the grip
+        comes from grasping.grip for the fruit kind."""
+        cfg = dict(config["loop"])
         cfg.update({k: v for k, v in (overrides or {}).items() if v is not None})
-        initial = cfg.get("initial_view") or load_config()["perception"]["initial_view"]
+        initial = cfg.get("initial_view") or config["perception"]["initial_view"]
         views = [initial] + [v for v in cfg["views"] if v != initial]
-        known = load_workcell()["views"]
+        known = workcell["views"]
         extra = [cfg.get(k) for k in ("final_view", "recovery_view") if cfg.get(k)]
         for v in views + [cfg["grid_view"]] + extra:
             if v not in known:
@@ -83,24 +87,29 @@ class LoopSettings:
                 raise ValueError(f"loop.limits: unknown state '{name}'") from None
             limits[state] = StepLimits(float(lim.get("timeout_s", limits[state].timeout_s)),
                                        int(lim.get("retries", limits[state].retries)))
-        force, speed = grip_for(cfg["fruit"])
+        force, speed = grip_for(cfg["fruit"], config)
+        g = load_gripper_params()
         return LoopSettings(
             fruit=cfg["fruit"], views=views, grid_view=cfg["grid_view"], final_view=cfg.get("final_view") or "",
             recovery_view=cfg.get("recovery_view") or "",
-            max_placed=int(cfg["max_placed"]),
-            max_candidates=int(cfg["max_candidates"]), min_grasp_score=float(cfg["min_grasp_score"]),
+            rules=LoopRules(
+                max_placed=int(cfg["max_placed"]), max_candidates=int(cfg["max_candidates"]),
+                min_grasp_score=float(cfg["min_grasp_score"]),
+                max_nbv_views=int(cfg["max_nbv_views"]) if bool(cfg["next_best_view"]) else 0,
+                max_consecutive_failures=int(cfg["max_consecutive_failures"]), max_nudges=int(cfg["max_nudges"]),
+                approach_retries=int(cfg["approach_retries"])),
             held_min_width=float(cfg["held_min_width"]), max_approach_error=float(cfg["max_approach_error"]),
             release_gap=float(cfg["release_gap"]),
             release_fingertip_clearance=float(cfg["release_fingertip_clearance"]),
             release_opening=float(cfg["release_opening"]),
             open_speed=float(cfg["open_speed"]), sensor_timeout=float(cfg["sensor_timeout"]),
             call_timeout=float(cfg["call_timeout"]), grip_force=force, grip_speed=speed,
-            next_best_view=bool(cfg["next_best_view"]), max_nbv_views=int(cfg["max_nbv_views"]),
-            max_consecutive_failures=int(cfg["max_consecutive_failures"]), max_nudges=int(cfg["max_nudges"]),
-            approach_retries=int(cfg["approach_retries"]),
+            next_best_view=bool(cfg["next_best_view"]),
             stop_force=float(cfg["stop_force"]), contact_back_off=float(cfg["contact_back_off"]),
             view_position_tolerance=float(cfg["view_position_tolerance"]),
-            view_angle_tolerance=float(cfg["view_angle_tolerance"]), limits=limits)
+            view_angle_tolerance=float(cfg["view_angle_tolerance"]), limits=limits,
+            rim_height=tray(workcell).rim_height, fingertip_below_tcp=g.fingertip_below_tcp,
+            max_opening=g.max_opening)
 
 
 def pose_offset(T_a: np.ndarray, T_b: np.ndarray):

@@ -82,7 +82,7 @@ motion:
   retime_min_scale: 0.3        # a plan takes at least this fraction of its planned duration
 loop:
   # The picking loop (fruitpack.loop, thesis 3.7). Wall-clock timeouts and retries per state
-  # are in fruitpack.loop.state_machine.DEFAULT_LIMITS, overridden here by state name.
+  # are in fruitpack.loop.steps.DEFAULT_LIMITS, overridden here by state name.
   fruit: apple                 # the kind in the crate: picks the grip (grasping.grip)
   views: [crate_near, crate_far]  # after perception.initial_view, tried in order while a view gives no graspable fruit
   grid_view: tray              # where the tray grid is detected, once a run (placements are tracked)

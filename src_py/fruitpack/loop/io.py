@@ -1,0 +1,162 @@
+"""What a robot cell offers the loop's policy (fruitpack.loop.robot_cell): plan, run, fingers,
+hand pose, frames after a stamp, and the perception services, in arrays and plain values. The
+ROS side (fruitpack_ros.cell_io) converts messages to these and back; a test fakes them.
+
+Every method returns its result or raises a fruitpack.loop.errors exception: StepFailed for a
+call that failed, DependencyDown for something that is not there (the loop waits for it)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+
+# Plan kinds, as fruitpack_msgs/PlanTrajectory names them.
+VIEWPOINT, GRASP, DISPOSE, RETURN, PUSH = "viewpoint", "grasp", "dispose", "return", "push"
+
+
+@dataclass
+class Planned:
+    """The planner's answer to a request it accepted."""
+    feasible: bool
+    reason: str
+    reached: bool  # the final error under the planner's threshold (also when refused for a collision)
+    states: np.ndarray  # (knots + 1, 7) joint positions
+    dt: float  # s between knots
+    descent_knot: int = 0  # first knot of a grasp's final approach or a dispose's descent (guarded from)
+    msg: object = None  # the cell's own form of the plan, passed back to run()
+
+    @property
+    def duration(self) -> float:
+        return (len(self.states) - 1) * self.dt
+
+
+@dataclass
+class Motion:
+    """How a run ended."""
+    success: bool
+    reason: str = ""
+    final_error: float = 0.0  # rad, joint error at the end
+    contact: bool = False  # the guard stopped it (an external force over the stop force)
+    contact_force: float = 0.0  # N
+    stopped_knot: float = 0.0  # where along the plan it stopped (knots, fractional)
+
+
+@dataclass
+class Observation:
+    """One aligned frame taken after a motion ended."""
+    stamp: float  # s, robot clock
+    points: np.ndarray  # (N, 3) the filtered cloud, camera frame
+    K: np.ndarray  # (3, 3)
+    T_world_camera: np.ndarray  # 4x4 at the frame's stamp
+    msg: object = None  # the cell's own form (passed back to its services)
+
+
+@dataclass
+class Segmentation:
+    instances: np.ndarray  # (H, W) uint8: 0 background, k the k-th instance
+    scores: List[float]
+    msg: object = None
+
+
+@dataclass
+class GraspAnswer:
+    """The grasp detector's answer: candidates for one target, best first, in the camera frame."""
+    success: bool
+    message: str
+    target: int = 0
+    poses: List[np.ndarray] = field(default_factory=list)  # 4x4, camera frame
+    scores: List[float] = field(default_factory=list)
+    widths: List[float] = field(default_factory=list)  # m, the opening each is approached at
+    best: Optional[Tuple[np.ndarray, float]] = None  # (pose, width) when no candidate list came
+
+
+@dataclass
+class GridView:
+    """The tray grid seen in one frame after a motion ended."""
+    free: np.ndarray  # (rows, cols) bool
+    cell_poses: List[np.ndarray]  # 4x4 in the camera frame, one per fruit cell, row-major
+    T_world_camera: np.ndarray
+
+
+class CellIO:
+    def now(self) -> float:
+        """s on the robot's clock."""
+        raise NotImplementedError
+
+    def sleep(self, seconds: float) -> None:
+        """On the robot's clock."""
+        raise NotImplementedError
+
+    def require(self, names: Optional[Sequence[str]] = None) -> None:
+        """DependencyDown naming every dependency (of `names`) that is down."""
+        raise NotImplementedError
+
+    # motion
+    def plan(self, kind: str, targets: Sequence[np.ndarray], opening: float = 0.0) -> Planned:
+        """StepFailed when the planner refuses the request."""
+        raise NotImplementedError
+
+    def run(self, plan: Planned, timeout_s: float, stop_force: float = 0.0, stop_from_knot: int = 0) -> Optional[Motion]:
+        """Run a plan (the operator's velocity scaling applied) and wait for it, on the robot's
+        clock; None when no result came."""
+        raise NotImplementedError
+
+    def run_states(self, states: np.ndarray, dt: float, timeout_s: float) -> Optional[Motion]:
+        """Run a joint path the loop made (knots dt apart, velocities from their differences)."""
+        raise NotImplementedError
+
+    velocity_scaling: float = 1.0
+
+    # the robot's collision reflex (a fruitpack.loop.reflex.ReflexWatch fed by the cell) and recovery
+    reflex = None
+
+    def error_recovery(self, timeout_s: float) -> bool:
+        """franka_control's error_recovery; False when it did not finish in time."""
+        raise NotImplementedError
+
+    # fingers
+    def move_fingers(self, width: float, speed: float) -> Tuple[bool, str]:
+        raise NotImplementedError
+
+    def grasp_fingers(self, force: float, speed: float, outer_epsilon: float) -> None:
+        raise NotImplementedError
+
+    def finger_width(self) -> Optional[float]:
+        raise NotImplementedError
+
+    # poses
+    def hand_pose(self, frame: str) -> Tuple[np.ndarray, float]:
+        """The frame's latest pose in world and its stamp; LookupError when TF has none."""
+        raise NotImplementedError
+
+    # sensing
+    def frames_after(self, t: float) -> Observation:
+        """The first frame stamped after t; DependencyDown with what was seen when none comes."""
+        raise NotImplementedError
+
+    def grid_after(self, t: float) -> GridView:
+        """The tray grid from the first frame after t; DependencyDown when none comes."""
+        raise NotImplementedError
+
+    def segment(self, obs: Observation) -> Segmentation:
+        raise NotImplementedError
+
+    def detect_grasps(self, obs: Observation, seg: Segmentation) -> GraspAnswer:
+        raise NotImplementedError
+
+    def next_best_view(self, obs: Observation, seg: Segmentation, target: int, visited: Sequence[str],
+                       first: bool) -> Tuple[str, Optional[np.ndarray], str]:
+        """(view, camera pose in world, reason); view "" when none is chosen."""
+        raise NotImplementedError
+
+    # what an operator sees
+    def show_plan(self, plan: Planned) -> None:
+        pass
+
+    def show_grasp(self, T_world: np.ndarray) -> None:
+        pass
+
+    def show_cells(self, cells: dict, filled: set) -> None:
+        pass

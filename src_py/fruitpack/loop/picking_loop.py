@@ -1,0 +1,376 @@
+"""The picking loop (thesis 3.7, figure 3.11), ROS-free.
+
+view -> capture -> segment -> grid -> choose target -> grasps (none: the next best view, then
+the predefined views) -> plan grasp (infeasible: the next candidate) -> execute -> close ->
+held? -> plan dispose into the next free cell -> execute -> open -> return, until the grid is
+full, `max_placed` fruit are placed, or no view gives a graspable fruit (after nudges).
+
+Everything the loop does to the world goes through a `PickingCell` (fruitpack.loop.cell), each
+call a step (fruitpack.loop.steps) under its state's timeout and retry limit. Every attempt is
+appended to attempts.jsonl as it ends (fruitpack.loop.records)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from fruitpack.loop.cell import Grasp, PickingCell
+from fruitpack.loop.errors import NothingGraspable, ReflexStop, StepFailed
+from fruitpack.loop.records import Attempt, AttemptLog, LoopResult
+from fruitpack.loop.steps import DEFAULT_LIMITS, Backoff, State, StepLimits, StepRunner
+from fruitpack.loop.views import ViewQueue
+
+DISPOSE_CELLS_TRIED = 3  # free cells planned for, in order, before a held fruit is given up
+NOTHING_GRASPABLE = "no graspable fruit from any view"
+
+
+@dataclass(frozen=True)
+class LoopRules:
+    """The loop's decisions (fruitpack.yaml `loop`, built by fruitpack.loop.settings): no
+    defaults here, so the YAML is the one source."""
+    max_placed: int
+    max_candidates: int  # planner calls per view before the next view
+    min_grasp_score: float  # a view whose best grasp scores less: the other views first, then the best of them
+    max_nbv_views: int  # views a cycle takes from cell.next_view before only the predefined ones are left
+    max_consecutive_failures: int  # > 0: stop after this many attempts in a row placed nothing (VGN's rule)
+    max_nudges: int  # nudges a cycle may make when no view gives a grasp, before the loop ends
+    # > 0: a spot where this many approaches failed (a collision reflex, a blocked approach) is
+    # not approached again; the loop takes other grasps, other views, then nudges.
+    approach_retries: int
+    failed_spot_radius: float = 0.02  # m: grasps this close to a failed approach's are at its spot
+
+
+@dataclass
+class Cycle:
+    """One cycle of the loop (looks, nudges, at most one attempt): what it has done so far."""
+    index: int  # the attempt it would make
+    t0: float  # wall time it started
+    sim0: float  # robot-clock time it started
+    calls: int = 0  # grasps sent to the planner
+    reached: int = 0  # of them, grasps the planner reached
+    nudge_on: Optional[tuple] = None  # (observation, segmentation) of the first view that segmented fruit
+    nudges: List[object] = field(default_factory=list)  # the plans of its nudges, oldest first
+    views_before: int = 0  # views of its looks before the current one
+
+    def take_calls(self) -> Tuple[int, int]:
+        calls, reached, self.calls, self.reached = self.calls, self.reached, 0, 0
+        return calls, reached
+
+
+@dataclass
+class Look:
+    """What one pass over the views gave: an attempt, or None with the reason."""
+    attempt: Optional[Attempt]
+    reason: str = ""
+    unreachable: bool = False  # every view failed at the motion to it
+    views: Optional[ViewQueue] = None
+
+
+class PickingLoop:
+    def __init__(self, cell: PickingCell, rules: LoopRules, attempts_path: Optional[Path] = None,
+                 limits: Optional[Dict[State, StepLimits]] = None, backoff: Optional[Backoff] = None,
+                 dependency_wait_s: float = 600.0, on_state: Optional[Callable[[State, str], None]] = None,
+                 on_attempt: Optional[Callable[[Attempt], None]] = None):
+        """dependency_wait_s: the longest wait for one dependency to come back before the step fails."""
+        self.cell, self.rules = cell, rules
+        self.log = AttemptLog(attempts_path)
+        self.steps = StepRunner(dict(DEFAULT_LIMITS) if limits is None else limits, backoff or Backoff(),
+                                dependency_wait_s, cell.sim_time, on_state)
+        self.on_attempt = on_attempt
+        self._failed_spots: List[np.ndarray] = []  # grasp positions of approaches that failed
+        self._cycle: Optional[Cycle] = None
+
+    # ------------------------------------------------------------- control
+    def pause(self):
+        self.steps.pause()
+
+    def resume(self):
+        self.steps.resume()
+
+    def stop(self):
+        self.steps.stop()
+
+    @property
+    def state(self) -> State:
+        return self.steps.state
+
+    @property
+    def waiting(self) -> str:
+        return self.steps.waiting
+
+    def _step(self, state: State, fn: Callable, *args):
+        return self.steps.run(state, fn, *args)
+
+    def _enter(self, state: State, note: str = ""):
+        self.steps.enter(state, note)
+
+    # ------------------------------------------------------------- the loop
+    def run(self) -> LoopResult:
+        t_start = time.time()
+        previous = self.log.previous()
+        attempts: List[Attempt] = []
+        placed = sum(a["placed"] for a in previous)
+        used_cells = {a["cell"] for a in previous if a["placed"]} | \
+            {a["cell_tried"] for a in previous if a.get("cell_tried") is not None}
+        index = len(previous)
+        self._failed_spots = [np.asarray(a["grasp_position"], float) for a in previous
+                              if not a.get("closed", True) and a.get("grasp_position") is not None]
+        failures_in_a_row = 0
+        for a in previous:
+            if a.get("closed", True):
+                failures_in_a_row = 0 if a["placed"] else failures_in_a_row + 1
+        rules = self.rules
+        stop_reason = ""
+        while not stop_reason:
+            if self.steps.stopped:
+                stop_reason = "stopped"
+                break
+            if placed >= rules.max_placed:
+                stop_reason = f"{placed} fruit placed"
+                break
+            if 0 < rules.max_consecutive_failures <= failures_in_a_row:
+                stop_reason = f"{failures_in_a_row} failed attempts in a row"
+                break
+            attempt, stop_reason = self._one_cycle(index, used_cells)
+            if attempt is None:
+                break
+            attempts.append(attempt)
+            self.log.append(attempt)
+            if self.on_attempt:
+                self.on_attempt(attempt)
+            index += 1
+            if attempt.closed:  # a blocked approach is not an attempt (SPEC)
+                failures_in_a_row = 0 if attempt.placed else failures_in_a_row + 1
+            if attempt.placed:
+                placed += 1
+                used_cells.add(attempt.cell)
+            if attempt.cell_tried is not None:
+                used_cells.add(attempt.cell_tried)
+            if not attempt.closed and attempt.grasp_position is not None:
+                self._failed_spots.append(np.asarray(attempt.grasp_position, float))
+        self._enter(State.DONE, stop_reason)
+        self.steps.close()
+        calls, reached = self._cycle.take_calls() if self._cycle else (0, 0)
+        return LoopResult(attempts, placed, stop_reason, time.time() - t_start, calls, reached)
+
+    def _one_cycle(self, index: int, used_cells: set) -> Tuple[Optional[Attempt], str]:
+        """One attempt, or None and the reason the loop ends."""
+        c, rules = self.cell, self.rules
+        self.steps.new_record()
+        cycle = self._cycle = Cycle(index, time.time(), c.sim_time())
+        # While a nudge is left to make, grasps scoring under min_grasp_score wait: a fruit rolled
+        # off the wall may give a good one.
+        look = self._look(cycle, used_cells, ViewQueue(c.views, rules.max_nudges == 0, rules.max_nbv_views))
+        while look.attempt is None and look.reason == NOTHING_GRASPABLE and len(cycle.nudges) < rules.max_nudges:
+            failed = self._nudge(cycle)
+            if failed is None:
+                break  # nothing to nudge
+            if failed:
+                look.reason += f"; the nudge failed ({failed})"
+                break
+            cycle.nudge_on = None
+            cycle.views_before += look.views.used
+            take_weak = len(cycle.nudges) >= rules.max_nudges
+            look = self._look(cycle, used_cells, ViewQueue(c.views, take_weak, rules.max_nbv_views))
+        if look.attempt is None and look.reason == NOTHING_GRASPABLE and look.views.weak:
+            # Nothing (more) to nudge: the best of the weak grasps the views gave.
+            cycle.views_before += look.views.used
+            best = look.views.best_weak()
+            look = self._look(cycle, used_cells, ViewQueue(order=[(best, True)], max_nbv=rules.max_nbv_views))
+        if cycle.nudges and look.attempt is None:
+            n = len(cycle.nudges)
+            look.reason += f" ({n} nudge{'s' if n > 1 else ''} before)"
+        if look.attempt is not None:
+            look.attempt.nudges = len(cycle.nudges)
+        if look.unreachable and c.recovery_view:
+            # Plans from an odd pose (an arm left at a far tray cell) can all fail where the
+            # same views are reachable from a pose the loop knows.
+            self._enter(State.GO_TO_VIEW, f"no view reachable from here: through the {c.recovery_view} view")
+            try:
+                self._step(State.GO_TO_VIEW, c.go_to_view, c.recovery_view)
+            except StepFailed as e:
+                return None, f"{look.reason}; nor the {c.recovery_view} view ({e})"
+            cycle.views_before = 0  # the views could not be reached: none was used
+            look = self._look(cycle, used_cells, ViewQueue(c.views, True, rules.max_nbv_views))
+        if look.attempt is not None:
+            look.attempt.views_used += cycle.views_before
+        return look.attempt, look.reason
+
+    def _nudge(self, cycle: Cycle) -> Optional[str]:
+        """A nudge from the cycle's first segmented view: "" once made (its plan appended to
+        cycle.nudges), None when there is nothing to nudge, else why its plan or motion failed
+        (the loop then ends)."""
+        if cycle.nudge_on is None:
+            return None
+        plan = None
+        try:
+            plan = self._step(State.PLAN_NUDGE, self.cell.plan_nudge, *cycle.nudge_on, list(cycle.nudges))
+            if plan is None:
+                self._enter(State.PLAN_NUDGE, "nothing to nudge")
+                return None
+            self._step(State.NUDGE, self.cell.execute, plan)
+        except ReflexStop as e:
+            # Stopped pressing on the fruit, the robot recovered: the push went part of its way
+            # (the fruit may have moved), so it counts as made and the views are looked at again.
+            if plan is None:
+                self._enter(State.PLAN_NUDGE, f"nudge failed: {e}")
+                return str(e)
+            self._enter(State.NUDGE, f"nudge stopped by a collision reflex, recovered: {e}")
+            cycle.nudges.append(plan)
+            return ""
+        except StepFailed as e:
+            self._enter(State.NUDGE, f"nudge failed: {e}")
+            return str(e)
+        cycle.nudges.append(plan)
+        return ""
+
+    def _look(self, cycle: Cycle, used_cells: set, views: ViewQueue) -> Look:
+        """The views in turn until one gives a feasible grasp plan."""
+        c, rules = self.cell, self.rules
+        unreachable = 0  # views whose motion failed
+        failures = []  # views that could not be looked at or asked (not "nothing graspable")
+        for view, accept_weak in views:
+            obs = seg = None
+            moved = False
+            try:
+                self._step(State.GO_TO_VIEW, c.go_to_view, view)
+                moved = True
+                obs = self._step(State.CAPTURE, c.capture)
+                t_seg = time.time()
+                seg = self._step(State.SEGMENT, c.segment, obs)
+                if cycle.nudge_on is None:
+                    cycle.nudge_on = (obs, seg)
+                perception_s = time.time() - t_seg
+                free = [f for f in self._step(State.DETECT_GRID, c.detect_grid, obs) if f not in used_cells]
+                if not free:
+                    return Look(None, "the tray grid is full", False, views)
+                t_grasp = time.time()
+                candidates = self._step(State.GENERATE_GRASPS, c.grasps, obs, seg)
+                perception_s += time.time() - t_grasp
+            except StepFailed as e:
+                self._enter(State.GO_TO_VIEW, f"view {view}: {e}")
+                if not isinstance(e, NothingGraspable):
+                    failures.append(f"{view}: {e}")
+                    unreachable += int(not moved)
+                else:
+                    self._next_best_view(obs, seg, views)
+                continue
+            if candidates and candidates[0].score < rules.min_grasp_score and not accept_weak:
+                views.add_weak(candidates[0].score, view)
+                self._enter(State.GO_TO_VIEW, f"view {view}: best grasp scores {candidates[0].score:.2f} "
+                                              f"(< {rules.min_grasp_score:g}): the next view first")
+                self._next_best_view(obs, seg, views)
+                continue
+            grasp, tried, plan = self._plan_grasp(cycle, view, candidates)
+            if plan is None:
+                self._next_best_view(obs, seg, views)
+                continue  # nothing feasible from this view: the next one
+            attempt = self._attempt(cycle, view, grasp, tried, plan, free, views.used)
+            attempt.perception_ms = perception_s * 1e3
+            return Look(attempt, "", False, views)
+        if len(failures) == views.used:
+            return Look(None, "no view could be used (" + "; ".join(failures) + ")", unreachable == views.used, views)
+        return Look(None, NOTHING_GRASPABLE, False, views)
+
+    def _plan_grasp(self, cycle: Cycle, view: str, candidates: Sequence[Grasp]):
+        """(grasp, planner calls, plan) for the first feasible of the view's candidates (at most
+        max_candidates, none at a given-up spot); plan None when none is."""
+        c = self.cell
+        tried, plan, grasp = 0, None, None
+        fresh = [g for g in candidates if not self._given_up(g)]
+        if len(fresh) < len(candidates):
+            self._enter(State.PLAN_GRASP, f"view {view}: {len(candidates) - len(fresh)} grasp(s) at spots where "
+                                          f"{self.rules.approach_retries} approaches failed left out")
+        for grasp in fresh[: self.rules.max_candidates]:
+            tried += 1
+            cycle.calls += 1
+            c.last_grasp_reached = None
+            try:
+                plan = self._step(State.PLAN_GRASP, c.plan_grasp, grasp)
+            except StepFailed:
+                plan = None
+            cycle.reached += int(plan is not None or bool(c.last_grasp_reached))
+            if plan is not None:
+                break
+        return grasp, tried, plan
+
+    def _given_up(self, grasp: Grasp) -> bool:
+        """The grasp lies at a spot where approach_retries approaches failed (a reflex on the
+        approach leaves the fruit as it was, so the same grasp would fail again)."""
+        retries = self.rules.approach_retries
+        if retries <= 0 or grasp.position is None or not self._failed_spots:
+            return False
+        d = np.linalg.norm(np.asarray(self._failed_spots) - np.asarray(grasp.position, float), axis=1)
+        return int(np.sum(d < self.rules.failed_spot_radius)) >= retries
+
+    def _next_best_view(self, obs, seg, views: ViewQueue) -> None:
+        """cell.next_view's choice goes next in the look, while it has choices left (no
+        observation, no choice, a visited view, or a failed call: the predefined views go on)."""
+        if obs is None or seg is None or views.nbv_left <= 0:
+            return
+        try:
+            chosen = self._step(State.NEXT_BEST_VIEW, self.cell.next_view, obs, seg, list(views.visited))
+        except StepFailed as e:
+            self._enter(State.GO_TO_VIEW, f"next-best-view failed ({e}): the predefined views")
+            return
+        views.insert_next(chosen)
+
+    def _plan_dispose(self, free: Sequence[int]):
+        """The dispose into the first free cell the planner can reach (a transfer that would carry
+        the fruit through a crate wall towards one cell may clear it towards the next)."""
+        first = None
+        for cell in free[:DISPOSE_CELLS_TRIED]:
+            try:
+                return self._step(State.PLAN_DISPOSE, self.cell.plan_dispose, cell), cell
+            except StepFailed as e:
+                first = first or e
+        raise first
+
+    def _attempt(self, cycle: Cycle, view: str, grasp: Grasp, tried: int, plan, free, views_used: int) -> Attempt:
+        c = self.cell
+        cell = None  # the one planned for, once a dispose is planned
+        cell_tried = None  # the cell of a dispose that set off and has not ended
+        held = placed = dropped = closed = False
+        width, reason, approach_error = 0.0, "", 0.0
+        try:
+            self._step(State.EXECUTE_GRASP, c.execute, plan)
+            approach_error = float(getattr(c, "approach_error_mm", 0.0))
+            width = float(self._step(State.CLOSE, c.close_gripper))
+            closed = True
+            held = bool(self._step(State.CHECK_HELD, c.is_held, width))
+            if not held:
+                reason = "nothing held after closing"
+            else:
+                dispose, cell = self._plan_dispose(free)
+                cell_tried = cell
+                self._step(State.EXECUTE_DISPOSE, c.execute, dispose)
+                cell_tried = None  # the dispose ran to its end: the check tells placed from dropped
+                if self._step(State.CHECK_HELD, c.still_held):
+                    placed, reason = True, "placed"
+                else:
+                    dropped, reason = True, "dropped during disposal"
+        except StepFailed as e:
+            reason = str(e)
+        for state, fn in ((State.OPEN, c.open_gripper), (State.RETURN, c.return_home)):
+            try:
+                self._step(state, fn)
+            except StepFailed as e:
+                reason += f"; {e}"
+        calls, reached = cycle.take_calls()
+        record = self.steps.record
+        return Attempt(cycle.index, view, grasp.target, float(grasp.score), tried, held, placed, dropped,
+                       cell if placed else None, reason, width, views_used, c.sim_time() - cycle.sim0,
+                       time.time() - cycle.t0, cycle.t0, approach_error_mm=approach_error, closed=closed,
+                       planner_calls=calls, planner_reached=reached, dependency_wait_s=record.waited_s,
+                       dependency_waits=list(record.waits), state_wall_s=_rounded(record.wall_s),
+                       state_sim_s=_rounded(record.sim_s), cell_tried=cell_tried,
+                       contact_stops=list(c.take_contact_stops()),
+                       grasp_position=None if grasp.position is None else [float(v) for v in grasp.position])
+
+
+def _rounded(seconds: Dict[str, float]) -> Dict[str, float]:
+    return {k: round(v, 3) for k, v in seconds.items()}

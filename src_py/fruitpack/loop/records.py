@@ -1,0 +1,77 @@
+"""What the picking loop records: one `Attempt` per fruit it committed to, appended to
+attempts.jsonl as the attempt ends (a run killed half way loses nothing and resumes from it),
+and the `LoopResult` of a run."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Dict, List, Optional
+
+
+@dataclass
+class Attempt:
+    index: int
+    view: str
+    target: int
+    grasp_score: float
+    candidates_tried: int  # planner calls on this view until one was feasible (the last)
+    held: bool
+    placed: bool
+    dropped: bool
+    cell: Optional[int]
+    reason: str
+    grip_width: float
+    views_used: int
+    sim_time_s: float
+    wall_s: float
+    started_wall: float
+    perception_ms: float = 0.0  # wall time of segmentation and grasp detection on the view used
+    approach_error_mm: float = 0.0  # TCP to grasp pose when the fingers closed (cells that measure it)
+    closed: bool = True  # the gripper closed on the target (SPEC's attempt); False: the approach failed
+    planner_calls: int = 0  # grasps sent to the planner since the last attempt, every view
+    planner_reached: int = 0  # of them, grasps the planner reached (SPEC: final error under the threshold)
+    dependency_wait_s: float = 0.0  # wall time this attempt spent waiting for a dependency to come back
+    dependency_waits: List[str] = field(default_factory=list)  # what was down, one entry per outage
+    # Where the attempt's time went: wall and robot-clock (sim) seconds per state, every view
+    # and every try of the cycle included, so that a slow loop shows which step to make faster.
+    state_wall_s: Dict[str, float] = field(default_factory=dict)
+    state_sim_s: Dict[str, float] = field(default_factory=dict)
+    nudges: int = 0  # fruit nudged away from a crate wall during the cycle, before this attempt's grasp
+    # The cell of a dispose that stopped on its way (a collision reflex): the fingers still open
+    # where the arm stopped, often over that cell, so the fruit may lie there; later attempts skip it.
+    cell_tried: Optional[int] = None
+    grasp_position: Optional[List[float]] = None  # world x, y, z of the grasp, where the cell gave it
+    contact_stops: List[str] = field(default_factory=list)  # guarded motions ended by contact ("grasp", "dispose")
+
+
+@dataclass
+class LoopResult:
+    attempts: List[Attempt]
+    placed: int
+    stop_reason: str
+    wall_s: float
+    unattempted_planner_calls: int = 0  # sent after the last attempt, none feasible
+    unattempted_planner_reached: int = 0  # of them, reached but refused (collision, crooked approach)
+
+
+class AttemptLog:
+    """attempts.jsonl: read whole when a run starts (to resume), one line appended per attempt.
+    path None: nothing is kept."""
+
+    def __init__(self, path: Optional[Path]):
+        self.path = path
+
+    def previous(self) -> List[dict]:
+        if self.path is None or not self.path.exists():
+            return []
+        return [json.loads(line) for line in self.path.read_text().splitlines() if line.strip()]
+
+    def append(self, attempt: Attempt) -> None:
+        if self.path is None:
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with open(self.path, "a") as f:
+            f.write(json.dumps(asdict(attempt)) + "\n")
+            f.flush()

@@ -1,0 +1,410 @@
+"""The picking loop's cell on a robot (real or simulated) through a `CellIO`: the policy between
+the loop's steps and the robot's calls, ROS-free. It decides how a motion is guarded and checked
+(reflexes, contact stops, the approach's error, the back-off from a contact, a dispose planned
+again from where an outage stopped it), which views the arm must move for, how the grid maps to
+cells, which release yaws and nudges are tried, and when the fingers hold a fruit."""
+
+from __future__ import annotations
+
+import logging
+import re
+import time
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+from fruitpack.grasping.detection import by_exposure
+from fruitpack.loop import io
+from fruitpack.loop.cell import Grasp, PickingCell
+from fruitpack.loop.errors import DependencyDown, NothingGraspable, ReflexStop, StepFailed
+from fruitpack.loop.nudge import nudges_in_view
+from fruitpack.loop.settings import RELEASE_YAW_ALTERNATIVES_DEG, LoopSettings, is_held, pose_offset, release_poses
+from fruitpack.motion import back_off_plan
+
+log = logging.getLogger("fruitpack.loop")
+
+NUDGES_PLANNED = 3  # fruit against a wall a nudge is planned for, best first, each at two wrist turns
+# The detector's answers that mean it worked and found nothing to grasp (not a fault).
+NOTHING_FOUND = re.compile(r"found no fruit|no grasp|has a grasp|cloud points")
+TCP_FRAME = "panda_hand_tcp"
+REFLEX_LEAVE_S = 2.0  # s (wall) the robot has to leave REFLEX after error_recovery finished
+# Two successive hand poses on TF this close: the arm is at rest (a table run read the TCP 95 mm
+# short of a grasp the arm had reached, from TF trailing the arm under load).
+SETTLED_M, SETTLED_DEG, SETTLE_TIMEOUT_S = 5e-4, 0.1, 2.0
+
+
+@dataclass
+class CellGeometry:
+    """What the cell's policy needs of the workcell and the gripper (built from the YAMLs at the edge)."""
+    view_poses: Dict[str, np.ndarray]  # camera pose in world of every named view
+    tray: object  # fruitpack.workcell.Tray
+    crate: object  # fruitpack.workcell.Crate
+    max_opening: float  # m, the planner's bound on a request's gripper_opening
+    fingertip_below_tcp: float  # m
+    camera_frame: str = "camera_color_optical_frame"
+
+
+@dataclass
+class _Plan:
+    kind: str  # view, grasp, dispose, return, nudge
+    planned: io.Planned
+    opening: Optional[float] = None  # fingers moved to this before the motion
+    nudge: object = None
+
+
+class RobotCell(PickingCell):
+    def __init__(self, io_: io.CellIO, settings: LoopSettings, geometry: CellGeometry, kinematics):
+        self.io, self.s, self.g, self.kinematics = io_, settings, geometry, kinematics
+        self.views = settings.views
+        self.recovery_view = settings.recovery_view or None
+        self.timeout = settings.call_timeout
+        self.motion_end = 0.0  # robot clock: frames stamped later show the arm at rest after the last motion
+        self.grid = None  # [(cell id, T_world_cell)] of the free cells, from the grid view
+        self.all_cells: Dict[int, np.ndarray] = {}  # cell id -> T_world_cell, every fruit cell of the grid
+        self.filled = set()  # cells occupied when the grid was seen, or filled since
+        self.grasp_world = None
+        self.release_world = None
+        self.opening = settings.release_opening
+        self.approach_error_mm = 0.0
+        self.contact_stops: List[str] = []  # guarded motions ended by contact since take_contact_stops
+        self.planner_calls = self.planner_feasible = 0
+        self.nbv_poses: Dict[str, np.ndarray] = {}  # views next_best_view chose -> camera pose in world
+        self.dispose_cut_short = False
+
+    # ------------------------------------------------------------ poses
+    def settled_pose(self, frame: str, timeout_s: float = SETTLE_TIMEOUT_S) -> np.ndarray:
+        """frame in world once two successive transforms on TF agree (the arm at rest); after
+        timeout_s of wall time, the latest. LookupError when TF has none."""
+        deadline = time.monotonic() + timeout_s
+        last_T, last_stamp = None, None
+        while True:
+            T, stamp = self.io.hand_pose(frame)
+            if last_stamp is None or stamp > last_stamp:  # a newer transform
+                if last_stamp is not None:
+                    metres, degrees = pose_offset(last_T, T)
+                    if metres < SETTLED_M and degrees < SETTLED_DEG:
+                        return T
+                last_T, last_stamp = T, stamp
+            if time.monotonic() > deadline:
+                log.warning("%s still moving on TF after %.1f s; using its latest pose", frame, timeout_s)
+                return T
+            time.sleep(0.005)
+
+    # ------------------------------------------------------------ reflexes
+    def recover_from_reflex(self):
+        """error_recovery, then wait (wall clock) for the robot to leave REFLEX."""
+        if not self.io.error_recovery(self.timeout):
+            raise StepFailed("error recovery did not finish")
+        deadline = time.monotonic() + REFLEX_LEAVE_S
+        while self.io.reflex.in_reflex and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if self.io.reflex.in_reflex:
+            raise StepFailed("the robot is still in REFLEX after error recovery")
+        log.info("recovered from the collision reflex")
+
+    def _fail_on_reflex(self, count: int, what: str):
+        """A reflex since the watch stood at `count` fails the step, after recovery."""
+        if self.io.reflex.since(count):
+            reason = self.io.reflex.reason(what)
+            self.recover_from_reflex()
+            raise ReflexStop(reason + "; recovered")
+
+    # ------------------------------------------------------------ motion
+    def plan(self, kind: str, targets: Sequence[np.ndarray], opening: float = 0.0) -> io.Planned:
+        res = self.io.plan(kind, targets, opening)
+        if res.feasible:
+            self.io.show_plan(res)
+        return res
+
+    def _deadline(self, duration: float) -> float:
+        """A motion's wait on the robot's clock: the call timeout plus 4 x its scaled duration
+        (a loaded machine slows the simulation, and a dispose must not be cut short for it)."""
+        return self.timeout + 4.0 * duration / self.io.velocity_scaling
+
+    def go_to_view(self, view: str):
+        target = self.nbv_poses.get(view)
+        target = self.g.view_poses[view] if target is None else target
+        try:  # already there (the return trajectory ends at the first view): no motion
+            now = self.settled_pose(self.g.camera_frame)
+            if self.s.at_view(now, target):
+                return
+            metres, degrees = pose_offset(now, target)
+            log.info("camera %.1f mm and %.2f deg from view %s: moving there", 1000.0 * metres, degrees, view)
+        except LookupError:
+            pass
+        res = self.plan(io.VIEWPOINT, [target])
+        if not res.feasible:
+            raise StepFailed(f"view {view} not reachable: {res.reason}")
+        self.execute(_Plan("view", res))
+
+    def execute(self, plan: _Plan):
+        if plan.kind == "dispose" and self.dispose_cut_short:
+            # the same dispose again after an outage that stopped it: from where the arm is now
+            return self._dispose_from_here("a dispose stopped by an outage")
+        try:
+            self._execute(plan)
+        except (DependencyDown, ReflexStop):
+            # DependencyDown: nothing was commanded, the same plan runs once the dependency is back;
+            # ReflexStop: the attempt has failed (SPEC: reason reflex), the loop opens and returns
+            raise
+        except StepFailed as err:
+            # A dispose cut short (e.g. stale joint states) with the fruit still in the hand:
+            # plan again from where the arm stopped (lift along the hand's current approach,
+            # then over the cell) rather than opening the fingers over the table.
+            if plan.kind != "dispose" or not self.still_held():
+                raise
+            self._dispose_from_here(err)
+
+    def _dispose_from_here(self, why):
+        """Waits for whatever stopped the dispose first: while it is down, DependencyDown
+        leaves dispose_cut_short set, and the step's next try plans from here again."""
+        self.dispose_cut_short = True
+        self.io.require()
+        self.dispose_cut_short = False
+        log.warning("%s; dispose planned again from here", why)
+        tcp = self.settled_pose(TCP_FRAME)
+        res = self.plan(io.DISPOSE, [tcp, self.release_world], opening=self.carry_opening())
+        if not res.feasible:
+            raise StepFailed(f"{why}; the dispose from there is infeasible: {res.reason}")
+        self._execute(_Plan("dispose", res))
+
+    def _execute(self, plan: _Plan):
+        reflex = self.io.reflex
+        self._fail_on_reflex(reflex.count, f"step before the {plan.kind} trajectory")
+        reflexes = reflex.count
+        if plan.opening is not None:  # open to the grasp's width before the approach (closed for a nudge)
+            ok, error = self.io.move_fingers(plan.opening, self.s.open_speed)
+            width = self.io.finger_width()
+            closed_enough = plan.kind == "nudge" and width is not None and width < 0.005
+            if not ok and not closed_enough:
+                raise StepFailed(f"gripper did not move to {plan.opening:.3f} m: {error}")
+        guarded = plan.kind in ("grasp", "dispose") and self.s.stop_force > 0
+        started = self.io.now()
+        res = self.io.run(plan.planned, self._deadline(plan.planned.duration),
+                          stop_force=self.s.stop_force if guarded else 0.0,
+                          stop_from_knot=plan.planned.descent_knot if guarded else 0)
+        log.info("%s trajectory of %.2f s took %.2f s (joint error at the end %s rad)", plan.kind,
+                 plan.planned.duration / self.io.velocity_scaling, self.io.now() - started,
+                 "%.4f" % res.final_error if res is not None else "unknown")
+        self.motion_end = self.io.now()
+        contact = res is not None and res.contact
+        if contact:  # counted before a reflex that may follow the stop ends the step
+            self.contact_stops.append(plan.kind)
+        self._fail_on_reflex(reflexes, f"{plan.kind} trajectory")
+        if res is not None and not res.success and "e-stop is set" in res.reason:
+            raise DependencyDown(f"/fruitpack/estop is down (e-stop is set): {plan.kind} trajectory refused")
+        if contact:
+            log.info("%s trajectory stopped on contact (%.1f N)", plan.kind, res.contact_force)
+        elif res is None or not res.success:
+            raise StepFailed(f"{plan.kind} trajectory not executed: {res.reason if res else 'no result'}")
+        if plan.kind == "dispose" and contact:
+            # The held fruit met the cell (or a fruit in it) on the way down: it is let go here, and
+            # the return retreats from here (not from the release it did not reach).
+            try:
+                self.release_world = self.settled_pose(TCP_FRAME)
+            except LookupError:
+                pass
+        if plan.kind == "grasp":
+            self._at_grasp(plan, res, contact)
+
+    def _at_grasp(self, plan: _Plan, res: io.Motion, contact: bool):
+        """An approach that ended further from the grasp than max_approach_error was blocked:
+        the fingers stay open. One stopped on contact backs off before they close."""
+        T = None
+        try:
+            T = self.settled_pose(TCP_FRAME)
+            self.approach_error_mm = 1000.0 * float(np.linalg.norm(T[:3, 3] - self.grasp_world[:3, 3]))
+        except LookupError:
+            self.approach_error_mm = float("nan")
+        log.info("at the grasp, TCP %.1f mm from the grasp pose (joint error %.4f rad)", self.approach_error_mm,
+                 res.final_error)
+        if self.approach_error_mm > 1000.0 * self.s.max_approach_error:  # NaN (no TF) passes
+            how = f"by contact ({res.contact_force:.1f} N) " if contact else ""
+            raise StepFailed(f"approach blocked {how}{self.approach_error_mm:.0f} mm from the grasp "
+                             f"(joint error {res.final_error:.3f} rad): the gripper stays open")
+        if contact and self.s.contact_back_off > 0:
+            self._back_off(plan, res)
+            try:
+                T = self.settled_pose(TCP_FRAME)
+            except LookupError:
+                pass
+        if T is not None:
+            self.grasp_world = T  # the dispose lifts from where the hand closed
+
+    def _back_off(self, plan: _Plan, stopped: io.Motion):
+        """Back along the approach's own path by contact_back_off from where contact stopped it."""
+        back = back_off_plan(plan.planned.states, stopped.stopped_knot, self.s.contact_back_off, self.kinematics)
+        if len(back) < 2:
+            return
+        dt = plan.planned.dt
+        reflexes = self.io.reflex.count
+        try:
+            res = self.io.run_states(back, dt, self._deadline(dt * (len(back) - 1)))
+        except DependencyDown as e:
+            # The grasp step is not run again after an outage: the approach ends here, short.
+            raise StepFailed(f"approach blocked: the back-off from the contact was not run ({e})") from None
+        self._fail_on_reflex(reflexes, "back-off from the contact")
+        if res is None or not res.success:
+            raise StepFailed(f"back-off from the contact not executed: {res.reason if res else 'no result'}")
+
+    # ------------------------------------------------------------ sensing
+    def capture(self) -> io.Observation:
+        return self.io.frames_after(self.motion_end)
+
+    def segment(self, obs: io.Observation) -> io.Segmentation:
+        seg = self.io.segment(obs)
+        if not seg.scores:
+            raise NothingGraspable("no fruit segmented")
+        return seg
+
+    def detect_grid(self, obs) -> List[int]:
+        if self.grid is None:
+            self.grid = self._observe_grid()
+        return [cell for cell, _ in self.grid]
+
+    def _observe_grid(self):
+        """Free cells, row-major, from the grid view (the arm goes there, and back to the crate
+        view through the next plan)."""
+        self.go_to_view(self.s.grid_view)
+        seen = self.io.grid_after(self.motion_end)
+        t = self.g.tray
+        cells = t.fruit_cells()
+        if len(seen.cell_poses) != len(cells):
+            raise StepFailed(f"grid has {len(seen.cell_poses)} cell poses, the tray {len(cells)} fruit cells")
+        self.all_cells = {r * t.cols + c: seen.T_world_camera @ T for (r, c), T in zip(cells, seen.cell_poses)}
+        out = [(r * t.cols + c, self.all_cells[r * t.cols + c]) for r, c in cells if seen.free[r, c]]
+        self.filled = set(self.all_cells) - {cell for cell, _ in out}
+        log.info("grid seen, %d free cells", len(out))
+        self.io.show_cells(self.all_cells, self.filled)
+        return out
+
+    def mark_placed(self, cell: int):
+        self.filled.add(cell)
+        self.io.show_cells(self.all_cells, self.filled)
+
+    # ------------------------------------------------------------ grasping
+    def grasps(self, obs: io.Observation, seg: io.Segmentation) -> List[Grasp]:
+        res = self.io.detect_grasps(obs, seg)
+        if not res.success:
+            raise (NothingGraspable if NOTHING_FOUND.search(res.message) else StepFailed)(f"no grasp: {res.message}")
+        T = obs.T_world_camera
+        out = []
+        for pose, score, width in zip(res.poses, res.scores, res.widths):
+            T_grasp = T @ pose
+            out.append(Grasp(int(res.target), float(score), (T_grasp, float(width)), T_grasp[:3, 3]))
+        if not out and res.best is not None:
+            T_grasp = T @ res.best[0]
+            out.append(Grasp(int(res.target), 1.0, (T_grasp, float(res.best[1])), T_grasp[:3, 3]))
+        return out
+
+    def next_view(self, obs: io.Observation, seg: io.Segmentation, visited) -> Optional[str]:
+        """next_best_view's choice for the most exposed fruit of this view (none segmented: no
+        target, the next candidate in its list); the fused cloud starts anew with a cycle."""
+        order = by_exposure(seg.instances)
+        view, pose, reason = self.io.next_best_view(obs, seg, order[0] if order else 0, list(visited),
+                                                    len(visited) == 1)
+        if not view:
+            return None
+        self.nbv_poses[view] = pose
+        log.info("next-best-view %s (%s)", view, reason)
+        return view
+
+    def plan_grasp(self, grasp: Grasp):
+        T, width = grasp.payload
+        res = self.plan(io.GRASP, [T], opening=width)  # the approach runs at this opening
+        self.planner_calls += 1
+        self.last_grasp_reached = res.reached  # the planner's own threshold (dynamic_reconfigure may change it)
+        if not res.feasible:
+            log.info("grasp infeasible (%s)", res.reason)
+            return None
+        self.planner_feasible += 1
+        self.grasp_world, self.opening = T, width
+        self.io.show_grasp(T)
+        return _Plan("grasp", res, opening=width)
+
+    def plan_nudge(self, obs: io.Observation, seg: io.Segmentation, earlier):
+        candidates = nudges_in_view(obs.points, seg.instances, obs.K, obs.T_world_camera, self.g.crate,
+                                    self.g.fingertip_below_tcp, earlier=[p.nudge for p in earlier])
+        reasons = []
+        for nudge in candidates[:NUDGES_PLANNED]:
+            for pose in (nudge, nudge.turned()):
+                res = self.plan(io.PUSH, [pose.start, pose.end])
+                if res.feasible:
+                    push = pose.end[:3, 3] - pose.start[:3, 3]
+                    log.info("nudging fruit %d at (%.3f, %.3f) (%d wall%s, %.0f mm from it, try %d) %.0f mm towards "
+                             "(%.2f, %.2f)", nudge.target, *nudge.centre, nudge.walls, "s" if nudge.walls > 1 else "",
+                             nudge.gap_mm, nudge.tries + 1, 1000.0 * np.linalg.norm(push),
+                             *(push[:2] / max(np.linalg.norm(push), 1e-9)))
+                    return _Plan("nudge", res, opening=0.0, nudge=pose)
+                reasons.append(res.reason)
+        if candidates:
+            log.info("%d fruit against a wall, no nudge feasible (%s)", len(candidates), "; ".join(reasons[:2]))
+        return None
+
+    # ------------------------------------------------------------ fingers
+    def close_gripper(self) -> float:
+        self.io.grasp_fingers(self.s.grip_force, self.s.grip_speed, self.s.release_opening)
+        self.io.sleep(0.1)  # success or not, the width tells whether a fruit is held
+        width = self.io.finger_width()
+        if width is None:
+            raise StepFailed("no finger width on /franka_gripper/joint_states")
+        return width
+
+    def is_held(self, width: float) -> bool:
+        return is_held(width, self.s.held_min_width, self.opening)
+
+    def still_held(self) -> bool:
+        self.io.sleep(0.1)
+        width = self.io.finger_width()
+        return width is not None and width >= self.s.held_min_width
+
+    def carry_opening(self) -> float:
+        """The fingers' opening while they carry the fruit (the grip's width), for the dispose's
+        collision check; 0 (fully open) where no finger width has come."""
+        width = self.io.finger_width()
+        return 0.0 if width is None else float(np.clip(width, 0.0, self.g.max_opening))
+
+    def plan_dispose(self, cell: int):
+        first_reason = None
+        width = self.io.finger_width()
+        height = self.s.release_height(width if width is not None else float("nan"))
+        T_cell = self.all_cells[cell]
+        for k, release in enumerate(release_poses(T_cell[:3, 3], self.grasp_world, height, T_cell[:3, 0])):
+            res = self.plan(io.DISPOSE, [self.grasp_world, release], opening=self.carry_opening())
+            if res.feasible:
+                if k:
+                    log.info("dispose into cell %d with the hand turned %+.0f deg (%s at the grasp's yaw)", cell,
+                             RELEASE_YAW_ALTERNATIVES_DEG[k - 1], first_reason)
+                self.release_world = release  # where the return starts (the grasp, while no dispose is planned)
+                return _Plan("dispose", res)
+            first_reason = first_reason or res.reason
+        raise StepFailed(f"dispose into cell {cell} infeasible: {first_reason} (and with the hand turned "
+                         + ", ".join(f"{d:+.0f}" for d in RELEASE_YAW_ALTERNATIVES_DEG) + " deg)")
+
+    def open_gripper(self):
+        ok, error = self.io.move_fingers(self.s.release_opening, self.s.open_speed)
+        if not ok:
+            # Already (nearly) open, a finger resting on a neighbour: open enough to let go.
+            width = self.io.finger_width()
+            if width is not None and width >= self.s.release_opening - 0.003:
+                return
+            raise StepFailed(f"gripper did not open: {error}")
+
+    def return_home(self):
+        start = self.release_world if self.release_world is not None else self.grasp_world
+        self.release_world = None
+        if start is None:
+            return
+        res = self.plan(io.RETURN, [start, self.g.view_poses[self.views[0]]])
+        if not res.feasible:  # the next view's plan starts from wherever the arm is
+            log.warning("return infeasible (%s); the next view plans from here", res.reason)
+            return
+        self.execute(_Plan("return", res))
+
+    def sim_time(self) -> float:
+        return self.io.now()
+
+    def take_contact_stops(self) -> List[str]:
+        stops, self.contact_stops = self.contact_stops, []
+        return stops

@@ -1,0 +1,220 @@
+"""The cell's policy between the loop and the robot (fruitpack.loop.robot_cell) against a fake
+CellIO, with the real kinematics: a blocked approach, the back-off from a contact, reflexes, a
+dispose planned again from where it stopped, release yaws, guarded goals, the grid's cells."""
+
+import numpy as np
+import pytest
+
+from fruitpack import _core, paths
+from fruitpack.loop import io
+from fruitpack.loop.errors import DependencyDown, ReflexStop, StepFailed
+from fruitpack.loop.reflex import REFLEX_MODE, ReflexWatch
+from fruitpack.loop.robot_cell import CellGeometry, RobotCell
+from fruitpack.loop.settings import LoopSettings
+from fruitpack.robot.params import load_gripper_params
+from fruitpack.workcell import crate, tray, view_pose
+
+KIN = _core.RobotKinematics.from_file(str(paths.URDF_PATH))
+Q_READY = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
+
+
+def straight_down_states(n=21, depth=0.08):
+    """Joint states of a short vertical approach (resolved rates on the real kinematics)."""
+    states = [Q_READY.copy()]
+    for _ in range(n - 1):
+        q = states[-1]
+        J = KIN.jacobian(q)[:3]
+        states.append(q + np.linalg.pinv(J) @ np.array([0.0, 0.0, -depth / (n - 1)]))
+    return np.array(states)
+
+
+class FakeIO(io.CellIO):
+    def __init__(self):
+        self.t = 0.0
+        self.requests, self.runs, self.state_runs, self.finger_moves = [], [], [], []
+        self.feasible = lambda kind, targets, k: True  # k: the request's index
+        self.motion = lambda plan, k: io.Motion(True)
+        self.tcp = np.eye(4)
+        self.width = 0.07
+        self.reflex = ReflexWatch()
+        self.recoveries = 0
+        self.grid = None
+
+    def now(self):
+        return self.t
+
+    def sleep(self, seconds):
+        self.t += seconds
+
+    def require(self, names=None):
+        pass
+
+    def plan(self, kind, targets, opening=0.0):
+        k = len(self.requests)
+        self.requests.append((kind, [np.array(T) for T in targets], opening))
+        ok = self.feasible(kind, targets, k)
+        return io.Planned(ok, "" if ok else "in collision with the crate", ok, straight_down_states(), 0.05,
+                          descent_knot=12)
+
+    def run(self, plan, timeout_s, stop_force=0.0, stop_from_knot=0):
+        self.runs.append((plan, timeout_s, stop_force, stop_from_knot))
+        self.t += plan.duration
+        return self.motion(plan, len(self.runs) - 1)
+
+    def run_states(self, states, dt, timeout_s):
+        self.state_runs.append((np.array(states), dt))
+        return io.Motion(True)
+
+    def error_recovery(self, timeout_s):
+        self.recoveries += 1
+        self.reflex.update(2)  # idle: out of REFLEX
+        return True
+
+    def move_fingers(self, width, speed):
+        self.finger_moves.append(width)
+        return True, ""
+
+    def finger_width(self):
+        return self.width
+
+    def hand_pose(self, frame):
+        self.t += 0.01
+        return self.tcp.copy(), self.t
+
+    def grid_after(self, t):
+        return self.grid
+
+
+def make_cell(**overrides):
+    s = LoopSettings.from_config(overrides)
+    g = load_gripper_params()
+    views = {v: view_pose(v) for v in set(s.views) | {s.grid_view, s.recovery_view or s.grid_view}}
+    fake = FakeIO()
+    return RobotCell(fake, s, CellGeometry(views, tray(), crate(), g.max_opening, g.fingertip_below_tcp), KIN), fake
+
+
+def grasp_at(z=0.10):
+    T = np.diag([1.0, -1.0, -1.0, 1.0])  # approach straight down
+    T[:3, 3] = [0.5, 0.0, z]
+    return T
+
+
+def planned_grasp(cell, T):
+    from fruitpack.loop.cell import Grasp
+
+    return cell.plan_grasp(Grasp(0, 0.9, (T, 0.08), T[:3, 3]))
+
+
+def test_an_approach_ending_past_the_allowed_error_is_blocked_and_one_within_it_closes_there():
+    cell, fake = make_cell(max_approach_error=0.015, contact_back_off=0.0)
+    T = grasp_at()
+    plan = planned_grasp(cell, T)
+    fake.tcp = T.copy()
+    fake.tcp[2, 3] += 0.020  # stopped 20 mm over the grasp
+    with pytest.raises(StepFailed, match="approach blocked 20 mm from the grasp"):
+        cell.execute(plan)
+    assert cell.approach_error_mm == pytest.approx(20.0, abs=0.01)
+    fake.tcp[2, 3] = T[2, 3] + 0.010
+    cell.grasp_world = T
+    cell.execute(plan)
+    assert cell.approach_error_mm == pytest.approx(10.0, abs=0.01)
+    assert cell.grasp_world[2, 3] == pytest.approx(T[2, 3] + 0.010)  # the dispose lifts from where it closed
+
+
+def test_guarded_goals_are_the_grasp_and_the_dispose_from_their_descent_knot_and_a_contact_is_counted():
+    cell, fake = make_cell(stop_force=10.0, contact_back_off=0.0)
+    T = grasp_at()
+    fake.tcp = T
+    # a guarded motion stops on the contact, an unguarded one runs through
+    fake.motion = lambda plan, k: (io.Motion(False, "contact", 0.01, contact=True, contact_force=10.4, stopped_knot=15)
+                                   if fake.runs[k][2] > 0 else io.Motion(True))
+    cell.execute(planned_grasp(cell, T))
+    cell.go_to_view("crate_far")
+    assert [(r[2], r[3]) for r in fake.runs] == [(10.0, 12), (0.0, 0)]
+    assert cell.take_contact_stops() == ["grasp"] and cell.take_contact_stops() == []
+
+
+def test_an_approach_stopped_on_contact_backs_off_along_its_path_by_the_set_distance():
+    cell, fake = make_cell(stop_force=10.0, contact_back_off=0.003)
+    T = grasp_at()
+    fake.tcp = T
+    fake.motion = lambda plan, k: io.Motion(False, "contact", 0.0, contact=True, contact_force=10.2, stopped_knot=15.5)
+    cell.execute(planned_grasp(cell, T))
+    (back, dt), = fake.state_runs
+    start, end = KIN.forward(back[0])[:3, 3], KIN.forward(back[-1])[:3, 3]
+    assert dt == 0.05
+    assert 1000 * np.linalg.norm(end - start) == pytest.approx(3.0, abs=0.05)
+    assert end[2] > start[2]  # back up the way it came down
+
+
+def test_a_reflex_during_a_motion_recovers_the_robot_and_fails_the_step_as_a_reflex():
+    cell, fake = make_cell()
+    T = grasp_at()
+    plan = planned_grasp(cell, T)
+
+    def reflex_on_the_way(plan, k):
+        fake.reflex.update(REFLEX_MODE, cartesian_reflex=True)
+        return io.Motion(False, "stopped by the reflex")
+
+    fake.motion = reflex_on_the_way
+    with pytest.raises(ReflexStop, match=r"collision reflex \(cartesian_reflex\) during the grasp trajectory; recovered"):
+        cell.execute(plan)
+    assert fake.recoveries == 1 and not fake.reflex.in_reflex
+
+
+def test_an_e_stop_refusal_waits_as_a_dependency_down_and_a_failed_dispose_with_the_fruit_held_is_planned_again():
+    cell, fake = make_cell()
+    cell.grasp_world = grasp_at()
+    cell.all_cells = {c: np.eye(4) for c in range(3)}
+    cell.all_cells[1][:3, 3] = [0.3, 0.4, 0.02]
+    dispose = cell.plan_dispose(1)
+    fake.motion = lambda plan, k: io.Motion(False, "e-stop is set")
+    with pytest.raises(DependencyDown, match="e-stop is set"):
+        cell.execute(dispose)
+    release = cell.release_world.copy()
+    fake.tcp = grasp_at(0.25)  # where the arm stopped
+    fake.motion = lambda plan, k: io.Motion(k > 1, "stale joint states")  # the second run goes through
+    cell.execute(dispose)
+    kind, targets, _ = fake.requests[-1]
+    assert kind == io.DISPOSE
+    assert np.allclose(targets[0], fake.tcp) and np.allclose(targets[1], release)
+
+
+def test_a_release_the_wrist_cannot_reach_at_the_grasps_yaw_is_planned_with_the_hand_turned():
+    cell, fake = make_cell()
+    cell.grasp_world = grasp_at()
+    cell.all_cells = {4: np.eye(4)}
+    fake.feasible = lambda kind, targets, k: k > 0  # the first yaw fails
+    cell.plan_dispose(4)
+    (_, first, _), (_, second, _) = fake.requests
+    turn = np.degrees(np.arctan2(second[1][1, 0], second[1][0, 0]) - np.arctan2(first[1][1, 0], first[1][0, 0]))
+    assert abs((turn + 180.0) % 360.0 - 180.0) == pytest.approx(180.0, abs=1e-6)
+    fake.feasible = lambda kind, targets, k: False
+    with pytest.raises(StepFailed, match=r"dispose into cell 4 infeasible: in collision with the crate \(and with the"
+                                         r" hand turned \+180, \+90, -90 deg\)"):
+        cell.plan_dispose(4)
+
+
+def test_the_grid_maps_to_cells_in_world_and_the_occupied_ones_are_filled():
+    cell, fake = make_cell()
+    t = tray()
+    cells = t.fruit_cells()
+    free = np.ones((t.rows, t.cols), bool)
+    r0, c0 = cells[0]
+    free[r0, c0] = False
+    T_cam = np.eye(4)
+    T_cam[:3, 3] = [0.1, 0.2, 0.9]
+    poses = []
+    for r, c in cells:
+        P = np.eye(4)
+        P[:3, 3] = [0.085 * c, 0.085 * r, 0.5]
+        poses.append(P)
+    fake.grid = io.GridView(free, poses, T_cam)
+    fake.tcp = view_pose(cell.s.grid_view)  # at the grid view already: no motion
+    free_cells = cell.detect_grid(None)
+    assert r0 * t.cols + c0 not in free_cells and len(free_cells) == len(cells) - 1
+    assert cell.filled == {r0 * t.cols + c0}
+    r, c = cells[1]
+    assert np.allclose(cell.all_cells[r * t.cols + c][:3, 3], [0.1 + 0.085 * c, 0.2 + 0.085 * r, 1.4])
+    assert fake.runs == []
+    assert cell.detect_grid(None) == free_cells and len(fake.requests) == 0  # seen once a run
