@@ -70,7 +70,12 @@ def _pick(seed, planner, detector, segmenter, cell, force, speed):
 
 def test_the_arm_keeps_a_grasped_apple_through_the_dispose_trajectory():
     planner = make_motion_planner()
-    detector, segmenter = GraspDetector("network"), make_segmenter("onnx")
+    from fruitpack.grasping.detection import crate_pick_region
+    from fruitpack.grasping.settings import GraspingSettings
+    from fruitpack.workcell import crate
+
+    detector = GraspDetector(GraspingSettings.from_config(), crate_pick_region(crate()), "network")
+    segmenter = make_segmenter("onnx")
     force, speed = grip_for("apple")
     cell = tray().cell_center_world(0, 1)
     outcomes = [_pick(s, planner, detector, segmenter, cell, force, speed) for s in SEEDS]

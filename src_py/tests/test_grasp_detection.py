@@ -3,8 +3,17 @@ tray, seen from an oblique view) are never grasped, however exposed."""
 
 import numpy as np
 
-from fruitpack.grasping.detection import GraspDetector
+from fruitpack.grasping.detection import GraspDetector, crate_pick_region
+from fruitpack.grasping.settings import GraspingSettings
 from fruitpack.workcell import crate
+
+SETTINGS = GraspingSettings.from_config()
+
+
+def detector(pick_region="crate", **changes):
+    """The geometric generator with fruitpack.yaml's settings, the named ones changed."""
+    region = crate_pick_region(crate()) if pick_region == "crate" else pick_region
+    return GraspDetector(SETTINGS.changed(**changes), region, "geometric")
 
 K = np.array([[300.0, 0.0, 320.0], [0.0, 300.0, 240.0], [0.0, 0.0, 1.0]])
 # A camera 0.9 m above the table between crate and tray, looking straight down: optical z =
@@ -54,22 +63,22 @@ def test_a_fruit_in_the_tray_is_not_a_target_however_exposed():
     paint(instances, crate_fruit, 2)
     assert (instances == 1).sum() > (instances == 2).sum() > 200, "the tray fruit is the more exposed"
 
-    detector = GraspDetector("geometric")
-    chosen = detector.detect(points, K, instances, 0, T_WORLD_CAM)
+    det0 = detector()
+    chosen = det0.detect(points, K, instances, 0, T_WORLD_CAM)
     assert chosen.success and chosen.target_id == 2, chosen.message
-    refused = detector.detect(points, K, instances, 1, T_WORLD_CAM)
+    refused = det0.detect(points, K, instances, 1, T_WORLD_CAM)
     assert not refused.success and "outside the crate" in refused.message
     import re
     x, y = map(float, re.search(r"x (-?[\d.]+), y (-?[\d.]+)", refused.message).groups())
     assert np.hypot(x - in_tray[0], y - in_tray[1]) < 0.01, "the centre it names is the tray fruit's"
     # The tray fruit does not take one of the max_targets places: with one place, the crate's.
-    assert GraspDetector("geometric", max_targets=1).detect(points, K, instances, 0, T_WORLD_CAM).target_id == 2
+    assert detector(target_candidates=1).detect(points, K, instances, 0, T_WORLD_CAM).target_id == 2
     only_tray = np.where(instances == 1, 1, 0).astype(np.uint8)
-    none = detector.detect(points, K, only_tray, 0, T_WORLD_CAM)
+    none = det0.detect(points, K, only_tray, 0, T_WORLD_CAM)
     assert not none.success and none.message == "the segmentation found no fruit in the crate"
     # (the picking loop takes "found no fruit" for nothing graspable: the next view, not a failure)
     # Without a pick region the tray fruit is a target like any other (the check is what refuses it).
-    anywhere = GraspDetector("geometric", pick_region=None).detect(points, K, instances, 1, T_WORLD_CAM)
+    anywhere = detector(pick_region=None).detect(points, K, instances, 1, T_WORLD_CAM)
     assert "outside the crate" not in anywhere.message
 
 
@@ -101,8 +110,8 @@ def test_a_banana_flat_on_the_crate_floor_is_grasped_once_its_grasps_may_back_of
     paint(instances, body, 1)
 
     # Grasped at its middle the fingertips reach into the floor: nearly every candidate is removed.
-    as_generated = GraspDetector("geometric", workcell_back_off=0.0).detect(points, K, instances, 1, T_WORLD_CAM)
-    det = GraspDetector("geometric", workcell_back_off=0.01).detect(points, K, instances, 1, T_WORLD_CAM)
+    as_generated = detector(workcell_back_off=0.0).detect(points, K, instances, 1, T_WORLD_CAM)
+    det = detector(workcell_back_off=0.01).detect(points, K, instances, 1, T_WORLD_CAM)
     assert det.success, det.message
     kept_before = len(as_generated.selection.grasps) if as_generated.selection is not None else 0
     assert as_generated.selection.removed_workcell > 0.8 * as_generated.candidates, as_generated.message
@@ -112,7 +121,7 @@ def test_a_banana_flat_on_the_crate_floor_is_grasped_once_its_grasps_may_back_of
     assert det.selection.grasps.info["backed_off"] >= len(det.selection.grasps) - kept_before  # each extra one moved
     grasps = det.selection.grasps
     world = np.einsum("ij,njk->nik", T_WORLD_CAM, grasps.poses)
-    assert not workcell_hits(world, grasps.widths).any()
+    assert not workcell_hits(world, grasps.widths, SETTINGS.selection.approach_back).any()
     best = world[0]
     tip, top = best[:3, 3] + 0.02 * best[:3, 2], best[:3, 3] - 0.02 * best[:3, 2]  # the 40 mm pad's ends
     # The pads still span the banana's widest part (its centre height), the tips above the floor.

@@ -7,7 +7,20 @@ import pytest
 from fruitpack import _core
 from fruitpack.grasping.candidates import GraspSet, frame_from_axes
 from fruitpack.grasping.scoring import (gripper_geometry, make_scorer, modified_scores, roll_pitch_from_straight_down,
-                                        select)
+                                        select as select_with)
+from fruitpack.grasping.settings import GraspingSettings
+
+SETTINGS = GraspingSettings.from_config()
+BACK = SETTINGS.selection.approach_back
+# select's keyword names here -> SelectionSettings fields
+RENAMED = {"workcell_filter": "remove_workcell_collisions", "a": "score_weight_a", "b": "score_weight_b"}
+
+
+def select(grasps, points, target, T_world_cam, modified_score=True, in_workcell=None, **changes):
+    """scoring.select with fruitpack.yaml's selection settings, the named ones changed."""
+    settings = SETTINGS.changed(**{RENAMED.get(k, k): v for k, v in changes.items()}).selection
+    return select_with(grasps, points, target, T_world_cam, settings, modified_score=modified_score,
+                       in_workcell=in_workcell)
 
 # A camera looking straight down from 0.5 m: optical z = world -z, x = world -y.
 T_WORLD_CAM = np.eye(4)
@@ -135,17 +148,17 @@ def test_back_off_moves_only_grasps_in_the_workcell_and_only_as_far_as_needed():
     poses[1, :3, 3] = [centre[0], centre[1], lo[2] + 0.050]  # clear
     poses[2, :3, 3] = [lo[0] - 0.01, centre[1], lo[2] + 0.050]  # in the wall: no back-off along z clears it
     grasps = GraspSet(poses, np.full(3, 0.04), np.array([0.9, 0.8, 0.7]))
-    assert workcell_hits(grasps.poses, grasps.widths).tolist() == [True, False, True]
+    assert workcell_hits(grasps.poses, grasps.widths, BACK).tolist() == [True, False, True]
 
-    moved, n, still_in = back_off_from_workcell(grasps, np.eye(4), 0.02)
+    moved, n, still_in = back_off_from_workcell(grasps, np.eye(4), 0.02, BACK)
     assert n == 1
     dz = moved.poses[:, 2, 3] - grasps.poses[:, 2, 3]
     assert dz[0] == pytest.approx(0.005) or dz[0] == pytest.approx(0.010)  # the first 5 mm step clear of it
     assert dz[1] == 0.0 and dz[2] == 0.0
-    assert workcell_hits(moved.poses, moved.widths).tolist() == [False, False, True]
+    assert workcell_hits(moved.poses, moved.widths, BACK).tolist() == [False, False, True]
     assert still_in.tolist() == [False, False, True]
     assert np.array_equal(moved.scores, grasps.scores)
-    assert back_off_from_workcell(grasps, np.eye(4), 0.0)[1:] == (0, None)
+    assert back_off_from_workcell(grasps, np.eye(4), 0.0, BACK)[1:] == (0, None)
 
 
 def test_a_grasp_whose_finger_is_full_of_points_is_removed_with_the_body_collisions():
@@ -192,7 +205,7 @@ def test_a_clear_grasp_goes_deeper_until_its_hand_or_a_finger_meets_the_cloud():
     def one(points, start_above_centre, width=0.074):
         T = top_down_grasp_pose(centre + [0, 0, start_above_centre], closing_axis=(0.0, 1.0, 0.0))
         g = GraspSet([T], [width], [0.9])
-        out, depth = deepen(g, points, np.ones(len(points), bool), np.eye(4), 0.015, count, 10)
+        out, depth = deepen(g, points, np.ones(len(points), bool), np.eye(4), 0.015, count, 10, BACK)
         moved = out.poses[0, :3, 3] - T[:3, 3]
         np.testing.assert_allclose(moved, [0.0, 0.0, -depth[0]], atol=1e-12)  # along its own approach
         return depth[0]
@@ -210,7 +223,7 @@ def test_a_clear_grasp_goes_deeper_until_its_hand_or_a_finger_meets_the_cloud():
     assert one(np.vstack([apple, neighbour]), 0.020) < 0.015
     # Nothing deeper where the first step already fails, and off at 0.
     T = top_down_grasp_pose(centre + [0, 0, 0.02], closing_axis=(0.0, 1.0, 0.0))
-    out, depth = deepen(GraspSet([T], [0.074], [0.9]), apple, np.ones(len(apple), bool), np.eye(4), 0.0, count, 10)
+    out, depth = deepen(GraspSet([T], [0.074], [0.9]), apple, np.ones(len(apple), bool), np.eye(4), 0.0, count, 10, BACK)
     assert depth[0] == 0.0 and np.allclose(out.poses[0], T)
 
 

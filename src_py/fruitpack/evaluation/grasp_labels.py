@@ -16,7 +16,7 @@ The TCP is the contacts' midpoint (SPEC grasp convention: +z approach, +y closin
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import List
+from typing import List, Optional
 
 import mujoco
 import numpy as np
@@ -185,7 +185,13 @@ def candidate_grasps(world, rng: np.random.Generator, closings: int = 48, approa
     return np.array(poses), np.array(widths), np.array(fruit)
 
 
-def label_scene(world, rng: np.random.Generator, closings: int = 48, approaches: int = 7) -> GraspLabels:
+def label_scene(world, rng: np.random.Generator, closings: int = 48, approaches: int = 7,
+                approach_back: Optional[float] = None) -> GraspLabels:
+    """approach_back: the pre-grasp's distance (m) the workcell check covers (default fruitpack.yaml's)."""
+    if approach_back is None:
+        from fruitpack.grasping.settings import GraspingSettings
+
+        approach_back = GraspingSettings.from_config().selection.approach_back
     poses, widths, fruit = candidate_grasps(world, rng, closings, approaches)
     if not len(poses):
         return GraspLabels(poses, widths, fruit, np.zeros(0, bool))
@@ -203,5 +209,5 @@ def label_scene(world, rng: np.random.Generator, closings: int = 48, approaches:
         positive[sel] = (counts[:, 0] == 0) & (counts[:, 2] == 0)
     idx = np.nonzero(positive)[0]
     if len(idx):
-        positive[idx] = ~workcell_hits(poses[idx], openings[idx])
+        positive[idx] = ~workcell_hits(poses[idx], openings[idx], approach_back)
     return GraspLabels(poses, widths, fruit, positive)

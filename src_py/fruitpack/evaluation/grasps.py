@@ -93,7 +93,11 @@ def evaluate(fruit: str, scenes: int, seed: int, generator: str, perception: str
         from fruitpack.vision.segmentation import make_segmenter
 
         segmenter = make_segmenter("onnx")
-    detector = GraspDetector(generator)
+    from fruitpack.grasping.detection import crate_pick_region
+    from fruitpack.grasping.settings import GraspingSettings
+    from fruitpack.workcell import crate
+
+    detector = GraspDetector(GraspingSettings.from_config(), crate_pick_region(crate()), generator)
     outcomes = []
     progress = tqdm(range(seed, seed + scenes), desc=f"eval-grasps {generator} {fruit}", file=sys.stderr)
     for s in progress:

@@ -149,10 +149,11 @@ class NbvEvaluation:
         self.grasps = grasps
         self.detector = None
         if grasps:
-            from fruitpack.grasping.detection import GraspDetector
-            from fruitpack.config import load_config
+            from fruitpack.grasping.detection import GraspDetector, crate_pick_region
+            from fruitpack.grasping.settings import GraspingSettings
+            from fruitpack.workcell import crate
 
-            self.detector = GraspDetector(generator or load_config()["grasping"]["generator"])
+            self.detector = GraspDetector(GraspingSettings.from_config(), crate_pick_region(crate()), generator)
 
     def _build(self, seed: int):
         from fruitpack.sim.world import SimWorld

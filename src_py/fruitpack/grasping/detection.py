@@ -6,13 +6,14 @@ there is none."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional, Tuple, Union
+from typing import Callable, Optional, Tuple
 
 import numpy as np
 
 from fruitpack.grasping.candidates import GraspSet
 from fruitpack.grasping.registry import make_generator
 from fruitpack.grasping.scoring import Selection, back_off_from_workcell, deepen, make_scorer, select
+from fruitpack.grasping.settings import GraspingSettings
 
 PICK_REGION_MARGIN = 0.01  # m beyond the crate's inner walls (a fruit leaning on the rim)
 
@@ -62,46 +63,25 @@ class Detection:
         return bool(self.selection is not None and len(self.selection.grasps) and self.selection.counts[0, 1] > 0)
 
 
+def crate_pick_region(crate) -> Tuple[np.ndarray, np.ndarray]:
+    """The crate's inside in x and y (world), PICK_REGION_MARGIN wider: where targets may lie."""
+    lo, hi = crate.inner_bounds()
+    return lo[:2] - PICK_REGION_MARGIN, hi[:2] + PICK_REGION_MARGIN
+
+
 class GraspDetector:
-    def __init__(self, generator: str = "geometric", count_fn: Optional[CountFn] = None, modified_score: bool = True,
-                 min_target_points: int = 20, max_targets: Optional[int] = None,
-                 target_policy: Optional[str] = None, pick_region: Union[str, None, Tuple] = "crate",
-                 workcell_back_off: Optional[float] = None, max_deepen: Optional[float] = None):
-        """target_id 0 lets the detector choose among the `max_targets` most exposed fruit:
-        `target_policy` "first" takes the most exposed one that has a grasp, "best" the one
-        whose best grasp scores highest after selection (defaults: fruitpack.yaml).
-        `pick_region`: a target whose points' centroid lies outside it (in x and y, world) is
-        not grasped: "crate" (the crate's inside, PICK_REGION_MARGIN wider), (lo, hi) corners, or
-        None for anywhere. An oblique view sees the tray as well, and fruit already placed
-        there are segmented like any other. `workcell_back_off` (m, default fruitpack.yaml): how
-        far a candidate reaching into the workcell may be moved back along its approach;
-        `max_deepen` (m, default fruitpack.yaml): how far a clear one may go deeper
-        (scoring.deepen)."""
-        from fruitpack.config import load_config
-
-        cfg = load_config()["grasping"]
-        max_targets = cfg["target_candidates"] if max_targets is None else max_targets
-        target_policy = cfg["target_policy"] if target_policy is None else target_policy
-        if target_policy not in ("first", "best"):
-            raise ValueError("target_policy must be 'first' or 'best'")
-        self.max_targets, self.target_policy = max_targets, target_policy
-        self.workcell_back_off = float(cfg["workcell_back_off"] if workcell_back_off is None else workcell_back_off)
-        self.max_deepen = float(cfg["max_deepen"] if max_deepen is None else max_deepen)
-        self._max_finger_points = int(cfg["max_finger_points"])
-        self._remove_body_default = bool(cfg["remove_body_collisions"])
-        self._workcell_filter_default = bool(cfg["remove_workcell_collisions"])
-        # Overrides of scoring.select's fruitpack.yaml defaults (a, b, under_table_filter,
-        # remove_body_collisions, workcell_filter), e.g. from dynamic_reconfigure.
-        self.selection_options = {}
-        if isinstance(pick_region, str):
-            if pick_region != "crate":
-                raise ValueError("pick_region must be 'crate', (lo, hi) or None")
-            from fruitpack.workcell import crate
-
-            lo, hi = crate().inner_bounds()
-            pick_region = (lo[:2] - PICK_REGION_MARGIN, hi[:2] + PICK_REGION_MARGIN)
+    def __init__(self, settings: GraspingSettings, pick_region: Optional[Tuple] = None, generator: Optional[str] = None,
+                 count_fn: Optional[CountFn] = None, modified_score: bool = True, min_target_points: int = 20):
+        """target_id 0 lets the detector choose among settings.target_candidates most exposed
+        fruit: target_policy "first" takes the most exposed one that has a grasp, "best" the one
+        whose best grasp scores highest after selection. `pick_region` (lo, hi) corners in x and
+        y, world (crate_pick_region), or None for anywhere: a target whose points' centroid lies
+        outside it is not grasped (an oblique view sees the tray as well, and fruit already
+        placed there are segmented like any other). `generator`: settings.generator's unless
+        given. `settings` may be replaced while running (dynamic_reconfigure)."""
+        self.settings = settings
         self.pick_region = None if pick_region is None else tuple(np.asarray(c, float)[:2] for c in pick_region)
-        self.generator = make_generator(generator)
+        self.generator = make_generator(generator or settings.generator)
         self.modified_score = modified_score
         self.min_target_points = min_target_points
         if count_fn is None:
@@ -130,9 +110,10 @@ class GraspDetector:
         order = by_exposure(instances)
         if not order:
             return Detection(False, "the segmentation found no fruit")
+        settings = self.settings
         tried, candidates, best, considered = [], 0, None, 0
         for tid in order:
-            if considered == self.max_targets:
+            if considered == settings.target_candidates:
                 break
             det = self._detect_one(points, K, instances, tid, T_world_cam)
             if det.outside_pick_region:
@@ -140,7 +121,7 @@ class GraspDetector:
             considered += 1
             candidates += det.candidates
             if det.success:
-                if self.target_policy == "first":
+                if settings.target_policy == "first":
                     det.candidates = candidates
                     return det
                 if best is None or det.selection.grasps.scores[0] > best.selection.grasps.scores[0]:
@@ -170,18 +151,21 @@ class GraspDetector:
         if not len(grasps):
             return Detection(False, f"the {self.generator.name} generator found no grasp on target {target_id}"
                                     + (f": {grasps.info['reason']}" if "reason" in grasps.info else ""), target_id)
+        s = self.settings
+        sel_s = s.selection
         in_workcell = None
-        if self.selection_options.get("workcell_filter", self._workcell_filter_default):
-            grasps, moved, in_workcell = back_off_from_workcell(grasps, T_world_cam, self.workcell_back_off)
+        if sel_s.remove_workcell_collisions:
+            grasps, moved, in_workcell = back_off_from_workcell(grasps, T_world_cam, s.workcell_back_off,
+                                                                sel_s.approach_back)
             grasps.info["backed_off"] = moved
         # Deeper only where selection checks the hand against the cloud (not the thesis's ablation).
-        if self.max_deepen > 0 and self.selection_options.get("remove_body_collisions", self._remove_body_default):
-            grasps, depth = deepen(grasps, points, flags, T_world_cam, self.max_deepen, self.count_fn,
-                                   self.selection_options.get("max_finger_points", self._max_finger_points))
+        if s.max_deepen > 0 and sel_s.remove_body_collisions:
+            grasps, depth = deepen(grasps, points, flags, T_world_cam, s.max_deepen, self.count_fn,
+                                   sel_s.max_finger_points, sel_s.approach_back)
             grasps.info["deepened"] = int(np.count_nonzero(depth))
         counts = self.count_fn(grasps, points, flags)
-        sel = select(grasps, points, flags, T_world_cam, modified_score=self.modified_score, counts=counts,
-                     in_workcell=in_workcell, **self.selection_options)
+        sel = select(grasps, points, flags, T_world_cam, sel_s, modified_score=self.modified_score, counts=counts,
+                     in_workcell=in_workcell)
         if not len(sel.grasps):
             return Detection(False, f"no grasp on target {target_id} survives selection ({len(grasps)} candidates: "
                                     f"{sel.removed_under_table} from under the table, {sel.removed_workcell} into the "

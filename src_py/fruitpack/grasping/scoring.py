@@ -19,6 +19,7 @@ from typing import Optional, Tuple
 import numpy as np
 
 from fruitpack.grasping.candidates import GraspSet
+from fruitpack.grasping.settings import SelectionSettings
 
 # The straight-down grasp in world: approach along -z, closing along -y, x along +x.
 R_STRAIGHT_DOWN = np.diag([1.0, -1.0, -1.0])
@@ -108,33 +109,26 @@ class Selection:
 
 
 def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T_world_cam: np.ndarray,
-           a: Optional[float] = None, b: Optional[float] = None, modified_score: bool = True,
-           under_table_filter: Optional[bool] = None, remove_body_collisions: Optional[bool] = None,
-           max_finger_points: Optional[int] = None,
-           workcell_filter: Optional[bool] = None, scorer=None, counts: Optional[np.ndarray] = None,
-           in_workcell: Optional[np.ndarray] = None, max_pad_rise: Optional[float] = None) -> Selection:
+           settings: SelectionSettings, modified_score: bool = True, scorer=None, counts: Optional[np.ndarray] = None,
+           in_workcell: Optional[np.ndarray] = None) -> Selection:
     """`counts` (N, 3): body, finger, collateral per grasp when already computed (the rt
     machine's scoring service); otherwise `scorer` (or the C++ scorer) computes them here.
     `in_workcell` (N,): which grasps reach into the workcell, when already known (as
-    `back_off_from_workcell` returns it); otherwise computed here. `max_pad_rise` (m, default
-    fruitpack.yaml's; None there or inf here: off): grasps whose pads end further above the
-    target's widest section are removed (pad_rise)."""
-    from fruitpack.config import load_config
-
-    cfg = load_config()["grasping"]
-    a = cfg["score_weight_a"] if a is None else a
-    b = cfg["score_weight_b"] if b is None else b
-    under_table_filter = cfg["under_table_filter"] if under_table_filter is None else under_table_filter
-    remove_body = cfg["remove_body_collisions"] if remove_body_collisions is None else remove_body_collisions
+    `back_off_from_workcell` returns it); otherwise computed here. settings.max_pad_rise (m;
+    None or inf: off): grasps whose pads end further above the target's widest section are
+    removed (pad_rise)."""
+    a, b = settings.score_weight_a, settings.score_weight_b
+    under_table_filter, remove_body = settings.under_table_filter, settings.remove_body_collisions
     keep = np.ones(len(grasps), bool)
     under = from_under_the_table(grasps.poses, T_world_cam) if under_table_filter else np.zeros(len(grasps), bool)
     keep &= ~under
-    workcell_filter = cfg["remove_workcell_collisions"] if workcell_filter is None else workcell_filter
+    workcell_filter = settings.remove_workcell_collisions
     hits = np.zeros(len(grasps), bool)
     if workcell_filter and in_workcell is not None:
         hits = np.asarray(in_workcell, bool) & keep
     elif workcell_filter and keep.any():
-        hits[keep] = workcell_hits(np.einsum("ij,njk->nik", T_world_cam, grasps.poses[keep]), grasps.widths[keep])
+        hits[keep] = workcell_hits(np.einsum("ij,njk->nik", T_world_cam, grasps.poses[keep]), grasps.widths[keep],
+                                   settings.approach_back)
     keep &= ~hits
     if counts is None:
         scorer = scorer or make_scorer()
@@ -144,11 +138,11 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     body = (counts[:, 0] > 0) & keep if remove_body else np.zeros(len(grasps), bool)
     # A finger full of scene points comes down on a fruit: the thesis only scores it (eq. 3.3),
     # but a fruit pressed into the pile cannot give, and the force trips the collision reflex.
-    max_finger = cfg["max_finger_points"] if max_finger_points is None else max_finger_points
+    max_finger = settings.max_finger_points
     if remove_body and max_finger >= 0:
         body |= (counts[:, 1] > max_finger) & keep
     keep &= ~body
-    max_rise = cfg.get("max_pad_rise") if max_pad_rise is None else max_pad_rise
+    max_rise = settings.max_pad_rise
     high = np.zeros(len(grasps), bool)
     if max_rise is not None and target is not None and keep.any():
         mask = np.asarray(target, bool)
@@ -168,7 +162,7 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
 BACK_OFF_STEP = 0.005  # m
 
 
-def back_off_from_workcell(grasps: GraspSet, T_world_cam: np.ndarray, max_back: float,
+def back_off_from_workcell(grasps: GraspSet, T_world_cam: np.ndarray, max_back: float, approach_back: float,
                            step: float = BACK_OFF_STEP) -> Tuple[GraspSet, int, Optional[np.ndarray]]:
     """Candidates whose gripper reaches into the workcell, moved back along their own approach in
     `step`s up to `max_back` to the first pose clear of it; the others as they are. A fruit lying
@@ -181,7 +175,7 @@ def back_off_from_workcell(grasps: GraspSet, T_world_cam: np.ndarray, max_back: 
         return grasps, 0, None
     poses = grasps.poses.copy()
     world = np.einsum("ij,njk->nik", T_world_cam, poses)
-    todo = workcell_hits(world, grasps.widths)
+    todo = workcell_hits(world, grasps.widths, approach_back)
     moved = 0
     for back in np.arange(1, int(round(max_back / step)) + 1) * step:
         idx = np.nonzero(todo)[0]
@@ -189,7 +183,7 @@ def back_off_from_workcell(grasps: GraspSet, T_world_cam: np.ndarray, max_back: 
             break
         shifted = world[idx].copy()
         shifted[:, :3, 3] -= back * shifted[:, :3, 2]
-        clear = ~workcell_hits(shifted, grasps.widths[idx])
+        clear = ~workcell_hits(shifted, grasps.widths[idx], approach_back)
         done = idx[clear]
         poses[done, :3, 3] -= back * poses[done, :3, 2]
         todo[done] = False
@@ -199,7 +193,7 @@ def back_off_from_workcell(grasps: GraspSet, T_world_cam: np.ndarray, max_back: 
 
 
 def deepen(grasps: GraspSet, points: np.ndarray, flags: np.ndarray, T_world_cam: np.ndarray, max_depth: float,
-           count_fn, max_finger_points: int, step: float = BACK_OFF_STEP) -> Tuple[GraspSet, np.ndarray]:
+           count_fn, max_finger_points: int, approach_back: float, step: float = BACK_OFF_STEP) -> Tuple[GraspSet, np.ndarray]:
     """Candidates moved deeper along their own approach in `step`s up to `max_depth`, each to its
     deepest pose where the hand holds no scene point, no finger more than `max_finger_points`
     and the gripper stays clear of the workcell (it stops at the first step that fails; one that
@@ -224,7 +218,7 @@ def deepen(grasps: GraspSet, points: np.ndarray, flags: np.ndarray, T_world_cam:
         ok = (counts[:, 0] == 0) & (counts[:, 1] <= max_finger_points)
         if ok.any():
             world = np.einsum("ij,njk->nik", T_world_cam, shifted[ok])
-            ok[np.nonzero(ok)[0][workcell_hits(world, trial.widths[ok])]] = False
+            ok[np.nonzero(ok)[0][workcell_hits(world, trial.widths[ok], approach_back)]] = False
         depth[idx[ok]] = d
         active[idx[~ok]] = False
     out = poses.copy()
@@ -232,16 +226,14 @@ def deepen(grasps: GraspSet, points: np.ndarray, flags: np.ndarray, T_world_cam:
     return GraspSet(out, grasps.widths, grasps.scores, dict(grasps.info)), depth
 
 
-def workcell_hits(poses_world: np.ndarray, widths: np.ndarray) -> np.ndarray:
+def workcell_hits(poses_world: np.ndarray, widths: np.ndarray, approach_back: float) -> np.ndarray:
     """Per grasp (tcp poses in world): the gripper overlaps the workcell at the grasp or on the
-    approach from the pre-grasp (motion.z_offset back). The crate walls count where the fixture
+    approach from the pre-grasp (`approach_back` m back along it, motion.z_offset). The crate walls count where the fixture
     may have left them (keep-out boxes): a hand clear only of the walls as described can meet
     the true ones and trip the Panda's collision reflex."""
     from fruitpack import _core
-    from fruitpack.config import load_config
     from fruitpack.workcell import static_boxes
 
-    back = load_config()["motion"]["z_offset"]
     boxes = static_boxes(keep_out=True)
-    return np.array(_core.gripper_hits_workcell(gripper_geometry(), poses_world, list(widths), boxes, back, 5),
-                    bool)
+    return np.array(_core.gripper_hits_workcell(gripper_geometry(), poses_world, list(widths), boxes,
+                                                approach_back, 5), bool)
