@@ -23,7 +23,6 @@ def _scene(points_wanted=20000, candidates=200):
     return points.astype(np.float32), flags.astype(np.uint8), grasps.poses[pick], grasps.widths[pick]
 
 
-
 @benchmark("collision_scoring")
 def collision_scoring():
     points, flags, poses, widths = _scene()
@@ -33,11 +32,20 @@ def collision_scoring():
     ours = median_ms(lambda: scorer.score(poses, widths, points, flags), 10)
     reference = median_ms(lambda: numpy_counts(g, poses, widths, points, flags), 3)
     disagree = int(np.abs(ours_counts - ref_counts).sum())
-    print(f"  collision_scoring: {len(poses)} candidates, {len(points)} points: ours {ours:.2f} ms, NumPy "
-          f"{reference:.1f} ms, counts differing by {disagree} (float32 vs float64 at box faces)", file=sys.stderr)
-    return figures(ours_ms=ours, reference="NumPy, every point against every box per candidate",
-                   reference_ms=reference, target_ratio=10.0, candidates=len(poses), points=len(points),
-                   count_disagreement=disagree)
+    print(
+        f"  collision_scoring: {len(poses)} candidates, {len(points)} points: ours {ours:.2f} ms, NumPy "
+        f"{reference:.1f} ms, counts differing by {disagree} (float32 vs float64 at box faces)",
+        file=sys.stderr,
+    )
+    return figures(
+        ours_ms=ours,
+        reference="NumPy, every point against every box per candidate",
+        reference_ms=reference,
+        target_ratio=10.0,
+        candidates=len(poses),
+        points=len(points),
+        count_disagreement=disagree,
+    )
 
 
 @benchmark("grasp_network")
@@ -56,7 +64,11 @@ def grasp_network():
         forward = median_ms(lambda: generator.model(x), 10)
     T = np.eye(4)
     whole = median_ms(lambda: generator.generate(points, flags.astype(bool), T), 10)
-    print(f"  grasp_network: {NUM_POINTS} points, forward {forward:.1f} ms, generator {whole:.1f} ms "
-          f"({torch.get_num_threads()} threads)", file=sys.stderr)
-    return figures(ours_ms=forward, generator_ms=whole, target_ms=150.0, points=NUM_POINTS,
-                   threads=torch.get_num_threads())
+    print(
+        f"  grasp_network: {NUM_POINTS} points, forward {forward:.1f} ms, generator {whole:.1f} ms "
+        f"({torch.get_num_threads()} threads)",
+        file=sys.stderr,
+    )
+    return figures(
+        ours_ms=forward, generator_ms=whole, target_ms=150.0, points=NUM_POINTS, threads=torch.get_num_threads()
+    )

@@ -18,7 +18,6 @@ def _frame():
     return frame.depth.astype(np.float32), frame.intrinsics
 
 
-
 @benchmark("cloud_registration")
 def cloud_registration():
     import open3d as o3d
@@ -38,10 +37,19 @@ def cloud_registration():
 
     ref_points = len(open3d_pipeline().points)
     reference = median_ms(open3d_pipeline)
-    print(f"  cloud_registration: ours {ours:.1f} ms ({ours_points} points), "
-          f"Open3D {reference:.1f} ms ({ref_points} points)", file=sys.stderr)
-    return figures(ours_ms=ours, reference="Open3D create_from_depth_image + voxel_down_sample + remove_radius_outlier",
-                   reference_ms=reference, target_ratio=3.0, ours_points=ours_points, reference_points=ref_points)
+    print(
+        f"  cloud_registration: ours {ours:.1f} ms ({ours_points} points), "
+        f"Open3D {reference:.1f} ms ({ref_points} points)",
+        file=sys.stderr,
+    )
+    return figures(
+        ours_ms=ours,
+        reference="Open3D create_from_depth_image + voxel_down_sample + remove_radius_outlier",
+        reference_ms=reference,
+        target_ratio=3.0,
+        ours_points=ours_points,
+        reference_points=ref_points,
+    )
 
 
 @benchmark("segmentation")
@@ -62,11 +70,24 @@ def segmentation():
     model_size = segmenter.input_size
     sizes = sorted({model_size, 640})
     work = paths.REPO_ROOT / "build" / "bench"
-    cmd = [str(ensure_train_venv()), str(paths.REPO_ROOT / "benchmarks" / "torch_seg_latency.py"),
-           "--model", str(paths.MODELS_DIR / "fruit_seg.pt"), "--sizes", *map(str, sizes), "--export-dir", str(work)]
+    cmd = [
+        str(ensure_train_venv()),
+        str(paths.REPO_ROOT / "benchmarks" / "torch_seg_latency.py"),
+        "--model",
+        str(paths.MODELS_DIR / "fruit_seg.pt"),
+        "--sizes",
+        *map(str, sizes),
+        "--export-dir",
+        str(work),
+    ]
     env = dict(os.environ, YOLO_OFFLINE="1", YOLO_CONFIG_DIR=str(work / "ultralytics"), PYTHONPATH="")
-    torch_side = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True, env=env,
-                                           cwd=str(work) if work.exists() else None).stdout.strip().splitlines()[-1])
+    torch_side = json.loads(
+        subprocess.run(
+            cmd, check=True, capture_output=True, text=True, env=env, cwd=str(work) if work.exists() else None
+        )
+        .stdout.strip()
+        .splitlines()[-1]
+    )
     options = ort.SessionOptions()
     options.intra_op_num_threads = torch_side["threads"]
     ours, reference = {}, {}
@@ -76,16 +97,27 @@ def segmentation():
         name = session.get_inputs()[0].name
         for _ in range(3):
             session.run(None, {name: x})
-        ours[size] = median_ms(lambda: session.run(None, {name: x}), repeats=20)
+        ours[size] = median_ms(lambda session=session, name=name, x=x: session.run(None, {name: x}), repeats=20)
         reference[size] = torch_side["forward_ms"][str(size)]
-        print(f"  segmentation {size}: ONNX Runtime {ours[size]:.1f} ms, PyTorch {reference[size]:.1f} ms "
-              f"(ratio {reference[size] / ours[size]:.2f})", file=sys.stderr)
+        print(
+            f"  segmentation {size}: ONNX Runtime {ours[size]:.1f} ms, PyTorch {reference[size]:.1f} ms "
+            f"(ratio {reference[size] / ours[size]:.2f})",
+            file=sys.stderr,
+        )
     frame, _ = _colour_frame()
     end_to_end = median_ms(lambda: segmenter.segment(frame), repeats=10)
-    return figures(ours_ms=ours[model_size], reference=f"PyTorch {torch_side['torch']} forward of the same model",
-                   reference_ms=reference[model_size], target_ratio=None, model_size=model_size,
-                   ours_640_ms=ours[640], reference_640_ms=reference[640], ratio_640=reference[640] / ours[640],
-                   end_to_end_ms=end_to_end, threads=torch_side["threads"])
+    return figures(
+        ours_ms=ours[model_size],
+        reference=f"PyTorch {torch_side['torch']} forward of the same model",
+        reference_ms=reference[model_size],
+        target_ratio=None,
+        model_size=model_size,
+        ours_640_ms=ours[640],
+        reference_640_ms=reference[640],
+        ratio_640=reference[640] / ours[640],
+        end_to_end_ms=end_to_end,
+        threads=torch_side["threads"],
+    )
 
 
 def _colour_frame():

@@ -41,9 +41,23 @@ def rot_err(R, R_target):
 
 
 class NumpyIlqr:
-    def __init__(self, kin, lower, upper, vmax, dt=0.05, control_weight=1e-2, limit_weight=1e4, joint_margin=0.05,
-                 velocity_fraction=0.8, max_iterations=100, tolerance=1e-7, stop_pos=1e-4, stop_rot=1e-3,
-                 stop_tolerance=1e-3):
+    def __init__(
+        self,
+        kin,
+        lower,
+        upper,
+        vmax,
+        dt=0.05,
+        control_weight=1e-2,
+        limit_weight=1e4,
+        joint_margin=0.05,
+        velocity_fraction=0.8,
+        max_iterations=100,
+        tolerance=1e-7,
+        stop_pos=1e-4,
+        stop_rot=1e-3,
+        stop_tolerance=1e-3,
+    ):
         self.kin = kin
         self.lo, self.hi = lower + joint_margin, upper - joint_margin
         self.vmax = vmax * velocity_fraction
@@ -71,7 +85,10 @@ class NumpyIlqr:
         c += 0.5 * self.W * np.sum(np.maximum(x[1:] - self.hi, 0) ** 2 + np.maximum(self.lo - x[1:], 0) ** 2)
         for step, target, wp, wr in keypoints:
             T, _ = self.kin.forward_jacobian(x[step])
-            c += 0.5 * (wp**2 * np.sum((T[:3, 3] - target[:3, 3]) ** 2) + wr**2 * np.sum(rot_err(T[:3, :3], target[:3, :3]) ** 2))
+            c += 0.5 * (
+                wp**2 * np.sum((T[:3, 3] - target[:3, 3]) ** 2)
+                + wr**2 * np.sum(rot_err(T[:3, :3], target[:3, :3]) ** 2)
+            )
         return c
 
     def reached(self, x, keypoints):
@@ -79,8 +96,10 @@ class NumpyIlqr:
         for step, target, _, _ in keypoints:
             scale = 1.0 if step == last else 10.0
             T, _ = self.kin.forward_jacobian(x[step])
-            if np.linalg.norm(T[:3, 3] - target[:3, 3]) > scale * self.stop_pos or \
-                    np.linalg.norm(rot_err(T[:3, :3], target[:3, :3])) > scale * self.stop_rot:
+            if (
+                np.linalg.norm(T[:3, 3] - target[:3, 3]) > scale * self.stop_pos
+                or np.linalg.norm(rot_err(T[:3, :3], target[:3, :3])) > scale * self.stop_rot
+            ):
                 return False
         return True
 
@@ -99,8 +118,9 @@ class NumpyIlqr:
         cost, reg = self.cost(x, u, keypoints), 1e-6
         K = np.zeros((horizon, n, n))
         k = np.zeros((horizon, n))
-        for it in range(self.max_iterations):
-            def state_cost(t):
+        for it in range(self.max_iterations):  # noqa: B007 (the count is returned)
+
+            def state_cost(t, x=x):
                 lx, lxx = np.zeros(n), np.zeros((n, n))
                 over, under = x[t] > self.hi, x[t] < self.lo
                 lx += self.W * (np.where(over, x[t] - self.hi, 0) + np.where(under, x[t] - self.lo, 0))

@@ -6,8 +6,9 @@ import numpy as np
 from fruitpack import _core
 
 
-def numpy_counts(geometry, poses: np.ndarray, openings: np.ndarray, points: np.ndarray,
-                 target: np.ndarray) -> np.ndarray:
+def numpy_counts(
+    geometry, poses: np.ndarray, openings: np.ndarray, points: np.ndarray, target: np.ndarray
+) -> np.ndarray:
     out = np.zeros((len(poses), 3), np.int64)
     pts = points.astype(np.float64)
     not_target = target == 0
@@ -15,7 +16,7 @@ def numpy_counts(geometry, poses: np.ndarray, openings: np.ndarray, points: np.n
         boxes = _core.gripper_boxes(geometry, float(w))
         q = (pts - T[:3, 3]) @ T[:3, :3]
 
-        def inside(box):
+        def inside(box, q=q):
             return np.all(np.abs(q - box.center) <= box.size / 2, axis=1)
 
         out[k, 0] = np.count_nonzero(inside(boxes.body[0]) | inside(boxes.body[1]))

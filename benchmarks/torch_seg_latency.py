@@ -43,8 +43,9 @@ def main():
     copy = args.export_dir / args.model.name
     shutil.copyfile(args.model, copy)
     for size in args.sizes:
-        exported = YOLO(str(copy), task="segment").export(format="onnx", imgsz=size, opset=17, simplify=True,
-                                                               dynamic=False, verbose=False)
+        exported = YOLO(str(copy), task="segment").export(
+            format="onnx", imgsz=size, opset=17, simplify=True, dynamic=False, verbose=False
+        )
         target = args.export_dir / f"{args.model.stem}_{size}.onnx"
         os.replace(exported, target)
         out["onnx"][str(size)] = str(target)

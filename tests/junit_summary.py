@@ -53,7 +53,7 @@ def main(argv):
     files = list(result_files(argv))
     # rosunit-NAME.xml holds the cases of the rostest whose wrapper is rostest-test_NAME.xml
     # (or rostest-NAME.xml) in the same folder.
-    cases = {(f.parent, f.name[len("rosunit-"):]) for f in files if f.name.startswith("rosunit-")}
+    cases = {(f.parent, f.name[len("rosunit-") :]) for f in files if f.name.startswith("rosunit-")}
     totals = [0, 0, 0]
     failures = []
     for f in files:
@@ -68,8 +68,8 @@ def main(argv):
             totals[1] += 1
             continue
         if f.name.startswith("rostest-"):
-            name = f.name[len("rostest-"):]
-            name = name[len("test_"):] if name.startswith("test_") else name
+            name = f.name[len("rostest-") :]
+            name = name[len("test_") :] if name.startswith("test_") else name
             if (f.parent, name) in cases:
                 if fl == 0:
                     continue  # its cases are counted from the rosunit file

@@ -9,8 +9,25 @@ source "$ROOT/tests/test_env.sh"
 
 section() { printf '\n=== %s ===\n' "$*"; }
 
+section "style: ruff check, ruff format --check, clang-format"
+# One JUnit case per check; what each reports is printed here.
+style_case() {  # name, command...
+  local name=$1; shift
+  if out=$("$@" 2>&1); then
+    echo "<testsuite><testcase name=\"$name\"/></testsuite>" > "$RESULTS/style-$name.xml"
+  else
+    echo "$out" | tail -40
+    echo "<testsuite><testcase name=\"$name\"><failure message=\"$name reported problems\"/></testcase></testsuite>" \
+      > "$RESULTS/style-$name.xml"
+  fi
+}
+style_case ruff-check ruff check "$ROOT"
+style_case ruff-format ruff format --check "$ROOT"
+mapfile -t cpp_files < <(git -C "$ROOT" ls-files '*.cpp' '*.hpp' '*.h')
+style_case clang-format clang-format --dry-run -Werror "${cpp_files[@]/#/$ROOT/}"
+
 section "pytest (src_py/tests, tests)"
-python -m pytest -p no:cacheprovider --junitxml="$RESULTS/pytest.xml" -q
+python -m pytest -p no:cacheprovider --junitxml="$RESULTS/pytest.xml" -q --durations=25
 rc=$?
 # pytest exit 5 = nothing collected; 2-4 = interrupted, internal or usage error; a signal
 # leaves no XML at all: each of these is a failure here, not a pass.

@@ -9,7 +9,7 @@ straight segments alone still kept 3 of 8, the carried sphere without them 8 of 
 
 import numpy as np
 
-from fruitpack import _core, paths
+from fruitpack import _core
 from fruitpack.config import grip_for
 from fruitpack.evaluation import grasps as evaluation
 from fruitpack.grasping.detection import GraspDetector
@@ -44,8 +44,7 @@ def _pick(seed, planner, detector, segmenter, cell, force, speed):
     _follow(runner, planner.viewpoint(_q(runner), view_pose("top"))["states"])
     frame = runner.world.render("wrist")
     points, _ = _core.CloudRegistration().process(frame.depth, frame.intrinsics.K)
-    det = detector.detect(points, frame.intrinsics.K, evaluation.instance_image(frame, segmenter), 0,
-                          frame.camera_pose)
+    det = detector.detect(points, frame.intrinsics.K, evaluation.instance_image(frame, segmenter), 0, frame.camera_pose)
     if not det.success:
         return "no grasp"
     grasp = frame.camera_pose @ det.selection.grasps.poses[0]

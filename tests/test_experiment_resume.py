@@ -23,8 +23,25 @@ def lines(path):
 
 
 def experiment(out, *extra):
-    return [sys.executable, "-m", "fruitpack.cli", "experiment", "--fruit", "apple", "--scenes", "2", "--count", "2",
-            "--seed", "11", "--minutes", "8", "--out", str(out), *extra]
+    return [
+        sys.executable,
+        "-m",
+        "fruitpack.cli",
+        "experiment",
+        "--fruit",
+        "apple",
+        "--scenes",
+        "2",
+        "--count",
+        "2",
+        "--seed",
+        "11",
+        "--minutes",
+        "8",
+        "--out",
+        str(out),
+        *extra,
+    ]
 
 
 def test_an_experiment_killed_in_its_second_scene_resumes_with_every_attempt_once(tmp_path):
@@ -44,7 +61,9 @@ def test_an_experiment_killed_in_its_second_scene_resumes_with_every_attempt_onc
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
         log.close()
-    assert killed, f"the second scene gave no attempt in {LIMIT_S:.0f} s:\n{(tmp_path / 'first.log').read_text()[-3000:]}"
+    assert killed, (
+        f"the second scene gave no attempt in {LIMIT_S:.0f} s:\n{(tmp_path / 'first.log').read_text()[-3000:]}"
+    )
     first_scene = next(out.glob("scene_000_*"))
     recorded = (first_scene / "attempts.jsonl").read_bytes()
     first_lines = [a for a in lines(out / "attempts.jsonl") if a["scene"] == 0]

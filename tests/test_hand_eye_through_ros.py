@@ -17,10 +17,14 @@ import pytest
 pytest.importorskip("rospkg")
 
 from fruitpack.calibration.handeye import transform_error  # noqa: E402
-from fruitpack.robot.params import load_hand_eye  # noqa: E402
-from fruitpack.robot.transforms import quaternion_to_matrix  # noqa: E402
-from fruitpack.robot.params import camera_mount_matrix  # noqa: E402
-from fruitpack.robot.transforms import mount_offset_matrix  # noqa: E402
+from fruitpack.robot.params import (
+    camera_mount_matrix,  # noqa: E402
+    load_hand_eye,  # noqa: E402
+)
+from fruitpack.robot.transforms import (
+    mount_offset_matrix,  # noqa: E402
+    quaternion_to_matrix,  # noqa: E402
+)
 
 OFFSET = "[0.006, -0.004, 0.005, 0.025, -0.02, 0.03]"  # calibration.launch's default, given explicitly
 
@@ -36,8 +40,13 @@ class Launch:
         self.port = _free_port()
         self.env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{self.port}")
         self.log = open(log, "w")
-        self.proc = subprocess.Popen(["roslaunch", "-p", str(self.port), "fruitpack_bringup", *args], env=self.env,
-                                     stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True)
+        self.proc = subprocess.Popen(
+            ["roslaunch", "-p", str(self.port), "fruitpack_bringup", *args],
+            env=self.env,
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
 
     def run(self, *cmd, timeout=600):
         return subprocess.run(list(cmd), env=self.env, capture_output=True, text=True, timeout=timeout)
@@ -81,8 +90,14 @@ def test_calibrate_through_ros_then_the_tray_cells_in_world(tmp_path):
     mm, deg = transform_error(T, camera_mount_matrix(mount_offset_matrix(json.loads(OFFSET))))
     assert mm < 2.0 and deg < 0.5, (mm, deg)
 
-    sim = Launch(tmp_path / "sim.log", "sim.launch", "loop:=false", "count:=0", f"true_mount_offset:={OFFSET}",
-                 f"hand_eye_calibration:={yaml_path}")
+    sim = Launch(
+        tmp_path / "sim.log",
+        "sim.launch",
+        "loop:=false",
+        "count:=0",
+        f"true_mount_offset:={OFFSET}",
+        f"hand_eye_calibration:={yaml_path}",
+    )
     try:
         checked = sim.run("fruitpack", "calibrate-handeye", "--verify", "--timeout", "120", "--json")
     finally:

@@ -15,8 +15,11 @@ roslaunch_config = pytest.importorskip("roslaunch.config")
 STUB_LAUNCHES = {
     # the arguments hw.launch passes, as the real launch files declare them (facts.md sections 2, 3)
     "franka_control": ("franka_control.launch", ["robot_ip", "load_gripper"], "franka_control_node"),
-    "realsense2_camera": ("rs_camera.launch", ["align_depth", "serial_no", "color_width", "color_height",
-                                               "color_fps", "depth_fps"], "realsense2_camera_manager"),
+    "realsense2_camera": (
+        "rs_camera.launch",
+        ["align_depth", "serial_no", "color_width", "color_height", "color_fps", "depth_fps"],
+        "realsense2_camera_manager",
+    ),
 }
 
 
@@ -24,14 +27,17 @@ def _stub_packages(root):
     for name in ("franka_control", "realsense2_camera", "controller_manager", "velocity_controllers"):
         pkg = root / name
         (pkg / "launch").mkdir(parents=True)
-        (pkg / "package.xml").write_text(f'<?xml version="1.0"?><package format="2"><name>{name}</name>'
-                                         '<version>0.0.0</version><description>test stand-in</description>'
-                                         '<maintainer email="t@t">t</maintainer><license>BSD</license></package>')
+        (pkg / "package.xml").write_text(
+            f'<?xml version="1.0"?><package format="2"><name>{name}</name>'
+            "<version>0.0.0</version><description>test stand-in</description>"
+            '<maintainer email="t@t">t</maintainer><license>BSD</license></package>'
+        )
         if name in STUB_LAUNCHES:
             launch, args, node = STUB_LAUNCHES[name]
             decl = "".join(f'<arg name="{a}"/>' for a in args)
-            (pkg / "launch" / launch).write_text(f'<launch>{decl}<node pkg="{name}" type="{node}" name="{node}"/>'
-                                                 "</launch>")
+            (pkg / "launch" / launch).write_text(
+                f'<launch>{decl}<node pkg="{name}" type="{node}" name="{node}"/></launch>'
+            )
 
 
 def test_missing_drivers_are_named_with_their_source():
@@ -46,12 +52,21 @@ def test_missing_drivers_are_named_with_their_source():
 def test_with_the_drivers_present_hw_launch_passes_roslaunchs_check(tmp_path):
     _stub_packages(tmp_path)
     env = dict(os.environ, ROS_PACKAGE_PATH=f"{tmp_path}{os.pathsep}{os.environ.get('ROS_PACKAGE_PATH', '')}")
-    out = subprocess.run(["fruitpack", "check-hw-launch", "--controller", "plain", "--json"], env=env,
-                         capture_output=True, text=True, timeout=180)
+    out = subprocess.run(
+        ["fruitpack", "check-hw-launch", "--controller", "plain", "--json"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert out.returncode == 0, out.stdout + out.stderr
     nodes = set(json.loads(out.stdout.strip().splitlines()[-1])["nodes"])
-    assert {"/franka_control_node", "/hand_eye_publisher", "/velocity_controller_spawner",
-            "/realsense2_camera_manager"} <= nodes, nodes
+    assert {
+        "/franka_control_node",
+        "/hand_eye_publisher",
+        "/velocity_controller_spawner",
+        "/realsense2_camera_manager",
+    } <= nodes, nodes
     # each on its machine, with franka_state_controller at 1 kHz for fruitpack's controller
     import rospkg
 
@@ -60,7 +75,9 @@ def test_with_the_drivers_present_hw_launch_passes_roslaunchs_check(tmp_path):
     try:
         cfg = roslaunch_config.load_config_default(
             [(path, ["robot_ip:=172.16.0.2", "controller:=plain", "rt_host:=127.0.0.1", "gpu_host:=localhost"])],
-            None, verbose=False)
+            None,
+            verbose=False,
+        )
     finally:
         os.environ["ROS_PACKAGE_PATH"] = env["ROS_PACKAGE_PATH"].split(os.pathsep, 1)[1]
     where = {n.name: cfg.machines[n.machine_name].address for n in cfg.nodes}

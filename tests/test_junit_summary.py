@@ -1,4 +1,5 @@
 """The closing summary of `make test`: counts, the failed cases named, the exit status."""
+
 import sys
 from pathlib import Path
 
@@ -6,9 +7,11 @@ sys.path.insert(0, str(Path(__file__).parent))
 import junit_summary  # noqa: E402
 
 PASSING = '<testsuite><testcase classname="a" name="ok"/><testcase name="skip"><skipped/></testcase></testsuite>'
-FAILING = ('<testsuite><testcase classname="GraspingNodesTest" name="test_1">'
-           '<failure message="0.041 not less than 0.03">Traceback ...</failure></testcase>'
-           '<testcase name="test_2"/></testsuite>')
+FAILING = (
+    '<testsuite><testcase classname="GraspingNodesTest" name="test_1">'
+    '<failure message="0.041 not less than 0.03">Traceback ...</failure></testcase>'
+    '<testcase name="test_2"/></testsuite>'
+)
 
 
 def test_the_failed_case_is_named_with_its_message(tmp_path, capsys):
@@ -30,7 +33,9 @@ def test_a_passing_run_lists_no_failures_and_exits_0(tmp_path, capsys):
 
 
 def test_a_long_message_is_cut(tmp_path, capsys):
-    (tmp_path / "x.xml").write_text(f'<testsuite><testcase name="t"><error message="{"y" * 1000}"/></testcase></testsuite>')
+    (tmp_path / "x.xml").write_text(
+        f'<testsuite><testcase name="t"><error message="{"y" * 1000}"/></testcase></testsuite>'
+    )
     assert junit_summary.main([str(tmp_path)]) == 1
     line = capsys.readouterr().out.splitlines()[-2]
     assert line.endswith(" ...") and len(line) < 400

@@ -9,8 +9,16 @@ import pytest
 roslaunch_config = pytest.importorskip("roslaunch.config")
 rospkg = pytest.importorskip("rospkg")
 
-RT = {"/fruitpack_sim", "/robot_state_publisher", "/hand_eye_publisher", "/planner", "/controller",
-      "/cloud_registration", "/collision_scoring", "/picking_loop"}
+RT = {
+    "/fruitpack_sim",
+    "/robot_state_publisher",
+    "/hand_eye_publisher",
+    "/planner",
+    "/controller",
+    "/cloud_registration",
+    "/collision_scoring",
+    "/picking_loop",
+}
 GPU = {"/segmentation", "/grid_detector", "/grasp_detector", "/next_best_view"}
 
 
@@ -24,8 +32,13 @@ def _nodes(cfg):
 
 
 def test_two_machines_puts_each_node_on_its_spec_machine():
-    cfg = _load("two_machines.launch", "rt_host:=127.0.0.1", "gpu_host:=localhost", "user:=lab",
-                "env_loader:=/opt/fruitpack/env_loader.sh")
+    cfg = _load(
+        "two_machines.launch",
+        "rt_host:=127.0.0.1",
+        "gpu_host:=localhost",
+        "user:=lab",
+        "env_loader:=/opt/fruitpack/env_loader.sh",
+    )
     nodes = _nodes(cfg)
     assert set(nodes) == RT | GPU
     for name, node in nodes.items():
@@ -48,10 +61,22 @@ def test_sim_launch_is_the_two_halves_on_one_machine():
 def test_roslaunch_lists_the_nodes_of_two_machines_with_both_hosts_local():
     import subprocess
 
-    out = subprocess.run(["roslaunch", "--nodes", "fruitpack_bringup", "two_machines.launch", "rt_host:=localhost",
-                          "gpu_host:=127.0.0.1"], capture_output=True, text=True, timeout=60)
+    out = subprocess.run(
+        [
+            "roslaunch",
+            "--nodes",
+            "fruitpack_bringup",
+            "two_machines.launch",
+            "rt_host:=localhost",
+            "gpu_host:=127.0.0.1",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 0, out.stderr
     assert set(out.stdout.split()) == RT | GPU
-    check = subprocess.run(["roslaunch", "--files", "fruitpack_bringup", "two_machines.launch"], capture_output=True,
-                           text=True, timeout=60)
+    check = subprocess.run(
+        ["roslaunch", "--files", "fruitpack_bringup", "two_machines.launch"], capture_output=True, text=True, timeout=60
+    )
     assert check.returncode == 0 and "rt.launch" in check.stdout and "gpu.launch" in check.stdout, check.stderr

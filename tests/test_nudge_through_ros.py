@@ -15,8 +15,9 @@ EPISODE_LIMIT_S = 600.0
 
 
 def test_apples_in_the_crate_corners_are_left_without_nudges_and_placed_with_them(tmp_path):
-    without = run_episode("apple", 2, 2, tmp_path / "without", timeout_s=EPISODE_LIMIT_S, layout="corners",
-                          extra_args=("max_nudges:=0",))
+    without = run_episode(
+        "apple", 2, 2, tmp_path / "without", timeout_s=EPISODE_LIMIT_S, layout="corners", extra_args=("max_nudges:=0",)
+    )
     assert without["finished"], without
     assert without["stop_reason"] == "no graspable fruit from any view", without
     # (A grasp tried on a corner apple may drop it on the way: the grip holds by friction alone.)

@@ -35,11 +35,30 @@ def test_rt_and_gpu_halves_as_two_launches_complete_a_pick(tmp_path):
     env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}")
     attempts = tmp_path / "attempts.jsonl"
     logs = [open(tmp_path / f"{name}.log", "w") for name in ("rt", "gpu")]
-    rt = subprocess.Popen(["roslaunch", "-p", str(port), "fruitpack_bringup", "rt.launch", "count:=2", "seed:=11",
-                           "max_placed:=1", f"attempts_path:={attempts}"], env=env, stdout=logs[0],
-                          stderr=subprocess.STDOUT, start_new_session=True)
-    gpu = subprocess.Popen(["roslaunch", "--wait", "fruitpack_bringup", "gpu.launch"], env=env, stdout=logs[1],
-                           stderr=subprocess.STDOUT, start_new_session=True)
+    rt = subprocess.Popen(
+        [
+            "roslaunch",
+            "-p",
+            str(port),
+            "fruitpack_bringup",
+            "rt.launch",
+            "count:=2",
+            "seed:=11",
+            "max_placed:=1",
+            f"attempts_path:={attempts}",
+        ],
+        env=env,
+        stdout=logs[0],
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
+    gpu = subprocess.Popen(
+        ["roslaunch", "--wait", "fruitpack_bringup", "gpu.launch"],
+        env=env,
+        stdout=logs[1],
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
     lines, start = [], time.time()
     try:
         while time.time() - start < LIMIT_S and rt.poll() is None and gpu.poll() is None:

@@ -28,6 +28,7 @@ def main():
     args = ap.parse_args()
 
     from fruitpack import workcell
+
     if args.inner:
         workcell.load_workcell()["crate"]["inner_size"] = list(args.inner)  # this process only
     from fruitpack import _core
@@ -67,22 +68,25 @@ def main():
             body = world.fruit_body_ids[inside[pick]]
             joint = world.model.body_jntadr[body]
             adr, dof = world.model.jnt_qposadr[joint], world.model.jnt_dofadr[joint]
-            world.data.qpos[adr:adr + 3] = [2.0 + 0.2 * removed, 2.0, 0.5]  # far off the table
-            world.data.qvel[dof:dof + 6] = 0.0
+            world.data.qpos[adr : adr + 3] = [2.0 + 0.2 * removed, 2.0, 0.5]  # far off the table
+            world.data.qvel[dof : dof + 6] = 0.0
             mujoco.mj_forward(world.model, world.data)
             for _ in range(400):
                 runner.command([0.0] * 7)
                 runner.step()
             removed += 1
             print(f"  seed {seed}: {removed} out", flush=True)
-        print(f"crate {' x '.join(f'{v:.2f}' for v in size)} m, {args.fruit} x {args.count}, seed {seed}: "
-              f"clears at most {removed} of {args.count}", flush=True)
+        print(
+            f"crate {' x '.join(f'{v:.2f}' for v in size)} m, {args.fruit} x {args.count}, seed {seed}: "
+            f"clears at most {removed} of {args.count}",
+            flush=True,
+        )
 
 
 def _sampled_grasps():
     poses = []
     for tilt in np.radians([0, 15, 30, 45]):
-        for azimuth in (np.radians(np.arange(0, 360, 30)) if tilt > 0 else [0.0]):
+        for azimuth in np.radians(np.arange(0, 360, 30)) if tilt > 0 else [0.0]:
             z = np.array([np.sin(tilt) * np.cos(azimuth), np.sin(tilt) * np.sin(azimuth), -np.cos(tilt)])
             base = Rotation.align_vectors([z], [[0.0, 0.0, 1.0]])[0].as_matrix()
             for roll in np.radians(np.arange(0, 180, 15)):

@@ -78,11 +78,11 @@ int main(int argc, char** argv) {
     q += 0.001 * loop.update(t, q, 0.001);
     if (loop.mode() == ControllerMode::Idle) loop.start(p, t);
   }
-  std::printf("{\"compute_p50_ms\": %.6f, \"compute_p99_ms\": %.6f, \"compute_max_ms\": %.6f, "
-              "\"period_p50_ms\": %.4f, \"period_p99_ms\": %.4f, \"period_max_ms\": %.4f, \"overruns\": %d, "
-              "\"cycles\": %zu}\n",
-              pct(compute, 0.5), pct(compute, 0.99), *std::max_element(compute.begin(), compute.end()),
-              pct(periods, 0.5), pct(periods, 0.99), *std::max_element(periods.begin(), periods.end()), overruns,
-              periods.size());
+  std::printf(
+      "{\"compute_p50_ms\": %.6f, \"compute_p99_ms\": %.6f, \"compute_max_ms\": %.6f, "
+      "\"period_p50_ms\": %.4f, \"period_p99_ms\": %.4f, \"period_max_ms\": %.4f, \"overruns\": %d, "
+      "\"cycles\": %zu}\n",
+      pct(compute, 0.5), pct(compute, 0.99), *std::max_element(compute.begin(), compute.end()), pct(periods, 0.5),
+      pct(periods, 0.99), *std::max_element(periods.begin(), periods.end()), overruns, periods.size());
   return 0;
 }

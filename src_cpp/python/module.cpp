@@ -12,8 +12,8 @@
 #include "fruitpack/gripper_collision.hpp"
 #include "fruitpack/ilqr_planner.hpp"
 #include "fruitpack/inverse_kinematics.hpp"
-#include "fruitpack/motion_planner.hpp"
 #include "fruitpack/joint_velocity_controller.hpp"
+#include "fruitpack/motion_planner.hpp"
 #include "fruitpack/robot_kinematics.hpp"
 #include "fruitpack/workcell.hpp"
 
@@ -51,8 +51,10 @@ py::dict planToDict(const MotionPlan& p) {
   d["stop_reason"] = toString(p.ilqr.reason);
   d["cost"] = p.ilqr.cost;
   d["solve_time_ms"] = p.ilqr.solve_time_ms;
-  if (p.collision) d["collision"] = py::make_tuple(p.collision->knot, p.collision->link, p.collision->obstacle);
-  else d["collision"] = py::none();
+  if (p.collision)
+    d["collision"] = py::make_tuple(p.collision->knot, p.collision->link, p.collision->obstacle);
+  else
+    d["collision"] = py::none();
   return d;
 }
 }  // namespace
@@ -73,7 +75,8 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("base_link", &fruitpack::RobotKinematics::baseLink)
       .def_property_readonly("tip_link", &fruitpack::RobotKinematics::tipLink)
       .def(
-          "forward", [](const fruitpack::RobotKinematics& k, const fruitpack::JointVector& q) {
+          "forward",
+          [](const fruitpack::RobotKinematics& k, const fruitpack::JointVector& q) {
             return Eigen::Matrix4d(k.forward(q).matrix());
           },
           py::arg("q"), "4x4 pose of the tip in the base frame")
@@ -96,10 +99,14 @@ PYBIND11_MODULE(_core, m) {
                                                                                   : "none");
           },
           [](CloudRegistrationOptions& o, const std::string& v) {
-            if (v == "radius") o.outlier_removal = OutlierRemoval::Radius;
-            else if (v == "statistical") o.outlier_removal = OutlierRemoval::Statistical;
-            else if (v == "none") o.outlier_removal = OutlierRemoval::None;
-            else throw std::invalid_argument("outlier_removal is radius, statistical or none");
+            if (v == "radius")
+              o.outlier_removal = OutlierRemoval::Radius;
+            else if (v == "statistical")
+              o.outlier_removal = OutlierRemoval::Statistical;
+            else if (v == "none")
+              o.outlier_removal = OutlierRemoval::None;
+            else
+              throw std::invalid_argument("outlier_removal is radius, statistical or none");
           })
       .def_readwrite("outlier_neighbours", &CloudRegistrationOptions::outlier_neighbours)
       .def_readwrite("outlier_radius", &CloudRegistrationOptions::outlier_radius)
@@ -112,8 +119,8 @@ PYBIND11_MODULE(_core, m) {
           "process",
           [](const CloudRegistration& reg, py::array depth, const Eigen::Matrix3d& K, py::object mask) {
             if (depth.ndim() != 2) throw std::invalid_argument("depth must be a 2-D image");
-            CameraIntrinsics k{static_cast<int>(depth.shape(1)), static_cast<int>(depth.shape(0)), K(0, 0), K(1, 1),
-                               K(0, 2), K(1, 2)};
+            CameraIntrinsics k{
+                static_cast<int>(depth.shape(1)), static_cast<int>(depth.shape(0)), K(0, 0), K(1, 1), K(0, 2), K(1, 2)};
             py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> m;
             const std::uint8_t* mp = nullptr;
             if (!mask.is_none()) {
@@ -174,8 +181,9 @@ PYBIND11_MODULE(_core, m) {
   m.def(
       "gripper_hits_workcell",
       [](const GripperGeometry& g, py::array_t<double, py::array::c_style | py::array::forcecast> grasps,
-         const std::vector<double>& openings, const std::vector<std::tuple<std::string, Eigen::Matrix4d, Eigen::Vector3d>>& boxes,
-         double approach, int samples, double margin) {
+         const std::vector<double>& openings,
+         const std::vector<std::tuple<std::string, Eigen::Matrix4d, Eigen::Vector3d>>& boxes, double approach,
+         int samples, double margin) {
         if (grasps.ndim() != 3 || grasps.shape(1) != 4 || grasps.shape(2) != 4)
           throw std::invalid_argument("grasps must be (N, 4, 4) poses");
         std::vector<Eigen::Isometry3d> poses(static_cast<std::size_t>(grasps.shape(0)));
@@ -196,7 +204,8 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("geometry", &GripperCollisionScorer::geometry)
       .def(
           "score",
-          [](const GripperCollisionScorer& scorer, py::array_t<double, py::array::c_style | py::array::forcecast> grasps,
+          [](const GripperCollisionScorer& scorer,
+             py::array_t<double, py::array::c_style | py::array::forcecast> grasps,
              py::array_t<double, py::array::c_style | py::array::forcecast> openings,
              py::array_t<float, py::array::c_style | py::array::forcecast> points, py::object target) {
             if (grasps.ndim() != 3 || grasps.shape(1) != 4 || grasps.shape(2) != 4)
@@ -276,13 +285,15 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("position_margin", &ControllerLimits::position_margin);
   py::class_<JointVelocityController>(m, "JointVelocityController")
       .def(py::init<ControllerLimits>())
-      .def("start", [](JointVelocityController& c, const std::vector<ArmVector>& states,
-                       const std::vector<ArmVector>& controls, const std::vector<ArmMatrix>& gains, double dt,
-                       double t0, double scaling) {
-        ReferencePlan p{states, controls, gains, dt};
-        return c.start(p, t0, scaling);
-      }, py::arg("states"), py::arg("controls"), py::arg("gains"), py::arg("dt"), py::arg("t0"),
-         py::arg("velocity_scaling") = 1.0)
+      .def(
+          "start",
+          [](JointVelocityController& c, const std::vector<ArmVector>& states, const std::vector<ArmVector>& controls,
+             const std::vector<ArmMatrix>& gains, double dt, double t0, double scaling) {
+            ReferencePlan p{states, controls, gains, dt};
+            return c.start(p, t0, scaling);
+          },
+          py::arg("states"), py::arg("controls"), py::arg("gains"), py::arg("dt"), py::arg("t0"),
+          py::arg("velocity_scaling") = 1.0)
       .def("update", &JointVelocityController::update, py::arg("t"), py::arg("q"), py::arg("period"))
       .def("stop", &JointVelocityController::stop)
       .def_property_readonly("mode", [](const JointVelocityController& c) { return toString(c.mode()); })
@@ -374,11 +385,9 @@ PYBIND11_MODULE(_core, m) {
              return std::make_unique<MotionPlanner>(urdf, toIso(tcp_to_camera), world, options, ilqr);
            }),
            py::arg("urdf_xml"), py::arg("tcp_to_camera"), py::arg("boxes"), py::arg("options") = MotionOptions{},
-           py::arg("ilqr") = IlqrOptions{},
-           "boxes: (name, 4x4 pose of the box centre, half sizes) of the workcell")
-      .def("viewpoint", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& cam) {
-        return planToDict(p.viewpoint(q0, toIso(cam)));
-      })
+           py::arg("ilqr") = IlqrOptions{}, "boxes: (name, 4x4 pose of the box centre, half sizes) of the workcell")
+      .def("viewpoint", [](const MotionPlanner& p, const JointVector& q0,
+                           const Eigen::Matrix4d& cam) { return planToDict(p.viewpoint(q0, toIso(cam))); })
       .def(
           "grasp",
           [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& g, double opening) {
@@ -392,27 +401,32 @@ PYBIND11_MODULE(_core, m) {
              double opening) { return planToDict(p.dispose(q0, toIso(g), toIso(cell), opening)); },
           py::arg("q0"), py::arg("grasp_pose"), py::arg("cell_pose"), py::arg("opening") = 0.0,
           "opening: the fingers' opening while they carry the fruit (m); 0: fully open")
-      .def("return_to_view", [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& cell,
-                                const Eigen::Matrix4d& cam) {
-        return planToDict(p.returnToView(q0, toIso(cell), toIso(cam)));
-      })
+      .def("return_to_view",
+           [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& cell, const Eigen::Matrix4d& cam) {
+             return planToDict(p.returnToView(q0, toIso(cell), toIso(cam)));
+           })
       .def(
           "push",
           [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& start, const Eigen::Matrix4d& end) {
             return planToDict(p.push(q0, toIso(start), toIso(end)));
           },
           py::arg("q0"), py::arg("start"), py::arg("end"), "the fingers closed: down to start, on to end")
-      .def("back_off", [](const MotionPlanner& p, const Eigen::Matrix4d& pose, double extra_height) {
-        return toMat(p.backOff(toIso(pose), extra_height));
-      }, py::arg("pose"), py::arg("extra_height") = 0.0)
+      .def(
+          "back_off",
+          [](const MotionPlanner& p, const Eigen::Matrix4d& pose, double extra_height) {
+            return toMat(p.backOff(toIso(pose), extra_height));
+          },
+          py::arg("pose"), py::arg("extra_height") = 0.0)
       .def("options", [](const MotionPlanner& p) { return p.options(); })
       .def("set_options", &MotionPlanner::setOptions, "new horizons, threshold, escape knots: the reason if refused")
-      .def("allow_contact", [](MotionPlanner& p, const std::string& link, const std::string& box) {
-        p.collisionChecker().allow(link, box);
-      })
-      .def("collision", [](const MotionPlanner& p, const JointVector& q, double opening, double carried_radius) -> py::object {
-        const auto c = p.collisionChecker().check(q, opening, carried_radius);
-        if (!c) return py::none();
-        return py::make_tuple(c->link, c->obstacle);
-      }, py::arg("q"), py::arg("opening") = 0.08, py::arg("carried_radius") = 0.0);
+      .def("allow_contact", [](MotionPlanner& p, const std::string& link,
+                               const std::string& box) { p.collisionChecker().allow(link, box); })
+      .def(
+          "collision",
+          [](const MotionPlanner& p, const JointVector& q, double opening, double carried_radius) -> py::object {
+            const auto c = p.collisionChecker().check(q, opening, carried_radius);
+            if (!c) return py::none();
+            return py::make_tuple(c->link, c->obstacle);
+          },
+          py::arg("q"), py::arg("opening") = 0.08, py::arg("carried_radius") = 0.0);
 }

@@ -2,12 +2,12 @@
 
 #include "kdl_eigen.hpp"
 
+#include <urdf_model/model.h>
+#include <urdf_parser/urdf_parser.h>
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/tree.hpp>
 #include <kdl_parser/kdl_parser.hpp>
-#include <urdf_model/model.h>
-#include <urdf_parser/urdf_parser.h>
 
 #include <cmath>
 #include <map>
@@ -55,8 +55,8 @@ bool sphereMissesBox(const Eigen::Vector3d& centre, double radius, const WorldBo
 // (hand frame * mount * slide by +-opening/2).
 struct Body {
   std::string link;
-  int segment = -1;      // index into the chain's segments (frame after that segment)
-  int finger_side = 0;   // +1 left, -1 right, 0 not a finger
+  int segment = -1;     // index into the chain's segments (frame after that segment)
+  int finger_side = 0;  // +1 left, -1 right, 0 not a finger
   Eigen::Isometry3d finger_origin = Eigen::Isometry3d::Identity();  // finger joint origin in the hand
   std::vector<LinkCapsule> capsules;
   std::vector<LinkBox> boxes;

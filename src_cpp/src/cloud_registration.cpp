@@ -27,8 +27,7 @@ CloudRegistration::CloudRegistration(CloudRegistrationOptions options) { setOpti
 
 void CloudRegistration::setOptions(const CloudRegistrationOptions& o) {
   if (!(o.min_depth >= 0) || !(o.max_depth > o.min_depth) || !(o.voxel_size >= 0) || o.outlier_neighbours < 1 ||
-      o.median_window < 1 || o.median_window % 2 == 0 ||
-      !(o.outlier_radius > 0) || !(o.outlier_std_ratio > 0)) {
+      o.median_window < 1 || o.median_window % 2 == 0 || !(o.outlier_radius > 0) || !(o.outlier_std_ratio > 0)) {
     throw std::invalid_argument("cloud registration options out of range");
   }
   options_ = o;
@@ -41,12 +40,24 @@ inline float median9(float* p) {
   auto sort2 = [](float& a, float& b) {
     if (a > b) std::swap(a, b);
   };
-  sort2(p[1], p[2]); sort2(p[4], p[5]); sort2(p[7], p[8]);
-  sort2(p[0], p[1]); sort2(p[3], p[4]); sort2(p[6], p[7]);
-  sort2(p[1], p[2]); sort2(p[4], p[5]); sort2(p[7], p[8]);
-  sort2(p[0], p[3]); sort2(p[5], p[8]); sort2(p[4], p[7]);
-  sort2(p[3], p[6]); sort2(p[1], p[4]); sort2(p[2], p[5]);
-  sort2(p[4], p[7]); sort2(p[4], p[2]); sort2(p[6], p[4]);
+  sort2(p[1], p[2]);
+  sort2(p[4], p[5]);
+  sort2(p[7], p[8]);
+  sort2(p[0], p[1]);
+  sort2(p[3], p[4]);
+  sort2(p[6], p[7]);
+  sort2(p[1], p[2]);
+  sort2(p[4], p[5]);
+  sort2(p[7], p[8]);
+  sort2(p[0], p[3]);
+  sort2(p[5], p[8]);
+  sort2(p[4], p[7]);
+  sort2(p[3], p[6]);
+  sort2(p[1], p[4]);
+  sort2(p[2], p[5]);
+  sort2(p[4], p[7]);
+  sort2(p[4], p[2]);
+  sort2(p[6], p[4]);
   sort2(p[4], p[2]);
   return p[4];
 }

@@ -7,7 +7,8 @@
 namespace fruitpack {
 
 ContactGuard::ContactGuard(double max_age) : max_age_(max_age) {
-  if (!(max_age > 0.0) || !std::isfinite(max_age)) throw std::invalid_argument("ContactGuard: max_age must be positive");
+  if (!(max_age > 0.0) || !std::isfinite(max_age))
+    throw std::invalid_argument("ContactGuard: max_age must be positive");
 }
 
 std::string ContactGuard::arm(double force_limit) {

@@ -137,11 +137,11 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
   auto finish = [&](StopReason reason, std::string message) {
     result.reason = reason;
     result.message = std::move(message);
-    result.solve_time_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    result.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     return result;
   };
-  if (q0_in.size() != kArmDof || !finite(q0_in)) return finish(StopReason::InvalidInput, "q0 must hold 7 finite values");
+  if (q0_in.size() != kArmDof || !finite(q0_in))
+    return finish(StopReason::InvalidInput, "q0 must hold 7 finite values");
   for (int j = 0; j < kArmDof; ++j) {
     if (q0_in[j] < lower_[j] - kJointLimitTolerance || q0_in[j] > upper_[j] + kJointLimitTolerance) {
       return finish(StopReason::InvalidInput, "q0 is outside the limits of joint " + std::to_string(j + 1));
@@ -307,8 +307,7 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
     u.swap(un);
     cost = new_cost;
     reg = std::max(reg / 10.0, 1e-9);
-    if (decrease < options_.tolerance ||
-        (decrease < options_.stop_tolerance && keypointsReached(x, keypoints))) {
+    if (decrease < options_.tolerance || (decrease < options_.stop_tolerance && keypointsReached(x, keypoints))) {
       reason = StopReason::Converged;
       break;
     }

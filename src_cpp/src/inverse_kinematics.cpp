@@ -17,8 +17,7 @@ Eigen::Matrix<double, 6, 1> poseErrorVector(const Eigen::Isometry3d& current, co
 
 namespace {
 
-IkResult solveFrom(const RobotKinematics& kin, const Eigen::Isometry3d& target, JointVector q,
-                   const IkOptions& o) {
+IkResult solveFrom(const RobotKinematics& kin, const Eigen::Isometry3d& target, JointVector q, const IkOptions& o) {
   const JointVector lo = kin.lowerLimits().array() + o.joint_margin;
   const JointVector hi = kin.upperLimits().array() - o.joint_margin;
   q = q.cwiseMax(lo).cwiseMin(hi);

@@ -44,7 +44,8 @@ std::string planProblem(const ReferencePlan& plan, const ControllerLimits& limit
     const ArmVector& x = plan.states[k];
     if (!x.allFinite()) return "plan states must be finite";
     for (int j = 0; j < kArmDof; ++j) {
-      if (x[j] < limits.position_min[j] - kJointLimitTolerance || x[j] > limits.position_max[j] + kJointLimitTolerance) {
+      if (x[j] < limits.position_min[j] - kJointLimitTolerance ||
+          x[j] > limits.position_max[j] + kJointLimitTolerance) {
         std::ostringstream s;
         s << "plan state " << k << " is outside the joint limits (joint " << j + 1 << " at " << x[j] << " rad, limits ["
           << limits.position_min[j] << ", " << limits.position_max[j] << "])";
@@ -180,8 +181,8 @@ ArmVector JointVelocityController::limit(const ArmVector& target, const ArmVecto
                              tracking ? kTrackingAccelerationFraction : 1.0, v_, a_);
 }
 
-ArmVector limitedVelocityStep(const ControllerLimits& limits, const ArmVector& target_in, const ArmVector& q,
-                              double dt, double acceleration_fraction, ArmVector& v_io, ArmVector& a_io) {
+ArmVector limitedVelocityStep(const ControllerLimits& limits, const ArmVector& target_in, const ArmVector& q, double dt,
+                              double acceleration_fraction, ArmVector& v_io, ArmVector& a_io) {
   ArmVector out;
   for (int j = 0; j < kArmDof; ++j) {
     const double vmax = limits.velocity_max[j], amax = limits.acceleration_max[j], jmax = limits.jerk_max[j];

@@ -61,8 +61,8 @@ std::string MotionPlanner::checkOptions(const MotionOptions& o) {
   if (o.escape_knots < 0) return "escape_knots must not be negative";
   if (!(o.carried_radius >= 0.0) || !std::isfinite(o.carried_radius)) return "the carried radius must not be negative";
   if (!(o.line_tolerance > 0.0) || !std::isfinite(o.line_tolerance)) return "the line tolerance must be positive";
-  if (!(o.line_position_weight > 0.0) || !(o.line_orientation_weight > 0.0) ||
-      !std::isfinite(o.line_position_weight) || !std::isfinite(o.line_orientation_weight)) {
+  if (!(o.line_position_weight > 0.0) || !(o.line_orientation_weight > 0.0) || !std::isfinite(o.line_position_weight) ||
+      !std::isfinite(o.line_orientation_weight)) {
     return "the line weights must be positive";
   }
   if (!(o.smoothness_weight >= 0.0) || !std::isfinite(o.smoothness_weight)) {
@@ -89,7 +89,8 @@ Eigen::Isometry3d MotionPlanner::backOff(const Eigen::Isometry3d& pose, double e
   const Eigen::Vector3d approach = pose.linear().col(2);
   double distance = options_.z_offset;
   const double rise = -approach.z();  // height gained per metre backed off
-  if (rise > 0.1) distance = std::max(distance, (options_.clearance_height + extra_height - pose.translation().z()) / rise);
+  if (rise > 0.1)
+    distance = std::max(distance, (options_.clearance_height + extra_height - pose.translation().z()) / rise);
   Eigen::Isometry3d out = pose;
   out.translation() -= distance * approach;
   return out;
@@ -194,8 +195,9 @@ MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int ho
     return plan;
   }
   std::vector<JointVector> knots(plan.ilqr.states.begin(), plan.ilqr.states.end());
-  plan.collision = collision_.checkPath(knots, options_.collision_substeps, opening > 0.0 ? opening : options_.gripper_opening,
-                                        options_.escape_knots, carried.radius, carried.from_knot, carried.until_knot);
+  plan.collision =
+      collision_.checkPath(knots, options_.collision_substeps, opening > 0.0 ? opening : options_.gripper_opening,
+                           options_.escape_knots, carried.radius, carried.from_knot, carried.until_knot);
   if (plan.collision) {
     std::ostringstream s;
     s << plan.collision->link << " hits " << plan.collision->obstacle << " at knot " << plan.collision->knot;
@@ -219,8 +221,8 @@ double MotionPlanner::timeScale(const IlqrResult& r) const {
     scale = std::max(scale, u.cwiseAbs().cwiseQuotient(vmax).maxCoeff() / options_.retime_velocity_fraction);
   }
   for (std::size_t t = 0; t + 1 < r.states.size(); ++t) {
-    const double step = (kinematics_.forward(r.states[t + 1]).translation() -
-                         kinematics_.forward(r.states[t]).translation()).norm();
+    const double step =
+        (kinematics_.forward(r.states[t + 1]).translation() - kinematics_.forward(r.states[t]).translation()).norm();
     scale = std::max(scale, step / options_.dt / options_.retime_tcp_speed);
   }
   return std::min(scale, 1.0);

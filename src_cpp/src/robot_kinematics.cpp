@@ -2,14 +2,14 @@
 
 #include "kdl_eigen.hpp"
 
+#include <urdf_model/model.h>
+#include <urdf_parser/urdf_parser.h>
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/jntarray.hpp>
 #include <kdl/tree.hpp>
 #include <kdl_parser/kdl_parser.hpp>
-#include <urdf_model/model.h>
-#include <urdf_parser/urdf_parser.h>
 
 #include <fstream>
 #include <sstream>
@@ -38,8 +38,7 @@ struct RobotKinematics::Impl {
   }
 };
 
-RobotKinematics::RobotKinematics(const std::string& urdf_xml, const std::string& base_link,
-                                 const std::string& tip_link)
+RobotKinematics::RobotKinematics(const std::string& urdf_xml, const std::string& base_link, const std::string& tip_link)
     : impl_(std::make_unique<Impl>()) {
   impl_->base = base_link;
   impl_->tip = tip_link;

@@ -47,8 +47,8 @@ bool VelocityCommandGuard::commandFresh(double t) const {
 double VelocityCommandGuard::stopTimeBound() const {
   double worst = 0.0;
   for (int j = 0; j < kArmDof; ++j) {
-    worst = std::max(worst, std::abs(v_[j]) / limits_.acceleration_max[j] +
-                                limits_.acceleration_max[j] / limits_.jerk_max[j]);
+    worst = std::max(worst,
+                     std::abs(v_[j]) / limits_.acceleration_max[j] + limits_.acceleration_max[j] / limits_.jerk_max[j]);
   }
   return worst + 0.002;
 }

@@ -38,8 +38,8 @@ std::vector<WorldBox> boxes(const WorkcellGeometry& g, double wall_margin) {
 std::vector<WorldBox> workcellBoxes(const WorkcellGeometry& g) { return boxes(g, 0.0); }
 
 double crateWallTolerance(const WorkcellGeometry& g) {
-  const double half_diagonal = 0.5 * std::hypot(g.crate_inner_size.x() + 2 * g.crate_wall,
-                                                g.crate_inner_size.y() + 2 * g.crate_wall);
+  const double half_diagonal =
+      0.5 * std::hypot(g.crate_inner_size.x() + 2 * g.crate_wall, g.crate_inner_size.y() + 2 * g.crate_wall);
   return g.crate_position_tolerance + half_diagonal * std::sin(g.crate_yaw_tolerance);
 }
 

@@ -111,7 +111,7 @@ TEST(CloudRegistration, RadiusFilterKeepsExactlyWhatPclKeeps) {
     std::normal_distribution<float> g(0.0f, 0.01f);
     std::uniform_real_distribution<float> u(-0.1f, 0.1f);
     for (int i = 0; i < 3000; ++i) pts.emplace_back(g(rng) * 3, g(rng) * 3, 0.5f + g(rng));  // a dense blob
-    for (int i = 0; i < 300; ++i) pts.emplace_back(u(rng), u(rng), 0.5f + u(rng));            // sparse outliers
+    for (int i = 0; i < 300; ++i) pts.emplace_back(u(rng), u(rng), 0.5f + u(rng));           // sparse outliers
     pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
     for (const auto& p : pts) cloud->points.emplace_back(p.x(), p.y(), p.z());
     cloud->width = static_cast<std::uint32_t>(cloud->size());

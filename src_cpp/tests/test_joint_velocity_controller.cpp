@@ -49,8 +49,8 @@ ReferencePlan randomPlan(std::mt19937& rng, int n, double scale, bool adversaria
   for (int t = 0; t < n; ++t) {
     ArmVector u;
     for (int j = 0; j < 7; ++j) u[j] = g(rng);
-    if (adversarial && t % 7 == 3) u *= 1e3;       // steps far over the limits
-    if (adversarial && t % 11 == 5) u = -u;        // sudden reversals
+    if (adversarial && t % 7 == 3) u *= 1e3;  // steps far over the limits
+    if (adversarial && t % 11 == 5) u = -u;   // sudden reversals
     p.controls.push_back(u);
     p.states.push_back(p.states.back() + 0.05 * u);
     p.gains.push_back(-2.0 * ArmMatrix::Identity());

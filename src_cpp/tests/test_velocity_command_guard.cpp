@@ -76,7 +76,7 @@ TEST(VelocityCommandGuard, FollowsAFreshCommandAndBrakesWithinTheStopBoundWhenIt
     if (arm.step().cwiseAbs().maxCoeff() == 0.0) stopped_at = arm.t;
   }
   ASSERT_GT(stopped_at, 0.0);
-  EXPECT_LE(stopped_at - braking_from + kDt, bound) << "bound " << bound;  // (its first period included)
+  EXPECT_LE(stopped_at - braking_from + kDt, bound) << "bound " << bound;          // (its first period included)
   for (int k = 0; k < 100; ++k) EXPECT_EQ(arm.step().cwiseAbs().maxCoeff(), 0.0);  // and stays at rest
   arm.expectWithinLimits();
 }

@@ -12,17 +12,17 @@ import importlib.util
 import json
 import sys
 import time
-from typing import Callable, Dict, Iterable, Optional
+from collections.abc import Callable, Iterable
 
 import numpy as np
 
 from fruitpack import paths
 
-BENCHMARKS: Dict[str, Callable[[], dict]] = {}
+BENCHMARKS: dict[str, Callable[[], dict]] = {}
 BENCHMARK_DIR = paths.REPO_ROOT / "benchmarks"
 
 
-def load_benchmarks() -> Dict[str, Callable[[], dict]]:
+def load_benchmarks() -> dict[str, Callable[[], dict]]:
     for path in sorted(BENCHMARK_DIR.glob("bench_*.py")):
         name = f"fruitpack_benchmarks.{path.stem}"
         if name in sys.modules:
@@ -37,8 +37,15 @@ def load_benchmarks() -> Dict[str, Callable[[], dict]]:
 def figures(ours_ms=None, reference=None, reference_ms=None, target_ratio=None, target_ms=None, **extra) -> dict:
     """The SPEC's benchmark record; ratio = reference_ms / ours_ms, null without a reference."""
     ratio = reference_ms / ours_ms if (reference_ms and ours_ms) else None
-    return {"ours_ms": ours_ms, "reference": reference, "reference_ms": reference_ms, "ratio": ratio,
-            "target_ratio": target_ratio, "target_ms": target_ms, **extra}
+    return {
+        "ours_ms": ours_ms,
+        "reference": reference,
+        "reference_ms": reference_ms,
+        "ratio": ratio,
+        "target_ratio": target_ratio,
+        "target_ms": target_ms,
+        **extra,
+    }
 
 
 def median_ms(fn: Callable[[], object], repeats: int = 5) -> float:
@@ -59,7 +66,7 @@ def benchmark(name: str):
     return register
 
 
-def run_benchmarks(names: Optional[Iterable[str]] = None, out_dir=None) -> dict:
+def run_benchmarks(names: Iterable[str] | None = None, out_dir=None) -> dict:
     load_benchmarks()
     names = list(names or BENCHMARKS)
     unknown = [n for n in names if n not in BENCHMARKS]

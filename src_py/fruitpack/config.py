@@ -3,8 +3,7 @@ launch files, the dynamic_reconfigure defaults and the Python package all read."
 
 from __future__ import annotations
 
-from functools import lru_cache
-from typing import Optional
+from functools import cache
 
 import yaml
 
@@ -13,13 +12,13 @@ from fruitpack import paths
 CONFIG_PATH = paths.CATKIN_SRC / "fruitpack_description" / "config" / "fruitpack.yaml"
 
 
-@lru_cache(maxsize=None)
+@cache
 def load_config() -> dict:
     with open(paths.require(CONFIG_PATH)) as f:
         return yaml.safe_load(f)
 
 
-def grip_for(kind: str, config: Optional[dict] = None):
+def grip_for(kind: str, config: dict | None = None):
     """(force N, closing speed m/s) of the grasp on a fruit kind, from grasping.grip (of
     `config`, a fruitpack.yaml mapping; default the file's)."""
     grip = (config or load_config())["grasping"]["grip"]

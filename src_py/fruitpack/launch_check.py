@@ -10,11 +10,10 @@ import re
 import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Dict, List
 
-SOURCES: Dict[str, str] = {
+SOURCES: dict[str, str] = {
     "franka_control": "from franka_ros (frankaemika/franka_ros with a libfranka matching the robot's system version; "
-                      "Noetic on Ubuntu 20.04: apt install ros-noetic-franka-ros)",
+    "Noetic on Ubuntu 20.04: apt install ros-noetic-franka-ros)",
     "franka_gripper": "from franka_ros (as franka_control)",
     "franka_description": "from franka_ros (as franka_control)",
     "realsense2_camera": "from the realsense-ros ROS 1 wrapper with librealsense2 (apt install ros-noetic-realsense2-camera)",
@@ -31,7 +30,7 @@ def launch_path() -> Path:
     return Path(rospkg.RosPack().get_path("fruitpack_bringup")) / "launch" / "hw.launch"
 
 
-def required_packages(path: Path, controller: str = "guarded") -> List[str]:
+def required_packages(path: Path, controller: str = "guarded") -> list[str]:
     """Packages hw.launch finds or runs nodes from, and the controller type's package."""
     text = path.read_text()
     names = set(FIND.findall(text)) | {n.get("pkg") for n in ET.fromstring(text).iter("node")}
@@ -60,17 +59,22 @@ def check(controller: str = "guarded", robot_ip: str = "172.16.0.2") -> dict:
         except rospkg.ResourceNotFound:
             missing.append({"package": name, "from": SOURCES.get(name, "from this repository (make setup)")})
     if controller == "guarded" and not _plugin_built():
-        missing.append({"package": "fruitpack_control (its plugin)", "from":
-                        "not built: `make setup` builds it only only where controller_interface, hardware_interface, pluginlib and "
-                        "realtime_tools are installed (apt install ros-noetic-ros-control ros-noetic-realtime-tools), "
-                        "then rebuilt; or controller:=plain for supervised tests"})
+        missing.append(
+            {
+                "package": "fruitpack_control (its plugin)",
+                "from": "not built: `make setup` builds it only only where controller_interface, hardware_interface, pluginlib and "
+                "realtime_tools are installed (apt install ros-noetic-ros-control ros-noetic-realtime-tools), "
+                "then rebuilt; or controller:=plain for supervised tests",
+            }
+        )
     result = {"launch": str(path), "controller": controller, "missing": missing, "nodes": []}
     if missing:
         return result
     args = [f"robot_ip:={robot_ip}", f"controller:={controller}"]
     for flag in ("--files", "--nodes"):
-        out = subprocess.run(["roslaunch", flag, "fruitpack_bringup", "hw.launch", *args], capture_output=True,
-                             text=True, timeout=120)
+        out = subprocess.run(
+            ["roslaunch", flag, "fruitpack_bringup", "hw.launch", *args], capture_output=True, text=True, timeout=120
+        )
         if out.returncode != 0:
             raise RuntimeError(f"roslaunch {flag} hw.launch failed: {out.stderr.strip()[-2000:]}")
         if flag == "--nodes":

@@ -4,19 +4,15 @@ the motion parameters of fruitpack.yaml."""
 
 from __future__ import annotations
 
-from typing import Optional
-
 import numpy as np
 
 from fruitpack import _core, paths
 from fruitpack.config import load_config
-from fruitpack.robot.params import load_gripper_params, load_robot_params
-from fruitpack.robot.params import R_LINK_TO_OPTICAL, camera_mount_matrix
+from fruitpack.robot.params import R_LINK_TO_OPTICAL, camera_mount_matrix, load_gripper_params, load_robot_params
 from fruitpack.workcell import crate, static_boxes
 
 
-
-def tcp_to_camera(urdf: Optional[str] = None, mount: Optional[np.ndarray] = None) -> np.ndarray:
+def tcp_to_camera(urdf: str | None = None, mount: np.ndarray | None = None) -> np.ndarray:
     """panda_hand_tcp -> camera_color_optical_frame: (link8 -> tcp)^-1 * mount * optical."""
     urdf = urdf or paths.URDF_PATH.read_text()
     q = load_robot_params().ready_pose
@@ -27,7 +23,7 @@ def tcp_to_camera(urdf: Optional[str] = None, mount: Optional[np.ndarray] = None
     return np.linalg.inv(np.linalg.inv(T_link8) @ T_tcp) @ T_mount
 
 
-def motion_options() -> "_core.MotionOptions":
+def motion_options() -> _core.MotionOptions:
     cfg = load_config()["motion"]
     g = load_gripper_params()
     o = _core.MotionOptions()
@@ -54,14 +50,16 @@ def motion_options() -> "_core.MotionOptions":
     return o
 
 
-def make_motion_planner(options: Optional["_core.MotionOptions"] = None) -> "_core.MotionPlanner":
+def make_motion_planner(options: _core.MotionOptions | None = None) -> _core.MotionPlanner:
     urdf = paths.URDF_PATH.read_text()
-    return _core.MotionPlanner(urdf, tcp_to_camera(urdf), [tuple(b) for b in static_boxes()],
-                               options or motion_options())
+    return _core.MotionPlanner(
+        urdf, tcp_to_camera(urdf), [tuple(b) for b in static_boxes()], options or motion_options()
+    )
 
 
-def back_off_plan(states: np.ndarray, from_knot: float, distance: float,
-                  kinematics: "_core.RobotKinematics") -> np.ndarray:
+def back_off_plan(
+    states: np.ndarray, from_knot: float, distance: float, kinematics: _core.RobotKinematics
+) -> np.ndarray:
     """Joint states that take the arm back along an executed plan's path, from where it stopped
     (`from_knot`, fractional) through the earlier knots until the TCP has gone `distance` back
     (or the plan's start; the last step cut to the distance): an approach stopped on contact

@@ -7,9 +7,9 @@ planner settings (the thesis's cost, the smoothness cost, retiming) on the same 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -23,12 +23,12 @@ from fruitpack.robot.params import load_robot_params
 from fruitpack.workcell import crate, tray, view_pose
 
 CONTROL_PERIOD = 0.001  # s, the controller's rate
-SAMPLE_EVERY = 5        # control periods between recorded arm states
+SAMPLE_EVERY = 5  # control periods between recorded arm states
 MAX_TILT = np.radians(25.0)
 TRAJECTORIES = ("grasp", "dispose", "return")
 
 
-def controller_limits(kin) -> "_core.ControllerLimits":
+def controller_limits(kin) -> _core.ControllerLimits:
     robot = load_robot_params()
     limits = _core.ControllerLimits()
     limits.position_min, limits.position_max = np.array(kin.lower_limits), np.array(kin.upper_limits)
@@ -38,7 +38,7 @@ def controller_limits(kin) -> "_core.ControllerLimits":
     return limits
 
 
-def track(plan: dict, limits, max_seconds: float = 60.0) -> Tuple[np.ndarray, np.ndarray]:
+def track(plan: dict, limits, max_seconds: float = 60.0) -> tuple[np.ndarray, np.ndarray]:
     """Runs a planner's plan (dict of fruitpack._core.MotionPlanner) through the controller on
     an ideal arm: the arm's joints every SAMPLE_EVERY periods, and the times of those samples."""
     controller = _core.JointVelocityController(limits)
@@ -55,8 +55,10 @@ def track(plan: dict, limits, max_seconds: float = 60.0) -> Tuple[np.ndarray, np
             samples.append(q.copy())
             times.append(t)
         if t > max_seconds:
-            raise RuntimeError(f"the controller did not finish a {len(plan['controls']) * plan['dt']:.2f} s plan "
-                               f"in {max_seconds:.0f} s")
+            raise RuntimeError(
+                f"the controller did not finish a {len(plan['controls']) * plan['dt']:.2f} s plan "
+                f"in {max_seconds:.0f} s"
+            )
     samples.append(q.copy())
     times.append(t)
     return np.array(samples), np.array(times)
@@ -76,7 +78,9 @@ def line_deviation(kin, plan: dict, samples: np.ndarray, times: np.ndarray) -> f
         on = (times >= first * plan["dt"]) & (times <= last * plan["dt"])
         if on.any():
             tcp = np.array([kin.forward(q)[:3, 3] for q in samples[on]])
-            worst = max(worst, float(distance_from_segment(tcp, np.asarray(start)[:3, 3], np.asarray(end)[:3, 3]).max()))
+            worst = max(
+                worst, float(distance_from_segment(tcp, np.asarray(start)[:3, 3], np.asarray(end)[:3, 3]).max())
+            )
     return worst
 
 
@@ -84,8 +88,11 @@ def random_grasp(rng: np.random.Generator) -> np.ndarray:
     """A grasp pose in the crate: 4 cm inside the walls, 3 to 9 cm above the floor, any
     closing direction, the approach tilted up to MAX_TILT from straight down."""
     lo, hi = crate().inner_bounds()
-    position = [rng.uniform(lo[0] + 0.04, hi[0] - 0.04), rng.uniform(lo[1] + 0.04, hi[1] - 0.04),
-                lo[2] + rng.uniform(0.03, 0.09)]
+    position = [
+        rng.uniform(lo[0] + 0.04, hi[0] - 0.04),
+        rng.uniform(lo[1] + 0.04, hi[1] - 0.04),
+        lo[2] + rng.uniform(0.03, 0.09),
+    ]
     yaw = rng.uniform(0.0, np.pi)
     T = top_down_grasp_pose(position, closing_axis=(np.cos(yaw), np.sin(yaw), 0.0))
     tilt_axis = np.array([rng.normal(), rng.normal(), 0.0])
@@ -101,8 +108,8 @@ class TrackedPlan:
     trajectory: str
     feasible: bool
     reason: str = ""
-    planned_s: float = 0.0          # knots x dt of the plan as sent to the controller
-    tracked_s: float = 0.0          # until the controller finished
+    planned_s: float = 0.0  # knots x dt of the plan as sent to the controller
+    tracked_s: float = 0.0  # until the controller finished
     line_deviation_mm: float = 0.0  # largest TCP distance from the straight segments while on them
     final_joint_error_rad: float = 0.0
 
@@ -112,31 +119,38 @@ class SettingSummary:
     setting: str
     smoothness_weight: float
     retime: bool
-    feasible: Dict[str, str] = field(default_factory=dict)          # "k of n" per trajectory
-    mean_duration_s: Dict[str, float] = field(default_factory=dict)
-    line_deviation_mm: Dict[str, Dict[str, float]] = field(default_factory=dict)  # median, p95, max
-    final_joint_error_rad_max: Dict[str, float] = field(default_factory=dict)
+    feasible: dict[str, str] = field(default_factory=dict)  # "k of n" per trajectory
+    mean_duration_s: dict[str, float] = field(default_factory=dict)
+    line_deviation_mm: dict[str, dict[str, float]] = field(default_factory=dict)  # median, p95, max
+    final_joint_error_rad_max: dict[str, float] = field(default_factory=dict)
 
 
-def default_settings() -> List[Tuple[str, "_core.MotionOptions"]]:
+def default_settings() -> list[tuple[str, _core.MotionOptions]]:
     """The thesis's cost; fruitpack.yaml's planner; the same with retiming."""
     thesis = motion_options()
     thesis.smoothness_weight, thesis.retime = 0.0, False
     ours = motion_options()
     retimed = motion_options()
     retimed.retime = True
-    return [("thesis cost", thesis), (f"smoothness {ours.smoothness_weight:g}" + (", retimed" if ours.retime else ""),
-                                      ours), (f"smoothness {retimed.smoothness_weight:g}, retimed", retimed)]
+    return [
+        ("thesis cost", thesis),
+        (f"smoothness {ours.smoothness_weight:g}" + (", retimed" if ours.retime else ""), ours),
+        (f"smoothness {retimed.smoothness_weight:g}, retimed", retimed),
+    ]
 
 
-def evaluate(grasps: int = 100, seed: int = 0, out: Optional[Path] = None,
-             settings: Optional[Sequence[Tuple[str, "_core.MotionOptions"]]] = None) -> dict:
+def evaluate(
+    grasps: int = 100,
+    seed: int = 0,
+    out: Path | None = None,
+    settings: Sequence[tuple[str, _core.MotionOptions]] | None = None,
+) -> dict:
     kin = _core.RobotKinematics.from_file(str(paths.URDF_PATH))
     limits = controller_limits(kin)
     robot = load_robot_params()
     settings = list(settings or default_settings())
     cells = tray().fruit_cells()
-    outcomes: List[TrackedPlan] = []
+    outcomes: list[TrackedPlan] = []
     summaries = []
     for name, options in settings:
         planner = make_motion_planner(options)
@@ -144,7 +158,7 @@ def evaluate(grasps: int = 100, seed: int = 0, out: Optional[Path] = None,
         if not view["feasible"]:
             raise RuntimeError(f"{name}: the top view is unreachable from the ready pose: {view['reason']}")
         rng = np.random.default_rng(seed)  # the same grasps and cells for every setting
-        mine: List[TrackedPlan] = []
+        mine: list[TrackedPlan] = []
         for i in tqdm(range(grasps), desc=f"eval-tracking {name}", unit="grasp"):
             T = random_grasp(rng)
             cell_rc = cells[int(rng.integers(len(cells)))]
@@ -177,7 +191,7 @@ def evaluate(grasps: int = 100, seed: int = 0, out: Optional[Path] = None,
     return summary
 
 
-def _summarise(name: str, options, rows: List[TrackedPlan]) -> SettingSummary:
+def _summarise(name: str, options, rows: list[TrackedPlan]) -> SettingSummary:
     s = SettingSummary(name, float(options.smoothness_weight), bool(options.retime))
     for kind in TRAJECTORIES:
         tried = [r for r in rows if r.trajectory == kind]
@@ -186,14 +200,18 @@ def _summarise(name: str, options, rows: List[TrackedPlan]) -> SettingSummary:
         if ok:
             dev = np.array([r.line_deviation_mm for r in ok])
             s.mean_duration_s[kind] = float(np.mean([r.tracked_s for r in ok]))
-            s.line_deviation_mm[kind] = {"median": float(np.median(dev)), "p95": float(np.percentile(dev, 95)),
-                                         "max": float(dev.max())}
+            s.line_deviation_mm[kind] = {
+                "median": float(np.median(dev)),
+                "p95": float(np.percentile(dev, 95)),
+                "max": float(dev.max()),
+            }
             s.final_joint_error_rad_max[kind] = float(max(r.final_joint_error_rad for r in ok))
     return s
 
 
-def _plot(path: Path, rows: List[TrackedPlan], names: List[str]) -> None:
+def _plot(path: Path, rows: list[TrackedPlan], names: list[str]) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -208,8 +226,10 @@ def _plot(path: Path, rows: List[TrackedPlan], names: List[str]) -> None:
     axes[0].legend()
     width = 0.8 / max(len(names), 1)
     for k, name in enumerate(names):
-        means = [np.mean([r.tracked_s for r in rows if r.setting == name and r.trajectory == kind and r.feasible] or [0])
-                 for kind in TRAJECTORIES]
+        means = [
+            np.mean([r.tracked_s for r in rows if r.setting == name and r.trajectory == kind and r.feasible] or [0])
+            for kind in TRAJECTORIES
+        ]
         axes[1].bar(np.arange(len(TRAJECTORIES)) + k * width, means, width, label=name)
     axes[1].set_xticks(np.arange(len(TRAJECTORIES)) + 0.4 - width / 2, TRAJECTORIES)
     axes[1].set_ylabel("mean seconds to run")

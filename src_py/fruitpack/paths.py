@@ -16,8 +16,7 @@ def require(path: Path) -> Path:
     """Return ``path`` or fail with a message naming it (the package runs from the repo)."""
     if not path.exists():
         raise FileNotFoundError(
-            f"{path} not found: fruitpack runs from a checkout of the repository "
-            "(installed editable by `make setup`)"
+            f"{path} not found: fruitpack runs from a checkout of the repository (installed editable by `make setup`)"
         )
     return path
 
@@ -34,10 +33,20 @@ def code_version() -> str:
     import subprocess
 
     try:
-        head = subprocess.run(["git", "-C", str(REPO_ROOT), "log", "-1", "--format=%h", "--", ".", *NOT_CODE],
-                              capture_output=True, text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no", "--",
-                                ".", *NOT_CODE], capture_output=True, text=True, timeout=10, check=True).stdout.strip()
+        head = subprocess.run(
+            ["git", "-C", str(REPO_ROOT), "log", "-1", "--format=%h", "--", ".", *NOT_CODE],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no", "--", ".", *NOT_CODE],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return head + ("+changes" if dirty else "")

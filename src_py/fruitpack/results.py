@@ -1,9 +1,9 @@
 """Writing an evaluation's results: one JSON line per outcome and the summary, side by side."""
 
 import json
+from collections.abc import Iterable
 from dataclasses import asdict
 from pathlib import Path
-from typing import Iterable
 
 
 def write_results(out: Path, stem: str, outcomes: Iterable, summary: dict) -> None:

@@ -7,12 +7,12 @@ normal approximation collapses to [p, p] at p = 0 or 1."""
 from __future__ import annotations
 
 import math
-from typing import List, Optional, Sequence, Tuple
+from collections.abc import Sequence
 
 Z95 = 1.959963984540054  # two-sided 95 % quantile of the standard normal
 
 
-def wilson_interval(successes: float, n: float, z: float = Z95) -> Optional[List[float]]:
+def wilson_interval(successes: float, n: float, z: float = Z95) -> list[float] | None:
     """[low, high] of the Wilson score interval for `successes` out of `n`; None when n is 0
     (no rate, so no interval)."""
     if n < 0 or successes < 0 or successes > n:
@@ -26,7 +26,7 @@ def wilson_interval(successes: float, n: float, z: float = Z95) -> Optional[List
     return [max(0.0, centre - half), min(1.0, centre + half)]
 
 
-def paired_difference(a: Sequence[float], b: Sequence[float], z: float = Z95) -> Tuple[float, List[float]]:
+def paired_difference(a: Sequence[float], b: Sequence[float], z: float = Z95) -> tuple[float, list[float]]:
     """Mean of a - b over paired units (the same seeds) and its normal 95 % interval: the
     comparison of two rows on the same scenes, per scene, so the scenes' own difficulty cancels."""
     if len(a) != len(b) or not a:

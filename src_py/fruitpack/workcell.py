@@ -7,8 +7,7 @@ the simulation, the planner's collision checks and the grid detector.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
-from typing import Dict, List, Optional, Tuple
+from functools import cache
 
 import numpy as np
 import yaml
@@ -18,14 +17,14 @@ from fruitpack import paths
 FRUIT_KINDS = ("apple", "orange", "lemon", "peach", "banana")
 
 
-@lru_cache(maxsize=None)
+@cache
 def load_workcell() -> dict:
     with open(paths.require(paths.DESCRIPTION_CONFIG / "workcell.yaml")) as f:
         return yaml.safe_load(f)
 
 
-@lru_cache(maxsize=None)
-def load_fruit_catalogue() -> Dict[str, dict]:
+@cache
+def load_fruit_catalogue() -> dict[str, dict]:
     with open(paths.require(paths.DESCRIPTION_CONFIG / "fruit.yaml")) as f:
         return yaml.safe_load(f)
 
@@ -41,17 +40,21 @@ class Crate:
     def floor_z(self) -> float:
         return 0.0 + self.floor  # the crate stands on the table top (z = 0)
 
-    def inner_bounds(self) -> Tuple[np.ndarray, np.ndarray]:
+    def inner_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lo = np.array([*(self.center_xy - self.inner_size[:2] / 2), self.floor_z])
         hi = np.array([*(self.center_xy + self.inner_size[:2] / 2), self.floor_z + self.inner_size[2]])
         return lo, hi
 
 
-def crate(cfg: Optional[dict] = None) -> Crate:
+def crate(cfg: dict | None = None) -> Crate:
     """cfg: a workcell.yaml mapping (a node's from the parameter server); default the file's."""
     c = (cfg or load_workcell())["crate"]
-    return Crate(np.array(c["center"], float), np.array(c["inner_size"], float),
-                 float(c["wall_thickness"]), float(c["floor_thickness"]))
+    return Crate(
+        np.array(c["center"], float),
+        np.array(c["inner_size"], float),
+        float(c["wall_thickness"]),
+        float(c["floor_thickness"]),
+    )
 
 
 @dataclass(frozen=True)
@@ -66,7 +69,7 @@ class Tray:
     rim_width: float
     marker_size: float
     marker_margin: float
-    marker_cells: List[Tuple[int, int, int]]
+    marker_cells: list[tuple[int, int, int]]
 
     @property
     def top_z(self) -> float:
@@ -102,25 +105,32 @@ class Tray:
     def marker_cell_set(self):
         return {(r, c) for r, c, _ in self.marker_cells}
 
-    def fruit_cells(self) -> List[Tuple[int, int]]:
+    def fruit_cells(self) -> list[tuple[int, int]]:
         """The cells that take fruit, row-major."""
         taken = self.marker_cell_set()
         return [(r, c) for r in range(self.rows) for c in range(self.cols) if (r, c) not in taken]
 
 
-def tray(cfg: Optional[dict] = None) -> Tray:
+def tray(cfg: dict | None = None) -> Tray:
     """cfg: a workcell.yaml mapping (a node's from the parameter server); default the file's."""
     t = (cfg or load_workcell())["tray"]
     m = t["markers"]
     return Tray(
-        center_xy=np.array(t["center"], float), yaw=float(t["yaw"]), rows=int(t["rows"]), cols=int(t["cols"]),
-        pitch=float(t["cell_pitch"]), plate=float(t["plate_thickness"]), rim_height=float(t["rim_height"]),
-        rim_width=float(t["rim_width"]), marker_size=float(m["size"]), marker_margin=float(m["white_margin"]),
+        center_xy=np.array(t["center"], float),
+        yaw=float(t["yaw"]),
+        rows=int(t["rows"]),
+        cols=int(t["cols"]),
+        pitch=float(t["cell_pitch"]),
+        plate=float(t["plate_thickness"]),
+        rim_height=float(t["rim_height"]),
+        rim_width=float(t["rim_width"]),
+        marker_size=float(m["size"]),
+        marker_margin=float(m["white_margin"]),
         marker_cells=[tuple(int(v) for v in cell) for cell in m["cells"]],
     )
 
 
-def view_pose(name: str, cfg: Optional[dict] = None) -> np.ndarray:
+def view_pose(name: str, cfg: dict | None = None) -> np.ndarray:
     """4x4 pose in world of the camera's optical frame at a named view of workcell.yaml
     (`top`, `tray`; cfg: a workcell mapping, default the file's): at `eye`, looking at `target`,
     optical x along world -y."""
@@ -135,7 +145,7 @@ def view_pose(name: str, cfg: Optional[dict] = None) -> np.ndarray:
     return T
 
 
-def static_boxes(keep_out: bool = False) -> List[Tuple[str, np.ndarray, np.ndarray]]:
+def static_boxes(keep_out: bool = False) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """The workcell's rigid furniture as (name, 4x4 pose of the box centre, half sizes), from
     the C++ core's one derivation (fruitpack::workcellBoxes), which the planner node uses too.
     keep_out: the crate walls grown by where the fixture may leave them (fruitpack::keepOutBoxes,

@@ -30,7 +30,7 @@ def lone_apple():
         world = SimWorld.build("apple", 1, seed, robot="free_hand")
         adr = world.model.jnt_qposadr[world.model.body_jntadr[world.fruit_body_ids[0]]]
         lo, hi = crate().inner_bounds()
-        world.data.qpos[adr:adr + 2] = (lo[:2] + hi[:2]) / 2 if xy is None else xy
+        world.data.qpos[adr : adr + 2] = (lo[:2] + hi[:2]) / 2 if xy is None else xy
         world.settle()
         return world
 

@@ -8,8 +8,17 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "fruitpack"
-ROS_MODULES = {"rospy", "rosgraph", "actionlib", "tf2_ros", "roslaunch", "rosbag", "rosservice", "fruitpack_msgs",
-               "dynamic_reconfigure"}
+ROS_MODULES = {
+    "rospy",
+    "rosgraph",
+    "actionlib",
+    "tf2_ros",
+    "roslaunch",
+    "rosbag",
+    "rosservice",
+    "fruitpack_msgs",
+    "dynamic_reconfigure",
+}
 RUNTIME = ["robot", "vision", "nbv", "grasping", "loop", "motion.py", "workcell.py"]
 NOT_RUNTIME = {"sim", "datasets", "training", "experiments", "evaluation"}
 
@@ -40,21 +49,33 @@ def test_the_parser_sees_imports_inside_functions(tmp_path):
 
 
 def test_no_module_of_the_package_imports_ros():
-    found = [f"{f.relative_to(PACKAGE)}:{line} {m}" for f in files(".") for line, m in imports(f)
-             if m.split(".")[0] in ROS_MODULES]
+    found = [
+        f"{f.relative_to(PACKAGE)}:{line} {m}"
+        for f in files(".")
+        for line, m in imports(f)
+        if m.split(".")[0] in ROS_MODULES
+    ]
     assert not found, found
 
 
 def test_only_the_command_line_reaches_the_catkin_workspaces_python():
-    found = [f"{f.relative_to(PACKAGE)}:{line}" for f in files(".") for line, m in imports(f)
-             if m.split(".")[0] == "fruitpack_ros" and f.name != "cli.py"]
+    found = [
+        f"{f.relative_to(PACKAGE)}:{line}"
+        for f in files(".")
+        for line, m in imports(f)
+        if m.split(".")[0] == "fruitpack_ros" and f.name != "cli.py"
+    ]
     assert not found, found
 
 
 @pytest.mark.parametrize("part", RUNTIME)
 def test_runtime_packages_import_no_simulation_data_training_or_evaluation(part):
-    found = [f"{f.relative_to(PACKAGE)}:{line} {m}" for f in files(part) for line, m in imports(f)
-             if m.startswith("fruitpack.") and m.split(".")[1] in NOT_RUNTIME]
+    found = [
+        f"{f.relative_to(PACKAGE)}:{line} {m}"
+        for f in files(part)
+        for line, m in imports(f)
+        if m.startswith("fruitpack.") and m.split(".")[1] in NOT_RUNTIME
+    ]
     assert not found, found
 
 

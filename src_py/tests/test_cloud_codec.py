@@ -27,8 +27,12 @@ def test_round_trip_matches_point_cloud2():
 
 def test_reads_xyz_among_other_fields_and_float64():
     pts = _points(50, 1)
-    fields = [PointField("rgb", 0, PointField.FLOAT32, 1), PointField("z", 4, PointField.FLOAT64, 1),
-              PointField("x", 12, PointField.FLOAT32, 1), PointField("y", 16, PointField.FLOAT32, 1)]
+    fields = [
+        PointField("rgb", 0, PointField.FLOAT32, 1),
+        PointField("z", 4, PointField.FLOAT64, 1),
+        PointField("x", 12, PointField.FLOAT32, 1),
+        PointField("y", 16, PointField.FLOAT32, 1),
+    ]
     rows = [(0.5, z, x, y) for x, y, z in pts]
     cloud = point_cloud2.create_cloud(Header(), fields, rows)
     back, why = xyz_from_cloud(cloud)

@@ -84,8 +84,11 @@ def test_statistical_filter_and_masks(frames):
 def test_empty_or_invalid_depth_gives_an_empty_cloud_and_a_warning():
     K = np.array([[460.0, 0, 319.5], [0, 460.0, 239.5], [0, 0, 1]])
     reg = _core.CloudRegistration()
-    for depth in (np.zeros((480, 640), np.float32), np.full((480, 640), np.nan, np.float32),
-                  np.full((480, 640), 0.1, np.float32)):
+    for depth in (
+        np.zeros((480, 640), np.float32),
+        np.full((480, 640), np.nan, np.float32),
+        np.full((480, 640), 0.1, np.float32),
+    ):
         points, info = reg.process(depth, K)
         assert points.shape == (0, 3) and "no valid depth" in info["warning"]
     with pytest.raises(ValueError):

@@ -23,7 +23,7 @@ class CarriedApple:
         m, d = world.model, world.data
         adr = m.jnt_qposadr[m.body_jntadr[world.fruit_body_ids[0]]]
         lo, hi = crate().inner_bounds()
-        d.qpos[adr:adr + 2] = (lo[:2] + hi[:2]) / 2
+        d.qpos[adr : adr + 2] = (lo[:2] + hi[:2]) / 2
         world.settle()
         self.world, self.m, self.d = world, m, d
         f = world.scene.fruits[0]
@@ -94,7 +94,9 @@ def test_a_placed_apple_has_no_bruise_event():
     damage = apple.let_go_over_cell(height)
     assert damage.left_crate and damage.impacts, "the apple lands in its cell: at least one impact"
     energy = max(i.energy for i in damage.impacts)
-    assert damage.bruise_events == 0, f"largest impact {energy * 1000:.1f} mJ, threshold {damage.bruise_energy * 1000:.1f} mJ"
+    assert damage.bruise_events == 0, (
+        f"largest impact {energy * 1000:.1f} mJ, threshold {damage.bruise_energy * 1000:.1f} mJ"
+    )
     assert energy < 0.5 * damage.bruise_energy
 
 

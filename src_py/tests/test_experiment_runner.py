@@ -1,6 +1,7 @@
 """The experiment runner on a scripted episode: a run killed in its second scene and resumed
 keeps the first scene as recorded, runs the second once, and counts every attempt once;
 protocols and ablations reach the launch; a resume must ask for the same experiment."""
+
 import json
 
 import pytest
@@ -27,20 +28,47 @@ class ScriptedEpisodes:
             if self.kill_at == (seed, i):
                 self.kill_at = None
                 raise KeyboardInterrupt
-            a = {"index": i, "view": "top", "target": i, "grasp_score": 0.9, "candidates_tried": 1, "held": True,
-                 "placed": i < count - dropped, "dropped": i >= count - dropped, "cell": i, "reason": "placed",
-                 "grip_width": 0.07, "views_used": 1, "sim_time_s": 20.0 + seed, "wall_s": 30.0, "closed": True,
-                 "planner_calls": 1, "planner_reached": 1, "run": len(self.runs),
-                 "state_wall_s": {"execute_dispose": 12.0, "segment": 2.0 + i},
-                 "state_sim_s": {"execute_dispose": 10.0, "segment": 2.0}}
+            a = {
+                "index": i,
+                "view": "top",
+                "target": i,
+                "grasp_score": 0.9,
+                "candidates_tried": 1,
+                "held": True,
+                "placed": i < count - dropped,
+                "dropped": i >= count - dropped,
+                "cell": i,
+                "reason": "placed",
+                "grip_width": 0.07,
+                "views_used": 1,
+                "sim_time_s": 20.0 + seed,
+                "wall_s": 30.0,
+                "closed": True,
+                "planner_calls": 1,
+                "planner_reached": 1,
+                "run": len(self.runs),
+                "state_wall_s": {"execute_dispose": 12.0, "segment": 2.0 + i},
+                "state_sim_s": {"execute_dispose": 10.0, "segment": 2.0},
+            }
             with open(out / "attempts.jsonl", "a") as f:
                 f.write(json.dumps(a) + "\n")
             lines.append(a)
             on_attempt(a)
         # The sim's truth at the end: the placed fruit in their cells, the dropped one on the floor.
-        fruit_truth = [{"id": a["target"], "kind": fruit, "location": "tray" if a["placed"] else "floor",
-                        "cell": [0, a["cell"]], "max_grip_force": 10.0, "left_crate": True, "impacts": [],
-                        "bruise_energy": 0.05, "bruise_events": 0} for a in lines]
+        fruit_truth = [
+            {
+                "id": a["target"],
+                "kind": fruit,
+                "location": "tray" if a["placed"] else "floor",
+                "cell": [0, a["cell"]],
+                "max_grip_force": 10.0,
+                "left_crate": True,
+                "impacts": [],
+                "bruise_energy": 0.05,
+                "bruise_events": 0,
+            }
+            for a in lines
+        ]
         s = summarise_episode(lines, [{"event": "end", "fruit": fruit_truth}], fruit, count, seed, 100.0)
         s.update(finished=True, stop_reason="no graspable fruit from any view")
         (out / "summary.json").write_text(json.dumps(s))
@@ -80,14 +108,23 @@ def test_protocols_and_ablations_reach_the_launch_and_a_resume_must_match(tmp_pa
     episodes = ScriptedEpisodes()
     spec = ExperimentSpec(scenes=1, count=2, protocol="vgn", grasp="geometric", nbv=False, modified_score=False)
     s = Experiment(spec, tmp_path, episodes, progress=False).run()
-    assert episodes.args[0] == ["generator:=geometric", "nbv:=false", "collision_check:=true",
-                                "modified_score:=false", "max_consecutive_failures:=2"]
+    assert episodes.args[0] == [
+        "generator:=geometric",
+        "nbv:=false",
+        "collision_check:=true",
+        "modified_score:=false",
+        "max_consecutive_failures:=2",
+    ]
     assert s["vgn_success_rate_pct"] == pytest.approx(50.0) and s["vgn_percent_cleared_pct"] == pytest.approx(50.0)
     with pytest.raises(RuntimeError, match="already"):
         Experiment(spec, tmp_path, episodes, progress=False).run()
     with pytest.raises(RuntimeError, match="grasp differ"):
-        Experiment(ExperimentSpec(scenes=1, count=2, protocol="vgn", nbv=False, modified_score=False), tmp_path,
-                   episodes, progress=False).run(resume=True)
+        Experiment(
+            ExperimentSpec(scenes=1, count=2, protocol="vgn", nbv=False, modified_score=False),
+            tmp_path,
+            episodes,
+            progress=False,
+        ).run(resume=True)
     with pytest.raises(ValueError, match="protocol"):
         ExperimentSpec(protocol="clutter")
     with pytest.raises(ValueError, match="training"):
@@ -100,13 +137,16 @@ def test_the_table_has_every_row_of_the_thesis_for_both_grasps_and_resumes(tmp_p
     episodes = ScriptedEpisodes()
     table = run_table(tmp_path, quick=True, episode=episodes, progress=False)
     rows = [(r["row"], r["grasp"]) for r in table["rows"]]
-    assert rows == [(n, g) for g in ("network", "geometric")
-                    for n in ("apple", "orange", "banana", "apple without modified score")]
+    assert rows == [
+        (n, g) for g in ("network", "geometric") for n in ("apple", "orange", "banana", "apple without modified score")
+    ]
     assert len(episodes.runs) == 8
     md = (tmp_path / "report.md").read_text()
     # the last of 5 dropped: 4 of 5 per attempt and per trial, each with its Wilson interval
     assert "| apple | network | 5 | 5 (1 of 1 scenes of 5) | 80.0% [37.6, 96.4] | 80.0% [37.6, 96.4] |" in md
-    assert "| 100.0% [56.6, 100.0] | 100.0% [56.6, 100.0] | - | 30.0 |" in md  # no nudges field in the scripted attempts: '-'
+    assert (
+        "| 100.0% [56.6, 100.0] | 100.0% [56.6, 100.0] | - | 30.0 |" in md
+    )  # no nudges field in the scripted attempts: '-'
     assert "| 8 scenes of 15 | 81.7% | 92.0% | 93.0% |" in md and "| 3 scenes of 4 | 27.0% |" in md
     assert "modified_score:=false" in episodes.args[3]
     # Every scripted row drops its last fruit at 30 s an attempt: every ablation changed nothing.

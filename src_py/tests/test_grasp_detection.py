@@ -15,6 +15,7 @@ def detector(pick_region="crate", **changes):
     region = crate_pick_region(crate()) if pick_region == "crate" else pick_region
     return GraspDetector(SETTINGS.changed(**changes), region, "geometric")
 
+
 K = np.array([[300.0, 0.0, 320.0], [0.0, 300.0, 240.0], [0.0, 0.0, 1.0]])
 # A camera 0.9 m above the table between crate and tray, looking straight down: optical z =
 # world -z, x = world -y.
@@ -31,8 +32,9 @@ def fruit_points(centre_world, radius, rng, n=1500):
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     sphere = np.asarray(centre_world) + radius * d
     xy = rng.uniform(-2.5 * radius, 2.5 * radius, size=(n, 2))
-    floor = np.column_stack([centre_world[0] + xy[:, 0], centre_world[1] + xy[:, 1],
-                             np.full(n, centre_world[2] - radius)])
+    floor = np.column_stack(
+        [centre_world[0] + xy[:, 0], centre_world[1] + xy[:, 1], np.full(n, centre_world[2] - radius)]
+    )
     floor = floor[np.linalg.norm(xy, axis=1) > 1.1 * radius]
     R, t = T_WORLD_CAM[:3, :3], T_WORLD_CAM[:3, 3]
     return (sphere - t) @ R, (floor - t) @ R
@@ -69,6 +71,7 @@ def test_a_fruit_in_the_tray_is_not_a_target_however_exposed():
     refused = det0.detect(points, K, instances, 1, T_WORLD_CAM)
     assert not refused.success and "outside the crate" in refused.message
     import re
+
     x, y = map(float, re.search(r"x (-?[\d.]+), y (-?[\d.]+)", refused.message).groups())
     assert np.hypot(x - in_tray[0], y - in_tray[1]) < 0.01, "the centre it names is the tray fruit's"
     # The tray fruit does not take one of the max_targets places: with one place, the crate's.
@@ -87,11 +90,13 @@ def banana_points(centre_world, radius, length, rng, n=3000):
     floor around it, in the camera frame."""
     x = rng.uniform(-length / 2, length / 2, n)
     a = rng.uniform(0.0, np.pi, n)
-    body = np.column_stack([centre_world[0] + x, centre_world[1] + radius * np.cos(a),
-                            centre_world[2] + radius * np.sin(a)])
+    body = np.column_stack(
+        [centre_world[0] + x, centre_world[1] + radius * np.cos(a), centre_world[2] + radius * np.sin(a)]
+    )
     xy = rng.uniform([-length / 2 - 0.03, -3 * radius], [length / 2 + 0.03, 3 * radius], size=(n, 2))
-    floor = np.column_stack([centre_world[0] + xy[:, 0], centre_world[1] + xy[:, 1],
-                             np.full(n, centre_world[2] - radius)])
+    floor = np.column_stack(
+        [centre_world[0] + xy[:, 0], centre_world[1] + xy[:, 1], np.full(n, centre_world[2] - radius)]
+    )
     floor = floor[np.abs(xy[:, 1]) > 1.1 * radius]
     R, t = T_WORLD_CAM[:3, :3], T_WORLD_CAM[:3, 3]
     return (body - t) @ R, (floor - t) @ R

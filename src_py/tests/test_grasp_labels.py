@@ -9,9 +9,7 @@ import pytest
 from fruitpack.datasets import grasps as grasp_data
 from fruitpack.evaluation import grasp_labels as L
 from fruitpack.grasping.candidates import frame_from_axes
-from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import crate
-
 
 
 def test_positive_grasps_are_antipodal_on_the_apple_and_point_down(lone_apple):
@@ -19,14 +17,14 @@ def test_positive_grasps_are_antipodal_on_the_apple_and_point_down(lone_apple):
     labels = L.label_scene(world, np.random.default_rng(0))
     pos = np.nonzero(labels.positive)[0]
     assert len(pos) >= 100, f"{len(pos)} positives for a lone apple in the open"
-    (f, g), = L.fruit_geoms(world)
+    ((f, g),) = L.fruit_geoms(world)
     size = world.model.geom_size[g]
     R, c = world.data.geom_xmat[g].reshape(3, 3), world.data.geom_xpos[g]
     contacts, baselines = labels.contacts()
     local = (contacts[pos] - c) @ R  # (N, 2, 3) in the ellipsoid's frame
     on_surface = np.abs(np.sqrt(np.sum((local / size) ** 2, axis=2)) - 1.0) * size.min()
     assert on_surface.max() < 1e-4, f"contacts up to {on_surface.max() * 1e3:.2f} mm off the surface"
-    normals = local / size ** 2
+    normals = local / size**2
     normals = (normals / np.linalg.norm(normals, axis=2, keepdims=True)) @ R.T
     # the outward normal at each contact points away from the other contact
     cos = np.sum(normals * -baselines[pos], axis=2)
@@ -58,8 +56,14 @@ def test_points_within_five_mm_of_a_contact_take_its_grasp():
     pose = frame_from_axes(np.array([0.0, 0.0, -1.0]), np.array([1.0, 0.0, 0.0]), np.array([0.4, -0.2, 0.1]))
     labels = L.GraspLabels(pose, np.array([0.06]), np.array([0]), np.array([True]))
     contacts, _ = labels.contacts()
-    pts = np.array([contacts[0, 0] + [0, 0, 0.003], contacts[0, 1] + [0, 0.004, 0], contacts[0, 0] + [0, 0, 0.008],
-                    [0.4, -0.2, 0.1]])
+    pts = np.array(
+        [
+            contacts[0, 0] + [0, 0, 0.003],
+            contacts[0, 1] + [0, 0.004, 0],
+            contacts[0, 0] + [0, 0, 0.008],
+            [0.4, -0.2, 0.1],
+        ]
+    )
     lab = grasp_data.point_labels(pts, labels)
     assert lab["contact"].tolist() == [True, True, False, False]
     # baseline: from this contact towards the other one

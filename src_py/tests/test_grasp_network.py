@@ -4,8 +4,14 @@ built from a contact, and that it learns (one cloud overfit)."""
 import numpy as np
 import torch
 
-from fruitpack.grasping.network import (ContactGraspNet, ball_query, farthest_point_sample, grasp_loss,
-                                        predictions_to_grasps, width_centres)
+from fruitpack.grasping.network import (
+    ContactGraspNet,
+    ball_query,
+    farthest_point_sample,
+    grasp_loss,
+    predictions_to_grasps,
+    width_centres,
+)
 
 
 def test_farthest_points_spread_and_ball_query_stays_within_the_radius():
@@ -46,7 +52,7 @@ def test_a_contact_gives_the_spec_grasp_frame():
 def test_it_learns_one_cloud():
     torch.manual_seed(0)
     xyz = torch.randn(1, 1024, 3) * 0.03
-    contact = (xyz[..., 2] > 0.03)
+    contact = xyz[..., 2] > 0.03
     approach = torch.tensor([0.0, 0.0, -1.0]).expand(1, 1024, 3)
     baseline = torch.tensor([1.0, 0.0, 0.0]).expand(1, 1024, 3)
     width = torch.full((1, 1024), 6)
@@ -72,8 +78,13 @@ def test_training_batches_turn_labels_with_the_points():
     u /= np.linalg.norm(u, axis=2, keepdims=True)
     pts = np.concatenate([p, p + 0.04 * u], axis=1).astype(np.float32)
     base = np.concatenate([u, -u], axis=1).astype(np.float16)
-    data = {"points": pts, "contact": np.ones((2, 300), bool), "baseline": base,
-            "approach": np.tile([0, 0, 1.0], (2, 300, 1)).astype(np.float16), "width": np.full((2, 300), 0.04, np.float16)}
+    data = {
+        "points": pts,
+        "contact": np.ones((2, 300), bool),
+        "baseline": base,
+        "approach": np.tile([0, 0, 1.0], (2, 300, 1)).astype(np.float16),
+        "width": np.full((2, 300), 0.04, np.float16),
+    }
     xyz, contact, a, b, wbin = batch_of(data, np.array([0, 1]), rng, 300)
     assert torch.allclose(xyz.mean(1), torch.zeros(2, 3), atol=1e-6)
     # turned about the optical axis only: the approach along +z stays, and the baseline still

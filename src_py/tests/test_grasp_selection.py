@@ -6,8 +6,8 @@ import pytest
 
 from fruitpack import _core
 from fruitpack.grasping.candidates import GraspSet, frame_from_axes
-from fruitpack.grasping.scoring import (gripper_geometry, make_scorer, modified_scores, roll_pitch_from_straight_down,
-                                        select as select_with)
+from fruitpack.grasping.scoring import gripper_geometry, make_scorer, modified_scores, roll_pitch_from_straight_down
+from fruitpack.grasping.scoring import select as select_with
 from fruitpack.grasping.settings import GraspingSettings
 
 SETTINGS = GraspingSettings.from_config()
@@ -19,8 +19,10 @@ RENAMED = {"workcell_filter": "remove_workcell_collisions", "a": "score_weight_a
 def select(grasps, points, target, T_world_cam, modified_score=True, in_workcell=None, **changes):
     """scoring.select with fruitpack.yaml's selection settings, the named ones changed."""
     settings = SETTINGS.changed(**{RENAMED.get(k, k): v for k, v in changes.items()}).selection
-    return select_with(grasps, points, target, T_world_cam, settings, modified_score=modified_score,
-                       in_workcell=in_workcell)
+    return select_with(
+        grasps, points, target, T_world_cam, settings, modified_score=modified_score, in_workcell=in_workcell
+    )
+
 
 # A camera looking straight down from 0.5 m: optical z = world -z, x = world -y.
 T_WORLD_CAM = np.eye(4)
@@ -53,12 +55,15 @@ def test_grasps_from_under_the_table_are_dropped():
 def test_body_collisions_are_removed_and_the_score_punishes_fingers_and_collateral():
     tcp = gripper_geometry().tcp_z()
     a, b, c = grasp_at([0, 0, 0.40]), grasp_at([0.2, 0, 0.40]), grasp_at([-0.2, 0, 0.40])
-    points = np.array([
-        [0.0, 0.0, 0.40 - tcp + 0.03],  # inside grasp a's hand body
-        [0.2, 0.035, 0.40],  # in grasp b's finger (opening 0.06)
-        [0.2, 0.036, 0.40],
-        [-0.2, 0.0, 0.40],  # between grasp c's pads, not the target
-    ], np.float32)
+    points = np.array(
+        [
+            [0.0, 0.0, 0.40 - tcp + 0.03],  # inside grasp a's hand body
+            [0.2, 0.035, 0.40],  # in grasp b's finger (opening 0.06)
+            [0.2, 0.036, 0.40],
+            [-0.2, 0.0, 0.40],  # between grasp c's pads, not the target
+        ],
+        np.float32,
+    )
     target = np.array([0, 0, 0, 0], np.uint8)
     grasps = GraspSet([a, b, c], [0.06] * 3, [0.99, 0.9, 0.8])
     sel = select(grasps, points, target, T_WORLD_CAM, workcell_filter=False, max_pad_rise=np.inf)
@@ -111,8 +116,7 @@ def test_the_scorer_binding_matches_numpy_on_a_random_cloud():
     rng = np.random.default_rng(0)
     points = rng.uniform(-0.15, 0.15, (5000, 3)).astype(np.float32)
     target = (np.linalg.norm(points, axis=1) < 0.04).astype(np.uint8)
-    poses = np.stack([grasp_at(rng.uniform(-0.05, 0.05, 3), rng.normal(size=3), rng.normal(size=3))
-                      for _ in range(30)])
+    poses = np.stack([grasp_at(rng.uniform(-0.05, 0.05, 3), rng.normal(size=3), rng.normal(size=3)) for _ in range(30)])
     openings = rng.uniform(0.02, 0.08, 30)
     counts = make_scorer().score(poses, openings, points, target)
     g = gripper_geometry()
@@ -121,12 +125,14 @@ def test_the_scorer_binding_matches_numpy_on_a_random_cloud():
         boxes = _core.gripper_boxes(g, openings[k])
         q = (points.astype(np.float64) - poses[k, :3, 3]) @ poses[k, :3, :3]
 
-        def inside(box):
+        def inside(box, q=q):
             return np.all(np.abs(q - box.center) <= box.size / 2, axis=1)
 
-        ref = [np.any([inside(bx) for bx in boxes.body], axis=0).sum(),
-               np.any([inside(bx) for bx in boxes.fingers], axis=0).sum(),
-               (inside(boxes.closing) & (target == 0)).sum()]
+        ref = [
+            np.any([inside(bx) for bx in boxes.body], axis=0).sum(),
+            np.any([inside(bx) for bx in boxes.fingers], axis=0).sum(),
+            (inside(boxes.closing) & (target == 0)).sum(),
+        ]
         mismatches += int(np.abs(np.array(ref) - counts[k]).sum())
     assert counts.sum() > 100
     assert mismatches <= 1  # float32 against float64 at a box face, at most
@@ -223,7 +229,9 @@ def test_a_clear_grasp_goes_deeper_until_its_hand_or_a_finger_meets_the_cloud():
     assert one(np.vstack([apple, neighbour]), 0.020) < 0.015
     # Nothing deeper where the first step already fails, and off at 0.
     T = top_down_grasp_pose(centre + [0, 0, 0.02], closing_axis=(0.0, 1.0, 0.0))
-    out, depth = deepen(GraspSet([T], [0.074], [0.9]), apple, np.ones(len(apple), bool), np.eye(4), 0.0, count, 10, BACK)
+    out, depth = deepen(
+        GraspSet([T], [0.074], [0.9]), apple, np.ones(len(apple), bool), np.eye(4), 0.0, count, 10, BACK
+    )
     assert depth[0] == 0.0 and np.allclose(out.poses[0], T)
 
 
@@ -235,8 +243,9 @@ def test_grasps_whose_pads_end_above_the_fruits_widest_section_are_removed():
     apple = _sphere(centre, r, n=6000)
     pad = gripper_geometry().pad_length
     # A top-down grasp dz over the centre: its pads' lower edges end dz - pad/2 over the equator.
-    poses = np.array([top_down_grasp_pose(centre + [0, 0, dz], closing_axis=(0.0, 1.0, 0.0))
-                      for dz in (0.0, 0.010, 0.020, 0.026)])
+    poses = np.array(
+        [top_down_grasp_pose(centre + [0, 0, dz], closing_axis=(0.0, 1.0, 0.0)) for dz in (0.0, 0.010, 0.020, 0.026)]
+    )
     rise = pad_rise(poses, apple, pad)
     np.testing.assert_allclose(rise, [-0.020, -0.010, 0.0, 0.006], atol=0.0015)
     # A banana lying across the closing axis (a cylinder along x, radius 17 mm): only the points
@@ -249,7 +258,8 @@ def test_grasps_whose_pads_end_above_the_fruits_widest_section_are_removed():
     # In selection: removed over max_pad_rise (3 mm), counted apart.
     grasps = GraspSet(poses, [0.074] * 4, [0.9, 0.8, 0.7, 0.95])
     target = np.ones(len(apple), np.uint8)
-    sel = select(grasps, apple, target, np.eye(4), workcell_filter=False, remove_body_collisions=False,
-                 max_pad_rise=0.003)
+    sel = select(
+        grasps, apple, target, np.eye(4), workcell_filter=False, remove_body_collisions=False, max_pad_rise=0.003
+    )
     assert sel.removed_high == 1 and len(sel.grasps) == 3
     np.testing.assert_allclose(sel.original_scores, [0.9, 0.8, 0.7])

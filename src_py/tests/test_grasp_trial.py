@@ -4,11 +4,10 @@ baseline end to end on a few scenes, and eval-grasps' bookkeeping."""
 import numpy as np
 import pytest
 
-from fruitpack.grasping.candidates import frame_from_axes
 from fruitpack.evaluation.grasp_trial import FreeHandTrial
+from fruitpack.grasping.candidates import frame_from_axes
 from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import crate
-
 
 # Straight down, closing along world x, the camera housing towards world -y (away from the
 # crate's near wall): the hand's long side along the crate's long side.

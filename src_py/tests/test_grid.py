@@ -33,7 +33,7 @@ def test_cell_poses_within_3_mm_mean_6_mm_max_and_2_degrees_from_ten_views(detec
     rng = np.random.default_rng(3)
     centre = t.pose()[:3, 3]
     errors, angles = [], []
-    for k in range(10):
+    for _ in range(10):
         eye = centre + [rng.uniform(-0.06, 0.06), rng.uniform(-0.06, 0.06), rng.uniform(0.40, 0.58)]
         world.set_view_camera(eye, centre + [rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), 0.0], "tray_view")
         frame = world.render("tray_view")  # colour and aligned depth through the sensor model

@@ -26,7 +26,7 @@ class HeldFruit:
             m.opt.noslip_iterations = noslip_iterations
         adr = m.jnt_qposadr[m.body_jntadr[world.fruit_body_ids[0]]]
         lo, hi = crate().inner_bounds()
-        d.qpos[adr:adr + 2] = (lo[:2] + hi[:2]) / 2
+        d.qpos[adr : adr + 2] = (lo[:2] + hi[:2]) / 2
         world.settle()
         self.world, self.m, self.d = world, m, d
         self.trial = trial = FreeHandTrial(world)

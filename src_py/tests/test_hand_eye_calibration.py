@@ -6,16 +6,19 @@ import cv2
 import numpy as np
 import pytest
 
-from fruitpack.calibration.board import CalibrationBoard, observe_board
-from fruitpack.calibration.handeye import (DegenerateSamples, HandEyeSample, check_samples, solve_hand_eye,
-                                           transform_error, write_calibration)
+from fruitpack.calibration.board import BOARD_THICKNESS, CalibrationBoard, observe_board
+from fruitpack.calibration.handeye import (
+    DegenerateSamples,
+    HandEyeSample,
+    check_samples,
+    solve_hand_eye,
+    transform_error,
+    write_calibration,
+)
 from fruitpack.calibration.sim_capture import capture_sim_samples, nominal_flange_to_optical
 from fruitpack.motion import make_motion_planner
-from fruitpack.robot.params import load_hand_eye
-from fruitpack.robot.transforms import quaternion_to_matrix
-from fruitpack.calibration.board import BOARD_THICKNESS
-from fruitpack.robot.params import R_LINK_TO_OPTICAL, camera_mount_matrix
-from fruitpack.robot.transforms import mount_offset_matrix
+from fruitpack.robot.params import R_LINK_TO_OPTICAL, camera_mount_matrix, load_hand_eye
+from fruitpack.robot.transforms import mount_offset_matrix, quaternion_to_matrix
 from fruitpack.sim.world import SimWorld
 
 MOUNT_OFFSET = [0.006, -0.004, 0.005, 0.025, -0.02, 0.03]
@@ -104,8 +107,12 @@ def test_the_written_yaml_is_the_mount_it_found(capture, tmp_path):
     _, cap = capture
     result = solve_hand_eye(cap.samples, "tsai")
     cal = load_hand_eye(write_calibration(result, tmp_path / "hand_eye.yaml"))
-    assert (cal["parent_frame"], cal["child_frame"], cal["method"], cal["samples"]) == \
-        ("panda_link8", "camera_link", "tsai", 15)
+    assert (cal["parent_frame"], cal["child_frame"], cal["method"], cal["samples"]) == (
+        "panda_link8",
+        "camera_link",
+        "tsai",
+        15,
+    )
     T = np.eye(4)
     T[:3, :3] = quaternion_to_matrix(cal["rotation"])
     T[:3, 3] = cal["translation"]

@@ -46,7 +46,9 @@ def test_a_camera_within_the_view_tolerances_is_at_the_view():
     assert pose_offset(moved, view)[0] == pytest.approx(np.hypot(0.003, 0.002))
     assert s.at_view(moved, view)
     moved[:3, 3] += [0.0, 0.003, 0.0]  # 4.7 mm
-    assert s.at_view(moved, view) and not LoopSettings.from_config({"view_position_tolerance": 0.004}).at_view(moved, view)
+    assert s.at_view(moved, view) and not LoopSettings.from_config({"view_position_tolerance": 0.004}).at_view(
+        moved, view
+    )
     turned = view.copy()
     turned[:3, :3] = view[:3, :3] @ Rotation.from_euler("x", 2.5, degrees=True).as_matrix()
     assert pose_offset(turned, view)[1] == pytest.approx(2.5)
@@ -57,7 +59,9 @@ def test_a_camera_within_the_view_tolerances_is_at_the_view():
 def test_the_release_pose_points_down_over_the_cell_and_keeps_the_grasp_yaw():
     grasp = top_down_grasp_pose([0.4, -0.2, 0.05], closing_axis=(np.cos(0.7), np.sin(0.7), 0.0))
     tilted = grasp.copy()
-    tilted[:3, :3] = tilted[:3, :3] @ np.array([[1, 0, 0], [0, np.cos(0.4), -np.sin(0.4)], [0, np.sin(0.4), np.cos(0.4)]])
+    tilted[:3, :3] = tilted[:3, :3] @ np.array(
+        [[1, 0, 0], [0, np.cos(0.4), -np.sin(0.4)], [0, np.sin(0.4), np.cos(0.4)]]
+    )
     for g in (grasp, tilted):
         T = release_pose([0.45, 0.27, 0.01], g, 0.075)
         np.testing.assert_allclose(T[:3, 3], [0.45, 0.27, 0.085])
@@ -89,26 +93,57 @@ def test_held_means_the_fingers_stopped_between_closed_and_the_opening():
 
 
 def _attempt(i, placed, closed=True, dropped=False, sim=40.0, calls=1):
-    return {"index": i, "view": "top", "target": 1, "grasp_score": 0.8, "candidates_tried": 1, "held": placed or dropped,
-            "placed": placed, "dropped": dropped, "cell": i if placed else None, "reason": "placed" if placed else "x",
-            "grip_width": 0.07, "views_used": 1, "sim_time_s": sim, "wall_s": 50.0, "started_wall": 0.0,
-            "perception_ms": 300.0, "closed": closed, "planner_calls": calls, "planner_reached": 1}
+    return {
+        "index": i,
+        "view": "top",
+        "target": 1,
+        "grasp_score": 0.8,
+        "candidates_tried": 1,
+        "held": placed or dropped,
+        "placed": placed,
+        "dropped": dropped,
+        "cell": i if placed else None,
+        "reason": "placed" if placed else "x",
+        "grip_width": 0.07,
+        "views_used": 1,
+        "sim_time_s": sim,
+        "wall_s": 50.0,
+        "started_wall": 0.0,
+        "perception_ms": 300.0,
+        "closed": closed,
+        "planner_calls": calls,
+        "planner_reached": 1,
+    }
 
 
 def _fruit(i, location, cell, grip, impacts=(), left=True, bruise_energy=0.056):
     bruises = sum(e >= bruise_energy for e in impacts)
-    return {"id": i, "kind": "apple", "location": location, "cell": cell, "max_grip_force": grip,
-            "left_crate": left, "impacts": [{"speed": 0.5, "peak_force": 20.0, "energy": e} for e in impacts],
-            "bruise_energy": bruise_energy, "bruise_events": bruises}
+    return {
+        "id": i,
+        "kind": "apple",
+        "location": location,
+        "cell": cell,
+        "max_grip_force": grip,
+        "left_crate": left,
+        "impacts": [{"speed": 0.5, "peak_force": 20.0, "energy": e} for e in impacts],
+        "bruise_energy": bruise_energy,
+        "bruise_events": bruises,
+    }
 
 
 def test_an_episode_summary_takes_clearance_and_damage_from_the_sim_truth(tmp_path):
-    attempts = [_attempt(0, True), _attempt(1, False, closed=False, sim=10.0, calls=3), _attempt(2, False, dropped=True),
-                _attempt(3, True)]
-    fruit = [_fruit(0, "tray", [0, 1], 10.2, impacts=[0.01]),
-             _fruit(1, "tray", [0, 2], 10.4, impacts=[0.08, 0.002]),  # placed bruised
-             _fruit(2, "crate", [-1, -1], 0.0, left=False),
-             _fruit(3, "floor", [-1, -1], 9.8, impacts=[0.2, 0.03, 0.01])]  # dropped bruised
+    attempts = [
+        _attempt(0, True),
+        _attempt(1, False, closed=False, sim=10.0, calls=3),
+        _attempt(2, False, dropped=True),
+        _attempt(3, True),
+    ]
+    fruit = [
+        _fruit(0, "tray", [0, 1], 10.2, impacts=[0.01]),
+        _fruit(1, "tray", [0, 2], 10.4, impacts=[0.08, 0.002]),  # placed bruised
+        _fruit(2, "crate", [-1, -1], 0.0, left=False),
+        _fruit(3, "floor", [-1, -1], 9.8, impacts=[0.2, 0.03, 0.01]),
+    ]  # dropped bruised
     path = tmp_path / "truth.jsonl"
     path.write_text(json.dumps({"event": "end", "fruit": fruit}) + "\n" + '{"event": "att')  # a line cut by a kill
     truth = read_jsonl(path)

@@ -7,16 +7,29 @@ from fruitpack.loop.metrics import FAILURES, outcome, summarise, with_truth
 
 
 def line(placed=False, closed=True, held=True, dropped=False, reason="", **extra):
-    return {"placed": placed, "closed": closed, "held": held, "dropped": dropped,
-            "reason": reason or ("placed" if placed else ""), "candidates_tried": 1, "planner_calls": 1,
-            "planner_reached": 1, "views_used": 1, "sim_time_s": 10.0, "wall_s": 12.0, **extra}
+    return {
+        "placed": placed,
+        "closed": closed,
+        "held": held,
+        "dropped": dropped,
+        "reason": reason or ("placed" if placed else ""),
+        "candidates_tried": 1,
+        "planner_calls": 1,
+        "planner_reached": 1,
+        "views_used": 1,
+        "sim_time_s": 10.0,
+        "wall_s": 12.0,
+        **extra,
+    }
 
 
 # Eight attempts as the table logs them: 5 placed, 1 blocked approach, 1 empty close, 1 drop.
-LINES = ([line(placed=True) for _ in range(5)]
-         + [line(closed=False, held=False, reason="execute_grasp: approach blocked 14 mm from the grasp")]
-         + [line(held=False, reason="nothing held after closing")]
-         + [line(dropped=True, reason="dropped during disposal")])
+LINES = (
+    [line(placed=True) for _ in range(5)]
+    + [line(closed=False, held=False, reason="execute_grasp: approach blocked 14 mm from the grasp")]
+    + [line(held=False, reason="nothing held after closing")]
+    + [line(dropped=True, reason="dropped during disposal")]
+)
 
 
 def test_outcomes_add_up_to_the_attempts():

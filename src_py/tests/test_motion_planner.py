@@ -192,12 +192,17 @@ def test_approach_lift_descent_and_retreat_are_straight_lines(kin, robot, straig
     lifted = grasp_at + planner.back_off(grasp_pose, opts.carried_radius)[:3, 3] - grasp_pose[:3, 3]
     above_cell = planner.back_off(cell, opts.carried_radius)[:3, 3]
     segments = {
-        "approach": _distance_from_segment(kin, g["states"][h0:h1 + 1], planner.back_off(grasp_pose)[:3, 3],
-                                           grasp_pose[:3, 3]),
-        "lift": _distance_from_segment(kin, d["states"][0:l0 + 1], grasp_at, lifted),
-        "descent": _distance_from_segment(kin, d["states"][l1:l2 + 1], above_cell, cell[:3, 3]),
-        "retreat": _distance_from_segment(kin, r["states"][0:opts.return_horizon[0] + 1], released,
-                                          released + planner.back_off(cell)[:3, 3] - cell[:3, 3]),
+        "approach": _distance_from_segment(
+            kin, g["states"][h0 : h1 + 1], planner.back_off(grasp_pose)[:3, 3], grasp_pose[:3, 3]
+        ),
+        "lift": _distance_from_segment(kin, d["states"][0 : l0 + 1], grasp_at, lifted),
+        "descent": _distance_from_segment(kin, d["states"][l1 : l2 + 1], above_cell, cell[:3, 3]),
+        "retreat": _distance_from_segment(
+            kin,
+            r["states"][0 : opts.return_horizon[0] + 1],
+            released,
+            released + planner.back_off(cell)[:3, 3] - cell[:3, 3],
+        ),
     }
     print({k: round(v * 1000, 2) for k, v in segments.items()})
     if straight:
@@ -248,8 +253,14 @@ def test_a_dispose_whose_lift_along_the_approach_fails_lifts_straight_up(planner
     up, the dispose is feasible."""
     opts = motion_options()
     view = planner.viewpoint(robot.ready_pose, view_pose("top"))
-    T = np.array([[-0.471, -0.877, -0.094, 0.413], [-0.874, 0.479, -0.082, -0.307],
-                  [0.117, 0.043, -0.992, 0.077], [0.0, 0.0, 0.0, 1.0]])
+    T = np.array(
+        [
+            [-0.471, -0.877, -0.094, 0.413],
+            [-0.874, 0.479, -0.082, -0.307],
+            [0.117, 0.043, -0.992, 0.077],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
     u, _, vt = np.linalg.svd(T[:3, :3])
     T[:3, :3] = u @ vt
     g = planner.grasp(view["states"][-1], T)
@@ -257,7 +268,7 @@ def test_a_dispose_whose_lift_along_the_approach_fails_lifts_straight_up(planner
     cell = top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])
     d = planner.dispose(g["states"][-1], T, cell)
     check_plan(d, kin, [None, planner.back_off(cell, opts.carried_radius), cell])
-    (_, last, start, end), = [line for line in d["lines"] if line[0] == 0]
+    ((_, last, start, end),) = [line for line in d["lines"] if line[0] == 0]
     assert last == opts.dispose_horizon[0]
     assert np.allclose(end[:3, 3] - start[:3, 3], [0, 0, end[2, 3] - start[2, 3]], atol=1e-9)  # vertical
     assert end[2, 3] == pytest.approx(opts.clearance_height + opts.carried_radius + opts.z_offset, abs=1e-6)
@@ -311,8 +322,9 @@ def test_the_tracking_evaluation_compares_settings_on_the_same_grasps(tmp_path):
     assert len(rows) >= 3 * 6
 
 
-def test_a_push_comes_down_in_a_crate_corner_and_runs_straight_along_the_floor_with_the_fingers_closed(planner, kin,
-                                                                                                   robot):
+def test_a_push_comes_down_in_a_crate_corner_and_runs_straight_along_the_floor_with_the_fingers_closed(
+    planner, kin, robot
+):
     """The loop's nudge of an apple in the crate's corner (fruitpack.loop.nudge): down from above
     the corner to the apple's top, then 60 mm towards the middle, both straight. With the fingers
     closed they clear the walls that open ones would hit; into the wall, the push is refused."""
@@ -337,8 +349,11 @@ def test_a_push_comes_down_in_a_crate_corner_and_runs_straight_along_the_floor_w
     for q in states[60::10]:
         assert planner.collision(q, 1e-4, 0.0) is None
     assert planner.collision(states[60], 0.08, 0.0) is not None
-    into_wall = planner.push(view["states"][-1], push_pose([lo[0] + 0.004, -0.26, lo[2] + 0.03], [1.0, 0.0]),
-                             push_pose([lo[0] + 0.064, -0.26, lo[2] + 0.03], [1.0, 0.0]))
+    into_wall = planner.push(
+        view["states"][-1],
+        push_pose([lo[0] + 0.004, -0.26, lo[2] + 0.03], [1.0, 0.0]),
+        push_pose([lo[0] + 0.064, -0.26, lo[2] + 0.03], [1.0, 0.0]),
+    )
     assert not into_wall["feasible"] and "crate/wall_xmin" in into_wall["reason"], into_wall["reason"]
 
 
@@ -372,7 +387,7 @@ def test_a_back_off_retraces_the_approach_from_where_it_stopped_by_the_distance_
     start = grasp[lo] + 0.4 * (grasp[lo + 1] - grasp[lo])
     np.testing.assert_allclose(back[0], start)  # from where the arm stopped
     for q in back[1:-1]:  # then knot for knot of the plan, backwards, the last step cut short
-        assert any(np.allclose(q, s) for s in grasp[:lo + 1])
+        assert any(np.allclose(q, s) for s in grasp[: lo + 1])
     path = np.sum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))
     assert path == pytest.approx(0.003, abs=2e-4)
     assert tcp[-1][2] > tcp[0][2] + 0.0025  # back up the top-down approach

@@ -1,5 +1,6 @@
 """Next-best-view core: gains against a brute-force per-pixel count and scenes whose best view is
 known analytically, the choice of view (threshold, predefined order, no target), fusion."""
+
 import numpy as np
 import pytest
 
@@ -21,11 +22,11 @@ def look_from(eye, target=(0.0, 0.0, 0.0)):
 def hemisphere(radius, center=(0.0, 0.0, 0.0), spacing=0.004):
     """The part of a sphere a camera straight above sees: its upper half, sampled about every
     `spacing` metres (a Fibonacci lattice)."""
-    n = int(4 * np.pi * radius ** 2 / spacing ** 2)
+    n = int(4 * np.pi * radius**2 / spacing**2)
     k = np.arange(n) + 0.5
     z = 1 - 2 * k / n
-    phi = np.pi * (1 + 5 ** 0.5) * k
-    p = np.column_stack([np.sqrt(1 - z ** 2) * np.cos(phi), np.sqrt(1 - z ** 2) * np.sin(phi), z]) * radius
+    phi = np.pi * (1 + 5**0.5) * k
+    p = np.column_stack([np.sqrt(1 - z**2) * np.cos(phi), np.sqrt(1 - z**2) * np.sin(phi), z]) * radius
     return p[p[:, 2] >= 0] + center
 
 
@@ -122,7 +123,7 @@ def test_the_nearest_view_of_a_hole_wins_and_its_gain_is_the_holes_area():
     for k, d in enumerate(heights):
         side = 0.04 * f / d
         # The hole's edge moves by the points' squares (up to a pixel on each side).
-        assert (side - 2.5) ** 2 <= got.unknown_px[k] <= (side + 0.5) ** 2, (k, got.unknown_px[k], side ** 2)
+        assert (side - 2.5) ** 2 <= got.unknown_px[k] <= (side + 0.5) ** 2, (k, got.unknown_px[k], side**2)
     choice = choose_view(["high", "low", "middle"], got.gains, 0.0)
     assert choice.index == 1, choice.reason
 
@@ -156,8 +157,16 @@ def test_z_buffering_finds_the_open_side_of_a_fruit_against_walls():
     plain = view_gains(points, target, views, CAM.K, CAM.width, CAM.height, GainSettings(point_size=0.004))
     assert plain.gains[0] < 0.5 * got.gains[0], "without z-buffering the wall behind counts as seen"
     # The rear side (seen from straight above) shows only from the open side and its neighbours.
-    rear = view_gains(points, target, views, CAM.K, CAM.width, CAM.height,
-                      GainSettings(method="rear_side", point_size=0.004), origin=(0.0, 0.0, 0.6))
+    rear = view_gains(
+        points,
+        target,
+        views,
+        CAM.K,
+        CAM.width,
+        CAM.height,
+        GainSettings(method="rear_side", point_size=0.004),
+        origin=(0.0, 0.0, 0.6),
+    )
     assert np.argmax(rear.gains) == 0 and rear.unknown_px[0] > 100, rear.unknown_px
     assert (rear.unknown_px[2:7] == 0).all(), rear.unknown_px
 
@@ -205,8 +214,9 @@ def test_a_target_out_of_every_view_has_zero_gain_and_bad_input_is_refused():
     with pytest.raises(ValueError, match="normalisation"):
         GainSettings(normalisation="pixels")
     with pytest.raises(ValueError, match="origin"):
-        view_gains(pts, np.ones(len(pts), bool), [look_from((0, 0, 0.5))], CAM.K, 640, 480,
-                   GainSettings(method="rear_side"))
+        view_gains(
+            pts, np.ones(len(pts), bool), [look_from((0, 0, 0.5))], CAM.K, 640, 480, GainSettings(method="rear_side")
+        )
 
 
 def test_fusion_merges_by_voxel_keeps_a_bounded_history_and_clears():
@@ -246,17 +256,23 @@ def test_one_chosen_view_covers_a_tenth_more_of_a_partly_hidden_target_in_the_si
     view chosen by the rear-side gain adds at least 0.10 of the target's true surface to the
     fused cloud, on average. With the thesis's gain (empty pixels over w * h) no view reaches
     0.05 on these scenes, as the thesis found (5.1): the predefined order takes over."""
-    from fruitpack.nbv import load_nbv_settings
     from fruitpack.evaluation.nbv import evaluate
+    from fruitpack.nbv import load_nbv_settings
 
-    rear = evaluate("apple", 10, 0, grasps=False,
-                    settings=load_nbv_settings(method="rear_side", normalisation="image", min_gain=0.005))
+    rear = evaluate(
+        "apple",
+        10,
+        0,
+        grasps=False,
+        settings=load_nbv_settings(method="rear_side", normalisation="image", min_gain=0.005),
+    )
     assert rear["scenes"] == 10
     assert 0.1 < rear["coverage_before"] < 0.5, rear
     assert rear["coverage_gain"] >= 0.10, rear
     assert rear["above_min_gain"] >= 8, rear
-    thesis = evaluate("apple", 10, 0, grasps=False, settings=load_nbv_settings(method="empty_pixels",
-                                                                                  normalisation="image"))
+    thesis = evaluate(
+        "apple", 10, 0, grasps=False, settings=load_nbv_settings(method="empty_pixels", normalisation="image")
+    )
     assert thesis["seeds_used"] == rear["seeds_used"]
     assert thesis["above_min_gain"] == 0, thesis
     assert thesis["coverage_gain"] < rear["coverage_gain"], (thesis, rear)
@@ -278,16 +294,17 @@ def test_the_planner_finds_the_target_in_the_fused_cloud_through_the_latest_mask
     vv, uu = np.mgrid[0:480, 0:640]
     c = cam(np.array([[0.0, 0.0, 0.04]]))[0]
     centre = CAM.K @ (c / c[2])
-    r_px = CAM.fx * 0.04 / np.sqrt(c[2] ** 2 - 0.04 ** 2) + 1.5  # the sphere's silhouette, a pixel's rounding more
-    mask = (uu - centre[0]) ** 2 + (vv - centre[1]) ** 2 <= r_px ** 2
+    r_px = CAM.fx * 0.04 / np.sqrt(c[2] ** 2 - 0.04**2) + 1.5  # the sphere's silhouette, a pixel's rounding more
+    mask = (uu - centre[0]) ** 2 + (vv - centre[1]) ** 2 <= r_px**2
     seen = cam(apple)[:, 2]
     hidden_side = np.array([[0.04, 0.0, 0.03], [-0.035, 0.01, 0.025]])  # below the apple's equator
     flags = target_in_view(np.vstack([apple, hidden_side, floor]), top, CAM.K, mask, seen)
-    assert flags[:len(apple) + 2].all() and not flags[len(apple) + 2:].any()
+    assert flags[: len(apple) + 2].all() and not flags[len(apple) + 2 :].any()
 
     settings = load_nbv_settings(method="rear_side", min_gain=0.0)
-    views = [CandidateView("top", top)] + [CandidateView(f"v{k}", v.pose)
-                                           for k, v in enumerate(sphere_views((0, 0, 0), 0.45, [50], 4))]
+    views = [CandidateView("top", top)] + [
+        CandidateView(f"v{k}", v.pose) for k, v in enumerate(sphere_views((0, 0, 0), 0.45, [50], 4))
+    ]
     planner = NextBestViewPlanner(settings, views)
     instances = mask.astype(np.uint8)
     planner.add_view(cam(np.vstack([apple, floor])), top, CAM.K, instances, 1)

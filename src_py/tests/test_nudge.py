@@ -37,7 +37,7 @@ def test_a_fruit_in_a_corner_is_pushed_diagonally_out_from_its_top_on_the_corner
     n = out[0]
     assert n.walls == 2 and n.gap_mm == pytest.approx(1.0, abs=0.5)
     push = n.end[:3, 3] - n.start[:3, 3]
-    np.testing.assert_allclose(push[:2] / np.linalg.norm(push[:2]), [2 ** -0.5, 2 ** -0.5], atol=1e-6)
+    np.testing.assert_allclose(push[:2] / np.linalg.norm(push[:2]), [2**-0.5, 2**-0.5], atol=1e-6)
     s = NudgeSettings()
     assert push[2] == pytest.approx(-(s.clearance + s.press))  # sinking along the push
     assert np.linalg.norm(push[:2]) == pytest.approx(s.distance)
@@ -47,12 +47,12 @@ def test_a_fruit_in_a_corner_is_pushed_diagonally_out_from_its_top_on_the_corner
     assert np.all(touch < centre)
     # The fingertips land `clearance` over the fruit's top where they come down, 10 mm off its
     # centre, and end the push `press` below it.
-    top = LO[2] + R + np.sqrt(R ** 2 - 0.010 ** 2)
+    top = LO[2] + R + np.sqrt(R**2 - 0.010**2)
     assert n.start[2, 3] - TIP == pytest.approx(top + s.clearance, abs=0.002)
     assert n.end[2, 3] - TIP == pytest.approx(top - s.press, abs=0.002)
     # Pointing down, the closed fingers' axis along the push.
     np.testing.assert_allclose(n.start[:3, 2], [0, 0, -1], atol=1e-12)
-    np.testing.assert_allclose(n.start[:3, 1], [2 ** -0.5, 2 ** -0.5, 0], atol=1e-6)
+    np.testing.assert_allclose(n.start[:3, 1], [2**-0.5, 2**-0.5, 0], atol=1e-6)
     assert np.linalg.det(n.start[:3, :3]) == pytest.approx(1.0)
     turned = n.turned()
     np.testing.assert_allclose(turned.start[:3, 1], -n.start[:3, 1])

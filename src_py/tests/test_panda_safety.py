@@ -4,13 +4,12 @@ refuses motion until error recovery."""
 
 import numpy as np
 import pytest
+from arm_helpers import wall_approach
 
 from fruitpack import _core, paths
 from fruitpack.robot.ik import pose_error, resolved_rate
 from fruitpack.sim.franka_safety import CollisionReflex, CollisionThresholds, RobotMode, torque_limited_command
 from fruitpack.sim.runner import SimRunner
-
-from arm_helpers import wall_approach
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +67,9 @@ def test_the_arm_driven_into_the_crate_wall_stops_in_reflex_until_recovery(kin):
     drive(runner, kin, into_wall, 3000, on_step=watch)
     assert "step" in tripped, "the hand landed on the wall without a reflex"
     state = runner.safety_state()
-    assert state.robot_mode == RobotMode.REFLEX and state.reflexes == 1 and (state.joint_reflex or state.cartesian_reflex)
+    assert (
+        state.robot_mode == RobotMode.REFLEX and state.reflexes == 1 and (state.joint_reflex or state.cartesian_reflex)
+    )
     # It stopped within the Panda's stop bound (SPEC: |v|/a_max + a_max/j_max + 2 ms, per joint)
     # from the speed it had when the reflex tripped.
     r = runner.robot

@@ -8,16 +8,23 @@ import time
 
 import pytest
 
-from fruitpack.loop.metrics import summarise
 from fruitpack.loop.cell import Grasp, PickingCell
 from fruitpack.loop.errors import DependencyDown, StepFailed
+from fruitpack.loop.metrics import summarise
 from fruitpack.loop.picking_loop import LoopRules, PickingLoop
 from fruitpack.loop.steps import DEFAULT_LIMITS, Backoff, State, StepLimits
 
 # The rules of these tests: every mechanism off (no minimum score, nudges or spot memory) unless
 # a test turns it on; fruitpack.yaml's own are checked in test_loop_episode.
-TEST_RULES = LoopRules(max_placed=1000, max_candidates=5, min_grasp_score=0.0, max_nbv_views=2,
-                       max_consecutive_failures=0, max_nudges=0, approach_retries=0)
+TEST_RULES = LoopRules(
+    max_placed=1000,
+    max_candidates=5,
+    min_grasp_score=0.0,
+    max_nbv_views=2,
+    max_consecutive_failures=0,
+    max_nudges=0,
+    approach_retries=0,
+)
 
 
 def make_loop(cell, attempts_path=None, **kwargs):
@@ -27,8 +34,20 @@ def make_loop(cell, attempts_path=None, **kwargs):
 
 
 class ScriptedCell(PickingCell):
-    def __init__(self, fruit=3, cells=5, views=("top",), infeasible=(), slip_on=(), empty_views=(),
-                 capture_failures=0, hang_capture=0.0, infeasible_views=(), abort_approach=0, view_scores=None):
+    def __init__(
+        self,
+        fruit=3,
+        cells=5,
+        views=("top",),
+        infeasible=(),
+        slip_on=(),
+        empty_views=(),
+        capture_failures=0,
+        hang_capture=0.0,
+        infeasible_views=(),
+        abort_approach=0,
+        view_scores=None,
+    ):
         self.views = views
         self.fruit = list(range(fruit))
         self.free = list(range(cells))
@@ -119,7 +138,9 @@ def test_all_fruit_are_placed_and_the_loop_ends_when_none_is_left(tmp_path):
     assert len(lines) == 3 and all(x["placed"] for x in lines)
     assert states[-1] is State.DONE and State.EXECUTE_DISPOSE in states
     m = summarise(lines, 3)
-    assert m["clearance"] == 1.0 and m["success_rate"] == 1.0 and m["cycle_time_s"] == pytest.approx(2 + 3 + 3 + 1)  # view, grasp, dispose, return
+    assert (
+        m["clearance"] == 1.0 and m["success_rate"] == 1.0 and m["cycle_time_s"] == pytest.approx(2 + 3 + 3 + 1)
+    )  # view, grasp, dispose, return
 
 
 def test_each_attempt_says_where_its_wall_and_robot_time_went_state_by_state(tmp_path):
@@ -128,8 +149,9 @@ def test_each_attempt_says_where_its_wall_and_robot_time_went_state_by_state(tmp
             time.sleep(0.05)
             return super().segment(obs)
 
-    result = make_loop(SlowSegmentation(fruit=1, views=("top", "side"), empty_views=("top",)),
-                         tmp_path / "attempts.jsonl").run()
+    result = make_loop(
+        SlowSegmentation(fruit=1, views=("top", "side"), empty_views=("top",)), tmp_path / "attempts.jsonl"
+    ).run()
     a = result.attempts[0]
     # Two views (the first shows nothing): both visits and both segmentations are counted.
     assert a.state_sim_s["go_to_view"] == pytest.approx(4.0)
@@ -156,8 +178,9 @@ def test_an_infeasible_plan_moves_to_the_next_candidate():
 
 
 def test_planner_calls_of_a_view_with_no_feasible_grasp_count_against_feasibility():
-    cell = ScriptedCell(fruit=2, views=("top", "left"), infeasible_views={"top"},
-                        infeasible={(1, 0), (1, 1), (1, 2)})  # the second fruit: out of reach
+    cell = ScriptedCell(
+        fruit=2, views=("top", "left"), infeasible_views={"top"}, infeasible={(1, 0), (1, 1), (1, 2)}
+    )  # the second fruit: out of reach
     r = make_loop(cell).run()
     assert len(r.attempts) == 1 and r.stop_reason == "no graspable fruit from any view"
     a = r.attempts[0]
@@ -230,6 +253,7 @@ def test_guarded_motions_stopped_by_contact_are_recorded_and_a_blocked_one_fails
     class GuardedCell(ScriptedCell):
         """Fruit 0: the approach stops on contact close to the grasp, the fingers close; fruit 1:
         it stops far above (blocked), then on the next try its descent into the cell stops early."""
+
         def __init__(self):
             super().__init__(fruit=2)
             self.stops, self.tries = [], 0
@@ -249,7 +273,10 @@ def test_guarded_motions_stopped_by_contact_are_recorded_and_a_blocked_one_fails
 
     r = make_loop(GuardedCell()).run()
     assert [(a.target, a.closed, a.placed, a.contact_stops) for a in r.attempts] == [
-        (0, True, True, ["grasp"]), (1, False, False, ["grasp"]), (1, True, True, ["dispose"])]
+        (0, True, True, ["grasp"]),
+        (1, False, False, ["grasp"]),
+        (1, True, True, ["dispose"]),
+    ]
     m = summarise([a.__dict__ for a in r.attempts], 2)
     assert m["contact_stops"] == {"grasp": 2, "dispose": 1}
     assert m["failures"]["blocked"] == 1 and m["attempts"] == 3 and m["success_per_attempt"] == pytest.approx(2 / 3)
@@ -299,8 +326,9 @@ class OutageCell(ScriptedCell):
 
 def test_a_dependency_down_is_waited_for_with_backoff_and_no_motion_meanwhile(tmp_path):
     cell, notes = OutageCell(fruit=3, down_from_call=1, down_s=0.4), []
-    loop = make_loop(cell, tmp_path / "attempts.jsonl", backoff=Backoff(0.02, 0.1),
-                       on_state=lambda s, n: notes.append((s, n)))
+    loop = make_loop(
+        cell, tmp_path / "attempts.jsonl", backoff=Backoff(0.02, 0.1), on_state=lambda s, n: notes.append((s, n))
+    )
     r = loop.run()
     # segment allows one retry only, yet an outage of 0.4 s (many tries) loses no fruit
     assert r.placed == 3 and r.stop_reason == "no graspable fruit from any view"
@@ -325,6 +353,7 @@ def test_a_dependency_down_for_too_long_fails_the_step_with_its_reason_and_stop_
     assert r.placed == 0 and cell.motions == []
     assert r.stop_reason.startswith("no view could be used (top: segment: /fruitpack/segment is down (waited 0 s)")
     import threading
+
     cell = OutageCell(fruit=1, down_from_call=0, down_s=60.0)
     loop = make_loop(cell, backoff=Backoff(0.5, 0.5))
     threading.Timer(0.3, loop.stop).start()
@@ -354,8 +383,9 @@ def test_pause_holds_the_loop_before_its_next_state_and_resume_and_stop_work():
             box["loop"].pause()
             box["paused_at"] = time.time()
 
-    loop = make_loop(ScriptedCell(fruit=3), on_state=lambda s, n: entered.append((time.time(), s)),
-                       on_attempt=on_attempt)
+    loop = make_loop(
+        ScriptedCell(fruit=3), on_state=lambda s, n: entered.append((time.time(), s)), on_attempt=on_attempt
+    )
     box["loop"] = loop
     result = {}
     worker = threading.Thread(target=lambda: result.update(r=loop.run()))
@@ -388,8 +418,8 @@ def test_a_cell_the_dispose_cannot_reach_gives_way_to_the_next_free_one(tmp_path
     r = make_loop(cell, tmp_path / "attempts.jsonl", max_placed=2).run()
     assert r.placed == 2 and [a.cell for a in r.attempts] == [1, 2]
     assert refused == [0, 0]  # cell 0 asked for first each time: it stays free
-    lines = [json.loads(l) for l in (tmp_path / "attempts.jsonl").read_text().splitlines()]
-    assert [(l["placed"], l["cell"]) for l in lines] == [(True, 1), (True, 2)]
+    lines = [json.loads(line) for line in (tmp_path / "attempts.jsonl").read_text().splitlines()]
+    assert [(a["placed"], a["cell"]) for a in lines] == [(True, 1), (True, 2)]
 
 
 class NbvCell(ScriptedCell):
@@ -447,8 +477,9 @@ def test_two_failures_in_a_row_end_a_vgn_round_and_count_across_a_resume(tmp_pat
     r = make_loop(ScriptedCell(fruit=4, slip_on={1, 3}), max_consecutive_failures=2).run()
     assert len(r.attempts) == 4 and r.stop_reason == "no graspable fruit from any view"
     path = tmp_path / "attempts.jsonl"
-    path.write_text("".join(json.dumps({"index": i, "placed": False, "closed": True, "cell": None}) + "\n"
-                            for i in range(2)))
+    path.write_text(
+        "".join(json.dumps({"index": i, "placed": False, "closed": True, "cell": None}) + "\n" for i in range(2))
+    )
     r = make_loop(ScriptedCell(fruit=3), path, max_consecutive_failures=2).run()
     assert r.attempts == [] and r.stop_reason == "2 failed attempts in a row"
 
@@ -461,14 +492,20 @@ def test_the_dependency_monitor_names_every_dependency_down_and_survives_a_faili
     def broken():
         raise OSError("connection refused")
 
-    m = DependencyMonitor([Dependency("/fruitpack/segment", lambda: state["seg"]),
-                           Dependency("/grid_generator/Posearray_pub", lambda: state["grid"]),
-                           Dependency("/fruitpack/cloud", broken)])
+    m = DependencyMonitor(
+        [
+            Dependency("/fruitpack/segment", lambda: state["seg"]),
+            Dependency("/grid_generator/Posearray_pub", lambda: state["grid"]),
+            Dependency("/fruitpack/cloud", broken),
+        ]
+    )
     assert m.down(["/fruitpack/segment"]) == []
     with pytest.raises(DependencyDown) as err:
         m.require()
-    assert str(err.value) == ("/grid_generator/Posearray_pub is down (no publisher); "
-                              "/fruitpack/cloud is down (probe failed: connection refused)")
+    assert str(err.value) == (
+        "/grid_generator/Posearray_pub is down (no publisher); "
+        "/fruitpack/cloud is down (probe failed: connection refused)"
+    )
     m.require(["/fruitpack/segment"])  # only the named ones
     state["grid"] = None
     assert [name for name, _ in m.down()] == ["/fruitpack/cloud"]
@@ -574,8 +611,9 @@ class WallCell(ScriptedCell):
 def test_fruit_against_the_walls_are_nudged_out_one_by_one_and_then_picked(tmp_path):
     cell = WallCell(fruit=3, against=(1, 2))
     states = []
-    result = make_loop(cell, tmp_path / "attempts.jsonl", max_nudges=2,
-                         on_state=lambda s, n: states.append((s, n))).run()
+    result = make_loop(
+        cell, tmp_path / "attempts.jsonl", max_nudges=2, on_state=lambda s, n: states.append((s, n))
+    ).run()
     assert result.placed == 3 and cell.nudged == [1, 2]
     assert cell.earlier == [[], [], []]  # each nudge opened a new cycle: none earlier in it
     assert [a.nudges for a in result.attempts] == [0, 1, 1]
@@ -612,8 +650,9 @@ def test_nudges_are_bounded_per_cycle_and_a_failed_nudge_ends_the_loop_with_the_
     failing = WallCell(fruit=2, against=(1,), nudge_fails=True)
     states = []
     result = make_loop(failing, max_nudges=2, on_state=lambda s, n: states.append((s, n))).run()
-    assert result.placed == 1 and result.stop_reason == ("no graspable fruit from any view; the nudge failed "
-                                                          "(nudge: push trajectory not executed: stale joint states)")
+    assert result.placed == 1 and result.stop_reason == (
+        "no graspable fruit from any view; the nudge failed (nudge: push trajectory not executed: stale joint states)"
+    )
     assert any(s is State.NUDGE and "stale joint states" in n for s, n in states)
 
 

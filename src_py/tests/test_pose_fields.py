@@ -1,4 +1,5 @@
 """Poses to and from message fields (the nodes' one conversion), on stand-ins for the messages."""
+
 from types import SimpleNamespace as NS
 
 import numpy as np

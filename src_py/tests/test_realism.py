@@ -13,16 +13,17 @@ import numpy as np
 import pytest
 
 from fruitpack import paths
-from fruitpack.sim import realism
 from fruitpack.robot.params import camera_mount_matrix
+from fruitpack.sim import realism
 from fruitpack.sim.scene import sample_scene
 from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import FRUIT_KINDS, load_fruit_catalogue, tray
 
 
 def _draws(scene):
-    return [(f.size, f.mass, f.friction, f.colour, f.drop_pos, f.drop_quat, f.pad_friction) for f in scene.fruits] + \
-        [scene.light.__dict__]
+    return [(f.size, f.mass, f.friction, f.colour, f.drop_pos, f.drop_quat, f.pad_friction) for f in scene.fruits] + [
+        scene.light.__dict__
+    ]
 
 
 def test_nominal_scenes_do_not_depend_on_the_field_profile(monkeypatch):
@@ -81,10 +82,12 @@ def test_every_drawn_crate_lies_inside_the_walls_the_pipeline_keeps_out_of():
             assert np.all(np.abs(local) <= hk + 1e-9), (seed, n)
     for n in walls:
         grown_mm.append(1000 * (keep[n][1] - built[n][1])[:2].min())
-    assert grown_mm == pytest.approx([10.0 + 1000 * 0.5 * np.hypot(0.376, 0.286) * np.sin(np.radians(1.0))] * 4,
-                                     abs=0.01)
-    assert {n: keep[n][1].tolist() for n in keep if not n.startswith("crate/wall")} == \
-        {n: built[n][1].tolist() for n in built if not n.startswith("crate/wall")}
+    assert grown_mm == pytest.approx(
+        [10.0 + 1000 * 0.5 * np.hypot(0.376, 0.286) * np.sin(np.radians(1.0))] * 4, abs=0.01
+    )
+    assert {n: keep[n][1].tolist() for n in keep if not n.startswith("crate/wall")} == {
+        n: built[n][1].tolist() for n in built if not n.startswith("crate/wall")
+    }
 
 
 def test_the_field_world_puts_the_tray_crate_and_camera_at_their_true_poses():
@@ -139,8 +142,9 @@ def test_the_field_sensor_has_l515_artefacts_the_nominal_one_lacks():
         # colour: the drawn exposure and white balance scale the image (noise adds about 0)
         gain = world.cell.exposure_gain * world.cell.white_balance
         unsaturated = (plain.rgb > 20) & (plain.rgb < 180)
-        ratio = [np.median(field.rgb[..., c][unsaturated[..., c]] / plain.rgb[..., c][unsaturated[..., c]])
-                 for c in range(3)]
+        ratio = [
+            np.median(field.rgb[..., c][unsaturated[..., c]] / plain.rgb[..., c][unsaturated[..., c]]) for c in range(3)
+        ]
         assert ratio == pytest.approx(gain, rel=0.03)
     finally:
         world.close()
@@ -168,8 +172,9 @@ def test_measured_joint_positions_carry_the_encoder_offsets():
 
 # ------------------------------------------------------------------ the pipeline never sees a draw
 
-PIPELINE_NODES = [p for p in sorted(paths.CATKIN_SRC.glob("*/scripts/*"))
-                  if p.name not in ("sim_node", "episode_recorder")]  # the sim and its truth recorder
+PIPELINE_NODES = [
+    p for p in sorted(paths.CATKIN_SRC.glob("*/scripts/*")) if p.name not in ("sim_node", "episode_recorder")
+]  # the sim and its truth recorder
 
 
 def _fruitpack_imports(script):
@@ -194,15 +199,17 @@ def test_no_pipeline_node_loads_the_realism_profile(script):
         assert "realism" not in script.read_text()
         return
     # io.open is what pathlib's read_text and open() call; builtins.open is the same function.
-    probe = ("import builtins, io, sys\n"
-             "opened = []\n"
-             "real_open = io.open\n"
-             "def spy(f, *a, **k):\n"
-             "    opened.append(str(f)); return real_open(f, *a, **k)\n"
-             "builtins.open = io.open = spy\n"
-             + "".join(f"import {m}\n" for m in modules)
-             + "assert 'fruitpack.sim.realism' not in sys.modules, 'realism imported'\n"
-             "assert not [f for f in opened if f.endswith('realism.yaml')], 'realism.yaml read'\n")
+    probe = (
+        "import builtins, io, sys\n"
+        "opened = []\n"
+        "real_open = io.open\n"
+        "def spy(f, *a, **k):\n"
+        "    opened.append(str(f)); return real_open(f, *a, **k)\n"
+        "builtins.open = io.open = spy\n"
+        + "".join(f"import {m}\n" for m in modules)
+        + "assert 'fruitpack.sim.realism' not in sys.modules, 'realism imported'\n"
+        "assert not [f for f in opened if f.endswith('realism.yaml')], 'realism.yaml read'\n"
+    )
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
     assert done.returncode == 0, f"{script.name}: {done.stderr.strip().splitlines()[-1]}"
 
@@ -216,8 +223,9 @@ def test_a_field_scene_leaves_every_nominal_file_as_the_pipeline_reads_it():
     from fruitpack.workcell import crate, load_workcell, static_boxes
 
     def state():
-        return repr((load_workcell(), load_fruit_catalogue(), load_hand_eye(), load_config(), tray(), crate(),
-                     static_boxes()))
+        return repr(
+            (load_workcell(), load_fruit_catalogue(), load_hand_eye(), load_config(), tray(), crate(), static_boxes())
+        )
 
     before = state()
     runner = SimRunner("banana", 4, 9, realism="field")

@@ -11,7 +11,17 @@ def test_a_reflex_is_seen_once_and_named_for_the_motion():
     reason = w.reason("grasp trajectory")
     assert reason == "collision reflex (cartesian_reflex) during the grasp trajectory"
     # the loop's attempt line with this reason is a reflex failure, whatever else it says
-    assert outcome({"placed": False, "closed": False, "held": False, "dropped": False,
-                    "reason": f"execute_grasp: {reason}; recovered"}) == "reflex"
+    assert (
+        outcome(
+            {
+                "placed": False,
+                "closed": False,
+                "held": False,
+                "dropped": False,
+                "reason": f"execute_grasp: {reason}; recovered",
+            }
+        )
+        == "reflex"
+    )
     w.update(2)  # recovered
     assert not w.in_reflex and not w.since(w.count)

@@ -53,8 +53,9 @@ class FakeIO(io.CellIO):
         k = len(self.requests)
         self.requests.append((kind, [np.array(T) for T in targets], opening))
         ok = self.feasible(kind, targets, k)
-        return io.Planned(ok, "" if ok else "in collision with the crate", ok, straight_down_states(), 0.05,
-                          descent_knot=12)
+        return io.Planned(
+            ok, "" if ok else "in collision with the crate", ok, straight_down_states(), 0.05, descent_knot=12
+        )
 
     def run(self, plan, timeout_s, stop_force=0.0, stop_from_knot=0):
         self.runs.append((plan, timeout_s, stop_force, stop_from_knot))
@@ -126,8 +127,11 @@ def test_guarded_goals_are_the_grasp_and_the_dispose_from_their_descent_knot_and
     T = grasp_at()
     fake.tcp = T
     # a guarded motion stops on the contact, an unguarded one runs through
-    fake.motion = lambda plan, k: (io.Motion(False, "contact", 0.01, contact=True, contact_force=10.4, stopped_knot=15)
-                                   if fake.runs[k][2] > 0 else io.Motion(True))
+    fake.motion = lambda plan, k: (
+        io.Motion(False, "contact", 0.01, contact=True, contact_force=10.4, stopped_knot=15)
+        if fake.runs[k][2] > 0
+        else io.Motion(True)
+    )
     cell.execute(planned_grasp(cell, T))
     cell.go_to_view("crate_far")
     assert [(r[2], r[3]) for r in fake.runs] == [(10.0, 12), (0.0, 0)]
@@ -140,7 +144,7 @@ def test_an_approach_stopped_on_contact_backs_off_along_its_path_by_the_set_dist
     fake.tcp = T
     fake.motion = lambda plan, k: io.Motion(False, "contact", 0.0, contact=True, contact_force=10.2, stopped_knot=15.5)
     cell.execute(planned_grasp(cell, T))
-    (back, dt), = fake.state_runs
+    ((back, dt),) = fake.state_runs
     start, end = KIN.forward(back[0])[:3, 3], KIN.forward(back[-1])[:3, 3]
     assert dt == 0.05
     assert 1000 * np.linalg.norm(end - start) == pytest.approx(3.0, abs=0.05)
@@ -157,7 +161,9 @@ def test_a_reflex_during_a_motion_recovers_the_robot_and_fails_the_step_as_a_ref
         return io.Motion(False, "stopped by the reflex")
 
     fake.motion = reflex_on_the_way
-    with pytest.raises(ReflexStop, match=r"collision reflex \(cartesian_reflex\) during the grasp trajectory; recovered"):
+    with pytest.raises(
+        ReflexStop, match=r"collision reflex \(cartesian_reflex\) during the grasp trajectory; recovered"
+    ):
         cell.execute(plan)
     assert fake.recoveries == 1 and not fake.reflex.in_reflex
 
@@ -190,8 +196,11 @@ def test_a_release_the_wrist_cannot_reach_at_the_grasps_yaw_is_planned_with_the_
     turn = np.degrees(np.arctan2(second[1][1, 0], second[1][0, 0]) - np.arctan2(first[1][1, 0], first[1][0, 0]))
     assert abs((turn + 180.0) % 360.0 - 180.0) == pytest.approx(180.0, abs=1e-6)
     fake.feasible = lambda kind, targets, k: False
-    with pytest.raises(StepFailed, match=r"dispose into cell 4 infeasible: in collision with the crate \(and with the"
-                                         r" hand turned \+180, \+90, -90 deg\)"):
+    with pytest.raises(
+        StepFailed,
+        match=r"dispose into cell 4 infeasible: in collision with the crate \(and with the"
+        r" hand turned \+180, \+90, -90 deg\)",
+    ):
         cell.plan_dispose(4)
 
 

@@ -70,8 +70,15 @@ def test_a_region_is_segmented_alone_and_mapped_back_to_whole_image_pixels():
     np.testing.assert_allclose(inst.box, [105, 60, 115, 70])
 
 
-@pytest.mark.parametrize("region, words", [((0, 0, 1, 1), "leaves nothing"), ((0, 0, np.nan, 5), "finite"),
-                                           ((1, 2, 3), "4 finite"), ((700, 0, 800, 100), "leaves nothing")])
+@pytest.mark.parametrize(
+    "region, words",
+    [
+        ((0, 0, 1, 1), "leaves nothing"),
+        ((0, 0, np.nan, 5), "finite"),
+        ((1, 2, 3), "4 finite"),
+        ((700, 0, 800, 100), "leaves nothing"),
+    ],
+)
 def test_bad_regions_are_refused_with_a_reason(region, words):
     with pytest.raises(ValueError, match=words):
         check_region(region, W, H)

@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 
 from fruitpack import paths
-from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack.evaluation.segmentation import evaluate
-from fruitpack.vision.segmentation import (Instance, check_image, class_map, draw_instances, instance_image,
-                                           make_segmenter)
+from fruitpack.vision.image_codec import decode_image, encode_fields
+from fruitpack.vision.segmentation import Instance, class_map, draw_instances, instance_image, make_segmenter
 from fruitpack.workcell import FRUIT_KINDS
 
 MODEL = paths.MODELS_DIR / "fruit_seg.onnx"
@@ -28,8 +27,12 @@ def test_shipped_model_on_200_held_out_images(segmenter, tmp_path):
     with IoU >= 0.8) are reported by `fruitpack eval-segmentation`; this guards what ships."""
     recorded = json.loads((paths.MODELS_DIR / "fruit_seg_eval" / "eval_segmentation.json").read_text())
     result = evaluate(segmenter, 200, 0, out=tmp_path)
-    print({k: (round(result[k], 4), round(recorded[k], 4)) for k in
-           ("mask_map50", "mask_map50_95", "median_iou", "share_visible_iou80")})
+    print(
+        {
+            k: (round(result[k], 4), round(recorded[k], 4))
+            for k in ("mask_map50", "mask_map50_95", "median_iou", "share_visible_iou80")
+        }
+    )
     assert result["visible_instances"] > 500
     for key in ("mask_map50", "mask_map50_95", "median_iou", "share_visible_iou80"):
         assert result[key] >= recorded[key] - 0.01, key
@@ -44,12 +47,15 @@ def test_the_shipped_model_has_the_fruit_classes_and_the_spec_thresholds(segment
     assert [i for i in segmenter.segment(empty) if i.score > 0.5] == []
 
 
-@pytest.mark.parametrize("image, words", [
-    (np.zeros((0, 0, 3), np.uint8), "zero size"),
-    (np.zeros((480, 640), np.uint8), "colour"),
-    (np.zeros((480, 640, 3), np.float32), "8-bit"),
-    ("not an image", "not an array"),
-])
+@pytest.mark.parametrize(
+    "image, words",
+    [
+        (np.zeros((0, 0, 3), np.uint8), "zero size"),
+        (np.zeros((480, 640), np.uint8), "colour"),
+        (np.zeros((480, 640, 3), np.float32), "8-bit"),
+        ("not an image", "not an array"),
+    ],
+)
 def test_malformed_images_are_refused_with_a_reason(segmenter, image, words):
     with pytest.raises(ValueError, match=words):
         segmenter.segment(image)
@@ -75,8 +81,9 @@ def test_a_coco_model_maps_its_fruit_classes_by_name():
 def test_image_messages_round_trip_and_bad_ones_have_reasons():
     rgb = np.random.default_rng(1).integers(0, 255, (4, 5, 3), dtype=np.uint8)
     fields = encode_fields(rgb[..., ::-1].copy(), "bgr8")
-    back, why = decode_image(fields["encoding"], fields["width"], fields["height"], fields["step"], fields["data"],
-                             ("rgb8", "bgr8"))
+    back, why = decode_image(
+        fields["encoding"], fields["width"], fields["height"], fields["step"], fields["data"], ("rgb8", "bgr8")
+    )
     assert why == "" and np.array_equal(back, rgb)
     assert "encoding" in decode_image("mono8", 5, 4, 5, bytes(20), ("rgb8",))[1]
     assert "zero size" in decode_image("rgb8", 0, 0, 0, b"", ("rgb8",))[1]
@@ -103,8 +110,8 @@ def test_the_ultralytics_backend_finds_the_same_fruit(segmenter, tmp_path):
     import os
     import subprocess
 
-    from fruitpack.sim.world import SimWorld
     from fruitpack.evaluation.segmentation import mask_ious
+    from fruitpack.sim.world import SimWorld
 
     world = SimWorld.build("peach", 10, 33)
     world.settle()
@@ -112,10 +119,22 @@ def test_the_ultralytics_backend_finds_the_same_fruit(segmenter, tmp_path):
     world.close()
     np.save(tmp_path / "image.npy", bgr)
     env = dict(os.environ, YOLO_OFFLINE="1", YOLO_CONFIG_DIR=str(tmp_path), PYTHONPATH="")
-    subprocess.run([str(TRAIN_PYTHON), "-c", ULTRALYTICS_SIDE, str(paths.REPO_ROOT / "src_py"),
-                    str(paths.MODELS_DIR / "fruit_seg.pt"), json.dumps(list(FRUIT_KINDS)),
-                    str(segmenter.input_size), str(tmp_path / "image.npy"), str(tmp_path / "masks.npy")],
-                   check=True, env=env, cwd=str(tmp_path))
+    subprocess.run(
+        [
+            str(TRAIN_PYTHON),
+            "-c",
+            ULTRALYTICS_SIDE,
+            str(paths.REPO_ROOT / "src_py"),
+            str(paths.MODELS_DIR / "fruit_seg.pt"),
+            json.dumps(list(FRUIT_KINDS)),
+            str(segmenter.input_size),
+            str(tmp_path / "image.npy"),
+            str(tmp_path / "masks.npy"),
+        ],
+        check=True,
+        env=env,
+        cwd=str(tmp_path),
+    )
     theirs = list(np.load(tmp_path / "masks.npy"))
     ours = [i.mask for i in segmenter.segment(bgr) if i.score > 0.5]
     ious = mask_ious(ours, theirs).max(axis=1)

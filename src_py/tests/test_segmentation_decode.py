@@ -12,11 +12,14 @@ def constructed_outputs(size=320, nc=5):
     prototype 1 'inside the second', so the coefficients pick each object's mask."""
     nm, mh, mw = 32, size // 4, size // 4
     protos = np.full((1, nm, mh, mw), -8.0, np.float32)
-    protos[0, 0, 100 // 4:180 // 4, 60 // 4:140 // 4] = 8.0
-    protos[0, 1, 40 // 4:120 // 4, 200 // 4:280 // 4] = 8.0
+    protos[0, 0, 100 // 4 : 180 // 4, 60 // 4 : 140 // 4] = 8.0
+    protos[0, 1, 40 // 4 : 120 // 4, 200 // 4 : 280 // 4] = 8.0
     rows = []
-    for (x0, y0, x1, y1), c, s, k in (((60, 100, 140, 180), 2, 0.9, 0), ((200, 40, 280, 120), 0, 0.8, 1),
-                                      ((62, 102, 142, 182), 2, 0.6, 0)):
+    for (x0, y0, x1, y1), c, s, k in (
+        ((60, 100, 140, 180), 2, 0.9, 0),
+        ((200, 40, 280, 120), 0, 0.8, 1),
+        ((62, 102, 142, 182), 2, 0.6, 0),
+    ):
         scores = np.zeros(nc)
         scores[c] = s
         coeff = np.zeros(nm)

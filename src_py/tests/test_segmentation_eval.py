@@ -3,20 +3,25 @@
 import numpy as np
 import pytest
 
-from fruitpack.sim.world import SimWorld
 from fruitpack.evaluation.segmentation import ImageRecord, TruthInstance, mask_ious, summarise
+from fruitpack.sim.world import SimWorld
 from fruitpack.vision.segmentation import Instance
 
 
 def disc(cx, cy, r, shape=(120, 160)):
-    yy, xx = np.mgrid[:shape[0], :shape[1]]
-    return (xx - cx) ** 2 + (yy - cy) ** 2 <= r ** 2
+    yy, xx = np.mgrid[: shape[0], : shape[1]]
+    return (xx - cx) ** 2 + (yy - cy) ** 2 <= r**2
 
 
 def record(truth, predictions, ignored=()):
     pm = [p.mask for p in predictions]
-    return ImageRecord(list(truth), list(ignored), list(predictions), mask_ious(pm, [t.mask for t in truth]),
-                       mask_ious(pm, list(ignored)))
+    return ImageRecord(
+        list(truth),
+        list(ignored),
+        list(predictions),
+        mask_ious(pm, [t.mask for t in truth]),
+        mask_ious(pm, list(ignored)),
+    )
 
 
 def pred(class_id, score, mask):
@@ -51,8 +56,9 @@ def test_false_positives_above_the_true_one_lower_precision_but_slivers_are_igno
     a = disc(40, 40, 15)
     sliver = disc(140, 100, 3)
     empty = disc(100, 30, 10)
-    r = record([TruthInstance(0, a, 1.0)], [pred(0, 0.9, empty), pred(0, 0.8, a), pred(0, 0.7, sliver)],
-               ignored=[sliver])
+    r = record(
+        [TruthInstance(0, a, 1.0)], [pred(0, 0.9, empty), pred(0, 0.8, a), pred(0, 0.7, sliver)], ignored=[sliver]
+    )
     s, _ = summarise([r], 5)
     # Ranked: FP, TP -> precision 0.5 at recall 1; the sliver's detection is not counted.
     assert s["mask_map50"] == pytest.approx(0.5, abs=0.01)

@@ -6,14 +6,13 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from arm_helpers import wall_approach
 
 from fruitpack import _core, paths
 from fruitpack.robot.ik import pose_error, resolved_rate, solve_ik, top_down_grasp_pose
 from fruitpack.sim.driver import ArmDriver
 from fruitpack.sim.runner import SimRunner
 from fruitpack.sim.world import SimWorld
-
-from arm_helpers import wall_approach
 
 
 @pytest.fixture(scope="module")

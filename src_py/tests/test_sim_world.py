@@ -32,11 +32,15 @@ def test_fifteen_apples_make_more_than_one_layer_and_touch_the_walls():
     radii = np.array([f.size[2] for f in world.scene.fruits])
     on_floor = z - radii < 0.008 + 0.005
     assert on_floor.sum() < 15 and (~on_floor).sum() >= 2  # a second layer
-    walls = {mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, f"crate/wall_{s}")
-             for s in ("xmin", "xmax", "ymin", "ymax")}
-    touching_wall = {world._geom_to_fruit[c.geom1 if c.geom2 in walls else c.geom2]
-                     for c in (world.data.contact[k] for k in range(world.data.ncon))
-                     if c.geom1 in walls or c.geom2 in walls}
+    walls = {
+        mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, f"crate/wall_{s}")
+        for s in ("xmin", "xmax", "ymin", "ymax")
+    }
+    touching_wall = {
+        world._geom_to_fruit[c.geom1 if c.geom2 in walls else c.geom2]
+        for c in (world.data.contact[k] for k in range(world.data.ncon))
+        if c.geom1 in walls or c.geom2 in walls
+    }
     assert len(touching_wall) >= 3
 
 
@@ -95,8 +99,10 @@ def test_same_seed_same_scene_in_one_process_and_across_processes():
     a = _settled_positions("orange", 2)
     b = _settled_positions("orange", 2)
     assert np.max(np.abs(a - b)) < 1e-9
-    code = ("import json; from fruitpack.sim.world import SimWorld\n"
-            "w = SimWorld.build('orange', 10, 2); w.settle(); print(json.dumps(w.fruit_positions().tolist()))")
+    code = (
+        "import json; from fruitpack.sim.world import SimWorld\n"
+        "w = SimWorld.build('orange', 10, 2); w.settle(); print(json.dumps(w.fruit_positions().tolist()))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
     c = np.array(json.loads(out.stdout.strip().splitlines()[-1]))
     assert np.max(np.abs(a - c)) < 1e-9

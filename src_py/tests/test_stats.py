@@ -11,7 +11,7 @@ def test_wilson_matches_the_closed_form_at_known_points():
     assert low == pytest.approx(0.7222, abs=1e-4) and high == pytest.approx(0.8749, abs=1e-4)
     # all 9 of 9: the interval is not the degenerate [1, 1]; its low end is n / (n + z^2)
     low, high = wilson_interval(9, 9)
-    assert high == 1.0 and low == pytest.approx(9 / (9 + 1.959964 ** 2), abs=1e-5)
+    assert high == 1.0 and low == pytest.approx(9 / (9 + 1.959964**2), abs=1e-5)
 
 
 def test_wilson_contains_the_point_and_narrows_with_n():

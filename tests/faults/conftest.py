@@ -27,7 +27,7 @@ def pytest_terminal_summary(terminalreporter):
     tr = terminalreporter
     tr.section("fault scenarios")
     for nodeid, outcome in _outcomes.items():
-        tr.write_line(f"{outcome.upper():8} {nodeid[len(FAULTS_DIR):]}")
+        tr.write_line(f"{outcome.upper():8} {nodeid[len(FAULTS_DIR) :]}")
     passed = sum(o == "passed" for o in _outcomes.values())
     failed = sum(o == "failed" for o in _outcomes.values())
     skipped = sum(o == "skipped" for o in _outcomes.values())

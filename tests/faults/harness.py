@@ -17,26 +17,39 @@ MARGIN_S = 0.3
 
 
 class Run:
-    def __init__(self, plan, out: Path, count: int, seed: int, layout: str = "random", extra_args=(),
-                 injector_env=None):
+    def __init__(
+        self, plan, out: Path, count: int, seed: int, layout: str = "random", extra_args=(), injector_env=None
+    ):
         self.out = out
         out.mkdir(parents=True, exist_ok=True)
         port = _free_port()
         report = out / "report.json"
         env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", **(injector_env or {}))
         with open(out / "injector.log", "w") as log:
-            inj = subprocess.Popen([sys.executable, str(INJECTOR), plan, str(report)], env=env, stdout=log,
-                                   stderr=subprocess.STDOUT)
+            inj = subprocess.Popen(
+                [sys.executable, str(INJECTOR), plan, str(report)], env=env, stdout=log, stderr=subprocess.STDOUT
+            )
             try:
-                self.summary = run_episode("apple", count, seed, out, timeout_s=EPISODE_LIMIT_S, port=port,
-                                           layout=layout, extra_args=extra_args)
+                self.summary = run_episode(
+                    "apple",
+                    count,
+                    seed,
+                    out,
+                    timeout_s=EPISODE_LIMIT_S,
+                    port=port,
+                    layout=layout,
+                    extra_args=extra_args,
+                )
             finally:
                 try:
                     inj.wait(timeout=20)
                 except subprocess.TimeoutExpired:
                     inj.kill()
-        self.report = json.loads(report.read_text()) if report.exists() else {"errors": ["no report"], "faults": [],
-                                                                             "states": [], "goals": []}
+        self.report = (
+            json.loads(report.read_text())
+            if report.exists()
+            else {"errors": ["no report"], "faults": [], "states": [], "goals": []}
+        )
         self.attempts = read_jsonl(out / "attempts.jsonl")
         self.count = count
 

@@ -28,14 +28,17 @@ import numpy as np
 import rosgraph
 import rospy
 import tf2_ros
-from fruitpack_msgs.msg import ControllerStatus, ExecutePlanActionGoal, GraspActionGoal, MoveActionGoal, SimFruitArray
-from fruitpack_msgs.srv import SimFault
 from std_msgs.msg import Bool, String
 
+from fruitpack_msgs.msg import ControllerStatus, ExecutePlanActionGoal, GraspActionGoal, MoveActionGoal, SimFruitArray
+from fruitpack_msgs.srv import SimFault
 from fruitpack_ros.probes import service_dependency, topic_dependency
 
-GOAL_TOPICS = {"/fruitpack/execute_plan/goal": ExecutePlanActionGoal, "/franka_gripper/move/goal": MoveActionGoal,
-               "/franka_gripper/grasp/goal": GraspActionGoal}
+GOAL_TOPICS = {
+    "/fruitpack/execute_plan/goal": ExecutePlanActionGoal,
+    "/franka_gripper/move/goal": MoveActionGoal,
+    "/franka_gripper/grasp/goal": GraspActionGoal,
+}
 
 # (the state's n-th plain entry, node to kill, the dependency to watch until it is back)
 NODE_DEATH = [
@@ -48,8 +51,16 @@ NODE_DEATH = [
 # capture; each stays on until the loop says it is waiting for the camera.
 # freeze_camera last: it repeats the first frame rendered after it goes on, a good frame of the
 # crate while the loop waits there (a frozen camera shows itself from its second frame on).
-CAMERA_FAULTS = ["stop_camera", "stale_camera_stamps", "future_camera_stamps", "drop_camera_info", "zero_depth",
-                 "nan_depth", "wrong_camera_encodings", "freeze_camera"]
+CAMERA_FAULTS = [
+    "stop_camera",
+    "stale_camera_stamps",
+    "future_camera_stamps",
+    "drop_camera_info",
+    "zero_depth",
+    "nan_depth",
+    "wrong_camera_encodings",
+    "freeze_camera",
+]
 # Partitions between the rt and the gpu machine (network namespaces, tests/faults/netns.py):
 # (state, n-th entry, delay after it s, kind, how long s). "cut": the rt side's end of the veth
 # link down; "freeze": SIGSTOP to every process of the gpu side, then SIGCONT.
@@ -59,12 +70,14 @@ PARTITIONS = [
     ("execute_dispose", 2, 0.5, "freeze", 12.0),
 ]
 # The soak: every SOAK_PERIOD_S of sim time one of these, drawn with SOAK_SEED, is killed.
-SOAK_NODES = [("/segmentation", ("service", "/fruitpack/segment")),
-              ("/grasp_detector", ("service", "/fruitpack/detect_grasps")),
-              ("/grid_detector", ("topic", "/grid_generator/Posearray_pub")),
-              ("/planner", ("service", "/fruitpack/plan_trajectory")),
-              ("/next_best_view", ("service", "/fruitpack/next_best_view")),
-              ("/cloud_registration", ("topic", "/fruitpack/cloud"))]
+SOAK_NODES = [
+    ("/segmentation", ("service", "/fruitpack/segment")),
+    ("/grasp_detector", ("service", "/fruitpack/detect_grasps")),
+    ("/grid_detector", ("topic", "/grid_generator/Posearray_pub")),
+    ("/planner", ("service", "/fruitpack/plan_trajectory")),
+    ("/next_best_view", ("service", "/fruitpack/next_best_view")),
+    ("/cloud_registration", ("topic", "/fruitpack/cloud")),
+]
 SOAK_PERIOD_S = 60.0
 SOAK_SEED = 11
 PLANS = ("node_death", "sensors", "partition", "soak", "watch")
@@ -348,8 +361,11 @@ class Injector:
         if before is not None and after is not None:
             fault["stop_distance_mm"] = 1000.0 * float(np.linalg.norm(after - before))
         if status is not None:
-            fault.update(stop_ms=status.last_stop_duration_ms, stop_bound_ms=status.last_stop_bound_ms,
-                         stop_reason=status.last_stop_reason)
+            fault.update(
+                stop_ms=status.last_stop_duration_ms,
+                stop_bound_ms=status.last_stop_bound_ms,
+                stop_reason=status.last_stop_reason,
+            )
         self.save()
 
     def tcp(self):

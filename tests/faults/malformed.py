@@ -14,29 +14,65 @@ import sys
 import time
 
 import actionlib
-from actionlib import SimpleGoalState
 import numpy as np
 import rosgraph
 import rospy
-from fruitpack_msgs.msg import (ExecutePlanAction, ExecutePlanGoal, GraspAction, GraspEpsilon, GraspGoal,
-                                InstanceSegmentation, JointPlan, MoveAction, MoveGoal)
-from fruitpack_msgs.srv import (DetectGrasps, DetectGraspsRequest, NextBestView, NextBestViewRequest, PlanTrajectory,
-                                PlanTrajectoryRequest, ScoreGrasps, ScoreGraspsRequest, Segment, SegmentRequest,
-                                SimFault, SimReset, SimSetJointPositions)
+from actionlib import SimpleGoalState
 from geometry_msgs.msg import Pose
 from sensor_msgs import point_cloud2
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2
 from std_msgs.msg import Header
 
+from fruitpack_msgs.msg import (
+    ExecutePlanAction,
+    ExecutePlanGoal,
+    GraspAction,
+    GraspEpsilon,
+    GraspGoal,
+    InstanceSegmentation,
+    JointPlan,
+    MoveAction,
+    MoveGoal,
+)
+from fruitpack_msgs.srv import (
+    DetectGrasps,
+    DetectGraspsRequest,
+    NextBestView,
+    NextBestViewRequest,
+    PlanTrajectory,
+    PlanTrajectoryRequest,
+    ScoreGrasps,
+    ScoreGraspsRequest,
+    Segment,
+    SegmentRequest,
+    SimFault,
+    SimReset,
+    SimSetJointPositions,
+)
 from fruitpack_ros.probes import node_answers
 
 NAN = float("nan")
-SERVICES = {"/fruitpack/segment": Segment, "/fruitpack/detect_grasps": DetectGrasps,
-            "/fruitpack/score_grasps": ScoreGrasps, "/fruitpack/plan_trajectory": PlanTrajectory,
-            "/fruitpack/next_best_view": NextBestView, "/sim/fault": SimFault, "/sim/reset": SimReset,
-            "/sim/set_joint_positions": SimSetJointPositions}
-NODES = ["/fruitpack_sim", "/planner", "/controller", "/cloud_registration", "/collision_scoring", "/segmentation",
-         "/grid_detector", "/next_best_view", "/grasp_detector"]
+SERVICES = {
+    "/fruitpack/segment": Segment,
+    "/fruitpack/detect_grasps": DetectGrasps,
+    "/fruitpack/score_grasps": ScoreGrasps,
+    "/fruitpack/plan_trajectory": PlanTrajectory,
+    "/fruitpack/next_best_view": NextBestView,
+    "/sim/fault": SimFault,
+    "/sim/reset": SimReset,
+    "/sim/set_joint_positions": SimSetJointPositions,
+}
+NODES = [
+    "/fruitpack_sim",
+    "/planner",
+    "/controller",
+    "/cloud_registration",
+    "/collision_scoring",
+    "/segmentation",
+    "/grid_detector",
+    "/next_best_view",
+    "/grasp_detector",
+]
 
 
 def pose(x=0.4, y=0.0, z=0.3, qw=1.0, qx=0.0, qy=0.0, qz=0.0):
@@ -63,61 +99,148 @@ def camera_info(k=(500.0, 0.0, 32.0, 0.0, 500.0, 24.0, 0.0, 0.0, 1.0), width=64,
 
 def segmentation(width=64, height=48, n=1):
     inst = image(width, height, "mono8", 1, bytes([1] * (width * height)))
-    return InstanceSegmentation(header=Header(frame_id="camera_color_optical_frame"), instances=inst,
-                                class_names=["apple"] * n, class_ids=[0] * n, scores=[0.9] * n)
+    return InstanceSegmentation(
+        header=Header(frame_id="camera_color_optical_frame"),
+        instances=inst,
+        class_names=["apple"] * n,
+        class_ids=[0] * n,
+        scores=[0.9] * n,
+    )
 
 
 GOOD_POINTS = [(0.01 * i, 0.01 * j, 0.5) for i in range(-5, 5) for j in range(-5, 5)]
 
 
 def service_cases():
-    seg, det, score, plan, nbv = (SegmentRequest, DetectGraspsRequest, ScoreGraspsRequest, PlanTrajectoryRequest,
-                                  NextBestViewRequest)
+    seg, det, score, plan, nbv = (
+        SegmentRequest,
+        DetectGraspsRequest,
+        ScoreGraspsRequest,
+        PlanTrajectoryRequest,
+        NextBestViewRequest,
+    )
     return [
         ("/fruitpack/segment", "empty image", seg(image=Image())),
         ("/fruitpack/segment", "data shorter than height x step", seg(image=image(data=bytes(10)))),
         ("/fruitpack/segment", "float depth encoding", seg(image=image(encoding="32FC1", channels=4))),
         ("/fruitpack/segment", "zero size", seg(image=image(width=0, height=0))),
         ("/fruitpack/detect_grasps", "empty request", det()),
-        ("/fruitpack/detect_grasps", "NaN cloud", det(cloud=cloud([(NAN, NAN, NAN)] * 50), image=image(),
-                                                     camera_info=camera_info(), segmentation=segmentation())),
-        ("/fruitpack/detect_grasps", "instances of another size than the image",
-         det(cloud=cloud(GOOD_POINTS), image=image(), camera_info=camera_info(), segmentation=segmentation(32, 24))),
-        ("/fruitpack/detect_grasps", "camera_info K all zero",
-         det(cloud=cloud(GOOD_POINTS), image=image(), camera_info=camera_info(k=[0.0] * 9), segmentation=segmentation())),
-        ("/fruitpack/detect_grasps", "cloud in an unknown frame",
-         det(cloud=cloud(GOOD_POINTS, frame="moon"), image=image(), camera_info=camera_info(),
-             segmentation=segmentation())),
-        ("/fruitpack/detect_grasps", "target id not in the segmentation",
-         det(cloud=cloud(GOOD_POINTS), image=image(), camera_info=camera_info(), segmentation=segmentation(),
-             target_id=7)),
-        ("/fruitpack/score_grasps", "cloud without x, y, z fields",
-         score(cloud=PointCloud2(header=Header(frame_id="camera_color_optical_frame"), height=1, width=10,
-                                 point_step=4, row_step=40, data=bytes(40)), grasps=[pose()], openings=[0.05])),
-        ("/fruitpack/score_grasps", "openings of another length than grasps",
-         score(cloud=cloud(GOOD_POINTS), grasps=[pose(), pose()], openings=[0.05])),
-        ("/fruitpack/score_grasps", "target mask of another length than the cloud",
-         score(cloud=cloud(GOOD_POINTS), target=[1, 0], grasps=[pose()], openings=[0.05])),
-        ("/fruitpack/score_grasps", "NaN grasp pose",
-         score(cloud=cloud(GOOD_POINTS), grasps=[pose(x=NAN)], openings=[0.05])),
-        ("/fruitpack/score_grasps", "zero quaternion", score(cloud=cloud(GOOD_POINTS), grasps=[pose(qw=0.0)],
-                                                             openings=[0.05])),
+        (
+            "/fruitpack/detect_grasps",
+            "NaN cloud",
+            det(
+                cloud=cloud([(NAN, NAN, NAN)] * 50),
+                image=image(),
+                camera_info=camera_info(),
+                segmentation=segmentation(),
+            ),
+        ),
+        (
+            "/fruitpack/detect_grasps",
+            "instances of another size than the image",
+            det(cloud=cloud(GOOD_POINTS), image=image(), camera_info=camera_info(), segmentation=segmentation(32, 24)),
+        ),
+        (
+            "/fruitpack/detect_grasps",
+            "camera_info K all zero",
+            det(
+                cloud=cloud(GOOD_POINTS),
+                image=image(),
+                camera_info=camera_info(k=[0.0] * 9),
+                segmentation=segmentation(),
+            ),
+        ),
+        (
+            "/fruitpack/detect_grasps",
+            "cloud in an unknown frame",
+            det(
+                cloud=cloud(GOOD_POINTS, frame="moon"),
+                image=image(),
+                camera_info=camera_info(),
+                segmentation=segmentation(),
+            ),
+        ),
+        (
+            "/fruitpack/detect_grasps",
+            "target id not in the segmentation",
+            det(
+                cloud=cloud(GOOD_POINTS),
+                image=image(),
+                camera_info=camera_info(),
+                segmentation=segmentation(),
+                target_id=7,
+            ),
+        ),
+        (
+            "/fruitpack/score_grasps",
+            "cloud without x, y, z fields",
+            score(
+                cloud=PointCloud2(
+                    header=Header(frame_id="camera_color_optical_frame"),
+                    height=1,
+                    width=10,
+                    point_step=4,
+                    row_step=40,
+                    data=bytes(40),
+                ),
+                grasps=[pose()],
+                openings=[0.05],
+            ),
+        ),
+        (
+            "/fruitpack/score_grasps",
+            "openings of another length than grasps",
+            score(cloud=cloud(GOOD_POINTS), grasps=[pose(), pose()], openings=[0.05]),
+        ),
+        (
+            "/fruitpack/score_grasps",
+            "target mask of another length than the cloud",
+            score(cloud=cloud(GOOD_POINTS), target=[1, 0], grasps=[pose()], openings=[0.05]),
+        ),
+        (
+            "/fruitpack/score_grasps",
+            "NaN grasp pose",
+            score(cloud=cloud(GOOD_POINTS), grasps=[pose(x=NAN)], openings=[0.05]),
+        ),
+        (
+            "/fruitpack/score_grasps",
+            "zero quaternion",
+            score(cloud=cloud(GOOD_POINTS), grasps=[pose(qw=0.0)], openings=[0.05]),
+        ),
         ("/fruitpack/plan_trajectory", "unknown type", plan(type=9, targets=[pose()])),
         ("/fruitpack/plan_trajectory", "no target", plan(type=plan.GRASP)),
         ("/fruitpack/plan_trajectory", "NaN target", plan(type=plan.GRASP, targets=[pose(z=NAN)])),
         ("/fruitpack/plan_trajectory", "zero quaternion", plan(type=plan.VIEWPOINT, targets=[pose(qw=0.0)])),
         ("/fruitpack/plan_trajectory", "dispose with one target", plan(type=plan.DISPOSE, targets=[pose()])),
-        ("/fruitpack/plan_trajectory", "3 current joints", plan(type=plan.GRASP, targets=[pose()],
-                                                                current_joints=[0.0, 0.1, 0.2])),
-        ("/fruitpack/plan_trajectory", "NaN current joints", plan(type=plan.GRASP, targets=[pose()],
-                                                                  current_joints=[NAN] * 7)),
+        (
+            "/fruitpack/plan_trajectory",
+            "3 current joints",
+            plan(type=plan.GRASP, targets=[pose()], current_joints=[0.0, 0.1, 0.2]),
+        ),
+        (
+            "/fruitpack/plan_trajectory",
+            "NaN current joints",
+            plan(type=plan.GRASP, targets=[pose()], current_joints=[NAN] * 7),
+        ),
         ("/fruitpack/plan_trajectory", "target 1e6 m away", plan(type=plan.GRASP, targets=[pose(x=1e6)])),
         ("/fruitpack/next_best_view", "empty request", nbv()),
-        ("/fruitpack/next_best_view", "NaN cloud", nbv(cloud=cloud([(NAN, NAN, NAN)] * 50), camera_info=camera_info(),
-                                                       segmentation=segmentation(), target_id=1)),
-        ("/fruitpack/next_best_view", "cloud in an unknown frame",
-         nbv(cloud=cloud(GOOD_POINTS, frame="moon"), camera_info=camera_info(), segmentation=segmentation(),
-             target_id=1)),
+        (
+            "/fruitpack/next_best_view",
+            "NaN cloud",
+            nbv(
+                cloud=cloud([(NAN, NAN, NAN)] * 50), camera_info=camera_info(), segmentation=segmentation(), target_id=1
+            ),
+        ),
+        (
+            "/fruitpack/next_best_view",
+            "cloud in an unknown frame",
+            nbv(
+                cloud=cloud(GOOD_POINTS, frame="moon"),
+                camera_info=camera_info(),
+                segmentation=segmentation(),
+                target_id=1,
+            ),
+        ),
         ("/sim/fault", "unknown fault", ("set_fire", True)),
         ("/sim/fault", "empty name", ("", True)),
         ("/sim/reset", "unknown fruit", ("durian", 3, 1)),
@@ -165,10 +288,16 @@ def action_cases(q0):
         ("/franka_gripper/move", "negative width", MoveGoal(width=-0.02, speed=0.1)),
         ("/franka_gripper/move", "width beyond the stroke", MoveGoal(width=0.5, speed=0.1)),
         ("/franka_gripper/move", "zero speed", MoveGoal(width=0.04, speed=0.0)),
-        ("/franka_gripper/grasp", "NaN force", GraspGoal(width=0.03, epsilon=GraspEpsilon(0.005, 0.005), speed=0.1,
-                                                          force=NAN)),
-        ("/franka_gripper/grasp", "negative speed", GraspGoal(width=0.03, epsilon=GraspEpsilon(0.005, 0.005),
-                                                               speed=-0.1, force=20.0)),
+        (
+            "/franka_gripper/grasp",
+            "NaN force",
+            GraspGoal(width=0.03, epsilon=GraspEpsilon(0.005, 0.005), speed=0.1, force=NAN),
+        ),
+        (
+            "/franka_gripper/grasp",
+            "negative speed",
+            GraspGoal(width=0.03, epsilon=GraspEpsilon(0.005, 0.005), speed=-0.1, force=20.0),
+        ),
     ]
 
 
@@ -182,10 +311,11 @@ class Checker:
         for name, cls in SERVICES.items():
             rospy.wait_for_service(name, timeout=300)
             self.proxies[name] = rospy.ServiceProxy(name, cls)
-        self.clients = {"/fruitpack/execute_plan": actionlib.SimpleActionClient("/fruitpack/execute_plan",
-                                                                                 ExecutePlanAction),
-                        "/franka_gripper/move": actionlib.SimpleActionClient("/franka_gripper/move", MoveAction),
-                        "/franka_gripper/grasp": actionlib.SimpleActionClient("/franka_gripper/grasp", GraspAction)}
+        self.clients = {
+            "/fruitpack/execute_plan": actionlib.SimpleActionClient("/fruitpack/execute_plan", ExecutePlanAction),
+            "/franka_gripper/move": actionlib.SimpleActionClient("/franka_gripper/move", MoveAction),
+            "/franka_gripper/grasp": actionlib.SimpleActionClient("/franka_gripper/grasp", GraspAction),
+        }
         for c in self.clients.values():
             c.wait_for_server(rospy.Duration(300))
 
@@ -229,8 +359,14 @@ class Checker:
         res = client.get_result()
         success = bool(res.success) if finished and res is not None else None
         reason = (getattr(res, "reason", "") or getattr(res, "error", "")) if res is not None else "no result"
-        return {"target": name, "case": case, "success": success, "reason": reason, "node_up": finished,
-                "answer_s": round(time.monotonic() - t0, 3)}
+        return {
+            "target": name,
+            "case": case,
+            "success": success,
+            "reason": reason,
+            "node_up": finished,
+            "answer_s": round(time.monotonic() - t0, 3),
+        }
 
 
 def main():
@@ -248,8 +384,12 @@ def main():
     time.sleep(0.5)
     motion = float(np.max(np.abs(c.q - q0)))
     finger_motion = abs(c.fingers - f0)
-    report = {"results": results, "arm_motion_rad": motion, "finger_motion_m": finger_motion,
-              "nodes_down": [n for n in NODES if not c.node_up(n)]}
+    report = {
+        "results": results,
+        "arm_motion_rad": motion,
+        "finger_motion_m": finger_motion,
+        "nodes_down": [n for n in NODES if not c.node_up(n)],
+    }
     with open(report_path, "w") as f:
         json.dump(report, f, indent=1, default=lambda v: None if isinstance(v, float) and math.isnan(v) else v)
 

@@ -4,20 +4,21 @@ finite and inside the velocity, acceleration and jerk limits; on e-stop it is st
 next cycle and at zero within its stop-time bound; the planner answers every request (a
 refusal with its reason, or a finite plan inside the joint and velocity limits)."""
 
+import metrics
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import metrics
 from fruitpack import _core, paths
 from fruitpack.motion import make_motion_planner
 
 KIN = _core.RobotKinematics.from_file(str(paths.URDF_PATH))
 READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 PERIOD = 0.001
-FUZZ = settings(max_examples=60, deadline=None, derandomize=True, database=None,
-                suppress_health_check=[HealthCheck.too_slow])
+FUZZ = settings(
+    max_examples=60, deadline=None, derandomize=True, database=None, suppress_health_check=[HealthCheck.too_slow]
+)
 
 
 def limits():
@@ -33,8 +34,9 @@ def limits():
 
 LIM = limits()
 
-wild = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-5.0, 5.0),
-                 st.sampled_from([0.0, 1e6, -1e6, 1e300]))
+wild = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True), st.floats(-5.0, 5.0), st.sampled_from([0.0, 1e6, -1e6, 1e300])
+)
 vector = st.lists(wild, min_size=7, max_size=7).map(np.array)
 mild_vector = st.lists(st.floats(-3.0, 3.0), min_size=7, max_size=7).map(np.array)
 
@@ -48,8 +50,11 @@ class LimitCheck:
         assert np.all(np.isfinite(v)), v
         a = (v - self.v) / PERIOD
         j = (a - self.a) / PERIOD
-        ratio = max(np.max(np.abs(v) / LIM.velocity_max), np.max(np.abs(a) / LIM.acceleration_max),
-                    np.max(np.abs(j) / LIM.jerk_max))
+        ratio = max(
+            np.max(np.abs(v) / LIM.velocity_max),
+            np.max(np.abs(a) / LIM.acceleration_max),
+            np.max(np.abs(j) / LIM.jerk_max),
+        )
         self.worst = max(self.worst, ratio)
         assert ratio <= 1.0 + 1e-6, (v, a, j)
         self.v, self.a = v, a
@@ -67,29 +72,40 @@ def plans(draw):
     consistent = well_formed or draw(st.booleans())
     for u in controls:
         states.append(states[-1] + 0.05 * u if consistent else draw(vector))
-    gains = [g * np.eye(7) for g in draw(st.lists(st.sampled_from([-2.0, 0.0, -20.0]), min_size=knots,
-                                                   max_size=knots))]
+    gains = [g * np.eye(7) for g in draw(st.lists(st.sampled_from([-2.0, 0.0, -20.0]), min_size=knots, max_size=knots))]
     dt, scaling = 0.05, draw(st.sampled_from([1.0, 0.5, 0.1]))
     if not well_formed:
         if draw(st.booleans()) and states:  # sizes that do not fit
             states = states[:-1]
-        gains = [draw(st.sampled_from([-2.0, np.nan, 1e9])) * np.eye(7)
-                 for _ in range(draw(st.sampled_from([0, knots, max(knots - 1, 0)])))]
+        gains = [
+            draw(st.sampled_from([-2.0, np.nan, 1e9])) * np.eye(7)
+            for _ in range(draw(st.sampled_from([0, knots, max(knots - 1, 0)])))
+        ]
         dt = draw(st.sampled_from([0.05, 0.0, -0.05, np.nan, 1e-9, 1e6]))
         scaling = draw(st.sampled_from([1.0, 0.0, -1.0, 2.0, np.nan]))
     return states, controls, gains, dt, scaling
 
 
 @FUZZ
-@given(plan=plans(), joint_states=st.lists(st.one_of(st.none(), vector), min_size=150, max_size=150),
-       periods=st.lists(st.sampled_from([PERIOD, PERIOD, PERIOD, np.nan, np.inf, -1.0, 0.0]), min_size=150,
-                        max_size=150))
+@given(
+    plan=plans(),
+    joint_states=st.lists(st.one_of(st.none(), vector), min_size=150, max_size=150),
+    periods=st.lists(st.sampled_from([PERIOD, PERIOD, PERIOD, np.nan, np.inf, -1.0, 0.0]), min_size=150, max_size=150),
+)
 def test_fuzzed_plans_and_joint_states_never_give_a_non_finite_or_over_limit_command(plan, joint_states, periods):
     c = _core.JointVelocityController(LIM)
     states, controls, gains, dt, scaling = plan
     why = c.start(states, controls, gains, dt, 0.0, scaling)
-    if states and len(states) == len(controls) + 1 and controls and np.isfinite(dt) and dt > 0 and 0 < scaling <= 1 \
-            and all(np.all(np.isfinite(x)) for x in states + controls + gains) and len(gains) in (0, len(controls)):
+    if (
+        states
+        and len(states) == len(controls) + 1
+        and controls
+        and np.isfinite(dt)
+        and dt > 0
+        and 0 < scaling <= 1
+        and all(np.all(np.isfinite(x)) for x in states + controls + gains)
+        and len(gains) in (0, len(controls))
+    ):
         assert why == "", why
     else:
         assert why != "" and c.mode != "tracking", why
@@ -165,8 +181,13 @@ def targets(draw):
     return T
 
 
-@settings(max_examples=40, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=40,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
 @given(q=st.one_of(vector, mild_vector), target=targets(), kind=st.sampled_from(["viewpoint", "grasp"]))
 def test_the_planner_refuses_or_plans_within_the_limits_for_any_request(planner, q, target, kind):
     try:

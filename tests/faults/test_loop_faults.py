@@ -58,11 +58,16 @@ def test_node_death_every_attempt_recorded_once_and_every_fruit_accounted_for(no
 
 
 # What the loop's status must say while each camera fault is on.
-CAMERA_STATUS = {"stop_camera": "no image and cloud newer than the last motion",
-                 "stale_camera_stamps": "s in the past", "future_camera_stamps": "s in the future",
-                 "drop_camera_info": "no camera_info", "zero_depth": "no valid depth point",
-                 "nan_depth": "no valid depth point", "freeze_camera": "frozen",
-                 "wrong_camera_encodings": "encoding"}
+CAMERA_STATUS = {
+    "stop_camera": "no image and cloud newer than the last motion",
+    "stale_camera_stamps": "s in the past",
+    "future_camera_stamps": "s in the future",
+    "drop_camera_info": "no camera_info",
+    "zero_depth": "no valid depth point",
+    "nan_depth": "no valid depth point",
+    "freeze_camera": "frozen",
+    "wrong_camera_encodings": "encoding",
+}
 
 
 @pytest.mark.parametrize("name", CAMERA_FAULTS)
@@ -95,8 +100,9 @@ def test_a_stop_mid_motion_ramps_to_rest_within_the_bound_and_the_loop_waits_and
     assert ("e-stop" if name == "estop" else "stale") in fault["stop_reason"], fault
     assert 0 < fault["stop_ms"] <= fault["stop_bound_ms"] + 1e-6, fault
     assert "stop_distance_mm" in fault, fault
-    metrics.worst("stop time after a fault (ROS)", fault["stop_ms"], "ms",
-                  f"{name}: bound {fault['stop_bound_ms']:.1f} ms")
+    metrics.worst(
+        "stop time after a fault (ROS)", fault["stop_ms"], "ms", f"{name}: bound {fault['stop_bound_ms']:.1f} ms"
+    )
     metrics.worst("stop distance after a fault (ROS)", fault["stop_distance_mm"], "mm", f"{name}: TCP")
     waiting = fault["waiting"] or ""
     assert ("e-stop is set" if name == "estop" else "/joint_states is down") in waiting, fault

@@ -19,8 +19,9 @@ CHECKER = Path(__file__).with_name("malformed.py")
 sys.path.insert(0, str(CHECKER.parent))
 from malformed import action_cases, service_cases  # noqa: E402
 
-CASES = [f"{name} {case}" for name, case, _ in service_cases()] + \
-        [f"{name} {case}" for name, case, _ in action_cases([0.0] * 7)]
+CASES = [f"{name} {case}" for name, case, _ in service_cases()] + [
+    f"{name} {case}" for name, case, _ in action_cases([0.0] * 7)
+]
 
 
 @pytest.fixture(scope="module")
@@ -30,12 +31,17 @@ def report(tmp_path_factory):
     env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}")
     path = out / "report.json"
     with open(out / "roslaunch.log", "w") as log:
-        launch = subprocess.Popen(["roslaunch", "-p", str(port), "fruitpack_bringup", "sim.launch", "loop:=false",
-                                   "count:=3", "seed:=1"], env=env, stdout=log, stderr=subprocess.STDOUT,
-                                  start_new_session=True)
+        launch = subprocess.Popen(
+            ["roslaunch", "-p", str(port), "fruitpack_bringup", "sim.launch", "loop:=false", "count:=3", "seed:=1"],
+            env=env,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
         try:
-            done = subprocess.run([sys.executable, str(CHECKER), str(path)], env=env, capture_output=True, text=True,
-                                  timeout=600)
+            done = subprocess.run(
+                [sys.executable, str(CHECKER), str(path)], env=env, capture_output=True, text=True, timeout=600
+            )
         finally:
             os.killpg(launch.pid, signal.SIGINT)
             try:

@@ -54,21 +54,50 @@ def partition(tmp_path_factory):
     ros_home = paths.REPO_ROOT / "build" / "ros_home"
     with netns.two_hosts() as hosts:
         master = f"http://{hosts.rt_ip}:{PORT}"
-        base = dict(os.environ, ROS_MASTER_URI=master, ROS_HOME=str(ros_home), ROS_LOG_DIR=str(ros_home / "log"),
-                    PYTHONUNBUFFERED="1")
+        base = dict(
+            os.environ,
+            ROS_MASTER_URI=master,
+            ROS_HOME=str(ros_home),
+            ROS_LOG_DIR=str(ros_home / "log"),
+            PYTHONUNBUFFERED="1",
+        )
         rt_env, gpu_env = dict(base, ROS_IP=hosts.rt_ip), dict(base, ROS_IP=hosts.gpu_ip)
         logs = {name: open(out / f"{name}.log", "w") for name in ("rt", "gpu", "injector")}
-        rt = hosts.run_in(hosts.rt_ns, ["roslaunch", "-p", str(PORT), "fruitpack_bringup", "rt.launch",
-                                        f"count:={COUNT}", "seed:=0", f"max_placed:={COUNT}",
-                                        f"attempts_path:={attempts}", "exit_when_done:=true"],
-                          env=rt_env, stdout=logs["rt"], stderr=subprocess.STDOUT, start_new_session=True)
-        gpu = hosts.run_in(hosts.gpu_ns, ["roslaunch", "--wait", "fruitpack_bringup", "gpu.launch"], env=gpu_env,
-                           stdout=logs["gpu"], stderr=subprocess.STDOUT, start_new_session=True)
+        rt = hosts.run_in(
+            hosts.rt_ns,
+            [
+                "roslaunch",
+                "-p",
+                str(PORT),
+                "fruitpack_bringup",
+                "rt.launch",
+                f"count:={COUNT}",
+                "seed:=0",
+                f"max_placed:={COUNT}",
+                f"attempts_path:={attempts}",
+                "exit_when_done:=true",
+            ],
+            env=rt_env,
+            stdout=logs["rt"],
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+        gpu = hosts.run_in(
+            hosts.gpu_ns,
+            ["roslaunch", "--wait", "fruitpack_bringup", "gpu.launch"],
+            env=gpu_env,
+            stdout=logs["gpu"],
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
         report = out / "report.json"
-        inj = hosts.run_in(hosts.rt_ns, [sys.executable, str(Path(__file__).with_name("injector.py")), "partition",
-                                         str(report)],
-                           env=dict(rt_env, FP_LINK=hosts.rt_link, FP_GPU_PGID=str(gpu.pid)),
-                           stdout=logs["injector"], stderr=subprocess.STDOUT)
+        inj = hosts.run_in(
+            hosts.rt_ns,
+            [sys.executable, str(Path(__file__).with_name("injector.py")), "partition", str(report)],
+            env=dict(rt_env, FP_LINK=hosts.rt_link, FP_GPU_PGID=str(gpu.pid)),
+            stdout=logs["injector"],
+            stderr=subprocess.STDOUT,
+        )
         start = time.time()
         try:
             while time.time() - start < LIMIT_S and rt.poll() is None and inj.poll() is None:
@@ -81,8 +110,11 @@ def partition(tmp_path_factory):
             _stop(rt)
             for f in logs.values():
                 f.close()
-    r = json.loads(report.read_text()) if report.exists() else {"errors": ["no report"], "faults": [], "goals": [],
-                                                                 "states": []}
+    r = (
+        json.loads(report.read_text())
+        if report.exists()
+        else {"errors": ["no report"], "faults": [], "goals": [], "states": []}
+    )
     r["attempts"] = read_jsonl(attempts)
     r["rt_tail"] = (out / "rt.log").read_text()[-3000:]
     return r

@@ -29,6 +29,8 @@ def test_soak_scene_with_a_node_killed_every_minute_accounts_for_every_fruit(tmp
     for f in kills:
         assert not run.goals_during(f), (f, run.goals_during(f))
     run.check_accounting()
-    print(f"scene {scene}: {len(kills)} kills ({', '.join(f['fault'][5:] for f in kills)}), "
-          f"{run.summary['placed_in_cells']} in cells, {run.summary['left_in_crate']} in the crate, "
-          f"{run.summary['dropped_outside']} dropped outside, {len(run.attempts)} attempt lines")
+    print(
+        f"scene {scene}: {len(kills)} kills ({', '.join(f['fault'][5:] for f in kills)}), "
+        f"{run.summary['placed_in_cells']} in cells, {run.summary['left_in_crate']} in the crate, "
+        f"{run.summary['dropped_outside']} dropped outside, {len(run.attempts)} attempt lines"
+    )

@@ -80,8 +80,15 @@ class NoGraspCell(PickingCell):
 
 def test_no_grasp_from_any_view_ends_the_loop_after_every_view_with_nothing_executed():
     cell = NoGraspCell()
-    rules = LoopRules(max_placed=18, max_candidates=5, min_grasp_score=0.0, max_nbv_views=2,
-                      max_consecutive_failures=0, max_nudges=0, approach_retries=0)
+    rules = LoopRules(
+        max_placed=18,
+        max_candidates=5,
+        min_grasp_score=0.0,
+        max_nbv_views=2,
+        max_consecutive_failures=0,
+        max_nudges=0,
+        approach_retries=0,
+    )
     result = PickingLoop(cell, rules).run()
     assert result.stop_reason == "no graspable fruit from any view"
     assert result.attempts == []

@@ -12,12 +12,42 @@ pytest.importorskip("rospkg")
 
 
 def test_the_demo_episode_places_fourteen_of_fifteen_apples(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "fruitpack.cli", "demo", "--count", "15", "--seed", "7",
-                          "--out", str(tmp_path), "--json"], capture_output=True, text=True, timeout=1800)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fruitpack.cli",
+            "demo",
+            "--count",
+            "15",
+            "--seed",
+            "7",
+            "--out",
+            str(tmp_path),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=1800,
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     summary = json.loads(out.stdout.strip().splitlines()[-1])
-    print({k: summary[k] for k in ("placed_in_cells", "trials", "dropped", "success_rate", "clearance",
-                                   "grasp_feasibility", "cycle_time_s", "wall_per_attempt_s", "wall_s")})
+    print(
+        {
+            k: summary[k]
+            for k in (
+                "placed_in_cells",
+                "trials",
+                "dropped",
+                "success_rate",
+                "clearance",
+                "grasp_feasibility",
+                "cycle_time_s",
+                "wall_per_attempt_s",
+                "wall_s",
+            )
+        }
+    )
     assert summary["finished"], summary["stop_reason"]
     assert summary["placed_in_cells"] >= 14 and summary["cells_shared"] == 0
     assert summary["dropped_outside"] == 0

@@ -50,9 +50,9 @@ class ArmCollisionChecker {
   // within `escape_knots`; collisions before its first free sample are then not counted. The
   // carried sphere is checked on knots [carried_from, carried_until) (after the lift out of the
   // pile, until the descent into the cell; carried_until < 0: to the end).
-  std::optional<Collision> checkPath(const std::vector<JointVector>& knots, int substeps = 4,
-                                     double opening = 0.08, int escape_knots = 0, double carried_radius = 0.0,
-                                     int carried_from = 0, int carried_until = -1) const;
+  std::optional<Collision> checkPath(const std::vector<JointVector>& knots, int substeps = 4, double opening = 0.08,
+                                     int escape_knots = 0, double carried_radius = 0.0, int carried_from = 0,
+                                     int carried_until = -1) const;
 
  private:
   struct Impl;

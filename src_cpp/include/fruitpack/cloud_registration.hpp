@@ -16,23 +16,23 @@ struct CameraIntrinsics {
 enum class OutlierRemoval { None, Radius, Statistical };
 
 struct CloudRegistrationOptions {
-  double min_depth = 0.25;        // m: nearer depth is invalid (the sensor's minimum)
-  int median_window = 3;          // px: median of the valid depth around each pixel (odd; 1 = off).
-                                  // Depth noise along the ray otherwise splits a surface over
-                                  // neighbouring voxels and biases their centroids by mm.
-  double max_depth = 3.0;         // m: farther depth is dropped
-  double voxel_size = 0.005;      // m; 0 disables the voxel grid
+  double min_depth = 0.25;    // m: nearer depth is invalid (the sensor's minimum)
+  int median_window = 3;      // px: median of the valid depth around each pixel (odd; 1 = off).
+                              // Depth noise along the ray otherwise splits a surface over
+                              // neighbouring voxels and biases their centroids by mm.
+  double max_depth = 3.0;     // m: farther depth is dropped
+  double voxel_size = 0.005;  // m; 0 disables the voxel grid
   OutlierRemoval outlier_removal = OutlierRemoval::Radius;
-  int outlier_neighbours = 25;    // radius: minimum neighbours; statistical: mean-k
-  double outlier_radius = 0.015;  // m (radius filter)
-  double outlier_std_ratio = 1.0; // statistical filter's threshold in standard deviations
+  int outlier_neighbours = 25;     // radius: minimum neighbours; statistical: mean-k
+  double outlier_radius = 0.015;   // m (radius filter)
+  double outlier_std_ratio = 1.0;  // statistical filter's threshold in standard deviations
 };
 
 struct RegisteredCloud {
   std::vector<Eigen::Vector3f> points;  // camera (optical) frame, metres
   std::size_t valid_pixels = 0;         // back-projected before filtering
   std::size_t after_voxel = 0;
-  std::string warning;                  // non-empty when the input gave no points
+  std::string warning;  // non-empty when the input gave no points
 };
 
 // Depth image -> filtered point cloud in the camera frame (thesis eq. 3.1): back-projection

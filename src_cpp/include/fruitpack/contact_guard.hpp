@@ -30,7 +30,7 @@ class ContactGuard {
   bool armed() const { return limit_ > 0.0; }
   bool tripped() const { return tripped_; }
   double forceLimit() const { return limit_; }
-  double lastForce() const { return force_; }  // N, magnitude of the latest estimate
+  double lastForce() const { return force_; }       // N, magnitude of the latest estimate
   double tripForce() const { return trip_force_; }  // N, the estimate that tripped it (0: none)
   double maxAge() const { return max_age_; }
 

@@ -17,7 +17,7 @@ using ArmMatrix = Eigen::Matrix<double, kArmDof, kArmDof>;
 
 // A pose the end effector must reach at a knot of the plan, with separate precisions.
 struct PoseKeypoint {
-  int step = 0;                 // knot index in [1, horizon]
+  int step = 0;  // knot index in [1, horizon]
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
   double position_weight = 1.0e3;     // residual scale per metre
   double orientation_weight = 3.0e2;  // residual scale per radian
@@ -27,21 +27,21 @@ struct PoseKeypoint {
 };
 
 struct IlqrOptions {
-  double dt = 0.05;                 // s between knots
+  double dt = 0.05;  // s between knots
   int max_iterations = 100;
-  double tolerance = 1e-7;          // stop when the relative cost decrease falls below this
-  double control_weight = 1e-2;     // effort, per (rad/s)^2 and knot
+  double tolerance = 1e-7;       // stop when the relative cost decrease falls below this
+  double control_weight = 1e-2;  // effort, per (rad/s)^2 and knot
   // Change of the joint velocities from knot to knot, per (rad/s)^2, counting a start and an
   // end at rest: keeps the plan's accelerations ones the controller can follow (0: off).
   double smoothness_weight = 0.0;
-  double limit_weight = 1e4;        // joint-position and joint-velocity limit penalties
-  double joint_margin = 0.05;       // rad inside each position limit
-  double velocity_fraction = 0.8;   // fraction of Franka's velocity limit the plan may use
-  double regularization = 1e-6;     // initial Levenberg-Marquardt term on Q_uu
+  double limit_weight = 1e4;             // joint-position and joint-velocity limit penalties
+  double joint_margin = 0.05;            // rad inside each position limit
+  double velocity_fraction = 0.8;        // fraction of Franka's velocity limit the plan may use
+  double regularization = 1e-6;          // initial Levenberg-Marquardt term on Q_uu
   double stop_position_error = 1e-4;     // m: with every keypoint this close ...
   double stop_orientation_error = 1e-3;  // rad: ... and this, a small decrease ...
   double stop_tolerance = 1e-3;          // ... (relative) ends the optimisation early
-  bool warm_start = true;           // start from joint-space lines through IK solutions of the keypoints
+  bool warm_start = true;                // start from joint-space lines through IK solutions of the keypoints
 };
 
 enum class StopReason { Converged, MaxIterations, LineSearchFailed, InvalidInput };
@@ -52,8 +52,8 @@ struct IlqrResult {
   std::vector<ArmVector> controls;  // horizon knots (joint velocities)
   std::vector<ArmMatrix> gains;     // feedback K_t: u = u_t + K_t (x - x_t)
   double cost = 0.0;
-  double position_error = 0.0;      // m, at the last keypoint
-  double orientation_error = 0.0;   // rad, at the last keypoint
+  double position_error = 0.0;     // m, at the last keypoint
+  double orientation_error = 0.0;  // rad, at the last keypoint
   int iterations = 0;
   StopReason reason = StopReason::InvalidInput;
   std::string message;

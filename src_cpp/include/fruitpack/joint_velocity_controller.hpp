@@ -63,9 +63,9 @@ class JointVelocityController {
   ArmVector update(double t, const ArmVector& q, double period);
 
   ControllerMode mode() const { return mode_; }
-  double progress() const { return progress_; }        // [0, 1] of the plan's duration
+  double progress() const { return progress_; }             // [0, 1] of the plan's duration
   double trackingError() const { return tracking_error_; }  // |q - x_ref|, rad
-  bool finished() const { return finished_; }          // the last plan ran to its end
+  bool finished() const { return finished_; }               // the last plan ran to its end
   const std::string& stopReason() const { return stop_reason_; }
   const ArmVector& lastCommand() const { return v_; }
   const ArmVector& lastAcceleration() const { return a_; }

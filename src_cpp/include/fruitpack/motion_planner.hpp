@@ -13,20 +13,20 @@ enum class TrajectoryType { Viewpoint, Grasp, Dispose, Return, Push };
 std::string toString(TrajectoryType type);
 
 struct MotionOptions {
-  double dt = 0.05;                          // s between knots
-  double z_offset = 0.10;                    // m: pre-grasp / pre-dispose back along the gripper z
-  double clearance_height = 0.20;            // m: via points back off further along the approach until
-                                             // the TCP is this high (clear of the crate walls and tray)
-  std::vector<int> grasp_horizon{40, 100};   // knots: pre-grasp, grasp (fruitpack.yaml says why)
+  double dt = 0.05;                                // s between knots
+  double z_offset = 0.10;                          // m: pre-grasp / pre-dispose back along the gripper z
+  double clearance_height = 0.20;                  // m: via points back off further along the approach until
+                                                   // the TCP is this high (clear of the crate walls and tray)
+  std::vector<int> grasp_horizon{40, 100};         // knots: pre-grasp, grasp (fruitpack.yaml says why)
   std::vector<int> dispose_horizon{45, 100, 200};  // knots: pre-grasp (lift), pre-dispose, cell
   int viewpoint_horizon = 60;
-  std::vector<int> return_horizon{30, 70};   // knots: pre-dispose (the retreat), the first viewpoint
+  std::vector<int> return_horizon{30, 70};     // knots: pre-dispose (the retreat), the first viewpoint
   std::vector<int> push_horizon{40, 60, 100};  // knots: above the push's start, its start, its end
-  double feasibility_threshold = 0.001;      // m, final end-effector position error (thesis section 5)
-  int collision_substeps = 4;                // checks between knots
-  int escape_knots = 10;                     // a plan starting in collision must be free within these
-  double gripper_opening = 0.08;             // m, fingers' opening assumed for collision checks
-  double via_position_weight = 3.0e2;        // via points need not be as precise as the goal
+  double feasibility_threshold = 0.001;        // m, final end-effector position error (thesis section 5)
+  int collision_substeps = 4;                  // checks between knots
+  int escape_knots = 10;                       // a plan starting in collision must be free within these
+  double gripper_opening = 0.08;               // m, fingers' opening assumed for collision checks
+  double via_position_weight = 3.0e2;          // via points need not be as precise as the goal
   double via_orientation_weight = 1.0e2;
   double goal_position_weight = 1.0e3;
   double goal_orientation_weight = 3.0e2;
@@ -74,15 +74,15 @@ struct MotionPlan {
   TrajectoryType type = TrajectoryType::Viewpoint;
   IlqrResult ilqr;
   bool feasible = false;
-  bool reached = false;                   // final position error under the threshold (SPEC's feasibility),
-                                          // whatever else (a collision, a crooked line) refused the plan
-  std::string reason;                     // why not feasible (empty when feasible)
+  bool reached = false;  // final position error under the threshold (SPEC's feasibility),
+                         // whatever else (a collision, a crooked line) refused the plan
+  std::string reason;    // why not feasible (empty when feasible)
   std::optional<Collision> collision;
-  std::vector<int> keypoint_steps;       // the via points and the goal (not the line knots)
+  std::vector<int> keypoint_steps;  // the via points and the goal (not the line knots)
   std::vector<LineSegment> lines;
-  double line_deviation = 0.0;            // m: the largest TCP distance from its line at a knot
-  double dt = 0.0;                        // s between knots when executed (options' dt, or less when
-                                          // retimed); the controls are joint velocities at this dt
+  double line_deviation = 0.0;  // m: the largest TCP distance from its line at a knot
+  double dt = 0.0;              // s between knots when executed (options' dt, or less when
+                                // retimed); the controls are joint velocities at this dt
 };
 
 // The four trajectories of the picking loop (thesis 3.4.1) over the iLQR planner, each

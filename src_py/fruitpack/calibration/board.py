@@ -6,7 +6,6 @@ the simulation) and z out of the printed face. Marker corners follow the detecto
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, Optional
 
 import cv2
 import numpy as np
@@ -31,13 +30,21 @@ class CalibrationBoard:
     center_xy: np.ndarray
 
     @staticmethod
-    def from_config(cfg: Optional[dict] = None) -> "CalibrationBoard":
+    def from_config(cfg: dict | None = None) -> CalibrationBoard:
         b = cfg or load_workcell()["calibration_board"]
         cols, rows = (int(v) for v in b["markers"])
         if cols < 1 or rows < 1 or float(b["marker_size"]) <= 0 or float(b["separation"]) < 0:
             raise ValueError("calibration_board: markers, marker_size and separation must be positive")
-        return CalibrationBoard(b["dictionary"], cols, rows, float(b["marker_size"]), float(b["separation"]),
-                                float(b["margin"]), int(b["first_id"]), np.array(b["center"], dtype=float))
+        return CalibrationBoard(
+            b["dictionary"],
+            cols,
+            rows,
+            float(b["marker_size"]),
+            float(b["separation"]),
+            float(b["margin"]),
+            int(b["first_id"]),
+            np.array(b["center"], dtype=float),
+        )
 
     @property
     def grid_size(self) -> np.ndarray:
@@ -85,8 +92,9 @@ class CalibrationBoard:
             row, col = divmod(k, self.columns)
             x0 = int(round(self.margin * ppm + col * pitch))
             y0 = int(round(self.margin * ppm + row * pitch))
-            img[y0:y0 + pixels_per_marker, x0:x0 + pixels_per_marker] = cv2.aruco.generateImageMarker(
-                dic, mid, pixels_per_marker)
+            img[y0 : y0 + pixels_per_marker, x0 : x0 + pixels_per_marker] = cv2.aruco.generateImageMarker(
+                dic, mid, pixels_per_marker
+            )
         return img
 
 
@@ -97,12 +105,17 @@ class BoardObservation:
     reprojection_px: float  # RMS over all corners used
 
 
-def observe_board(image: np.ndarray, K: np.ndarray, dist: Optional[np.ndarray] = None,
-                  board: Optional[CalibrationBoard] = None, detector=None) -> Optional[BoardObservation]:
+def observe_board(
+    image: np.ndarray,
+    K: np.ndarray,
+    dist: np.ndarray | None = None,
+    board: CalibrationBoard | None = None,
+    detector=None,
+) -> BoardObservation | None:
     """The board's pose from every board marker found (one PnP over all their corners), or
     None with fewer than MIN_MARKERS visible."""
     board = board or CalibrationBoard.from_config()
-    found: Dict[int, np.ndarray] = detect_markers(image, detector or make_detector(board.dictionary))
+    found: dict[int, np.ndarray] = detect_markers(image, detector or make_detector(board.dictionary))
     ids = sorted(i for i in found if i in board.ids)
     if len(ids) < MIN_MARKERS:
         return None

@@ -6,19 +6,18 @@ from __future__ import annotations
 
 import datetime
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, Sequence
 
 import cv2
 import numpy as np
 import yaml
 
-from fruitpack.robot.transforms import rotation_angle_between
 from fruitpack.robot.params import R_LINK_TO_OPTICAL
-from fruitpack.robot.transforms import mat_to_quat
+from fruitpack.robot.transforms import mat_to_quat, rotation_angle_between
 
-METHODS: Dict[str, int] = {
+METHODS: dict[str, int] = {
     "tsai": cv2.CALIB_HAND_EYE_TSAI,
     "park": cv2.CALIB_HAND_EYE_PARK,
     "horaud": cv2.CALIB_HAND_EYE_HORAUD,
@@ -73,8 +72,11 @@ def _rotation_axis_angle(R: np.ndarray):
     return (rvec / angle if angle > 1e-9 else np.zeros(3)), np.degrees(angle)
 
 
-def check_samples(samples: Sequence[HandEyeSample], min_rotation_deg: float = MIN_ROTATION_DEG,
-                  min_axis_spread_deg: float = MIN_AXIS_SPREAD_DEG) -> str:
+def check_samples(
+    samples: Sequence[HandEyeSample],
+    min_rotation_deg: float = MIN_ROTATION_DEG,
+    min_axis_spread_deg: float = MIN_AXIS_SPREAD_DEG,
+) -> str:
     """Why the samples are degenerate, or "" when they are fit to solve."""
     if len(samples) < MIN_SAMPLES:
         return f"{len(samples)} sample(s): at least {MIN_SAMPLES} are needed"
@@ -92,13 +94,19 @@ def check_samples(samples: Sequence[HandEyeSample], min_rotation_deg: float = MI
         if angle >= min_rotation_deg / 2:
             axes.append(axis)
     if largest < min_rotation_deg:
-        return (f"degenerate samples: the flange turned at most {largest:.1f} deg between two samples "
-                f"(need {min_rotation_deg:.0f}); tilt the camera more between poses")
-    spread = max((np.degrees(np.arccos(np.clip(abs(float(u @ v)), 0.0, 1.0)))
-                  for u, v in itertools.combinations(axes, 2)), default=0.0)
+        return (
+            f"degenerate samples: the flange turned at most {largest:.1f} deg between two samples "
+            f"(need {min_rotation_deg:.0f}); tilt the camera more between poses"
+        )
+    spread = max(
+        (np.degrees(np.arccos(np.clip(abs(float(u @ v)), 0.0, 1.0))) for u, v in itertools.combinations(axes, 2)),
+        default=0.0,
+    )
     if spread < min_axis_spread_deg:
-        return (f"degenerate samples: the flange turned about one axis only (axes within {spread:.1f} deg, "
-                f"need {min_axis_spread_deg:.0f}); tilt the camera about different axes between poses")
+        return (
+            f"degenerate samples: the flange turned about one axis only (axes within {spread:.1f} deg, "
+            f"need {min_axis_spread_deg:.0f}); tilt the camera about different axes between poses"
+        )
     return ""
 
 
@@ -132,15 +140,18 @@ def solve_hand_eye(samples: Sequence[HandEyeSample], method: str = "tsai", **che
     boards = [s.T_base_flange @ X @ s.T_cam_board for s in samples]
     mean = _mean_pose(boards)
     res_mm = float(np.sqrt(np.mean([np.sum((B[:3, 3] - mean[:3, 3]) ** 2) for B in boards])) * 1e3)
-    res_deg = float(np.degrees(np.sqrt(np.mean([rotation_angle_between(B[:3, :3], mean[:3, :3]) ** 2
-                                                for B in boards]))))
+    res_deg = float(
+        np.degrees(np.sqrt(np.mean([rotation_angle_between(B[:3, :3], mean[:3, :3]) ** 2 for B in boards])))
+    )
     return HandEyeResult(method, X, len(samples), res_mm, res_deg, mean)
 
 
 def transform_error(T: np.ndarray, T_true: np.ndarray):
     """(translation error in mm, rotation error in degrees) of T against T_true."""
-    return (float(np.linalg.norm(T[:3, 3] - T_true[:3, 3]) * 1e3),
-            float(np.degrees(rotation_angle_between(T[:3, :3], T_true[:3, :3]))))
+    return (
+        float(np.linalg.norm(T[:3, 3] - T_true[:3, 3]) * 1e3),
+        float(np.degrees(rotation_angle_between(T[:3, :3], T_true[:3, :3]))),
+    )
 
 
 def calibration_yaml(result: HandEyeResult) -> dict:
@@ -154,7 +165,7 @@ def calibration_yaml(result: HandEyeResult) -> dict:
         "samples": result.samples,
         "residual_mm": round(result.residual_mm, 3),
         "residual_deg": round(result.residual_deg, 4),
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
 
 
@@ -162,7 +173,9 @@ def write_calibration(result: HandEyeResult, path: Path) -> Path:
     """The calibration YAML (the shape of fruitpack_description's hand_eye_calibration.yaml)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    header = ("# Hand-eye calibration written by `fruitpack calibrate-handeye`: pose of camera_link in\n"
-              "# panda_link8. Load it with roslaunch's hand_eye_calibration:=<this file>.\n")
+    header = (
+        "# Hand-eye calibration written by `fruitpack calibrate-handeye`: pose of camera_link in\n"
+        "# panda_link8. Load it with roslaunch's hand_eye_calibration:=<this file>.\n"
+    )
     path.write_text(header + yaml.safe_dump(calibration_yaml(result), sort_keys=False))
     return path

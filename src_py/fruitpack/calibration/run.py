@@ -31,9 +31,14 @@ def _log(line: str):
 
 
 def _result_dict(result: HandEyeResult, yaml_path: Path) -> dict:
-    return {"method": result.method, "samples": result.samples, "residual_mm": result.residual_mm,
-            "residual_deg": result.residual_deg, "yaml": str(yaml_path),
-            "translation": [float(v) for v in result.T_flange_link[:3, 3]]}
+    return {
+        "method": result.method,
+        "samples": result.samples,
+        "residual_mm": result.residual_mm,
+        "residual_deg": result.residual_deg,
+        "yaml": str(yaml_path),
+        "translation": [float(v) for v in result.T_flange_link[:3, 3]],
+    }
 
 
 def draw_check(image: np.ndarray, K: np.ndarray, board: CalibrationBoard, predictions) -> np.ndarray:
@@ -58,8 +63,10 @@ def calibrate_in_sim(args) -> dict:
     planner = make_motion_planner()
     try:
         cap = capture_sim_samples(world, args.samples, args.seed, board, lambda q: planner.collision(q, 0.08), _log)
-        _log(f"{cap.tried} poses tried: {cap.unreachable} unreachable or in collision, "
-             f"{cap.board_unseen} with too few markers seen")
+        _log(
+            f"{cap.tried} poses tried: {cap.unreachable} unreachable or in collision, "
+            f"{cap.board_unseen} with too few markers seen"
+        )
         result = solve_hand_eye(cap.samples, args.method)
         truth = camera_mount_matrix(offset)
         truth[:3, :3] = truth[:3, :3] @ R_LINK_TO_OPTICAL
@@ -70,10 +77,17 @@ def calibrate_in_sim(args) -> dict:
         last = cap.samples[-1]
         image = world.render("wrist", with_instances=False).rgb
         predictions = [
-            (f"{args.method} calibration", np.linalg.inv(last.T_base_flange @ result.T_flange_optical)
-             @ result.board_in_base, (0, 200, 0)),
-            ("nominal mount", np.linalg.inv(last.T_base_flange @ nominal_flange_to_optical()) @ result.board_in_base,
-             (0, 0, 230))]
+            (
+                f"{args.method} calibration",
+                np.linalg.inv(last.T_base_flange @ result.T_flange_optical) @ result.board_in_base,
+                (0, 200, 0),
+            ),
+            (
+                "nominal mount",
+                np.linalg.inv(last.T_base_flange @ nominal_flange_to_optical()) @ result.board_in_base,
+                (0, 0, 230),
+            ),
+        ]
         png = Path(args.out).with_suffix(".png")
         cv2.imwrite(str(png), draw_check(image, world.intrinsics.K, board, predictions))
         out["image"] = str(png)

@@ -5,19 +5,17 @@ nominal by an offset; that is what calibration recovers."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, List, Optional
 
 import numpy as np
 
 from fruitpack import _core, paths
-from fruitpack.calibration.board import CalibrationBoard, observe_board
+from fruitpack.calibration.board import BOARD_THICKNESS, CalibrationBoard, observe_board
 from fruitpack.calibration.handeye import HandEyeSample
 from fruitpack.robot.ik import solve_ik
-from fruitpack.robot.params import load_robot_params
+from fruitpack.robot.params import R_LINK_TO_OPTICAL, camera_mount_matrix, load_robot_params
 from fruitpack.robot.transforms import look_at_matrix, rot_z
-from fruitpack.calibration.board import BOARD_THICKNESS
-from fruitpack.robot.params import R_LINK_TO_OPTICAL, camera_mount_matrix
 
 DISTANCE_M = (0.32, 0.48)  # camera to board centre
 TILT_DEG = (5.0, 35.0)  # optical axis from the vertical
@@ -31,7 +29,7 @@ def nominal_flange_to_optical() -> np.ndarray:
     return T
 
 
-def sample_camera_poses(n: int, seed: int, board: Optional[CalibrationBoard] = None) -> List[np.ndarray]:
+def sample_camera_poses(n: int, seed: int, board: CalibrationBoard | None = None) -> list[np.ndarray]:
     """n optical-frame poses in world looking at (near) the board's centre."""
     board = board or CalibrationBoard.from_config()
     rng = np.random.default_rng(seed)
@@ -52,16 +50,22 @@ def sample_camera_poses(n: int, seed: int, board: Optional[CalibrationBoard] = N
 
 @dataclass
 class SimCapture:
-    samples: List[HandEyeSample]
+    samples: list[HandEyeSample]
     tried: int
     unreachable: int
     board_unseen: int
-    reprojection_px: List[float]
+    reprojection_px: list[float]
 
 
-def capture_sim_samples(world, n: int, seed: int, board: Optional[CalibrationBoard] = None,
-                        collision: Optional[Callable[[np.ndarray], object]] = None,
-                        progress: Optional[Callable[[str], None]] = None, max_tries: int = POSES_PER_SAMPLE) -> SimCapture:
+def capture_sim_samples(
+    world,
+    n: int,
+    seed: int,
+    board: CalibrationBoard | None = None,
+    collision: Callable[[np.ndarray], object] | None = None,
+    progress: Callable[[str], None] | None = None,
+    max_tries: int = POSES_PER_SAMPLE,
+) -> SimCapture:
     """n samples from `world` (a SimWorld built with calibration_board=True): each pose's IK
     from the ready pose, refused if it does not converge or (with `collision`) collides; the
     flange pose read from the kinematics at the joint angles, as TF would give it."""
@@ -87,6 +91,7 @@ def capture_sim_samples(world, n: int, seed: int, board: Optional[CalibrationBoa
         out.samples.append(HandEyeSample(kin.forward(q), obs.T_cam_board))
         out.reprojection_px.append(obs.reprojection_px)
         if progress:
-            progress(f"sample {len(out.samples):2d}/{n}: {len(obs.ids)} markers, "
-                     f"reprojection {obs.reprojection_px:.2f} px")
+            progress(
+                f"sample {len(out.samples):2d}/{n}: {len(obs.ids)} markers, reprojection {obs.reprojection_px:.2f} px"
+            )
     return out

@@ -17,7 +17,6 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import Dict, List
 
 import mujoco
 import numpy as np
@@ -49,12 +48,16 @@ def point_fruit(points: np.ndarray, instances: np.ndarray, K: np.ndarray) -> np.
     return pixel_values(points, instances, K).astype(np.int32) - 1
 
 
-def point_labels(points_world: np.ndarray, labels) -> Dict[str, np.ndarray]:
+def point_labels(points_world: np.ndarray, labels) -> dict[str, np.ndarray]:
     """Per point: contact (a positive grasp's contact within LABEL_RADIUS), and that grasp's
     approach, baseline (from this contact towards the other) and width, in world."""
     n = len(points_world)
-    out = {"contact": np.zeros(n, bool), "approach": np.zeros((n, 3), np.float32),
-           "baseline": np.zeros((n, 3), np.float32), "width": np.zeros(n, np.float32)}
+    out = {
+        "contact": np.zeros(n, bool),
+        "approach": np.zeros((n, 3), np.float32),
+        "baseline": np.zeros((n, 3), np.float32),
+        "width": np.zeros(n, np.float32),
+    }
     pos = np.nonzero(labels.positive)[0]
     if not len(pos):
         return out
@@ -84,11 +87,11 @@ def _restore(model, data, snap):
     mujoco.mj_forward(model, data)
 
 
-def verify_labels(world, labels, rng: np.random.Generator, trials: int) -> List[bool]:
+def verify_labels(world, labels, rng: np.random.Generator, trials: int) -> list[bool]:
     """Try `trials` random positives with the free-floating hand, each from the settled state."""
+    from fruitpack.evaluation.grasp_trial import FreeHandTrial
     from fruitpack.grasping.candidates import opening_for
     from fruitpack.grasping.scoring import gripper_geometry
-    from fruitpack.evaluation.grasp_trial import FreeHandTrial
 
     pos = np.nonzero(labels.positive)[0]
     if not len(pos):
@@ -102,8 +105,9 @@ def verify_labels(world, labels, rng: np.random.Generator, trials: int) -> List[
     return outcomes
 
 
-def regions_of_view(points: np.ndarray, fruit: np.ndarray, lab: Dict[str, np.ndarray], T_world_cam: np.ndarray,
-                    rng: np.random.Generator) -> List[Dict[str, np.ndarray]]:
+def regions_of_view(
+    points: np.ndarray, fruit: np.ndarray, lab: dict[str, np.ndarray], T_world_cam: np.ndarray, rng: np.random.Generator
+) -> list[dict[str, np.ndarray]]:
     """Local regions (network input frame: camera, centred later) around the most visible fruit."""
     from fruitpack.grasping.network import LOCAL_RADIUS
 
@@ -115,15 +119,17 @@ def regions_of_view(points: np.ndarray, fruit: np.ndarray, lab: Dict[str, np.nda
         centre = points[fruit == f].mean(axis=0)
         near = np.nonzero(np.linalg.norm(points - centre, axis=1) < LOCAL_RADIUS)[0]
         idx = rng.choice(near, size=REGION_POINTS, replace=len(near) < REGION_POINTS)
-        out.append({
-            "points": points[idx].astype(np.float32),
-            "fruit": fruit[idx].astype(np.int16),
-            "target": np.int16(f),
-            "contact": lab["contact"][idx],
-            "approach": (lab["approach"][idx] @ R_world_cam).astype(np.float16),
-            "baseline": (lab["baseline"][idx] @ R_world_cam).astype(np.float16),
-            "width": lab["width"][idx].astype(np.float16),
-        })
+        out.append(
+            {
+                "points": points[idx].astype(np.float32),
+                "fruit": fruit[idx].astype(np.int16),
+                "target": np.int16(f),
+                "contact": lab["contact"][idx],
+                "approach": (lab["approach"][idx] @ R_world_cam).astype(np.float16),
+                "baseline": (lab["baseline"][idx] @ R_world_cam).astype(np.float16),
+                "width": lab["width"][idx].astype(np.float16),
+            }
+        )
     return out
 
 
@@ -163,13 +169,22 @@ def generate_scene(seed: int, trials: int = TRIALS_PER_SCENE):
             world_pts = points @ T[:3, :3].T + T[:3, 3]
             samples += regions_of_view(points, fruit, point_labels(world_pts, labels), T, rng)
         outcomes = verify_labels(world, labels, rng, trials)
-        return samples, outcomes, {"seed": seed, "kind": scene_kind(seed), "count": count,
-                                   "candidates": int(len(labels.poses)), "positives": int(labels.positive.sum())}
+        return (
+            samples,
+            outcomes,
+            {
+                "seed": seed,
+                "kind": scene_kind(seed),
+                "count": count,
+                "candidates": int(len(labels.poses)),
+                "positives": int(labels.positive.sum()),
+            },
+        )
     finally:
         world.close()
 
 
-def _save(path: Path, samples: List[Dict[str, np.ndarray]]):
+def _save(path: Path, samples: list[dict[str, np.ndarray]]):
     keys = samples[0].keys()
     np.savez_compressed(path, **{k: np.stack([s[k] for s in samples]) for k in keys})
 
@@ -198,16 +213,19 @@ def _generate_range(job) -> dict:
     return {"scenes": scene_info, "outcomes": outcomes}
 
 
-def generate(scenes: int, seed: int, out: Path, workers: int = 2, budget_s: float = float("inf"),
-             trials: int = TRIALS_PER_SCENE) -> dict:
+def generate(
+    scenes: int, seed: int, out: Path, workers: int = 2, budget_s: float = float("inf"), trials: int = TRIALS_PER_SCENE
+) -> dict:
     """`scenes` scenes from `seed` on, split over `workers` spawned processes (each renders
     with its own GL context), stopping at `budget_s` of wall time."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     if seed < GRASP_SEED_START:
-        raise ValueError(f"grasp training data uses seeds from {GRASP_SEED_START} up (got {seed}); "
-                         "seeds below 1,000,000 are kept for tests and evaluation")
+        raise ValueError(
+            f"grasp training data uses seeds from {GRASP_SEED_START} up (got {seed}); "
+            "seeds below 1,000,000 are kept for tests and evaluation"
+        )
     if scenes < 1 or workers < 1:
         raise ValueError("scenes and workers must be at least 1")
     out.mkdir(parents=True, exist_ok=True)
@@ -216,8 +234,11 @@ def generate(scenes: int, seed: int, out: Path, workers: int = 2, budget_s: floa
     t0 = time.time()
     workers = min(workers, scenes)
     per = -(-scenes // workers)
-    jobs = [(seed + k * per, min(per, scenes - k * per), str(out), f"w{k}", budget_s, trials, k)
-            for k in range(workers) if scenes - k * per > 0]
+    jobs = [
+        (seed + k * per, min(per, scenes - k * per), str(out), f"w{k}", budget_s, trials, k)
+        for k in range(workers)
+        if scenes - k * per > 0
+    ]
     if len(jobs) == 1:
         results = [_generate_range(jobs[0])]
     else:
@@ -226,14 +247,22 @@ def generate(scenes: int, seed: int, out: Path, workers: int = 2, budget_s: floa
     scene_info = [i for r in results for i in r["scenes"]]
     outcomes = [o for r in results for o in r["outcomes"]]
     summary = {
-        "scenes": len(scene_info), "seed": seed, "workers": len(jobs), "wall_s": round(time.time() - t0, 1),
+        "scenes": len(scene_info),
+        "seed": seed,
+        "workers": len(jobs),
+        "wall_s": round(time.time() - t0, 1),
         "samples": int(sum(np.load(p)["target"].shape[0] for p in sorted(out.glob("shard_*.npz")))),
         "kinds": {k: sum(i["kind"] == k for i in scene_info) for k in FRUIT_KINDS},
         "mean_positives_per_scene": float(np.mean([i["positives"] for i in scene_info])),
         "mean_candidates_per_scene": float(np.mean([i["candidates"] for i in scene_info])),
-        "trials": len(outcomes), "label_precision": float(np.mean(outcomes)) if outcomes else None,
-        "label_radius_m": LABEL_RADIUS, "views_per_scene": VIEWS, "regions_per_view": REGIONS_PER_VIEW,
+        "trials": len(outcomes),
+        "label_precision": float(np.mean(outcomes)) if outcomes else None,
+        "label_radius_m": LABEL_RADIUS,
+        "views_per_scene": VIEWS,
+        "regions_per_view": REGIONS_PER_VIEW,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    (out / "scenes.jsonl").write_text("".join(json.dumps(i) + "\n" for i in sorted(scene_info, key=lambda i: i["seed"])))
+    (out / "scenes.jsonl").write_text(
+        "".join(json.dumps(i) + "\n" for i in sorted(scene_info, key=lambda i: i["seed"]))
+    )
     return summary

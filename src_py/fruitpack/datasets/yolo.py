@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, List, Optional, Sequence, Tuple
 
 import cv2
 import numpy as np
@@ -46,7 +46,7 @@ def _merge_pieces(pieces):
     for piece in pieces[1:]:
         d = np.linalg.norm(main[:, None, :] - piece[None, :, :], axis=2)
         i, j = np.unravel_index(np.argmin(d), d.shape)
-        detours.setdefault(int(i), []).append(np.vstack([np.roll(piece, -j, axis=0), piece[j:j + 1]]))
+        detours.setdefault(int(i), []).append(np.vstack([np.roll(piece, -j, axis=0), piece[j : j + 1]]))
     path = []
     for i, p in enumerate(main):
         path.append(p[None])
@@ -70,8 +70,11 @@ def instance_polygons(instances: np.ndarray):
         x, y, w, h = cv2.boundingRect(np.vstack(contours))
         if min(w, h) < MIN_SIDE:
             continue
-        pieces = [cv2.approxPolyDP(c, 1.0, True).reshape(-1, 2).astype(np.float64) for c in contours
-                  if cv2.contourArea(c) >= MIN_PIECE_PIXELS or c is contours[0]]
+        pieces = [
+            cv2.approxPolyDP(c, 1.0, True).reshape(-1, 2).astype(np.float64)
+            for c in contours
+            if cv2.contourArea(c) >= MIN_PIECE_PIXELS or c is contours[0]
+        ]
         pieces = [p for p in pieces if len(p) >= 3]
         if pieces:
             out.append((int(label) - 1, _merge_pieces(pieces)))
@@ -91,15 +94,16 @@ def yolo_label_lines(polygons, classes, width: int, height: int):
 class Sample:
     """One rendered view: jittered colour image, the true instance map (fruit id + 1) and the
     class of every fruit of its scene; `world` stays open only while the sample is in use."""
+
     rgb: np.ndarray
     instances: np.ndarray
-    class_of: List[int]
+    class_of: list[int]
     scene_seed: int
     view: str
     world: SimWorld
-    region: Optional[Region] = None  # what the segmenter looks at (vision.roi.work_region)
+    region: Region | None = None  # what the segmenter looks at (vision.roi.work_region)
 
-    def cropped(self) -> Tuple[np.ndarray, np.ndarray]:
+    def cropped(self) -> tuple[np.ndarray, np.ndarray]:
         """Colour and instance images inside the region, as the model sees them."""
         if self.region is None:
             return self.rgb, self.instances
@@ -121,8 +125,9 @@ def _jittered_view(rng: np.random.Generator, over: str):
     return eye, centre + [rng.uniform(-0.05, 0.05), rng.uniform(-0.04, 0.04), 0.0]
 
 
-def samples(images: int, seed: int, count_range=(6, 18), kinds: Sequence[str] = FRUIT_KINDS,
-            realism: str = "nominal") -> Iterator[Sample]:
+def samples(
+    images: int, seed: int, count_range=(6, 18), kinds: Sequence[str] = FRUIT_KINDS, realism: str = "nominal"
+) -> Iterator[Sample]:
     """`images` views of settled scenes from `seed` on, in the realism profile; one scene per
     VIEWS_PER_SCENE views, fruit kinds cycled through `kinds` by scene seed; every TRAY_EVERY-th
     view looks at the empty tray. Each sample carries the region the segmenter crops to."""
@@ -151,11 +156,19 @@ def samples(images: int, seed: int, count_range=(6, 18), kinds: Sequence[str] = 
         scene_seed += 1
 
 
-def generate(images: int, seed: int, out: Path, count_range=(6, 18), allow_eval_seeds: bool = False,
-             kinds: Sequence[str] = TRAINING_KINDS) -> dict:
+def generate(
+    images: int,
+    seed: int,
+    out: Path,
+    count_range=(6, 18),
+    allow_eval_seeds: bool = False,
+    kinds: Sequence[str] = TRAINING_KINDS,
+) -> dict:
     if seed < TRAINING_SEED_START and not allow_eval_seeds:
-        raise ValueError(f"training data uses seeds from {TRAINING_SEED_START} up (got {seed}); "
-                         "seeds below it are kept for tests and evaluation")
+        raise ValueError(
+            f"training data uses seeds from {TRAINING_SEED_START} up (got {seed}); "
+            "seeds below it are kept for tests and evaluation"
+        )
     if images < 1:
         raise ValueError("images must be at least 1")
     for split in ("train", "val"):
@@ -169,15 +182,24 @@ def generate(images: int, seed: int, out: Path, count_range=(6, 18), allow_eval_
         lines = yolo_label_lines(instance_polygons(np.ascontiguousarray(instances)), sample.class_of, w, h)
         split = "val" if split_rng.random() < VAL_SHARE else "train"
         name = f"{sample.scene_seed:08d}_{written:06d}"
-        cv2.imwrite(str(out / "images" / split / f"{name}.png"), cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR))
+        cv2.imwrite(
+            str(out / "images" / split / f"{name}.png"), cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR)
+        )
         (out / "labels" / split / f"{name}.txt").write_text("\n".join(lines) + ("\n" if lines else ""))
         instances_total += len(lines)
         written += 1
         last_seed = sample.scene_seed
     (out / "data.yaml").write_text(
         f"path: {out.resolve()}\ntrain: images/train\nval: images/val\nnames:\n"
-        + "".join(f"  {i}: {name}\n" for i, name in enumerate(FRUIT_KINDS)))
-    summary = {"images": written, "instances": instances_total, "seed": seed, "scene_seeds": [seed, last_seed],
-               "classes": list(FRUIT_KINDS), "out": str(out)}
+        + "".join(f"  {i}: {name}\n" for i, name in enumerate(FRUIT_KINDS))
+    )
+    summary = {
+        "images": written,
+        "instances": instances_total,
+        "seed": seed,
+        "scene_seeds": [seed, last_seed],
+        "classes": list(FRUIT_KINDS),
+        "out": str(out),
+    }
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     return summary

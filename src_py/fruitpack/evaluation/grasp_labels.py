@@ -16,7 +16,6 @@ The TCP is the contacts' midpoint (SPEC grasp convention: +z approach, +y closin
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import List, Optional
 
 import mujoco
 import numpy as np
@@ -30,8 +29,21 @@ APPROACH_CONE_DEG = 35.0  # approaches within this of the most downward one
 # Closing lines offset from the fruit's centre, in shares of its radius: (along the hand's x,
 # towards the hand along the approach). Off-centre grasps keep the hand clear of crate walls
 # and neighbours; the antipodal test decides which of them hold.
-OFFSETS = np.array([(0.0, 0.0), (0.0, 0.2), (0.0, 0.4), (0.2, 0.0), (-0.2, 0.0), (0.4, 0.0), (-0.4, 0.0),
-                    (0.2, 0.2), (-0.2, 0.2), (0.28, 0.28), (-0.28, 0.28)])
+OFFSETS = np.array(
+    [
+        (0.0, 0.0),
+        (0.0, 0.2),
+        (0.0, 0.4),
+        (0.2, 0.0),
+        (-0.2, 0.0),
+        (0.4, 0.0),
+        (-0.4, 0.0),
+        (0.2, 0.2),
+        (-0.2, 0.2),
+        (0.28, 0.28),
+        (-0.28, 0.28),
+    ]
+)
 SURFACE_SPACING = 0.004  # m between sampled surface points (collision checks)
 
 
@@ -39,6 +51,7 @@ SURFACE_SPACING = 0.004  # m between sampled surface points (collision checks)
 class GraspLabels:
     """Candidates of one scene: TCP poses in world, widths (contact to contact), the fruit
     each belongs to, and whether it is a positive (collision-free, feasible) grasp."""
+
     poses: np.ndarray
     widths: np.ndarray
     fruit: np.ndarray
@@ -53,7 +66,7 @@ class GraspLabels:
         return np.stack([c - h * y, c + h * y], axis=1), np.stack([y, -y], axis=1)
 
 
-def fruit_geoms(world) -> List[tuple]:
+def fruit_geoms(world) -> list[tuple]:
     """(fruit index, geom id) of every fruit geom but stems."""
     out = []
     for g in range(world.model.ngeom):
@@ -73,15 +86,15 @@ def surface_points(world, spacing: float = SURFACE_SPACING) -> tuple:
         c = world.data.geom_xpos[g]
         if world.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
             area = 4 * np.pi * np.mean(size) ** 2
-            d = rng.normal(size=(int(area / spacing ** 2) + 20, 3))
+            d = rng.normal(size=(int(area / spacing**2) + 20, 3))
             local = d / np.linalg.norm(d, axis=1, keepdims=True) * size
         else:  # capsule: radius, half-length along local z
             r, h = size[0], size[1]
-            n = int((2 * np.pi * r * 2 * h + 4 * np.pi * r * r) / spacing ** 2) + 20
+            n = int((2 * np.pi * r * 2 * h + 4 * np.pi * r * r) / spacing**2) + 20
             ang = rng.uniform(0, 2 * np.pi, n)
             z = rng.uniform(-h - r, h + r, n)
             cap = np.clip(np.abs(z) - h, 0, r)
-            rad = np.sqrt(np.maximum(r * r - cap ** 2, 0))
+            rad = np.sqrt(np.maximum(r * r - cap**2, 0))
             local = np.column_stack([rad * np.cos(ang), rad * np.sin(ang), z])
         pts.append(local @ R.T + c)
         owner.append(np.full(len(local), f))
@@ -163,7 +176,7 @@ def candidate_grasps(world, rng: np.random.Generator, closings: int = 48, approa
                         if chord is None:
                             continue
                         lo, hi = (ol + chord[0] * dl), (ol + chord[1] * dl)
-                        n_lo, n_hi = lo / size ** 2, hi / size ** 2
+                        n_lo, n_hi = lo / size**2, hi / size**2
                         n_lo, n_hi = R @ (n_lo / np.linalg.norm(n_lo)), R @ (n_hi / np.linalg.norm(n_hi))
                         if not _antipodal(n_lo, n_hi, y, cos_cone):
                             continue
@@ -175,7 +188,7 @@ def candidate_grasps(world, rng: np.random.Generator, closings: int = 48, approa
                         h = off - (off @ y) * y
                         if np.linalg.norm(h) >= radius * np.sin(np.radians(FRICTION_CONE_DEG)):
                             continue
-                        half = np.sqrt(radius ** 2 - h @ h)
+                        half = np.sqrt(radius**2 - h @ h)
                         mid, width = origin - (off @ y) * y, 2 * half
                     poses.append(frame_from_axes(z, y, mid)[0])
                     widths.append(width)
@@ -185,8 +198,9 @@ def candidate_grasps(world, rng: np.random.Generator, closings: int = 48, approa
     return np.array(poses), np.array(widths), np.array(fruit)
 
 
-def label_scene(world, rng: np.random.Generator, closings: int = 48, approaches: int = 7,
-                approach_back: Optional[float] = None) -> GraspLabels:
+def label_scene(
+    world, rng: np.random.Generator, closings: int = 48, approaches: int = 7, approach_back: float | None = None
+) -> GraspLabels:
     """approach_back: the pre-grasp's distance (m) the workcell check covers (default fruitpack.yaml's)."""
     if approach_back is None:
         from fruitpack.grasping.settings import GraspingSettings

@@ -7,14 +7,13 @@ touching both fingers) at the end."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import mujoco
 import numpy as np
 
 from fruitpack.robot import load_gripper_params
-from fruitpack.sim.driver import GripperModel
 from fruitpack.robot.transforms import mat_to_quat
+from fruitpack.sim.driver import GripperModel
 
 PRE_GRASP = 0.05  # m
 LIFT = 0.10  # m
@@ -33,7 +32,7 @@ class TrialResult:
 
 
 class FreeHandTrial:
-    def __init__(self, world, grasp_force: Optional[float] = None, grasp_speed: Optional[float] = None):
+    def __init__(self, world, grasp_force: float | None = None, grasp_speed: float | None = None):
         from fruitpack.config import grip_for
 
         if world.robot_kind != "free_hand":
@@ -51,11 +50,15 @@ class FreeHandTrial:
         free = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, "hand_free")
         self.free_qpos = int(self.model.jnt_qposadr[free])
         self.free_dof = int(self.model.jnt_dofadr[free])
-        hand_bodies = {hand} | {mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, n)
-                                for n in ("panda_hand_tcp", "panda_leftfinger", "panda_rightfinger")}
+        hand_bodies = {hand} | {
+            mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, n)
+            for n in ("panda_hand_tcp", "panda_leftfinger", "panda_rightfinger")
+        }
         self.hand_geoms = np.isin(self.model.geom_bodyid, list(hand_bodies))
-        self.finger_bodies = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, n)
-                              for n in ("panda_leftfinger", "panda_rightfinger")]
+        self.finger_bodies = [
+            mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, n)
+            for n in ("panda_leftfinger", "panda_rightfinger")
+        ]
         self.fruit_geoms = world._geom_to_fruit >= 0
 
     # ----------------------------------------------------------------- helpers
@@ -67,9 +70,9 @@ class FreeHandTrial:
         self.data.mocap_pos[self.mocap] = pos
         self.data.mocap_quat[self.mocap] = quat
         if teleport:
-            self.data.qpos[self.free_qpos:self.free_qpos + 3] = pos
-            self.data.qpos[self.free_qpos + 3:self.free_qpos + 7] = quat
-            self.data.qvel[self.free_dof:self.free_dof + 6] = 0.0
+            self.data.qpos[self.free_qpos : self.free_qpos + 3] = pos
+            self.data.qpos[self.free_qpos + 3 : self.free_qpos + 7] = quat
+            self.data.qvel[self.free_dof : self.free_dof + 6] = 0.0
 
     def _hand_hits_workcell(self) -> bool:
         for k in range(self.data.ncon):

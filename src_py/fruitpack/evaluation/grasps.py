@@ -14,15 +14,14 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Optional
 
 import numpy as np
 from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
-from fruitpack.results import write_results
-from fruitpack.grasping.detection import GraspDetector
 from fruitpack.evaluation.grasp_trial import FreeHandTrial
+from fruitpack.grasping.detection import GraspDetector
+from fruitpack.results import write_results
 from fruitpack.sim.realism import provenance
 from fruitpack.stats import wilson_interval
 
@@ -68,22 +67,29 @@ def run_scene(fruit: str, seed: int, detector: GraspDetector, segmenter, realism
         if not det.success:
             return SceneOutcome(seed, False, "no grasp", det.candidates, inference_ms)
         # The fruit the chosen instance shows most of is the one the trial judges.
-        counts = np.bincount(frame.instances[instances == det.target_id].ravel(),
-                             minlength=len(world.fruit_body_ids) + 1)
+        counts = np.bincount(
+            frame.instances[instances == det.target_id].ravel(), minlength=len(world.fruit_body_ids) + 1
+        )
         counts[0] = 0
         target = int(np.argmax(counts)) - 1
         if counts.max() == 0:
             return SceneOutcome(seed, False, "the chosen instance covers no fruit", det.candidates, inference_ms)
         grasps = det.selection.grasps
         result = FreeHandTrial(world).run(frame.camera_pose @ grasps.poses[0], float(grasps.widths[0]), target)
-        return SceneOutcome(seed, result.success, result.reason, det.candidates, inference_ms, target,
-                            result.lifted_mm)
+        return SceneOutcome(seed, result.success, result.reason, det.candidates, inference_ms, target, result.lifted_mm)
     finally:
         world.close()
 
 
-def evaluate(fruit: str, scenes: int, seed: int, generator: str, perception: str = "model",
-             out: Optional[Path] = None, realism: str = "nominal") -> Dict:
+def evaluate(
+    fruit: str,
+    scenes: int,
+    seed: int,
+    generator: str,
+    perception: str = "model",
+    out: Path | None = None,
+    realism: str = "nominal",
+) -> dict:
     if seed + scenes > TRAINING_SEED_START:
         raise ValueError(f"evaluation seeds must stay below {TRAINING_SEED_START} (the training data's)")
     if perception not in ("model", "truth"):
@@ -104,7 +110,11 @@ def evaluate(fruit: str, scenes: int, seed: int, generator: str, perception: str
         outcomes.append(run_scene(fruit, s, detector, segmenter, realism))
         progress.set_postfix(success=f"{np.mean([o.success for o in outcomes]):.2f}")
     result = {
-        "fruit": fruit, "generator": generator, "perception": perception, "scenes": scenes, "seed": seed,
+        "fruit": fruit,
+        "generator": generator,
+        "perception": perception,
+        "scenes": scenes,
+        "seed": seed,
         "attempts": int(sum(o.reason != "no grasp" for o in outcomes)),
         "success_rate": float(np.mean([o.success for o in outcomes])),
         "success_rate_ci95": wilson_interval(sum(o.success for o in outcomes), len(outcomes)),

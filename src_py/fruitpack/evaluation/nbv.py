@@ -17,7 +17,6 @@ from __future__ import annotations
 import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Dict, List, Optional
 
 import mujoco
 import numpy as np
@@ -25,19 +24,20 @@ from scipy.spatial import cKDTree
 from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
-from fruitpack.results import write_results
 from fruitpack.nbv.fusion import CloudFusion
 from fruitpack.nbv.planner import NextBestViewPlanner
 from fruitpack.nbv.settings import NbvSettings, load_nbv_settings
 from fruitpack.nbv.views import reachable_views
+from fruitpack.results import write_results
 
 FRUIT_PER_SCENE = 15
 VISIBILITY = (0.3, 0.85)
 COVERAGE_RADIUS = 0.006  # m
 SURFACE_SPACING = 0.004  # m
 MAX_SEEDS_PER_SCENE = 20  # seeds tried before giving up on finding a partly occluded target
-SPHERE, ELLIPSOID, CAPSULE = (int(t) for t in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ELLIPSOID,
-                                               mujoco.mjtGeom.mjGEOM_CAPSULE))
+SPHERE, ELLIPSOID, CAPSULE = (
+    int(t) for t in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ELLIPSOID, mujoco.mjtGeom.mjGEOM_CAPSULE)
+)
 
 
 @dataclass
@@ -51,8 +51,8 @@ class NbvSceneOutcome:
     coverage_before: float
     coverage_after: float
     latency_ms: float  # gains of every candidate and the choice
-    success_without_nbv: Optional[bool] = None
-    success_with_nbv: Optional[bool] = None
+    success_without_nbv: bool | None = None
+    success_with_nbv: bool | None = None
 
 
 def surface_samples(world, fruit: int, spacing: float = SURFACE_SPACING) -> np.ndarray:
@@ -68,7 +68,9 @@ def surface_samples(world, fruit: int, spacing: float = SURFACE_SPACING) -> np.n
         pts = local @ R.T + p
         for h in geoms:
             if h != g:
-                pts = pts[~_inside(int(m.geom_type[h]), m.geom_size[h], d.geom_xmat[h].reshape(3, 3), d.geom_xpos[h], pts)]
+                pts = pts[
+                    ~_inside(int(m.geom_type[h]), m.geom_size[h], d.geom_xmat[h].reshape(3, 3), d.geom_xpos[h], pts)
+                ]
         pieces.append(pts)
     return np.vstack(pieces)
 
@@ -76,8 +78,8 @@ def surface_samples(world, fruit: int, spacing: float = SURFACE_SPACING) -> np.n
 def _unit_sphere(n: int) -> np.ndarray:
     k = np.arange(n) + 0.5
     z = 1 - 2 * k / n
-    phi = np.pi * (1 + 5 ** 0.5) * k
-    r = np.sqrt(1 - z ** 2)
+    phi = np.pi * (1 + 5**0.5) * k
+    r = np.sqrt(1 - z**2)
     return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
 
 
@@ -85,15 +87,20 @@ def _geom_surface(gtype: int, size: np.ndarray, spacing: float) -> np.ndarray:
     if gtype in (SPHERE, ELLIPSOID):
         axes = np.full(3, size[0]) if gtype == SPHERE else size[:3]
         area = 4 * np.pi * (np.prod(axes) ** (2 / 3))  # close enough for fruit-like ellipsoids
-        return _unit_sphere(max(int(area / spacing ** 2), 50)) * axes
+        return _unit_sphere(max(int(area / spacing**2), 50)) * axes
     if gtype == CAPSULE:
         r, half = size[0], size[1]
         n_ring = max(int(2 * np.pi * r / spacing), 8)
         zs = np.arange(-half, half + 1e-9, spacing)
         a = 2 * np.pi * np.arange(n_ring) / n_ring
-        side = np.column_stack([np.repeat(r * np.cos(a)[None], len(zs), 0).ravel(),
-                                np.repeat(r * np.sin(a)[None], len(zs), 0).ravel(), np.repeat(zs, n_ring)])
-        cap = _unit_sphere(max(int(4 * np.pi * r ** 2 / spacing ** 2), 20)) * r
+        side = np.column_stack(
+            [
+                np.repeat(r * np.cos(a)[None], len(zs), 0).ravel(),
+                np.repeat(r * np.sin(a)[None], len(zs), 0).ravel(),
+                np.repeat(zs, n_ring),
+            ]
+        )
+        cap = _unit_sphere(max(int(4 * np.pi * r**2 / spacing**2), 20)) * r
         caps = np.vstack([cap[cap[:, 2] > 0] + [0, 0, half], cap[cap[:, 2] < 0] - [0, 0, half]])
         return np.vstack([side, caps])
     raise ValueError(f"no surface sampler for geom type {gtype}")
@@ -140,8 +147,15 @@ def pick_target(world, frame, visibility=VISIBILITY):
 
 
 class NbvEvaluation:
-    def __init__(self, fruit: str, settings: Optional[NbvSettings] = None, views=None, grasps: bool = False,
-                 generator: Optional[str] = None, realism: str = "nominal"):
+    def __init__(
+        self,
+        fruit: str,
+        settings: NbvSettings | None = None,
+        views=None,
+        grasps: bool = False,
+        generator: str | None = None,
+        realism: str = "nominal",
+    ):
         self.fruit = fruit
         self.realism = realism
         self.settings = settings or load_nbv_settings()
@@ -162,7 +176,7 @@ class NbvEvaluation:
         world.settle()
         return world
 
-    def run_scene(self, seed: int) -> Optional[NbvSceneOutcome]:
+    def run_scene(self, seed: int) -> NbvSceneOutcome | None:
         """The outcome on this seed, or None when its top view shows no fruit partly."""
         world = self._build(seed)
         try:
@@ -193,8 +207,17 @@ class NbvEvaluation:
             n_w, n_c = world_cloud(nxt)
             fusion.add(n_w, target_flags(n_c, nxt.instances == target + 1, nxt.intrinsics.K))
             after_pts, after_flags = fusion.fused()
-            out = NbvSceneOutcome(seed, target, vis, view.name, float(choice.gains[choice.names.index(view.name)]),
-                                  choice.reason, before, coverage(surface, after_pts[after_flags]), choice.latency_ms)
+            out = NbvSceneOutcome(
+                seed,
+                target,
+                vis,
+                view.name,
+                float(choice.gains[choice.names.index(view.name)]),
+                choice.reason,
+                before,
+                coverage(surface, after_pts[after_flags]),
+                choice.latency_ms,
+            )
         finally:
             world.close()
         if self.grasps:
@@ -228,12 +251,19 @@ class NbvEvaluation:
             world.close()
 
 
-def evaluate(fruit: str, scenes: int, seed: int, grasps: bool = True, out: Optional[Path] = None,
-             settings: Optional[NbvSettings] = None, realism: str = "nominal") -> Dict:
+def evaluate(
+    fruit: str,
+    scenes: int,
+    seed: int,
+    grasps: bool = True,
+    out: Path | None = None,
+    settings: NbvSettings | None = None,
+    realism: str = "nominal",
+) -> dict:
     from fruitpack.sim.realism import provenance
 
     ev = NbvEvaluation(fruit, settings, grasps=grasps, realism=realism)
-    outcomes: List[NbvSceneOutcome] = []
+    outcomes: list[NbvSceneOutcome] = []
     s = seed
     progress = tqdm(total=scenes, desc=f"eval-nbv {fruit}", file=sys.stderr)
     misses = 0
@@ -254,8 +284,13 @@ def evaluate(fruit: str, scenes: int, seed: int, grasps: bool = True, out: Optio
     before = float(np.mean([o.coverage_before for o in outcomes]))
     after = float(np.mean([o.coverage_after for o in outcomes]))
     result = {
-        "fruit": fruit, "scenes": scenes, "seed": seed, "seeds_used": [o.seed for o in outcomes],
-        "coverage_before": before, "coverage_after": after, "coverage_gain": after - before,
+        "fruit": fruit,
+        "scenes": scenes,
+        "seed": seed,
+        "seeds_used": [o.seed for o in outcomes],
+        "coverage_before": before,
+        "coverage_after": after,
+        "coverage_gain": after - before,
         "success_with_nbv": float(np.mean([o.success_with_nbv for o in outcomes])) if grasps else None,
         "success_without_nbv": float(np.mean([o.success_without_nbv for o in outcomes])) if grasps else None,
         "latency_ms": float(np.mean([o.latency_ms for o in outcomes])),
@@ -270,7 +305,7 @@ def evaluate(fruit: str, scenes: int, seed: int, grasps: bool = True, out: Optio
     return result
 
 
-def plot_outcomes(path: Path, outcomes: List[NbvSceneOutcome], result: Dict) -> None:
+def plot_outcomes(path: Path, outcomes: list[NbvSceneOutcome], result: dict) -> None:
     """Coverage before and after the chosen view per scene, and the gain against what it added."""
     import matplotlib
 
@@ -280,8 +315,13 @@ def plot_outcomes(path: Path, outcomes: List[NbvSceneOutcome], result: Dict) -> 
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8))
     k = np.arange(len(outcomes))
     a.bar(k, [o.coverage_before for o in outcomes], color="0.6", label="top view")
-    a.bar(k, [o.coverage_after - o.coverage_before for o in outcomes], bottom=[o.coverage_before for o in outcomes],
-          color="tab:green", label="+ chosen view")
+    a.bar(
+        k,
+        [o.coverage_after - o.coverage_before for o in outcomes],
+        bottom=[o.coverage_before for o in outcomes],
+        color="tab:green",
+        label="+ chosen view",
+    )
     a.set_xticks(k, [str(o.seed) for o in outcomes], rotation=90, fontsize=6)
     a.set_xlabel("scene seed")
     a.set_ylabel("share of the target's true surface seen")
@@ -289,7 +329,9 @@ def plot_outcomes(path: Path, outcomes: List[NbvSceneOutcome], result: Dict) -> 
     a.legend(fontsize=8)
     b.scatter([o.gain for o in outcomes], [o.coverage_after - o.coverage_before for o in outcomes], s=12)
     b.axvline(result["settings"]["min_gain"], color="tab:red", lw=0.8, label="minimum gain")
-    b.set_xlabel(f"gain of the chosen view ({result['settings']['method']}, over {result['settings']['normalisation']})")
+    b.set_xlabel(
+        f"gain of the chosen view ({result['settings']['method']}, over {result['settings']['normalisation']})"
+    )
     b.set_ylabel("coverage added")
     b.legend(fontsize=8)
     fig.tight_layout()

@@ -13,9 +13,9 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
 
 import cv2
 import numpy as np
@@ -39,9 +39,9 @@ class TruthInstance:
 
 @dataclass
 class ImageRecord:
-    truth: List[TruthInstance]
-    ignored: List[np.ndarray]
-    predictions: List[Instance]
+    truth: list[TruthInstance]
+    ignored: list[np.ndarray]
+    predictions: list[Instance]
     ious: np.ndarray = field(default=None)  # (predictions, truth)
     ignored_ious: np.ndarray = field(default=None)  # (predictions, ignored)
 
@@ -71,15 +71,16 @@ def truth_of(instances: np.ndarray, class_of: Sequence[int], silhouettes: np.nda
     return truth, ignored
 
 
-def average_precision(records: Sequence[ImageRecord], class_id: int, threshold: float) -> Optional[float]:
+def average_precision(records: Sequence[ImageRecord], class_id: int, threshold: float) -> float | None:
     """COCO-style AP of one class at one IoU threshold; None where the class has no truth."""
     n_truth = sum(sum(t.class_id == class_id for t in r.truth) for r in records)
     if n_truth == 0:
         return None
     scored = []  # (score, is_true_positive) in the order of matching
     for r in records:
-        order = sorted((i for i, p in enumerate(r.predictions) if p.class_id == class_id),
-                       key=lambda i: -r.predictions[i].score)
+        order = sorted(
+            (i for i, p in enumerate(r.predictions) if p.class_id == class_id), key=lambda i: -r.predictions[i].score
+        )
         taken = set()
         for i in order:
             best, best_j = threshold, -1
@@ -106,7 +107,7 @@ def average_precision(records: Sequence[ImageRecord], class_id: int, threshold: 
     return float(np.mean([precision[i] if i < len(precision) else 0.0 for i in idx]))
 
 
-def summarise(records: Sequence[ImageRecord], n_classes: int) -> Dict:
+def summarise(records: Sequence[ImageRecord], n_classes: int) -> dict:
     ap = {}
     for c in range(n_classes):
         per_t = [average_precision(records, c, t) for t in IOU_THRESHOLDS]
@@ -129,8 +130,7 @@ def summarise(records: Sequence[ImageRecord], n_classes: int) -> Dict:
     }, best_ious
 
 
-def evaluate(segmenter: Segmenter, images: int, seed: int, out: Optional[Path] = None,
-             realism: str = "nominal") -> Dict:
+def evaluate(segmenter: Segmenter, images: int, seed: int, out: Path | None = None, realism: str = "nominal") -> dict:
     if seed + images >= TRAINING_SEED_START:
         raise ValueError(f"evaluation seeds must stay below {TRAINING_SEED_START} (the training data's)")
     records, latencies, shown = [], [], []
@@ -142,21 +142,27 @@ def evaluate(segmenter: Segmenter, images: int, seed: int, out: Optional[Path] =
         predictions = segmenter.segment(bgr, sample.region)
         latencies.append((time.perf_counter() - t0) * 1e3)
         pm = [p.mask for p in predictions]
-        records.append(ImageRecord(truth, ignored, predictions, mask_ious(pm, [t.mask for t in truth]),
-                                   mask_ious(pm, ignored)))
+        records.append(
+            ImageRecord(truth, ignored, predictions, mask_ious(pm, [t.mask for t in truth]), mask_ious(pm, ignored))
+        )
         if out is not None and len(shown) < 4 and sample.view == "crate":
             shown.append(draw_instances(bgr, predictions, segmenter.class_names))
     summary, best_ious = summarise(records, len(segmenter.class_names))
     summary["ap50_per_class"] = {segmenter.class_names[c]: v for c, v in summary["ap50_per_class"].items()}
-    result = {"images": images, "seed": seed, **summary,
-              "latency_ms": float(np.mean(latencies)), "latency_p50_ms": float(np.median(latencies)),
-              **provenance(realism)}
+    result = {
+        "images": images,
+        "seed": seed,
+        **summary,
+        "latency_ms": float(np.mean(latencies)),
+        "latency_p50_ms": float(np.median(latencies)),
+        **provenance(realism),
+    }
     if out is not None:
         write_report(out, result, best_ious, shown)
     return result
 
 
-def write_report(out: Path, result: Dict, best_ious: np.ndarray, shown: List[np.ndarray]):
+def write_report(out: Path, result: dict, best_ious: np.ndarray, shown: list[np.ndarray]):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -169,8 +175,10 @@ def write_report(out: Path, result: Dict, best_ious: np.ndarray, shown: List[np.
     ax.axvline(0.8, color="k", ls="--", lw=1)
     ax.set_xlabel(f"instance mask IoU (fruit >= {int(VISIBLE_SHARE * 100)}% visible)")
     ax.set_ylabel("instances")
-    ax.set_title(f"median {result['median_iou']:.3f}, >=0.8: {result['share_visible_iou80']:.1%}, "
-                 f"mAP50 {result['mask_map50']:.3f}")
+    ax.set_title(
+        f"median {result['median_iou']:.3f}, >=0.8: {result['share_visible_iou80']:.1%}, "
+        f"mAP50 {result['mask_map50']:.3f}"
+    )
     fig.tight_layout()
     fig.savefig(out / "iou_histogram.png", dpi=100)
     plt.close(fig)

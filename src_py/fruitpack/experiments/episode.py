@@ -13,18 +13,26 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence
 
 from fruitpack import paths
 from fruitpack.loop.metrics import damage_counts, summarise, with_damage, with_truth
 from fruitpack.sim.realism import provenance
 
-EPISODE_FILES = ("attempts.jsonl", "truth.jsonl", "first_view_masks.png", "tray_end.png", "summary.json",
-                 "roslaunch.log", "grasp_candidates.png", "roslaunch.pid")
+EPISODE_FILES = (
+    "attempts.jsonl",
+    "truth.jsonl",
+    "first_view_masks.png",
+    "tray_end.png",
+    "summary.json",
+    "roslaunch.log",
+    "grasp_candidates.png",
+    "roslaunch.pid",
+)
 
 
-def read_jsonl(path: Path) -> List[dict]:
+def read_jsonl(path: Path) -> list[dict]:
     if not path.exists():
         return []
     out = []
@@ -37,14 +45,28 @@ def read_jsonl(path: Path) -> List[dict]:
     return out
 
 
-def summarise_episode(attempts: Sequence[dict], truth: Sequence[dict], fruit: str, count: int, seed: int,
-                      wall_s: float, unattempted_planner_calls: int = 0, unattempted_planner_reached: int = 0) -> Dict:
+def summarise_episode(
+    attempts: Sequence[dict],
+    truth: Sequence[dict],
+    fruit: str,
+    count: int,
+    seed: int,
+    wall_s: float,
+    unattempted_planner_calls: int = 0,
+    unattempted_planner_reached: int = 0,
+) -> dict:
     """SPEC's metrics of one scene. Where the recorder's truth exists, `clearance` is the fruit
     the sim finds in tray cells over the fruit present, and the damage figures are its largest
     grip forces and impacts (fruitpack.sim.damage)."""
     m = summarise(attempts, count, unattempted_planner_calls, unattempted_planner_reached)
-    m.update(fruit=fruit, count=count, scenes=[{"fruit": fruit, "count": count, "seed": seed}], wall_s=wall_s,
-             unattempted_planner_calls=unattempted_planner_calls, unattempted_planner_reached=unattempted_planner_reached)
+    m.update(
+        fruit=fruit,
+        count=count,
+        scenes=[{"fruit": fruit, "count": count, "seed": seed}],
+        wall_s=wall_s,
+        unattempted_planner_calls=unattempted_planner_calls,
+        unattempted_planner_reached=unattempted_planner_reached,
+    )
     final = truth[-1]["fruit"] if truth else []
     if final:
         in_cells = [f for f in final if f["location"] == "tray"]
@@ -57,30 +79,40 @@ def summarise_episode(attempts: Sequence[dict], truth: Sequence[dict], fruit: st
     return m
 
 
-def metrics_table(m: Dict) -> str:
-    rows = [("trials (gripper closed)", m["trials"]), ("placed (loop)", m["placed"]),
-            ("placed in cells (sim truth)", m.get("placed_in_cells", "-")), ("dropped", m["dropped"]),
-            ("success rate", f"{m['success_rate']:.1%}"), ("clearance", f"{m['clearance']:.1%}"),
-            ("grasp feasibility", f"{m['grasp_feasibility']:.1%}"),
-            ("grasp plans accepted", f"{m['grasp_plan_acceptance']:.1%}"), ("views per grasp", f"{m['views_per_grasp']:.2f}"),
-            ("cycle time (sim s / placed)", "-" if m["cycle_time_s"] is None else f"{m['cycle_time_s']:.1f}"),
-            ("wall s / attempt", "-" if m["wall_per_attempt_s"] is None else f"{m['wall_per_attempt_s']:.1f}"),
-            ("perception latency (ms)", "-" if m.get("perception_latency_ms") is None
-             else f"{m['perception_latency_ms']:.0f}"),
-            ("max grip force on a fruit (N)", "-" if "max_grip_force_n" not in m else f"{m['max_grip_force_n']:.1f}"),
-            ("impacts per fruit out of the crate", "-" if "impacts" not in m else f"{m['impacts']:.2f}"),
-            ("bruise events", m.get("bruise_events", "-")),
-            ("bruised share of the placed", "-" if "bruise_share" not in m else f"{m['bruise_share']:.1%}"),
-            ("wall time (s)", f"{m['wall_s']:.0f}")]
+def metrics_table(m: dict) -> str:
+    rows = [
+        ("trials (gripper closed)", m["trials"]),
+        ("placed (loop)", m["placed"]),
+        ("placed in cells (sim truth)", m.get("placed_in_cells", "-")),
+        ("dropped", m["dropped"]),
+        ("success rate", f"{m['success_rate']:.1%}"),
+        ("clearance", f"{m['clearance']:.1%}"),
+        ("grasp feasibility", f"{m['grasp_feasibility']:.1%}"),
+        ("grasp plans accepted", f"{m['grasp_plan_acceptance']:.1%}"),
+        ("views per grasp", f"{m['views_per_grasp']:.2f}"),
+        ("cycle time (sim s / placed)", "-" if m["cycle_time_s"] is None else f"{m['cycle_time_s']:.1f}"),
+        ("wall s / attempt", "-" if m["wall_per_attempt_s"] is None else f"{m['wall_per_attempt_s']:.1f}"),
+        (
+            "perception latency (ms)",
+            "-" if m.get("perception_latency_ms") is None else f"{m['perception_latency_ms']:.0f}",
+        ),
+        ("max grip force on a fruit (N)", "-" if "max_grip_force_n" not in m else f"{m['max_grip_force_n']:.1f}"),
+        ("impacts per fruit out of the crate", "-" if "impacts" not in m else f"{m['impacts']:.2f}"),
+        ("bruise events", m.get("bruise_events", "-")),
+        ("bruised share of the placed", "-" if "bruise_share" not in m else f"{m['bruise_share']:.1%}"),
+        ("wall time (s)", f"{m['wall_s']:.0f}"),
+    ]
     width = max(len(r[0]) for r in rows)
     return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
 
 
 def attempt_line(a: dict) -> str:
     what = "placed" if a["placed"] else ("dropped" if a["dropped"] else a["reason"])
-    return (f"attempt {a['index']:>2}: {what} (view {a['view']}, target {a['target']}, score {a['grasp_score']:.2f}, "
-            f"{a['candidates_tried']} plan(s), width {a['grip_width'] * 1000:.0f} mm, {a['sim_time_s']:.1f} s sim, "
-            f"{a['wall_s']:.1f} s wall)")
+    return (
+        f"attempt {a['index']:>2}: {what} (view {a['view']}, target {a['target']}, score {a['grasp_score']:.2f}, "
+        f"{a['candidates_tried']} plan(s), width {a['grip_width'] * 1000:.0f} mm, {a['sim_time_s']:.1f} s sim, "
+        f"{a['wall_s']:.1f} s wall)"
+    )
 
 
 def _free_port() -> int:
@@ -92,6 +124,7 @@ def _free_port() -> int:
 def _stop_launch(proc: subprocess.Popen, grace_s: float = 30.0):
     """SIGINT to the launch's process group (roslaunch shuts its nodes down), SIGKILL after
     grace_s or when a second Ctrl-C / kill cuts the wait short: no node outlives the episode."""
+
     def kill():
         try:
             os.killpg(proc.pid, signal.SIGKILL)
@@ -111,10 +144,21 @@ def _stop_launch(proc: subprocess.Popen, grace_s: float = 30.0):
         raise
 
 
-def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False, timeout_s: float = 3600.0,
-                resume: bool = False, on_attempt: Optional[Callable[[dict], None]] = None,
-                layout: str = "random", extra_args: Sequence[str] = (), stop=None, port: Optional[int] = None,
-                realism: str = "nominal") -> Dict:
+def run_episode(
+    fruit: str,
+    count: int,
+    seed: int,
+    out: Path,
+    gui: bool = False,
+    timeout_s: float = 3600.0,
+    resume: bool = False,
+    on_attempt: Callable[[dict], None] | None = None,
+    layout: str = "random",
+    extra_args: Sequence[str] = (),
+    stop=None,
+    port: int | None = None,
+    realism: str = "nominal",
+) -> dict:
     """Run sim.launch on (fruit, count, seed) in the realism profile until the loop ends (or timeout_s of wall time),
     printing nothing itself; `on_attempt` gets each attempts.jsonl line as it is appended;
     `stop` (a threading.Event) set ends the launch early; `port`: the master's (default: a free
@@ -130,12 +174,33 @@ def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False,
         raise RuntimeError("roslaunch is not on PATH: run `source ./env.sh` (or `make demo`)")
     port = port or _free_port()
     ros_home = paths.REPO_ROOT / "build" / "ros_home"
-    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_HOME=str(ros_home),
-               ROS_LOG_DIR=str(ros_home / "log"), PYTHONUNBUFFERED="1")
-    cmd = ["roslaunch", "-p", str(port), "fruitpack_bringup", "sim.launch", f"fruit:={fruit}", f"count:={count}",
-           f"seed:={seed}", f"layout:={layout}", f"realism:={realism}", f"max_placed:={count}", f"gui:={str(gui).lower()}", f"record_dir:={out}",
-           f"attempts_path:={out / 'attempts.jsonl'}", "show_grasp:=true", "max_previews:=1", f"preview_dir:={out / 'grasps'}",
-           *extra_args]
+    env = dict(
+        os.environ,
+        ROS_MASTER_URI=f"http://127.0.0.1:{port}",
+        ROS_HOME=str(ros_home),
+        ROS_LOG_DIR=str(ros_home / "log"),
+        PYTHONUNBUFFERED="1",
+    )
+    cmd = [
+        "roslaunch",
+        "-p",
+        str(port),
+        "fruitpack_bringup",
+        "sim.launch",
+        f"fruit:={fruit}",
+        f"count:={count}",
+        f"seed:={seed}",
+        f"layout:={layout}",
+        f"realism:={realism}",
+        f"max_placed:={count}",
+        f"gui:={str(gui).lower()}",
+        f"record_dir:={out}",
+        f"attempts_path:={out / 'attempts.jsonl'}",
+        "show_grasp:=true",
+        "max_previews:=1",
+        f"preview_dir:={out / 'grasps'}",
+        *extra_args,
+    ]
     attempts_path = out / "attempts.jsonl"
     seen = len(read_jsonl(attempts_path))
     t0 = time.time()
@@ -166,8 +231,16 @@ def run_episode(fruit: str, count: int, seed: int, out: Path, gui: bool = False,
     truth = read_jsonl(out / "truth.jsonl")
     end = [t for t in truth if t.get("event") == "end"]
     last = end[-1]["summary"] if end else {}
-    summary = summarise_episode(lines, truth, fruit, count, seed, wall, last.get("unattempted_planner_calls", 0),
-                                last.get("unattempted_planner_reached", 0))
+    summary = summarise_episode(
+        lines,
+        truth,
+        fruit,
+        count,
+        seed,
+        wall,
+        last.get("unattempted_planner_calls", 0),
+        last.get("unattempted_planner_reached", 0),
+    )
     summary["scenes"][0]["layout"] = layout
     summary.update(stamp)
     summary["finished"] = bool(end)

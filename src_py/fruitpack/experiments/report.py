@@ -5,32 +5,40 @@ image per scene."""
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
 METRIC_ROWS = [  # (key, label, format); a rate with a `<key>_ci95` is shown with its interval
     ("attempts", "attempts (the hand moved towards a chosen grasp)", "{}"),
-    ("trials", "trials (gripper closed)", "{}"), ("placed", "placed (loop)", "{}"),
-    ("placed_in_cells", "placed in cells (sim truth)", "{}"), ("dropped", "dropped", "{}"),
+    ("trials", "trials (gripper closed)", "{}"),
+    ("placed", "placed (loop)", "{}"),
+    ("placed_in_cells", "placed in cells (sim truth)", "{}"),
+    ("dropped", "dropped", "{}"),
     ("reflexes", "collision reflexes", "{}"),
     ("success_per_attempt", "success per attempt", "{:.1%}"),
-    ("success_rate", "success rate (per trial)", "{:.1%}"), ("clearance", "clearance", "{:.1%}"),
+    ("success_rate", "success rate (per trial)", "{:.1%}"),
+    ("clearance", "clearance", "{:.1%}"),
     ("grasp_feasibility", "grasp feasibility (reached)", "{:.1%}"),
     ("grasp_plan_acceptance", "grasp plans accepted (reached, collision-free, straight approach)", "{:.1%}"),
     ("views_per_grasp", "views per grasp", "{:.2f}"),
     ("nudges", "nudges (fruit rolled off a crate wall, then an attempt)", "{}"),
-    ("cycle_time_s", "cycle time (sim s / placed)", "{:.1f}"), ("wall_per_attempt_s", "wall s / attempt", "{:.1f}"),
+    ("cycle_time_s", "cycle time (sim s / placed)", "{:.1f}"),
+    ("wall_per_attempt_s", "wall s / attempt", "{:.1f}"),
     ("wall_per_attempt_total_s", "wall s / attempt, launches included", "{:.1f}"),
-    ("perception_latency_ms", "perception latency (ms)", "{:.0f}"), ("max_grip_force_n", "max grip force (N)", "{:.1f}"),
-    ("impacts", "impacts per fruit out of the crate", "{:.2f}"), ("bruise_events", "bruise events", "{}"),
-    ("bruise_share", "bruised share of the placed fruit", "{:.1%}"), ("vgn_success_rate_pct", "VGN success rate (%)", "{:.1f}"),
-    ("vgn_percent_cleared_pct", "VGN percent cleared (%)", "{:.1f}"), ("wall_s", "wall time of the scenes (s)", "{:.0f}"),
+    ("perception_latency_ms", "perception latency (ms)", "{:.0f}"),
+    ("max_grip_force_n", "max grip force (N)", "{:.1f}"),
+    ("impacts", "impacts per fruit out of the crate", "{:.2f}"),
+    ("bruise_events", "bruise events", "{}"),
+    ("bruise_share", "bruised share of the placed fruit", "{:.1%}"),
+    ("vgn_success_rate_pct", "VGN success rate (%)", "{:.1f}"),
+    ("vgn_percent_cleared_pct", "VGN percent cleared (%)", "{:.1f}"),
+    ("wall_s", "wall time of the scenes (s)", "{:.0f}"),
 ]
 
 
-def rate_text(m: Dict, key: str, fmt: str = "{:.1%}") -> str:
+def rate_text(m: dict, key: str, fmt: str = "{:.1%}") -> str:
     """A rate with its Wilson 95 % interval where the summary has one: `96.0 % [92.1, 98.0]`."""
     if m.get(key) is None:
         return "-"
@@ -39,7 +47,7 @@ def rate_text(m: Dict, key: str, fmt: str = "{:.1%}") -> str:
     return text if not ci else f"{text} [{100 * ci[0]:.1f}, {100 * ci[1]:.1f}]"
 
 
-def metric_lines(m: Dict) -> List[str]:
+def metric_lines(m: dict) -> list[str]:
     out = ["| metric | value |", "|---|---|"]
     for key, label, fmt in METRIC_ROWS:
         if m.get(key) is not None:
@@ -55,15 +63,15 @@ def outcome(a: dict) -> str:
     return a.get("reason") or "failed"
 
 
-def time_per_state(attempts: Sequence[dict]) -> List[Tuple[str, float, float]]:
+def time_per_state(attempts: Sequence[dict]) -> list[tuple[str, float, float]]:
     """(state, mean wall s, mean robot-clock s) per attempt, slowest in wall time first, over
     the attempts that recorded their states' times; the rest of an attempt's wall time (between
     states) is "between states"."""
     timed = [a for a in attempts if a.get("state_wall_s")]
     if not timed:
         return []
-    wall: Dict[str, float] = {}
-    sim: Dict[str, float] = {}
+    wall: dict[str, float] = {}
+    sim: dict[str, float] = {}
     for a in timed:
         for k, v in a["state_wall_s"].items():
             wall[k] = wall.get(k, 0.0) + v
@@ -76,51 +84,85 @@ def time_per_state(attempts: Sequence[dict]) -> List[Tuple[str, float, float]]:
     return sorted(rows, key=lambda r: -r[1])
 
 
-def write_report(out: Path, summary: Dict, attempts: Sequence[dict]) -> Path:
+def write_report(out: Path, summary: dict, attempts: Sequence[dict]) -> Path:
     figures = out / "report"
     figures.mkdir(parents=True, exist_ok=True)
     closed = [a for a in attempts if a.get("closed", True)]
     _plots(figures, closed)
     spec = summary["spec"]
-    lines = [f"# Experiment: {spec['fruit']}, {spec['scenes']} scene(s) of {spec['count']}, seeds from {spec['seed']}",
-             "",
-             f"Protocol `{spec['protocol']}`, grasps `{spec['grasp']}`, next-best-view {'on' if spec['nbv'] else 'off'}, "
-             f"collision check {'on' if spec['collision_check'] else 'off'}, modified score "
-             f"{'on' if spec['modified_score'] else 'off'}. {summary['scenes_finished']} of {len(summary['scenes'])} "
-             f"scenes finished; the figures count those."
-             + (" Code: " + ", ".join(f"`{c}`" for c in summary["code"]) + "." if summary.get("code") else ""),
-             "", *metric_lines(summary), "",
-             "## Scenes", "", "| scene | seed | finished | trials | placed | in cells | stop | tray |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# Experiment: {spec['fruit']}, {spec['scenes']} scene(s) of {spec['count']}, seeds from {spec['seed']}",
+        "",
+        f"Protocol `{spec['protocol']}`, grasps `{spec['grasp']}`, next-best-view {'on' if spec['nbv'] else 'off'}, "
+        f"collision check {'on' if spec['collision_check'] else 'off'}, modified score "
+        f"{'on' if spec['modified_score'] else 'off'}. {summary['scenes_finished']} of {len(summary['scenes'])} "
+        f"scenes finished; the figures count those."
+        + (" Code: " + ", ".join(f"`{c}`" for c in summary["code"]) + "." if summary.get("code") else ""),
+        "",
+        *metric_lines(summary),
+        "",
+        "## Scenes",
+        "",
+        "| scene | seed | finished | trials | placed | in cells | stop | tray |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for s in summary["scenes"]:
         tray = f"scene_{s['scene']:03d}_seed_{s['seed']}/tray_end.png"
         shown = f"![tray]({tray})" if (out / tray).exists() else "-"
-        lines.append(f"| {s['scene']} | {s['seed']} | {'yes' if s['finished'] else 'no'} | {s['trials']} | "
-                     f"{s['placed']} | {'-' if s['placed_in_cells'] is None else s['placed_in_cells']} | "
-                     f"{s['stop_reason']} | {shown} |")
+        lines.append(
+            f"| {s['scene']} | {s['seed']} | {'yes' if s['finished'] else 'no'} | {s['trials']} | "
+            f"{s['placed']} | {'-' if s['placed_in_cells'] is None else s['placed_in_cells']} | "
+            f"{s['stop_reason']} | {shown} |"
+        )
     reasons = Counter(outcome(a) for a in attempts if not a["placed"])
     failures = {r: n for r, n in (summary.get("failures") or {}).items() if n}
-    lines += ["", "## Why attempts failed", "",
-              f"Outcomes of the {summary.get('attempts', len(attempts))} attempts by reason (SPEC's `failures`): "
-              + (", ".join(f"{r} {n}" for r, n in sorted(failures.items(), key=lambda x: -x[1])) or "none") + ".",
-              "", "In the loop's words:", ""]
+    lines += [
+        "",
+        "## Why attempts failed",
+        "",
+        f"Outcomes of the {summary.get('attempts', len(attempts))} attempts by reason (SPEC's `failures`): "
+        + (", ".join(f"{r} {n}" for r, n in sorted(failures.items(), key=lambda x: -x[1])) or "none")
+        + ".",
+        "",
+        "In the loop's words:",
+        "",
+    ]
     lines += [f"- {r}: {n}" for r, n in reasons.most_common()] or ["- none"]
-    lines += ["", "![outcome per attempt](report/outcomes.png)", "", "![cycle times](report/cycle_times.png)", "",
-              "![failure reasons](report/failures.png)", ""]
+    lines += [
+        "",
+        "![outcome per attempt](report/outcomes.png)",
+        "",
+        "![cycle times](report/cycle_times.png)",
+        "",
+        "![failure reasons](report/failures.png)",
+        "",
+    ]
     if summary.get("impact_energy_ratio") is not None:
         _damage_plot(figures, summary)
-        lines += ["## Damage", "",
-                  f"Impacts of the {summary['fruit_left_crate']} fruit the robot took out of the crate (contact "
-                  f"episodes above 1 N, sim truth): {summary['impact_episodes']}"
-                  + ("" if summary.get("impacts") is None else f" ({summary['impacts']:.2f} a fruit)") + ", "
-                  f"{summary['bruise_events']} at or above the kind's bruise threshold; bruised share of the placed "
-                  f"fruit {rate_text(summary, 'bruise_share')}; largest grip force {summary['max_grip_force_n']:.1f} N.",
-                  "", "![impact energies](report/impacts.png)", ""]
+        lines += [
+            "## Damage",
+            "",
+            f"Impacts of the {summary['fruit_left_crate']} fruit the robot took out of the crate (contact "
+            f"episodes above 1 N, sim truth): {summary['impact_episodes']}"
+            + ("" if summary.get("impacts") is None else f" ({summary['impacts']:.2f} a fruit)")
+            + ", "
+            f"{summary['bruise_events']} at or above the kind's bruise threshold; bruised share of the placed "
+            f"fruit {rate_text(summary, 'bruise_share')}; largest grip force {summary['max_grip_force_n']:.1f} N.",
+            "",
+            "![impact energies](report/impacts.png)",
+            "",
+        ]
     states = time_per_state(closed)
     if states:
-        lines += ["## Where an attempt's time went", "",
-                  f"Mean seconds per attempt in each state of the loop ({sum(1 for a in closed if a.get('state_wall_s'))} "
-                  "attempts; every view and retry of the cycle counted):", "",
-                  "| state | wall s | robot-clock s |", "|---|---|---|"]
+        lines += [
+            "## Where an attempt's time went",
+            "",
+            f"Mean seconds per attempt in each state of the loop ({sum(1 for a in closed if a.get('state_wall_s'))} "
+            "attempts; every view and retry of the cycle counted):",
+            "",
+            "| state | wall s | robot-clock s |",
+            "|---|---|---|",
+        ]
         lines += [f"| {k} | {w:.2f} | {t:.2f} |" for k, w, t in states]
         lines += ["", "![time per state](report/time_per_state.png)", ""]
     path = out / "report.md"
@@ -128,7 +170,7 @@ def write_report(out: Path, summary: Dict, attempts: Sequence[dict]) -> Path:
     return path
 
 
-def _damage_plot(figures: Path, summary: Dict) -> None:
+def _damage_plot(figures: Path, summary: dict) -> None:
     """Histogram of the impacts' energies as a share of their fruit's bruise threshold."""
     import matplotlib
 

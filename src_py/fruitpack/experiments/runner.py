@@ -22,10 +22,10 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Callable, Dict, List, Optional
 
 from tqdm import tqdm
 
@@ -66,14 +66,18 @@ class ExperimentSpec:
         if self.seed < 0 or self.seed + self.scenes > TRAINING_SEED_START:
             raise ValueError(f"scene seeds must lie in [0, {TRAINING_SEED_START}) (above are training data)")
 
-    def seeds(self) -> List[int]:
+    def seeds(self) -> list[int]:
         return list(range(self.seed, self.seed + self.scenes))
 
-    def launch_args(self) -> List[str]:
+    def launch_args(self) -> list[str]:
         """sim.launch arguments of the protocol and the ablations."""
         on = lambda v: str(bool(v)).lower()  # noqa: E731
-        args = [f"generator:={self.grasp}", f"nbv:={on(self.nbv)}", f"collision_check:={on(self.collision_check)}",
-                f"modified_score:={on(self.modified_score)}"]
+        args = [
+            f"generator:={self.grasp}",
+            f"nbv:={on(self.nbv)}",
+            f"collision_check:={on(self.collision_check)}",
+            f"modified_score:={on(self.modified_score)}",
+        ]
         if self.protocol == "vgn":
             args.append(f"max_consecutive_failures:={VGN_FAILURES_IN_A_ROW}")
         return args
@@ -85,14 +89,14 @@ class ExperimentSpec:
         return d
 
 
-EpisodeFn = Callable[..., Dict]
+EpisodeFn = Callable[..., dict]
 
 
 def scene_dir(out: Path, k: int, seed: int) -> Path:
     return out / f"scene_{k:03d}_seed_{seed}"
 
 
-def _read_code_version(path: Path) -> Optional[str]:
+def _read_code_version(path: Path) -> str | None:
     f = path / CODE_VERSION_FILE
     return f.read_text().strip() if f.exists() else None
 
@@ -123,8 +127,14 @@ def stop_leftover_launch(d: Path) -> None:
 
 
 class Experiment:
-    def __init__(self, spec: ExperimentSpec, out: Path, episode: EpisodeFn = run_episode,
-                 on_attempt: Optional[Callable[[dict], None]] = None, progress: bool = True):
+    def __init__(
+        self,
+        spec: ExperimentSpec,
+        out: Path,
+        episode: EpisodeFn = run_episode,
+        on_attempt: Callable[[dict], None] | None = None,
+        progress: bool = True,
+    ):
         self.spec, self.out = spec, Path(out)
         self.episode, self.on_attempt, self.progress = episode, on_attempt, progress
         self.lock = threading.Lock()
@@ -144,10 +154,10 @@ class Experiment:
             if not resume:
                 raise RuntimeError(f"{self.out} holds an experiment already: --resume it or choose another --out")
             if stored != self.spec.stored():
-                changed = sorted(k for k in set(stored) | set(self.spec.stored())
-                                 if stored.get(k) != self.spec.stored().get(k))
-                raise RuntimeError(f"--resume with a different experiment ({', '.join(changed)} differ from "
-                                   f"{path})")
+                changed = sorted(
+                    k for k in set(stored) | set(self.spec.stored()) if stored.get(k) != self.spec.stored().get(k)
+                )
+                raise RuntimeError(f"--resume with a different experiment ({', '.join(changed)} differ from {path})")
         self.out.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(self.spec.stored(), indent=1) + "\n")
 
@@ -168,24 +178,38 @@ class Experiment:
             if self.on_attempt:
                 self.on_attempt(line)
 
-    def _run_scene(self, k: int, seed: int, d: Path) -> Dict:
+    def _run_scene(self, k: int, seed: int, d: Path) -> dict:
         stop_leftover_launch(d)  # a run killed hard may have left its roslaunch going
         shutil.rmtree(d, ignore_errors=True)  # an unfinished scene starts again from its seed
         code = code_version()
-        summary = self.episode(self.spec.fruit, self.spec.count, seed, d, timeout_s=self.spec.minutes_per_scene * 60,
-                               on_attempt=lambda a: self._append(k, seed, a), extra_args=self.spec.launch_args(),
-                               stop=self.stop, realism=self.spec.realism)
+        summary = self.episode(
+            self.spec.fruit,
+            self.spec.count,
+            seed,
+            d,
+            timeout_s=self.spec.minutes_per_scene * 60,
+            on_attempt=lambda a: self._append(k, seed, a),
+            extra_args=self.spec.launch_args(),
+            stop=self.stop,
+            realism=self.spec.realism,
+        )
         if d.is_dir():  # a resumed table may mix commits: each scene says which code it ran
             (d / CODE_VERSION_FILE).write_text(code + "\n")
         return summary
 
-    def run(self, resume: bool = False, jobs: int = 1) -> Dict:
+    def run(self, resume: bool = False, jobs: int = 1) -> dict:
         self._check_spec(resume)
         self._rewrite_attempts()
         todo = [(k, s, d) for k, s, d in self.scenes() if not scene_finished(d)]
         t0 = time.time()
-        bar = tqdm(total=len(self.scenes()), initial=len(self.scenes()) - len(todo), desc=f"experiment {self.spec.fruit}",
-                   unit="scene", file=sys.stderr, disable=not self.progress)
+        bar = tqdm(
+            total=len(self.scenes()),
+            initial=len(self.scenes()) - len(todo),
+            desc=f"experiment {self.spec.fruit}",
+            unit="scene",
+            file=sys.stderr,
+            disable=not self.progress,
+        )
 
         def done(summary):
             bar.update(1)
@@ -211,38 +235,57 @@ class Experiment:
         write_report(self.out, summary, read_jsonl(self.attempts_path))
         return summary
 
-    def report_finished(self) -> Dict:
+    def report_finished(self) -> dict:
         """The summary and report of the scenes finished so far, running nothing (the scenes'
         own files are only read: a run may still be going)."""
         from fruitpack.experiments.report import write_report
 
         summary = self.summary(0.0)
         if summary["scenes_finished"]:
-            lines = [{**a, "scene": k, "seed": seed} for k, seed, d in self.scenes() if scene_finished(d)
-                     for a in read_jsonl(d / "attempts.jsonl")]
+            lines = [
+                {**a, "scene": k, "seed": seed}
+                for k, seed, d in self.scenes()
+                if scene_finished(d)
+                for a in read_jsonl(d / "attempts.jsonl")
+            ]
             write_report(self.out, summary, lines)
         return summary
 
-    def summary(self, run_wall_s: float) -> Dict:
+    def summary(self, run_wall_s: float) -> dict:
         """SPEC's metrics over the finished scenes (unfinished ones are listed, not counted)."""
         scenes, lines, done = [], [], []
         for k, seed, d in self.scenes():
             s = json.loads((d / "summary.json").read_text()) if (d / "summary.json").exists() else {}
             finished = scene_finished(d)
-            scenes.append({"scene": k, "seed": seed, "fruit": self.spec.fruit, "count": self.spec.count,
-                           "finished": finished, "stop_reason": s.get("stop_reason", "not run"),
-                           "attempts": s.get("attempts", 0), "trials": s.get("trials", 0),
-                           "placed": s.get("placed", 0), "placed_in_cells": s.get("placed_in_cells"),
-                           "reflexes": s.get("reflexes", 0), "bruised_placed": s.get("bruised_placed"),
-                           "wall_s": s.get("wall_s"),
-                           "code": _read_code_version(d)})
+            scenes.append(
+                {
+                    "scene": k,
+                    "seed": seed,
+                    "fruit": self.spec.fruit,
+                    "count": self.spec.count,
+                    "finished": finished,
+                    "stop_reason": s.get("stop_reason", "not run"),
+                    "attempts": s.get("attempts", 0),
+                    "trials": s.get("trials", 0),
+                    "placed": s.get("placed", 0),
+                    "placed_in_cells": s.get("placed_in_cells"),
+                    "reflexes": s.get("reflexes", 0),
+                    "bruised_placed": s.get("bruised_placed"),
+                    "wall_s": s.get("wall_s"),
+                    "code": _read_code_version(d),
+                }
+            )
             if finished:
                 lines += read_jsonl(d / "attempts.jsonl")
                 done.append(s)
         present = self.spec.count * len(done)
         wall = sum(s.get("wall_s", 0.0) for s in done)
-        m = summarise(lines, present, sum(s.get("unattempted_planner_calls", 0) for s in done),
-                      sum(s.get("unattempted_planner_reached", 0) for s in done))
+        m = summarise(
+            lines,
+            present,
+            sum(s.get("unattempted_planner_calls", 0) for s in done),
+            sum(s.get("unattempted_planner_reached", 0) for s in done),
+        )
         if done and all("placed_in_cells" in s for s in done):
             with_truth(m, sum(s["placed_in_cells"] for s in done))
             for key in ("left_in_crate", "dropped_outside", "cells_shared"):
@@ -250,10 +293,16 @@ class Experiment:
             if all("impact_episodes" in s for s in done):
                 with_damage(m, merge_damage(done))
         m.update(provenance(self.spec.realism))
-        m.update(spec=self.spec.stored(), scenes=scenes,
-                 code=sorted({sc["code"] for sc in scenes if sc["finished"] and sc["code"]}), scenes_finished=len(done), fruit_present=present,
-                 wall_s=wall, run_wall_s=run_wall_s,
-                 wall_per_attempt_total_s=wall / m["trials"] if m["trials"] else None)
+        m.update(
+            spec=self.spec.stored(),
+            scenes=scenes,
+            code=sorted({sc["code"] for sc in scenes if sc["finished"] and sc["code"]}),
+            scenes_finished=len(done),
+            fruit_present=present,
+            wall_s=wall,
+            run_wall_s=run_wall_s,
+            wall_per_attempt_total_s=wall / m["trials"] if m["trials"] else None,
+        )
         if self.spec.protocol == "vgn":
             # VGN's Data: success rate = mean grasp label x 100, percent cleared = successes over
             # objects placed in the scenes x 100 (a grasp here succeeds when its fruit is placed).

@@ -12,13 +12,13 @@ scenes both ran (the same seeds), with the interval of the difference."""
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
 
-from fruitpack.experiments.report import rate_text
-from fruitpack.experiments.runner import Experiment, ExperimentSpec, GRASPS
 from fruitpack.experiments.episode import run_episode
+from fruitpack.experiments.report import rate_text
+from fruitpack.experiments.runner import GRASPS, Experiment, ExperimentSpec
 from fruitpack.stats import paired_difference, wilson_interval
 
 
@@ -29,7 +29,7 @@ class TableRow:
     scenes: int
     count: int
     modified_score: bool
-    thesis: Optional[Dict[str, float]]  # the thesis's success rate, clearance, feasibility (Table 5.1); None: no row
+    thesis: dict[str, float] | None  # the thesis's success rate, clearance, feasibility (Table 5.1); None: no row
     nbv: bool = True
     collision_check: bool = True
     grasps: Sequence[str] = GRASPS  # the generators the row runs with
@@ -42,8 +42,14 @@ THESIS_TABLE = [
     TableRow("apple", "apple", 8, 15, True, {"success_rate": 0.817, "clearance": 0.92, "grasp_feasibility": 0.93}),
     TableRow("orange", "orange", 3, 14, True, {"success_rate": 0.77, "clearance": 0.85, "grasp_feasibility": 0.92}),
     TableRow("banana", "banana", 3, 4, True, {"success_rate": 0.27, "clearance": 0.77, "grasp_feasibility": 0.90}),
-    TableRow("apple without modified score", "apple", 3, 15, False,
-             {"success_rate": 0.79, "clearance": 0.93, "grasp_feasibility": 0.91}),
+    TableRow(
+        "apple without modified score",
+        "apple",
+        3,
+        15,
+        False,
+        {"success_rate": 0.79, "clearance": 0.93, "grasp_feasibility": 0.91},
+    ),
 ]
 QUICK_COUNT = 5  # --quick: one scene a row, at most this many fruit
 LAYOUTS = ("thesis", "benchmark")
@@ -59,7 +65,7 @@ BENCHMARK_ABLATIONS = [
 ]
 
 
-def table_rows(quick: bool, layout: str = "thesis") -> List[TableRow]:
+def table_rows(quick: bool, layout: str = "thesis") -> list[TableRow]:
     if layout not in LAYOUTS:
         raise ValueError(f"table layout must be one of {LAYOUTS}, not '{layout}'")
     rows = list(THESIS_TABLE)
@@ -70,7 +76,7 @@ def table_rows(quick: bool, layout: str = "thesis") -> List[TableRow]:
     return [replace(r, scenes=1, count=min(r.count, QUICK_COUNT)) for r in rows]
 
 
-def thesis_row(name: str) -> Optional[TableRow]:
+def thesis_row(name: str) -> TableRow | None:
     return next((r for r in THESIS_TABLE if r.name == name), None)
 
 
@@ -79,10 +85,20 @@ def thesis_layout(name: str) -> str:
     return "-" if r is None else f"{r.scenes} scenes of {r.count}"
 
 
-def run_table(out: Path, quick: bool = False, seed: Optional[int] = None, grasps: Sequence[str] = GRASPS,
-              jobs: int = 1, episode=run_episode, on_attempt=None, progress: bool = True,
-              minutes_per_scene: float = 30.0, report_only: bool = False, realism: str = "nominal",
-              layout: Optional[str] = None) -> Dict:
+def run_table(
+    out: Path,
+    quick: bool = False,
+    seed: int | None = None,
+    grasps: Sequence[str] = GRASPS,
+    jobs: int = 1,
+    episode=run_episode,
+    on_attempt=None,
+    progress: bool = True,
+    minutes_per_scene: float = 30.0,
+    report_only: bool = False,
+    realism: str = "nominal",
+    layout: str | None = None,
+) -> dict:
     """Every row, resumed; report_only: run nothing, the table of the scenes finished so far
     (a table run in parts, or one still going in another process). layout: thesis or benchmark
     (default: benchmark in the field profile, else thesis); seed: the first scene's (default:
@@ -95,17 +111,40 @@ def run_table(out: Path, quick: bool = False, seed: Optional[int] = None, grasps
         for row in table_rows(quick, layout):
             if grasp not in row.grasps:
                 continue
-            spec = ExperimentSpec(fruit=row.fruit, scenes=row.scenes, count=row.count, seed=seed, grasp=grasp,
-                                  modified_score=row.modified_score, nbv=row.nbv, collision_check=row.collision_check,
-                                  minutes_per_scene=minutes_per_scene, realism=realism)
+            spec = ExperimentSpec(
+                fruit=row.fruit,
+                scenes=row.scenes,
+                count=row.count,
+                seed=seed,
+                grasp=grasp,
+                modified_score=row.modified_score,
+                nbv=row.nbv,
+                collision_check=row.collision_check,
+                minutes_per_scene=minutes_per_scene,
+                realism=realism,
+            )
             experiment = Experiment(spec, out / f"{grasp}_{row.slug()}", episode, on_attempt, progress)
             summary = experiment.report_finished() if report_only else experiment.run(resume=True, jobs=jobs)
             results.append((row, grasp, summary))
-    table = {"quick": quick, "seed": seed, "realism": realism, "layout": layout, "rows": [
-        {"row": row.name, "grasp": grasp, "scenes": row.scenes, "count": row.count, "thesis": row.thesis,
-         "thesis_subset": thesis_subset(row, s), "scene_results": s.get("scenes", []),
-         **{k: s.get(k) for k in ROW_KEYS}}
-        for row, grasp, s in results]}
+    table = {
+        "quick": quick,
+        "seed": seed,
+        "realism": realism,
+        "layout": layout,
+        "rows": [
+            {
+                "row": row.name,
+                "grasp": grasp,
+                "scenes": row.scenes,
+                "count": row.count,
+                "thesis": row.thesis,
+                "thesis_subset": thesis_subset(row, s),
+                "scene_results": s.get("scenes", []),
+                **{k: s.get(k) for k in ROW_KEYS},
+            }
+            for row, grasp, s in results
+        ],
+    }
     table["paired"] = paired_comparisons(table["rows"])
     table["trials"], table["wall_per_attempt_s"] = table_wall_per_attempt(table["rows"])
     (out / "table.json").write_text(json.dumps(table, indent=1) + "\n")
@@ -114,16 +153,35 @@ def run_table(out: Path, quick: bool = False, seed: Optional[int] = None, grasps
 
 
 RATES = ("success_per_attempt", "success_rate", "clearance", "grasp_feasibility", "grasp_plan_acceptance")
-ROW_KEYS = ("attempts", "trials", "placed", "placed_in_cells", *RATES, *(f"{k}_ci95" for k in RATES), "failures",
-            "reflexes", "wall_per_attempt_s", "wall_s", "scenes_finished", "bruise_events", "bruise_share",
-            "bruise_share_ci95", "impacts", "max_grip_force_n", "nudges", "code", "realism", "generator_version")
+ROW_KEYS = (
+    "attempts",
+    "trials",
+    "placed",
+    "placed_in_cells",
+    *RATES,
+    *(f"{k}_ci95" for k in RATES),
+    "failures",
+    "reflexes",
+    "wall_per_attempt_s",
+    "wall_s",
+    "scenes_finished",
+    "bruise_events",
+    "bruise_share",
+    "bruise_share_ci95",
+    "impacts",
+    "max_grip_force_n",
+    "nudges",
+    "code",
+    "realism",
+    "generator_version",
+)
 
 
-def _scene_counts(scenes: Sequence[Dict]) -> List[Dict]:
+def _scene_counts(scenes: Sequence[dict]) -> list[dict]:
     return [s for s in scenes if s.get("finished") and s.get("placed_in_cells") is not None]
 
 
-def thesis_subset(row: TableRow, summary: Dict) -> Optional[Dict]:
+def thesis_subset(row: TableRow, summary: dict) -> dict | None:
     """The row's figures over the thesis's layout (its first scenes), where the row ran more:
     success per attempt and clearance with their intervals."""
     t = thesis_row(row.name)
@@ -136,10 +194,14 @@ def thesis_subset(row: TableRow, summary: Dict) -> Optional[Dict]:
     placed = sum(s["placed_in_cells"] for s in done)
     attempts = sum(s.get("attempts", 0) for s in done)
     present = row.count * len(done)
-    return {"scenes": len(done), "attempts": attempts,
-            "success_per_attempt": placed / attempts if attempts else None,
-            "success_per_attempt_ci95": wilson_interval(min(placed, attempts), attempts),
-            "clearance": placed / present, "clearance_ci95": wilson_interval(placed, present)}
+    return {
+        "scenes": len(done),
+        "attempts": attempts,
+        "success_per_attempt": placed / attempts if attempts else None,
+        "success_per_attempt_ci95": wilson_interval(min(placed, attempts), attempts),
+        "clearance": placed / present,
+        "clearance_ci95": wilson_interval(placed, present),
+    }
 
 
 PAIRS = [  # (label, row a, grasp a, row b, grasp b): a - b on the seeds both ran
@@ -150,7 +212,7 @@ PAIRS = [  # (label, row a, grasp a, row b, grasp b): a - b on the seeds both ra
 ]
 
 
-def paired_comparisons(rows: Sequence[Dict]) -> List[Dict]:
+def paired_comparisons(rows: Sequence[dict]) -> list[dict]:
     """Row minus row per scene of the same seed (success per attempt and clearance of each
     scene), with the mean difference's 95 % interval: the scenes' own difficulty cancels."""
     out = []
@@ -167,8 +229,10 @@ def paired_comparisons(rows: Sequence[Dict]) -> List[Dict]:
         # Clearance on every shared scene; success per attempt where both rows attempted something.
         attempted = [k for k in seeds if sa[k].get("attempts") and sb[k].get("attempts")]
         entry = {"comparison": label, "scenes": len(seeds)}
-        for key, keys, f in (("success_per_attempt", attempted, lambda s: s["placed_in_cells"] / s["attempts"]),
-                             ("clearance", seeds, lambda s, n=a["count"]: s["placed_in_cells"] / n)):
+        for key, keys, f in (
+            ("success_per_attempt", attempted, lambda s: s["placed_in_cells"] / s["attempts"]),
+            ("clearance", seeds, lambda s, n=a["count"]: s["placed_in_cells"] / n),
+        ):
             if not keys:
                 entry[key], entry[f"{key}_ci95"] = None, None
                 continue
@@ -179,43 +243,53 @@ def paired_comparisons(rows: Sequence[Dict]) -> List[Dict]:
     return out
 
 
-def _pct(v: Optional[float]) -> str:
+def _pct(v: float | None) -> str:
     return "-" if v is None else f"{v:.1%}"
 
 
-def _nudges(row: Dict) -> str:
+def _nudges(row: dict) -> str:
     """The row's nudges; '-' where its scenes ran on code before nudges (no attempt has the field)."""
     return "-" if not row.get("scenes_finished") or row.get("nudges") is None else str(row["nudges"])
 
 
-def table_markdown(table: Dict) -> str:
+def table_markdown(table: dict) -> str:
     realism = table.get("realism", "nominal")
-    lines = ["# The thesis's Table 5.1 in simulation" + (" (quick: one scene a row)" if table["quick"] else "")
-             + f", realism `{realism}`, {table.get('layout', 'thesis')} layout", "",
-             "Each row: scenes of `count` fruit from seed "
-             f"{table['seed']} on, through sim.launch (the full ROS pipeline, headless). The thesis's "
-             "figures are from its real Panda; the simulation's are not the same test, so compare "
-             "with care. Each row's own report is in its folder.", "",
-             "Feasibility is SPEC's and the thesis's: grasps the planner reached (final error under "
-             "1 mm) over grasps sent. Plans accepted: of those sent, plans the planner also found "
-             "collision-free with a straight approach, the ones the loop executes.", "",
-             "Nudges: fruit the loop rolled off a crate wall with the closed fingers when no view gave "
-             "a grasp (loop.max_nudges), each followed by an attempt; '-' for rows run before there were nudges.", "",
-             "Rates with their Wilson 95 % intervals. Success per attempt counts every fruit the loop "
-             "committed to (the hand moved towards its grasp), blocked approaches and reflexes included; "
-             "success per trial only those where the gripper closed (the thesis's rate).", "",
-             "| row | grasps | attempts | trials | success per attempt | success per trial | clearance | feasibility | plans accepted | nudges | wall s / attempt | thesis: trials | success | clearance | feasibility |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "# The thesis's Table 5.1 in simulation"
+        + (" (quick: one scene a row)" if table["quick"] else "")
+        + f", realism `{realism}`, {table.get('layout', 'thesis')} layout",
+        "",
+        "Each row: scenes of `count` fruit from seed "
+        f"{table['seed']} on, through sim.launch (the full ROS pipeline, headless). The thesis's "
+        "figures are from its real Panda; the simulation's are not the same test, so compare "
+        "with care. Each row's own report is in its folder.",
+        "",
+        "Feasibility is SPEC's and the thesis's: grasps the planner reached (final error under "
+        "1 mm) over grasps sent. Plans accepted: of those sent, plans the planner also found "
+        "collision-free with a straight approach, the ones the loop executes.",
+        "",
+        "Nudges: fruit the loop rolled off a crate wall with the closed fingers when no view gave "
+        "a grasp (loop.max_nudges), each followed by an attempt; '-' for rows run before there were nudges.",
+        "",
+        "Rates with their Wilson 95 % intervals. Success per attempt counts every fruit the loop "
+        "committed to (the hand moved towards its grasp), blocked approaches and reflexes included; "
+        "success per trial only those where the gripper closed (the thesis's rate).",
+        "",
+        "| row | grasps | attempts | trials | success per attempt | success per trial | clearance | feasibility | plans accepted | nudges | wall s / attempt | thesis: trials | success | clearance | feasibility |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in table["rows"]:
         t = r["thesis"] or {"success_rate": None, "clearance": None, "grasp_feasibility": None}
         wall = "-" if r["wall_per_attempt_s"] is None else f"{r['wall_per_attempt_s']:.1f}"
         ran = bool(r["scenes_finished"])  # a row not run yet has no rates, not zero ones
         rates = [rate_text(r, k) if ran else "-" for k in RATES]  # rows logged before intervals show none
         attempts = "-" if r.get("attempts") is None else r["attempts"]
-        lines.append(f"| {r['row']} | {r['grasp']} | {attempts} | {r['trials']} ({r['scenes_finished']} of {r['scenes']} "
-                     f"scenes of {r['count']}) | " + " | ".join(rates) + f" | {_nudges(r)} | {wall} | "
-                     f"{thesis_layout(r['row'])} | "
-                     f"{_pct(t['success_rate'])} | {_pct(t['clearance'])} | {_pct(t['grasp_feasibility'])} |")
+        lines.append(
+            f"| {r['row']} | {r['grasp']} | {attempts} | {r['trials']} ({r['scenes_finished']} of {r['scenes']} "
+            f"scenes of {r['count']}) | " + " | ".join(rates) + f" | {_nudges(r)} | {wall} | "
+            f"{thesis_layout(r['row'])} | "
+            f"{_pct(t['success_rate'])} | {_pct(t['clearance'])} | {_pct(t['grasp_feasibility'])} |"
+        )
     code = sorted({c for r in table["rows"] for c in (r.get("code") or [])})
     if code:
         lines += ["", "Code the finished scenes ran on: " + ", ".join(f"`{c}`" for c in code) + "."]
@@ -223,48 +297,73 @@ def table_markdown(table: Dict) -> str:
     return "\n".join(lines + ablation_lines(table["rows"])) + "\n"
 
 
-def damage_lines(rows: Sequence[Dict]) -> List[str]:
+def damage_lines(rows: Sequence[dict]) -> list[str]:
     ran = [r for r in rows if r.get("scenes_finished") and r.get("bruise_share") is not None]
     if not ran:
         return []
-    out = ["", "## Damage and reflexes", "",
-           "Bruised share of the placed fruit (an impact after the fruit left the crate with the energy of "
-           "the kind's bruising drop, `fruit.yaml`), impacts per fruit taken out, the largest grip force, "
-           "and attempts that ended in a collision reflex.", "",
-           "| row | grasps | bruised share | impacts per fruit | max grip force (N) | reflexes |", "|---|---|---|---|---|---|"]
+    out = [
+        "",
+        "## Damage and reflexes",
+        "",
+        "Bruised share of the placed fruit (an impact after the fruit left the crate with the energy of "
+        "the kind's bruising drop, `fruit.yaml`), impacts per fruit taken out, the largest grip force, "
+        "and attempts that ended in a collision reflex.",
+        "",
+        "| row | grasps | bruised share | impacts per fruit | max grip force (N) | reflexes |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in ran:
         reflex = f"{r.get('reflexes', 0)} of {r.get('attempts', 0)}"
         impacts = "-" if r.get("impacts") is None else f"{r['impacts']:.2f}"
-        out.append(f"| {r['row']} | {r['grasp']} | {rate_text(r, 'bruise_share')} | {impacts} | "
-                   f"{r.get('max_grip_force_n') or 0:.1f} | {reflex} |")
+        out.append(
+            f"| {r['row']} | {r['grasp']} | {rate_text(r, 'bruise_share')} | {impacts} | "
+            f"{r.get('max_grip_force_n') or 0:.1f} | {reflex} |"
+        )
     return out
 
 
-def subset_lines(rows: Sequence[Dict]) -> List[str]:
+def subset_lines(rows: Sequence[dict]) -> list[str]:
     shown = [r for r in rows if r.get("thesis_subset")]
     if not shown:
         return []
-    out = ["", "## The thesis's layout, a labelled subset", "",
-           "Each row's first scenes, as many as the thesis ran (its layout), out of the benchmark's.", "",
-           "| row | grasps | scenes | attempts | success per attempt | clearance |", "|---|---|---|---|---|---|"]
+    out = [
+        "",
+        "## The thesis's layout, a labelled subset",
+        "",
+        "Each row's first scenes, as many as the thesis ran (its layout), out of the benchmark's.",
+        "",
+        "| row | grasps | scenes | attempts | success per attempt | clearance |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in shown:
         s = r["thesis_subset"]
-        out.append(f"| {r['row']} | {r['grasp']} | {s['scenes']} of {r['count']} | {s['attempts']} | "
-                   f"{rate_text(s, 'success_per_attempt')} | {rate_text(s, 'clearance')} |")
+        out.append(
+            f"| {r['row']} | {r['grasp']} | {s['scenes']} of {r['count']} | {s['attempts']} | "
+            f"{rate_text(s, 'success_per_attempt')} | {rate_text(s, 'clearance')} |"
+        )
     return out
 
 
-def paired_lines(paired: Sequence[Dict]) -> List[str]:
+def paired_lines(paired: Sequence[dict]) -> list[str]:
     if not paired:
         return []
-    out = ["", "## Paired comparisons", "",
-           "Row minus row on the scenes both ran (the same seeds): the mean per-scene difference in "
-           "percentage points with its 95 % interval.", "",
-           "| comparison | scenes | success per attempt | clearance |", "|---|---|---|---|"]
+    out = [
+        "",
+        "## Paired comparisons",
+        "",
+        "Row minus row on the scenes both ran (the same seeds): the mean per-scene difference in "
+        "percentage points with its 95 % interval.",
+        "",
+        "| comparison | scenes | success per attempt | clearance |",
+        "|---|---|---|---|",
+    ]
     for p in paired:
-        cells = ["-" if p[k] is None else
-                 f"{100 * p[k]:+.1f} [{100 * p[k + '_ci95'][0]:+.1f}, {100 * p[k + '_ci95'][1]:+.1f}]"
-                 for k in ("success_per_attempt", "clearance")]
+        cells = [
+            "-"
+            if p[k] is None
+            else f"{100 * p[k]:+.1f} [{100 * p[k + '_ci95'][0]:+.1f}, {100 * p[k + '_ci95'][1]:+.1f}]"
+            for k in ("success_per_attempt", "clearance")
+        ]
         out.append(f"| {p['comparison']} | {p['scenes']} | " + " | ".join(cells) + " |")
     return out
 
@@ -272,27 +371,43 @@ def paired_lines(paired: Sequence[Dict]) -> List[str]:
 ABLATION_METRICS = ("success_rate", "clearance", "grasp_feasibility", "grasp_plan_acceptance")
 
 
-def _ran(rows: List[Dict], name: str, grasp: str) -> Optional[Dict]:
+def _ran(rows: list[dict], name: str, grasp: str) -> dict | None:
     return next((r for r in rows if r["row"] == name and r["grasp"] == grasp and r["scenes_finished"]), None)
 
 
-def ablation_lines(rows: List[Dict]) -> List[str]:
+def ablation_lines(rows: list[dict]) -> list[str]:
     """What each ablation changed, row against row (percentage points; wall s an attempt), and
     the wall time per attempt over every trial run so far."""
-    pairs = [(f"{name}: network - geometric", _ran(rows, name, "network"), _ran(rows, name, "geometric"))
-             for name in dict.fromkeys(r["row"] for r in rows)]
-    pairs += [(f"{grasp}: modified score - without", _ran(rows, "apple", grasp),
-               _ran(rows, "apple without modified score", grasp)) for grasp in dict.fromkeys(r["grasp"] for r in rows)]
-    out = ["", "## What each ablation changed", "",
-           "Row minus row, in percentage points (wall time in s an attempt); only rows with a finished scene.", "",
-           "| comparison | success | clearance | feasibility | plans accepted | wall s / attempt |",
-           "|---|---|---|---|---|---|"]
+    pairs = [
+        (f"{name}: network - geometric", _ran(rows, name, "network"), _ran(rows, name, "geometric"))
+        for name in dict.fromkeys(r["row"] for r in rows)
+    ]
+    pairs += [
+        (
+            f"{grasp}: modified score - without",
+            _ran(rows, "apple", grasp),
+            _ran(rows, "apple without modified score", grasp),
+        )
+        for grasp in dict.fromkeys(r["grasp"] for r in rows)
+    ]
+    out = [
+        "",
+        "## What each ablation changed",
+        "",
+        "Row minus row, in percentage points (wall time in s an attempt); only rows with a finished scene.",
+        "",
+        "| comparison | success | clearance | feasibility | plans accepted | wall s / attempt |",
+        "|---|---|---|---|---|---|",
+    ]
     for label, a, b in pairs:
         if a is None or b is None:
             continue
         diffs = [f"{100.0 * ((a.get(k) or 0.0) - (b.get(k) or 0.0)):+.1f}" for k in ABLATION_METRICS]
-        wall = ("-" if a["wall_per_attempt_s"] is None or b["wall_per_attempt_s"] is None
-                else f"{a['wall_per_attempt_s'] - b['wall_per_attempt_s']:+.1f}")
+        wall = (
+            "-"
+            if a["wall_per_attempt_s"] is None or b["wall_per_attempt_s"] is None
+            else f"{a['wall_per_attempt_s'] - b['wall_per_attempt_s']:+.1f}"
+        )
         out.append(f"| {label} | " + " | ".join(diffs) + f" | {wall} |")
     trials, wall = table_wall_per_attempt(rows)
     if wall is not None:
@@ -300,7 +415,7 @@ def ablation_lines(rows: List[Dict]) -> List[str]:
     return out
 
 
-def table_wall_per_attempt(rows: List[Dict]):
+def table_wall_per_attempt(rows: list[dict]):
     """(trials, wall s per attempt) over every row with a finished scene, weighted by its trials."""
     timed = [r for r in rows if r["scenes_finished"] and r["wall_per_attempt_s"] is not None and r["trials"]]
     trials = sum(r["trials"] for r in timed)

@@ -4,7 +4,6 @@ approach, +y the closing direction), the finger opening and the generator's scor
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict
 
 import numpy as np
 
@@ -14,7 +13,7 @@ class GraspSet:
     poses: np.ndarray  # (N, 4, 4)
     widths: np.ndarray  # (N,) m, the opening the fingers close from
     scores: np.ndarray  # (N,) the generator's confidence, higher is better
-    info: Dict = field(default_factory=dict)
+    info: dict = field(default_factory=dict)
 
     def __post_init__(self):
         self.poses = np.asarray(self.poses, float).reshape(-1, 4, 4)
@@ -26,20 +25,23 @@ class GraspSet:
     def __len__(self) -> int:
         return len(self.poses)
 
-    def subset(self, index) -> "GraspSet":
+    def subset(self, index) -> GraspSet:
         return GraspSet(self.poses[index], self.widths[index], self.scores[index], dict(self.info))
 
     @staticmethod
-    def empty() -> "GraspSet":
+    def empty() -> GraspSet:
         return GraspSet(np.zeros((0, 4, 4)), np.zeros(0), np.zeros(0))
 
     @staticmethod
-    def concatenate(sets) -> "GraspSet":
+    def concatenate(sets) -> GraspSet:
         sets = [s for s in sets if len(s)]
         if not sets:
             return GraspSet.empty()
-        return GraspSet(np.concatenate([s.poses for s in sets]), np.concatenate([s.widths for s in sets]),
-                        np.concatenate([s.scores for s in sets]))
+        return GraspSet(
+            np.concatenate([s.poses for s in sets]),
+            np.concatenate([s.widths for s in sets]),
+            np.concatenate([s.scores for s in sets]),
+        )
 
 
 def frame_from_axes(approach: np.ndarray, closing: np.ndarray, position: np.ndarray) -> np.ndarray:

@@ -5,8 +5,8 @@ there is none."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Optional, Tuple
 
 import numpy as np
 
@@ -53,9 +53,9 @@ class Detection:
     success: bool
     message: str
     target_id: int = 0
-    selection: Optional[Selection] = None
+    selection: Selection | None = None
     candidates: int = 0
-    target_flags: Optional[np.ndarray] = None  # per cloud point: the target's
+    target_flags: np.ndarray | None = None  # per cloud point: the target's
     outside_pick_region: bool = False
 
     @property
@@ -63,15 +63,22 @@ class Detection:
         return bool(self.selection is not None and len(self.selection.grasps) and self.selection.counts[0, 1] > 0)
 
 
-def crate_pick_region(crate) -> Tuple[np.ndarray, np.ndarray]:
+def crate_pick_region(crate) -> tuple[np.ndarray, np.ndarray]:
     """The crate's inside in x and y (world), PICK_REGION_MARGIN wider: where targets may lie."""
     lo, hi = crate.inner_bounds()
     return lo[:2] - PICK_REGION_MARGIN, hi[:2] + PICK_REGION_MARGIN
 
 
 class GraspDetector:
-    def __init__(self, settings: GraspingSettings, pick_region: Optional[Tuple] = None, generator: Optional[str] = None,
-                 count_fn: Optional[CountFn] = None, modified_score: bool = True, min_target_points: int = 20):
+    def __init__(
+        self,
+        settings: GraspingSettings,
+        pick_region: tuple | None = None,
+        generator: str | None = None,
+        count_fn: CountFn | None = None,
+        modified_score: bool = True,
+        min_target_points: int = 20,
+    ):
         """target_id 0 lets the detector choose among settings.target_candidates most exposed
         fruit: target_policy "first" takes the most exposed one that has a grasp, "best" the one
         whose best grasp scores highest after selection. `pick_region` (lo, hi) corners in x and
@@ -92,8 +99,9 @@ class GraspDetector:
 
         self.count_fn = count_fn
 
-    def detect(self, points: np.ndarray, K: np.ndarray, instances: np.ndarray, target_id: int,
-               T_world_cam: np.ndarray) -> Detection:
+    def detect(
+        self, points: np.ndarray, K: np.ndarray, instances: np.ndarray, target_id: int, T_world_cam: np.ndarray
+    ) -> Detection:
         points = np.asarray(points, float).reshape(-1, 3)
         if len(points) == 0:
             return Detection(False, "the cloud is empty")
@@ -133,44 +141,85 @@ class GraspDetector:
             return best
         if not considered:
             return Detection(False, "the segmentation found no fruit in the crate", order[0], None, candidates)
-        return Detection(False, f"none of the {len(tried)} most exposed fruit has a grasp: " + "; ".join(tried),
-                         order[0], None, candidates)
+        return Detection(
+            False,
+            f"none of the {len(tried)} most exposed fruit has a grasp: " + "; ".join(tried),
+            order[0],
+            None,
+            candidates,
+        )
 
     def _detect_one(self, points, K, instances, target_id, T_world_cam) -> Detection:
         flags = target_flags(points, instances == target_id, K)
         if flags.sum() < self.min_target_points:
-            return Detection(False, f"target {target_id} has {int(flags.sum())} cloud points "
-                                    f"(at least {self.min_target_points} needed)", target_id)
+            return Detection(
+                False,
+                f"target {target_id} has {int(flags.sum())} cloud points (at least {self.min_target_points} needed)",
+                target_id,
+            )
         if self.pick_region is not None:
             centre = T_world_cam[:3, :3] @ points[flags].mean(axis=0) + T_world_cam[:3, 3]
             lo, hi = self.pick_region
             if np.any(centre[:2] < lo) or np.any(centre[:2] > hi):
-                return Detection(False, f"target {target_id} lies outside the crate (centre at x {centre[0]:.3f}, "
-                                        f"y {centre[1]:.3f} m in world)", target_id, outside_pick_region=True)
+                return Detection(
+                    False,
+                    f"target {target_id} lies outside the crate (centre at x {centre[0]:.3f}, "
+                    f"y {centre[1]:.3f} m in world)",
+                    target_id,
+                    outside_pick_region=True,
+                )
         grasps = self.generator.generate(points, flags, T_world_cam)
         if not len(grasps):
-            return Detection(False, f"the {self.generator.name} generator found no grasp on target {target_id}"
-                                    + (f": {grasps.info['reason']}" if "reason" in grasps.info else ""), target_id)
+            return Detection(
+                False,
+                f"the {self.generator.name} generator found no grasp on target {target_id}"
+                + (f": {grasps.info['reason']}" if "reason" in grasps.info else ""),
+                target_id,
+            )
         s = self.settings
         sel_s = s.selection
         in_workcell = None
         if sel_s.remove_workcell_collisions:
-            grasps, moved, in_workcell = back_off_from_workcell(grasps, T_world_cam, s.workcell_back_off,
-                                                                sel_s.approach_back)
+            grasps, moved, in_workcell = back_off_from_workcell(
+                grasps, T_world_cam, s.workcell_back_off, sel_s.approach_back
+            )
             grasps.info["backed_off"] = moved
         # Deeper only where selection checks the hand against the cloud (not the thesis's ablation).
         if s.max_deepen > 0 and sel_s.remove_body_collisions:
-            grasps, depth = deepen(grasps, points, flags, T_world_cam, s.max_deepen, self.count_fn,
-                                   sel_s.max_finger_points, sel_s.approach_back)
+            grasps, depth = deepen(
+                grasps,
+                points,
+                flags,
+                T_world_cam,
+                s.max_deepen,
+                self.count_fn,
+                sel_s.max_finger_points,
+                sel_s.approach_back,
+            )
             grasps.info["deepened"] = int(np.count_nonzero(depth))
         counts = self.count_fn(grasps, points, flags)
-        sel = select(grasps, points, flags, T_world_cam, sel_s, modified_score=self.modified_score, counts=counts,
-                     in_workcell=in_workcell)
+        sel = select(
+            grasps,
+            points,
+            flags,
+            T_world_cam,
+            sel_s,
+            modified_score=self.modified_score,
+            counts=counts,
+            in_workcell=in_workcell,
+        )
         if not len(sel.grasps):
-            return Detection(False, f"no grasp on target {target_id} survives selection ({len(grasps)} candidates: "
-                                    f"{sel.removed_under_table} from under the table, {sel.removed_workcell} into the "
-                                    f"workcell, {sel.removed_body_collision} with body collisions, {sel.removed_high} holding the fruit above "
-                                    f"its widest section)", target_id, sel,
-                             len(grasps), flags)
-        return Detection(True, f"{len(sel.grasps)} of {len(grasps)} candidates kept", target_id, sel, len(grasps),
-                         flags)
+            return Detection(
+                False,
+                f"no grasp on target {target_id} survives selection ({len(grasps)} candidates: "
+                f"{sel.removed_under_table} from under the table, {sel.removed_workcell} into the "
+                f"workcell, {sel.removed_body_collision} with body collisions, {sel.removed_high} holding the fruit above "
+                f"its widest section)",
+                target_id,
+                sel,
+                len(grasps),
+                flags,
+            )
+        return Detection(
+            True, f"{len(sel.grasps)} of {len(grasps)} candidates kept", target_id, sel, len(grasps), flags
+        )

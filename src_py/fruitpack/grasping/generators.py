@@ -3,8 +3,6 @@ GraspSet in the cloud's (camera) frame. The generators by name: fruitpack.graspi
 
 from __future__ import annotations
 
-from typing import Optional
-
 import numpy as np
 
 from fruitpack.grasping.candidates import GraspSet
@@ -13,7 +11,8 @@ from fruitpack.grasping.candidates import GraspSet
 class GraspGenerator:
     name = "base"
 
-    def generate(self, points: np.ndarray, target: np.ndarray, T_world_cam: np.ndarray,
-                 image: Optional[np.ndarray] = None) -> GraspSet:
+    def generate(
+        self, points: np.ndarray, target: np.ndarray, T_world_cam: np.ndarray, image: np.ndarray | None = None
+    ) -> GraspSet:
         """points (N, 3) in the camera frame, target (N,) bool: the target fruit's points."""
         raise NotImplementedError

@@ -20,8 +20,9 @@ from fruitpack.grasping.candidates import GraspSet, frame_from_axes
 from fruitpack.grasping.generators import GraspGenerator
 
 
-def estimate_normals(points: np.ndarray, k: int = 12, viewpoint=np.zeros(3)) -> np.ndarray:
-    """PCA normals from k neighbours, turned towards the viewpoint (the camera)."""
+def estimate_normals(points: np.ndarray, k: int = 12, viewpoint=None) -> np.ndarray:
+    """PCA normals from k neighbours, turned towards the viewpoint (the camera; default the origin)."""
+    viewpoint = np.zeros(3) if viewpoint is None else np.asarray(viewpoint, float)
     tree = cKDTree(points)
     _, idx = tree.query(points, k=min(k, len(points)))
     nb = points[idx] - points[idx].mean(axis=1, keepdims=True)
@@ -36,9 +37,18 @@ def estimate_normals(points: np.ndarray, k: int = 12, viewpoint=np.zeros(3)) -> 
 class AntipodalGraspSampler(GraspGenerator):
     name = "geometric"
 
-    def __init__(self, samples: int = 48, rotations: int = 8, depths=(-0.01, 0.0, 0.01),
-                 friction_deg: float = 35.0, full_support: int = 6, side_band: float = 0.006,
-                 clearance: float = 0.01, min_clearance: float = 0.002, seed: int = 0):
+    def __init__(
+        self,
+        samples: int = 48,
+        rotations: int = 8,
+        depths=(-0.01, 0.0, 0.01),
+        friction_deg: float = 35.0,
+        full_support: int = 6,
+        side_band: float = 0.006,
+        clearance: float = 0.01,
+        min_clearance: float = 0.002,
+        seed: int = 0,
+    ):
         from fruitpack.grasping.scoring import gripper_geometry
 
         g = gripper_geometry()

@@ -9,8 +9,6 @@ NUM_POINTS points centred on their mean, as CGN runs on a segment's region."""
 
 from __future__ import annotations
 
-from typing import Tuple
-
 import numpy as np
 import torch
 import torch.nn as nn
@@ -105,8 +103,9 @@ class ContactGraspNet(nn.Module):
         self.fp3 = FeaturePropagation(256 + 128, [256, 256])
         self.fp2 = FeaturePropagation(256 + 64, [256, 128])
         self.fp1 = FeaturePropagation(128, [128, 128])
-        self.head = nn.Sequential(nn.Conv1d(128, 128, 1), nn.BatchNorm1d(128), nn.ReLU(),
-                                  nn.Conv1d(128, 1 + 3 + 3 + len(WIDTH_BINS) - 1, 1))
+        self.head = nn.Sequential(
+            nn.Conv1d(128, 128, 1), nn.BatchNorm1d(128), nn.ReLU(), nn.Conv1d(128, 1 + 3 + 3 + len(WIDTH_BINS) - 1, 1)
+        )
 
     def forward(self, xyz: torch.Tensor):
         """xyz (B, N, 3) centred -> contact logits (B, N), approach (B, N, 3), baseline (B, N, 3)
@@ -136,11 +135,16 @@ def grasp_loss(pred, contact, approach, baseline, width_bin, pos_weight: float =
         wid = F.cross_entropy(wlog[pos], width_bin[pos])
     else:
         geo = wid = logit.sum() * 0.0
-    return bce + geo + 0.5 * wid, {"bce": float(bce.detach()), "geometry": float(geo.detach()), "width": float(wid.detach())}
+    return bce + geo + 0.5 * wid, {
+        "bce": float(bce.detach()),
+        "geometry": float(geo.detach()),
+        "width": float(wid.detach()),
+    }
 
 
-def local_region(points: np.ndarray, target: np.ndarray, rng: np.random.Generator,
-                 n: int = NUM_POINTS) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+def local_region(
+    points: np.ndarray, target: np.ndarray, rng: np.random.Generator, n: int = NUM_POINTS
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The target's local region as the network's input: indices into `points` (n, with
     repeats when fewer), the centred coordinates and the centre."""
     centre = points[target].mean(axis=0)
@@ -184,8 +188,7 @@ class ContactGraspNetGenerator(GraspGenerator):
         self.top_k, self.min_score, self.region, self.seed = top_k, min_score, region, seed
 
     def generate(self, points, target, T_world_cam, image=None):
-        from fruitpack.grasping.candidates import GraspSet
-        from fruitpack.grasping.candidates import opening_for
+        from fruitpack.grasping.candidates import GraspSet, opening_for
         from fruitpack.grasping.scoring import gripper_geometry
 
         points = np.asarray(points, float)
@@ -213,4 +216,9 @@ class ContactGraspNetGenerator(GraspGenerator):
             out = GraspSet.empty()
             out.info["reason"] = f"no contact on the target scored at least {self.min_score}"
             return out
-        return GraspSet(poses[keep], opening_for(widths[keep], gripper_geometry().max_opening), scores[keep], {"candidates_tried": int(target[idx].sum())})
+        return GraspSet(
+            poses[keep],
+            opening_for(widths[keep], gripper_geometry().max_opening),
+            scores[keep],
+            {"candidates_tried": int(target[idx].sum())},
+        )

@@ -4,14 +4,13 @@ a PNG preview of the cloud with the best candidates (the `show_grasp` option, th
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Tuple
 
 import numpy as np
 
 from fruitpack.grasping.candidates import GraspSet
 
 
-def gripper_segments(T: np.ndarray, width: float) -> List[Tuple[np.ndarray, np.ndarray]]:
+def gripper_segments(T: np.ndarray, width: float) -> list[tuple[np.ndarray, np.ndarray]]:
     """The gripper's outline in the pose's frame of reference: palm bar, two fingers and the
     stem back along the approach (to the flange), from the scorer's boxes."""
     from fruitpack import _core
@@ -22,20 +21,25 @@ def gripper_segments(T: np.ndarray, width: float) -> List[Tuple[np.ndarray, np.n
     base = boxes.fingers[0].center[2] - boxes.fingers[0].size[2] / 2
     half = boxes.closing.size[1] / 2
     stem = boxes.body[0].center[2] - boxes.body[0].size[2] / 2
-    local = [((0, -half, base), (0, half, base)), ((0, half, base), (0, half, tip)),
-             ((0, -half, base), (0, -half, tip)), ((0, 0, base), (0, 0, stem))]
+    local = [
+        ((0, -half, base), (0, half, base)),
+        ((0, half, base), (0, half, tip)),
+        ((0, -half, base), (0, -half, tip)),
+        ((0, 0, base), (0, 0, stem)),
+    ]
     R, t = T[:3, :3], T[:3, 3]
     return [(R @ np.array(a, float) + t, R @ np.array(b, float) + t) for a, b in local]
 
 
-def score_colour(score: float, best: float) -> Tuple[float, float, float]:
+def score_colour(score: float, best: float) -> tuple[float, float, float]:
     """Red (worst) to green (best)."""
     s = 0.0 if best <= 0 else float(np.clip(score / best, 0.0, 1.0))
     return (1.0 - s, s, 0.1)
 
 
-def write_preview(path: Path, points: np.ndarray, target: np.ndarray, grasps: GraspSet, top: int = 10,
-                  max_points: int = 6000) -> Path:
+def write_preview(
+    path: Path, points: np.ndarray, target: np.ndarray, grasps: GraspSet, top: int = 10, max_points: int = 6000
+) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")

@@ -6,12 +6,11 @@ module is imported when it is made, so the geometric one runs without torch."""
 from __future__ import annotations
 
 import importlib
-from typing import Dict, Tuple
 
 from fruitpack.grasping.generators import GraspGenerator
 
 # name -> (module, class)
-GENERATORS: Dict[str, Tuple[str, str]] = {
+GENERATORS: dict[str, tuple[str, str]] = {
     "network": ("fruitpack.grasping.network", "ContactGraspNetGenerator"),
     "geometric": ("fruitpack.grasping.geometric", "AntipodalGraspSampler"),
 }

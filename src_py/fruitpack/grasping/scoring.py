@@ -13,8 +13,7 @@ rescore score / (1 + a log(1 + finger) + b log(1 + collateral)) and sort. With
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
-from typing import Optional, Tuple
+from functools import cache
 
 import numpy as np
 
@@ -25,7 +24,7 @@ from fruitpack.grasping.settings import SelectionSettings
 R_STRAIGHT_DOWN = np.diag([1.0, -1.0, -1.0])
 
 
-@lru_cache(maxsize=None)
+@cache
 def gripper_geometry():
     from fruitpack import _core
     from fruitpack.robot import load_gripper_params
@@ -104,13 +103,21 @@ class Selection:
     removed_high: int = 0  # pads ending too far above the target's widest section (pad_rise)
 
     @property
-    def best(self) -> Optional[int]:
+    def best(self) -> int | None:
         return 0 if len(self.grasps) else None
 
 
-def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T_world_cam: np.ndarray,
-           settings: SelectionSettings, modified_score: bool = True, scorer=None, counts: Optional[np.ndarray] = None,
-           in_workcell: Optional[np.ndarray] = None) -> Selection:
+def select(
+    grasps: GraspSet,
+    points: np.ndarray,
+    target: np.ndarray | None,
+    T_world_cam: np.ndarray,
+    settings: SelectionSettings,
+    modified_score: bool = True,
+    scorer=None,
+    counts: np.ndarray | None = None,
+    in_workcell: np.ndarray | None = None,
+) -> Selection:
     """`counts` (N, 3): body, finger, collateral per grasp when already computed (the rt
     machine's scoring service); otherwise `scorer` (or the C++ scorer) computes them here.
     `in_workcell` (N,): which grasps reach into the workcell, when already known (as
@@ -127,13 +134,18 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     if workcell_filter and in_workcell is not None:
         hits = np.asarray(in_workcell, bool) & keep
     elif workcell_filter and keep.any():
-        hits[keep] = workcell_hits(np.einsum("ij,njk->nik", T_world_cam, grasps.poses[keep]), grasps.widths[keep],
-                                   settings.approach_back)
+        hits[keep] = workcell_hits(
+            np.einsum("ij,njk->nik", T_world_cam, grasps.poses[keep]), grasps.widths[keep], settings.approach_back
+        )
     keep &= ~hits
     if counts is None:
         scorer = scorer or make_scorer()
-        counts = scorer.score(grasps.poses, grasps.widths, np.asarray(points, np.float32),
-                              None if target is None else np.asarray(target, np.uint8))
+        counts = scorer.score(
+            grasps.poses,
+            grasps.widths,
+            np.asarray(points, np.float32),
+            None if target is None else np.asarray(target, np.uint8),
+        )
     counts = np.asarray(counts).reshape(len(grasps), 3)
     body = (counts[:, 0] > 0) & keep if remove_body else np.zeros(len(grasps), bool)
     # A finger full of scene points comes down on a fruit: the thesis only scores it (eq. 3.3),
@@ -146,8 +158,9 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     high = np.zeros(len(grasps), bool)
     if max_rise is not None and target is not None and keep.any():
         mask = np.asarray(target, bool)
-        high[keep] = pad_rise(grasps.poses[keep], np.asarray(points)[mask], gripper_geometry().pad_length) \
-            > float(max_rise)
+        high[keep] = pad_rise(grasps.poses[keep], np.asarray(points)[mask], gripper_geometry().pad_length) > float(
+            max_rise
+        )
     keep &= ~high
     idx = np.nonzero(keep)[0]
     s = grasps.scores[idx]
@@ -155,15 +168,17 @@ def select(grasps: GraspSet, points: np.ndarray, target: Optional[np.ndarray], T
     order = idx[np.argsort(-final, kind="stable")]
     kept = grasps.subset(order)
     kept.scores = final[np.argsort(-final, kind="stable")]
-    return Selection(kept, counts[order], grasps.scores[order], int(under.sum()), int(body.sum()), int(hits.sum()),
-                     int(high.sum()))
+    return Selection(
+        kept, counts[order], grasps.scores[order], int(under.sum()), int(body.sum()), int(hits.sum()), int(high.sum())
+    )
 
 
 BACK_OFF_STEP = 0.005  # m
 
 
-def back_off_from_workcell(grasps: GraspSet, T_world_cam: np.ndarray, max_back: float, approach_back: float,
-                           step: float = BACK_OFF_STEP) -> Tuple[GraspSet, int, Optional[np.ndarray]]:
+def back_off_from_workcell(
+    grasps: GraspSet, T_world_cam: np.ndarray, max_back: float, approach_back: float, step: float = BACK_OFF_STEP
+) -> tuple[GraspSet, int, np.ndarray | None]:
     """Candidates whose gripper reaches into the workcell, moved back along their own approach in
     `step`s up to `max_back` to the first pose clear of it; the others as they are. A fruit lying
     low on the crate floor (a banana is 35 mm high) is grasped at its middle, and the fingertips
@@ -192,8 +207,17 @@ def back_off_from_workcell(grasps: GraspSet, T_world_cam: np.ndarray, max_back: 
     return out, moved, todo
 
 
-def deepen(grasps: GraspSet, points: np.ndarray, flags: np.ndarray, T_world_cam: np.ndarray, max_depth: float,
-           count_fn, max_finger_points: int, approach_back: float, step: float = BACK_OFF_STEP) -> Tuple[GraspSet, np.ndarray]:
+def deepen(
+    grasps: GraspSet,
+    points: np.ndarray,
+    flags: np.ndarray,
+    T_world_cam: np.ndarray,
+    max_depth: float,
+    count_fn,
+    max_finger_points: int,
+    approach_back: float,
+    step: float = BACK_OFF_STEP,
+) -> tuple[GraspSet, np.ndarray]:
     """Candidates moved deeper along their own approach in `step`s up to `max_depth`, each to its
     deepest pose where the hand holds no scene point, no finger more than `max_finger_points`
     and the gripper stays clear of the workcell (it stops at the first step that fails; one that
@@ -235,5 +259,6 @@ def workcell_hits(poses_world: np.ndarray, widths: np.ndarray, approach_back: fl
     from fruitpack.workcell import static_boxes
 
     boxes = static_boxes(keep_out=True)
-    return np.array(_core.gripper_hits_workcell(gripper_geometry(), poses_world, list(widths), boxes,
-                                                approach_back, 5), bool)
+    return np.array(
+        _core.gripper_hits_workcell(gripper_geometry(), poses_world, list(widths), boxes, approach_back, 5), bool
+    )

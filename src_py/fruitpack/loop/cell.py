@@ -3,17 +3,18 @@ simulation, or a test's scripted cell), and the `Grasp` candidates it hands the 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import List, Optional, Sequence
 
 
 @dataclass
 class Grasp:
     """One candidate as the loop sees it: opaque to the loop but for its target and score."""
+
     target: int
     score: float
     payload: object = None
-    position: Optional[Sequence[float]] = None  # world x, y, z of the grasp (cells that know it)
+    position: Sequence[float] | None = None  # world x, y, z of the grasp (cells that know it)
 
 
 class PickingCell:
@@ -23,33 +24,61 @@ class PickingCell:
     views: Sequence[str] = ("top",)
     # Where the arm goes when no view can be reached from where it is; then the views are tried
     # once more from there. None: the loop ends ("no view could be used").
-    recovery_view: Optional[str] = None
+    recovery_view: str | None = None
 
-    def go_to_view(self, view: str) -> None: raise NotImplementedError
-    def capture(self): raise NotImplementedError  # an observation taken after the motion ended
-    def segment(self, observation): raise NotImplementedError
-    def detect_grid(self, observation) -> List[int]: raise NotImplementedError  # free cells, in fill order
-    def grasps(self, observation, segmentation) -> List[Grasp]: raise NotImplementedError  # best first
+    def go_to_view(self, view: str) -> None:
+        raise NotImplementedError
 
-    def next_view(self, observation, segmentation, visited: Sequence[str]) -> Optional[str]:
+    def capture(self):
+        raise NotImplementedError  # an observation taken after the motion ended
+
+    def segment(self, observation):
+        raise NotImplementedError
+
+    def detect_grid(self, observation) -> list[int]:
+        raise NotImplementedError  # free cells, in fill order
+
+    def grasps(self, observation, segmentation) -> list[Grasp]:
+        raise NotImplementedError  # best first
+
+    def next_view(self, observation, segmentation, visited: Sequence[str]) -> str | None:
         """The view to look from next after this one gave nothing to pick (next-best-view), or
         None for the predefined order; `visited` are this cycle's views so far, oldest first."""
         return None
-    def plan_grasp(self, grasp: Grasp): raise NotImplementedError  # a plan, or None when infeasible
+
+    def plan_grasp(self, grasp: Grasp):
+        raise NotImplementedError  # a plan, or None when infeasible
+
     # Set by plan_grasp: whether the planner reached the grasp (final error under the feasibility
     # threshold), also when it refused the plan for a collision or a crooked approach. Left None:
     # a plan returned means reached, None not.
-    last_grasp_reached: Optional[bool] = None
-    def execute(self, plan) -> None: raise NotImplementedError
-    def close_gripper(self) -> float: raise NotImplementedError  # the width it closed to, m
-    def is_held(self, width: float) -> bool: raise NotImplementedError
-    def plan_dispose(self, cell: int): raise NotImplementedError
-    def still_held(self) -> bool: raise NotImplementedError  # after the dispose motion
-    def open_gripper(self) -> None: raise NotImplementedError
-    def return_home(self) -> None: raise NotImplementedError
-    def sim_time(self) -> float: return 0.0
+    last_grasp_reached: bool | None = None
 
-    def take_contact_stops(self) -> List[str]:
+    def execute(self, plan) -> None:
+        raise NotImplementedError
+
+    def close_gripper(self) -> float:
+        raise NotImplementedError  # the width it closed to, m
+
+    def is_held(self, width: float) -> bool:
+        raise NotImplementedError
+
+    def plan_dispose(self, cell: int):
+        raise NotImplementedError
+
+    def still_held(self) -> bool:
+        raise NotImplementedError  # after the dispose motion
+
+    def open_gripper(self) -> None:
+        raise NotImplementedError
+
+    def return_home(self) -> None:
+        raise NotImplementedError
+
+    def sim_time(self) -> float:
+        return 0.0
+
+    def take_contact_stops(self) -> list[str]:
         """The guarded motions ("grasp", "dispose") that stopped on contact since the last call
         (cells without a contact guard: none)."""
         return []

@@ -9,8 +9,8 @@ the robot on a pipeline with a hole in it. ROS-free: the ROS probes are built by
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Iterable, List, Optional, Sequence, Tuple
 
 from fruitpack.loop.errors import DependencyDown
 
@@ -18,14 +18,14 @@ from fruitpack.loop.errors import DependencyDown
 @dataclass
 class Dependency:
     name: str
-    probe: Callable[[], Optional[str]]  # None: up; otherwise why it is not
+    probe: Callable[[], str | None]  # None: up; otherwise why it is not
 
 
 class DependencyMonitor:
     def __init__(self, dependencies: Sequence[Dependency]):
         self.dependencies = list(dependencies)
 
-    def down(self, names: Optional[Iterable[str]] = None) -> List[Tuple[str, str]]:
+    def down(self, names: Iterable[str] | None = None) -> list[tuple[str, str]]:
         """(name, reason) of every dependency (of `names`, if given) that is down now; a probe
         that raises counts as down with its error."""
         wanted = None if names is None else set(names)
@@ -41,7 +41,7 @@ class DependencyMonitor:
                 out.append((d.name, why))
         return out
 
-    def require(self, names: Optional[Iterable[str]] = None) -> None:
+    def require(self, names: Iterable[str] | None = None) -> None:
         down = self.down(names)
         if down:
             raise DependencyDown("; ".join(f"{name} is down ({why})" for name, why in down))

@@ -7,8 +7,8 @@ call that failed, DependencyDown for something that is not there (the loop waits
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -19,6 +19,7 @@ VIEWPOINT, GRASP, DISPOSE, RETURN, PUSH = "viewpoint", "grasp", "dispose", "retu
 @dataclass
 class Planned:
     """The planner's answer to a request it accepted."""
+
     feasible: bool
     reason: str
     reached: bool  # the final error under the planner's threshold (also when refused for a collision)
@@ -35,6 +36,7 @@ class Planned:
 @dataclass
 class Motion:
     """How a run ended."""
+
     success: bool
     reason: str = ""
     final_error: float = 0.0  # rad, joint error at the end
@@ -46,6 +48,7 @@ class Motion:
 @dataclass
 class Observation:
     """One aligned frame taken after a motion ended."""
+
     stamp: float  # s, robot clock
     points: np.ndarray  # (N, 3) the filtered cloud, camera frame
     K: np.ndarray  # (3, 3)
@@ -56,27 +59,29 @@ class Observation:
 @dataclass
 class Segmentation:
     instances: np.ndarray  # (H, W) uint8: 0 background, k the k-th instance
-    scores: List[float]
+    scores: list[float]
     msg: object = None
 
 
 @dataclass
 class GraspAnswer:
     """The grasp detector's answer: candidates for one target, best first, in the camera frame."""
+
     success: bool
     message: str
     target: int = 0
-    poses: List[np.ndarray] = field(default_factory=list)  # 4x4, camera frame
-    scores: List[float] = field(default_factory=list)
-    widths: List[float] = field(default_factory=list)  # m, the opening each is approached at
-    best: Optional[Tuple[np.ndarray, float]] = None  # (pose, width) when no candidate list came
+    poses: list[np.ndarray] = field(default_factory=list)  # 4x4, camera frame
+    scores: list[float] = field(default_factory=list)
+    widths: list[float] = field(default_factory=list)  # m, the opening each is approached at
+    best: tuple[np.ndarray, float] | None = None  # (pose, width) when no candidate list came
 
 
 @dataclass
 class GridView:
     """The tray grid seen in one frame after a motion ended."""
+
     free: np.ndarray  # (rows, cols) bool
-    cell_poses: List[np.ndarray]  # 4x4 in the camera frame, one per fruit cell, row-major
+    cell_poses: list[np.ndarray]  # 4x4 in the camera frame, one per fruit cell, row-major
     T_world_camera: np.ndarray
 
 
@@ -89,7 +94,7 @@ class CellIO:
         """On the robot's clock."""
         raise NotImplementedError
 
-    def require(self, names: Optional[Sequence[str]] = None) -> None:
+    def require(self, names: Sequence[str] | None = None) -> None:
         """DependencyDown naming every dependency (of `names`) that is down."""
         raise NotImplementedError
 
@@ -98,12 +103,12 @@ class CellIO:
         """StepFailed when the planner refuses the request."""
         raise NotImplementedError
 
-    def run(self, plan: Planned, timeout_s: float, stop_force: float = 0.0, stop_from_knot: int = 0) -> Optional[Motion]:
+    def run(self, plan: Planned, timeout_s: float, stop_force: float = 0.0, stop_from_knot: int = 0) -> Motion | None:
         """Run a plan (the operator's velocity scaling applied) and wait for it, on the robot's
         clock; None when no result came."""
         raise NotImplementedError
 
-    def run_states(self, states: np.ndarray, dt: float, timeout_s: float) -> Optional[Motion]:
+    def run_states(self, states: np.ndarray, dt: float, timeout_s: float) -> Motion | None:
         """Run a joint path the loop made (knots dt apart, velocities from their differences)."""
         raise NotImplementedError
 
@@ -117,17 +122,17 @@ class CellIO:
         raise NotImplementedError
 
     # fingers
-    def move_fingers(self, width: float, speed: float) -> Tuple[bool, str]:
+    def move_fingers(self, width: float, speed: float) -> tuple[bool, str]:
         raise NotImplementedError
 
     def grasp_fingers(self, force: float, speed: float, outer_epsilon: float) -> None:
         raise NotImplementedError
 
-    def finger_width(self) -> Optional[float]:
+    def finger_width(self) -> float | None:
         raise NotImplementedError
 
     # poses
-    def hand_pose(self, frame: str) -> Tuple[np.ndarray, float]:
+    def hand_pose(self, frame: str) -> tuple[np.ndarray, float]:
         """The frame's latest pose in world and its stamp; LookupError when TF has none."""
         raise NotImplementedError
 
@@ -146,8 +151,9 @@ class CellIO:
     def detect_grasps(self, obs: Observation, seg: Segmentation) -> GraspAnswer:
         raise NotImplementedError
 
-    def next_best_view(self, obs: Observation, seg: Segmentation, target: int, visited: Sequence[str],
-                       first: bool) -> Tuple[str, Optional[np.ndarray], str]:
+    def next_best_view(
+        self, obs: Observation, seg: Segmentation, target: int, visited: Sequence[str], first: bool
+    ) -> tuple[str, np.ndarray | None, str]:
         """(view, camera pose in world, reason); view "" when none is chosen."""
         raise NotImplementedError
 

@@ -9,7 +9,7 @@ Wilson 95 % interval as `<rate>_ci95`."""
 from __future__ import annotations
 
 from collections import Counter
-from typing import Dict, Sequence
+from collections.abc import Sequence
 
 from fruitpack.stats import wilson_interval
 
@@ -40,7 +40,7 @@ def _ratio(k: float, n: float) -> float:
     return k / n if n else 0.0
 
 
-def add_intervals(m: Dict) -> Dict:
+def add_intervals(m: dict) -> dict:
     """The Wilson 95 % interval of every rate of a summary, from the counts beside it. The
     numerators are the ones the rates were computed from (the sim's truth where there is one)."""
     placed = m.get("placed_in_cells", m["placed"])
@@ -56,8 +56,12 @@ def add_intervals(m: Dict) -> Dict:
     return m
 
 
-def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_calls: int = 0,
-              unattempted_planner_reached: int = 0) -> Dict:
+def summarise(
+    attempts: Sequence[dict],
+    fruit_present: int,
+    unattempted_planner_calls: int = 0,
+    unattempted_planner_reached: int = 0,
+) -> dict:
     """SPEC's metrics from attempts.jsonl lines. `trials` are the lines whose gripper closed;
     lines whose approach failed count as attempts and towards grasp_feasibility (their plan
     was reached), which also counts the planner calls after the last line, which led to none.
@@ -101,7 +105,7 @@ def summarise(attempts: Sequence[dict], fruit_present: int, unattempted_planner_
     return add_intervals(m)
 
 
-def with_truth(m: Dict, placed_in_cells: int) -> Dict:
+def with_truth(m: dict, placed_in_cells: int) -> dict:
     """The rates of a summary counted with the sim's truth: a fruit is placed when the sim finds
     it in a tray cell. Fruit the loop reported placed that are in no cell are `missed_cell`
     failures (taken from the loop's placed count, so the outcomes still add up to attempts)."""
@@ -117,28 +121,31 @@ def with_truth(m: Dict, placed_in_cells: int) -> Dict:
 DAMAGE_COUNTS = ("fruit_left_crate", "impact_episodes", "bruise_events", "bruised_placed")
 
 
-def damage_counts(fruit: Sequence[dict]) -> Dict:
+def damage_counts(fruit: Sequence[dict]) -> dict:
     """The damage counts of one scene from the sim's final truth of each fruit (the episode
     recorder's truth.jsonl, fruitpack.sim.damage): additive over scenes, except the largest grip
     force (a maximum) and the impacts' energies over their bruise thresholds (concatenated)."""
     left = [f for f in fruit if f.get("left_crate")]
-    return {"fruit_left_crate": len(left),
-            "impact_episodes": sum(len(f["impacts"]) for f in left),
-            "bruise_events": sum(int(f["bruise_events"]) for f in fruit),
-            "bruised_placed": sum(f["location"] == "tray" and int(f["bruise_events"]) > 0 for f in fruit),
-            "max_grip_force_n": max((float(f["max_grip_force"]) for f in fruit), default=0.0),
-            "impact_energy_ratio": [i["energy"] / f["bruise_energy"] for f in left for i in f["impacts"]
-                                    if f["bruise_energy"] > 0]}
+    return {
+        "fruit_left_crate": len(left),
+        "impact_episodes": sum(len(f["impacts"]) for f in left),
+        "bruise_events": sum(int(f["bruise_events"]) for f in fruit),
+        "bruised_placed": sum(f["location"] == "tray" and int(f["bruise_events"]) > 0 for f in fruit),
+        "max_grip_force_n": max((float(f["max_grip_force"]) for f in fruit), default=0.0),
+        "impact_energy_ratio": [
+            i["energy"] / f["bruise_energy"] for f in left for i in f["impacts"] if f["bruise_energy"] > 0
+        ],
+    }
 
 
-def merge_damage(parts: Sequence[Dict]) -> Dict:
+def merge_damage(parts: Sequence[dict]) -> dict:
     out = {k: sum(p.get(k, 0) for p in parts) for k in DAMAGE_COUNTS}
     out["max_grip_force_n"] = max((p.get("max_grip_force_n", 0.0) for p in parts), default=0.0)
     out["impact_energy_ratio"] = [r for p in parts for r in p.get("impact_energy_ratio", [])]
     return out
 
 
-def with_damage(m: Dict, counts: Dict) -> Dict:
+def with_damage(m: dict, counts: dict) -> dict:
     """SPEC's damage figures on a summary that has `placed_in_cells`: `impacts` = impact episodes
     per fruit that left the crate, `bruise_share` = placed fruit with a bruise event / placed
     fruit (the share of the packed tray that is bruised), with its Wilson interval."""

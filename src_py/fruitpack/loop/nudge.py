@@ -15,8 +15,8 @@ another way.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import List, Sequence
 
 import numpy as np
 
@@ -54,7 +54,7 @@ class Nudge:
     centre: np.ndarray  # (2,) the fruit's centre seen from above, world x, y
     tries: int  # earlier nudges of the cycle that left this fruit where it lies
 
-    def turned(self) -> "Nudge":
+    def turned(self) -> Nudge:
         """The same push with the hand turned half a turn about its approach (the closed fingers
         are symmetric; the wrist may reach one of the two)."""
         flip = np.diag([-1.0, -1.0, 1.0, 1.0])
@@ -66,8 +66,14 @@ def push_pose(position, direction_xy) -> np.ndarray:
     return top_down_grasp_pose(position, closing_axis=(direction_xy[0], direction_xy[1], 0.0))
 
 
-def nudges(points_world: np.ndarray, labels: np.ndarray, crate: Crate, fingertip_below_tcp: float,
-           settings: NudgeSettings = NudgeSettings(), earlier: Sequence[Nudge] = ()) -> List[Nudge]:
+def nudges(
+    points_world: np.ndarray,
+    labels: np.ndarray,
+    crate: Crate,
+    fingertip_below_tcp: float,
+    settings: NudgeSettings = NudgeSettings(),
+    earlier: Sequence[Nudge] = (),
+) -> list[Nudge]:
     """The nudges of the segmented fruit that lie against a wall: fruit no earlier nudge of the
     cycle left in place first, then corners, then the closest to a wall. points_world (N, 3) and
     labels (N,) instance ids (0: background), one observation's cloud and segmentation;
@@ -86,8 +92,9 @@ def nudges(points_world: np.ndarray, labels: np.ndarray, crate: Crate, fingertip
         pts = points_world[inside & (labels == target)]
         if len(pts) < settings.min_points:
             continue
-        gaps = np.array([pts[:, 0].min() - lo[0], hi[0] - pts[:, 0].max(), pts[:, 1].min() - lo[1],
-                         hi[1] - pts[:, 1].max()])
+        gaps = np.array(
+            [pts[:, 0].min() - lo[0], hi[0] - pts[:, 0].max(), pts[:, 1].min() - lo[1], hi[1] - pts[:, 1].max()]
+        )
         against = gaps < settings.wall_gap
         centre = 0.5 * (pts[:, :2].min(axis=0) + pts[:, :2].max(axis=0))
         ways = _push_directions(against, centre, lo, hi)
@@ -103,15 +110,31 @@ def nudges(points_world: np.ndarray, labels: np.ndarray, crate: Crate, fingertip
         z_start = top + settings.clearance + fingertip_below_tcp
         z_end = top - settings.press + fingertip_below_tcp
         end = touch + _reach(touch, u, settings.distance, lo, hi, settings.keep_from_walls) * u
-        out.append(Nudge(int(target), push_pose([*touch, z_start], u), push_pose([*end, z_end], u),
-                         int(against.sum()), float(gaps[against].min() * 1000.0), centre, tries))
+        out.append(
+            Nudge(
+                int(target),
+                push_pose([*touch, z_start], u),
+                push_pose([*end, z_end], u),
+                int(against.sum()),
+                float(gaps[against].min() * 1000.0),
+                centre,
+                tries,
+            )
+        )
     out.sort(key=lambda n: (n.tries, -n.walls, n.gap_mm))
     return out
 
 
-def nudges_in_view(points_camera: np.ndarray, instances: np.ndarray, K: np.ndarray, T_world_camera: np.ndarray,
-                   crate: Crate, fingertip_below_tcp: float, settings: NudgeSettings = NudgeSettings(),
-                   earlier: Sequence[Nudge] = ()) -> List[Nudge]:
+def nudges_in_view(
+    points_camera: np.ndarray,
+    instances: np.ndarray,
+    K: np.ndarray,
+    T_world_camera: np.ndarray,
+    crate: Crate,
+    fingertip_below_tcp: float,
+    settings: NudgeSettings = NudgeSettings(),
+    earlier: Sequence[Nudge] = (),
+) -> list[Nudge]:
     """nudges() of a camera-frame cloud and the instance image of the same camera (K)."""
     from fruitpack.grasping.detection import pixel_values
 
@@ -124,7 +147,7 @@ def nudges_in_view(points_camera: np.ndarray, instances: np.ndarray, K: np.ndarr
 _INWARD = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])  # from the walls xmin, xmax, ymin, ymax
 
 
-def _push_directions(against, centre, lo, hi) -> List[np.ndarray]:
+def _push_directions(against, centre, lo, hi) -> list[np.ndarray]:
     """The ways to push a fruit against the walls `against` (xmin, xmax, ymin, ymax), in the
     order they are tried."""
     if not against.any():

@@ -12,9 +12,9 @@ appended to attempts.jsonl as it ends (fruitpack.loop.records)."""
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -32,6 +32,7 @@ NOTHING_GRASPABLE = "no graspable fruit from any view"
 class LoopRules:
     """The loop's decisions (fruitpack.yaml `loop`, built by fruitpack.loop.settings): no
     defaults here, so the YAML is the one source."""
+
     max_placed: int
     max_candidates: int  # planner calls per view before the next view
     min_grasp_score: float  # a view whose best grasp scores less: the other views first, then the best of them
@@ -47,16 +48,17 @@ class LoopRules:
 @dataclass
 class Cycle:
     """One cycle of the loop (looks, nudges, at most one attempt): what it has done so far."""
+
     index: int  # the attempt it would make
     t0: float  # wall time it started
     sim0: float  # robot-clock time it started
     calls: int = 0  # grasps sent to the planner
     reached: int = 0  # of them, grasps the planner reached
-    nudge_on: Optional[tuple] = None  # (observation, segmentation) of the first view that segmented fruit
-    nudges: List[object] = field(default_factory=list)  # the plans of its nudges, oldest first
+    nudge_on: tuple | None = None  # (observation, segmentation) of the first view that segmented fruit
+    nudges: list[object] = field(default_factory=list)  # the plans of its nudges, oldest first
     views_before: int = 0  # views of its looks before the current one
 
-    def take_calls(self) -> Tuple[int, int]:
+    def take_calls(self) -> tuple[int, int]:
         calls, reached, self.calls, self.reached = self.calls, self.reached, 0, 0
         return calls, reached
 
@@ -64,25 +66,38 @@ class Cycle:
 @dataclass
 class Look:
     """What one pass over the views gave: an attempt, or None with the reason."""
-    attempt: Optional[Attempt]
+
+    attempt: Attempt | None
     reason: str = ""
     unreachable: bool = False  # every view failed at the motion to it
-    views: Optional[ViewQueue] = None
+    views: ViewQueue | None = None
 
 
 class PickingLoop:
-    def __init__(self, cell: PickingCell, rules: LoopRules, attempts_path: Optional[Path] = None,
-                 limits: Optional[Dict[State, StepLimits]] = None, backoff: Optional[Backoff] = None,
-                 dependency_wait_s: float = 600.0, on_state: Optional[Callable[[State, str], None]] = None,
-                 on_attempt: Optional[Callable[[Attempt], None]] = None):
+    def __init__(
+        self,
+        cell: PickingCell,
+        rules: LoopRules,
+        attempts_path: Path | None = None,
+        limits: dict[State, StepLimits] | None = None,
+        backoff: Backoff | None = None,
+        dependency_wait_s: float = 600.0,
+        on_state: Callable[[State, str], None] | None = None,
+        on_attempt: Callable[[Attempt], None] | None = None,
+    ):
         """dependency_wait_s: the longest wait for one dependency to come back before the step fails."""
         self.cell, self.rules = cell, rules
         self.log = AttemptLog(attempts_path)
-        self.steps = StepRunner(dict(DEFAULT_LIMITS) if limits is None else limits, backoff or Backoff(),
-                                dependency_wait_s, cell.sim_time, on_state)
+        self.steps = StepRunner(
+            dict(DEFAULT_LIMITS) if limits is None else limits,
+            backoff or Backoff(),
+            dependency_wait_s,
+            cell.sim_time,
+            on_state,
+        )
         self.on_attempt = on_attempt
-        self._failed_spots: List[np.ndarray] = []  # grasp positions of approaches that failed
-        self._cycle: Optional[Cycle] = None
+        self._failed_spots: list[np.ndarray] = []  # grasp positions of approaches that failed
+        self._cycle: Cycle | None = None
 
     # ------------------------------------------------------------- control
     def pause(self):
@@ -112,13 +127,17 @@ class PickingLoop:
     def run(self) -> LoopResult:
         t_start = time.time()
         previous = self.log.previous()
-        attempts: List[Attempt] = []
+        attempts: list[Attempt] = []
         placed = sum(a["placed"] for a in previous)
-        used_cells = {a["cell"] for a in previous if a["placed"]} | \
-            {a["cell_tried"] for a in previous if a.get("cell_tried") is not None}
+        used_cells = {a["cell"] for a in previous if a["placed"]} | {
+            a["cell_tried"] for a in previous if a.get("cell_tried") is not None
+        }
         index = len(previous)
-        self._failed_spots = [np.asarray(a["grasp_position"], float) for a in previous
-                              if not a.get("closed", True) and a.get("grasp_position") is not None]
+        self._failed_spots = [
+            np.asarray(a["grasp_position"], float)
+            for a in previous
+            if not a.get("closed", True) and a.get("grasp_position") is not None
+        ]
         failures_in_a_row = 0
         for a in previous:
             if a.get("closed", True):
@@ -157,7 +176,7 @@ class PickingLoop:
         calls, reached = self._cycle.take_calls() if self._cycle else (0, 0)
         return LoopResult(attempts, placed, stop_reason, time.time() - t_start, calls, reached)
 
-    def _one_cycle(self, index: int, used_cells: set) -> Tuple[Optional[Attempt], str]:
+    def _one_cycle(self, index: int, used_cells: set) -> tuple[Attempt | None, str]:
         """One attempt, or None and the reason the loop ends."""
         c, rules = self.cell, self.rules
         self.steps.new_record()
@@ -200,7 +219,7 @@ class PickingLoop:
             look.attempt.views_used += cycle.views_before
         return look.attempt, look.reason
 
-    def _nudge(self, cycle: Cycle) -> Optional[str]:
+    def _nudge(self, cycle: Cycle) -> str | None:
         """A nudge from the cycle's first segmented view: "" once made (its plan appended to
         cycle.nudges), None when there is nothing to nudge, else why its plan or motion failed
         (the loop then ends)."""
@@ -261,8 +280,11 @@ class PickingLoop:
                 continue
             if candidates and candidates[0].score < rules.min_grasp_score and not accept_weak:
                 views.add_weak(candidates[0].score, view)
-                self._enter(State.GO_TO_VIEW, f"view {view}: best grasp scores {candidates[0].score:.2f} "
-                                              f"(< {rules.min_grasp_score:g}): the next view first")
+                self._enter(
+                    State.GO_TO_VIEW,
+                    f"view {view}: best grasp scores {candidates[0].score:.2f} "
+                    f"(< {rules.min_grasp_score:g}): the next view first",
+                )
                 self._next_best_view(obs, seg, views)
                 continue
             grasp, tried, plan = self._plan_grasp(cycle, view, candidates)
@@ -283,8 +305,11 @@ class PickingLoop:
         tried, plan, grasp = 0, None, None
         fresh = [g for g in candidates if not self._given_up(g)]
         if len(fresh) < len(candidates):
-            self._enter(State.PLAN_GRASP, f"view {view}: {len(candidates) - len(fresh)} grasp(s) at spots where "
-                                          f"{self.rules.approach_retries} approaches failed left out")
+            self._enter(
+                State.PLAN_GRASP,
+                f"view {view}: {len(candidates) - len(fresh)} grasp(s) at spots where "
+                f"{self.rules.approach_retries} approaches failed left out",
+            )
         for grasp in fresh[: self.rules.max_candidates]:
             tried += 1
             cycle.calls += 1
@@ -362,15 +387,35 @@ class PickingLoop:
                 reason += f"; {e}"
         calls, reached = cycle.take_calls()
         record = self.steps.record
-        return Attempt(cycle.index, view, grasp.target, float(grasp.score), tried, held, placed, dropped,
-                       cell if placed else None, reason, width, views_used, c.sim_time() - cycle.sim0,
-                       time.time() - cycle.t0, cycle.t0, approach_error_mm=approach_error, closed=closed,
-                       planner_calls=calls, planner_reached=reached, dependency_wait_s=record.waited_s,
-                       dependency_waits=list(record.waits), state_wall_s=_rounded(record.wall_s),
-                       state_sim_s=_rounded(record.sim_s), cell_tried=cell_tried,
-                       contact_stops=list(c.take_contact_stops()),
-                       grasp_position=None if grasp.position is None else [float(v) for v in grasp.position])
+        return Attempt(
+            cycle.index,
+            view,
+            grasp.target,
+            float(grasp.score),
+            tried,
+            held,
+            placed,
+            dropped,
+            cell if placed else None,
+            reason,
+            width,
+            views_used,
+            c.sim_time() - cycle.sim0,
+            time.time() - cycle.t0,
+            cycle.t0,
+            approach_error_mm=approach_error,
+            closed=closed,
+            planner_calls=calls,
+            planner_reached=reached,
+            dependency_wait_s=record.waited_s,
+            dependency_waits=list(record.waits),
+            state_wall_s=_rounded(record.wall_s),
+            state_sim_s=_rounded(record.sim_s),
+            cell_tried=cell_tried,
+            contact_stops=list(c.take_contact_stops()),
+            grasp_position=None if grasp.position is None else [float(v) for v in grasp.position],
+        )
 
 
-def _rounded(seconds: Dict[str, float]) -> Dict[str, float]:
+def _rounded(seconds: dict[str, float]) -> dict[str, float]:
     return {k: round(v, 3) for k, v in seconds.items()}

@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional
 
 
 @dataclass
@@ -20,7 +19,7 @@ class Attempt:
     held: bool
     placed: bool
     dropped: bool
-    cell: Optional[int]
+    cell: int | None
     reason: str
     grip_width: float
     views_used: int
@@ -33,22 +32,22 @@ class Attempt:
     planner_calls: int = 0  # grasps sent to the planner since the last attempt, every view
     planner_reached: int = 0  # of them, grasps the planner reached (SPEC: final error under the threshold)
     dependency_wait_s: float = 0.0  # wall time this attempt spent waiting for a dependency to come back
-    dependency_waits: List[str] = field(default_factory=list)  # what was down, one entry per outage
+    dependency_waits: list[str] = field(default_factory=list)  # what was down, one entry per outage
     # Where the attempt's time went: wall and robot-clock (sim) seconds per state, every view
     # and every try of the cycle included, so that a slow loop shows which step to make faster.
-    state_wall_s: Dict[str, float] = field(default_factory=dict)
-    state_sim_s: Dict[str, float] = field(default_factory=dict)
+    state_wall_s: dict[str, float] = field(default_factory=dict)
+    state_sim_s: dict[str, float] = field(default_factory=dict)
     nudges: int = 0  # fruit nudged away from a crate wall during the cycle, before this attempt's grasp
     # The cell of a dispose that stopped on its way (a collision reflex): the fingers still open
     # where the arm stopped, often over that cell, so the fruit may lie there; later attempts skip it.
-    cell_tried: Optional[int] = None
-    grasp_position: Optional[List[float]] = None  # world x, y, z of the grasp, where the cell gave it
-    contact_stops: List[str] = field(default_factory=list)  # guarded motions ended by contact ("grasp", "dispose")
+    cell_tried: int | None = None
+    grasp_position: list[float] | None = None  # world x, y, z of the grasp, where the cell gave it
+    contact_stops: list[str] = field(default_factory=list)  # guarded motions ended by contact ("grasp", "dispose")
 
 
 @dataclass
 class LoopResult:
-    attempts: List[Attempt]
+    attempts: list[Attempt]
     placed: int
     stop_reason: str
     wall_s: float
@@ -60,10 +59,10 @@ class AttemptLog:
     """attempts.jsonl: read whole when a run starts (to resume), one line appended per attempt.
     path None: nothing is kept."""
 
-    def __init__(self, path: Optional[Path]):
+    def __init__(self, path: Path | None):
         self.path = path
 
-    def previous(self) -> List[dict]:
+    def previous(self) -> list[dict]:
         if self.path is None or not self.path.exists():
             return []
         return [json.loads(line) for line in self.path.read_text().splitlines() if line.strip()]

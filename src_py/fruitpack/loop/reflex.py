@@ -8,7 +8,6 @@ recovers through franka_control's error_recovery and goes on."""
 from __future__ import annotations
 
 import threading
-from typing import Optional
 
 from fruitpack.loop.errors import ReflexStop, StepFailed  # noqa: F401 (ReflexStop: the nodes' import)
 
@@ -18,7 +17,7 @@ REFLEX_MODE = 4  # franka_msgs/FrankaState.ROBOT_MODE_REFLEX
 class ReflexWatch:
     def __init__(self):
         self._lock = threading.Lock()
-        self.mode: Optional[int] = None
+        self.mode: int | None = None
         self.count = 0  # transitions into REFLEX seen
         self.cause = ""
 

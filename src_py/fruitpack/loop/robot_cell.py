@@ -9,8 +9,8 @@ from __future__ import annotations
 import logging
 import re
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
@@ -37,7 +37,8 @@ SETTLED_M, SETTLED_DEG, SETTLE_TIMEOUT_S = 5e-4, 0.1, 2.0
 @dataclass
 class CellGeometry:
     """What the cell's policy needs of the workcell and the gripper (built from the YAMLs at the edge)."""
-    view_poses: Dict[str, np.ndarray]  # camera pose in world of every named view
+
+    view_poses: dict[str, np.ndarray]  # camera pose in world of every named view
     tray: object  # fruitpack.workcell.Tray
     crate: object  # fruitpack.workcell.Crate
     max_opening: float  # m, the planner's bound on a request's gripper_opening
@@ -49,7 +50,7 @@ class CellGeometry:
 class _Plan:
     kind: str  # view, grasp, dispose, return, nudge
     planned: io.Planned
-    opening: Optional[float] = None  # fingers moved to this before the motion
+    opening: float | None = None  # fingers moved to this before the motion
     nudge: object = None
 
 
@@ -61,15 +62,15 @@ class RobotCell(PickingCell):
         self.timeout = settings.call_timeout
         self.motion_end = 0.0  # robot clock: frames stamped later show the arm at rest after the last motion
         self.grid = None  # [(cell id, T_world_cell)] of the free cells, from the grid view
-        self.all_cells: Dict[int, np.ndarray] = {}  # cell id -> T_world_cell, every fruit cell of the grid
+        self.all_cells: dict[int, np.ndarray] = {}  # cell id -> T_world_cell, every fruit cell of the grid
         self.filled = set()  # cells occupied when the grid was seen, or filled since
         self.grasp_world = None
         self.release_world = None
         self.opening = settings.release_opening
         self.approach_error_mm = 0.0
-        self.contact_stops: List[str] = []  # guarded motions ended by contact since take_contact_stops
+        self.contact_stops: list[str] = []  # guarded motions ended by contact since take_contact_stops
         self.planner_calls = self.planner_feasible = 0
-        self.nbv_poses: Dict[str, np.ndarray] = {}  # views next_best_view chose -> camera pose in world
+        self.nbv_poses: dict[str, np.ndarray] = {}  # views next_best_view chose -> camera pose in world
         self.dispose_cut_short = False
 
     # ------------------------------------------------------------ poses
@@ -181,12 +182,19 @@ class RobotCell(PickingCell):
                 raise StepFailed(f"gripper did not move to {plan.opening:.3f} m: {error}")
         guarded = plan.kind in ("grasp", "dispose") and self.s.stop_force > 0
         started = self.io.now()
-        res = self.io.run(plan.planned, self._deadline(plan.planned.duration),
-                          stop_force=self.s.stop_force if guarded else 0.0,
-                          stop_from_knot=plan.planned.descent_knot if guarded else 0)
-        log.info("%s trajectory of %.2f s took %.2f s (joint error at the end %s rad)", plan.kind,
-                 plan.planned.duration / self.io.velocity_scaling, self.io.now() - started,
-                 "%.4f" % res.final_error if res is not None else "unknown")
+        res = self.io.run(
+            plan.planned,
+            self._deadline(plan.planned.duration),
+            stop_force=self.s.stop_force if guarded else 0.0,
+            stop_from_knot=plan.planned.descent_knot if guarded else 0,
+        )
+        log.info(
+            "%s trajectory of %.2f s took %.2f s (joint error at the end %s rad)",
+            plan.kind,
+            plan.planned.duration / self.io.velocity_scaling,
+            self.io.now() - started,
+            f"{res.final_error:.4f}" if res is not None else "unknown",
+        )
         self.motion_end = self.io.now()
         contact = res is not None and res.contact
         if contact:  # counted before a reflex that may follow the stop ends the step
@@ -217,12 +225,17 @@ class RobotCell(PickingCell):
             self.approach_error_mm = 1000.0 * float(np.linalg.norm(T[:3, 3] - self.grasp_world[:3, 3]))
         except LookupError:
             self.approach_error_mm = float("nan")
-        log.info("at the grasp, TCP %.1f mm from the grasp pose (joint error %.4f rad)", self.approach_error_mm,
-                 res.final_error)
+        log.info(
+            "at the grasp, TCP %.1f mm from the grasp pose (joint error %.4f rad)",
+            self.approach_error_mm,
+            res.final_error,
+        )
         if self.approach_error_mm > 1000.0 * self.s.max_approach_error:  # NaN (no TF) passes
             how = f"by contact ({res.contact_force:.1f} N) " if contact else ""
-            raise StepFailed(f"approach blocked {how}{self.approach_error_mm:.0f} mm from the grasp "
-                             f"(joint error {res.final_error:.3f} rad): the gripper stays open")
+            raise StepFailed(
+                f"approach blocked {how}{self.approach_error_mm:.0f} mm from the grasp "
+                f"(joint error {res.final_error:.3f} rad): the gripper stays open"
+            )
         if contact and self.s.contact_back_off > 0:
             self._back_off(plan, res)
             try:
@@ -258,7 +271,7 @@ class RobotCell(PickingCell):
             raise NothingGraspable("no fruit segmented")
         return seg
 
-    def detect_grid(self, obs) -> List[int]:
+    def detect_grid(self, obs) -> list[int]:
         if self.grid is None:
             self.grid = self._observe_grid()
         return [cell for cell, _ in self.grid]
@@ -284,7 +297,7 @@ class RobotCell(PickingCell):
         self.io.show_cells(self.all_cells, self.filled)
 
     # ------------------------------------------------------------ grasping
-    def grasps(self, obs: io.Observation, seg: io.Segmentation) -> List[Grasp]:
+    def grasps(self, obs: io.Observation, seg: io.Segmentation) -> list[Grasp]:
         res = self.io.detect_grasps(obs, seg)
         if not res.success:
             raise (NothingGraspable if NOTHING_FOUND.search(res.message) else StepFailed)(f"no grasp: {res.message}")
@@ -298,12 +311,13 @@ class RobotCell(PickingCell):
             out.append(Grasp(int(res.target), 1.0, (T_grasp, float(res.best[1])), T_grasp[:3, 3]))
         return out
 
-    def next_view(self, obs: io.Observation, seg: io.Segmentation, visited) -> Optional[str]:
+    def next_view(self, obs: io.Observation, seg: io.Segmentation, visited) -> str | None:
         """next_best_view's choice for the most exposed fruit of this view (none segmented: no
         target, the next candidate in its list); the fused cloud starts anew with a cycle."""
         order = by_exposure(seg.instances)
-        view, pose, reason = self.io.next_best_view(obs, seg, order[0] if order else 0, list(visited),
-                                                    len(visited) == 1)
+        view, pose, reason = self.io.next_best_view(
+            obs, seg, order[0] if order else 0, list(visited), len(visited) == 1
+        )
         if not view:
             return None
         self.nbv_poses[view] = pose
@@ -324,18 +338,33 @@ class RobotCell(PickingCell):
         return _Plan("grasp", res, opening=width)
 
     def plan_nudge(self, obs: io.Observation, seg: io.Segmentation, earlier):
-        candidates = nudges_in_view(obs.points, seg.instances, obs.K, obs.T_world_camera, self.g.crate,
-                                    self.g.fingertip_below_tcp, earlier=[p.nudge for p in earlier])
+        candidates = nudges_in_view(
+            obs.points,
+            seg.instances,
+            obs.K,
+            obs.T_world_camera,
+            self.g.crate,
+            self.g.fingertip_below_tcp,
+            earlier=[p.nudge for p in earlier],
+        )
         reasons = []
         for nudge in candidates[:NUDGES_PLANNED]:
             for pose in (nudge, nudge.turned()):
                 res = self.plan(io.PUSH, [pose.start, pose.end])
                 if res.feasible:
                     push = pose.end[:3, 3] - pose.start[:3, 3]
-                    log.info("nudging fruit %d at (%.3f, %.3f) (%d wall%s, %.0f mm from it, try %d) %.0f mm towards "
-                             "(%.2f, %.2f)", nudge.target, *nudge.centre, nudge.walls, "s" if nudge.walls > 1 else "",
-                             nudge.gap_mm, nudge.tries + 1, 1000.0 * np.linalg.norm(push),
-                             *(push[:2] / max(np.linalg.norm(push), 1e-9)))
+                    log.info(
+                        "nudging fruit %d at (%.3f, %.3f) (%d wall%s, %.0f mm from it, try %d) %.0f mm towards "
+                        "(%.2f, %.2f)",
+                        nudge.target,
+                        *nudge.centre,
+                        nudge.walls,
+                        "s" if nudge.walls > 1 else "",
+                        nudge.gap_mm,
+                        nudge.tries + 1,
+                        1000.0 * np.linalg.norm(push),
+                        *(push[:2] / max(np.linalg.norm(push), 1e-9)),
+                    )
                     return _Plan("nudge", res, opening=0.0, nudge=pose)
                 reasons.append(res.reason)
         if candidates:
@@ -374,13 +403,20 @@ class RobotCell(PickingCell):
             res = self.plan(io.DISPOSE, [self.grasp_world, release], opening=self.carry_opening())
             if res.feasible:
                 if k:
-                    log.info("dispose into cell %d with the hand turned %+.0f deg (%s at the grasp's yaw)", cell,
-                             RELEASE_YAW_ALTERNATIVES_DEG[k - 1], first_reason)
+                    log.info(
+                        "dispose into cell %d with the hand turned %+.0f deg (%s at the grasp's yaw)",
+                        cell,
+                        RELEASE_YAW_ALTERNATIVES_DEG[k - 1],
+                        first_reason,
+                    )
                 self.release_world = release  # where the return starts (the grasp, while no dispose is planned)
                 return _Plan("dispose", res)
             first_reason = first_reason or res.reason
-        raise StepFailed(f"dispose into cell {cell} infeasible: {first_reason} (and with the hand turned "
-                         + ", ".join(f"{d:+.0f}" for d in RELEASE_YAW_ALTERNATIVES_DEG) + " deg)")
+        raise StepFailed(
+            f"dispose into cell {cell} infeasible: {first_reason} (and with the hand turned "
+            + ", ".join(f"{d:+.0f}" for d in RELEASE_YAW_ALTERNATIVES_DEG)
+            + " deg)"
+        )
 
     def open_gripper(self):
         ok, error = self.io.move_fingers(self.s.release_opening, self.s.open_speed)
@@ -405,6 +441,6 @@ class RobotCell(PickingCell):
     def sim_time(self) -> float:
         return self.io.now()
 
-    def take_contact_stops(self) -> List[str]:
+    def take_contact_stops(self) -> list[str]:
         stops, self.contact_stops = self.contact_stops, []
         return stops

@@ -3,23 +3,23 @@ and a tray cell; ROS-free, shared by the loop node and the tests."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Dict, List, Mapping, Optional
 
 import numpy as np
 
 from fruitpack.config import grip_for, load_config
 from fruitpack.loop.picking_loop import LoopRules
 from fruitpack.loop.steps import DEFAULT_LIMITS, State, StepLimits
-from fruitpack.robot.transforms import rotation_angle_between
 from fruitpack.robot.params import load_gripper_params
+from fruitpack.robot.transforms import rotation_angle_between
 from fruitpack.workcell import load_workcell, tray
 
 
 @dataclass
 class LoopSettings:
     fruit: str
-    views: List[str]
+    views: list[str]
     grid_view: str
     final_view: str
     rules: LoopRules  # what the loop core decides by
@@ -39,7 +39,7 @@ class LoopSettings:
     next_best_view: bool = True  # the next_best_view service is asked (rules.max_nbv_views is 0 without)
     stop_force: float = 0.0  # N: the grasp approach and the descent into a cell stop on contact (0: unguarded)
     contact_back_off: float = 0.0  # m: an approach stopped on contact backs off this far before closing
-    limits: Dict[State, StepLimits] = field(default_factory=dict)
+    limits: dict[State, StepLimits] = field(default_factory=dict)
     # of the workcell and the gripper, for the release height
     rim_height: float = 0.0  # m, the tray's rims over its plate
     fingertip_below_tcp: float = 0.0  # m
@@ -51,8 +51,9 @@ class LoopSettings:
         a fruit about its middle, so that point is half the grip's width below the TCP), but
         never so low that the fingertips meet the rims (they open sideways over them)."""
         width = held_width if np.isfinite(held_width) and held_width > 0 else self.max_opening
-        return max(width / 2 + self.release_gap,
-                   self.rim_height + self.fingertip_below_tcp + self.release_fingertip_clearance)
+        return max(
+            width / 2 + self.release_gap, self.rim_height + self.fingertip_below_tcp + self.release_fingertip_clearance
+        )
 
     def at_view(self, T_camera: np.ndarray, T_view: np.ndarray) -> bool:
         """The camera is close enough to a view to take it from where it is."""
@@ -60,12 +61,12 @@ class LoopSettings:
         return metres < self.view_position_tolerance and degrees < self.view_angle_tolerance
 
     @staticmethod
-    def from_config(overrides: Optional[Mapping] = None) -> "LoopSettings":
+    def from_config(overrides: Mapping | None = None) -> LoopSettings:
         """from_mapping of fruitpack.yaml and workcell.yaml as the files say (the CLI's edge)."""
         return LoopSettings.from_mapping(load_config(), load_workcell(), overrides)
 
     @staticmethod
-    def from_mapping(config: Mapping, workcell: Mapping, overrides: Optional[Mapping] = None) -> "LoopSettings":
+    def from_mapping(config: Mapping, workcell: Mapping, overrides: Mapping | None = None) -> LoopSettings:
         """fruitpack.yaml's `loop` section (`config`: the whole file's mapping, a node's from the
         parameter server), with `overrides` (e.g. a node's private parameters) on top. The views
         are perception.initial_view (or an `initial_view` override), then loop.views; the grip
@@ -85,42 +86,60 @@ class LoopSettings:
                 state = State(name)
             except ValueError:
                 raise ValueError(f"loop.limits: unknown state '{name}'") from None
-            limits[state] = StepLimits(float(lim.get("timeout_s", limits[state].timeout_s)),
-                                       int(lim.get("retries", limits[state].retries)))
+            limits[state] = StepLimits(
+                float(lim.get("timeout_s", limits[state].timeout_s)), int(lim.get("retries", limits[state].retries))
+            )
         force, speed = grip_for(cfg["fruit"], config)
         g = load_gripper_params()
         return LoopSettings(
-            fruit=cfg["fruit"], views=views, grid_view=cfg["grid_view"], final_view=cfg.get("final_view") or "",
+            fruit=cfg["fruit"],
+            views=views,
+            grid_view=cfg["grid_view"],
+            final_view=cfg.get("final_view") or "",
             recovery_view=cfg.get("recovery_view") or "",
             rules=LoopRules(
-                max_placed=int(cfg["max_placed"]), max_candidates=int(cfg["max_candidates"]),
+                max_placed=int(cfg["max_placed"]),
+                max_candidates=int(cfg["max_candidates"]),
                 min_grasp_score=float(cfg["min_grasp_score"]),
                 max_nbv_views=int(cfg["max_nbv_views"]) if bool(cfg["next_best_view"]) else 0,
-                max_consecutive_failures=int(cfg["max_consecutive_failures"]), max_nudges=int(cfg["max_nudges"]),
-                approach_retries=int(cfg["approach_retries"])),
-            held_min_width=float(cfg["held_min_width"]), max_approach_error=float(cfg["max_approach_error"]),
+                max_consecutive_failures=int(cfg["max_consecutive_failures"]),
+                max_nudges=int(cfg["max_nudges"]),
+                approach_retries=int(cfg["approach_retries"]),
+            ),
+            held_min_width=float(cfg["held_min_width"]),
+            max_approach_error=float(cfg["max_approach_error"]),
             release_gap=float(cfg["release_gap"]),
             release_fingertip_clearance=float(cfg["release_fingertip_clearance"]),
             release_opening=float(cfg["release_opening"]),
-            open_speed=float(cfg["open_speed"]), sensor_timeout=float(cfg["sensor_timeout"]),
-            call_timeout=float(cfg["call_timeout"]), grip_force=force, grip_speed=speed,
+            open_speed=float(cfg["open_speed"]),
+            sensor_timeout=float(cfg["sensor_timeout"]),
+            call_timeout=float(cfg["call_timeout"]),
+            grip_force=force,
+            grip_speed=speed,
             next_best_view=bool(cfg["next_best_view"]),
-            stop_force=float(cfg["stop_force"]), contact_back_off=float(cfg["contact_back_off"]),
+            stop_force=float(cfg["stop_force"]),
+            contact_back_off=float(cfg["contact_back_off"]),
             view_position_tolerance=float(cfg["view_position_tolerance"]),
-            view_angle_tolerance=float(cfg["view_angle_tolerance"]), limits=limits,
-            rim_height=tray(workcell).rim_height, fingertip_below_tcp=g.fingertip_below_tcp,
-            max_opening=g.max_opening)
+            view_angle_tolerance=float(cfg["view_angle_tolerance"]),
+            limits=limits,
+            rim_height=tray(workcell).rim_height,
+            fingertip_below_tcp=g.fingertip_below_tcp,
+            max_opening=g.max_opening,
+        )
 
 
 def pose_offset(T_a: np.ndarray, T_b: np.ndarray):
     """(m, deg): the distance between two poses' origins and the angle between their rotations."""
     T_a, T_b = np.asarray(T_a, float), np.asarray(T_b, float)
-    return (float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])),
-            float(np.degrees(rotation_angle_between(T_a[:3, :3], T_b[:3, :3]))))
+    return (
+        float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])),
+        float(np.degrees(rotation_angle_between(T_a[:3, :3], T_b[:3, :3]))),
+    )
 
 
-def release_pose(cell_centre_world, grasp_world: np.ndarray, height: float,
-                 cell_x_world: Optional[np.ndarray] = None) -> np.ndarray:
+def release_pose(
+    cell_centre_world, grasp_world: np.ndarray, height: float, cell_x_world: np.ndarray | None = None
+) -> np.ndarray:
     """Pose of panda_hand_tcp where the fruit is let go over a cell: straight down, `height`
     above the cell's centre, the fingers closing along the grasp's closing axis turned
     horizontal (so the wrist turns as little as possible between grasp and release). With the
@@ -137,8 +156,10 @@ def release_pose(cell_centre_world, grasp_world: np.ndarray, height: float,
         x = np.asarray(cell_x_world, float)[:3].copy()
         x[2] = 0.0
         x /= np.linalg.norm(x)
-        diagonals = [np.array([np.cos(a) * x[0] - np.sin(a) * x[1], np.sin(a) * x[0] + np.cos(a) * x[1], 0.0])
-                     for a in np.radians([45.0, 135.0, -45.0, -135.0])]
+        diagonals = [
+            np.array([np.cos(a) * x[0] - np.sin(a) * x[1], np.sin(a) * x[0] + np.cos(a) * x[1], 0.0])
+            for a in np.radians([45.0, 135.0, -45.0, -135.0])
+        ]
         y = max(diagonals, key=lambda d: float(d @ y))
     z = np.array([0.0, 0.0, -1.0])
     T = np.eye(4)
@@ -150,8 +171,9 @@ def release_pose(cell_centre_world, grasp_world: np.ndarray, height: float,
 RELEASE_YAW_ALTERNATIVES_DEG = (180.0, 90.0, -90.0)
 
 
-def release_poses(cell_centre_world, grasp_world: np.ndarray, height: float,
-                  cell_x_world: Optional[np.ndarray] = None) -> list:
+def release_poses(
+    cell_centre_world, grasp_world: np.ndarray, height: float, cell_x_world: np.ndarray | None = None
+) -> list:
     """`release_pose` first, then the same pose with the hand turned about the vertical by
     RELEASE_YAW_ALTERNATIVES_DEG (from one cell diagonal to the others, with the cell's axis):
     a round fruit over a round cell can be let go at any yaw, and a cell whose descent the wrist

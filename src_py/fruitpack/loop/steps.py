@@ -7,10 +7,10 @@ from __future__ import annotations
 import enum
 import threading
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass, field
-from typing import Callable, Dict, List, Optional
 
 from fruitpack.loop.errors import DependencyDown, NothingGraspable, StepFailed
 
@@ -48,7 +48,7 @@ class StepLimits:
 # does not end a dispose midway (and open the fingers over the crate wall); the motion
 # states' wall limits are only the backstop for a clock that stopped.
 MOTION_BACKSTOP_S = 240.0
-DEFAULT_LIMITS: Dict[State, StepLimits] = {
+DEFAULT_LIMITS: dict[State, StepLimits] = {
     State.GO_TO_VIEW: StepLimits(MOTION_BACKSTOP_S, 1),
     State.CAPTURE: StepLimits(10.0, 2),
     State.SEGMENT: StepLimits(10.0, 1),
@@ -76,20 +76,22 @@ STALE_AFTER_OUTAGE = {State.EXECUTE_GRASP}
 @dataclass
 class Backoff:
     """Waits between tries while a dependency is down: first_s, doubling, at most max_s."""
+
     first_s: float = 0.5
     max_s: float = 8.0
 
     def delay(self, tries: int) -> float:
-        return min(self.max_s, self.first_s * 2.0 ** tries)
+        return min(self.max_s, self.first_s * 2.0**tries)
 
 
 @dataclass
 class StepRecord:
     """One cycle's account of its steps: dependency waits and wall and robot-clock seconds per state."""
+
     waited_s: float = 0.0
-    waits: List[str] = field(default_factory=list)  # what was down, one entry per outage
-    wall_s: Dict[str, float] = field(default_factory=dict)
-    sim_s: Dict[str, float] = field(default_factory=dict)
+    waits: list[str] = field(default_factory=list)  # what was down, one entry per outage
+    wall_s: dict[str, float] = field(default_factory=dict)
+    sim_s: dict[str, float] = field(default_factory=dict)
 
 
 class StepRunner:
@@ -97,8 +99,14 @@ class StepRunner:
     behind at its timeout (the worker with it) and the loop goes on. pause() holds the next step;
     stop() ends a wait for a dependency."""
 
-    def __init__(self, limits: Dict[State, StepLimits], backoff: Backoff, dependency_wait_s: float,
-                 sim_time: Callable[[], float], on_state: Optional[Callable[[State, str], None]] = None):
+    def __init__(
+        self,
+        limits: dict[State, StepLimits],
+        backoff: Backoff,
+        dependency_wait_s: float,
+        sim_time: Callable[[], float],
+        on_state: Callable[[State, str], None] | None = None,
+    ):
         self.limits, self.backoff, self.dependency_wait_s = limits, backoff, dependency_wait_s
         self.sim_time, self.on_state = sim_time, on_state
         self.state = State.GO_TO_VIEW
@@ -175,25 +183,25 @@ class StepRunner:
                     self.record.waits.append(f"{state.value}: {e}")
                 if now - down_since >= self.dependency_wait_s:
                     self._back_up(state, down_since)
-                    raise StepFailed(f"{state.value}: {e} (waited {now - down_since:.0f} s)")
+                    raise StepFailed(f"{state.value}: {e} (waited {now - down_since:.0f} s)") from None
                 delay = self.backoff.delay(waits)
                 waits += 1
                 self.waiting = str(e)
                 self.enter(state, f"waiting: {e}; next try in {delay:.2f} s")
                 if self._stop.wait(delay):
                     self._back_up(state, down_since)
-                    raise StepFailed(f"{state.value}: stopped while waiting ({e})")
+                    raise StepFailed(f"{state.value}: stopped while waiting ({e})") from None
                 continue
             except NothingGraspable as e:
                 self._back_up(state, down_since)
-                raise NothingGraspable(f"{state.value}: {e}")  # an answer: asking again gives the same
+                raise NothingGraspable(f"{state.value}: {e}") from None  # an answer: asking again gives the same
             except StepFailed as e:
                 reason, kind = f"{state.value}: {e}", type(e)
             tries += 1
         self._back_up(state, down_since)
         raise kind(reason)
 
-    def _back_up(self, state: State, down_since: Optional[float]):
+    def _back_up(self, state: State, down_since: float | None):
         if down_since is not None:
             waited = time.time() - down_since
             self.record.waited_s += waited

@@ -5,24 +5,29 @@ once every view was tried, back to the view whose best grasp was the best of the
 
 from __future__ import annotations
 
-from typing import List, Optional, Sequence, Tuple
+from collections.abc import Sequence
 
 
 class ViewQueue:
-    def __init__(self, views: Sequence[str] = (), take_weak: bool = True, max_nbv: int = 0,
-                 order: Optional[Sequence[Tuple[str, bool]]] = None):
+    def __init__(
+        self,
+        views: Sequence[str] = (),
+        take_weak: bool = True,
+        max_nbv: int = 0,
+        order: Sequence[tuple[str, bool]] | None = None,
+    ):
         """views: the predefined order; or `order`: (view, accept weak grasps there) pairs."""
-        self._order: List[Tuple[str, bool]] = list(order) if order is not None else [(v, False) for v in views]
+        self._order: list[tuple[str, bool]] = list(order) if order is not None else [(v, False) for v in views]
         self._next = 0
         self.take_weak = take_weak
         self.nbv_left = max_nbv
-        self.visited: List[str] = []  # every view taken, oldest first (a view gone back to twice)
-        self.weak: List[Tuple[float, str]] = []  # (best score, view) of views with only weak grasps
+        self.visited: list[str] = []  # every view taken, oldest first (a view gone back to twice)
+        self.weak: list[tuple[float, str]] = []  # (best score, view) of views with only weak grasps
 
     def __iter__(self):
         return self
 
-    def __next__(self) -> Tuple[str, bool]:
+    def __next__(self) -> tuple[str, bool]:
         """The next view and whether a weak grasp is taken there; a predefined view that a
         next-best-view choice already took is passed over."""
         while True:
@@ -41,7 +46,7 @@ class ViewQueue:
     def used(self) -> int:
         return len(self.visited)
 
-    def insert_next(self, view: Optional[str]) -> bool:
+    def insert_next(self, view: str | None) -> bool:
         """Next-best-view's choice goes right after the current view, while the look has choices
         left; a visited view or none is not taken. True when it was put in."""
         if not view or view in self.visited or self.nbv_left <= 0:
@@ -53,5 +58,5 @@ class ViewQueue:
     def add_weak(self, score: float, view: str) -> None:
         self.weak.append((score, view))
 
-    def best_weak(self) -> Optional[str]:
+    def best_weak(self) -> str | None:
         return max(self.weak)[1] if self.weak else None

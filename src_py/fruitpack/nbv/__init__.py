@@ -6,5 +6,18 @@ from fruitpack.nbv.policy import ViewChoice, choose_view
 from fruitpack.nbv.settings import NbvSettings, load_nbv_settings
 from fruitpack.nbv.views import CandidateView, candidate_views, feasible_views, sphere_views
 
-__all__ = ["CloudFusion", "voxel_downsample", "GainSettings", "ViewGains", "view_gains", "ViewChoice",
-           "choose_view", "NbvSettings", "load_nbv_settings", "CandidateView", "candidate_views", "feasible_views", "sphere_views"]
+__all__ = [
+    "CloudFusion",
+    "voxel_downsample",
+    "GainSettings",
+    "ViewGains",
+    "view_gains",
+    "ViewChoice",
+    "choose_view",
+    "NbvSettings",
+    "load_nbv_settings",
+    "CandidateView",
+    "candidate_views",
+    "feasible_views",
+    "sphere_views",
+]

@@ -29,7 +29,6 @@ Details the thesis leaves open, fixed here:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -107,8 +106,9 @@ def _validate(points, target, views, K):
     return points[finite], target[finite], views, K
 
 
-def view_gains(points, target, views, K, width: int, height: int,
-               settings: Optional[GainSettings] = None, origin=None) -> ViewGains:
+def view_gains(
+    points, target, views, K, width: int, height: int, settings: GainSettings | None = None, origin=None
+) -> ViewGains:
     """Gain of each candidate view for the target.
 
     points: (N, 3) the cloud in world (non-finite rows are dropped); target: (N,) bool, the
@@ -130,15 +130,25 @@ def view_gains(points, target, views, K, width: int, height: int,
     t_cw = -np.einsum("vij,vj->vi", R_cw, views[:, :3, 3])
     # The target's box and depth in every view first, from its own points (and its rear side).
     n_target = int(target.sum())
-    box_points = points[target] if not rear else np.vstack(
-        [points[target], rear_side(points[target], origin, s.rear_depth, s.rear_steps)])
+    box_points = (
+        points[target]
+        if not rear
+        else np.vstack([points[target], rear_side(points[target], origin, s.rear_depth, s.rear_steps)])
+    )
     tu, tv, tz = _project(box_points, R_cw, t_cw, Ks)
     tu, tv = np.rint(tu).astype(np.int64), np.rint(tv).astype(np.int64)
     t_in = (tz > NEAR) & (tu >= 0) & (tu < w) & (tv >= 0) & (tv < h)
     visible = t_in.any(axis=1)
     big = np.iinfo(np.int64).max
-    boxes = np.stack([np.where(t_in, tu, big).min(axis=1), np.where(t_in, tv, big).min(axis=1),
-                      np.where(t_in, tu, -1).max(axis=1) + 1, np.where(t_in, tv, -1).max(axis=1) + 1], axis=1)
+    boxes = np.stack(
+        [
+            np.where(t_in, tu, big).min(axis=1),
+            np.where(t_in, tv, big).min(axis=1),
+            np.where(t_in, tu, -1).max(axis=1) + 1,
+            np.where(t_in, tv, -1).max(axis=1) + 1,
+        ],
+        axis=1,
+    )
     boxes[~visible] = 0
     seen_in = t_in[:, :n_target]
     centre = np.where(seen_in, tz[:, :n_target], 0.0).sum(axis=1) / np.maximum(seen_in.sum(axis=1), 1) + s.depth_margin
@@ -146,8 +156,13 @@ def view_gains(points, target, views, K, width: int, height: int,
     u, v, z = _project(points, R_cw, t_cw, Ks)
     m = MAX_HALF_SIDE
     # A pixel's worth wider in sub-pixel terms than the rounded test that follows.
-    near_box = ((z > NEAR) & (u >= boxes[:, 0:1] - m - 1) & (u < boxes[:, 2:3] + m + 1)
-                & (v >= boxes[:, 1:2] - m - 1) & (v < boxes[:, 3:4] + m + 1))
+    near_box = (
+        (z > NEAR)
+        & (u >= boxes[:, 0:1] - m - 1)
+        & (u < boxes[:, 2:3] + m + 1)
+        & (v >= boxes[:, 1:2] - m - 1)
+        & (v < boxes[:, 3:4] + m + 1)
+    )
     if s.z_buffer and not rear:
         near_box &= target[None, :] | (z <= centre[:, None])
     for k in np.flatnonzero(visible):
@@ -165,8 +180,13 @@ def view_gains(points, target, views, K, width: int, height: int,
             np.minimum.at(buf, pix, zk[src])
             r_in = t_in[k, n_target:]
             rz = tz[k, n_target:][r_in]
-            pix, src = _square_pixels(tu[k, n_target:][r_in] - x0, tv[k, n_target:][r_in] - y0,
-                                      _half_sides(s.point_size * Ks[0, 0], rz), bw, bh)
+            pix, src = _square_pixels(
+                tu[k, n_target:][r_in] - x0,
+                tv[k, n_target:][r_in] - y0,
+                _half_sides(s.point_size * Ks[0, 0], rz),
+                bw,
+                bh,
+            )
             in_sight = rz[src] <= buf[pix] + s.point_size
             unknown[k] = len(np.unique(pix[in_sight]))
         gains[k] = unknown[k] / float(w * h if s.normalisation == "image" else bw * bh)
@@ -234,7 +254,7 @@ def _splat(u: np.ndarray, v: np.ndarray, half: np.ndarray, bw: int, bh: int) -> 
         canvas[vv[inside], uu[inside]] = True
         rows = canvas[:, 0:bw].copy()
         for d in range(1, 2 * r + 1):
-            rows |= canvas[:, d:d + bw]
+            rows |= canvas[:, d : d + bw]
         for d in range(2 * r + 1):
-            seen |= rows[d:d + bh, :]
+            seen |= rows[d : d + bh, :]
     return seen

@@ -5,8 +5,8 @@ view's mask, every candidate view's gain is computed and one is chosen (fruitpac
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import List, Optional, Sequence
 
 import numpy as np
 
@@ -22,17 +22,18 @@ TARGET_DEPTH_MARGIN = 0.01  # m, beyond the target's own depth extent (see targe
 
 @dataclass
 class NbvResult:
-    view: Optional[CandidateView]  # None: every candidate has been visited
+    view: CandidateView | None  # None: every candidate has been visited
     reason: str
-    names: List[str]
+    names: list[str]
     gains: np.ndarray  # one per candidate, zeros when no target was detected
     fused_points: int
     target_points: int
     latency_ms: float  # the gains and the choice
 
 
-def target_in_view(points_world: np.ndarray, T_world_cam: np.ndarray, K: np.ndarray, mask: np.ndarray,
-                   seen_depths: np.ndarray) -> np.ndarray:
+def target_in_view(
+    points_world: np.ndarray, T_world_cam: np.ndarray, K: np.ndarray, mask: np.ndarray, seen_depths: np.ndarray
+) -> np.ndarray:
     """Fused points that belong to the target the latest view's mask shows: in front of that
     camera, projecting into the mask, and no deeper than the target's seen points by more than
     their own depth extent (the hidden back of a round fruit is about as deep behind its
@@ -60,8 +61,14 @@ class NextBestViewPlanner:
         self.fusion.clear()
         self._last = None
 
-    def add_view(self, points_cam: np.ndarray, T_world_cam: np.ndarray, K: np.ndarray,
-                 instances: Optional[np.ndarray], target_id: int) -> None:
+    def add_view(
+        self,
+        points_cam: np.ndarray,
+        T_world_cam: np.ndarray,
+        K: np.ndarray,
+        instances: np.ndarray | None,
+        target_id: int,
+    ) -> None:
         """One view's cloud (its camera frame), the camera's pose in world, and its instance
         image with the target's id (0: no target detected)."""
         points_cam = np.asarray(points_cam, float).reshape(-1, 3)
@@ -88,8 +95,16 @@ class NextBestViewPlanner:
             T, K, mask, depths = self._last
             target = target_in_view(points, T, K, mask, depths)
             n_target = int(target.sum())
-            gains = view_gains(points, target, np.array([v.pose for v in self.views]), K, width, height,
-                               self.settings.gain, origin=T[:3, 3]).gains
+            gains = view_gains(
+                points,
+                target,
+                np.array([v.pose for v in self.views]),
+                K,
+                width,
+                height,
+                self.settings.gain,
+                origin=T[:3, 3],
+            ).gains
             choice = choose_view(names, gains, self.settings.min_gain, visited)
         latency = (time.perf_counter() - t0) * 1e3
         view = None if choice.index is None else self.views[choice.index]

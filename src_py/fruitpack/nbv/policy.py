@@ -3,20 +3,21 @@ views in their predefined order; with no target detected, simply the next view i
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 import numpy as np
 
 
 @dataclass(frozen=True)
 class ViewChoice:
-    index: Optional[int]  # into the candidate list; None when every view has been visited
+    index: int | None  # into the candidate list; None when every view has been visited
     reason: str
 
 
-def choose_view(names: Sequence[str], gains: Optional[Sequence[float]], min_gain: float,
-                visited: Sequence[str] = ()) -> ViewChoice:
+def choose_view(
+    names: Sequence[str], gains: Sequence[float] | None, min_gain: float, visited: Sequence[str] = ()
+) -> ViewChoice:
     """names: the candidates in their predefined order; gains: one per candidate, or None when
     no target was detected; visited: views already looked from (never chosen again)."""
     open_ = [k for k, n in enumerate(names) if n not in set(visited)]
@@ -30,5 +31,8 @@ def choose_view(names: Sequence[str], gains: Optional[Sequence[float]], min_gain
     best = max(open_, key=lambda k: (g[k] if np.isfinite(g[k]) else -np.inf, -k))
     if np.isfinite(g[best]) and g[best] >= min_gain:
         return ViewChoice(best, f"best gain {g[best]:.3f} (>= {min_gain:g}) at {names[best]}")
-    return ViewChoice(open_[0], f"no gain reaches {min_gain:g} (best {np.nanmax(g[open_]) if len(open_) else 0:.3f}): "
-                                f"the predefined order ({names[open_[0]]})")
+    return ViewChoice(
+        open_[0],
+        f"no gain reaches {min_gain:g} (best {np.nanmax(g[open_]) if len(open_) else 0:.3f}): "
+        f"the predefined order ({names[open_[0]]})",
+    )

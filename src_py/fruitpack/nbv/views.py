@@ -3,8 +3,8 @@ half-sphere of views looking at the crate (like active_grasp's), in a fixed orde
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, List, Sequence
 
 import numpy as np
 
@@ -18,8 +18,9 @@ class CandidateView:
     pose: np.ndarray  # 4x4 pose in world of the camera's optical frame
 
 
-def sphere_views(center, radius: float, polar_deg: Sequence[float], azimuths: int,
-                 azimuth_offset_deg: float = 0.0) -> List[CandidateView]:
+def sphere_views(
+    center, radius: float, polar_deg: Sequence[float], azimuths: int, azimuth_offset_deg: float = 0.0
+) -> list[CandidateView]:
     """Views on a half-sphere about `center`, each looking at it: for every polar angle (from
     the vertical, ascending), `azimuths` views evenly spaced about the vertical, starting at
     the robot's side (world -x from the centre) plus the offset, counter-clockwise seen from above."""
@@ -41,7 +42,7 @@ def sphere_views(center, radius: float, polar_deg: Sequence[float], azimuths: in
     return views
 
 
-def candidate_views(nbv_config: dict, initial_view: str) -> List[CandidateView]:
+def candidate_views(nbv_config: dict, initial_view: str) -> list[CandidateView]:
     """The initial view (a named view of workcell.yaml) and the half-sphere of `nbv_config`
     (fruitpack.yaml's `nbv.candidates`) about the crate's centre at its rim."""
     c = nbv_config["candidates"]
@@ -49,19 +50,23 @@ def candidate_views(nbv_config: dict, initial_view: str) -> List[CandidateView]:
     lo, hi = cr.inner_bounds()
     center = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, hi[2] + float(c.get("center_height", 0.0))])
     views = [CandidateView(initial_view, view_pose(initial_view))]
-    views += sphere_views(center, float(c["radius"]), [float(p) for p in c["polar_deg"]], int(c["azimuths"]),
-                          float(c.get("azimuth_offset_deg", 0.0)))
+    views += sphere_views(
+        center,
+        float(c["radius"]),
+        [float(p) for p in c["polar_deg"]],
+        int(c["azimuths"]),
+        float(c.get("azimuth_offset_deg", 0.0)),
+    )
     return views
 
 
-def feasible_views(views: Sequence[CandidateView], is_reachable: Callable[[np.ndarray], bool]
-                   ) -> List[CandidateView]:
+def feasible_views(views: Sequence[CandidateView], is_reachable: Callable[[np.ndarray], bool]) -> list[CandidateView]:
     """The views the arm can reach (`is_reachable(camera pose)`, e.g. the planner's viewpoint
     plan from the ready pose), order kept."""
     return [v for v in views if is_reachable(v.pose)]
 
 
-def reachable_views(settings) -> List[CandidateView]:
+def reachable_views(settings) -> list[CandidateView]:
     """The candidate views of `settings` (an NbvSettings) the arm reaches from its ready pose
     (the planner's viewpoint plan)."""
     from fruitpack.motion import make_motion_planner

@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-from typing import Optional, Tuple
-
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -16,8 +14,16 @@ def pose_error(T_current: np.ndarray, T_target: np.ndarray) -> np.ndarray:
     return np.concatenate([dp, rotvec])
 
 
-def solve_ik(kinematics, T_target: np.ndarray, q0: np.ndarray, iterations: int = 300, damping: float = 1e-2,
-             tol_pos: float = 1e-4, tol_rot: float = 1e-3, margin: float = 0.02) -> Tuple[np.ndarray, bool]:
+def solve_ik(
+    kinematics,
+    T_target: np.ndarray,
+    q0: np.ndarray,
+    iterations: int = 300,
+    damping: float = 1e-2,
+    tol_pos: float = 1e-4,
+    tol_rot: float = 1e-3,
+    margin: float = 0.02,
+) -> tuple[np.ndarray, bool]:
     """q near q0 with kinematics.forward(q) ~ T_target, inside the joint limits less margin.
     Returns (q, converged)."""
     lo = np.asarray(kinematics.lower_limits) + margin
@@ -36,8 +42,9 @@ def solve_ik(kinematics, T_target: np.ndarray, q0: np.ndarray, iterations: int =
     return q, False
 
 
-def resolved_rate(kinematics, q: np.ndarray, twist: np.ndarray, damping: float = 1e-3,
-                  limits: Optional[np.ndarray] = None) -> np.ndarray:
+def resolved_rate(
+    kinematics, q: np.ndarray, twist: np.ndarray, damping: float = 1e-3, limits: np.ndarray | None = None
+) -> np.ndarray:
     """Joint velocities giving the TCP this twist (linear; angular, base frame)."""
     J = kinematics.jacobian(q)
     dq = J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(6), np.asarray(twist, dtype=float))

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, Optional
 
 import numpy as np
 import yaml
@@ -35,7 +34,7 @@ class RobotParams:
     dh_modified: np.ndarray  # (7, 3): a, d, alpha
     flange: np.ndarray  # (3,): a, d, alpha
     hand_yaw_on_flange: float
-    joint_names: List[str]
+    joint_names: list[str]
     position_min: np.ndarray
     position_max: np.ndarray
     velocity_max: np.ndarray
@@ -44,7 +43,7 @@ class RobotParams:
     effort_max: np.ndarray
     ready_pose: np.ndarray
     link_mass: np.ndarray
-    collision_capsules: Dict[str, List[Capsule]]
+    collision_capsules: dict[str, list[Capsule]]
 
     @property
     def dof(self) -> int:
@@ -93,14 +92,14 @@ def _load_yaml(path: Path) -> dict:
         return yaml.safe_load(f)
 
 
-def _vec(values, n: Optional[int] = None) -> np.ndarray:
+def _vec(values, n: int | None = None) -> np.ndarray:
     arr = np.asarray(values, dtype=float)
     if n is not None and arr.shape != (n,):
         raise ValueError(f"expected {n} values, got {arr.shape}")
     return arr
 
 
-def load_robot_params(path: Optional[Path] = None) -> RobotParams:
+def load_robot_params(path: Path | None = None) -> RobotParams:
     raw = _load_yaml(path or paths.DESCRIPTION_CONFIG / "panda_kinematics.yaml")
     names = list(raw["joint_names"])
     n = len(names)
@@ -138,7 +137,7 @@ def _box(raw: dict) -> Box:
     return Box(center=_vec(raw["center"], 3), size=_vec(raw["size"], 3))
 
 
-def load_gripper_params(path: Optional[Path] = None) -> GripperParams:
+def load_gripper_params(path: Path | None = None) -> GripperParams:
     raw = _load_yaml(path or paths.DESCRIPTION_CONFIG / "gripper.yaml")
     finger = raw["finger"]
     params = GripperParams(
@@ -162,7 +161,7 @@ def load_gripper_params(path: Optional[Path] = None) -> GripperParams:
     return params
 
 
-def load_hand_eye(path: Optional[Path] = None) -> dict:
+def load_hand_eye(path: Path | None = None) -> dict:
     """The hand-eye calibration YAML: parent/child frames, translation, quaternion (x y z w)."""
     raw = _load_yaml(path or paths.DESCRIPTION_CONFIG / "hand_eye_calibration.yaml")
     raw["translation"] = _vec(raw["translation"], 3)
@@ -174,7 +173,7 @@ def load_hand_eye(path: Optional[Path] = None) -> dict:
 R_LINK_TO_OPTICAL = rot_z(-np.pi / 2) @ rot_x(-np.pi / 2)
 
 
-def camera_mount_matrix(true_mount_offset: Optional[np.ndarray] = None) -> np.ndarray:
+def camera_mount_matrix(true_mount_offset: np.ndarray | None = None) -> np.ndarray:
     """4x4 pose of camera_link in panda_link8: the calibration YAML, optionally perturbed by
     a 4x4 offset (the sim's true mount may differ from the nominal calibration)."""
     cal = load_hand_eye()

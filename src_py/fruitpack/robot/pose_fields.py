@@ -12,7 +12,12 @@ def fill_pose(pose, T: np.ndarray):
     returns it."""
     pose.position.x, pose.position.y, pose.position.z = (float(v) for v in np.asarray(T)[:3, 3])
     w, x, y, z = mat_to_quat(np.asarray(T)[:3, :3])
-    pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z = float(w), float(x), float(y), float(z)
+    pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z = (
+        float(w),
+        float(x),
+        float(y),
+        float(z),
+    )
     return pose
 
 

@@ -8,7 +8,7 @@ committed at ``fruitpack_description/urdf/panda.urdf``; a test fails when it is 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from typing import Iterable, Optional, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -57,7 +57,7 @@ def _segment_frame(p0: np.ndarray, p1: np.ndarray):
     return (p0 + p1) / 2.0, matrix_to_rpy(np.column_stack([x, y, z]))
 
 
-def _shape(parent: ET.Element, tag: str, geometry: ET.Element, xyz, rpy, material: Optional[str], name: str):
+def _shape(parent: ET.Element, tag: str, geometry: ET.Element, xyz, rpy, material: str | None, name: str):
     el = ET.SubElement(parent, tag, name=name)
     _origin(el, xyz, rpy)
     g = ET.SubElement(el, "geometry")
@@ -146,7 +146,9 @@ def build_urdf(robot: RobotParams, gripper: GripperParams) -> str:
     for i in range(robot.dof):
         a, d, alpha = robot.dh_modified[i]
         xyz, rpy = joint_origin(a, d, alpha)
-        j = _joint(root, robot.joint_names[i], "revolute", robot.link_name(i), robot.link_name(i + 1), xyz, rpy, (0, 0, 1))
+        j = _joint(
+            root, robot.joint_names[i], "revolute", robot.link_name(i), robot.link_name(i + 1), xyz, rpy, (0, 0, 1)
+        )
         ET.SubElement(
             j,
             "limit",
@@ -163,10 +165,21 @@ def build_urdf(robot: RobotParams, gripper: GripperParams) -> str:
     hand = ET.SubElement(root, "link", name=f"{arm}_hand")
     _box_shapes(hand, gripper.hand_box, "hand", "hand_body")
     _box_shapes(hand, gripper.camera_housing, "camera", "camera_housing")
-    _inertial(hand, gripper.hand_mass + gripper.camera_mass, gripper.hand_box.center,
-              gripper.hand_box.size[1] / 2.0, gripper.hand_box.size[2])
-    _joint(root, f"{arm}_hand_joint", "fixed", robot.link_name(robot.dof + 1), f"{arm}_hand",
-           rpy=(0.0, 0.0, robot.hand_yaw_on_flange))
+    _inertial(
+        hand,
+        gripper.hand_mass + gripper.camera_mass,
+        gripper.hand_box.center,
+        gripper.hand_box.size[1] / 2.0,
+        gripper.hand_box.size[2],
+    )
+    _joint(
+        root,
+        f"{arm}_hand_joint",
+        "fixed",
+        robot.link_name(robot.dof + 1),
+        f"{arm}_hand",
+        rpy=(0.0, 0.0, robot.hand_yaw_on_flange),
+    )
 
     ET.SubElement(root, "link", name=f"{arm}_hand_tcp")
     _joint(root, f"{arm}_hand_tcp_joint", "fixed", f"{arm}_hand", f"{arm}_hand_tcp", xyz=(0.0, 0.0, gripper.tcp_z))
@@ -175,10 +188,23 @@ def build_urdf(robot: RobotParams, gripper: GripperParams) -> str:
     for k, (side, axis) in enumerate(((1.0, (0, 1, 0)), (-1.0, (0, -1, 0))), start=1):
         name = f"{arm}_{'left' if k == 1 else 'right'}finger"
         _finger_link(root, name, gripper, side)
-        j = _joint(root, f"{arm}_finger_joint{k}", "prismatic", f"{arm}_hand", name,
-                   xyz=(0.0, 0.0, gripper.finger_mount_z), axis=axis)
-        ET.SubElement(j, "limit", lower="0", upper=_fmt([half_open]),
-                      velocity=_fmt([gripper.finger_speed_max / 2.0]), effort=_fmt([gripper.finger_force_max]))
+        j = _joint(
+            root,
+            f"{arm}_finger_joint{k}",
+            "prismatic",
+            f"{arm}_hand",
+            name,
+            xyz=(0.0, 0.0, gripper.finger_mount_z),
+            axis=axis,
+        )
+        ET.SubElement(
+            j,
+            "limit",
+            lower="0",
+            upper=_fmt([half_open]),
+            velocity=_fmt([gripper.finger_speed_max / 2.0]),
+            effort=_fmt([gripper.finger_force_max]),
+        )
         if k == 2:
             ET.SubElement(j, "mimic", joint=f"{arm}_finger_joint1")
 

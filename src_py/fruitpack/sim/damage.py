@@ -19,7 +19,6 @@ ROS-free; SimRunner (and the damage test's free hand) call update() after every 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Tuple
 
 import mujoco
 import numpy as np
@@ -56,7 +55,7 @@ class FruitDamage:
     bruise_energy: float
     left_crate: bool = False
     max_grip_force: float = 0.0
-    impacts: List[Impact] = field(default_factory=list)
+    impacts: list[Impact] = field(default_factory=list)
 
     @property
     def bruise_events(self) -> int:
@@ -71,16 +70,24 @@ class _Episode:
 
 
 class DamageRecorder:
-    def __init__(self, model: mujoco.MjModel, geom_to_fruit: np.ndarray, fruit_body_ids, kinds, masses,
-                 crate_transform: Optional[np.ndarray] = None):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        geom_to_fruit: np.ndarray,
+        fruit_body_ids,
+        kinds,
+        masses,
+        crate_transform: np.ndarray | None = None,
+    ):
         """crate_transform: 4x4 from the nominal crate to the true one (SimWorld.crate_transform)."""
         self.model = model
         T = np.eye(4) if crate_transform is None else np.linalg.inv(crate_transform)
         self._to_crate = (T[:3, :3], T[:3, 3])
         self.geom_to_fruit = geom_to_fruit
         self.fruit_body_ids = np.asarray(fruit_body_ids, int)
-        fingers = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in ("panda_leftfinger",
-                                                                                    "panda_rightfinger")]
+        fingers = [
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in ("panda_leftfinger", "panda_rightfinger")
+        ]
         self._finger_bodies = fingers
         self.finger_of_geom = np.full(model.ngeom, -1, np.int32)
         for k, b in enumerate(fingers):
@@ -89,7 +96,7 @@ class DamageRecorder:
         self.fruit = [FruitDamage(k, float(m), bruise_energy(k, float(m))) for k, m in zip(kinds, masses)]
         lo, hi = crate().inner_bounds()
         self._crate_lo, self._crate_hi = lo, hi
-        self._episodes: Dict[Tuple[int, int], _Episode] = {}
+        self._episodes: dict[tuple[int, int], _Episode] = {}
         self._grip_window = np.zeros((len(self.fruit), 2, FILTER_STEPS))
         self._left = np.zeros(len(self.fruit), bool)  # fruit that left the crate (FruitDamage.left_crate)
         self._step = 0
@@ -98,7 +105,7 @@ class DamageRecorder:
     def update(self, data: mujoco.MjData):
         self._mark_left_crate(data)
         n = data.ncon
-        touched: Dict[Tuple[int, int], List[float]] = {}  # (fruit, body) -> [force, speed]
+        touched: dict[tuple[int, int], list[float]] = {}  # (fruit, body) -> [force, speed]
         grip = np.zeros((len(self.fruit), 2))
         if n and self.fruit:
             geoms = data.contact.geom[:n]
@@ -140,13 +147,14 @@ class DamageRecorder:
     def _mark_left_crate(self, data: mujoco.MjData):
         R, t = self._to_crate
         p = data.xpos[self.fruit_body_ids] @ R.T + t
-        inside = np.all((p[:, :2] >= self._crate_lo[:2]) & (p[:, :2] <= self._crate_hi[:2]), axis=1) & \
-            (p[:, 2] <= self._crate_hi[2] + 0.05)
+        inside = np.all((p[:, :2] >= self._crate_lo[:2]) & (p[:, :2] <= self._crate_hi[:2]), axis=1) & (
+            p[:, 2] <= self._crate_hi[2] + 0.05
+        )
         for f in np.nonzero(~inside & ~self._left)[0]:
             self.fruit[f].left_crate = True
             self._left[f] = True
 
-    def _update_episodes(self, touched: Dict[Tuple[int, int], List[float]], time: float):
+    def _update_episodes(self, touched: dict[tuple[int, int], list[float]], time: float):
         for key, (force, speed) in touched.items():
             ep = self._episodes.get(key)
             if ep is None:
@@ -169,22 +177,24 @@ class DamageRecorder:
                 elif ep.peak > 0.0 and ep.quiet >= IMPACT_GAP_STEPS:
                     self._close(key, ep)
 
-    def _close(self, key: Tuple[int, int], ep: _Episode):
+    def _close(self, key: tuple[int, int], ep: _Episode):
         del self._episodes[key]
         self.fruit[key[0]].impacts.append(self._impact(key, ep))
 
-    def _impact(self, key: Tuple[int, int], ep: _Episode) -> Impact:
+    def _impact(self, key: tuple[int, int], ep: _Episode) -> Impact:
         f, body = key
         fd = self.fruit[f]
-        energy = 0.5 * fd.mass * ep.speed ** 2
+        energy = 0.5 * fd.mass * ep.speed**2
         return Impact(ep.start, self.model.body(body).name, ep.peak, ep.speed, energy, energy >= fd.bruise_energy)
 
     # ----------------------------------------------------------------- results
-    def snapshot(self) -> List[FruitDamage]:
+    def snapshot(self) -> list[FruitDamage]:
         """Every fruit's damage so far, the episodes still open counted as they stand (a fruit
         resting in its cell is one open episode); the recorder itself is left as it was."""
-        out = [FruitDamage(d.kind, d.mass, d.bruise_energy, d.left_crate, d.max_grip_force, list(d.impacts))
-               for d in self.fruit]
+        out = [
+            FruitDamage(d.kind, d.mass, d.bruise_energy, d.left_crate, d.max_grip_force, list(d.impacts))
+            for d in self.fruit
+        ]
         for key, ep in self._episodes.items():
             if ep.peak > 0.0:
                 out[key[0]].impacts.append(self._impact(key, ep))

@@ -13,8 +13,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 import mujoco
 import numpy as np
@@ -25,14 +25,14 @@ class ArmDriver:
         self.velocity_limits = np.asarray(velocity_limits, dtype=float)
         self.command_timeout = float(command_timeout)
         self._command = np.zeros(len(self.velocity_limits))
-        self._stamp: Optional[float] = None
+        self._stamp: float | None = None
         self.rejected = 0
 
     @property
     def dof(self) -> int:
         return len(self.velocity_limits)
 
-    def validate(self, values) -> Optional[str]:
+    def validate(self, values) -> str | None:
         """None if the command is acceptable, else the reason it is rejected."""
         try:
             v = np.asarray(values, dtype=float)
@@ -48,7 +48,7 @@ class ArmDriver:
             return f"joint {j + 1} velocity {v[j]:.3f} rad/s exceeds its limit {self.velocity_limits[j]:.3f}"
         return None
 
-    def command(self, values, now: float) -> Optional[str]:
+    def command(self, values, now: float) -> str | None:
         """Take a command at sim time `now`. A rejected command changes nothing (the previous
         command keeps ageing towards its timeout); returns the reason or None."""
         reason = self.validate(values)
@@ -60,7 +60,7 @@ class ArmDriver:
         return None
 
     @property
-    def last_command_time(self) -> Optional[float]:
+    def last_command_time(self) -> float | None:
         return self._stamp
 
     def velocity(self, now: float) -> np.ndarray:
@@ -98,8 +98,9 @@ class GripperModel:
     STALL_TIME = 0.05
     MOVE_TOLERANCE = 0.001  # franka_gripper's default move tolerance
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, max_width: float, max_speed: float,
-                 max_force: float):
+    def __init__(
+        self, model: mujoco.MjModel, data: mujoco.MjData, max_width: float, max_speed: float, max_force: float
+    ):
         self.model, self.data = model, data
         self.max_width, self.max_speed, self.max_force = max_width, max_speed, max_force
         self.actuator = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "gripper")
@@ -110,13 +111,13 @@ class GripperModel:
         j2 = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "panda_finger_joint2")
         self._qadr = [model.jnt_qposadr[j1], model.jnt_qposadr[j2]]
         self._vadr = [model.jnt_dofadr[j1], model.jnt_dofadr[j2]]
-        self._action: Optional[str] = None
+        self._action: str | None = None
         self._target = self.width()
         self._goal_width = 0.0
         self._speed = max_speed
         self._eps = (0.005, 0.005)
         self._stalled_for = 0.0
-        self.done: Optional[GripperResult] = None
+        self.done: GripperResult | None = None
         self.grasped = False
         self._set_force(max_force)
 
@@ -154,7 +155,7 @@ class GripperModel:
         self._stalled_for = 0.0
 
     # --------------------------------------------------------------- actions
-    def move(self, width: float, speed: float) -> Optional[str]:
+    def move(self, width: float, speed: float) -> str | None:
         if not (math.isfinite(width) and math.isfinite(speed)):
             return "width and speed must be finite"
         if not 0.0 <= width <= self.max_width:
@@ -166,7 +167,7 @@ class GripperModel:
         self._start("move", width, speed)
         return None
 
-    def grasp(self, width: float, eps_inner: float, eps_outer: float, speed: float, force: float) -> Optional[str]:
+    def grasp(self, width: float, eps_inner: float, eps_outer: float, speed: float, force: float) -> str | None:
         values = (width, eps_inner, eps_outer, speed, force)
         if not all(math.isfinite(v) for v in values):
             return "grasp parameters must be finite"
@@ -183,13 +184,13 @@ class GripperModel:
         self._grasp_force = force
         return None
 
-    def homing(self) -> Optional[str]:
+    def homing(self) -> str | None:
         self.grasped = False
         self._set_force(self.max_force)
         self._start("homing", self.max_width, self.max_speed)
         return None
 
-    def stop(self) -> Optional[str]:
+    def stop(self) -> str | None:
         if self._action is not None:
             self._finish(False, "stopped")
         self._target = self.width()
@@ -223,8 +224,13 @@ class GripperModel:
                     inner, outer = self._eps
                     ok = self._grasp_width - inner < d < self._grasp_width + outer
                     self.grasped = ok
-                    self._finish(ok, "" if ok else f"grasped width {d:.4f} m outside "
-                                 f"({self._grasp_width - inner:.4f}, {self._grasp_width + outer:.4f})")
+                    self._finish(
+                        ok,
+                        ""
+                        if ok
+                        else f"grasped width {d:.4f} m outside "
+                        f"({self._grasp_width - inner:.4f}, {self._grasp_width + outer:.4f})",
+                    )
                     # Keep squeezing with the grasp force after the action ends (as the Hand does).
                     self._target = 0.0
                     self._hold(self._grasp_force)

@@ -12,7 +12,6 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 import yaml
@@ -26,8 +25,9 @@ FRANKA_CONTROL_CONFIG = paths.CATKIN_SRC / "fruitpack_control" / "config" / "fra
 ESTIMATE_TIME_CONSTANT_S = 0.005
 
 
-def torque_limited_command(v_cmd: np.ndarray, qd: np.ndarray, gravity: np.ndarray, kv: np.ndarray,
-                           limit: np.ndarray) -> np.ndarray:
+def torque_limited_command(
+    v_cmd: np.ndarray, qd: np.ndarray, gravity: np.ndarray, kv: np.ndarray, limit: np.ndarray
+) -> np.ndarray:
     """The velocity servo's setpoint such that the joint's whole motor torque, servo
     kv (v - qd) plus the gravity load it holds, stays within +-limit: where the servo would ask
     for more, the setpoint is moved to ask for exactly the limit. The servo itself stays
@@ -57,7 +57,7 @@ class CollisionThresholds:
     cartesian_collision: np.ndarray  # (6,) N, Nm
 
     @staticmethod
-    def from_config(path: Optional[Path] = None) -> "CollisionThresholds":
+    def from_config(path: Path | None = None) -> CollisionThresholds:
         raw = yaml.safe_load(paths.require(Path(path or FRANKA_CONTROL_CONFIG)).read_text())["collision_config"]
 
         def vec(key: str, n: int) -> np.ndarray:
@@ -68,8 +68,12 @@ class CollisionThresholds:
 
         # The nominal lists (the robot's accelerating phases use the *_acceleration ones;
         # franka_control's defaults make both equal, so one pair stands for both here).
-        return CollisionThresholds(vec("lower_torque_thresholds_nominal", 7), vec("upper_torque_thresholds_nominal", 7),
-                                   vec("lower_force_thresholds_nominal", 6), vec("upper_force_thresholds_nominal", 6))
+        return CollisionThresholds(
+            vec("lower_torque_thresholds_nominal", 7),
+            vec("upper_torque_thresholds_nominal", 7),
+            vec("lower_force_thresholds_nominal", 6),
+            vec("upper_force_thresholds_nominal", 6),
+        )
 
 
 @dataclass
@@ -93,8 +97,7 @@ class CollisionReflex:
     `recover` is the ErrorRecovery action's effect (it always succeeds, as on the robot: if the
     contact is still there, the next update trips the reflex again)."""
 
-    def __init__(self, thresholds: CollisionThresholds, dt: float,
-                 time_constant: float = ESTIMATE_TIME_CONSTANT_S):
+    def __init__(self, thresholds: CollisionThresholds, dt: float, time_constant: float = ESTIMATE_TIME_CONSTANT_S):
         if dt <= 0 or time_constant < 0:
             raise ValueError("the step must be positive and the filter's time constant non-negative")
         self.thresholds = thresholds
@@ -108,7 +111,7 @@ class CollisionReflex:
         self._cartesian_collision = np.zeros(6)
         self._errors = (False, False)
 
-    def update(self, tau_ext: np.ndarray, wrench_ext: np.ndarray) -> Optional[str]:
+    def update(self, tau_ext: np.ndarray, wrench_ext: np.ndarray) -> str | None:
         """Take one step's raw external torques and wrench; returns the cause when this step
         trips a reflex, else None."""
         a = self.alpha
@@ -127,13 +130,16 @@ class CollisionReflex:
         self._errors = (bool(joint.any()), bool(cart.any()))
         if joint.any():
             j = int(np.argmax(np.abs(self.tau_ext) / self.thresholds.joint_collision))
-            self.cause = (f"joint_reflex: joint {j + 1} external torque {self.tau_ext[j]:+.1f} Nm over "
-                          f"{self.thresholds.joint_collision[j]:.0f}")
+            self.cause = (
+                f"joint_reflex: joint {j + 1} external torque {self.tau_ext[j]:+.1f} Nm over "
+                f"{self.thresholds.joint_collision[j]:.0f}"
+            )
         else:
             k = int(np.argmax(np.abs(self.wrench_ext) / self.thresholds.cartesian_collision))
             axis = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")[k]
-            self.cause = (f"cartesian_reflex: {axis} {self.wrench_ext[k]:+.1f} over "
-                          f"{self.thresholds.cartesian_collision[k]:.0f}")
+            self.cause = (
+                f"cartesian_reflex: {axis} {self.wrench_ext[k]:+.1f} over {self.thresholds.cartesian_collision[k]:.0f}"
+            )
         return self.cause
 
     def observe(self, tau_ext: np.ndarray, wrench_ext: np.ndarray) -> None:
@@ -147,8 +153,15 @@ class CollisionReflex:
     def state(self) -> SafetyState:
         # Under franka_control a controller always runs, so the robot is in MOVE unless stopped.
         mode = RobotMode.REFLEX if self.in_reflex else RobotMode.MOVE
-        return SafetyState(mode, self.tau_ext.copy(), self.wrench_ext.copy(),
-                           (np.abs(self.tau_ext) > self.thresholds.joint_contact).astype(float),
-                           self._joint_collision.copy(),
-                           (np.abs(self.wrench_ext) > self.thresholds.cartesian_contact).astype(float),
-                           self._cartesian_collision.copy(), self._errors[0], self._errors[1], self.reflexes)
+        return SafetyState(
+            mode,
+            self.tau_ext.copy(),
+            self.wrench_ext.copy(),
+            (np.abs(self.tau_ext) > self.thresholds.joint_contact).astype(float),
+            self._joint_collision.copy(),
+            (np.abs(self.wrench_ext) > self.thresholds.cartesian_contact).astype(float),
+            self._cartesian_collision.copy(),
+            self._errors[0],
+            self._errors[1],
+            self.reflexes,
+        )

@@ -8,8 +8,6 @@ banana: convex pieces along a circular arc, each a swept rounded polygon of `rid
 
 from __future__ import annotations
 
-from typing import List
-
 import numpy as np
 
 SPHERE_POINTS = 162  # an icosphere's count: fine enough for a 7 cm fruit, cheap to render
@@ -21,13 +19,19 @@ def _unit_sphere(n: int = SPHERE_POINTS) -> np.ndarray:
     """n points spread evenly on the unit sphere (a Fibonacci lattice)."""
     i = np.arange(n) + 0.5
     z = 1.0 - 2.0 * i / n
-    phi = np.pi * (1.0 + 5 ** 0.5) * i
+    phi = np.pi * (1.0 + 5**0.5) * i
     r = np.sqrt(1.0 - z * z)
     return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
 
 
-def round_fruit_vertices(half_axes, lobes_k: int = 0, lobe_amplitude: float = 0.0, lobe_phase: float = 0.0,
-                         flat_poles: float = 0.0, pointed_poles: float = 0.0) -> np.ndarray:
+def round_fruit_vertices(
+    half_axes,
+    lobes_k: int = 0,
+    lobe_amplitude: float = 0.0,
+    lobe_phase: float = 0.0,
+    flat_poles: float = 0.0,
+    pointed_poles: float = 0.0,
+) -> np.ndarray:
     """(N, 3) vertices in the fruit's body frame (its axis along z)."""
     a, b, c = (float(v) for v in half_axes)
     u = _unit_sphere()
@@ -54,8 +58,9 @@ def _cross_section(width: float, thickness: float, ridges: int, phase: float) ->
     return np.column_stack([0.5 * width * r * np.cos(alpha), 0.5 * thickness * r * np.sin(alpha)])
 
 
-def banana_pieces(length: float, width: float, thickness: float, curvature: float, segments: int,
-                  ridges: int = 5, phase: float = 0.0) -> List[np.ndarray]:
+def banana_pieces(
+    length: float, width: float, thickness: float, curvature: float, segments: int, ridges: int = 5, phase: float = 0.0
+) -> list[np.ndarray]:
     """Vertices of each convex piece in the banana's body frame: the arc in the x-z plane, its
     middle at the origin, bending up (+z) towards both ends, as the nominal capsule banana."""
     radius = 1.0 / curvature

@@ -4,7 +4,6 @@ the wrist camera at its true mount, table, crate, tray with ArUco markers, light
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from typing import Dict, List, Optional, Tuple
 
 import cv2
 import numpy as np
@@ -32,7 +31,7 @@ def _f(values) -> str:
     return " ".join(f"{float(v):.10g}" for v in np.atleast_1d(values))
 
 
-def _origin(el: Optional[ET.Element]) -> Tuple[np.ndarray, np.ndarray]:
+def _origin(el: ET.Element | None) -> tuple[np.ndarray, np.ndarray]:
     if el is None:
         return np.zeros(3), np.eye(3)
     xyz = np.array([float(v) for v in el.get("xyz", "0 0 0").split()])
@@ -44,7 +43,9 @@ def _origin(el: Optional[ET.Element]) -> Tuple[np.ndarray, np.ndarray]:
 
 
 _LINK_RGBA = {
-    "finger": "0.2 0.2 0.2 1", "pad": "0.9 0.45 0.1 1", "camera_housing": "0.15 0.15 0.15 1",
+    "finger": "0.2 0.2 0.2 1",
+    "pad": "0.9 0.45 0.1 1",
+    "camera_housing": "0.15 0.15 0.15 1",
     "hand_body": "0.85 0.85 0.85 1",
 }
 
@@ -54,8 +55,14 @@ def _urdf_geoms(body: ET.Element, link: ET.Element):
         name = col.get("name", "geom")
         pos, R = _origin(col.find("origin"))
         g = col.find("geometry")[0]
-        attrs = {"name": f"{link.get('name')}/{name}", "pos": _f(pos), "quat": _f(mat_to_quat(R)),
-                 "contype": str(ARM_CONTYPE), "conaffinity": str(ARM_CONAFFINITY), "group": "1"}
+        attrs = {
+            "name": f"{link.get('name')}/{name}",
+            "pos": _f(pos),
+            "quat": _f(mat_to_quat(R)),
+            "contype": str(ARM_CONTYPE),
+            "conaffinity": str(ARM_CONAFFINITY),
+            "group": "1",
+        }
         if g.tag == "cylinder":
             attrs.update(type="cylinder", size=_f([float(g.get("radius")), float(g.get("length")) / 2]))
         elif g.tag == "sphere":
@@ -72,8 +79,15 @@ def _urdf_geoms(body: ET.Element, link: ET.Element):
         ET.SubElement(body, "geom", attrs)
 
 
-def _urdf_body(parent: ET.Element, urdf: ET.Element, link_name: str, joint: Optional[ET.Element],
-               children: Dict[str, List[ET.Element]], links: Dict[str, ET.Element], gravcomp: bool):
+def _urdf_body(
+    parent: ET.Element,
+    urdf: ET.Element,
+    link_name: str,
+    joint: ET.Element | None,
+    children: dict[str, list[ET.Element]],
+    links: dict[str, ET.Element],
+    gravcomp: bool,
+):
     pos, R = _origin(joint.find("origin") if joint is not None else None)
     body = ET.SubElement(parent, "body", name=link_name, pos=_f(pos), quat=_f(mat_to_quat(R)))
     if gravcomp:
@@ -82,14 +96,23 @@ def _urdf_body(parent: ET.Element, urdf: ET.Element, link_name: str, joint: Opti
     inertial = link.find("inertial")
     if inertial is not None:
         ipos, _ = _origin(inertial.find("origin"))
-        I = inertial.find("inertia")
-        ET.SubElement(body, "inertial", pos=_f(ipos), mass=inertial.find("mass").get("value"),
-                      diaginertia=_f([float(I.get(k)) for k in ("ixx", "iyy", "izz")]))
+        inertia = inertial.find("inertia")
+        ET.SubElement(
+            body,
+            "inertial",
+            pos=_f(ipos),
+            mass=inertial.find("mass").get("value"),
+            diaginertia=_f([float(inertia.get(k)) for k in ("ixx", "iyy", "izz")]),
+        )
     if joint is not None and joint.get("type") in ("revolute", "prismatic"):
         lim = joint.find("limit")
-        attrs = {"name": joint.get("name"), "type": "hinge" if joint.get("type") == "revolute" else "slide",
-                 "axis": joint.find("axis").get("xyz"), "range": f"{lim.get('lower')} {lim.get('upper')}",
-                 "limited": "true"}
+        attrs = {
+            "name": joint.get("name"),
+            "type": "hinge" if joint.get("type") == "revolute" else "slide",
+            "axis": joint.find("axis").get("xyz"),
+            "range": f"{lim.get('lower')} {lim.get('upper')}",
+            "limited": "true",
+        }
         if joint.get("type") == "revolute":
             attrs.update(armature="0.1", damping="0.0")
         else:
@@ -103,8 +126,8 @@ def _urdf_body(parent: ET.Element, urdf: ET.Element, link_name: str, joint: Opti
 
 def robot_bodies(worldbody: ET.Element, urdf_text: str) -> ET.Element:
     urdf = ET.fromstring(urdf_text)
-    links = {l.get("name"): l for l in urdf.findall("link")}
-    children: Dict[str, List[ET.Element]] = {}
+    links = {link.get("name"): link for link in urdf.findall("link")}
+    children: dict[str, list[ET.Element]] = {}
     for j in urdf.findall("joint"):
         children.setdefault(j.find("parent").get("link"), []).append(j)
     root_joint = children["world"][0]
@@ -124,9 +147,18 @@ def _find_body(el: ET.Element, name: str) -> ET.Element:
 def _box(parent, name, center, size, rgba, **extra):
     # Rigid furniture: a stiffer contact than the fruit's, taking precedence, so fruit wedged
     # against a wall by the pile does not sink into it.
-    attrs = {"name": name, "type": "box", "pos": _f(center), "size": _f(np.asarray(size) / 2), "rgba": _f(rgba),
-             "contype": str(WORLD_CONTYPE), "conaffinity": str(WORLD_CONAFFINITY), "priority": "2",
-             "solref": "0.003 1", "solimp": "0.95 0.99 0.001"}
+    attrs = {
+        "name": name,
+        "type": "box",
+        "pos": _f(center),
+        "size": _f(np.asarray(size) / 2),
+        "rgba": _f(rgba),
+        "contype": str(WORLD_CONTYPE),
+        "conaffinity": str(WORLD_CONAFFINITY),
+        "priority": "2",
+        "solref": "0.003 1",
+        "solimp": "0.95 0.99 0.001",
+    }
     attrs.update({k: str(v) for k, v in extra.items()})
     return ET.SubElement(parent, "geom", attrs)
 
@@ -140,16 +172,24 @@ def marker_png(marker_id: int, dictionary: str, pixels: int = 240) -> bytes:
     return png.tobytes()
 
 
-def _workcell(root: ET.Element, worldbody: ET.Element, assets: Dict[str, bytes], cell=None):
+def _workcell(root: ET.Element, worldbody: ET.Element, assets: dict[str, bytes], cell=None):
     """The table, floor, crate and tray; `cell` (sim.realism.CellDraw) puts the crate and tray
     at their true poses, off workcell.yaml's."""
     wc = load_workcell()
     table = next((pose, half) for name, pose, half in static_boxes() if name == "table")
     _box(worldbody, "table", table[0][:3, 3], 2 * table[1], [0.45, 0.45, 0.47, 1])
     # The floor, a table's height below, catches whatever falls off.
-    ET.SubElement(worldbody, "geom", name="floor", type="plane", size="3 3 0.1", rgba="0.3 0.3 0.32 1",
-                  pos=_f([0.0, 0.0, -float(wc["floor_depth"])]), contype=str(WORLD_CONTYPE),
-                  conaffinity=str(WORLD_CONAFFINITY))
+    ET.SubElement(
+        worldbody,
+        "geom",
+        name="floor",
+        type="plane",
+        size="3 3 0.1",
+        rgba="0.3 0.3 0.32 1",
+        pos=_f([0.0, 0.0, -float(wc["floor_depth"])]),
+        contype=str(WORLD_CONTYPE),
+        conaffinity=str(WORLD_CONAFFINITY),
+    )
 
     col = wc["crate"]["colour"] + [1]
     T_crate = np.eye(4) if cell is None else cell.crate_transform()
@@ -160,8 +200,9 @@ def _workcell(root: ET.Element, worldbody: ET.Element, assets: Dict[str, bytes],
 
     tr = tray() if cell is None else cell.true_tray()
     tcol = wc["tray"]["colour"] + [1]
-    body = ET.SubElement(worldbody, "body", name="tray", pos=_f([*tr.center_xy, 0.0]),
-                         quat=_f(mat_to_quat(tr.rotation())))
+    body = ET.SubElement(
+        worldbody, "body", name="tray", pos=_f([*tr.center_xy, 0.0]), quat=_f(mat_to_quat(tr.rotation()))
+    )
     sx, sy = tr.size_xy
     _box(body, "tray/plate", [0, 0, tr.plate / 2], [sx, sy, tr.plate], tcol)
     rz = tr.plate + tr.rim_height / 2
@@ -177,20 +218,42 @@ def _workcell(root: ET.Element, worldbody: ET.Element, assets: Dict[str, bytes],
     top = tr.plate + tr.rim_height
     for row, colm, mid in tr.marker_cells:
         cc = tr.cell_center_local(row, colm)
-        _box(body, f"tray/marker_board{mid}", [cc[0], cc[1], tr.plate + tr.rim_height / 2],
-             [board, board, tr.rim_height], [1, 1, 1, 1])
+        _box(
+            body,
+            f"tray/marker_board{mid}",
+            [cc[0], cc[1], tr.plate + tr.rim_height / 2],
+            [board, board, tr.rim_height],
+            [1, 1, 1, 1],
+        )
         fname = f"aruco_{mid}.png"
         assets[fname] = marker_png(mid, dictionary)
         ET.SubElement(asset, "texture", name=f"aruco{mid}", type="2d", file=fname)
-        ET.SubElement(asset, "material", name=f"aruco{mid}", texture=f"aruco{mid}", specular="0", shininess="0",
-                      reflectance="0", emission="0.25")
+        ET.SubElement(
+            asset,
+            "material",
+            name=f"aruco{mid}",
+            texture=f"aruco{mid}",
+            specular="0",
+            shininess="0",
+            reflectance="0",
+            emission="0.25",
+        )
         # Visual-only plane (a plane collides as a half-space, so it never collides here).
-        ET.SubElement(body, "geom", name=f"tray/marker{mid}", type="plane", material=f"aruco{mid}",
-                      pos=_f([cc[0], cc[1], top + 0.0005]), size=_f([tr.marker_size / 2, tr.marker_size / 2, 0.01]),
-                      contype="0", conaffinity="0", group="2")
+        ET.SubElement(
+            body,
+            "geom",
+            name=f"tray/marker{mid}",
+            type="plane",
+            material=f"aruco{mid}",
+            pos=_f([cc[0], cc[1], top + 0.0005]),
+            size=_f([tr.marker_size / 2, tr.marker_size / 2, 0.01]),
+            contype="0",
+            conaffinity="0",
+            group="2",
+        )
 
 
-def _calibration_board(root: ET.Element, worldbody: ET.Element, assets: Dict[str, bytes]):
+def _calibration_board(root: ET.Element, worldbody: ET.Element, assets: dict[str, bytes]):
     """The hand-eye calibration board of workcell.yaml, visual only (it collides with nothing)."""
     from fruitpack.calibration.board import BOARD_THICKNESS, CalibrationBoard
 
@@ -200,16 +263,35 @@ def _calibration_board(root: ET.Element, worldbody: ET.Element, assets: Dict[str
     assets["calibration_board.png"] = png.tobytes()
     asset = root.find("asset")
     ET.SubElement(asset, "texture", name="calibration_board", type="2d", file="calibration_board.png")
-    ET.SubElement(asset, "material", name="calibration_board", texture="calibration_board", specular="0",
-                  shininess="0", reflectance="0", emission="0.25")
+    ET.SubElement(
+        asset,
+        "material",
+        name="calibration_board",
+        texture="calibration_board",
+        specular="0",
+        shininess="0",
+        reflectance="0",
+        emission="0.25",
+    )
     T = board.world_pose(BOARD_THICKNESS)
-    ET.SubElement(worldbody, "geom", name="calibration_board", type="plane", material="calibration_board",
-                  pos=_f(T[:3, 3]), size=_f([*(board.size / 2), 0.01]), contype="0", conaffinity="0", group="2")
+    ET.SubElement(
+        worldbody,
+        "geom",
+        name="calibration_board",
+        type="plane",
+        material="calibration_board",
+        pos=_f(T[:3, 3]),
+        size=_f([*(board.size / 2), 0.01]),
+        contype="0",
+        conaffinity="0",
+        group="2",
+    )
 
 
 def _camera(parent: ET.Element, name: str, pos, R_optical: np.ndarray, fovy: float):
-    ET.SubElement(parent, "camera", name=name, pos=_f(pos), quat=_f(mat_to_quat(R_optical @ R_OPTICAL_TO_MJCAM)),
-                  fovy=_f([fovy]))
+    ET.SubElement(
+        parent, "camera", name=name, pos=_f(pos), quat=_f(mat_to_quat(R_optical @ R_OPTICAL_TO_MJCAM)), fovy=_f([fovy])
+    )
 
 
 # --------------------------------------------------------------------------- fruit
@@ -224,19 +306,34 @@ def _field_fruit_geoms(root: ET.Element, body: ET.Element, f: FruitSpec, common:
     if f.kind == "banana":
         length, width, curvature = f.size
         cat = load_fruit_catalogue()["banana"]
-        pieces = banana_pieces(length, width, f.shape["thickness"], curvature, int(cat["segments"]),
-                               f.shape["ridges"], f.shape["phase"])
+        pieces = banana_pieces(
+            length, width, f.shape["thickness"], curvature, int(cat["segments"]), f.shape["ridges"], f.shape["phase"]
+        )
         for i, v in enumerate(pieces):
             ET.SubElement(asset, "mesh", name=f"fruit{f.id}_seg{i}", vertex=_f(v.ravel()))
-            ET.SubElement(body, "geom", dict(common, name=f"fruit{f.id}/seg{i}", type="mesh", mesh=f"fruit{f.id}_seg{i}",
-                                             rgba=rgba, mass=_f([f.mass / len(pieces)])))
+            ET.SubElement(
+                body,
+                "geom",
+                dict(
+                    common,
+                    name=f"fruit{f.id}/seg{i}",
+                    type="mesh",
+                    mesh=f"fruit{f.id}_seg{i}",
+                    rgba=rgba,
+                    mass=_f([f.mass / len(pieces)]),
+                ),
+            )
         return
     s = f.shape
-    v = round_fruit_vertices(f.size, s["lobes_k"], s["lobe_amplitude"], s["lobe_phase"], s["flat_poles"],
-                             s["pointed_poles"])
+    v = round_fruit_vertices(
+        f.size, s["lobes_k"], s["lobe_amplitude"], s["lobe_phase"], s["flat_poles"], s["pointed_poles"]
+    )
     ET.SubElement(asset, "mesh", name=f"fruit{f.id}_body", vertex=_f(v.ravel()))
-    ET.SubElement(body, "geom", dict(common, name=f"fruit{f.id}/body", type="mesh", mesh=f"fruit{f.id}_body",
-                                     rgba=rgba, mass=_f([f.mass])))
+    ET.SubElement(
+        body,
+        "geom",
+        dict(common, name=f"fruit{f.id}/body", type="mesh", mesh=f"fruit{f.id}_body", rgba=rgba, mass=_f([f.mass])),
+    )
 
 
 def _fruit_body(root: ET.Element, worldbody: ET.Element, f: FruitSpec, cell=None):
@@ -246,9 +343,15 @@ def _fruit_body(root: ET.Element, worldbody: ET.Element, f: FruitSpec, cell=None
     # ellipsoid rocks on the floor for many seconds.
     ET.SubElement(body, "joint", type="free", name=f"fruit{f.id}", damping="2e-4")
     rgba = _f(list(f.colour) + [1.0])
-    common = {"contype": str(WORLD_CONTYPE), "conaffinity": str(WORLD_CONAFFINITY), "condim": "6",
-              "friction": _f([f.friction, 0.01, 0.004]), "solref": "0.004 1", "solimp": "0.95 0.99 0.001",
-              "group": "0"}
+    common = {
+        "contype": str(WORLD_CONTYPE),
+        "conaffinity": str(WORLD_CONAFFINITY),
+        "condim": "6",
+        "friction": _f([f.friction, 0.01, 0.004]),
+        "solref": "0.004 1",
+        "solimp": "0.95 0.99 0.001",
+        "group": "0",
+    }
     if f.shape:
         _field_fruit_geoms(root, body, f, common, rgba)
     elif f.kind == "banana":
@@ -262,13 +365,26 @@ def _fruit_body(root: ET.Element, worldbody: ET.Element, f: FruitSpec, cell=None
             p = np.array([radius * np.sin(a), 0.0, radius * (1 - np.cos(a))])
             tangent_rot = rot_y(np.pi / 2 - a)  # capsule z along the arc tangent (cos a, 0, sin a)
             taper = 1.0 - 0.35 * abs(2 * (i + 0.5) / n - 1) ** 2
-            ET.SubElement(body, "geom", dict(common, name=f"fruit{f.id}/seg{i}", type="capsule", pos=_f(p),
-                                             quat=_f(mat_to_quat(tangent_rot)),
-                                             size=_f([diameter / 2 * taper, seg_len / 2]), rgba=rgba,
-                                             mass=_f([f.mass / n])))
+            ET.SubElement(
+                body,
+                "geom",
+                dict(
+                    common,
+                    name=f"fruit{f.id}/seg{i}",
+                    type="capsule",
+                    pos=_f(p),
+                    quat=_f(mat_to_quat(tangent_rot)),
+                    size=_f([diameter / 2 * taper, seg_len / 2]),
+                    rgba=rgba,
+                    mass=_f([f.mass / n]),
+                ),
+            )
     else:
-        ET.SubElement(body, "geom", dict(common, name=f"fruit{f.id}/body", type="ellipsoid", size=_f(f.size),
-                                         rgba=rgba, mass=_f([f.mass])))
+        ET.SubElement(
+            body,
+            "geom",
+            dict(common, name=f"fruit{f.id}/body", type="ellipsoid", size=_f(f.size), rgba=rgba, mass=_f([f.mass])),
+        )
     if f.kind == "banana":
         _banana_stem(body, f, common)
 
@@ -281,10 +397,20 @@ def _banana_stem(body: ET.Element, f: FruitSpec, common: dict):
     tip = np.array([radius * np.sin(a), 0.0, radius * (1 - np.cos(a))])
     tangent = np.array([np.cos(a), 0.0, np.sin(a)])
     sp = tip + tangent * (stem["length"] / 2 + 0.004)
-    ET.SubElement(body, "geom", dict(common, name=f"fruit{f.id}/stem", type="capsule", pos=_f(sp),
-                                     quat=_f(mat_to_quat(rot_y(np.pi / 2 - a))),
-                                     size=_f([stem["diameter"] / 2, stem["length"] / 2]),
-                                     rgba=_f(stem["colour"] + [1]), mass="0.002"))
+    ET.SubElement(
+        body,
+        "geom",
+        dict(
+            common,
+            name=f"fruit{f.id}/stem",
+            type="capsule",
+            pos=_f(sp),
+            quat=_f(mat_to_quat(rot_y(np.pi / 2 - a))),
+            size=_f([stem["diameter"] / 2, stem["length"] / 2]),
+            rgba=_f(stem["colour"] + [1]),
+            mass="0.002",
+        ),
+    )
 
 
 def fruit_pad_pairs(contact: ET.Element, worldbody: ET.Element, scene: SceneSpec):
@@ -297,15 +423,23 @@ def fruit_pad_pairs(contact: ET.Element, worldbody: ET.Element, scene: SceneSpec
     for g in worldbody.iter("geom"):
         name = g.get("name", "")
         if name.startswith("fruit") and "/" in name:
-            fruit_geoms.setdefault(int(name[5:name.index("/")]), []).append(name)
+            fruit_geoms.setdefault(int(name[5 : name.index("/")]), []).append(name)
     cat = load_fruit_catalogue()
     for f in scene.fruits:
         mu = f.pad_friction
         torsion = 2.0 / 3.0 * mu * float(cat[f.kind]["pad_patch_radius"])
         for geom in fruit_geoms.get(f.id, []):
             for pad in PAD_GEOMS:
-                ET.SubElement(contact, "pair", geom1=geom, geom2=pad, condim="4",
-                              friction=_f([mu, mu, torsion, 1e-4, 1e-4]), solref=PAD_SOLREF, solimp=PAD_SOLIMP)
+                ET.SubElement(
+                    contact,
+                    "pair",
+                    geom1=geom,
+                    geom2=pad,
+                    condim="4",
+                    friction=_f([mu, mu, torsion, 1e-4, 1e-4]),
+                    solref=PAD_SOLREF,
+                    solimp=PAD_SOLIMP,
+                )
 
 
 # --------------------------------------------------------------------------- assembly
@@ -320,8 +454,8 @@ def free_hand_bodies(root: ET.Element, worldbody: ET.Element, urdf_text: str) ->
     body `hand_target` that the trial moves: a mocap body itself has no velocity, so pads on it
     would hold a fruit back by friction instead of carrying it."""
     urdf = ET.fromstring(urdf_text)
-    links = {l.get("name"): l for l in urdf.findall("link")}
-    children: Dict[str, List[ET.Element]] = {}
+    links = {link.get("name"): link for link in urdf.findall("link")}
+    children: dict[str, list[ET.Element]] = {}
     for j in urdf.findall("joint"):
         children.setdefault(j.find("parent").get("link"), []).append(j)
     quat = _f(mat_to_quat(np.diag([1.0, -1.0, -1.0])))
@@ -339,9 +473,14 @@ def free_hand_bodies(root: ET.Element, worldbody: ET.Element, urdf_text: str) ->
     return hand
 
 
-def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
-               timestep: float = 0.001, robot: str = "arm",
-               calibration_board: bool = False, cell=None) -> Tuple[str, Dict[str, bytes]]:
+def build_mjcf(
+    scene: SceneSpec,
+    true_mount_offset: np.ndarray | None = None,
+    timestep: float = 0.001,
+    robot: str = "arm",
+    calibration_board: bool = False,
+    cell=None,
+) -> tuple[str, dict[str, bytes]]:
     """MJCF text and its in-memory assets for one scene, with the Panda (`arm`) or only its
     hand floating free (`free_hand`, for grasp trials), and optionally the hand-eye
     calibration board on the table. `cell` (sim.realism.CellDraw, the field profile) moves
@@ -356,20 +495,34 @@ def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
     # cone; with them the slip threshold is the cone's within 20 % (test_grip_slip). impratio:
     # with the default 1 a pile of peaches still creeps after 8 s (test_sim_world's settling);
     # with 5 it settles, and the grip's slip threshold stays within the 20 %.
-    ET.SubElement(root, "option", timestep=_f([timestep]), integrator="implicitfast", cone="elliptic",
-                  impratio=str(IMPRATIO), noslip_iterations=str(NOSLIP_ITERATIONS))
+    ET.SubElement(
+        root,
+        "option",
+        timestep=_f([timestep]),
+        integrator="implicitfast",
+        cone="elliptic",
+        impratio=str(IMPRATIO),
+        noslip_iterations=str(NOSLIP_ITERATIONS),
+    )
     visual = ET.SubElement(root, "visual")
     ET.SubElement(visual, "global", offwidth=str(cam["width"]), offheight=str(cam["height"]))
     ET.SubElement(visual, "quality", shadowsize="0", offsamples="0")
     light = scene.light
-    ET.SubElement(visual, "headlight", ambient=_f([light.ambient] * 3), diffuse=_f([0.25] * 3),
-                  specular="0 0 0")
+    ET.SubElement(visual, "headlight", ambient=_f([light.ambient] * 3), diffuse=_f([0.25] * 3), specular="0 0 0")
     ET.SubElement(visual, "map", znear="0.005", zfar="20")
     ET.SubElement(root, "asset")
-    assets: Dict[str, bytes] = {}
+    assets: dict[str, bytes] = {}
     worldbody = ET.SubElement(root, "worldbody")
-    ET.SubElement(worldbody, "light", name="sun", directional="true", castshadow="false",
-                  dir=_f(light.direction), diffuse=_f([light.diffuse] * 3), specular="0.1 0.1 0.1")
+    ET.SubElement(
+        worldbody,
+        "light",
+        name="sun",
+        directional="true",
+        castshadow="false",
+        dir=_f(light.direction),
+        diffuse=_f([light.diffuse] * 3),
+        specular="0.1 0.1 0.1",
+    )
     _workcell(root, worldbody, assets, cell)
     if calibration_board:
         _calibration_board(root, worldbody, assets)
@@ -381,8 +534,9 @@ def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
         if cell is not None:
             offset = offset @ cell.camera_mount
         T_mount = camera_mount_matrix(offset)
-        cam_body = ET.SubElement(link8, "body", name="camera_link", pos=_f(T_mount[:3, 3]),
-                                 quat=_f(mat_to_quat(T_mount[:3, :3])))
+        cam_body = ET.SubElement(
+            link8, "body", name="camera_link", pos=_f(T_mount[:3, 3]), quat=_f(mat_to_quat(T_mount[:3, :3]))
+        )
         ET.SubElement(cam_body, "site", name="camera_link", size="0.005", rgba="0 0 1 0.5", group="3")
         _camera(cam_body, "wrist", [0, 0, 0], R_LINK_TO_OPTICAL, cam["fovy_deg"])
     else:
@@ -409,16 +563,34 @@ def build_mjcf(scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None,
     # Fingers: a position servo on the half-opening, force-limited at run time, and a force
     # motor that holds a grasp (GripperModel explains the factor 2).
     g = load_gripper_params()
-    ET.SubElement(actuator, "position", name="gripper", joint="panda_finger_joint1", kp="2000", kv="20",
-                  forcerange=_f([-2 * g.finger_force_max, 2 * g.finger_force_max]),
-                  ctrlrange=_f([0.0, g.max_opening / 2]))
-    ET.SubElement(actuator, "motor", name="gripper_force", joint="panda_finger_joint1",
-                  ctrlrange=_f([-2 * g.finger_force_max, 0.0]))
+    ET.SubElement(
+        actuator,
+        "position",
+        name="gripper",
+        joint="panda_finger_joint1",
+        kp="2000",
+        kv="20",
+        forcerange=_f([-2 * g.finger_force_max, 2 * g.finger_force_max]),
+        ctrlrange=_f([0.0, g.max_opening / 2]),
+    )
+    ET.SubElement(
+        actuator,
+        "motor",
+        name="gripper_force",
+        joint="panda_finger_joint1",
+        ctrlrange=_f([-2 * g.finger_force_max, 0.0]),
+    )
     equality = root.find("equality")
     if equality is None:
         equality = ET.SubElement(root, "equality")
-    ET.SubElement(equality, "joint", joint1="panda_finger_joint2", joint2="panda_finger_joint1",
-                  polycoef="0 1 0 0 0", solref="0.002 1")
+    ET.SubElement(
+        equality,
+        "joint",
+        joint1="panda_finger_joint2",
+        joint2="panda_finger_joint1",
+        polycoef="0 1 0 0 0",
+        solref="0.002 1",
+    )
     contact = ET.SubElement(root, "contact")
     ET.SubElement(contact, "exclude", body1="panda_leftfinger", body2="panda_rightfinger")
     fruit_pad_pairs(contact, worldbody, scene)

@@ -16,8 +16,7 @@ from __future__ import annotations
 import copy
 import zlib
 from dataclasses import dataclass, replace
-from functools import lru_cache
-from typing import Optional
+from functools import cache
 
 import numpy as np
 import yaml
@@ -37,7 +36,7 @@ def check_realism(realism: str) -> str:
     return realism
 
 
-@lru_cache(maxsize=None)
+@cache
 def _load() -> dict:
     with open(paths.require(REALISM_PATH)) as f:
         return yaml.safe_load(f)
@@ -125,17 +124,31 @@ def draw_cell(fruit: str, count: int, seed: int) -> CellDraw:
     # The crate lies anywhere within its fixture's tolerance (workcell.yaml, which the pipeline
     # keeps the robot clear of): that one figure, not a second copy here.
     tr, cr = cfg["tray"], load_workcell()["crate"]["placement_tolerance"]
-    tray_offset = np.array([*rng.uniform(-tr["translation_max"], tr["translation_max"], 2),
-                            np.radians(rng.uniform(-tr["yaw_max_deg"], tr["yaw_max_deg"]))])
-    crate_offset = np.array([*rng.uniform(-cr["position"], cr["position"], 2),
-                             np.radians(rng.uniform(-cr["yaw_deg"], cr["yaw_deg"]))])
+    tray_offset = np.array(
+        [
+            *rng.uniform(-tr["translation_max"], tr["translation_max"], 2),
+            np.radians(rng.uniform(-tr["yaw_max_deg"], tr["yaw_max_deg"])),
+        ]
+    )
+    crate_offset = np.array(
+        [*rng.uniform(-cr["position"], cr["position"], 2), np.radians(rng.uniform(-cr["yaw_deg"], cr["yaw_deg"]))]
+    )
     enc = cfg["joint_encoders"]
     encoder_offset = rng.normal(scale=enc["offset_sigma_rad"], size=7)
     col = cfg["colour"]
     exposure = float(rng.uniform(*col["exposure_gain"]))
     balance = 1.0 + rng.uniform(-col["white_balance"], col["white_balance"], 3)
-    return CellDraw(mount, tray_offset, crate_offset, encoder_offset, float(enc["noise_sigma_rad"]), exposure,
-                    balance, float(col["noise_sigma"]), dict(cfg["depth"]))
+    return CellDraw(
+        mount,
+        tray_offset,
+        crate_offset,
+        encoder_offset,
+        float(enc["noise_sigma_rad"]),
+        exposure,
+        balance,
+        float(col["noise_sigma"]),
+        dict(cfg["depth"]),
+    )
 
 
 def draw_light(fruit: str, count: int, seed: int):
@@ -157,5 +170,5 @@ def provenance(realism: str) -> dict:
     return {"realism": check_realism(realism), "code_version": code_version(), "generator_version": GENERATOR_VERSION}
 
 
-def cell_for(realism: str, fruit: str, count: int, seed: int) -> Optional[CellDraw]:
+def cell_for(realism: str, fruit: str, count: int, seed: int) -> CellDraw | None:
     return draw_cell(fruit, count, seed) if check_realism(realism) == "field" else None

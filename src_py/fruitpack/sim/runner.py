@@ -8,7 +8,6 @@ tests against (SPEC "fault hooks")."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Dict, List, Optional
 
 import mujoco
 import numpy as np
@@ -16,19 +15,28 @@ import numpy as np
 from fruitpack.robot.params import load_gripper_params, load_robot_params
 from fruitpack.sim.damage import DamageRecorder, FruitDamage
 from fruitpack.sim.driver import ArmDriver, GripperModel
-from fruitpack.sim.realism import check_realism
 from fruitpack.sim.franka_safety import CollisionReflex, CollisionThresholds, SafetyState, torque_limited_command
+from fruitpack.sim.realism import check_realism
 from fruitpack.sim.world import Frame, SimWorld
 from fruitpack.workcell import crate, tray
 
-FAULTS = ("freeze_camera", "stop_joint_states", "nan_depth", "zero_depth", "slip_held_fruit",
-          # applied where the frames are published (sim_node): no frames at all, frames without
-          # camera_info, frames stamped CAMERA_STAMP_SHIFT_S in the past or in the future
-          "stop_camera", "drop_camera_info", "stale_camera_stamps", "future_camera_stamps",
-          # the tray's first ArUco marker covered (plain white), as by a leaf or a hand
-          "hide_tray_marker",
-          # colour and depth published under encodings that do not match their data (sim_node)
-          "wrong_camera_encodings")
+FAULTS = (
+    "freeze_camera",
+    "stop_joint_states",
+    "nan_depth",
+    "zero_depth",
+    "slip_held_fruit",
+    # applied where the frames are published (sim_node): no frames at all, frames without
+    # camera_info, frames stamped CAMERA_STAMP_SHIFT_S in the past or in the future
+    "stop_camera",
+    "drop_camera_info",
+    "stale_camera_stamps",
+    "future_camera_stamps",
+    # the tray's first ArUco marker covered (plain white), as by a leaf or a hand
+    "hide_tray_marker",
+    # colour and depth published under encodings that do not match their data (sim_node)
+    "wrong_camera_encodings",
+)
 CAMERA_STAMP_SHIFT_S = 5.0
 MOVING_JOINT_SPEED = 1e-4  # rad/s: a commanded joint velocity above this moves the arm
 
@@ -36,7 +44,7 @@ MOVING_JOINT_SPEED = 1e-4  # rad/s: a commanded joint velocity above this moves 
 @dataclass
 class JointStateSample:
     stamp: float
-    names: List[str]
+    names: list[str]
     position: np.ndarray
     velocity: np.ndarray
     effort: np.ndarray
@@ -49,8 +57,8 @@ class FruitTruth:
     position: np.ndarray
     quat_wxyz: np.ndarray
     location: str  # crate | tray | gripper | floor | other
-    cell: Optional[tuple] = None
-    damage: Optional[FruitDamage] = None  # grip force and impacts since the scene was installed
+    cell: tuple | None = None
+    damage: FruitDamage | None = None  # grip force and impacts since the scene was installed
 
 
 @dataclass
@@ -61,14 +69,23 @@ class RunnerStats:
     refused_in_reflex: int = 0  # valid commands refused while the arm waited for error recovery
     arm_contact_steps: int = 0  # steps with the arm, hand or camera (not the fingers) touching the workcell
     last_arm_contact: str = ""  # "robot geom / workcell geom" of the latest such contact
-    faults: Dict[str, bool] = field(default_factory=lambda: {f: False for f in FAULTS})
+    faults: dict[str, bool] = field(default_factory=lambda: {f: False for f in FAULTS})
 
 
 class SimRunner:
-    def __init__(self, fruit: str = "apple", count: int = 15, seed: int = 0, command_timeout: float = 0.02,
-                 ideal_depth: bool = False, true_mount_offset: Optional[np.ndarray] = None, layout: str = "random",
-                 calibration_board: bool = False, collision_reflex: Optional[bool] = None,
-                 realism: str = "nominal"):
+    def __init__(
+        self,
+        fruit: str = "apple",
+        count: int = 15,
+        seed: int = 0,
+        command_timeout: float = 0.02,
+        ideal_depth: bool = False,
+        true_mount_offset: np.ndarray | None = None,
+        layout: str = "random",
+        calibration_board: bool = False,
+        collision_reflex: bool | None = None,
+        realism: str = "nominal",
+    ):
         """realism: the scenes' profile (sim.realism), `field` draws each scene's true cell;
         collision_reflex: the Panda's reflex at franka_control's collision thresholds (False:
         the arm pushes on up to its torque limits); None: as the profile has it, on in `field`
@@ -96,9 +113,16 @@ class SimRunner:
 
     def build_scene(self, fruit: str, count: int, seed: int):
         """A new settled world, not yet installed (slow: the node does this outside its lock)."""
-        world = SimWorld.build(fruit, count, seed, layout=self.layout, realism=self.realism,
-                               ideal_depth=self.ideal_depth,
-                               true_mount_offset=self.true_mount_offset, calibration_board=self.calibration_board)
+        world = SimWorld.build(
+            fruit,
+            count,
+            seed,
+            layout=self.layout,
+            realism=self.realism,
+            ideal_depth=self.ideal_depth,
+            true_mount_offset=self.true_mount_offset,
+            calibration_board=self.calibration_board,
+        )
         settle = world.settle()
         world.sleep_at_rest()
         return world, settle
@@ -115,9 +139,14 @@ class SimRunner:
         self.driver = ArmDriver(self.robot.velocity_max, self.command_timeout)
         g = self.gripper_params
         self.gripper = GripperModel(world.model, world.data, g.max_opening, g.finger_speed_max, g.finger_force_max)
-        self.damage = DamageRecorder(world.model, world._geom_to_fruit, world.fruit_body_ids,
-                                     [f.kind for f in world.scene.fruits], [f.mass for f in world.scene.fruits],
-                                     world.crate_transform)
+        self.damage = DamageRecorder(
+            world.model,
+            world._geom_to_fruit,
+            world.fruit_body_ids,
+            [f.kind for f in world.scene.fruits],
+            [f.mass for f in world.scene.fruits],
+            world.crate_transform,
+        )
         # The field profile's joint encoders: an offset per scene and noise per sample.
         cell = world.cell
         self._encoder_offset = np.zeros(self.driver.dof) if cell is None else cell.encoder_offset[: self.driver.dof]
@@ -135,7 +164,7 @@ class SimRunner:
         self._marker_backup = None
         for f in FAULTS:
             self.stats.faults[f] = False
-        self._frozen_frame: Optional[Frame] = None
+        self._frozen_frame: Frame | None = None
         s = world.scene
         self.scene_id = (s.fruit, s.count, s.seed)
 
@@ -162,7 +191,8 @@ class SimRunner:
             d = w.data
             self._gravity_load = d.qfrc_gravcomp[w.arm_dof_adr].copy()
             w.data.ctrl[: self.driver.dof] = torque_limited_command(
-                v, d.qvel[w.arm_dof_adr], self._gravity_load, self._servo_kv, self.robot.effort_max)
+                v, d.qvel[w.arm_dof_adr], self._gravity_load, self._servo_kv, self.robot.effort_max
+            )
         self.gripper.update(self.dt)
         if self.stats.faults["slip_held_fruit"]:
             self._make_held_fruit_slip()
@@ -172,7 +202,7 @@ class SimRunner:
         self._record_arm_contacts()
         self.stats.steps += 1
 
-    def command(self, values) -> Optional[str]:
+    def command(self, values) -> str | None:
         if self.reflex.in_reflex:
             reason = self.driver.validate(values)
             if reason is not None:
@@ -234,14 +264,14 @@ class SimRunner:
             self.reflex.observe(*self.external_forces())
         return self.reflex.state()
 
-    def error_recovery(self) -> Optional[str]:
+    def error_recovery(self) -> str | None:
         """franka_control's error_recovery: leaves REFLEX (always succeeds, as on the robot; a
         contact still pressing trips the reflex again at the next step)."""
         self.reflex.recover()
         self.driver.reset()
         return None
 
-    def set_joint_positions(self, q) -> Optional[str]:
+    def set_joint_positions(self, q) -> str | None:
         """Put the arm at rest at q (simulation set-up; commands are cleared)."""
         q = np.asarray(q, dtype=float)
         if q.shape != (self.driver.dof,) or not np.all(np.isfinite(q)):
@@ -262,10 +292,15 @@ class SimRunner:
         tau = w.data.actuator_force[: self.driver.dof] + self._gravity_load
         fingers = self.gripper.finger_positions()
         names = list(self.robot.joint_names) + ["panda_finger_joint1", "panda_finger_joint2"]
-        return JointStateSample(self.time, names, np.concatenate([q, fingers]), np.concatenate([v, [0.0, 0.0]]),
-                                np.concatenate([tau, [0.0, 0.0]]))
+        return JointStateSample(
+            self.time,
+            names,
+            np.concatenate([q, fingers]),
+            np.concatenate([v, [0.0, 0.0]]),
+            np.concatenate([tau, [0.0, 0.0]]),
+        )
 
-    def set_fault(self, name: str, enabled: bool) -> Optional[str]:
+    def set_fault(self, name: str, enabled: bool) -> str | None:
         if name not in FAULTS:
             return f"unknown fault '{name}'; known: {', '.join(FAULTS)}"
         self.stats.faults[name] = enabled
@@ -297,7 +332,7 @@ class SimRunner:
         mujoco.mj_copyData(snap, self.world.model, self.world.data)
         return snap
 
-    def render(self, renderer=None, data: Optional[mujoco.MjData] = None, with_instances: bool = True) -> Frame:
+    def render(self, renderer=None, data: mujoco.MjData | None = None, with_instances: bool = True) -> Frame:
         """The wrist camera's frame, with the camera faults applied."""
         # Rendered even while frozen: the camera's frame rate (and the sim's speed) stay as they are.
         if renderer is None:
@@ -309,15 +344,14 @@ class SimRunner:
                 self._frozen_frame = frame  # the scene as it was: the depth faults still apply on top
             frame = self._frozen_frame
         if self.stats.faults["nan_depth"] or self.stats.faults["zero_depth"]:
-            frame = replace(frame, depth=np.full_like(frame.depth, np.nan if self.stats.faults["nan_depth"]
-                                                                  else 0.0))
+            frame = replace(frame, depth=np.full_like(frame.depth, np.nan if self.stats.faults["nan_depth"] else 0.0))
         return frame
 
     # ----------------------------------------------------------------- ground truth
-    def _held_fruit(self) -> List[int]:
+    def _held_fruit(self) -> list[int]:
         """Fruit touching both finger pads."""
         w = self.world
-        touching: Dict[int, set] = {}
+        touching: dict[int, set] = {}
         left = mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, "panda_leftfinger")
         right = mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, "panda_rightfinger")
         for k in range(w.data.ncon):
@@ -337,8 +371,9 @@ class SimRunner:
             return
         if self._friction_backup is None:
             self._friction_backup = w.model.pair_friction.copy()
-        fruit_pairs = np.isin(w._geom_to_fruit[w.model.pair_geom1], held) | \
-            np.isin(w._geom_to_fruit[w.model.pair_geom2], held)
+        fruit_pairs = np.isin(w._geom_to_fruit[w.model.pair_geom1], held) | np.isin(
+            w._geom_to_fruit[w.model.pair_geom2], held
+        )
         # Sliding and torsional friction scaled down to a sliding coefficient of 0.02 (again each
         # step while held: from then on the factor is 1).
         pf = w.model.pair_friction
@@ -357,8 +392,13 @@ class SimRunner:
         m = world.model
         body_names = [m.body(int(b)).name for b in m.geom_bodyid]
         names = [m.geom(g).name for g in range(m.ngeom)]
-        arm = np.array([(b.startswith("panda_") and b not in ("panda_link0", "panda_leftfinger", "panda_rightfinger"))
-                        or b == "camera_link" for b in body_names])
+        arm = np.array(
+            [
+                (b.startswith("panda_") and b not in ("panda_link0", "panda_leftfinger", "panda_rightfinger"))
+                or b == "camera_link"
+                for b in body_names
+            ]
+        )
         workcell = np.array([n == "table" or n.startswith("crate/") or n.startswith("tray/") for n in names])
         return arm, workcell
 
@@ -383,8 +423,13 @@ class SimRunner:
             if not self._robot_geoms[a]:
                 a, b = b, a
             other = m.geom(b).name or m.body(int(m.geom_bodyid[b])).name
-            found.append((float(local[0]), f"{m.body(int(m.geom_bodyid[a])).name} / {other} {local[0]:.0f} N, "
-                                           f"up {on_robot[2]:+.0f} N, at {1000 * (c.pos[2] - tcp_z):+.0f} mm"))
+            found.append(
+                (
+                    float(local[0]),
+                    f"{m.body(int(m.geom_bodyid[a])).name} / {other} {local[0]:.0f} N, "
+                    f"up {on_robot[2]:+.0f} N, at {1000 * (c.pos[2] - tcp_z):+.0f} mm",
+                )
+            )
         found.sort(key=lambda f: -f[0])
         return "; ".join(text for _, text in found[:most])
 
@@ -394,8 +439,9 @@ class SimRunner:
         if n == 0:
             return
         g = d.contact.geom[:n]
-        hit = (self._arm_geoms[g[:, 0]] & self._workcell_geoms[g[:, 1]]) | \
-              (self._arm_geoms[g[:, 1]] & self._workcell_geoms[g[:, 0]])
+        hit = (self._arm_geoms[g[:, 0]] & self._workcell_geoms[g[:, 1]]) | (
+            self._arm_geoms[g[:, 1]] & self._workcell_geoms[g[:, 0]]
+        )
         if hit.any():
             self.stats.arm_contact_steps += 1
             a, b = (int(v) for v in g[int(np.argmax(hit))])
@@ -404,7 +450,7 @@ class SimRunner:
             m = self.world.model
             self.stats.last_arm_contact = f"{m.geom(a).name or m.body(int(m.geom_bodyid[a])).name} / {m.geom(b).name}"
 
-    def ground_truth(self) -> List[FruitTruth]:
+    def ground_truth(self) -> list[FruitTruth]:
         w = self.world
         pos, quat = w.fruit_positions(), w.fruit_quats()
         lo, hi = crate().inner_bounds()

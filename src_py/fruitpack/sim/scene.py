@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import zlib
 from dataclasses import asdict, dataclass, field
-from typing import List, Optional
 
 import numpy as np
 
@@ -21,14 +20,14 @@ from fruitpack.workcell import FRUIT_KINDS, crate, load_fruit_catalogue, tray
 class FruitSpec:
     id: int
     kind: str
-    size: List[float]  # ellipsoid half-axes (x, y, z); banana: [length, diameter, curvature]
+    size: list[float]  # ellipsoid half-axes (x, y, z); banana: [length, diameter, curvature]
     mass: float
     friction: float
-    colour: List[float]
-    drop_pos: List[float]
-    drop_quat: List[float]  # w x y z
+    colour: list[float]
+    drop_pos: list[float]
+    drop_quat: list[float]  # w x y z
     pad_friction: float = 0.0  # skin on the finger pads (fruit.yaml pad_friction)
-    shape: Optional[dict] = None  # field profile: the irregular shape's parameters (sim.fruit_shapes)
+    shape: dict | None = None  # field profile: the irregular shape's parameters (sim.fruit_shapes)
 
     @property
     def bounding_radius(self) -> float:
@@ -56,7 +55,7 @@ class FruitSpec:
 
 @dataclass
 class LightSpec:
-    direction: List[float]
+    direction: list[float]
     diffuse: float
     ambient: float
 
@@ -69,7 +68,7 @@ class SceneSpec:
     generator_version: int = GENERATOR_VERSION
     layout: str = "random"  # random: anywhere in the crate; walls: every fruit dropped against a wall
     realism: str = "nominal"  # sim.realism.REALISMS
-    fruits: List[FruitSpec] = field(default_factory=list)
+    fruits: list[FruitSpec] = field(default_factory=list)
     light: LightSpec = None
 
     def to_dict(self) -> dict:
@@ -81,18 +80,18 @@ def _rng(fruit: str, count: int, seed: int) -> np.random.Generator:
     return np.random.default_rng([GENERATOR_VERSION, zlib.crc32(fruit.encode()), count, seed])
 
 
-def _random_quat(rng: np.random.Generator) -> List[float]:
+def _random_quat(rng: np.random.Generator) -> list[float]:
     q = rng.normal(size=4)
     q /= np.linalg.norm(q)
     return [float(v) for v in q]
 
 
-def _overlap(p: np.ndarray, f: "FruitSpec", other: "FruitSpec") -> bool:
+def _overlap(p: np.ndarray, f: FruitSpec, other: FruitSpec) -> bool:
     gap = np.abs(p - np.asarray(other.drop_pos))
     return bool(np.all(gap < f.half_extent + other.half_extent + 0.002))
 
 
-def _yaw_tilt_quat(yaw: float, roll: float) -> List[float]:
+def _yaw_tilt_quat(yaw: float, roll: float) -> list[float]:
     """w x y z of Rz(yaw) Rx(roll)."""
     cy, sy, cr, sr = np.cos(yaw / 2), np.sin(yaw / 2), np.cos(roll / 2), np.sin(roll / 2)
     return [float(cy * cr), float(cy * sr), float(sy * sr), float(sy * cr)]
@@ -109,8 +108,11 @@ def _sample_fruit(i: int, fruit: str, cat: dict, rng: np.random.Generator) -> Fr
     base = np.array(colours[rng.integers(len(colours))], float)
     colour = list(np.clip(base + rng.normal(scale=0.04, size=3), 0.0, 1.0))
     if cat["shape"] == "banana":
-        size = [float(rng.uniform(*cat["length"])), float(rng.uniform(*cat["diameter"])),
-                float(rng.uniform(*cat["curvature"]))]
+        size = [
+            float(rng.uniform(*cat["length"])),
+            float(rng.uniform(*cat["diameter"])),
+            float(rng.uniform(*cat["curvature"])),
+        ]
     else:
         d = float(rng.uniform(*cat["diameter"]))
         r = float(rng.uniform(*cat["height_ratio"]))
@@ -124,8 +126,17 @@ def _sample_fruit(i: int, fruit: str, cat: dict, rng: np.random.Generator) -> Fr
     # Quantities added after generator version 1 take their nominal value and draw nothing, so
     # a nominal scene keeps every draw it had (the field profile draws them from its own stream).
     pad_friction = float(np.mean(cat["pad_friction"]))
-    return FruitSpec(id=i, kind=fruit, size=size, mass=mass, friction=friction, colour=[float(c) for c in colour],
-                     drop_pos=[0.0, 0.0, 0.0], drop_quat=quat, pad_friction=pad_friction)
+    return FruitSpec(
+        id=i,
+        kind=fruit,
+        size=size,
+        mass=mass,
+        friction=friction,
+        colour=[float(c) for c in colour],
+        drop_pos=[0.0, 0.0, 0.0],
+        drop_quat=quat,
+        pad_friction=pad_friction,
+    )
 
 
 def _field_fruit(f: FruitSpec, cat: dict, cfg: dict, rng: np.random.Generator) -> FruitSpec:
@@ -144,9 +155,13 @@ def _field_fruit(f: FruitSpec, cat: dict, cfg: dict, rng: np.random.Generator) -
     nominal_volume = (np.mean(cat["diameter"]) / 2.0) ** 3 * np.mean(cat["height_ratio"])
     f.size = [a, d / 2.0, d / 2.0 * ratio]
     f.mass = f.mass * float(a * (d / 2.0) * (d / 2.0 * ratio) / nominal_volume)  # the nominal density
-    f.shape = {"lobes_k": int(cfg["lobes"]["k"]), "lobe_amplitude": float(rng.uniform(0, cfg["lobes"]["amplitude"])),
-               "lobe_phase": float(rng.uniform(0, 2 * np.pi)), "flat_poles": float(rng.uniform(0, cfg["flat_poles"])),
-               "pointed_poles": float(rng.uniform(0, cfg.get("pointed_poles", 0.0)))}
+    f.shape = {
+        "lobes_k": int(cfg["lobes"]["k"]),
+        "lobe_amplitude": float(rng.uniform(0, cfg["lobes"]["amplitude"])),
+        "lobe_phase": float(rng.uniform(0, 2 * np.pi)),
+        "flat_poles": float(rng.uniform(0, cfg["flat_poles"])),
+        "pointed_poles": float(rng.uniform(0, cfg.get("pointed_poles", 0.0))),
+    }
     return f
 
 
@@ -172,7 +187,7 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", real
     spec = SceneSpec(fruit=fruit, count=count, seed=seed, layout=layout, realism=realism)
     box = crate()
     lo, hi = box.inner_bounds()
-    placed: List[FruitSpec] = []
+    placed: list[FruitSpec] = []
     for i in range(count):
         f = _sample_fruit(i, fruit, cat, rng)
         if field:
@@ -184,8 +199,13 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", real
         wall = int(rng.integers(4)) if layout == "walls" else -1
         corner = int(rng.integers(4)) if layout == "corners" else -1
         for _ in range(400):
-            p = np.array([rng.uniform(lo[0] + margin_xy[0], hi[0] - margin_xy[0]),
-                          rng.uniform(lo[1] + margin_xy[1], hi[1] - margin_xy[1]), z])
+            p = np.array(
+                [
+                    rng.uniform(lo[0] + margin_xy[0], hi[0] - margin_xy[0]),
+                    rng.uniform(lo[1] + margin_xy[1], hi[1] - margin_xy[1]),
+                    z,
+                ]
+            )
             if wall >= 0:  # against the wall: x (walls 0, 1) or y (walls 2, 3) at its limit
                 axis, side = divmod(wall, 2)
                 p[axis] = hi[axis] - margin_xy[axis] - 1e-3 if side else lo[axis] + margin_xy[axis] + 1e-3
@@ -209,8 +229,11 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", real
     spec.fruits = placed
     d = rng.normal(size=3)
     d[2] = -abs(d[2]) - 1.0
-    spec.light = LightSpec(direction=[float(v) for v in d / np.linalg.norm(d)],
-                           diffuse=float(rng.uniform(0.5, 0.8)), ambient=float(rng.uniform(0.25, 0.45)))
+    spec.light = LightSpec(
+        direction=[float(v) for v in d / np.linalg.norm(d)],
+        diffuse=float(rng.uniform(0.5, 0.8)),
+        ambient=float(rng.uniform(0.25, 0.45)),
+    )
     if field:
         direction, diffuse, ambient = draw_light(fruit, count, seed)
         spec.light = LightSpec([float(v) for v in direction], diffuse, ambient)

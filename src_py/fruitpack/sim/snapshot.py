@@ -23,7 +23,9 @@ def write_frame(out: Path, frame) -> None:
     cv2.imwrite(str(out / "instances.png"), frame.instances.astype(np.uint16))
 
 
-def take_snapshot(fruit: str, count: int, seed: int, out: Path, ideal_depth: bool = False, camera: str = "top_view") -> dict:
+def take_snapshot(
+    fruit: str, count: int, seed: int, out: Path, ideal_depth: bool = False, camera: str = "top_view"
+) -> dict:
     t0 = time.perf_counter()
     world = SimWorld.build(fruit, count, seed, ideal_depth=ideal_depth)
     settle = world.settle()
@@ -37,19 +39,35 @@ def take_snapshot(fruit: str, count: int, seed: int, out: Path, ideal_depth: boo
     scene = {
         "generator_version": world.scene.generator_version,
         "crate_inner_size": crate().inner_size.tolist(),  # an input of the scene, from workcell.yaml
-        "fruit": fruit, "count": count, "seed": seed,
+        "fruit": fruit,
+        "count": count,
+        "seed": seed,
         "fruits": world.ground_truth(),
-        "tray_cells": [{"row": r, "col": c, "position": t.cell_center_world(r, c).tolist()}
-                       for r, c in t.fruit_cells()],
+        "tray_cells": [
+            {"row": r, "col": c, "position": t.cell_center_world(r, c).tolist()} for r, c in t.fruit_cells()
+        ],
         "tray_pose": t.pose().tolist(),
-        "camera": {"name": camera, "pose_world_optical": frame.camera_pose.tolist(), "width": K.width,
-                   "height": K.height, "K": K.K.tolist(), "depth_unit": "mm (16-bit PNG), 0 = no depth",
-                   "ideal_depth": ideal_depth},
+        "camera": {
+            "name": camera,
+            "pose_world_optical": frame.camera_pose.tolist(),
+            "width": K.width,
+            "height": K.height,
+            "K": K.K.tolist(),
+            "depth_unit": "mm (16-bit PNG), 0 = no depth",
+            "ideal_depth": ideal_depth,
+        },
         "scene_spec": world.scene.to_dict(),
     }
     (out / "scene.json").write_text(json.dumps(scene, indent=1) + "\n")
     world.close()
-    return {"fruit": fruit, "count": count, "seed": seed, "settled": bool(settle["settled"]),
-            "max_speed_mm_s": settle["max_speed_mm_s"], "inside_crate": int(world.inside_crate().sum()),
-            "max_penetration_mm": world.max_penetration() * 1000.0, "visible_fruit": visible,
-            "settle_s": settle_s}
+    return {
+        "fruit": fruit,
+        "count": count,
+        "seed": seed,
+        "settled": bool(settle["settled"]),
+        "max_speed_mm_s": settle["max_speed_mm_s"],
+        "inside_crate": int(world.inside_crate().sum()),
+        "max_penetration_mm": world.max_penetration() * 1000.0,
+        "visible_fruit": visible,
+        "settle_s": settle_s,
+    }

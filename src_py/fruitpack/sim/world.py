@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Dict, List, Optional
 
 import cv2
 import mujoco
@@ -29,7 +28,7 @@ class CameraIntrinsics:
     cy: float
 
     @staticmethod
-    def from_fovy(width: int, height: int, fovy_deg: float) -> "CameraIntrinsics":
+    def from_fovy(width: int, height: int, fovy_deg: float) -> CameraIntrinsics:
         f = (height / 2.0) / np.tan(np.radians(fovy_deg) / 2.0)
         # OpenGL pixel centres: the image plane's edges are at -0.5 and W - 0.5.
         return CameraIntrinsics(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0)
@@ -55,10 +54,18 @@ class DepthModel:
     ideal: bool = False
 
     @staticmethod
-    def from_config(ideal: bool = False) -> "DepthModel":
+    def from_config(ideal: bool = False) -> DepthModel:
         c = load_workcell()["camera"]
-        return DepthModel(c["min_depth"], c["max_depth"], c["noise_base"], c["noise_per_m"], c["edge_jump"],
-                          c["edge_dropout"], c["random_dropout"], ideal)
+        return DepthModel(
+            c["min_depth"],
+            c["max_depth"],
+            c["noise_base"],
+            c["noise_per_m"],
+            c["edge_jump"],
+            c["edge_dropout"],
+            c["random_dropout"],
+            ideal,
+        )
 
     def sigma(self, z: np.ndarray) -> np.ndarray:
         return self.noise_base + self.noise_per_m * z
@@ -77,7 +84,7 @@ class DepthModel:
         out = depth.astype(np.float32).copy()
         if not self.ideal:
             out += (rng.normal(size=out.shape) * self.sigma(out)).astype(np.float32)
-            drop = (self.edge_mask(depth) & (rng.random(out.shape) < self.edge_dropout))
+            drop = self.edge_mask(depth) & (rng.random(out.shape) < self.edge_dropout)
             drop |= rng.random(out.shape) < self.random_dropout
             out[drop] = 0.0
         out[(depth < self.min_depth) | (depth > self.max_depth) | ~np.isfinite(depth)] = 0.0
@@ -93,8 +100,9 @@ class FieldSensor:
         self.cell = cell
         self.d = cell.depth
 
-    def depth(self, depth: np.ndarray, depth_true: np.ndarray, rgb: np.ndarray, k: "CameraIntrinsics",
-              rng: np.random.Generator) -> np.ndarray:
+    def depth(
+        self, depth: np.ndarray, depth_true: np.ndarray, rgb: np.ndarray, k: CameraIntrinsics, rng: np.random.Generator
+    ) -> np.ndarray:
         d = self.d
         f32 = np.float32
         out = depth.copy()
@@ -104,7 +112,9 @@ class FieldSensor:
         share = float(d["correlated_share"])
         cell = int(d["correlated_cell"])
         coarse = rng.standard_normal((h // cell + 2, w // cell + 2), dtype=f32)
-        smooth = cv2.resize(coarse, ((w // cell + 2) * cell, (h // cell + 2) * cell), interpolation=cv2.INTER_LINEAR)[:h, :w]
+        smooth = cv2.resize(coarse, ((w // cell + 2) * cell, (h // cell + 2) * cell), interpolation=cv2.INTER_LINEAR)[
+            :h, :w
+        ]
         smooth /= smooth.std() + 1e-9
         noise = np.sqrt(share) * smooth + np.sqrt(1 - share) * rng.standard_normal((h, w), dtype=f32)
         out[valid] += (f32(d["sigma_at_1m"]) * truth * noise)[valid]
@@ -151,18 +161,25 @@ class Frame:
 
 
 class SimWorld:
-    def __init__(self, scene: SceneSpec, true_mount_offset: Optional[np.ndarray] = None, ideal_depth: bool = False,
-                 robot: str = "arm", calibration_board: bool = False):
+    def __init__(
+        self,
+        scene: SceneSpec,
+        true_mount_offset: np.ndarray | None = None,
+        ideal_depth: bool = False,
+        robot: str = "arm",
+        calibration_board: bool = False,
+    ):
         """robot: `arm` (the Panda) or `free_hand` (its hand alone as a mocap body);
         calibration_board: the hand-eye calibration board lies on the table. A scene of the
         field profile (scene.realism) gets its true cell drawn (sim.realism.CellDraw)."""
         self.scene = scene
         self.robot_kind = robot
-        self.cell: Optional[CellDraw] = cell_for(scene.realism, scene.fruit, scene.count, scene.seed)
+        self.cell: CellDraw | None = cell_for(scene.realism, scene.fruit, scene.count, scene.seed)
         # World transform from the nominal crate to the true one (identity when nominal).
         self.crate_transform = np.eye(4) if self.cell is None else self.cell.crate_transform()
-        xml, assets = build_mjcf(scene, true_mount_offset, robot=robot, calibration_board=calibration_board,
-                                 cell=self.cell)
+        xml, assets = build_mjcf(
+            scene, true_mount_offset, robot=robot, calibration_board=calibration_board, cell=self.cell
+        )
         self.model = mujoco.MjModel.from_xml_string(xml, assets)
         self.data = mujoco.MjData(self.model)
         robot_params = load_robot_params()
@@ -170,8 +187,9 @@ class SimWorld:
         self.arm_joint_ids = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in names]
         self.arm_qpos_adr = np.array([self.model.jnt_qposadr[j] for j in self.arm_joint_ids], dtype=int)
         self.arm_dof_adr = np.array([self.model.jnt_dofadr[j] for j in self.arm_joint_ids], dtype=int)
-        self.fruit_body_ids = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"fruit{f.id}")
-                               for f in scene.fruits]
+        self.fruit_body_ids = [
+            mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"fruit{f.id}") for f in scene.fruits
+        ]
         self._body_to_fruit = {b: i for i, b in enumerate(self.fruit_body_ids)}
         self._geom_to_fruit = np.full(self.model.ngeom, -1, dtype=np.int32)
         for g in range(self.model.ngeom):
@@ -182,17 +200,18 @@ class SimWorld:
         self.intrinsics = CameraIntrinsics.from_fovy(cam["width"], cam["height"], cam["fovy_deg"])
         self.depth_model = DepthModel.from_config(ideal_depth)
         self.sensor_effects = None if self.cell is None or ideal_depth else FieldSensor(self.cell)
-        self._renderer: Optional[CameraRenderer] = None
+        self._renderer: CameraRenderer | None = None
         self.reset_robot(robot_params.ready_pose if robot == "arm" else np.zeros(0))
 
     @classmethod
-    def build(cls, fruit: str, count: int, seed: int, layout: str = "random", realism: str = "nominal",
-              **kwargs) -> "SimWorld":
+    def build(
+        cls, fruit: str, count: int, seed: int, layout: str = "random", realism: str = "nominal", **kwargs
+    ) -> SimWorld:
         return cls(sample_scene(fruit, count, seed, layout, realism), **kwargs)
 
     # ----------------------------------------------------------------- robot
 
-    def reset_robot(self, q: np.ndarray, opening: Optional[float] = None):
+    def reset_robot(self, q: np.ndarray, opening: float | None = None):
         if opening is None:
             opening = load_gripper_params().max_opening
         if len(self.arm_qpos_adr):
@@ -234,7 +253,9 @@ class SimWorld:
     def inside_crate(self) -> np.ndarray:
         lo, hi = crate().inner_bounds()
         p = self.in_crate_frame(self.fruit_positions())
-        return np.all((p[:, :2] >= lo[:2]) & (p[:, :2] <= hi[:2]), axis=1) & (p[:, 2] >= lo[2]) & (p[:, 2] <= hi[2] + 0.05)
+        return (
+            np.all((p[:, :2] >= lo[:2]) & (p[:, :2] <= hi[:2]), axis=1) & (p[:, 2] >= lo[2]) & (p[:, 2] <= hi[2] + 0.05)
+        )
 
     def max_penetration(self) -> float:
         """Deepest contact involving a fruit (m, positive = interpenetrating)."""
@@ -285,8 +306,12 @@ class SimWorld:
                         break
         finally:
             self.model.dof_damping[dofs] = plain
-        return {"settled": settled, "sim_s": self.data.time - start, "wall_s": time.perf_counter() - t0,
-                "max_speed_mm_s": float(speed.max(initial=0.0) * 1000.0)}
+        return {
+            "settled": settled,
+            "sim_s": self.data.time - start,
+            "wall_s": time.perf_counter() - t0,
+            "max_speed_mm_s": float(speed.max(initial=0.0) * 1000.0),
+        }
 
     # ----------------------------------------------------------------- camera
 
@@ -299,7 +324,7 @@ class SimWorld:
         flag = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         self.model.opt.enableflags = (self.model.opt.enableflags | flag) if on else (self.model.opt.enableflags & ~flag)
 
-    def camera_pose(self, camera: str = "wrist", data: Optional[mujoco.MjData] = None) -> np.ndarray:
+    def camera_pose(self, camera: str = "wrist", data: mujoco.MjData | None = None) -> np.ndarray:
         """4x4 pose of the camera's optical frame (z forward, y down) in world."""
         data = self.data if data is None else data
         cid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
@@ -313,8 +338,7 @@ class SimWorld:
     def set_view_camera(self, eye, target, camera: str = "top_view"):
         """Move one of the world's fixed view cameras to look from `eye` at `target`
         (optical x kept along world -y), for renders from other poses than the named views."""
-        from fruitpack.robot.transforms import look_at_matrix
-        from fruitpack.robot.transforms import mat_to_quat
+        from fruitpack.robot.transforms import look_at_matrix, mat_to_quat
         from fruitpack.sim.mjcf import R_OPTICAL_TO_MJCAM
 
         cid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
@@ -324,12 +348,13 @@ class SimWorld:
         self.model.cam_quat[cid] = mat_to_quat(look_at_matrix(eye, target) @ R_OPTICAL_TO_MJCAM)
         mujoco.mj_forward(self.model, self.data)
 
-    def make_renderer(self) -> "CameraRenderer":
+    def make_renderer(self) -> CameraRenderer:
         """A renderer of this world's cameras. Its GL context belongs to the calling thread."""
         return CameraRenderer(self)
 
-    def render(self, camera: str = "wrist", rng: Optional[np.random.Generator] = None,
-               with_instances: bool = True) -> Frame:
+    def render(
+        self, camera: str = "wrist", rng: np.random.Generator | None = None, with_instances: bool = True
+    ) -> Frame:
         if self._renderer is None:
             self._renderer = self.make_renderer()
         return self._renderer.render(self.data, camera, rng=rng, with_instances=with_instances)
@@ -346,10 +371,19 @@ class SimWorld:
             self._renderer.close()
             self._renderer = None
 
-    def ground_truth(self) -> List[Dict]:
+    def ground_truth(self) -> list[dict]:
         pos, quat = self.fruit_positions(), self.fruit_quats()
-        return [{"id": f.id, "kind": f.kind, "size": f.size, "mass": f.mass, "position": pos[i].tolist(),
-                 "quat_wxyz": quat[i].tolist()} for i, f in enumerate(self.scene.fruits)]
+        return [
+            {
+                "id": f.id,
+                "kind": f.kind,
+                "size": f.size,
+                "mass": f.mass,
+                "position": pos[i].tolist(),
+                "quat_wxyz": quat[i].tolist(),
+            }
+            for i, f in enumerate(self.scene.fruits)
+        ]
 
 
 class CameraRenderer:
@@ -362,8 +396,13 @@ class CameraRenderer:
         self._r = mujoco.Renderer(world.model, k.height, k.width)
         self._frame_count = 0
 
-    def render(self, data: mujoco.MjData, camera: str = "wrist", rng: Optional[np.random.Generator] = None,
-               with_instances: bool = True) -> Frame:
+    def render(
+        self,
+        data: mujoco.MjData,
+        camera: str = "wrist",
+        rng: np.random.Generator | None = None,
+        with_instances: bool = True,
+    ) -> Frame:
         r, w = self._r, self.world
         r.update_scene(data, camera=camera)
         rgb = r.render().copy()

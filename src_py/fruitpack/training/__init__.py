@@ -1,9 +1,9 @@
 """Training of the shipped models (data from the simulation, seeds from 1,000,000 up)."""
 
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 
-def crate_provenance(trained_in: Optional[Sequence[float]], what: str = "training scenes") -> str:
+def crate_provenance(trained_in: Sequence[float] | None, what: str = "training scenes") -> str:
     """A model card's line on the crate its data came from, against workcell.yaml's now (a
     record without one predates the record of it: the crate then is assumed unchanged)."""
     from fruitpack.workcell import crate

@@ -14,26 +14,25 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import Dict
 
 import numpy as np
 
 from fruitpack.training import crate_provenance
 from fruitpack.workcell import crate
 
-
 WEIGHTS_NAME = "grasp_net.pt"
 CARD_NAME = "grasp_net.md"
 
 
-def load_shards(files) -> Dict[str, np.ndarray]:
+def load_shards(files) -> dict[str, np.ndarray]:
     parts = [np.load(f) for f in files]
     keys = ("points", "contact", "approach", "baseline", "width")
     return {k: np.concatenate([p[k] for p in parts]) for k in keys}
 
 
-def batch_of(data: Dict[str, np.ndarray], idx: np.ndarray, rng: np.random.Generator, n_points: int,
-             augment: bool = True):
+def batch_of(
+    data: dict[str, np.ndarray], idx: np.ndarray, rng: np.random.Generator, n_points: int, augment: bool = True
+):
     import torch
 
     from fruitpack.grasping.network import WIDTH_BINS
@@ -56,7 +55,7 @@ def batch_of(data: Dict[str, np.ndarray], idx: np.ndarray, rng: np.random.Genera
     return t(xyz), t(data["contact"][rows, pick]), t(a), t(b), t(wbin).long()
 
 
-def evaluate_loss(model, data, rng, n_points: int, batch: int, max_samples: int = 128) -> Dict[str, float]:
+def evaluate_loss(model, data, rng, n_points: int, batch: int, max_samples: int = 128) -> dict[str, float]:
     """Mean validation loss, and the precision of the network's 50 most confident points per
     region being true contacts (what inference keeps)."""
     import torch
@@ -79,8 +78,16 @@ def evaluate_loss(model, data, rng, n_points: int, batch: int, max_samples: int 
     return {"loss": float(np.sum(losses) / n), "top50_precision": float(np.mean(np.concatenate(precisions)))}
 
 
-def train(data_dir: Path, out_dir: Path, minutes: float, batch: int = 8, lr: float = 1e-3, seed: int = 0,
-          threads: int = 2, val_every: int = 100) -> Dict:
+def train(
+    data_dir: Path,
+    out_dir: Path,
+    minutes: float,
+    batch: int = 8,
+    lr: float = 1e-3,
+    seed: int = 0,
+    threads: int = 2,
+    val_every: int = 100,
+) -> dict:
     import torch
 
     from fruitpack.grasping.network import NUM_POINTS, ContactGraspNet, grasp_loss
@@ -93,8 +100,10 @@ def train(data_dir: Path, out_dir: Path, minutes: float, batch: int = 8, lr: flo
     held_out = shards[-1]
     train_data, val_data = load_shards(shards[:-1]), load_shards([held_out])
     n_train = len(train_data["points"])
-    print(f"train-grasp: {n_train} training regions, {len(val_data['points'])} held out ({held_out.name})",
-          file=sys.stderr)
+    print(
+        f"train-grasp: {n_train} training regions, {len(val_data['points'])} held out ({held_out.name})",
+        file=sys.stderr,
+    )
     model = ContactGraspNet()
     opt = torch.optim.Adam(model.parameters(), lr=lr)
     rng = np.random.default_rng(seed)
@@ -115,10 +124,18 @@ def train(data_dir: Path, out_dir: Path, minutes: float, batch: int = 8, lr: flo
         step += 1
         row = {"step": step, "time_s": round(time.time() - t0, 1), "loss": float(loss.detach()), **parts}
         if step % val_every == 0:
-            row.update({f"val_{k}": v for k, v in evaluate_loss(model, val_data, np.random.default_rng(1),
-                                                                NUM_POINTS, batch).items()})
-            print(f"train-grasp step {step} {row['time_s']:.0f}s loss {row['loss']:.3f} val {row['val_loss']:.3f} "
-                  f"top50 precision {row['val_top50_precision']:.3f}", file=sys.stderr, flush=True)
+            row.update(
+                {
+                    f"val_{k}": v
+                    for k, v in evaluate_loss(model, val_data, np.random.default_rng(1), NUM_POINTS, batch).items()
+                }
+            )
+            print(
+                f"train-grasp step {step} {row['time_s']:.0f}s loss {row['loss']:.3f} val {row['val_loss']:.3f} "
+                f"top50 precision {row['val_top50_precision']:.3f}",
+                file=sys.stderr,
+                flush=True,
+            )
             if best is None or row["val_top50_precision"] > best["val_top50_precision"]:
                 best = dict(row)
                 torch.save(model.state_dict(), best_path)
@@ -133,8 +150,16 @@ def train(data_dir: Path, out_dir: Path, minutes: float, batch: int = 8, lr: flo
         w.writeheader()
         w.writerows(log)
     plot_curves(log, out_dir / "grasp_net_training.png")
-    return {"steps": step, "minutes": round((time.time() - t0) / 60, 1), "batch": batch, "lr": lr, "seed": seed,
-            "train_regions": n_train, "val_regions": int(len(val_data["points"])), "best": best}
+    return {
+        "steps": step,
+        "minutes": round((time.time() - t0) / 60, 1),
+        "batch": batch,
+        "lr": lr,
+        "seed": seed,
+        "train_regions": n_train,
+        "val_regions": int(len(val_data["points"])),
+        "best": best,
+    }
 
 
 def plot_curves(log, path: Path):
@@ -148,7 +173,7 @@ def plot_curves(log, path: Path):
     for k in ("loss", "bce", "geometry", "width"):
         v = np.array([r[k] for r in log])
         k_s = max(1, len(v) // 100)
-        ax[0].plot(steps[k_s - 1:], np.convolve(v, np.ones(k_s) / k_s, mode="valid"), label=k)
+        ax[0].plot(steps[k_s - 1 :], np.convolve(v, np.ones(k_s) / k_s, mode="valid"), label=k)
     ax[0].set_xlabel("step")
     ax[0].set_title("training loss (running mean)")
     ax[0].legend()
@@ -164,7 +189,7 @@ def plot_curves(log, path: Path):
     plt.close(fig)
 
 
-def train_grasp(args) -> Dict:
+def train_grasp(args) -> dict:
     from fruitpack.datasets.grasps import generate
 
     models = Path(args.models_dir)
@@ -182,8 +207,13 @@ def train_grasp(args) -> Dict:
     for name in (WEIGHTS_NAME, "grasp_net_training.csv", "grasp_net_training.png"):
         (models / name).write_bytes((work / name).read_bytes())
     summary["crate_inner_size"] = crate().inner_size.tolist()
-    record = {"data": summary, "data_minutes": round(summary["wall_s"] / 60, 1), "training": result,
-              "train_minutes_budget": args.train_minutes, "command": "fruitpack train-grasp"}
+    record = {
+        "data": summary,
+        "data_minutes": round(summary["wall_s"] / 60, 1),
+        "training": result,
+        "train_minutes_budget": args.train_minutes,
+        "command": "fruitpack train-grasp",
+    }
     (models / "grasp_net_training.json").write_text(json.dumps(record, indent=1) + "\n")
     write_card(models)
     return {"weights": str(models / WEIGHTS_NAME), "summary": result["best"]}
@@ -200,8 +230,11 @@ def plot_success(results, path: Path):
 
     labels = [f"{r['generator']}\n{r['fruit']}, {r['perception']}" for r in results]
     fig, ax = plt.subplots(figsize=(1.6 * len(results) + 1, 3.2))
-    ax.bar(labels, [r["success_rate"] for r in results], color=["C0" if r["generator"] == "network" else "C1"
-                                                               for r in results])
+    ax.bar(
+        labels,
+        [r["success_rate"] for r in results],
+        color=["C0" if r["generator"] == "network" else "C1" for r in results],
+    )
     for i, r in enumerate(results):
         ax.text(i, r["success_rate"] + 0.01, f"{r['success_rate']:.0%}", ha="center")
     ax.axhline(0.9, ls="--", c="k", lw=0.8)
@@ -219,13 +252,17 @@ def write_card(models_dir: Path) -> str:
     record = json.loads((models_dir / "grasp_net_training.json").read_text())
     data, tr = record["data"], record["training"]
     results = [json.loads(p.read_text()) for p in sorted((models_dir / EVAL_DIR).glob("*/eval_grasps_*.json"))]
-    results.sort(key=lambda r: (r["perception"] != "model", r["fruit"] != "apple", r["fruit"], r["generator"] != "network"))
+    results.sort(
+        key=lambda r: (r["perception"] != "model", r["fruit"] != "apple", r["fruit"], r["generator"] != "network")
+    )
     if results:
         plot_success(results, models_dir / EVAL_DIR / "success.png")
     rows = "".join(
         f"| {r['generator']} | {r['fruit']} | {r['scenes']} (seeds {r['seed']} to {r['seed'] + r['scenes'] - 1}) | "
         f"{r['perception']} | {r['success_rate']:.0%} | {r['no_grasp_rate']:.0%} | {r['mean_candidates']:.0f} | "
-        f"{r['inference_ms']:.0f} ms |\n" for r in results)
+        f"{r['inference_ms']:.0f} ms |\n"
+        for r in results
+    )
     kinds = ", ".join(f"{k} {v}" for k, v in data["kinds"].items())
     card = f"""# grasp_net: a Contact-GraspNet-style grasp network for fruit in a crate
 
@@ -240,13 +277,13 @@ workcell, the modified score) follows as for every generator.
 
 | | |
 |---|---|
-| data | `fruitpack gen-grasp-data`: {data['scenes']} settled crate scenes (seeds {data['seed']:,} up; {kinds}), {data['views_per_scene']} rendered views each with the depth sensor model, up to {data['regions_per_view']} local regions a view: {data['samples']} regions |
-| labels | analytic antipodal grasps on the true primitive shapes (friction cone 30 deg, off-centre chords), positive when collision-free against the scene, the crate and the table on the approach; mapped to observed points within {data['label_radius_m'] * 1000:.0f} mm |
-| label precision | {data['label_precision']:.1%} of {data['trials']} positives held in the MuJoCo free-hand trial (close, lift 10 cm, hold 1 s) |
-| training | Adam, lr 1e-3 cosine over a {record.get('train_minutes_budget', tr['minutes'])} min budget, batch {tr['batch']}, seed {tr['seed']}, random yaw about the optical axis; {tr['steps']} steps; one shard ({tr['val_regions']} regions) held out, the weights with the best held-out top-50 contact precision kept (step {tr['best']['step']}: loss {tr['best']['val_loss']:.3f}, top-50 contact precision {tr['best']['val_top50_precision']:.1%}) |
-| crate | {crate_provenance(data.get('crate_inner_size'), 'training scenes and the held-out figures below')} |
-| wall time | data {record['data_minutes']} min + training {tr['minutes']} min (2 cores) |
-| reproduce | `{record['command']}` |
+| data | `fruitpack gen-grasp-data`: {data["scenes"]} settled crate scenes (seeds {data["seed"]:,} up; {kinds}), {data["views_per_scene"]} rendered views each with the depth sensor model, up to {data["regions_per_view"]} local regions a view: {data["samples"]} regions |
+| labels | analytic antipodal grasps on the true primitive shapes (friction cone 30 deg, off-centre chords), positive when collision-free against the scene, the crate and the table on the approach; mapped to observed points within {data["label_radius_m"] * 1000:.0f} mm |
+| label precision | {data["label_precision"]:.1%} of {data["trials"]} positives held in the MuJoCo free-hand trial (close, lift 10 cm, hold 1 s) |
+| training | Adam, lr 1e-3 cosine over a {record.get("train_minutes_budget", tr["minutes"])} min budget, batch {tr["batch"]}, seed {tr["seed"]}, random yaw about the optical axis; {tr["steps"]} steps; one shard ({tr["val_regions"]} regions) held out, the weights with the best held-out top-50 contact precision kept (step {tr["best"]["step"]}: loss {tr["best"]["val_loss"]:.3f}, top-50 contact precision {tr["best"]["val_top50_precision"]:.1%}) |
+| crate | {crate_provenance(data.get("crate_inner_size"), "training scenes and the held-out figures below")} |
+| wall time | data {record["data_minutes"]} min + training {tr["minutes"]} min (2 cores) |
+| reproduce | `{record["command"]}` |
 
 ## Held-out figures
 

@@ -64,8 +64,11 @@ def main(argv=None) -> int:
     p.add_argument("--batch", type=int, default=16)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--val-every-epoch", action="store_true",
-                   help="validate after every epoch (default: only after the last, which leaves the budget to training)")
+    p.add_argument(
+        "--val-every-epoch",
+        action="store_true",
+        help="validate after every epoch (default: only after the last, which leaves the budget to training)",
+    )
     p.add_argument("--project", type=Path, required=True, help="run directory parent")
     p.add_argument("--name", default="train")
     p.add_argument("--config-dir", type=Path, required=True)
@@ -84,11 +87,26 @@ def main(argv=None) -> int:
 
     start = time.time()
     model = YOLO(args.model, task="segment")
-    train_args = dict(data=str(args.data), imgsz=args.imgsz, epochs=args.epochs, batch=args.batch,
-                      workers=args.workers, device="cpu", amp=False, seed=args.seed, deterministic=True,
-                      project=str(args.project.resolve()), name=args.name, exist_ok=True, pretrained=False,
-                      patience=1000, close_mosaic=5, plots=True, verbose=True,
-                      val=args.val_every_epoch)
+    train_args = dict(
+        data=str(args.data),
+        imgsz=args.imgsz,
+        epochs=args.epochs,
+        batch=args.batch,
+        workers=args.workers,
+        device="cpu",
+        amp=False,
+        seed=args.seed,
+        deterministic=True,
+        project=str(args.project.resolve()),
+        name=args.name,
+        exist_ok=True,
+        pretrained=False,
+        patience=1000,
+        close_mosaic=5,
+        plots=True,
+        verbose=True,
+        val=args.val_every_epoch,
+    )
     if args.hours:
         train_args["time"] = args.hours
     model.train(**train_args)
@@ -96,16 +114,31 @@ def main(argv=None) -> int:
     run_dir = args.project.resolve() / args.name
     best = run_dir / "weights" / "best.pt"
     trained = YOLO(str(best))
-    metrics = trained.val(data=str(args.data), imgsz=args.imgsz, batch=args.batch, device="cpu",
-                          project=str(args.project.resolve()), name=args.name + "_val", exist_ok=True, plots=True)
+    metrics = trained.val(
+        data=str(args.data),
+        imgsz=args.imgsz,
+        batch=args.batch,
+        device="cpu",
+        project=str(args.project.resolve()),
+        name=args.name + "_val",
+        exist_ok=True,
+        plots=True,
+    )
     onnx_path = trained.export(format="onnx", imgsz=args.imgsz, opset=17, simplify=True, dynamic=False)
     scrub_paths(best, Path(onnx_path), args.repo_root.resolve())
     result = {
-        "best_pt": str(best), "onnx": str(onnx_path), "run_dir": str(run_dir), "train_s": round(train_s, 1),
+        "best_pt": str(best),
+        "onnx": str(onnx_path),
+        "run_dir": str(run_dir),
+        "train_s": round(train_s, 1),
         "epochs_run": len((run_dir / "results.csv").read_text().strip().splitlines()) - 1,
-        "val_mask_map50": float(metrics.seg.map50), "val_mask_map50_95": float(metrics.seg.map),
-        "val_box_map50": float(metrics.box.map50), "imgsz": args.imgsz, "model": args.model,
-        "threads": torch_utils.NUM_THREADS, "val_every_epoch": args.val_every_epoch,
+        "val_mask_map50": float(metrics.seg.map50),
+        "val_mask_map50_95": float(metrics.seg.map),
+        "val_box_map50": float(metrics.box.map50),
+        "imgsz": args.imgsz,
+        "model": args.model,
+        "threads": torch_utils.NUM_THREADS,
+        "val_every_epoch": args.val_every_epoch,
     }
     args.result.write_text(json.dumps(result, indent=1) + "\n")
     print(json.dumps(result))

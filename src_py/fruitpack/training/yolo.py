@@ -15,7 +15,6 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import List
 
 from fruitpack import paths
 from fruitpack.training import crate_provenance
@@ -35,7 +34,7 @@ def _generate_shard(job):
     return generate(images, seed, Path(out))
 
 
-def generate_shards(images: int, seed: int, out: Path, jobs: int) -> List[dict]:
+def generate_shards(images: int, seed: int, out: Path, jobs: int) -> list[dict]:
     counts = [images // jobs + (1 if k < images % jobs else 0) for k in range(jobs)]
     shard_jobs = [(n, seed + k * SHARD_SEED_STRIDE, str(out / f"shard{k}")) for k, n in enumerate(counts) if n]
     # Spawned, not forked: a parent holding a GL context (MuJoCo's renderer) must not be copied.
@@ -43,9 +42,13 @@ def generate_shards(images: int, seed: int, out: Path, jobs: int) -> List[dict]:
         summaries = list(pool.map(_generate_shard, shard_jobs))
     shards = [Path(j[2]).resolve() for j in shard_jobs]
     (out / "data.yaml").write_text(
-        "train:\n" + "".join(f"  - {s / 'images' / 'train'}\n" for s in shards)
-        + "val:\n" + "".join(f"  - {s / 'images' / 'val'}\n" for s in shards)
-        + "names:\n" + "".join(f"  {i}: {n}\n" for i, n in enumerate(FRUIT_KINDS)))
+        "train:\n"
+        + "".join(f"  - {s / 'images' / 'train'}\n" for s in shards)
+        + "val:\n"
+        + "".join(f"  - {s / 'images' / 'val'}\n" for s in shards)
+        + "names:\n"
+        + "".join(f"  {i}: {n}\n" for i, n in enumerate(FRUIT_KINDS))
+    )
     return summaries
 
 
@@ -56,8 +59,9 @@ def ensure_train_venv():
     return python
 
 
-def train(images: int, seed: int, imgsz: int, hours: float, epochs: int, batch: int, jobs: int,
-          work: Path, models_dir: Path) -> dict:
+def train(
+    images: int, seed: int, imgsz: int, hours: float, epochs: int, batch: int, jobs: int, work: Path, models_dir: Path
+) -> dict:
     start = time.time()
     python = ensure_train_venv()
     work, models_dir = Path(work).resolve(), Path(models_dir).resolve()  # the trainer runs in `work`
@@ -70,11 +74,34 @@ def train(images: int, seed: int, imgsz: int, hours: float, epochs: int, batch: 
     shards = generate_shards(images, seed, data_dir, jobs)
     data_s = time.time() - start
     result_file = work / "train_result.json"
-    cmd = [str(python), str(TRAIN_SCRIPT), "--data", str(data_dir / "data.yaml"), "--imgsz", str(imgsz),
-           "--epochs", str(epochs), "--batch", str(batch), "--workers", str(jobs), "--seed", "0",
-           "--project", str(work / "runs"), "--name", "train", "--config-dir", str(work / "ultralytics"),
-           "--font", str(FONT), "--result", str(result_file),
-           "--repo-root", str(paths.REPO_ROOT)]
+    cmd = [
+        str(python),
+        str(TRAIN_SCRIPT),
+        "--data",
+        str(data_dir / "data.yaml"),
+        "--imgsz",
+        str(imgsz),
+        "--epochs",
+        str(epochs),
+        "--batch",
+        str(batch),
+        "--workers",
+        str(jobs),
+        "--seed",
+        "0",
+        "--project",
+        str(work / "runs"),
+        "--name",
+        "train",
+        "--config-dir",
+        str(work / "ultralytics"),
+        "--font",
+        str(FONT),
+        "--result",
+        str(result_file),
+        "--repo-root",
+        str(paths.REPO_ROOT),
+    ]
     if hours:
         cmd += ["--hours", str(hours)]
     print("train-yolo: " + " ".join(cmd), file=sys.stderr)
@@ -89,20 +116,33 @@ def train(images: int, seed: int, imgsz: int, hours: float, epochs: int, batch: 
         if (run_dir / name).exists():
             shutil.copyfile(run_dir / name, models_dir / f"{MODEL_NAME}_{name}")
     record = {
-        "model": result["model"], "imgsz": imgsz, "classes": list(FRUIT_KINDS),
-        "data": {"images": sum(s["images"] for s in shards), "instances": sum(s["instances"] for s in shards),
-                 "scene_seeds": [s["scene_seeds"] for s in shards],
-                 "crate_inner_size": crate().inner_size.tolist()},
-        "training": {"hours_budget": hours, "epochs_cap": epochs, "batch": batch, "epochs_run": result.get("epochs_run"),
-                     "train_s": result["train_s"], "threads": result.get("threads", 1),
-                     "val_every_epoch": result.get("val_every_epoch", True)},
-        "data_s": round(data_s, 1), "total_s": round(time.time() - start, 1),
+        "model": result["model"],
+        "imgsz": imgsz,
+        "classes": list(FRUIT_KINDS),
+        "data": {
+            "images": sum(s["images"] for s in shards),
+            "instances": sum(s["instances"] for s in shards),
+            "scene_seeds": [s["scene_seeds"] for s in shards],
+            "crate_inner_size": crate().inner_size.tolist(),
+        },
+        "training": {
+            "hours_budget": hours,
+            "epochs_cap": epochs,
+            "batch": batch,
+            "epochs_run": result.get("epochs_run"),
+            "train_s": result["train_s"],
+            "threads": result.get("threads", 1),
+            "val_every_epoch": result.get("val_every_epoch", True),
+        },
+        "data_s": round(data_s, 1),
+        "total_s": round(time.time() - start, 1),
         "val": {k: result[k] for k in ("val_mask_map50", "val_mask_map50_95", "val_box_map50")},
         "command": "fruitpack train-yolo " + " ".join(sys.argv[2:]),
     }
     (models_dir / f"{MODEL_NAME}_training.json").write_text(json.dumps(record, indent=1) + "\n")
     (models_dir / f"{MODEL_NAME}_train_env.txt").write_text(
-        subprocess.run([str(python), "-m", "pip", "freeze"], check=True, capture_output=True, text=True).stdout)
+        subprocess.run([str(python), "-m", "pip", "freeze"], check=True, capture_output=True, text=True).stdout
+    )
     write_card(models_dir)
     return record
 
@@ -131,13 +171,13 @@ runs), `{MODEL_NAME}.pt` (the ultralytics checkpoint, for `backend:=ultralytics`
 
 | | |
 |---|---|
-| architecture | {record['model']} from scratch (no pretrained weights), input {record['imgsz']} x {record['imgsz']} |
-| input | the crate's (or the tray's) region of the camera image, projected from workcell.yaml through the camera pose (`fruitpack.vision.roi.work_region`, as the segmentation node and the evaluation crop it), letterboxed to {record['imgsz']} px |
-| data | `fruitpack gen-yolo-data` ({data['images']} images, {data['instances']} instances): settled simulated scenes, scene seeds {seeds} (training seeds start at 1,000,000), bananas in twice as many scenes as each other kind |
-| training | ultralytics, CPU ({training.get('threads', 1)} thread(s)), {training.get('epochs_run')} epochs in a {training['hours_budget']} h budget, batch {training['batch']}, seed 0, AdamW (ultralytics `auto`), mosaic off for the last 5 epochs, {'validation after every epoch' if training.get('val_every_epoch', True) else 'validated once, after the last epoch'} |
+| architecture | {record["model"]} from scratch (no pretrained weights), input {record["imgsz"]} x {record["imgsz"]} |
+| input | the crate's (or the tray's) region of the camera image, projected from workcell.yaml through the camera pose (`fruitpack.vision.roi.work_region`, as the segmentation node and the evaluation crop it), letterboxed to {record["imgsz"]} px |
+| data | `fruitpack gen-yolo-data` ({data["images"]} images, {data["instances"]} instances): settled simulated scenes, scene seeds {seeds} (training seeds start at 1,000,000), bananas in twice as many scenes as each other kind |
+| training | ultralytics, CPU ({training.get("threads", 1)} thread(s)), {training.get("epochs_run")} epochs in a {training["hours_budget"]} h budget, batch {training["batch"]}, seed 0, AdamW (ultralytics `auto`), mosaic off for the last 5 epochs, {"validation after every epoch" if training.get("val_every_epoch", True) else "validated once, after the last epoch"} |
 | crate | {crate_row} |
-| wall time | data {record['data_s'] / 60:.1f} min + training {training['train_s'] / 60:.1f} min = {record['total_s'] / 60:.1f} min (2 cores; budget 2 h) |
-| reproduce | `{record['command']}` (the training venv is `setup/setup-train.sh`; its exact packages: `{MODEL_NAME}_train_env.txt`) |
+| wall time | data {record["data_s"] / 60:.1f} min + training {training["train_s"] / 60:.1f} min = {record["total_s"] / 60:.1f} min (2 cores; budget 2 h) |
+| reproduce | `{record["command"]}` (the training venv is `setup/setup-train.sh`; its exact packages: `{MODEL_NAME}_train_env.txt`) |
 
 ## Held-out figures
 
@@ -147,15 +187,15 @@ thresholds (score 0.05, NMS IoU 0.4):
 
 | metric | value | goal |
 |---|---|---|
-| mask mAP50 | {result['mask_map50']:.3f} | >= 0.9 |
-| mask mAP50-95 | {result['mask_map50_95']:.3f} | 0.6 |
-| median instance IoU (fruit >= 70% visible) | {result['median_iou']:.3f} | >= 0.85 |
-| share with IoU >= 0.8 (fruit >= 70% visible) | {result['share_visible_iou80']:.1%} | >= 90% |
-| fruit >= 70% visible / all labelled | {result['visible_instances']} / {result['truth_instances']} | |
-| latency an image (decode included, this CPU) | {result['latency_ms']:.1f} ms | |
+| mask mAP50 | {result["mask_map50"]:.3f} | >= 0.9 |
+| mask mAP50-95 | {result["mask_map50_95"]:.3f} | 0.6 |
+| median instance IoU (fruit >= 70% visible) | {result["median_iou"]:.3f} | >= 0.85 |
+| share with IoU >= 0.8 (fruit >= 70% visible) | {result["share_visible_iou80"]:.1%} | >= 90% |
+| fruit >= 70% visible / all labelled | {result["visible_instances"]} / {result["truth_instances"]} | |
+| latency an image (decode included, this CPU) | {result["latency_ms"]:.1f} ms | |
 
 AP50 per class: {per_class}. Ultralytics' validation of the final weights (its own val split):
-mask mAP50 {record['val']['val_mask_map50']:.3f}, mAP50-95 {record['val']['val_mask_map50_95']:.3f}.
+mask mAP50 {record["val"]["val_mask_map50"]:.3f}, mAP50-95 {record["val"]["val_mask_map50_95"]:.3f}.
 Training loss curves: `{MODEL_NAME}_results.png`; the IoU histogram and example masks:
 `{MODEL_NAME}_eval/`.
 

@@ -4,7 +4,7 @@ point_cloud2.read_points' per-point tuples, which cost a grasp request about 0.1
 
 from __future__ import annotations
 
-from typing import Optional, Sequence, Tuple
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -13,8 +13,15 @@ FLOAT32, FLOAT64 = 7, 8
 _DTYPES = {FLOAT32: "f4", FLOAT64: "f8"}
 
 
-def decode_xyz(fields: Sequence[Tuple[str, int, int, int]], point_step: int, width: int, height: int,
-               data: bytes, is_bigendian: bool = False, skip_nans: bool = False) -> Tuple[Optional[np.ndarray], str]:
+def decode_xyz(
+    fields: Sequence[tuple[str, int, int, int]],
+    point_step: int,
+    width: int,
+    height: int,
+    data: bytes,
+    is_bigendian: bool = False,
+    skip_nans: bool = False,
+) -> tuple[np.ndarray | None, str]:
     """(N, 3) float64 points from the x, y, z fields; `fields` are (name, offset, datatype,
     count) as in PointField. A malformed cloud gives None and the reason."""
     n = int(width) * int(height)
@@ -35,8 +42,14 @@ def decode_xyz(fields: Sequence[Tuple[str, int, int, int]], point_step: int, wid
         columns.append((axis, order + _DTYPES[datatype], offset))
     if point_step < 1 or len(data) < n * point_step:
         return None, f"data holds {len(data)} bytes, {n} points of {point_step} need {n * point_step}"
-    dtype = np.dtype({"names": [c[0] for c in columns], "formats": [c[1] for c in columns],
-                      "offsets": [c[2] for c in columns], "itemsize": point_step})
+    dtype = np.dtype(
+        {
+            "names": [c[0] for c in columns],
+            "formats": [c[1] for c in columns],
+            "offsets": [c[2] for c in columns],
+            "itemsize": point_step,
+        }
+    )
     rec = np.frombuffer(data, dtype, count=n)
     points = np.column_stack([rec["x"], rec["y"], rec["z"]]).astype(float)
     if skip_nans:
@@ -44,7 +57,7 @@ def decode_xyz(fields: Sequence[Tuple[str, int, int, int]], point_step: int, wid
     return points, ""
 
 
-def xyz_from_cloud(msg, skip_nans: bool = False) -> Tuple[Optional[np.ndarray], str]:
+def xyz_from_cloud(msg, skip_nans: bool = False) -> tuple[np.ndarray | None, str]:
     """decode_xyz of a PointCloud2 message (anything with its attributes)."""
     fields = [(f.name, f.offset, f.datatype, f.count) for f in msg.fields]
     return decode_xyz(fields, msg.point_step, msg.width, msg.height, msg.data, msg.is_bigendian, skip_nans)
@@ -55,5 +68,13 @@ def encode_xyz32(points: np.ndarray, point_field) -> dict:
     `point_field` is the PointField message class (kept out of this module's imports)."""
     xyz = np.ascontiguousarray(np.asarray(points, dtype="<f4").reshape(-1, 3))
     fields = [point_field(name=name, offset=4 * k, datatype=FLOAT32, count=1) for k, name in enumerate("xyz")]
-    return dict(height=1, width=len(xyz), fields=fields, is_bigendian=False, point_step=12, row_step=12 * len(xyz),
-                data=xyz.tobytes(), is_dense=bool(np.isfinite(xyz).all()))
+    return dict(
+        height=1,
+        width=len(xyz),
+        fields=fields,
+        is_bigendian=False,
+        point_step=12,
+        row_step=12 * len(xyz),
+        data=xyz.tobytes(),
+        is_dense=bool(np.isfinite(xyz).all()),
+    )

@@ -7,8 +7,6 @@ camera stamped 0.9995 s after a taken frame counts as a second on."""
 
 from __future__ import annotations
 
-from typing import Optional
-
 STAMP_JITTER_S = 1e-3
 
 
@@ -18,7 +16,7 @@ class FrameThrottle:
         if not max_rate >= 0:
             raise ValueError(f"max_rate must be >= 0 (0: every frame), got {max_rate}")
         self.min_period = 1.0 / max_rate if max_rate > 0 else 0.0
-        self._last: Optional[float] = None
+        self._last: float | None = None
 
     def take(self, stamp: float) -> bool:
         """Whether to process the frame stamped `stamp` (s); a taken frame is remembered."""

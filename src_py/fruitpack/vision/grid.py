@@ -6,7 +6,6 @@ colour from the tray's plate."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Tuple
 
 import cv2
 import numpy as np
@@ -15,17 +14,17 @@ from fruitpack.vision.markers import TrayPoseEstimate, detect_markers, make_dete
 from fruitpack.workcell import Tray, tray
 
 OCCUPIED_LAB_DISTANCE = 25.0  # mean Lab distance from the plate colour that marks a fruit
-DISC_RADIUS_M = 0.015         # the patch tested around each cell centre
+DISC_RADIUS_M = 0.015  # the patch tested around each cell centre
 
 
 @dataclass
 class GridResult:
     found: bool
-    status: str                                   # why not, when not found
-    T_cam_tray: Optional[np.ndarray] = None
-    cells: List[Tuple[int, int]] = field(default_factory=list)    # (row, col) of the fruit cells
-    cell_poses_cam: List[np.ndarray] = field(default_factory=list)  # 4x4, camera frame, row-major
-    occupied: List[bool] = field(default_factory=list)
+    status: str  # why not, when not found
+    T_cam_tray: np.ndarray | None = None
+    cells: list[tuple[int, int]] = field(default_factory=list)  # (row, col) of the fruit cells
+    cell_poses_cam: list[np.ndarray] = field(default_factory=list)  # 4x4, camera frame, row-major
+    occupied: list[bool] = field(default_factory=list)
     reprojection_px: float = 0.0
 
     def disposability_image(self, t: Tray) -> np.ndarray:
@@ -42,11 +41,11 @@ def _project(points_cam: np.ndarray, K: np.ndarray) -> np.ndarray:
 
 
 class GridDetector:
-    def __init__(self, t: Optional[Tray] = None):
+    def __init__(self, t: Tray | None = None):
         self.tray = t or tray()
         self.detector = make_detector()
 
-    def cell_poses(self, T_cam_tray: np.ndarray) -> List[np.ndarray]:
+    def cell_poses(self, T_cam_tray: np.ndarray) -> list[np.ndarray]:
         """Poses of the fruit cells' centres (on the plate) in the camera frame; axes = the tray's."""
         out = []
         for r, c in self.tray.fruit_cells():
@@ -61,8 +60,14 @@ class GridDetector:
         on leave the tilt poorly determined (planar PnP's ambiguity); the plate's depth fixes it."""
         t = self.tray
         q = t.pitch / 2 - t.rim_width - 0.006
-        local = np.array([t.cell_center_local(r, c) + [sx * q, sy * q, 0.0]
-                          for r, c in t.fruit_cells() for sx in (-1, 1) for sy in (-1, 1)])
+        local = np.array(
+            [
+                t.cell_center_local(r, c) + [sx * q, sy * q, 0.0]
+                for r, c in t.fruit_cells()
+                for sx in (-1, 1)
+                for sy in (-1, 1)
+            ]
+        )
         pc = (T_cam_tray[:3, :3] @ local.T).T + T_cam_tray[:3, 3]
         uv = np.round(_project(pc, K)).astype(int)
         h, w = depth.shape
@@ -88,8 +93,9 @@ class GridDetector:
         out[:3, 3] = o * ((centroid @ normal) / (o @ normal))
         return out
 
-    def detect(self, rgb: np.ndarray, K: np.ndarray, dist: Optional[np.ndarray] = None,
-               depth: Optional[np.ndarray] = None) -> GridResult:
+    def detect(
+        self, rgb: np.ndarray, K: np.ndarray, dist: np.ndarray | None = None, depth: np.ndarray | None = None
+    ) -> GridResult:
         if rgb is None or rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.size == 0:
             return GridResult(False, "the image must be a non-empty colour image")
         corners = detect_markers(rgb, self.detector)
@@ -97,7 +103,7 @@ class GridDetector:
         missing = [m for m in wanted if m not in corners]
         if missing:
             return GridResult(False, f"marker(s) {missing} not visible")
-        est: Optional[TrayPoseEstimate] = solve_tray_pose(corners, K, dist, self.tray)
+        est: TrayPoseEstimate | None = solve_tray_pose(corners, K, dist, self.tray)
         if est is None:
             return GridResult(False, "tray pose did not solve")
         T = est.T_cam_tray if depth is None else self.refine_with_depth(est.T_cam_tray, depth, K)
@@ -106,7 +112,7 @@ class GridDetector:
         occupied = self._occupancy(rgb, K, T, cells)
         return GridResult(True, "", T, cells, poses, occupied, est.reprojection_px)
 
-    def _occupancy(self, rgb: np.ndarray, K: np.ndarray, T_cam_tray: np.ndarray, cells) -> List[bool]:
+    def _occupancy(self, rgb: np.ndarray, K: np.ndarray, T_cam_tray: np.ndarray, cells) -> list[bool]:
         t = self.tray
         lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB).astype(np.float32)
         h, w = rgb.shape[:2]
@@ -124,8 +130,13 @@ class GridDetector:
         if len(plate) == 0:
             return [False] * len(cells)
         plate_colour = np.median(plate, axis=0)
-        disc = np.array([[DISC_RADIUS_M * np.cos(a) * f, DISC_RADIUS_M * np.sin(a) * f, 0.0]
-                         for f in (0.0, 0.5, 1.0) for a in np.linspace(0, 2 * np.pi, 12, endpoint=False)])
+        disc = np.array(
+            [
+                [DISC_RADIUS_M * np.cos(a) * f, DISC_RADIUS_M * np.sin(a) * f, 0.0]
+                for f in (0.0, 0.5, 1.0)
+                for a in np.linspace(0, 2 * np.pi, 12, endpoint=False)
+            ]
+        )
         out = []
         for r, c in cells:
             patch = samples(t.cell_center_local(r, c) + disc)

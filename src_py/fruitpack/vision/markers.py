@@ -4,7 +4,6 @@ from the corners of both markers together (one 4 cm marker alone gives mm-level 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, Optional, Tuple
 
 import cv2
 import numpy as np
@@ -12,7 +11,7 @@ import numpy as np
 from fruitpack.workcell import Tray, load_workcell, tray
 
 
-def make_detector(dictionary: Optional[str] = None) -> cv2.aruco.ArucoDetector:
+def make_detector(dictionary: str | None = None) -> cv2.aruco.ArucoDetector:
     aruco = cv2.aruco
     name = dictionary or load_workcell()["tray"]["markers"]["dictionary"]
     params = aruco.DetectorParameters()
@@ -20,7 +19,7 @@ def make_detector(dictionary: Optional[str] = None) -> cv2.aruco.ArucoDetector:
     return aruco.ArucoDetector(aruco.getPredefinedDictionary(getattr(aruco, name)), params)
 
 
-def detect_markers(image: np.ndarray, detector: Optional[cv2.aruco.ArucoDetector] = None) -> Dict[int, np.ndarray]:
+def detect_markers(image: np.ndarray, detector: cv2.aruco.ArucoDetector | None = None) -> dict[int, np.ndarray]:
     """id -> (4, 2) image corners (TL, TR, BR, BL in the marker's own orientation)."""
     if image.ndim == 3:
         image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
@@ -48,8 +47,9 @@ class TrayPoseEstimate:
     reprojection_px: float
 
 
-def solve_tray_pose(corners: Dict[int, np.ndarray], K: np.ndarray, dist: Optional[np.ndarray] = None,
-                    t: Optional[Tray] = None) -> Optional[TrayPoseEstimate]:
+def solve_tray_pose(
+    corners: dict[int, np.ndarray], K: np.ndarray, dist: np.ndarray | None = None, t: Tray | None = None
+) -> TrayPoseEstimate | None:
     """Tray pose from every tray marker found (all corners in one PnP). None unless all of the
     tray's markers are visible."""
     t = t or tray()
@@ -62,8 +62,9 @@ def solve_tray_pose(corners: Dict[int, np.ndarray], K: np.ndarray, dist: Optiona
     return None if solved is None else TrayPoseEstimate(solved[0], wanted, solved[1])
 
 
-def pose_from_corners(obj: np.ndarray, img: np.ndarray, K: np.ndarray, dist: Optional[np.ndarray],
-                      flags: int) -> Optional[Tuple[np.ndarray, float]]:
+def pose_from_corners(
+    obj: np.ndarray, img: np.ndarray, K: np.ndarray, dist: np.ndarray | None, flags: int
+) -> tuple[np.ndarray, float] | None:
     """(4x4 pose of the object frame in the camera, RMS reprojection px) from matching object
     and image corners: one PnP (`flags`), refined by Levenberg-Marquardt; None if PnP fails."""
     dist = np.zeros(5) if dist is None else np.asarray(dist, dtype=float)

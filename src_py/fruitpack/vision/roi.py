@@ -7,8 +7,6 @@ evaluation and the segmentation node, so the model always sees what it was train
 
 from __future__ import annotations
 
-from typing import Optional, Tuple
-
 import numpy as np
 
 from fruitpack.workcell import crate, tray
@@ -19,28 +17,29 @@ MARGIN_SHARE = 0.08  # of the region's size, on every side
 MARGIN_PX = 8
 MIN_SIDE_PX = 32
 
-Region = Tuple[int, int, int, int]  # x0, y0, x1, y1 (pixels, x1 and y1 exclusive)
+Region = tuple[int, int, int, int]  # x0, y0, x1, y1 (pixels, x1 and y1 exclusive)
 
 
 def _box_corners(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
-def crate_box() -> Tuple[np.ndarray, np.ndarray]:
+def crate_box() -> tuple[np.ndarray, np.ndarray]:
     c = crate()
     lo, hi = c.inner_bounds()
     return lo - [c.wall, c.wall, c.floor], hi + [c.wall, c.wall, PILE_HEIGHT]
 
 
-def tray_box() -> Tuple[np.ndarray, np.ndarray]:
+def tray_box() -> tuple[np.ndarray, np.ndarray]:
     t = tray()
     corners = np.array([[sx * t.size_xy[0] / 2, sy * t.size_xy[1] / 2, 0.0] for sx in (-1, 1) for sy in (-1, 1)])
     xy = (corners @ t.rotation().T)[:, :2] + t.center_xy
     return np.array([*xy.min(axis=0), 0.0]), np.array([*xy.max(axis=0), t.top_z + TRAY_FRUIT_HEIGHT])
 
 
-def project_box(lo, hi, T_world_camera: np.ndarray, K: np.ndarray, width: int, height: int
-                ) -> Optional[Tuple[Region, np.ndarray]]:
+def project_box(
+    lo, hi, T_world_camera: np.ndarray, K: np.ndarray, width: int, height: int
+) -> tuple[Region, np.ndarray] | None:
     """Pixel bounding box (with margin, clipped to the image) of a world box seen by a camera
     whose optical frame (z forward) has pose T_world_camera, and the box centre's pixel; None
     where part of the box is behind the camera or it misses the image."""
@@ -59,7 +58,7 @@ def project_box(lo, hi, T_world_camera: np.ndarray, K: np.ndarray, width: int, h
     return (x0, y0, x1, y1), uv[-1]
 
 
-def work_region(T_world_camera: np.ndarray, K: np.ndarray, width: int, height: int) -> Optional[Region]:
+def work_region(T_world_camera: np.ndarray, K: np.ndarray, width: int, height: int) -> Region | None:
     """The crate's or the tray's region, whichever has its centre nearer the image centre
     (it must be inside the image); None (segment the whole image) where neither is in view."""
     best, best_d = None, np.inf

@@ -8,9 +8,9 @@ sigmoid(coefficients . prototypes), cropped to its box, resized to the input, th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
 
 import cv2
 import numpy as np
@@ -19,9 +19,9 @@ import numpy as np
 @dataclass
 class Letterbox:
     scale: float
-    pad: Tuple[int, int]  # left, top (input pixels)
-    input_hw: Tuple[int, int]
-    original_hw: Tuple[int, int]
+    pad: tuple[int, int]  # left, top (input pixels)
+    input_hw: tuple[int, int]
+    original_hw: tuple[int, int]
 
 
 @dataclass
@@ -32,14 +32,14 @@ class Instance:
     mask: np.ndarray  # bool (H, W) of the original image
 
 
-def letterbox(image: np.ndarray, size: int) -> Tuple[np.ndarray, Letterbox]:
+def letterbox(image: np.ndarray, size: int) -> tuple[np.ndarray, Letterbox]:
     """Resize keeping the aspect ratio and pad to size x size with grey (114), as ultralytics does."""
     h, w = image.shape[:2]
     scale = min(size / h, size / w)
     nh, nw = int(round(h * scale)), int(round(w * scale))
     top, left = (size - nh) // 2, (size - nw) // 2
     out = np.full((size, size, 3), 114, np.uint8)
-    out[top:top + nh, left:left + nw] = cv2.resize(image, (nw, nh), interpolation=cv2.INTER_LINEAR)
+    out[top : top + nh, left : left + nw] = cv2.resize(image, (nw, nh), interpolation=cv2.INTER_LINEAR)
     return out, Letterbox(scale, (left, top), (size, size), (h, w))
 
 
@@ -48,7 +48,7 @@ def to_input_tensor(letterboxed_rgb: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(letterboxed_rgb.transpose(2, 0, 1)[None].astype(np.float32) / 255.0)
 
 
-def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float) -> List[int]:
+def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float) -> list[int]:
     """Greedy non-maximum suppression on x0, y0, x1, y1 boxes; indices kept, best first."""
     order = np.argsort(-scores)
     keep = []
@@ -64,8 +64,15 @@ def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float) -> List[int
     return keep
 
 
-def decode(output0: np.ndarray, output1: np.ndarray, lb: Letterbox, score_threshold: float,
-           iou_threshold: float, mask_threshold: float = 0.5, max_instances: int = 100) -> List[Instance]:
+def decode(
+    output0: np.ndarray,
+    output1: np.ndarray,
+    lb: Letterbox,
+    score_threshold: float,
+    iou_threshold: float,
+    mask_threshold: float = 0.5,
+    max_instances: int = 100,
+) -> list[Instance]:
     """Instances best first. Each mask is computed at the original image's resolution: the
     prototype logits are warped (bilinear) straight from prototype pixels to original pixels
     inside the instance's box, then thresholded, which keeps outlines smooth where the model
@@ -77,7 +84,7 @@ def decode(output0: np.ndarray, output1: np.ndarray, lb: Letterbox, score_thresh
     nc = pred.shape[1] - 4 - nm
     if nc < 1:
         raise ValueError("output0 has no class scores")
-    scores_all = pred[:, 4:4 + nc]
+    scores_all = pred[:, 4 : 4 + nc]
     cls = np.argmax(scores_all, axis=1)
     score = scores_all[np.arange(len(pred)), cls]
     sel = score >= score_threshold
@@ -92,7 +99,7 @@ def decode(output0: np.ndarray, output1: np.ndarray, lb: Letterbox, score_thresh
     ih, iw = lb.input_hw
     oh, ow = lb.original_hw
     left, top = lb.pad
-    logits = (pred[keep, 4 + nc:] @ protos.reshape(nm, -1)).reshape(len(keep), mh, mw).astype(np.float32)
+    logits = (pred[keep, 4 + nc :] @ protos.reshape(nm, -1)).reshape(len(keep), mh, mw).astype(np.float32)
     # Original pixel centre u -> input x = u * scale + left -> prototype x = x * mw / iw (centres).
     sx, sy = lb.scale * mw / iw, lb.scale * mh / ih
     mask_logit = float(np.log(mask_threshold / (1.0 - mask_threshold)))
@@ -103,16 +110,23 @@ def decode(output0: np.ndarray, output1: np.ndarray, lb: Letterbox, score_thresh
         x1, y1 = int(np.ceil(box[2])), int(np.ceil(box[3]))
         mask = np.zeros((oh, ow), bool)
         if x1 > x0 and y1 > y0:
-            M = np.array([[sx, 0.0, (x0 + 0.5) * sx + left * mw / iw - 0.5],
-                          [0.0, sy, (y0 + 0.5) * sy + top * mh / ih - 0.5]], np.float32)
-            crop = cv2.warpAffine(logits[k], M, (x1 - x0, y1 - y0), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                                  borderMode=cv2.BORDER_REPLICATE)
+            M = np.array(
+                [[sx, 0.0, (x0 + 0.5) * sx + left * mw / iw - 0.5], [0.0, sy, (y0 + 0.5) * sy + top * mh / ih - 0.5]],
+                np.float32,
+            )
+            crop = cv2.warpAffine(
+                logits[k],
+                M,
+                (x1 - x0, y1 - y0),
+                flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                borderMode=cv2.BORDER_REPLICATE,
+            )
             mask[y0:y1, x0:x1] = crop > mask_logit
         out.append(Instance(int(cls[i]), float(score[i]), box, mask))
     return out
 
 
-def instance_image(instances: Sequence[Instance], shape: Tuple[int, int]) -> np.ndarray:
+def instance_image(instances: Sequence[Instance], shape: tuple[int, int]) -> np.ndarray:
     """One mono image of instance ids (1 = best instance, 0 = background); where masks overlap
     the better-scored instance wins. Ids above 255 do not fit mono8 and are left out."""
     ids = np.zeros(shape, np.uint8)
@@ -138,13 +152,13 @@ class Segmenter:
     """Instance segmentation of a colour image into fruit instances (class ids index
     `class_names`, the fruit kinds). Back ends share preprocessing and decoding."""
 
-    class_names: List[str]
+    class_names: list[str]
 
     def __init__(self, score_threshold: float, iou_threshold: float):
         self.score_threshold = score_threshold
         self.iou_threshold = iou_threshold
 
-    def segment(self, bgr: np.ndarray, region: Optional[Sequence[float]] = None) -> List[Instance]:
+    def segment(self, bgr: np.ndarray, region: Sequence[float] | None = None) -> list[Instance]:
         """Instances best first. With a region (x0, y0, x1, y1; `vision.roi.work_region`), only
         that part of the image is segmented, at the model's full input size; masks and boxes
         still come in the whole image's pixels."""
@@ -163,15 +177,21 @@ class Segmenter:
             inst.box = np.asarray(inst.box, float) + [x0, y0, x0, y0]
         return found
 
-    def _segment(self, bgr: np.ndarray) -> List[Instance]:
+    def _segment(self, bgr: np.ndarray) -> list[Instance]:
         raise NotImplementedError
 
 
 class OnnxSegmenter(Segmenter):
     """An exported YOLOv8-seg model through ONNX Runtime (CPU, or CUDA where installed)."""
 
-    def __init__(self, model_path: Path, class_names: Sequence[str], score_threshold: float, iou_threshold: float,
-                 threads: int = 0):
+    def __init__(
+        self,
+        model_path: Path,
+        class_names: Sequence[str],
+        score_threshold: float,
+        iou_threshold: float,
+        threads: int = 0,
+    ):
         super().__init__(score_threshold, iou_threshold)
         import onnxruntime as ort
 
@@ -190,13 +210,13 @@ class OnnxSegmenter(Segmenter):
         if nc != len(self.class_names):
             raise ValueError(f"{model_path} has {nc} classes, expected {len(self.class_names)} ({self.class_names})")
 
-    def _segment(self, bgr: np.ndarray) -> List[Instance]:
+    def _segment(self, bgr: np.ndarray) -> list[Instance]:
         boxed, lb = letterbox(bgr[..., ::-1], self.input_size)
         out0, out1 = self.session.run(None, {self.input_name: to_input_tensor(boxed)})
         return decode(out0, out1, lb, self.score_threshold, self.iou_threshold)
 
 
-def class_map(model_names: Dict[int, str], wanted: Sequence[str]) -> Dict[int, int]:
+def class_map(model_names: dict[int, str], wanted: Sequence[str]) -> dict[int, int]:
     """Model class index -> index into `wanted`, by name (a COCO model's apple, orange and
     banana map to ours; its other classes are dropped)."""
     lower = [w.lower() for w in wanted]
@@ -207,8 +227,14 @@ class UltralyticsSegmenter(Segmenter):
     """A `.pt` model through ultralytics, where ultralytics is installed (e.g. a GPU machine
     with COCO weights); classes are picked by name."""
 
-    def __init__(self, model_path: Path, class_names: Sequence[str], score_threshold: float, iou_threshold: float,
-                 imgsz: Optional[int] = None):
+    def __init__(
+        self,
+        model_path: Path,
+        class_names: Sequence[str],
+        score_threshold: float,
+        iou_threshold: float,
+        imgsz: int | None = None,
+    ):
         super().__init__(score_threshold, iou_threshold)
         try:
             from ultralytics import YOLO
@@ -221,16 +247,24 @@ class UltralyticsSegmenter(Segmenter):
             raise ValueError(f"{model_path} has none of the classes {self.class_names}")
         self.imgsz = imgsz or int(self.model.overrides.get("imgsz", 640))
 
-    def _segment(self, bgr: np.ndarray) -> List[Instance]:
-        result = self.model.predict(bgr, imgsz=self.imgsz, conf=self.score_threshold,
-                                    iou=self.iou_threshold, classes=sorted(self.mapping), retina_masks=True,
-                                    verbose=False)[0]
+    def _segment(self, bgr: np.ndarray) -> list[Instance]:
+        result = self.model.predict(
+            bgr,
+            imgsz=self.imgsz,
+            conf=self.score_threshold,
+            iou=self.iou_threshold,
+            classes=sorted(self.mapping),
+            retina_masks=True,
+            verbose=False,
+        )[0]
         if result.masks is None:
             return []
         masks = result.masks.data.cpu().numpy() > 0.5
         boxes = result.boxes.xyxy.cpu().numpy()
-        out = [Instance(self.mapping[int(c)], float(s), b, m) for c, s, b, m in
-               zip(result.boxes.cls.cpu().numpy(), result.boxes.conf.cpu().numpy(), boxes, masks)]
+        out = [
+            Instance(self.mapping[int(c)], float(s), b, m)
+            for c, s, b, m in zip(result.boxes.cls.cpu().numpy(), result.boxes.conf.cpu().numpy(), boxes, masks)
+        ]
         return sorted(out, key=lambda i: -i.score)
 
 
@@ -238,8 +272,13 @@ BACKENDS = {"onnx": OnnxSegmenter, "ultralytics": UltralyticsSegmenter}
 DEFAULT_MODEL = {"onnx": "fruit_seg.onnx", "ultralytics": "fruit_seg.pt"}
 
 
-def make_segmenter(backend: str = "onnx", model_path: Optional[Path] = None, score_threshold: Optional[float] = None,
-                   iou_threshold: Optional[float] = None, **kwargs) -> Segmenter:
+def make_segmenter(
+    backend: str = "onnx",
+    model_path: Path | None = None,
+    score_threshold: float | None = None,
+    iou_threshold: float | None = None,
+    **kwargs,
+) -> Segmenter:
     """The segmenter of a back end with the shipped model and fruitpack.yaml's thresholds by default."""
     from fruitpack import paths
     from fruitpack.config import load_config
@@ -249,13 +288,18 @@ def make_segmenter(backend: str = "onnx", model_path: Optional[Path] = None, sco
         raise ValueError(f"unknown segmentation backend '{backend}'; known: {', '.join(BACKENDS)}")
     perception = load_config()["perception"]
     model_path = Path(model_path) if model_path else paths.MODELS_DIR / DEFAULT_MODEL[backend]
-    return BACKENDS[backend](model_path, FRUIT_KINDS,
-                             perception["segmentation_threshold"] if score_threshold is None else score_threshold,
-                             perception["iou_threshold"] if iou_threshold is None else iou_threshold, **kwargs)
+    return BACKENDS[backend](
+        model_path,
+        FRUIT_KINDS,
+        perception["segmentation_threshold"] if score_threshold is None else score_threshold,
+        perception["iou_threshold"] if iou_threshold is None else iou_threshold,
+        **kwargs,
+    )
 
 
-def draw_instances(bgr: np.ndarray, instances: Sequence[Instance], class_names: Sequence[str],
-                   alpha: float = 0.45) -> np.ndarray:
+def draw_instances(
+    bgr: np.ndarray, instances: Sequence[Instance], class_names: Sequence[str], alpha: float = 0.45
+) -> np.ndarray:
     """Debug image: each mask tinted in its own colour with its outline, class and score."""
     out = bgr.copy()
     rng = np.random.default_rng(7)
@@ -266,6 +310,14 @@ def draw_instances(bgr: np.ndarray, instances: Sequence[Instance], class_names: 
         contours, _ = cv2.findContours(inst.mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         cv2.drawContours(out, contours, -1, c, 1)
         x0, y0 = int(inst.box[0]), int(inst.box[1])
-        cv2.putText(out, f"{class_names[inst.class_id]} {inst.score:.2f}", (x0, max(y0 - 3, 10)),
-                    cv2.FONT_HERSHEY_SIMPLEX, 0.4, c, 1, cv2.LINE_AA)
+        cv2.putText(
+            out,
+            f"{class_names[inst.class_id]} {inst.score:.2f}",
+            (x0, max(y0 - 3, 10)),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.4,
+            c,
+            1,
+            cv2.LINE_AA,
+        )
     return out

@@ -4,6 +4,7 @@ of its crate in distinct tray cells, with no contact between the arm (beyond its
 the table, crate or tray, within the test's time limit. On the way, a dynparam change of the
 cloud's voxel size takes effect at the loop's next cycle; at the end, one of the segmentation
 threshold applies to the segmentation service's next request."""
+
 import json
 import threading
 import time
@@ -13,11 +14,12 @@ import numpy as np
 import rospy
 import rostest
 from dynamic_reconfigure.client import Client
-from fruitpack_msgs.msg import SimFruitArray, SimStatus
-from fruitpack_msgs.srv import Segment
 from sensor_msgs import point_cloud2
 from sensor_msgs.msg import Image, PointCloud2
 from std_msgs.msg import String
+
+from fruitpack_msgs.msg import SimFruitArray, SimStatus
+from fruitpack_msgs.srv import Segment
 
 WALL_LIMIT_S = 840.0
 VOXEL_AFTER = 0.004  # m, from fruitpack.yaml's 0.005
@@ -30,8 +32,9 @@ def shared_cells(cloud, leaf):
     pts = np.array(list(point_cloud2.read_points(cloud, field_names=("x", "y", "z"), skip_nans=True)))
     if len(pts) < 100:
         return None
-    _, inverse, counts = np.unique(np.floor(pts / leaf).astype(np.int64), axis=0, return_inverse=True,
-                                   return_counts=True)
+    _, inverse, counts = np.unique(
+        np.floor(pts / leaf).astype(np.int64), axis=0, return_inverse=True, return_counts=True
+    )
     return float(np.mean(counts[inverse.ravel()] > 1))
 
 
@@ -49,7 +52,7 @@ class PickingLoopSimTest(unittest.TestCase):
         rospy.Subscriber("/fruitpack/loop/summary", String, cls.on_summary, queue_size=1)
         rospy.Subscriber("/sim/fruit", SimFruitArray, lambda m: setattr(cls, "truth", m), queue_size=1)
         rospy.Subscriber("/sim/status", SimStatus, lambda m: setattr(cls, "status", m), queue_size=1)
-        rospy.Subscriber("/fruitpack/cloud", PointCloud2, cls.on_cloud, queue_size=1, buff_size=2 ** 24)
+        rospy.Subscriber("/fruitpack/cloud", PointCloud2, cls.on_cloud, queue_size=1, buff_size=2**24)
         start = time.time()
         while cls.summary is None and time.time() - start < WALL_LIMIT_S and not rospy.is_shutdown():
             time.sleep(0.5)
@@ -93,8 +96,12 @@ class PickingLoopSimTest(unittest.TestCase):
         before, after = kinds(self.before, "shared_5mm"), kinds(self.after, "shared_5mm")
         # Medians over the clouds: a depth frame stamped just before the change may be filtered
         # just after it.
-        rospy.loginfo("points sharing a 5 mm cell (median over clouds): %.3f before (voxel 0.005), %.3f after "
-                      "(voxel %.3f)", np.median(before), np.median(after), VOXEL_AFTER)
+        rospy.loginfo(
+            "points sharing a 5 mm cell (median over clouds): %.3f before (voxel 0.005), %.3f after (voxel %.3f)",
+            np.median(before),
+            np.median(after),
+            VOXEL_AFTER,
+        )
         # One centroid a 5 mm cell, but for centroids at a cell's edge, which the float32 voxel grid
         # and this float64 floor may place apart (0.000 to 0.035 measured); 4 mm centroids: many
         # 5 mm cells hold two (0.75 to 0.79).
@@ -126,8 +133,9 @@ class PickingLoopSimTest(unittest.TestCase):
             second = segment(image)
         finally:
             client.update_configuration({"segmentation_threshold": old})
-        rospy.loginfo("scores %s; threshold %.3f: %d instances", np.round(scores, 3), threshold,
-                      len(second.segmentation.scores))
+        rospy.loginfo(
+            "scores %s; threshold %.3f: %d instances", np.round(scores, 3), threshold, len(second.segmentation.scores)
+        )
         self.assertTrue(second.success, second.message)
         self.assertEqual(len(second.segmentation.scores), len(scores) - 1)
         self.assertGreaterEqual(min(second.segmentation.scores), threshold)

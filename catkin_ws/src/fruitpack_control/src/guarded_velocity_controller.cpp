@@ -16,8 +16,7 @@
 
 namespace fruitpack_control {
 
-class GuardedVelocityController
-    : public controller_interface::Controller<hardware_interface::VelocityJointInterface> {
+class GuardedVelocityController : public controller_interface::Controller<hardware_interface::VelocityJointInterface> {
  public:
   bool init(hardware_interface::VelocityJointInterface* hw, ros::NodeHandle& nh) override {
     std::vector<std::string> names;
@@ -39,8 +38,9 @@ class GuardedVelocityController
     if (!ros::param::get("/robot_description", urdf) || !ros::param::get("/fruitpack/robot/acceleration_max", acc) ||
         !ros::param::get("/fruitpack/robot/jerk_max", jerk) || acc.size() != names.size() ||
         jerk.size() != names.size()) {
-      ROS_ERROR("GuardedVelocityController: needs /robot_description and 7 values in "
-                "/fruitpack/robot/acceleration_max and jerk_max (fruitpack_description)");
+      ROS_ERROR(
+          "GuardedVelocityController: needs /robot_description and 7 values in "
+          "/fruitpack/robot/acceleration_max and jerk_max (fruitpack_description)");
       return false;
     }
     try {
@@ -62,8 +62,8 @@ class GuardedVelocityController
       return false;
     }
     // The callback runs outside the real-time loop: it only stamps and hands over the command.
-    sub_ = nh.subscribe<std_msgs::Float64MultiArray>(
-        "command", 1, [this](const std_msgs::Float64MultiArrayConstPtr& msg) {
+    sub_ =
+        nh.subscribe<std_msgs::Float64MultiArray>("command", 1, [this](const std_msgs::Float64MultiArrayConstPtr& msg) {
           buffer_.writeFromNonRT(Command{msg->data, ros::Time::now().toSec(), ++sent_});
         });
     return true;

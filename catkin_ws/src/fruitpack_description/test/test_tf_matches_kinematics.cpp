@@ -18,9 +18,9 @@ namespace {
 Eigen::Isometry3d toEigen(const geometry_msgs::TransformStamped& t) {
   Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
   out.translation() << t.transform.translation.x, t.transform.translation.y, t.transform.translation.z;
-  out.linear() = Eigen::Quaterniond(t.transform.rotation.w, t.transform.rotation.x, t.transform.rotation.y,
-                                    t.transform.rotation.z)
-                     .toRotationMatrix();
+  out.linear() =
+      Eigen::Quaterniond(t.transform.rotation.w, t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z)
+          .toRotationMatrix();
   return out;
 }
 

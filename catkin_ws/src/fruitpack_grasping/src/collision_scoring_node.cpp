@@ -70,7 +70,8 @@ class CollisionScoringNode {
     std::vector<Eigen::Isometry3d> grasps;
     for (const auto& p : req.grasps) {
       const Eigen::Quaterniond q(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
-      if (!std::isfinite(q.norm()) || std::abs(q.norm() - 1.0) > 1e-3) return fail(res, "a grasp orientation is not a unit quaternion");
+      if (!std::isfinite(q.norm()) || std::abs(q.norm() - 1.0) > 1e-3)
+        return fail(res, "a grasp orientation is not a unit quaternion");
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
       T.linear() = q.normalized().toRotationMatrix();
       T.translation() << p.position.x, p.position.y, p.position.z;

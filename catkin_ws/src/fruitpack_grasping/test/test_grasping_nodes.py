@@ -4,6 +4,7 @@ on the sim's wrist camera over the crate, the sim's true masks standing in for t
 segmentation: the best grasp lies on the target apple and points down; an empty cloud, a
 cloud with NaNs and an unknown target id get success = false with a reason, and the node
 keeps answering."""
+
 import time
 import unittest
 
@@ -11,8 +12,6 @@ import numpy as np
 import rospy
 import rostest
 import tf2_ros
-from fruitpack_msgs.msg import InstanceSegmentation, SimFruitArray
-from fruitpack_msgs.srv import DetectGrasps, DetectGraspsRequest, ScoreGrasps, ScoreGraspsRequest
 from geometry_msgs.msg import Pose
 from sensor_msgs import point_cloud2
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
@@ -20,11 +19,12 @@ from visualization_msgs.msg import MarkerArray
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
-from fruitpack_ros.sim_arm import place_arm
+from fruitpack.robot.pose_fields import pose_matrix, transform_matrix
 from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack.workcell import view_pose
-from fruitpack.robot.pose_fields import pose_matrix, transform_matrix
-
+from fruitpack_msgs.msg import InstanceSegmentation, SimFruitArray
+from fruitpack_msgs.srv import DetectGrasps, DetectGraspsRequest, ScoreGrasps, ScoreGraspsRequest
+from fruitpack_ros.sim_arm import place_arm
 
 
 class GraspingNodesTest(unittest.TestCase):
@@ -47,8 +47,10 @@ class GraspingNodesTest(unittest.TestCase):
     def matching_request(cls):
         """Cloud, colour, camera_info and true masks of one moment."""
         masks, colours = {}, {}
-        subs = [rospy.Subscriber("/sim/instance_mask", Image, lambda m: masks.__setitem__(m.header.stamp, m)),
-                rospy.Subscriber("/camera/color/image_raw", Image, lambda m: colours.__setitem__(m.header.stamp, m))]
+        subs = [
+            rospy.Subscriber("/sim/instance_mask", Image, lambda m: masks.__setitem__(m.header.stamp, m)),
+            rospy.Subscriber("/camera/color/image_raw", Image, lambda m: colours.__setitem__(m.header.stamp, m)),
+        ]
         info = rospy.wait_for_message("/camera/color/camera_info", CameraInfo, timeout=60)
         deadline = time.time() + 60
         while time.time() < deadline:
@@ -62,8 +64,9 @@ class GraspingNodesTest(unittest.TestCase):
         assert labels is not None, why
         seg = InstanceSegmentation(header=cloud.header)
         seg.instances = Image(header=cloud.header, **encode_fields(labels.astype(np.uint8), "mono8"))
-        return DetectGraspsRequest(cloud=cloud, image=colours[cloud.header.stamp], camera_info=info,
-                                   segmentation=seg, target_id=0)
+        return DetectGraspsRequest(
+            cloud=cloud, image=colours[cloud.header.stamp], camera_info=info, segmentation=seg, target_id=0
+        )
 
     def test_1_the_best_grasp_is_on_the_most_exposed_apple(self):
         res = self.detect(self.request)
@@ -75,13 +78,18 @@ class GraspingNodesTest(unittest.TestCase):
         t = self.tf.lookup_transform("world", res.grasp.header.frame_id, res.grasp.header.stamp, rospy.Duration(5))
         T_world_cam = transform_matrix(t)
         T = T_world_cam @ pose_matrix(res.grasp.pose)
-        fruit = [f for f in rospy.wait_for_message("/sim/fruit", SimFruitArray, timeout=30).fruit
-                 if f.id == res.target_id - 1][0]
+        fruit = [
+            f
+            for f in rospy.wait_for_message("/sim/fruit", SimFruitArray, timeout=30).fruit
+            if f.id == res.target_id - 1
+        ][0]
         centre = np.array([fruit.pose.position.x, fruit.pose.position.y, fruit.pose.position.z])
         offset = np.linalg.norm(T[:3, 3] - centre)
-        found = (f"best grasp {1000 * offset:.1f} mm from apple {fruit.id}'s centre, approach "
-                 f"{np.round(T[:3, 2], 2)}, width {res.width:.3f}, cloud {res.grasp.header.stamp.to_sec():.2f} s, "
-                 f"checked at {rospy.get_time():.2f} s")
+        found = (
+            f"best grasp {1000 * offset:.1f} mm from apple {fruit.id}'s centre, approach "
+            f"{np.round(T[:3, 2], 2)}, width {res.width:.3f}, cloud {res.grasp.header.stamp.to_sec():.2f} s, "
+            f"checked at {rospy.get_time():.2f} s"
+        )
         rospy.loginfo(found)
         self.assertLess(offset, 0.03, found)
         self.assertLess(T[2, 2], -0.5, "the approach points down: " + found)

@@ -92,13 +92,12 @@ class ControllerNode {
     stamped_pub_ = nh.advertise<sensor_msgs::JointState>("/joint_velocity_controller/command_stamped", 1);
     status_pub_ = nh.advertise<fruitpack_msgs::ControllerStatus>("/fruitpack/controller_status", 1);
     state_sub_ = nh.subscribe<sensor_msgs::JointState>(
-        "/joint_states", 1, [this](const sensor_msgs::JointStateConstPtr& m) { onState(m); },
-        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+        "/joint_states", 1, [this](const sensor_msgs::JointStateConstPtr& m) { onState(m); }, ros::VoidConstPtr(),
+        ros::TransportHints().tcpNoDelay());
     // franka_state_controller's F_ext (panda_K); its publish_rate bounds the guard's delay.
     wrench_sub_ = nh.subscribe<geometry_msgs::WrenchStamped>(
-        "/franka_state_controller/F_ext", 1,
-        [this](const geometry_msgs::WrenchStampedConstPtr& m) { onWrench(m); }, ros::VoidConstPtr(),
-        ros::TransportHints().tcpNoDelay());
+        "/franka_state_controller/F_ext", 1, [this](const geometry_msgs::WrenchStampedConstPtr& m) { onWrench(m); },
+        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
     estop_sub_ = nh.subscribe<std_msgs::Bool>("/fruitpack/estop", 1, [this](const std_msgs::BoolConstPtr& m) {
       std::lock_guard<std::mutex> lock(mutex_);
       estop_ = m->data;
@@ -108,8 +107,10 @@ class ControllerNode {
     if (lockstep_) {
       // Joint states drive the cycles; this wall-clock watchdog takes over when they stop.
       watchdog_ = nh.createWallTimer(ros::WallDuration(0.001), [this](const ros::WallTimerEvent&) { watchdog(); });
-      ROS_INFO("controller: lockstep loop (one cycle per joint state), stale after %.0f ms of sim time or %.1f s of wall time",
-               1000 * stale_timeout_, stale_wall_timeout_);
+      ROS_INFO(
+          "controller: lockstep loop (one cycle per joint state), stale after %.0f ms of sim time or %.1f s of wall "
+          "time",
+          1000 * stale_timeout_, stale_wall_timeout_);
     } else {
       rt_thread_ = std::thread([this] { realtimeLoop(); });
     }
@@ -249,9 +250,7 @@ class ControllerNode {
     }
   }
 
-  static double steadySeconds() {
-    return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
-  }
+  static double steadySeconds() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
 
   void execute(const fruitpack_msgs::ExecutePlanGoalConstPtr& goal) {
     fruitpack_msgs::ExecutePlanResult result;
@@ -264,11 +263,16 @@ class ControllerNode {
     }
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (estop_) why = "e-stop is set";
-      else if (!have_state_) why = "no joint states";
-      else if (statesStale()) why = "joint states are stale";
-      else if ((q_ - plan.states.front()).cwiseAbs().maxCoeff() > 0.05) why = "the plan does not start at the current joints";
-      else why = fruitpack::planProblem(plan, controller_.limits());
+      if (estop_)
+        why = "e-stop is set";
+      else if (!have_state_)
+        why = "no joint states";
+      else if (statesStale())
+        why = "joint states are stale";
+      else if ((q_ - plan.states.front()).cwiseAbs().maxCoeff() > 0.05)
+        why = "the plan does not start at the current joints";
+      else
+        why = fruitpack::planProblem(plan, controller_.limits());
       if (why.empty()) why = guard_.arm(goal->stop_force);
       plan_knots_ = static_cast<double>(plan.controls.size());
       guard_from_knot_ = std::max(0, goal->stop_force_from_knot);

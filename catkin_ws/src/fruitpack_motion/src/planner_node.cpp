@@ -24,25 +24,26 @@ class PlannerNode {
     if (!nh.getParam("/robot_description", urdf)) throw std::runtime_error("/robot_description is not set");
     const fruitpack::WorkcellGeometry workcell = fruitpack_ros::loadWorkcell(nh, "/fruitpack/workcell");
     fruitpack::MotionOptions options = fruitpack_ros::loadMotionOptions(nh, "/fruitpack/motion");
-    options.clearance_height = workcell.crate_floor + workcell.crate_inner_size.z() +
-                               nh.param("/fruitpack/motion/clearance_above_rim", 0.04);
+    options.clearance_height =
+        workcell.crate_floor + workcell.crate_inner_size.z() + nh.param("/fruitpack/motion/clearance_above_rim", 0.04);
     tf2_ros::Buffer buffer;
     tf2_ros::TransformListener listener(buffer);
     const std::string camera = pnh.param<std::string>("camera_frame", "camera_color_optical_frame");
     const auto tcp_to_camera = fruitpack_ros::toEigen(
         buffer.lookupTransform("panda_hand_tcp", camera, ros::Time(0), ros::Duration(pnh.param("tf_timeout", 30.0))));
     planner_ = std::make_unique<MotionPlanner>(urdf, tcp_to_camera, fruitpack::workcellBoxes(workcell), options);
-    joints_ = nh.subscribe<sensor_msgs::JointState>("/joint_states", 1, [this](const sensor_msgs::JointStateConstPtr& m) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      latest_ = m;
-    });
+    joints_ =
+        nh.subscribe<sensor_msgs::JointState>("/joint_states", 1, [this](const sensor_msgs::JointStateConstPtr& m) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          latest_ = m;
+        });
     // dynamic_reconfigure starts from the private parameters: fruitpack.yaml's unless set.
     const auto& o = planner_->options();
     const std::vector<std::pair<std::string, int>> knots{
-        {"grasp_pre_grasp_knot", o.grasp_horizon[0]},      {"grasp_knot", o.grasp_horizon[1]},
-        {"dispose_lift_knot", o.dispose_horizon[0]},       {"dispose_pre_dispose_knot", o.dispose_horizon[1]},
-        {"dispose_knot", o.dispose_horizon[2]},            {"escape_knots", o.escape_knots},
-        {"return_retreat_knot", o.return_horizon[0]},      {"return_knot", o.return_horizon[1]},
+        {"grasp_pre_grasp_knot", o.grasp_horizon[0]}, {"grasp_knot", o.grasp_horizon[1]},
+        {"dispose_lift_knot", o.dispose_horizon[0]},  {"dispose_pre_dispose_knot", o.dispose_horizon[1]},
+        {"dispose_knot", o.dispose_horizon[2]},       {"escape_knots", o.escape_knots},
+        {"return_retreat_knot", o.return_horizon[0]}, {"return_knot", o.return_horizon[1]},
         {"viewpoint_knot", o.viewpoint_horizon}};
     for (const auto& [name, value] : knots) {
       if (!pnh.hasParam(name)) pnh.setParam(name, value);
@@ -99,13 +100,14 @@ class PlannerNode {
       c.retime_tcp_speed = old.retime_tcp_speed;
       return;
     }
-    ROS_INFO("planner: grasp horizon [%d, %d], dispose [%d, %d, %d], return [%d, %d], viewpoint %d, "
-             "feasibility %.4f m, escape %d knots, straight segments %s (%.4f m), carried radius %.3f m, "
-             "retime %s (%.2f of the velocity limits, %.2f m/s)",
-             o.grasp_horizon[0], o.grasp_horizon[1], o.dispose_horizon[0], o.dispose_horizon[1], o.dispose_horizon[2],
-             o.return_horizon[0], o.return_horizon[1], o.viewpoint_horizon,
-             o.feasibility_threshold, o.escape_knots, o.straight_segments ? "on" : "off", o.line_tolerance,
-             o.carried_radius, o.retime ? "on" : "off", o.retime_velocity_fraction, o.retime_tcp_speed);
+    ROS_INFO(
+        "planner: grasp horizon [%d, %d], dispose [%d, %d, %d], return [%d, %d], viewpoint %d, "
+        "feasibility %.4f m, escape %d knots, straight segments %s (%.4f m), carried radius %.3f m, "
+        "retime %s (%.2f of the velocity limits, %.2f m/s)",
+        o.grasp_horizon[0], o.grasp_horizon[1], o.dispose_horizon[0], o.dispose_horizon[1], o.dispose_horizon[2],
+        o.return_horizon[0], o.return_horizon[1], o.viewpoint_horizon, o.feasibility_threshold, o.escape_knots,
+        o.straight_segments ? "on" : "off", o.line_tolerance, o.carried_radius, o.retime ? "on" : "off",
+        o.retime_velocity_fraction, o.retime_tcp_speed);
   }
 
   bool plan(fruitpack_msgs::PlanTrajectory::Request& req, fruitpack_msgs::PlanTrajectory::Response& res) {

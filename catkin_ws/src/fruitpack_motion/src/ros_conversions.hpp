@@ -20,10 +20,10 @@ namespace fruitpack_ros {
 inline Eigen::Isometry3d toEigen(const geometry_msgs::TransformStamped& t) {
   Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
   out.translation() << t.transform.translation.x, t.transform.translation.y, t.transform.translation.z;
-  out.linear() = Eigen::Quaterniond(t.transform.rotation.w, t.transform.rotation.x, t.transform.rotation.y,
-                                    t.transform.rotation.z)
-                     .normalized()
-                     .toRotationMatrix();
+  out.linear() =
+      Eigen::Quaterniond(t.transform.rotation.w, t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z)
+          .normalized()
+          .toRotationMatrix();
   return out;
 }
 
@@ -95,7 +95,8 @@ inline bool fromMsg(const fruitpack_msgs::JointPlan& m, fruitpack::ReferencePlan
   p = fruitpack::ReferencePlan{};
   p.dt = m.dt;
   for (std::size_t t = 0; t <= n; ++t) p.states.emplace_back(Eigen::Map<const fruitpack::ArmVector>(&m.states[7 * t]));
-  for (std::size_t t = 0; t < n; ++t) p.controls.emplace_back(Eigen::Map<const fruitpack::ArmVector>(&m.controls[7 * t]));
+  for (std::size_t t = 0; t < n; ++t)
+    p.controls.emplace_back(Eigen::Map<const fruitpack::ArmVector>(&m.controls[7 * t]));
   for (std::size_t t = 0; t < n && !m.gains.empty(); ++t) {
     p.gains.emplace_back(Eigen::Map<const Eigen::Matrix<double, 7, 7, Eigen::RowMajor>>(&m.gains[49 * t]));
   }

@@ -5,6 +5,7 @@ final pose, joints stay inside their limits, and when joint states stop or the e
 set the commanded velocity ramps to zero within the limits and the SPEC stop-time bound; a
 sim that stalls (clock and arm alike) does not stop a plan; a guarded approach onto the apple
 stops on contact, short of its goal and of the Panda's reflex."""
+
 import threading
 import time
 import unittest
@@ -23,12 +24,19 @@ from fruitpack import _core, paths
 from fruitpack.motion import tcp_to_camera
 from fruitpack.robot import load_robot_params
 from fruitpack.robot.ik import top_down_grasp_pose
-from fruitpack.workcell import tray, view_pose
 from fruitpack.robot.params import load_gripper_params
-from fruitpack_msgs.msg import (ControllerStatus, ExecutePlanAction, ExecutePlanGoal, FrankaState, MoveAction,
-                                MoveGoal, SimFruitArray)
-from fruitpack_msgs.srv import PlanTrajectory, PlanTrajectoryRequest, SimFault
 from fruitpack.robot.pose_fields import fill_pose
+from fruitpack.workcell import tray, view_pose
+from fruitpack_msgs.msg import (
+    ControllerStatus,
+    ExecutePlanAction,
+    ExecutePlanGoal,
+    FrankaState,
+    MoveAction,
+    MoveGoal,
+    SimFruitArray,
+)
+from fruitpack_msgs.srv import PlanTrajectory, PlanTrajectoryRequest, SimFault
 
 ROBOT = load_robot_params()
 
@@ -46,7 +54,6 @@ class StatusWatch:
         while self.count == start and time.time() < deadline:
             time.sleep(0.05)
         return self.msg
-
 
 
 class MotionSimTest(unittest.TestCase):
@@ -116,25 +123,36 @@ class MotionSimTest(unittest.TestCase):
         self.assertLess(np.linalg.norm(cam[:3, 3] - view_pose("top")[:3, 3]), 0.002)
 
         grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.12])  # above the lone apple's side of the crate
-        for kind, targets in ((PlanTrajectoryRequest.GRASP, [grasp_pose]),
-                              (PlanTrajectoryRequest.DISPOSE,
-                               [grasp_pose, top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])]),
-                              (PlanTrajectoryRequest.RETURN,
-                               [top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075]), view_pose("top")])):
+        for kind, targets in (
+            (PlanTrajectoryRequest.GRASP, [grasp_pose]),
+            (
+                PlanTrajectoryRequest.DISPOSE,
+                [grasp_pose, top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])],
+            ),
+            (
+                PlanTrajectoryRequest.RETURN,
+                [top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075]), view_pose("top")],
+            ),
+        ):
             res = self.plan(kind, targets)
             result = self.run_plan(res)
             self.assertTrue(result.success, result.reason)
             err = self.final_tcp_error(res)
-            rospy.loginfo("trajectory %d: planned in %.1f ms, ends %.2f mm from its plan", kind, res.solve_time_ms,
-                          err * 1000)
-            self.assertLess(err, 0.002, "trajectory type %d" % kind)
+            rospy.loginfo(
+                "trajectory %d: planned in %.1f ms, ends %.2f mm from its plan", kind, res.solve_time_ms, err * 1000
+            )
+            self.assertLess(err, 0.002, f"trajectory type {kind}")
         self.assertLessEqual(self.worst_limit, 0.0, "a joint left its limits")
 
     def stop_ramp(self, trigger, stamped=None):
         """Start a long plan, trigger a stop, and return the commands of the ramp to zero."""
-        res = self.plan(PlanTrajectoryRequest.DISPOSE,
-                        [top_down_grasp_pose([0.45, -0.26, 0.12]),
-                         top_down_grasp_pose(tray().cell_center_world(2, 3) + [0, 0, 0.075])])
+        res = self.plan(
+            PlanTrajectoryRequest.DISPOSE,
+            [
+                top_down_grasp_pose([0.45, -0.26, 0.12]),
+                top_down_grasp_pose(tray().cell_center_world(2, 3) + [0, 0, 0.075]),
+            ],
+        )
         # Stretched to 20 s of sim time, and waited on in sim time: the stop must come mid-motion
         # however far ahead of the wall clock the sim runs (the wall-clock waits below add
         # seconds of sim time at ten times real time).
@@ -146,11 +164,13 @@ class MotionSimTest(unittest.TestCase):
             self.commands.clear()
             self.stamped.clear()
         if stamped:
-            sub = rospy.Subscriber("/joint_velocity_controller/command_stamped", JointState, self._on_stamped,
-                                   queue_size=100)
+            sub = rospy.Subscriber(
+                "/joint_velocity_controller/command_stamped", JointState, self._on_stamped, queue_size=100
+            )
         else:
-            sub = rospy.Subscriber("/joint_velocity_controller/command", Float64MultiArray, self._on_command,
-                                   queue_size=100)
+            sub = rospy.Subscriber(
+                "/joint_velocity_controller/command", Float64MultiArray, self._on_command, queue_size=100
+            )
         time.sleep(0.3)
         with self.lock:
             self.commands.clear()
@@ -183,6 +203,7 @@ class MotionSimTest(unittest.TestCase):
     def test_2_stale_joint_states_ramp_the_command_to_zero(self):
         def stop_states():
             self.assertTrue(self.fault("stop_joint_states", True).success)
+
         cmds, result = self.stop_ramp(stop_states, stamped=True)
         self.fault("stop_joint_states", False)
         stop_ms, bound_ms = self.check_ramp(cmds, stamped=True)
@@ -205,7 +226,9 @@ class MotionSimTest(unittest.TestCase):
         self.estop.publish(Bool(data=False))
 
     def test_4_bad_requests_are_refused_with_a_reason(self):
-        res = self.plan_srv(PlanTrajectoryRequest(type=PlanTrajectoryRequest.DISPOSE, targets=[fill_pose(Pose(), np.eye(4))]))
+        res = self.plan_srv(
+            PlanTrajectoryRequest(type=PlanTrajectoryRequest.DISPOSE, targets=[fill_pose(Pose(), np.eye(4))])
+        )
         self.assertFalse(res.success)
         self.assertIn("needs 2", res.reason)
         bad = Pose()
@@ -214,15 +237,21 @@ class MotionSimTest(unittest.TestCase):
         self.assertFalse(res.success)
         res = self.plan_srv(PlanTrajectoryRequest(type=9, targets=[fill_pose(Pose(), np.eye(4))]))
         self.assertFalse(res.success)
-        res = self.plan_srv(PlanTrajectoryRequest(type=PlanTrajectoryRequest.GRASP, gripper_opening=0.5,
-                                                  targets=[fill_pose(Pose(), top_down_grasp_pose([0.45, -0.26, 0.12]))]))
+        res = self.plan_srv(
+            PlanTrajectoryRequest(
+                type=PlanTrajectoryRequest.GRASP,
+                gripper_opening=0.5,
+                targets=[fill_pose(Pose(), top_down_grasp_pose([0.45, -0.26, 0.12]))],
+            )
+        )
         self.assertFalse(res.success)
         self.assertIn("gripper opening", res.reason)
 
     def test_5_dynparam_changes_the_grasp_horizon_of_the_next_plan_and_refuses_bad_values(self):
         client = Client("/planner", timeout=10)
-        req = PlanTrajectoryRequest(type=PlanTrajectoryRequest.GRASP,
-                                    targets=[fill_pose(Pose(), top_down_grasp_pose([0.45, -0.26, 0.12]))])
+        req = PlanTrajectoryRequest(
+            type=PlanTrajectoryRequest.GRASP, targets=[fill_pose(Pose(), top_down_grasp_pose([0.45, -0.26, 0.12]))]
+        )
         knots = lambda: self.plan_srv(req).plan.knots  # noqa: E731 (feasible or not, from wherever the arm is)
         self.assertEqual(knots(), 100)
         client.update_configuration({"grasp_pre_grasp_knot": 50, "grasp_knot": 80})
@@ -238,9 +267,13 @@ class MotionSimTest(unittest.TestCase):
         machine): longer than stale_timeout, shorter than stale_wall_timeout."""
         pause = rospy.ServiceProxy("/sim/pause", SetBool)
         before = self.status.wait_newer(timeout=5).stale_stops
-        res = self.plan(PlanTrajectoryRequest.DISPOSE,
-                        [top_down_grasp_pose([0.45, -0.26, 0.12]),
-                         top_down_grasp_pose(tray().cell_center_world(0, 1) + [0, 0, 0.075])])
+        res = self.plan(
+            PlanTrajectoryRequest.DISPOSE,
+            [
+                top_down_grasp_pose([0.45, -0.26, 0.12]),
+                top_down_grasp_pose(tray().cell_center_world(0, 1) + [0, 0, 0.075]),
+            ],
+        )
         self.execute.send_goal(ExecutePlanGoal(plan=res.plan, velocity_scaling=1.0))
         time.sleep(1.0)
         try:
@@ -269,9 +302,11 @@ class MotionSimTest(unittest.TestCase):
         def on_state(msg):
             peak[0] = max(peak[0], float(np.linalg.norm(msg.O_F_ext_hat_K[:3])))
             modes.add(msg.robot_mode)
+
         sub = rospy.Subscriber("/franka_state_controller/franka_states", FrankaState, on_state, queue_size=10)
-        self.execute.send_goal(ExecutePlanGoal(plan=res.plan, velocity_scaling=1.0, stop_force=10.0,
-                                               stop_force_from_knot=res.descent_knot))
+        self.execute.send_goal(
+            ExecutePlanGoal(plan=res.plan, velocity_scaling=1.0, stop_force=10.0, stop_force_from_knot=res.descent_knot)
+        )
         self.assertTrue(self.execute.wait_for_result(rospy.Duration(60)))
         result = self.execute.get_result()
         time.sleep(0.5)
@@ -283,8 +318,12 @@ class MotionSimTest(unittest.TestCase):
         with self.lock:
             tcp = self.kin.forward(self.q.copy())[:3, 3]
         short = tcp[2] - goal[2, 3]
-        rospy.loginfo("guarded approach: stopped %.1f mm above its goal at %.1f N (peak %.1f N)", 1000 * short,
-                      result.contact_force, peak[0])
+        rospy.loginfo(
+            "guarded approach: stopped %.1f mm above its goal at %.1f N (peak %.1f N)",
+            1000 * short,
+            result.contact_force,
+            peak[0],
+        )
         self.assertGreater(short, 0.015, "the hand pressed on through the apple")
         self.assertLess(peak[0], 20.0, "the force reached the Panda's reflex threshold")
         self.assertNotIn(FrankaState.ROBOT_MODE_REFLEX, modes)

@@ -54,25 +54,26 @@ class CloudRegistrationNode {
     // the dynamic_reconfigure server starts from the node's parameters.
     for (const char* key : {"voxel_size", "outlier_removal", "outlier_neighbours", "outlier_radius"}) {
       XmlRpc::XmlRpcValue value;
-      if (!pnh.hasParam(key) && nh.getParam(std::string("/fruitpack/perception/") + key, value)) pnh.setParam(key, value);
+      if (!pnh.hasParam(key) && nh.getParam(std::string("/fruitpack/perception/") + key, value))
+        pnh.setParam(key, value);
     }
     server_ = std::make_unique<dynamic_reconfigure::Server<fruitpack_perception::CloudRegistrationConfig>>(pnh);
     world_frame_ = pnh.param<std::string>("world_frame", "world");
     cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("/fruitpack/cloud", 1);
     world_pub_ = nh.advertise<sensor_msgs::PointCloud2>("/fruitpack/cloud_world", 1);
-    info_sub_ = nh.subscribe<sensor_msgs::CameraInfo>(
-        "/camera/aligned_depth_to_color/camera_info", 1, [this](const sensor_msgs::CameraInfoConstPtr& m) {
-          std::lock_guard<std::mutex> lock(mutex_);
-          info_ = m;
-        });
+    info_sub_ = nh.subscribe<sensor_msgs::CameraInfo>("/camera/aligned_depth_to_color/camera_info", 1,
+                                                      [this](const sensor_msgs::CameraInfoConstPtr& m) {
+                                                        std::lock_guard<std::mutex> lock(mutex_);
+                                                        info_ = m;
+                                                      });
     use_mask_ = pnh.param("use_mask", false);
     depth_sub_ = nh.subscribe<sensor_msgs::Image>("/camera/aligned_depth_to_color/image_raw", 1,
                                                   [this](const sensor_msgs::ImageConstPtr& m) { onDepth(m); });
-    roi_sub_ = nh.subscribe<sensor_msgs::RegionOfInterest>(
-        "/fruitpack/cloud_roi", 1, [this](const sensor_msgs::RegionOfInterestConstPtr& m) {
-          std::lock_guard<std::mutex> lock(mutex_);
-          roi_ = *m;
-        });
+    roi_sub_ = nh.subscribe<sensor_msgs::RegionOfInterest>("/fruitpack/cloud_roi", 1,
+                                                           [this](const sensor_msgs::RegionOfInterestConstPtr& m) {
+                                                             std::lock_guard<std::mutex> lock(mutex_);
+                                                             roi_ = *m;
+                                                           });
     if (use_mask_)
       mask_sub_ = nh.subscribe<sensor_msgs::Image>("/fruitpack/cloud_mask", 5,
                                                    [this](const sensor_msgs::ImageConstPtr& m) { onMask(m); });
@@ -179,18 +180,21 @@ class CloudRegistrationNode {
       ROS_WARN_THROTTLE(5.0, "cloud_registration: no camera_info yet; depth image dropped");
       return;
     }
-    const fruitpack::CameraIntrinsics k{static_cast<int>(img->width), static_cast<int>(img->height), info->K[0],
-                                        info->K[4], info->K[2], info->K[5]};
+    const fruitpack::CameraIntrinsics k{
+        static_cast<int>(img->width), static_cast<int>(img->height), info->K[0], info->K[4], info->K[2], info->K[5]};
     const std::size_t pixels = static_cast<std::size_t>(img->width) * img->height;
     const bool mm = img->encoding == "16UC1" || img->encoding == "mono16";
     const bool metres = img->encoding == "32FC1";
     const std::size_t bytes = mm ? 2 : 4;
     std::string problem;
-    if (!mm && !metres) problem = "encoding '" + img->encoding + "' is not 16UC1 (mm) or 32FC1 (m)";
-    else if (img->width != info->width || img->height != info->height) problem = "size differs from camera_info";
+    if (!mm && !metres)
+      problem = "encoding '" + img->encoding + "' is not 16UC1 (mm) or 32FC1 (m)";
+    else if (img->width != info->width || img->height != info->height)
+      problem = "size differs from camera_info";
     else if (pixels == 0 || img->step != img->width * bytes || img->data.size() < pixels * bytes)
       problem = "image data does not match its size";
-    else if (img->is_bigendian) problem = "big-endian images are not supported";
+    else if (img->is_bigendian)
+      problem = "big-endian images are not supported";
     if (!problem.empty()) {
       ROS_WARN_THROTTLE(2.0, "cloud_registration: depth image dropped: %s", problem.c_str());
       return;

@@ -3,6 +3,7 @@
 in world, dynamic_reconfigure takes effect, a malformed image is dropped and the node
 keeps running, a region of interest limits the cloud, and a second instance with use_mask
 gives one fruit's cloud from a mask of the same stamp."""
+
 import time
 import unittest
 
@@ -15,10 +16,10 @@ from sensor_msgs.msg import CameraInfo, Image, PointCloud2, RegionOfInterest
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
-from fruitpack_ros.sim_arm import place_arm
-from fruitpack.workcell import crate, view_pose
 from fruitpack.vision.image_codec import decode_image, encode_fields
+from fruitpack.workcell import crate, view_pose
 from fruitpack_msgs.msg import SimFruitArray
+from fruitpack_ros.sim_arm import place_arm
 
 
 class Latest:
@@ -33,7 +34,7 @@ class Latest:
         start, deadline = self.count, time.time() + timeout
         while self.count == start:
             if time.time() > deadline:
-                raise AssertionError("no cloud within %.0f s" % timeout)
+                raise AssertionError(f"no cloud within {timeout:.0f} s")
             time.sleep(0.05)
         return self.msg
 
@@ -78,7 +79,7 @@ class CloudNodeTest(unittest.TestCase):
         client.update_configuration({"voxel_size": 0.02})
         self.cam.next()  # a frame possibly in flight
         after = len(xyz(self.cam.next()))
-        self.assertLess(after, before / 4, "%d points at 2 cm voxels vs %d at 5 mm" % (after, before))
+        self.assertLess(after, before / 4, f"{after} points at 2 cm voxels vs {before} at 5 mm")
         client.update_configuration({"voxel_size": 0.005})
 
     def test_3_malformed_depth_is_dropped_and_the_node_stays_up(self):
@@ -95,6 +96,7 @@ class CloudNodeTest(unittest.TestCase):
         pub = rospy.Publisher("/fruitpack/cloud_roi", RegionOfInterest, queue_size=1, latch=True)
         time.sleep(1.0)
         fx, cx = self.K[0, 0], self.K[0, 2]
+
         def right_edge(wanted, frames=ROI_FRAMES):
             """The largest column of the next clouds' points, once `wanted` holds for one (or the
             last of `frames` clouds): a loaded machine may filter a frame or two before the ROI
@@ -123,8 +125,9 @@ class CloudNodeTest(unittest.TestCase):
         mask_pub = rospy.Publisher("/fruitpack/cloud_mask", Image, queue_size=5)
         time.sleep(1.0)
         truth_msg = rospy.wait_for_message("/sim/instance_mask", Image, timeout=60)
-        labels, why = decode_image(truth_msg.encoding, truth_msg.width, truth_msg.height, truth_msg.step,
-                                   truth_msg.data, ("mono16",))
+        labels, why = decode_image(
+            truth_msg.encoding, truth_msg.width, truth_msg.height, truth_msg.step, truth_msg.data, ("mono16",)
+        )
         self.assertIsNotNone(labels, why)
         counts = np.bincount(labels.ravel())
         counts[0] = 0
@@ -135,12 +138,19 @@ class CloudNodeTest(unittest.TestCase):
         cloud = target.next()
         self.assertEqual(cloud.header.stamp, truth_msg.header.stamp)
         pts = xyz(cloud)
-        fruit = [f for f in rospy.wait_for_message("/sim/fruit", SimFruitArray, timeout=30).fruit
-                 if f.id == label - 1][0]
+        fruit = [f for f in rospy.wait_for_message("/sim/fruit", SimFruitArray, timeout=30).fruit if f.id == label - 1][
+            0
+        ]
         centre = np.array([fruit.pose.position.x, fruit.pose.position.y, fruit.pose.position.z])
         dist = np.linalg.norm(pts - centre, axis=1)
-        rospy.loginfo("target cloud: %d points of fruit %d (%s), %.1f..%.1f mm from its centre", len(pts), label - 1,
-                      fruit.kind, 1000 * dist.min(), 1000 * dist.max())
+        rospy.loginfo(
+            "target cloud: %d points of fruit %d (%s), %.1f..%.1f mm from its centre",
+            len(pts),
+            label - 1,
+            fruit.kind,
+            1000 * dist.min(),
+            1000 * dist.max(),
+        )
         self.assertGreater(len(pts), 30)
         self.assertLess(dist.max(), 0.06, "every point on that one fruit (apple radius < 5 cm)")
 

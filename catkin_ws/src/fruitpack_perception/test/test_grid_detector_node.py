@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """rostest: the grid detector on the sim's wrist camera over the empty tray: all 18 cells,
 within 5 mm of the truth in world, all free; malformed images are dropped."""
+
 import time
 import unittest
 
@@ -13,8 +14,8 @@ from std_msgs.msg import String
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
-from fruitpack_ros.sim_arm import place_arm
 from fruitpack.workcell import tray, view_pose
+from fruitpack_ros.sim_arm import place_arm
 
 
 def wait_for(topic, msg_type, timeout=60.0):

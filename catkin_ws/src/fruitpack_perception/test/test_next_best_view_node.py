@@ -4,14 +4,13 @@ true masks standing in for the segmentation. From the top view it chooses anothe
 candidate, with a gain for each; after the arm goes there the fused cloud grows and a visited
 view is never chosen again; malformed requests get success = false with a reason and the node
 keeps answering."""
+
 import time
 import unittest
 
 import numpy as np
 import rospy
 import rostest
-from fruitpack_msgs.msg import InstanceSegmentation
-from fruitpack_msgs.srv import NextBestView, NextBestViewRequest
 from sensor_msgs import point_cloud2
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 from visualization_msgs.msg import MarkerArray
@@ -21,10 +20,11 @@ from fruitpack.motion import make_motion_planner
 from fruitpack.nbv import load_nbv_settings
 from fruitpack.robot import load_robot_params
 from fruitpack.robot.pose_fields import pose_matrix
-from fruitpack_ros.sim_arm import place_arm
 from fruitpack.vision.image_codec import decode_image, encode_fields
 from fruitpack.workcell import view_pose
-
+from fruitpack_msgs.msg import InstanceSegmentation
+from fruitpack_msgs.srv import NextBestView, NextBestViewRequest
+from fruitpack_ros.sim_arm import place_arm
 
 STARTUP_RETRIES = 5
 
@@ -64,8 +64,14 @@ class NextBestViewNodeTest(unittest.TestCase):
         assert labels is not None, why
         seg = InstanceSegmentation(header=cloud.header)
         seg.instances = Image(header=cloud.header, **encode_fields(labels.astype(np.uint8), "mono8"))
-        return NextBestViewRequest(cloud=cloud, camera_info=info, segmentation=seg,
-                                   target_id=by_exposure(labels.astype(np.uint8))[0], visited=visited, reset=reset)
+        return NextBestViewRequest(
+            cloud=cloud,
+            camera_info=info,
+            segmentation=seg,
+            target_id=by_exposure(labels.astype(np.uint8))[0],
+            visited=visited,
+            reset=reset,
+        )
 
     def test_1_a_view_is_chosen_the_cloud_fuses_and_visited_views_are_skipped(self):
         self.look_from(view_pose("top"))

@@ -2,21 +2,22 @@
 """rostest: the segmentation node with the shipped model on the sim's wrist camera over the
 crate: its instances overlap the sim's true masks; malformed images get success = false with a
 reason on the service and are dropped on the topic, and the node keeps answering."""
+
 import time
 import unittest
 
 import numpy as np
 import rospy
 import rostest
-from fruitpack_msgs.msg import InstanceSegmentation
-from fruitpack_msgs.srv import Segment
 from sensor_msgs.msg import Image
 
 from fruitpack.motion import make_motion_planner
 from fruitpack.robot import load_robot_params
-from fruitpack_ros.sim_arm import place_arm
 from fruitpack.vision.image_codec import decode_image
 from fruitpack.workcell import view_pose
+from fruitpack_msgs.msg import InstanceSegmentation
+from fruitpack_msgs.srv import Segment
+from fruitpack_ros.sim_arm import place_arm
 
 
 def ids_of(msg):
@@ -53,8 +54,9 @@ class SegmentationNodeTest(unittest.TestCase):
         ids = ids_of(seg.instances)
         self.assertEqual(ids.shape, (colour.height, colour.width))
         self.assertEqual(int(ids.max()), n)
-        truth, why = decode_image(truth_msg.encoding, truth_msg.width, truth_msg.height, truth_msg.step,
-                                  truth_msg.data, ("mono16",))
+        truth, why = decode_image(
+            truth_msg.encoding, truth_msg.width, truth_msg.height, truth_msg.step, truth_msg.data, ("mono16",)
+        )
         self.assertIsNotNone(truth, why)
         # Every well-visible orange is found: its best instance IoU at least 0.7.
         ious = []
@@ -72,9 +74,11 @@ class SegmentationNodeTest(unittest.TestCase):
         self.assertEqual(topic.instances.encoding, "mono8")
 
     def test_2_malformed_images_get_an_error_and_the_node_stays_up(self):
-        for image, words in ((Image(encoding="mono8", width=4, height=4, step=4, data=bytes(16)), "encoding"),
-                             (Image(encoding="rgb8", width=0, height=0, step=0, data=b""), "zero size"),
-                             (Image(encoding="rgb8", width=10, height=10, step=30, data=bytes(20)), "size")):
+        for image, words in (
+            (Image(encoding="mono8", width=4, height=4, step=4, data=bytes(16)), "encoding"),
+            (Image(encoding="rgb8", width=0, height=0, step=0, data=b""), "zero size"),
+            (Image(encoding="rgb8", width=10, height=10, step=30, data=bytes(20)), "size"),
+        ):
             res = self.segment(image)
             self.assertFalse(res.success)
             self.assertIn(words, res.message)

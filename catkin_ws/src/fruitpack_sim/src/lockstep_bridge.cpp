@@ -16,9 +16,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <geometry_msgs/WrenchStamped.h>
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
-#include <geometry_msgs/WrenchStamped.h>
 #include <sensor_msgs/JointState.h>
 
 #include <chrono>
@@ -93,7 +93,8 @@ class LockstepBridge {
   // Waits up to timeout_s of wall time for the command stamped with the last published state.
   bool waitForCommand(double timeout_s) {
     using Clock = std::chrono::steady_clock;
-    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+    const auto deadline =
+        Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
     while (!answered_) {
       const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
       if (left <= 0.0) break;

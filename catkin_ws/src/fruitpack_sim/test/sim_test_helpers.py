@@ -1,15 +1,17 @@
 """Shared pieces of the sim node's rostests: latest-message caches and a wall-clock command
 publisher (commands must keep coming faster than the driver's command timeout)."""
+
 import collections
 import threading
 import time
 
 import numpy as np
 import rospy
-from fruitpack.robot.ik import resolved_rate
-from fruitpack_msgs.msg import SimFruitArray, SimStatus
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+
+from fruitpack.robot.ik import resolved_rate
+from fruitpack_msgs.msg import SimFruitArray, SimStatus
 
 
 class Latest:
@@ -33,7 +35,7 @@ class Latest:
             while self.count <= newer_than:
                 left = deadline - time.time()
                 if left <= 0:
-                    raise AssertionError("no message within %.0f s" % timeout)
+                    raise AssertionError(f"no message within {timeout:.0f} s")
                 self._cond.wait(left)
             return self.msg
 
@@ -79,8 +81,9 @@ class LockstepController:
         self.velocities = None
         self.answered = 0
         self.first_stamp = self.last_stamp = None  # of the states answered with a command (s)
-        self.pub = rospy.Publisher("/joint_velocity_controller/command_stamped", JointState, queue_size=1,
-                                   tcp_nodelay=True)
+        self.pub = rospy.Publisher(
+            "/joint_velocity_controller/command_stamped", JointState, queue_size=1, tcp_nodelay=True
+        )
         rospy.Subscriber("/joint_states", JointState, self._on_state, queue_size=1, tcp_nodelay=True)
 
     def _on_state(self, state):

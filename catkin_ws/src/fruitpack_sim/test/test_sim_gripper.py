@@ -1,19 +1,20 @@
 #!/usr/bin/env python3
 """rostest: the franka_gripper grasp action on an apple under the fingers succeeds, and the
 apple stays in the hand through a 10 cm lift driven by joint-velocity commands."""
+
 import unittest
 
 import actionlib
 import numpy as np
 import rospy
 import rostest
+from sim_test_helpers import SimClient, move_tcp
 
 from fruitpack import _core, paths
 from fruitpack.robot import load_robot_params
 from fruitpack.robot.ik import solve_ik, top_down_grasp_pose
 from fruitpack_msgs.msg import GraspAction, GraspEpsilon, GraspGoal, MoveAction, MoveGoal
 from fruitpack_msgs.srv import SimReset, SimSetJointPositions
-from sim_test_helpers import SimClient, move_tcp
 
 SEED = int(rospy.get_param("/grasp_test_seed", 0))
 
@@ -48,8 +49,10 @@ class GripperTest(unittest.TestCase):
         limits = robot.velocity_max * 0.5
         self.assertLess(move_tcp(sim, kin, apple + [0, 0, 0.0], limits), 0.004)
         diameter = 0.073  # nominal; epsilon covers the per-seed size range
-        grasp.send_goal_and_wait(GraspGoal(width=diameter, epsilon=GraspEpsilon(inner=0.01, outer=0.01), speed=0.05,
-                                           force=20.0), rospy.Duration(30))
+        grasp.send_goal_and_wait(
+            GraspGoal(width=diameter, epsilon=GraspEpsilon(inner=0.01, outer=0.01), speed=0.05, force=20.0),
+            rospy.Duration(30),
+        )
         result = grasp.get_result()
         self.assertTrue(result.success, result.error)
 

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
 """rostest of the sim node's robot interface: command validation, camera, reset, faults."""
+
 import json
 import math
 import tempfile
@@ -11,10 +12,10 @@ import numpy as np
 import rospy
 import rostest
 from sensor_msgs.msg import CameraInfo, Image, JointState
-
-from fruitpack_msgs.srv import SimFault, SimReset
-from fruitpack.sim.snapshot import take_snapshot
 from sim_test_helpers import Latest, SimClient
+
+from fruitpack.sim.snapshot import take_snapshot
+from fruitpack_msgs.srv import SimFault, SimReset
 
 
 class SimInterfaceTest(unittest.TestCase):

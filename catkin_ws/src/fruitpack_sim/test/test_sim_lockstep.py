@@ -2,12 +2,12 @@
 """rostest: the sim driven in lockstep by a stamped-command controller, with the hardware's
 command timeout (0.02 s): velocities are executed exactly and the arm stops right after the
 commands stop."""
+
 import time
 import unittest
 
 import rospy
 import rostest
-
 from sim_test_helpers import LockstepController, SimClient
 
 
@@ -40,8 +40,12 @@ class LockstepTest(unittest.TestCase):
         # command timeout (0.02 s); the test's own thread may stop it a little after 1 s.
         commanded = self.controller.last_stamp - self.controller.first_stamp
         self.assertGreaterEqual(commanded, 1.0 - 0.002)
-        self.assertAlmostEqual(moved, 0.2 * (commanded + 0.011), delta=0.006,
-                               msg="joint 1 moved %.4f rad in %.3f s of commands" % (moved, commanded))
+        self.assertAlmostEqual(
+            moved,
+            0.2 * (commanded + 0.011),
+            delta=0.006,
+            msg=f"joint 1 moved {moved:.4f} rad in {commanded:.3f} s of commands",
+        )
         self.assertGreater(self.controller.answered, 900)
 
     def test_3_every_step_sees_a_fresh_command_while_the_controller_answers(self):
@@ -54,7 +58,7 @@ class LockstepTest(unittest.TestCase):
         steps = inside[-1].steps - inside[0].steps
         misses = inside[-1].lockstep_misses - inside[0].lockstep_misses
         self.assertGreater(steps, 500)
-        self.assertLess(misses, 0.02 * steps, "%d of %d steps missed their command" % (misses, steps))
+        self.assertLess(misses, 0.02 * steps, f"{misses} of {steps} steps missed their command")
         rtf = [s.real_time_factor for s in inside[1:]]
         rospy.loginfo("lockstep: %d misses in %d steps, real-time factor %s", misses, steps, rtf)
 
@@ -66,7 +70,7 @@ class LockstepTest(unittest.TestCase):
         self.assertTrue(after and after[0].velocity[1] > 0.25, "no motion at the last command")
         stopped = next(js for js in after if abs(js.velocity[1]) < 1e-3)
         delay = stopped.header.stamp.to_sec() - t_last
-        self.assertLess(delay, 0.05, "still moving %.3f s after the last command" % delay)
+        self.assertLess(delay, 0.05, f"still moving {delay:.3f} s after the last command")
 
 
 if __name__ == "__main__":

@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """rostest: with command_timeout 0 the sim keeps the last command forever, like a plain
 JointGroupVelocityController. This is the hazard the hardware issue documents, shown."""
+
 import unittest
 
 import rospy
 import rostest
-
 from sim_test_helpers import SimClient
 
 

@@ -2,6 +2,7 @@
 """rostest: the simulated Panda's collision reflex through its ROS interface. The open hand
 driven down onto the crate wall stops; /franka_state_controller/franka_states says REFLEX;
 commands are refused until a goal on /franka_control/error_recovery, then the arm moves again."""
+
 import time
 import unittest
 
@@ -9,6 +10,7 @@ import actionlib
 import numpy as np
 import rospy
 import rostest
+from sim_test_helpers import Latest, SimClient, move_tcp
 
 from fruitpack import _core, paths
 from fruitpack.robot import load_robot_params
@@ -16,7 +18,6 @@ from fruitpack.robot.ik import solve_ik, top_down_grasp_pose
 from fruitpack.workcell import crate
 from fruitpack_msgs.msg import ErrorRecoveryAction, ErrorRecoveryGoal, FrankaState, MoveAction, MoveGoal
 from fruitpack_msgs.srv import SimSetJointPositions
-from sim_test_helpers import Latest, SimClient, move_tcp
 
 
 class ReflexTest(unittest.TestCase):
@@ -61,8 +62,9 @@ class ReflexTest(unittest.TestCase):
         # Error recovery, as franka_control's.
         recovery = actionlib.SimpleActionClient("/franka_control/error_recovery", ErrorRecoveryAction)
         self.assertTrue(recovery.wait_for_server(rospy.Duration(10)))
-        self.assertTrue(recovery.send_goal_and_wait(ErrorRecoveryGoal(), rospy.Duration(10)) ==
-                        actionlib.GoalStatus.SUCCEEDED)
+        self.assertTrue(
+            recovery.send_goal_and_wait(ErrorRecoveryGoal(), rospy.Duration(10)) == actionlib.GoalStatus.SUCCEEDED
+        )
         deadline = time.time() + 5.0
         while in_reflex() and time.time() < deadline:
             time.sleep(0.02)

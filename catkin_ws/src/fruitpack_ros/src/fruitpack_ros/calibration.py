@@ -6,21 +6,21 @@ and compare the tray cells the grid detector places in world with the tray
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import actionlib
 import numpy as np
 import rosgraph
 import rospy
-from fruitpack_msgs.msg import ExecutePlanAction, ExecutePlanGoal
-from fruitpack_msgs.srv import PlanTrajectory, PlanTrajectoryRequest, SaveCalibration
 from geometry_msgs.msg import Pose, PoseArray
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from fruitpack.calibration.verify import cell_errors
 from fruitpack.robot.pose_fields import fill_pose, pose_matrix
+from fruitpack_msgs.msg import ExecutePlanAction, ExecutePlanGoal
+from fruitpack_msgs.srv import PlanTrajectory, PlanTrajectoryRequest, SaveCalibration
 
 NODE = "/hand_eye_calibrator"
 
@@ -30,13 +30,16 @@ def wait_for_master(timeout: float) -> None:
     deadline = time.monotonic() + timeout
     while not rosgraph.is_master_online():
         if time.monotonic() > deadline:
-            raise RuntimeError(f"no ROS master at {rosgraph.get_master_uri()} within {timeout:g} s: start the "
-                               "launch first (or use --sim)")
+            raise RuntimeError(
+                f"no ROS master at {rosgraph.get_master_uri()} within {timeout:g} s: start the "
+                "launch first (or use --sim)"
+            )
         time.sleep(0.5)
 
 
-def calibrate_through_ros(samples: int, method: str, out: Path, timeout: float, manual: bool,
-                          log: Callable[[str], None]) -> dict:
+def calibrate_through_ros(
+    samples: int, method: str, out: Path, timeout: float, manual: bool, log: Callable[[str], None]
+) -> dict:
     """At each of `samples` poses (the node's own, or the operator's with `manual`) take a
     sample, then compute with `method` and save to `out`."""
     wait_for_master(timeout)
@@ -46,8 +49,9 @@ def calibrate_through_ros(samples: int, method: str, out: Path, timeout: float, 
         try:
             rospy.wait_for_service(f"{NODE}/{name}", timeout=timeout)
         except rospy.ROSException as err:
-            raise TimeoutError(f"{NODE}/{name} not available within {timeout:.0f} s: is "
-                               "calibration.launch running?") from err
+            raise TimeoutError(
+                f"{NODE}/{name} not available within {timeout:.0f} s: is calibration.launch running?"
+            ) from err
         reply = rospy.ServiceProxy(f"{NODE}/{name}", srv_type)(*request)
         if not reply.success:
             raise RuntimeError(f"{name}: {reply.message}")
@@ -62,13 +66,20 @@ def calibrate_through_ros(samples: int, method: str, out: Path, timeout: float, 
     rospy.set_param(f"{NODE}/method", method)
     log(call("compute", Trigger).message)
     saved = call("save", SaveCalibration, str(Path(out).resolve()))
-    return {"method": method, "samples": samples, "residual_mm": saved.residual_mm,
-            "residual_deg": saved.residual_deg, "yaml": saved.path}
+    return {
+        "method": method,
+        "samples": samples,
+        "residual_mm": saved.residual_mm,
+        "residual_deg": saved.residual_deg,
+        "yaml": saved.path,
+    }
 
 
 def _why(seen: dict) -> str:
-    return (f"grid detector status '{seen['status']}', {seen['stale']} grids from before the motion's end, "
-            f"{seen['empty']} with no free cell")
+    return (
+        f"grid detector status '{seen['status']}', {seen['stale']} grids from before the motion's end, "
+        f"{seen['empty']} with no free cell"
+    )
 
 
 def verify_grid_through_ros(view: str, T_view: np.ndarray, timeout: float = 60.0) -> dict:
@@ -85,7 +96,8 @@ def verify_grid_through_ros(view: str, T_view: np.ndarray, timeout: float = 60.0
     if not execute.wait_for_server(rospy.Duration(timeout)):
         raise TimeoutError("no /fruitpack/execute_plan action server within the timeout")
     res = rospy.ServiceProxy("/fruitpack/plan_trajectory", PlanTrajectory)(
-        PlanTrajectoryRequest(type=PlanTrajectoryRequest.VIEWPOINT, targets=[fill_pose(Pose(), T_view)]))
+        PlanTrajectoryRequest(type=PlanTrajectoryRequest.VIEWPOINT, targets=[fill_pose(Pose(), T_view)])
+    )
     if not (res.success and res.feasible):
         raise RuntimeError(f"the {view} view is not reachable: {res.reason}")
     execute.send_goal(ExecutePlanGoal(plan=res.plan, velocity_scaling=1.0))
@@ -99,8 +111,9 @@ def verify_grid_through_ros(view: str, T_view: np.ndarray, timeout: float = 60.0
     try:
         while True:
             try:
-                msg = rospy.wait_for_message("/grid_generator/free_cells_world", PoseArray,
-                                             timeout=max(1.0, deadline - rospy.get_time()))
+                msg = rospy.wait_for_message(
+                    "/grid_generator/free_cells_world", PoseArray, timeout=max(1.0, deadline - rospy.get_time())
+                )
             except rospy.ROSException as err:
                 raise TimeoutError(f"no grid seen after the motion to the tray view ({_why(seen)})") from err
             if msg.header.stamp > motion_end and msg.poses:

@@ -15,17 +15,12 @@ from __future__ import annotations
 import threading
 import time
 from collections import OrderedDict
-from typing import Optional, Sequence
 
 import actionlib
 import numpy as np
 import rospy
 import tf2_ros
 from actionlib import SimpleGoalState
-from fruitpack_msgs.msg import (ControllerStatus, ErrorRecoveryAction, ErrorRecoveryGoal, ExecutePlanAction,
-                                ExecutePlanGoal, FrankaState, GraspAction, GraspEpsilon, GraspGoal, JointPlan,
-                                MoveAction, MoveGoal)
-from fruitpack_msgs.srv import DetectGrasps, NextBestView, PlanTrajectory, PlanTrajectoryRequest, Segment
 from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2
 from std_msgs.msg import Bool, ColorRGBA, String
@@ -38,6 +33,21 @@ from fruitpack.loop.reflex import ReflexWatch
 from fruitpack.robot.pose_fields import fill_pose, pose_matrix, transform_matrix
 from fruitpack.vision.cloud_codec import xyz_from_cloud
 from fruitpack.vision.image_codec import decode_image
+from fruitpack_msgs.msg import (
+    ControllerStatus,
+    ErrorRecoveryAction,
+    ErrorRecoveryGoal,
+    ExecutePlanAction,
+    ExecutePlanGoal,
+    FrankaState,
+    GraspAction,
+    GraspEpsilon,
+    GraspGoal,
+    JointPlan,
+    MoveAction,
+    MoveGoal,
+)
+from fruitpack_msgs.srv import DetectGrasps, NextBestView, PlanTrajectory, PlanTrajectoryRequest, Segment
 from fruitpack_ros.probes import service_dependency, topic_dependency
 
 # Added to the time a motion's result arrives at: this node's clock may lag the sim's by a
@@ -50,9 +60,13 @@ MAX_ARM_STATE_AGE_S = 0.5  # s of wall time without a newer hand pose on TF: the
 MAX_FRAME_AGE = rospy.Duration(1.0)  # a frame older than this (by this node's clock) when it arrives: stale
 INFO_STAMP_TOLERANCE = rospy.Duration(1.0)  # camera_info further from its frame's stamp: missing
 TF_ERRORS = (tf2_ros.LookupException, tf2_ros.ExtrapolationException, tf2_ros.ConnectivityException)
-PLAN_KINDS = {io.VIEWPOINT: PlanTrajectoryRequest.VIEWPOINT, io.GRASP: PlanTrajectoryRequest.GRASP,
-              io.DISPOSE: PlanTrajectoryRequest.DISPOSE, io.RETURN: PlanTrajectoryRequest.RETURN,
-              io.PUSH: PlanTrajectoryRequest.PUSH}
+PLAN_KINDS = {
+    io.VIEWPOINT: PlanTrajectoryRequest.VIEWPOINT,
+    io.GRASP: PlanTrajectoryRequest.GRASP,
+    io.DISPOSE: PlanTrajectoryRequest.DISPOSE,
+    io.RETURN: PlanTrajectoryRequest.RETURN,
+    io.PUSH: PlanTrajectoryRequest.PUSH,
+}
 
 
 def _keep(buffer, msg, lock, size=6):
@@ -71,8 +85,15 @@ def _instances(seg_msg):
 
 
 class RosCellIO(io.CellIO):
-    def __init__(self, call_timeout: float, sensor_timeout: float, velocity_scaling: float, next_best_view: bool,
-                 kinematics, world_frame: str = "world"):
+    def __init__(
+        self,
+        call_timeout: float,
+        sensor_timeout: float,
+        velocity_scaling: float,
+        next_best_view: bool,
+        kinematics,
+        world_frame: str = "world",
+    ):
         self.timeout, self.sensor_timeout = call_timeout, sensor_timeout
         self.velocity_scaling, self.kinematics, self.world_frame = velocity_scaling, kinematics, world_frame
         self.tf = tf2_ros.Buffer()
@@ -89,14 +110,17 @@ class RosCellIO(io.CellIO):
         self.arm_stamp, self.arm_advanced_wall = None, None  # TF's latest hand pose, when it last moved on
         self.reflex = ReflexWatch()
         sub = rospy.Subscriber
-        sub("/camera/color/image_raw", Image, lambda m: _keep(self.images, m, self.lock), queue_size=2,
-            buff_size=2 ** 24)
+        sub("/camera/color/image_raw", Image, lambda m: _keep(self.images, m, self.lock), queue_size=2, buff_size=2**24)
         sub("/camera/color/camera_info", CameraInfo, self._on_info, queue_size=1)
-        sub("/fruitpack/cloud", PointCloud2, self._on_cloud, queue_size=2, buff_size=2 ** 24)
+        sub("/fruitpack/cloud", PointCloud2, self._on_cloud, queue_size=2, buff_size=2**24)
         sub("/franka_gripper/joint_states", JointState, self._on_fingers, queue_size=1)
         sub("/fruitpack/estop", Bool, lambda m: setattr(self, "estop_topic", bool(m.data)), queue_size=1)
-        sub("/fruitpack/controller_status", ControllerStatus,
-            lambda m: setattr(self, "estop_status", bool(m.estop)), queue_size=1)
+        sub(
+            "/fruitpack/controller_status",
+            ControllerStatus,
+            lambda m: setattr(self, "estop_status", bool(m.estop)),
+            queue_size=1,
+        )
         sub("/grid_generator/disposability_grid", Image, lambda m: _keep(self.grid_images, m, self.lock), queue_size=2)
         sub("/grid_generator/Posearray_pub", PoseArray, lambda m: _keep(self.grid_poses, m, self.lock), queue_size=2)
         sub("/grid_generator/status", String, lambda m: setattr(self, "grid_status", m.data), queue_size=2)
@@ -110,11 +134,15 @@ class RosCellIO(io.CellIO):
         for name in services:
             rospy.loginfo("picking_loop: waiting for %s", name)
             rospy.wait_for_service(name, timeout=120.0)
-        self.health = DependencyMonitor([service_dependency(name) for name in services] +
-                                        [topic_dependency("/grid_generator/Posearray_pub"),
-                                         topic_dependency("/fruitpack/cloud"),
-                                         Dependency("/joint_states", self.arm_state_problem),
-                                         Dependency("/fruitpack/estop", self.estop_problem)])
+        self.health = DependencyMonitor(
+            [service_dependency(name) for name in services]
+            + [
+                topic_dependency("/grid_generator/Posearray_pub"),
+                topic_dependency("/fruitpack/cloud"),
+                Dependency("/joint_states", self.arm_state_problem),
+                Dependency("/fruitpack/estop", self.estop_problem),
+            ]
+        )
         self.nbv_srv = rospy.ServiceProxy("/fruitpack/next_best_view", NextBestView)
         self.plan_srv = rospy.ServiceProxy("/fruitpack/plan_trajectory", PlanTrajectory)
         self.segment_srv = rospy.ServiceProxy("/fruitpack/segment", Segment)
@@ -228,43 +256,72 @@ class RosCellIO(io.CellIO):
                     return client.get_result()
                 time.sleep(0.005)
             client.cancel_goal()
-            rospy.logwarn("picking_loop: no result from %s within %.0f s of wall time", client.action_client.ns,
-                          self.timeout / 2.0)
+            rospy.logwarn(
+                "picking_loop: no result from %s within %.0f s of wall time",
+                client.action_client.ns,
+                self.timeout / 2.0,
+            )
         raise StepFailed(f"{client.action_client.ns} did not finish within {self.timeout:g} s (sent twice)")
 
     def _camera_pose(self, frame, stamp):
         try:
             return transform_matrix(self.tf.lookup_transform(self.world_frame, frame, stamp, rospy.Duration(1.0)))
         except TF_ERRORS as err:
-            raise StepFailed(f"no pose of {frame} at the frame's stamp: {err}")
+            raise StepFailed(f"no pose of {frame} at the frame's stamp: {err}") from None
 
     # ------------------------------------------------------------ motion
     def plan(self, kind, targets, opening=0.0):
-        res = self.call(self.plan_srv, PlanTrajectoryRequest(type=PLAN_KINDS[kind], gripper_opening=opening,
-                                                             targets=[fill_pose(Pose(), T) for T in targets]))
+        res = self.call(
+            self.plan_srv,
+            PlanTrajectoryRequest(
+                type=PLAN_KINDS[kind], gripper_opening=opening, targets=[fill_pose(Pose(), T) for T in targets]
+            ),
+        )
         if not res.success:
             raise StepFailed(f"planner refused the request: {res.reason}")
         states = np.asarray(res.plan.states, float).reshape(-1, 7)
-        return io.Planned(bool(res.feasible), res.reason, bool(res.reached), states, float(res.plan.dt),
-                          int(res.descent_knot), res.plan)
+        return io.Planned(
+            bool(res.feasible),
+            res.reason,
+            bool(res.reached),
+            states,
+            float(res.plan.dt),
+            int(res.descent_knot),
+            res.plan,
+        )
 
     def _motion(self, res):
         if res is None:
             return None
         if not res.success and "stale" in res.reason:
             self.stale_stop_at = rospy.Time.now()  # the arm's state is unknown until joint states flow again
-        return io.Motion(bool(res.success), res.reason, float(res.final_error), bool(res.contact),
-                         float(res.contact_force), float(res.stopped_knot))
+        return io.Motion(
+            bool(res.success),
+            res.reason,
+            float(res.final_error),
+            bool(res.contact),
+            float(res.contact_force),
+            float(res.stopped_knot),
+        )
 
     def run(self, plan, timeout_s, stop_force=0.0, stop_from_knot=0):
-        goal = ExecutePlanGoal(plan=plan.msg, velocity_scaling=self.velocity_scaling, stop_force=stop_force,
-                               stop_force_from_knot=stop_from_knot)
+        goal = ExecutePlanGoal(
+            plan=plan.msg,
+            velocity_scaling=self.velocity_scaling,
+            stop_force=stop_force,
+            stop_force_from_knot=stop_from_knot,
+        )
         return self._motion(self._act(self.execute_ac, goal, timeout_s))
 
     def run_states(self, states, dt, timeout_s):
         states = np.asarray(states, float)
-        msg = JointPlan(dt=dt, knots=len(states) - 1, states=states.ravel().tolist(),
-                        controls=(np.diff(states, axis=0) / dt).ravel().tolist(), gains=[])
+        msg = JointPlan(
+            dt=dt,
+            knots=len(states) - 1,
+            states=states.ravel().tolist(),
+            controls=(np.diff(states, axis=0) / dt).ravel().tolist(),
+            gains=[],
+        )
         goal = ExecutePlanGoal(plan=msg, velocity_scaling=self.velocity_scaling)
         return self._motion(self._act(self.execute_ac, goal, timeout_s))
 
@@ -281,8 +338,10 @@ class RosCellIO(io.CellIO):
         return (res is not None and res.success), (res.error if res is not None else "no result")
 
     def grasp_fingers(self, force, speed, outer_epsilon):
-        self._act_fingers(self.grasp_ac, GraspGoal(width=0.0, epsilon=GraspEpsilon(inner=0.0, outer=outer_epsilon),
-                                                   speed=speed, force=force))
+        self._act_fingers(
+            self.grasp_ac,
+            GraspGoal(width=0.0, epsilon=GraspEpsilon(inner=0.0, outer=outer_epsilon), speed=speed, force=force),
+        )
 
     def finger_width(self):
         return self.width
@@ -311,9 +370,13 @@ class RosCellIO(io.CellIO):
                     points, why = xyz_from_cloud(cloud)
                     if points is None:
                         raise StepFailed(f"cloud: {why}")
-                    return io.Observation(cloud.header.stamp.to_sec(), points, np.asarray(info.K, float).reshape(3, 3),
-                                          self._camera_pose(cloud.header.frame_id, cloud.header.stamp),
-                                          (image, cloud, info))
+                    return io.Observation(
+                        cloud.header.stamp.to_sec(),
+                        points,
+                        np.asarray(info.K, float).reshape(3, 3),
+                        self._camera_pose(cloud.header.frame_id, cloud.header.stamp),
+                        (image, cloud, info),
+                    )
             time.sleep(0.01)
         self.health.require(["/fruitpack/cloud"])
         cloud = self.cloud
@@ -323,8 +386,9 @@ class RosCellIO(io.CellIO):
             problem = f"colour frames in encoding '{newest.encoding}' ({' or '.join(COLOUR_ENCODINGS)} expected)"
         elif problem and problem.startswith("no image and cloud newer") and cloud is not None:
             problem += f" (the newest stamped {(after - cloud.header.stamp).to_sec():.1f} s before it ended)"
-        raise DependencyDown(f"camera: {problem or 'no colour image of the cloud stamp'} "
-                             f"within {self.sensor_timeout:g} s")
+        raise DependencyDown(
+            f"camera: {problem or 'no colour image of the cloud stamp'} within {self.sensor_timeout:g} s"
+        )
 
     def _frame_problem(self, cloud, info):
         now = rospy.Time.now()
@@ -352,14 +416,18 @@ class RosCellIO(io.CellIO):
             if grid is None:
                 time.sleep(0.02)
                 continue
-            free = np.frombuffer(bytes(grid.data), np.uint8).reshape(grid.height, grid.step)[:, :grid.width] > 0
-            return io.GridView(free, [pose_matrix(p) for p in poses.poses],
-                               self._camera_pose(poses.header.frame_id, poses.header.stamp))
+            free = np.frombuffer(bytes(grid.data), np.uint8).reshape(grid.height, grid.step)[:, : grid.width] > 0
+            return io.GridView(
+                free,
+                [pose_matrix(p) for p in poses.poses],
+                self._camera_pose(poses.header.frame_id, poses.header.stamp),
+            )
         self.health.require(["/grid_generator/Posearray_pub"])
         # No grid from the grid view (a marker covered, the tray moved): nothing can be placed
         # until it is seen again, so the loop waits with the detector's reason.
-        raise DependencyDown(f"tray grid: {self.grid_status or 'no grid'} from the grid view "
-                             f"within {self.sensor_timeout:g} s")
+        raise DependencyDown(
+            f"tray grid: {self.grid_status or 'no grid'} from the grid view within {self.sensor_timeout:g} s"
+        )
 
     def segment(self, obs):
         res = self.call(self.segment_srv, obs.msg[0])
@@ -373,9 +441,15 @@ class RosCellIO(io.CellIO):
         res = self.call(self.grasp_srv, cloud, image, info, seg.msg, 0)
         if not res.success:
             return io.GraspAnswer(False, res.message)
-        return io.GraspAnswer(True, res.message, int(res.target_id), [pose_matrix(p) for p in res.candidates.poses],
-                              [float(s) for s in res.scores], [float(w) for w in res.widths],
-                              (pose_matrix(res.grasp.pose), float(res.width)))
+        return io.GraspAnswer(
+            True,
+            res.message,
+            int(res.target_id),
+            [pose_matrix(p) for p in res.candidates.poses],
+            [float(s) for s in res.scores],
+            [float(w) for w in res.widths],
+            (pose_matrix(res.grasp.pose), float(res.width)),
+        )
 
     def next_best_view(self, obs, seg, target, visited, first):
         _, cloud, info = obs.msg

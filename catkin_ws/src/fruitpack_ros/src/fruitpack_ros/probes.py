@@ -8,9 +8,7 @@ one of its publishers' nodes answers on its XML-RPC API (the same check as `rosn
 from __future__ import annotations
 
 import http.client
-import socket
 import xmlrpc.client
-from typing import Optional
 
 import rosgraph
 import rospy
@@ -35,12 +33,12 @@ def node_answers(uri: str, timeout: float = PROBE_TIMEOUT_S) -> bool:
     try:
         code, _, _ = xmlrpc.client.ServerProxy(uri, transport=_TimeoutTransport(timeout)).getPid("/fruitpack_probe")
         return code == 1
-    except (OSError, socket.timeout, http.client.HTTPException, xmlrpc.client.Error):
+    except (TimeoutError, OSError, http.client.HTTPException, xmlrpc.client.Error):
         return False
 
 
 def service_dependency(name: str, timeout: float = PROBE_TIMEOUT_S) -> Dependency:
-    def probe() -> Optional[str]:
+    def probe() -> str | None:
         try:
             rospy.wait_for_service(name, timeout=timeout)
             return None
@@ -48,13 +46,14 @@ def service_dependency(name: str, timeout: float = PROBE_TIMEOUT_S) -> Dependenc
             return f"service not answering within {timeout:g} s"
         except rospy.ROSInterruptException:
             return "shutting down"
+
     return Dependency(name, probe)
 
 
 def topic_dependency(topic: str, timeout: float = PROBE_TIMEOUT_S) -> Dependency:
     master = rosgraph.Master(rospy.get_name() + "_probe")
 
-    def probe() -> Optional[str]:
+    def probe() -> str | None:
         publishers, _, _ = master.getSystemState()
         nodes = next((n for t, n in publishers if t == topic), [])
         if not nodes:
@@ -66,4 +65,5 @@ def topic_dependency(topic: str, timeout: float = PROBE_TIMEOUT_S) -> Dependency
             except (rosgraph.MasterError, OSError):
                 continue
         return f"its publisher{'s' if len(nodes) > 1 else ''} {', '.join(nodes)} not answering"
+
     return Dependency(topic, probe)

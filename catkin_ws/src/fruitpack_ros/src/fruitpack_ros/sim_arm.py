@@ -13,8 +13,9 @@ import time
 
 import numpy as np
 import rospy
-from fruitpack_msgs.srv import SimSetJointPositions
 from sensor_msgs.msg import JointState
+
+from fruitpack_msgs.srv import SimSetJointPositions
 
 SET_JOINTS_SERVICE = "/sim/set_joint_positions"
 JOINT_STATES_TOPIC = "/joint_states"
@@ -30,8 +31,11 @@ def place_arm(q, timeout: float = 60.0) -> rospy.Time:
     stamp = []
 
     def on_state(msg):
-        if not arrived.is_set() and len(msg.position) >= len(q) and \
-                np.abs(np.asarray(msg.position[: len(q)]) - q).max() < AT_REST_TOLERANCE_RAD:
+        if (
+            not arrived.is_set()
+            and len(msg.position) >= len(q)
+            and np.abs(np.asarray(msg.position[: len(q)]) - q).max() < AT_REST_TOLERANCE_RAD
+        ):
             stamp.append(msg.header.stamp)
             arrived.set()
 
