@@ -63,7 +63,7 @@ def test_only_the_command_line_reaches_the_catkin_workspaces_python():
         f"{f.relative_to(PACKAGE)}:{line}"
         for f in files(".")
         for line, m in imports(f)
-        if m.split(".")[0] == "fruitpack_ros" and f.name != "cli.py"
+        if m.split(".")[0] == "fruitpack_ros" and f.parent.name != "commands"
     ]
     assert not found, found
 

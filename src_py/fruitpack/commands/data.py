@@ -1,0 +1,137 @@
+"""`fruitpack` subcommands: data and models: a scene snapshot, the training data, training."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from fruitpack import paths
+from fruitpack.datasets import GRASP_SEED_START
+
+
+def _sim_snapshot(args: argparse.Namespace) -> int:
+    from fruitpack.sim.snapshot import take_snapshot
+
+    print(f"building and settling {args.count} {args.fruit} (seed {args.seed})", file=sys.stderr)
+    result = take_snapshot(args.fruit, args.count, args.seed, args.out, ideal_depth=args.ideal_depth)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key}: {value}")
+        print(f"wrote {args.out}")
+    return 0
+
+
+def _gen_yolo_data(args: argparse.Namespace) -> int:
+    from fruitpack.datasets.yolo import generate
+
+    summary = generate(args.images, args.seed, args.out)
+    print(
+        json.dumps(summary)
+        if args.json
+        else f"wrote {summary['images']} images, {summary['instances']} instances to {args.out}"
+    )
+    return 0
+
+
+def _gen_grasp_data(args: argparse.Namespace) -> int:
+    from fruitpack.datasets.grasps import generate
+
+    summary = generate(args.scenes, args.seed, args.out, workers=args.jobs, budget_s=args.minutes * 60)
+    print(
+        json.dumps(summary)
+        if args.json
+        else f"wrote {summary['samples']} samples from {summary['scenes']} "
+        f"scenes to {args.out}; label precision {summary['label_precision']} over {summary['trials']} trials"
+    )
+    return 0
+
+
+def _train_grasp(args: argparse.Namespace) -> int:
+    from fruitpack.training.grasp import train_grasp
+
+    result = train_grasp(args)
+    print(json.dumps(result) if args.json else f"shipped {result['weights']}: {result['summary']}")
+    return 0
+
+
+def _train_yolo(args: argparse.Namespace) -> int:
+    from fruitpack.training.yolo import train, write_card
+
+    if args.card_only:
+        result = write_card(args.models_dir)
+        print(json.dumps(result) if args.json else f"rewrote the model card in {args.models_dir}")
+        return 0
+    record = train(
+        args.images, args.seed, args.imgsz, args.hours, args.epochs, args.batch, args.jobs, args.work, args.models_dir
+    )
+    print(
+        json.dumps(record)
+        if args.json
+        else f"trained {record['model']} at {record['imgsz']} px: "
+        f"val mask mAP50 {record['val']['val_mask_map50']:.3f}, shipped in {args.models_dir}"
+    )
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("sim-snapshot", help="build and settle a scene, render the top view, write it out")
+    p.add_argument("--fruit", default="apple", help="apple, orange, lemon, peach or banana")
+    p.add_argument("--count", type=int, default=15)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--ideal-depth", action="store_true", help="render depth without the sensor model")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_sim_snapshot)
+    p = sub.add_parser("gen-yolo-data", help="segmentation training images from the simulation (YOLO-seg labels)")
+    p.add_argument("--images", type=int, required=True)
+    p.add_argument("--seed", type=int, default=1_000_000, help="first scene seed (training seeds start at 1,000,000)")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_gen_yolo_data)
+    p = sub.add_parser("gen-grasp-data", help="grasp network training data: labelled partial clouds of crate scenes")
+    p.add_argument("--scenes", type=int, required=True)
+    p.add_argument("--seed", type=int, default=GRASP_SEED_START, help="first scene seed (from 1,200,000)")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--jobs", type=int, default=2, help="worker processes")
+    p.add_argument("--minutes", type=float, default=60.0, help="wall-time budget; stops early when reached")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_gen_grasp_data)
+    p = sub.add_parser("train-grasp", help="generate grasp data, train the grasp network on CPU, ship it to models/")
+    p.add_argument("--scenes", type=int, default=560)
+    p.add_argument("--seed", type=int, default=GRASP_SEED_START)
+    p.add_argument("--data-minutes", type=float, default=35.0)
+    p.add_argument("--train-minutes", type=float, default=65.0)
+    p.add_argument("--batch", type=int, default=8)
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--work", type=Path, default=paths.REPO_ROOT / "build" / "train-grasp")
+    p.add_argument("--models-dir", type=Path, default=paths.MODELS_DIR)
+    p.add_argument("--skip-data", action="store_true", help="train on the data already in --work/data")
+    p.add_argument(
+        "--card-only",
+        action="store_true",
+        help="only rewrite models/grasp_net.md from the training record and models/grasp_net_eval/",
+    )
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_train_grasp)
+    p = sub.add_parser("train-yolo", help="generate data, train YOLOv8-seg from scratch, export ONNX to models/")
+    p.add_argument("--images", type=int, default=1600)
+    p.add_argument("--seed", type=int, default=1_000_000)
+    p.add_argument("--imgsz", type=int, default=416)
+    p.add_argument(
+        "--hours",
+        type=float,
+        default=1.75,
+        help="training wall-time budget (0: use --epochs); data generation adds about 7 min",
+    )
+    p.add_argument("--epochs", type=int, default=100)
+    p.add_argument("--batch", type=int, default=16)
+    p.add_argument("--jobs", type=int, default=2, help="data-generation processes and loader workers")
+    p.add_argument("--work", type=Path, default=paths.REPO_ROOT / "build" / "train-yolo")
+    p.add_argument("--models-dir", type=Path, default=paths.MODELS_DIR)
+    p.add_argument("--card-only", action="store_true", help="only re-evaluate the shipped model and rewrite its card")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_train_yolo)

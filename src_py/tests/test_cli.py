@@ -1,0 +1,43 @@
+"""The command line's shape: every subcommand has an example under its help that parses to it,
+its help shows the defaults, and bad input exits non-zero with one line."""
+
+import shlex
+import subprocess
+import sys
+
+import pytest
+
+from fruitpack.cli import EXAMPLES, build_parser, main
+
+
+def subcommands():
+    parser = build_parser()
+    action = next(a for a in parser._actions if a.dest == "command")
+    return parser, action.choices
+
+
+def test_every_subcommand_has_an_example_that_parses_to_it():
+    parser, choices = subcommands()
+    assert set(EXAMPLES) == set(choices)
+    for name, example in EXAMPLES.items():
+        args = parser.parse_args(shlex.split(example)[1:])
+        assert args.command == name and callable(args.handler), example
+
+
+def test_help_shows_each_option_default_and_the_example():
+    _, choices = subcommands()
+    text = choices["demo"].format_help()
+    assert "(default: 7)" in text and "(default: nominal)" in text
+    assert "example: fruitpack demo" in " ".join(text.split())
+
+
+def test_a_bad_value_exits_non_zero_with_one_line():
+    out = subprocess.run(
+        [sys.executable, "-m", "fruitpack.cli", "eval-grasps", "--generator", "nope"], capture_output=True, text=True
+    )
+    assert out.returncode == 1 and out.stderr.strip().splitlines() == [
+        "eval-grasps: unknown grasp generator 'nope'; known: geometric, network"
+    ]
+    with pytest.raises(SystemExit) as exit_info:
+        main(["demo", "--count", "many"])
+    assert exit_info.value.code == 2
