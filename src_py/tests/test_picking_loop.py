@@ -9,9 +9,10 @@ import time
 import pytest
 
 from fruitpack.loop.cell import Grasp, PickingCell
+from fruitpack.loop.cycle import LoopRules
 from fruitpack.loop.errors import DependencyDown, StepFailed
 from fruitpack.loop.metrics import summarise
-from fruitpack.loop.picking_loop import LoopRules, PickingLoop
+from fruitpack.loop.picking_loop import PickingLoop
 from fruitpack.loop.steps import DEFAULT_LIMITS, Backoff, State, StepLimits
 
 # The rules of these tests: every mechanism off (no minimum score, nudges or spot memory) unless

@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 
 from fruitpack.loop.cell import PickingCell
+from fruitpack.loop.cycle import LoopRules
 from fruitpack.loop.errors import NothingGraspable
-from fruitpack.loop.picking_loop import LoopRules, PickingLoop
+from fruitpack.loop.picking_loop import PickingLoop
 
 sys.path.insert(0, str(Path(__file__).parent))
 

@@ -15,6 +15,7 @@ another way.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -22,6 +23,8 @@ import numpy as np
 
 from fruitpack.robot.ik import top_down_grasp_pose
 from fruitpack.workcell import Crate
+
+log = logging.getLogger("fruitpack.loop")
 
 
 @dataclass(frozen=True)
@@ -145,6 +148,38 @@ def nudges_in_view(
 
 
 _INWARD = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])  # from the walls xmin, xmax, ymin, ymax
+
+
+NUDGES_PLANNED = 3  # fruit against a wall a nudge is planned for, best first, each at two wrist turns
+
+
+def first_feasible_nudge(candidates: Sequence[Nudge], plan):
+    """(nudge, plan) of the first of the best NUDGES_PLANNED candidates that plan(nudge) (a
+    fruitpack.loop.io.Planned) finds feasible, each tried as it is and turned; None if none."""
+    reasons = []
+    for nudge in candidates[:NUDGES_PLANNED]:
+        for pose in (nudge, nudge.turned()):
+            res = plan(pose)
+            if res.feasible:
+                push = pose.end[:3, 3] - pose.start[:3, 3]
+                length = float(np.linalg.norm(push))
+                log.info(
+                    "nudging fruit %d at (%.3f, %.3f) (%d wall%s, %.0f mm from it, try %d) %.0f mm towards "
+                    "(%.2f, %.2f)",
+                    nudge.target,
+                    *nudge.centre,
+                    nudge.walls,
+                    "s" if nudge.walls > 1 else "",
+                    nudge.gap_mm,
+                    nudge.tries + 1,
+                    1000.0 * length,
+                    *(push[:2] / max(length, 1e-9)),
+                )
+                return pose, res
+            reasons.append(res.reason)
+    if candidates:
+        log.info("%d fruit against a wall, no nudge feasible (%s)", len(candidates), "; ".join(reasons[:2]))
+    return None
 
 
 def _push_directions(against, centre, lo, hi) -> list[np.ndarray]:

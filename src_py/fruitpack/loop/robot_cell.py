@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import logging
 import re
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -16,22 +15,17 @@ import numpy as np
 
 from fruitpack.grasping.detection import by_exposure
 from fruitpack.loop import io
+from fruitpack.loop.arm import TCP_FRAME, recover_from_reflex, settled_pose
 from fruitpack.loop.cell import Grasp, PickingCell
 from fruitpack.loop.errors import DependencyDown, NothingGraspable, ReflexStop, StepFailed
-from fruitpack.loop.nudge import nudges_in_view
+from fruitpack.loop.nudge import first_feasible_nudge, nudges_in_view
 from fruitpack.loop.settings import RELEASE_YAW_ALTERNATIVES_DEG, LoopSettings, is_held, pose_offset, release_poses
 from fruitpack.motion import back_off_plan
 
 log = logging.getLogger("fruitpack.loop")
 
-NUDGES_PLANNED = 3  # fruit against a wall a nudge is planned for, best first, each at two wrist turns
 # The detector's answers that mean it worked and found nothing to grasp (not a fault).
 NOTHING_FOUND = re.compile(r"found no fruit|no grasp|has a grasp|cloud points")
-TCP_FRAME = "panda_hand_tcp"
-REFLEX_LEAVE_S = 2.0  # s (wall) the robot has to leave REFLEX after error_recovery finished
-# Two successive hand poses on TF this close: the arm is at rest (a table run read the TCP 95 mm
-# short of a grasp the arm had reached, from TF trailing the arm under load).
-SETTLED_M, SETTLED_DEG, SETTLE_TIMEOUT_S = 5e-4, 0.1, 2.0
 
 
 @dataclass
@@ -74,41 +68,15 @@ class RobotCell(PickingCell):
         self.dispose_cut_short = False
 
     # ------------------------------------------------------------ poses
-    def settled_pose(self, frame: str, timeout_s: float = SETTLE_TIMEOUT_S) -> np.ndarray:
-        """frame in world once two successive transforms on TF agree (the arm at rest); after
-        timeout_s of wall time, the latest. LookupError when TF has none."""
-        deadline = time.monotonic() + timeout_s
-        last_T, last_stamp = None, None
-        while True:
-            T, stamp = self.io.hand_pose(frame)
-            if last_stamp is None or stamp > last_stamp:  # a newer transform
-                if last_stamp is not None:
-                    metres, degrees = pose_offset(last_T, T)
-                    if metres < SETTLED_M and degrees < SETTLED_DEG:
-                        return T
-                last_T, last_stamp = T, stamp
-            if time.monotonic() > deadline:
-                log.warning("%s still moving on TF after %.1f s; using its latest pose", frame, timeout_s)
-                return T
-            time.sleep(0.005)
+    def settled_pose(self, frame: str) -> np.ndarray:
+        return settled_pose(self.io, frame)
 
     # ------------------------------------------------------------ reflexes
-    def recover_from_reflex(self):
-        """error_recovery, then wait (wall clock) for the robot to leave REFLEX."""
-        if not self.io.error_recovery(self.timeout):
-            raise StepFailed("error recovery did not finish")
-        deadline = time.monotonic() + REFLEX_LEAVE_S
-        while self.io.reflex.in_reflex and time.monotonic() < deadline:
-            time.sleep(0.01)
-        if self.io.reflex.in_reflex:
-            raise StepFailed("the robot is still in REFLEX after error recovery")
-        log.info("recovered from the collision reflex")
-
     def _fail_on_reflex(self, count: int, what: str):
         """A reflex since the watch stood at `count` fails the step, after recovery."""
         if self.io.reflex.since(count):
             reason = self.io.reflex.reason(what)
-            self.recover_from_reflex()
+            recover_from_reflex(self.io, self.timeout)
             raise ReflexStop(reason + "; recovered")
 
     # ------------------------------------------------------------ motion
@@ -338,38 +306,18 @@ class RobotCell(PickingCell):
         return _Plan("grasp", res, opening=width)
 
     def plan_nudge(self, obs: io.Observation, seg: io.Segmentation, earlier):
+        g = self.g
         candidates = nudges_in_view(
             obs.points,
             seg.instances,
             obs.K,
             obs.T_world_camera,
-            self.g.crate,
-            self.g.fingertip_below_tcp,
+            g.crate,
+            g.fingertip_below_tcp,
             earlier=[p.nudge for p in earlier],
         )
-        reasons = []
-        for nudge in candidates[:NUDGES_PLANNED]:
-            for pose in (nudge, nudge.turned()):
-                res = self.plan(io.PUSH, [pose.start, pose.end])
-                if res.feasible:
-                    push = pose.end[:3, 3] - pose.start[:3, 3]
-                    log.info(
-                        "nudging fruit %d at (%.3f, %.3f) (%d wall%s, %.0f mm from it, try %d) %.0f mm towards "
-                        "(%.2f, %.2f)",
-                        nudge.target,
-                        *nudge.centre,
-                        nudge.walls,
-                        "s" if nudge.walls > 1 else "",
-                        nudge.gap_mm,
-                        nudge.tries + 1,
-                        1000.0 * np.linalg.norm(push),
-                        *(push[:2] / max(np.linalg.norm(push), 1e-9)),
-                    )
-                    return _Plan("nudge", res, opening=0.0, nudge=pose)
-                reasons.append(res.reason)
-        if candidates:
-            log.info("%d fruit against a wall, no nudge feasible (%s)", len(candidates), "; ".join(reasons[:2]))
-        return None
+        found = first_feasible_nudge(candidates, lambda pose: self.plan(io.PUSH, [pose.start, pose.end]))
+        return None if found is None else _Plan("nudge", found[1], opening=0.0, nudge=found[0])
 
     # ------------------------------------------------------------ fingers
     def close_gripper(self) -> float:

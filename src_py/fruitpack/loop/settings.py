@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fruitpack.config import grip_for, load_config
-from fruitpack.loop.picking_loop import LoopRules
+from fruitpack.loop.cycle import LoopRules
 from fruitpack.loop.steps import DEFAULT_LIMITS, State, StepLimits
 from fruitpack.robot.params import load_gripper_params
 from fruitpack.robot.transforms import rotation_angle_between
