@@ -6,7 +6,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from fruitpack import _core
-from fruitpack.sim.world import DepthModel, SimWorld
+from fruitpack.sim.camera import DepthModel
+from fruitpack.sim.world import SimWorld
 
 
 def backproject_all(depth, K):

@@ -7,7 +7,7 @@ import pytest
 from fruitpack.nbv import CloudFusion, GainSettings, choose_view, sphere_views, view_gains, voxel_downsample
 from fruitpack.nbv.gain import scaled_camera
 from fruitpack.robot.transforms import look_at_matrix
-from fruitpack.sim.world import CameraIntrinsics
+from fruitpack.sim.camera import CameraIntrinsics
 
 CAM = CameraIntrinsics.from_fovy(640, 480, 55.0)
 

@@ -4,7 +4,7 @@ and segmentation inside a region giving masks and boxes in the whole image's pix
 import numpy as np
 import pytest
 
-from fruitpack.sim.world import CameraIntrinsics
+from fruitpack.sim.camera import CameraIntrinsics
 from fruitpack.vision.roi import check_region, crate_box, project_box, tray_box, work_region
 from fruitpack.vision.segmentation import Instance, Segmenter
 from fruitpack.workcell import load_workcell, view_pose

@@ -8,8 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from fruitpack.sim.camera import DepthModel
 from fruitpack.sim.scene import sample_scene
-from fruitpack.sim.world import DepthModel, SimWorld
+from fruitpack.sim.world import SimWorld
 from fruitpack.vision.markers import detect_markers, solve_tray_pose
 from fruitpack.workcell import FRUIT_KINDS, tray
 

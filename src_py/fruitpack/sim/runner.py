@@ -13,11 +13,12 @@ import mujoco
 import numpy as np
 
 from fruitpack.robot.params import load_gripper_params, load_robot_params
+from fruitpack.sim.camera import Frame
 from fruitpack.sim.damage import DamageRecorder, FruitDamage
 from fruitpack.sim.driver import ArmDriver, GripperModel
 from fruitpack.sim.franka_safety import CollisionReflex, CollisionThresholds, SafetyState, torque_limited_command
 from fruitpack.sim.realism import check_realism
-from fruitpack.sim.world import Frame, SimWorld
+from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import crate, tray
 
 FAULTS = (
