@@ -7,70 +7,27 @@ tests against (SPEC "fault hooks")."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import mujoco
 import numpy as np
 
 from fruitpack.robot.params import load_gripper_params, load_robot_params
 from fruitpack.sim.camera import Frame
-from fruitpack.sim.damage import DamageRecorder, FruitDamage
+from fruitpack.sim.contacts import (
+    arm_workcell_contact,
+    contact_groups,
+    held_fruit,
+    robot_geom_mask,
+    strongest_robot_contacts,
+)
+from fruitpack.sim.damage import DamageRecorder
 from fruitpack.sim.driver import ArmDriver, GripperModel
 from fruitpack.sim.franka_safety import CollisionReflex, CollisionThresholds, SafetyState, torque_limited_command
 from fruitpack.sim.realism import check_realism
+from fruitpack.sim.runner_records import FAULTS, MOVING_JOINT_SPEED, FruitTruth, JointStateSample, RunnerStats
 from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import crate, tray
-
-FAULTS = (
-    "freeze_camera",
-    "stop_joint_states",
-    "nan_depth",
-    "zero_depth",
-    "slip_held_fruit",
-    # applied where the frames are published (sim_node): no frames at all, frames without
-    # camera_info, frames stamped CAMERA_STAMP_SHIFT_S in the past or in the future
-    "stop_camera",
-    "drop_camera_info",
-    "stale_camera_stamps",
-    "future_camera_stamps",
-    # the tray's first ArUco marker covered (plain white), as by a leaf or a hand
-    "hide_tray_marker",
-    # colour and depth published under encodings that do not match their data (sim_node)
-    "wrong_camera_encodings",
-)
-CAMERA_STAMP_SHIFT_S = 5.0
-MOVING_JOINT_SPEED = 1e-4  # rad/s: a commanded joint velocity above this moves the arm
-
-
-@dataclass
-class JointStateSample:
-    stamp: float
-    names: list[str]
-    position: np.ndarray
-    velocity: np.ndarray
-    effort: np.ndarray
-
-
-@dataclass
-class FruitTruth:
-    id: int
-    kind: str
-    position: np.ndarray
-    quat_wxyz: np.ndarray
-    location: str  # crate | tray | gripper | floor | other
-    cell: tuple | None = None
-    damage: FruitDamage | None = None  # grip force and impacts since the scene was installed
-
-
-@dataclass
-class RunnerStats:
-    steps: int = 0
-    lockstep_misses: int = 0
-    rejected_commands: int = 0
-    refused_in_reflex: int = 0  # valid commands refused while the arm waited for error recovery
-    arm_contact_steps: int = 0  # steps with the arm, hand or camera (not the fingers) touching the workcell
-    last_arm_contact: str = ""  # "robot geom / workcell geom" of the latest such contact
-    faults: dict[str, bool] = field(default_factory=lambda: {f: False for f in FAULTS})
 
 
 class SimRunner:
@@ -153,8 +110,8 @@ class SimRunner:
         self._encoder_offset = np.zeros(self.driver.dof) if cell is None else cell.encoder_offset[: self.driver.dof]
         self._encoder_noise = 0.0 if cell is None else cell.encoder_noise
         self._encoder_rng = np.random.default_rng([world.scene.seed, 0x656E63])
-        self._arm_geoms, self._workcell_geoms = self._contact_groups(world)
-        self._robot_geoms = self._robot_geom_mask(world)
+        self._arm_geoms, self._workcell_geoms = contact_groups(world)
+        self._robot_geoms = robot_geom_mask(world)
         self.reflex = CollisionReflex(self.thresholds, self.dt)
         self._tcp_site = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_SITE, "tcp")
         self._jac = (np.zeros((3, world.model.nv)), np.zeros((3, world.model.nv)))
@@ -256,7 +213,7 @@ class SimRunner:
             self.driver.reset()  # the running command is dropped: motion resumes only on new ones
             # The sim knows what the robot hit (a real Panda does not): named in the cause, so a
             # reflex in a benchmark log says whether a finger met the crate, a fruit or the tray.
-            touched = self._strongest_robot_contact()
+            touched = strongest_robot_contacts(self.world, self._robot_geoms, self._tcp_site)
             if touched:
                 self.reflex.cause += f" (sim: {touched})"
 
@@ -349,25 +306,10 @@ class SimRunner:
         return frame
 
     # ----------------------------------------------------------------- ground truth
-    def _held_fruit(self) -> list[int]:
-        """Fruit touching both finger pads."""
-        w = self.world
-        touching: dict[int, set] = {}
-        left = mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, "panda_leftfinger")
-        right = mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, "panda_rightfinger")
-        for k in range(w.data.ncon):
-            c = w.data.contact[k]
-            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
-                fid = w._geom_to_fruit[a]
-                body = w.model.geom_bodyid[b]
-                if fid >= 0 and body in (left, right):
-                    touching.setdefault(int(fid), set()).add(int(body))
-        return [fid for fid, bodies in touching.items() if len(bodies) == 2]
-
     def _make_held_fruit_slip(self):
         """The held fruit's skin turns slippery on the pads (its explicit fruit-pad pairs)."""
         w = self.world
-        held = self._held_fruit()
+        held = held_fruit(self.world)
         if not held:
             return
         if self._friction_backup is None:
@@ -380,76 +322,11 @@ class SimRunner:
         pf = w.model.pair_friction
         pf[fruit_pairs, :3] *= 0.02 / np.maximum(pf[fruit_pairs, :1], 1e-9)
 
-    @staticmethod
-    def _robot_geom_mask(world: SimWorld) -> np.ndarray:
-        m = world.model
-        names = [m.body(int(b)).name for b in m.geom_bodyid]
-        return np.array([(b.startswith("panda_") and b != "panda_link0") or b == "camera_link" for b in names])
-
-    @staticmethod
-    def _contact_groups(world: SimWorld):
-        """Geom masks: the robot beyond its base and fingers (link1..hand, camera), and the
-        workcell (table, crate, tray). The base stands on the table; the fingers may touch."""
-        m = world.model
-        body_names = [m.body(int(b)).name for b in m.geom_bodyid]
-        names = [m.geom(g).name for g in range(m.ngeom)]
-        arm = np.array(
-            [
-                (b.startswith("panda_") and b not in ("panda_link0", "panda_leftfinger", "panda_rightfinger"))
-                or b == "camera_link"
-                for b in body_names
-            ]
-        )
-        workcell = np.array([n == "table" or n.startswith("crate/") or n.startswith("tray/") for n in names])
-        return arm, workcell
-
-    def _strongest_robot_contact(self, most: int = 3) -> str:
-        """The `most` contacts with the largest normal force on the robot this step, strongest
-        first, or "": 'robot body / other geom N N, up U N, at H mm' (U: the force's upward part
-        on the robot; H: the contact's height over the TCP), which tells a finger landing on a
-        fruit (up, below the TCP) from a squeeze above a fruit's widest section."""
-        m, d = self.world.model, self.world.data
-        found, local = [], np.zeros(6)
-        tcp_z = float(d.site_xpos[self._tcp_site][2])
-        for i in range(d.ncon):
-            a, b = (int(v) for v in d.contact.geom[i])
-            if self._robot_geoms[a] == self._robot_geoms[b]:
-                continue  # robot on robot (the fingers on each other) or nothing of the robot
-            mujoco.mj_contactForce(m, d, i, local)
-            c = d.contact[i]
-            # The force on the contact's second geom, in the world (the frame's normal points
-            # from the first geom to the second; its rows are the frame's axes).
-            world = c.frame.reshape(3, 3).T @ local[:3]
-            on_robot = -world if self._robot_geoms[a] else world
-            if not self._robot_geoms[a]:
-                a, b = b, a
-            other = m.geom(b).name or m.body(int(m.geom_bodyid[b])).name
-            found.append(
-                (
-                    float(local[0]),
-                    f"{m.body(int(m.geom_bodyid[a])).name} / {other} {local[0]:.0f} N, "
-                    f"up {on_robot[2]:+.0f} N, at {1000 * (c.pos[2] - tcp_z):+.0f} mm",
-                )
-            )
-        found.sort(key=lambda f: -f[0])
-        return "; ".join(text for _, text in found[:most])
-
     def _record_arm_contacts(self):
-        d = self.world.data
-        n = d.ncon
-        if n == 0:
-            return
-        g = d.contact.geom[:n]
-        hit = (self._arm_geoms[g[:, 0]] & self._workcell_geoms[g[:, 1]]) | (
-            self._arm_geoms[g[:, 1]] & self._workcell_geoms[g[:, 0]]
-        )
-        if hit.any():
+        touched = arm_workcell_contact(self.world, self._arm_geoms, self._workcell_geoms)
+        if touched:
             self.stats.arm_contact_steps += 1
-            a, b = (int(v) for v in g[int(np.argmax(hit))])
-            if not self._arm_geoms[a]:
-                a, b = b, a
-            m = self.world.model
-            self.stats.last_arm_contact = f"{m.geom(a).name or m.body(int(m.geom_bodyid[a])).name} / {m.geom(b).name}"
+            self.stats.last_arm_contact = touched
 
     def ground_truth(self) -> list[FruitTruth]:
         w = self.world
@@ -458,7 +335,7 @@ class SimRunner:
         in_crate = w.in_crate_frame(pos)
         t = tray() if w.cell is None else w.cell.true_tray()
         T_inv = np.linalg.inv(t.pose())
-        held = set(self._held_fruit())
+        held = set(held_fruit(self.world))
         damage = self.damage.snapshot()
         out = []
         for i, f in enumerate(w.scene.fruits):
