@@ -279,22 +279,33 @@ def make_segmenter(
     iou_threshold: float | None = None,
     **kwargs,
 ) -> Segmenter:
-    """The segmenter of a back end with the shipped model and fruitpack.yaml's thresholds by default."""
+    """The segmenter of a back end with the shipped model and, where not given, the thresholds of
+    segmentation_thresholds()."""
     from fruitpack import paths
-    from fruitpack.config import load_config
     from fruitpack.workcell import FRUIT_KINDS
 
     if backend not in BACKENDS:
         raise ValueError(f"unknown segmentation backend '{backend}'; known: {', '.join(BACKENDS)}")
-    perception = load_config()["perception"]
+    defaults = segmentation_thresholds() if score_threshold is None or iou_threshold is None else {}
     model_path = Path(model_path) if model_path else paths.MODELS_DIR / DEFAULT_MODEL[backend]
     return BACKENDS[backend](
         model_path,
         FRUIT_KINDS,
-        perception["segmentation_threshold"] if score_threshold is None else score_threshold,
-        perception["iou_threshold"] if iou_threshold is None else iou_threshold,
+        defaults["score_threshold"] if score_threshold is None else score_threshold,
+        defaults["iou_threshold"] if iou_threshold is None else iou_threshold,
         **kwargs,
     )
+
+
+def segmentation_thresholds(config: dict | None = None) -> dict:
+    """fruitpack.yaml's perception thresholds as make_segmenter's keywords (config: its mapping,
+    a node's from the parameter server; default the file's)."""
+    if config is None:
+        from fruitpack.config import load_config
+
+        config = load_config()
+    p = config["perception"]
+    return {"score_threshold": float(p["segmentation_threshold"]), "iou_threshold": float(p["iou_threshold"])}
 
 
 def draw_instances(
