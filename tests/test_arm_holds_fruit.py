@@ -12,7 +12,7 @@ import numpy as np
 from fruitpack import _core
 from fruitpack.config import grip_for
 from fruitpack.evaluation import grasps as evaluation
-from fruitpack.grasping.detection import GraspDetector
+from fruitpack.grasping.detection import detector_from_config
 from fruitpack.loop.settings import release_pose
 from fruitpack.motion import make_motion_planner
 from fruitpack.sim.runner import SimRunner
@@ -69,11 +69,7 @@ def _pick(seed, planner, detector, segmenter, cell, force, speed):
 
 def test_the_arm_keeps_a_grasped_apple_through_the_dispose_trajectory():
     planner = make_motion_planner()
-    from fruitpack.grasping.detection import crate_pick_region
-    from fruitpack.grasping.settings import GraspingSettings
-    from fruitpack.workcell import crate
-
-    detector = GraspDetector(GraspingSettings.from_config(), crate_pick_region(crate()), "network")
+    detector = detector_from_config("network")
     segmenter = make_segmenter("onnx")
     force, speed = grip_for("apple")
     cell = tray().cell_center_world(0, 1)

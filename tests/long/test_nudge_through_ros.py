@@ -27,10 +27,9 @@ def test_apples_in_the_crate_corners_are_left_without_nudges_and_placed_with_the
     attempts = read_jsonl(tmp_path / "with" / "attempts.jsonl")
     print(summary["stop_reason"], [(a["reason"], a["nudges"]) for a in attempts])
     assert summary["finished"] and summary["placed_in_cells"] >= 1, summary
-    # A fruit no view could grasp was grasped after a nudge: in its cycle, or in a later one when
-    # the approach after the nudge stopped on contact (the guarded approach, 10 N) and the next
-    # cycle's view found the rolled-out fruit graspable. (Both apples were in most runs; in one,
-    # the first was grasped from its corner straight away and three nudges left the second.)
+    # A fruit no view could grasp is grasped after a nudge: in the nudge's cycle, or in a later
+    # one when the approach after the nudge stops on contact (the guarded approach) and the next
+    # view finds the rolled-out fruit graspable.
     first_nudged = next((i for i, a in enumerate(attempts) if a["nudges"] >= 1), None)
     assert first_nudged is not None, attempts
     assert any(a["held"] for a in attempts[first_nudged:]), attempts

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from fruitpack import paths
+from fruitpack.commands.common import add_mount_offset
 
 
 def _ros_calibration():
@@ -76,14 +77,7 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="--sim: the sample poses' (and a random mount offset's) seed")
     p.add_argument("--samples", type=int, default=15)
     p.add_argument("--method", default="tsai", choices=["tsai", "park", "horaud", "andreff", "daniilidis"])
-    p.add_argument(
-        "--mount-offset",
-        type=float,
-        nargs=6,
-        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
-        default=None,
-        help="--sim: true mount = nominal * this (m, rad); default random, a few mm and deg",
-    )
+    add_mount_offset(p, "--sim: true mount = nominal * this (m, rad); default random, a few mm and deg")
     p.add_argument("--manual", action="store_true", help="ROS: the operator moves the arm; Enter takes a sample")
     p.add_argument("--timeout", type=float, default=60.0, help="ROS: seconds to wait for each service call")
     p.add_argument(

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from fruitpack import paths
-from fruitpack.commands.common import add_realism
+from fruitpack.commands.common import add_mount_offset, add_realism
 
 
 def _stop_on_sigterm():
@@ -134,14 +134,7 @@ def register(sub) -> None:
         default=None,
         help="the camera mount TF publishes (fruitpack calibrate-handeye's YAML); default the nominal one",
     )
-    p.add_argument(
-        "--mount-offset",
-        type=float,
-        nargs=6,
-        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
-        default=None,
-        help="the simulated camera's true mount = nominal * this (m, rad)",
-    )
+    add_mount_offset(p, "the simulated camera's true mount = nominal * this (m, rad)")
     p.add_argument("--json", action="store_true")
     add_realism(p)
     p.set_defaults(handler=_demo)

@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
 from fruitpack.evaluation.grasp_trial import FreeHandTrial
-from fruitpack.grasping.detection import GraspDetector
+from fruitpack.grasping.detection import GraspDetector, detector_from_config
 from fruitpack.results import write_results
 from fruitpack.sim.realism import provenance
 from fruitpack.stats import wilson_interval
@@ -99,11 +99,7 @@ def evaluate(
         from fruitpack.vision.segmentation import make_segmenter
 
         segmenter = make_segmenter("onnx")
-    from fruitpack.grasping.detection import crate_pick_region
-    from fruitpack.grasping.settings import GraspingSettings
-    from fruitpack.workcell import crate
-
-    detector = GraspDetector(GraspingSettings.from_config(), crate_pick_region(crate()), generator)
+    detector = detector_from_config(generator)
     outcomes = []
     progress = tqdm(range(seed, seed + scenes), desc=f"eval-grasps {generator} {fruit}", file=sys.stderr)
     for s in progress:

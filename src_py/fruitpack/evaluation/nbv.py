@@ -163,11 +163,9 @@ class NbvEvaluation:
         self.grasps = grasps
         self.detector = None
         if grasps:
-            from fruitpack.grasping.detection import GraspDetector, crate_pick_region
-            from fruitpack.grasping.settings import GraspingSettings
-            from fruitpack.workcell import crate
+            from fruitpack.grasping.detection import detector_from_config
 
-            self.detector = GraspDetector(GraspingSettings.from_config(), crate_pick_region(crate()), generator)
+            self.detector = detector_from_config(generator)
 
     def _build(self, seed: int):
         from fruitpack.sim.world import SimWorld

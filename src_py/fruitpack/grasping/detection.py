@@ -69,6 +69,15 @@ def crate_pick_region(crate) -> tuple[np.ndarray, np.ndarray]:
     return lo[:2] - PICK_REGION_MARGIN, hi[:2] + PICK_REGION_MARGIN
 
 
+def detector_from_config(generator: str | None = None, **kwargs) -> GraspDetector:
+    """The detector as fruitpack.yaml and workcell.yaml configure it, the crate as its pick
+    region (the CLI's and the evaluations' edge; a node builds its own from the parameter server)."""
+    from fruitpack.grasping.settings import GraspingSettings
+    from fruitpack.workcell import crate
+
+    return GraspDetector(GraspingSettings.from_config(), crate_pick_region(crate()), generator, **kwargs)
+
+
 class GraspDetector:
     def __init__(
         self,

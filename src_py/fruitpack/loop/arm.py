@@ -16,8 +16,8 @@ log = logging.getLogger("fruitpack.loop")
 
 TCP_FRAME = "panda_hand_tcp"
 REFLEX_LEAVE_S = 2.0  # s (wall) the robot has to leave REFLEX after error_recovery finished
-# Two successive hand poses on TF this close: the arm is at rest (a table run read the TCP 95 mm
-# short of a grasp the arm had reached, from TF trailing the arm under load).
+# Two successive hand poses on TF this close: the arm is at rest. TF's latest transform can trail
+# the arm under load, so a pose is read only once it stops changing.
 SETTLED_M, SETTLED_DEG, SETTLE_TIMEOUT_S = 5e-4, 0.1, 2.0
 
 

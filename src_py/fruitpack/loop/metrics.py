@@ -123,8 +123,9 @@ DAMAGE_COUNTS = ("fruit_left_crate", "impact_episodes", "bruise_events", "bruise
 
 def damage_counts(fruit: Sequence[dict]) -> dict:
     """The damage counts of one scene from the sim's final truth of each fruit (the episode
-    recorder's truth.jsonl, fruitpack.sim.damage): additive over scenes, except the largest grip
-    force (a maximum) and the impacts' energies over their bruise thresholds (concatenated)."""
+    recorder's truth.jsonl, with the damage the simulation recorded): additive over scenes,
+    except the largest grip force (a maximum) and the impacts' energies over their bruise
+    thresholds (concatenated)."""
     left = [f for f in fruit if f.get("left_crate")]
     return {
         "fruit_left_crate": len(left),

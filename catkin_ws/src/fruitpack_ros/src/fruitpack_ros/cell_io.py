@@ -192,7 +192,7 @@ class RosCellIO(io.CellIO):
         """The arm's state, as the joint states reach TF (robot_state_publisher; subscribing to
         1 kHz joint states here would cost a core's share). Down when TF's hand pose has not moved
         on for MAX_ARM_STATE_AGE_S of wall time: not by its age on this node's clock, which under
-        load trails TF by other amounts (a table run saw 'none for 2.0 s' with states flowing)."""
+        load trails TF by varying amounts and would report the state lost while it flows."""
         stamp, advanced = self.arm_stamp, self.arm_advanced_wall
         if stamp is None:
             return "no hand pose on TF"
