@@ -32,6 +32,7 @@ from std_msgs.msg import Bool, String
 
 from fruitpack_msgs.msg import ControllerStatus, ExecutePlanActionGoal, GraspActionGoal, MoveActionGoal, SimFruitArray
 from fruitpack_msgs.srv import SimFault
+from fruitpack_ros.master import wait_for_launch
 from fruitpack_ros.probes import service_dependency, topic_dependency
 
 GOAL_TOPICS = {
@@ -380,8 +381,7 @@ def main():
     plan, report = sys.argv[1], sys.argv[2]
     if plan not in PLANS:
         sys.exit(f"unknown plan {plan!r}; known: {', '.join(PLANS)}")
-    while not rosgraph.is_master_online():
-        time.sleep(0.5)
+    wait_for_launch("/sim/fault", 600.0)
     rospy.init_node("fault_injector", disable_signals=True)
     inj = Injector(plan, report)
     inj.save()

@@ -49,6 +49,7 @@ from fruitpack_msgs.srv import (
     SimReset,
     SimSetJointPositions,
 )
+from fruitpack_ros.master import wait_for_launch
 from fruitpack_ros.probes import node_answers
 
 NAN = float("nan")
@@ -353,11 +354,17 @@ class Checker:
         t0 = time.monotonic()
         client.send_goal(goal)
         # A wall-clock bound: a rospy.Duration runs on the sim's clock, whose pace follows the load.
-        while client.simple_state != SimpleGoalState.DONE and time.monotonic() - t0 < ACTION_TIMEOUT_S:
+        # The server has answered once its result is in: the status and result topics race
+        # (ros/actionlib#116), so simple_state may stay ACTIVE after the result came.
+        while (
+            client.simple_state != SimpleGoalState.DONE
+            and client.get_result() is None
+            and time.monotonic() - t0 < ACTION_TIMEOUT_S
+        ):
             time.sleep(0.01)
-        finished = client.simple_state == SimpleGoalState.DONE
         res = client.get_result()
-        success = bool(res.success) if finished and res is not None else None
+        finished = res is not None
+        success = bool(res.success) if finished else None
         reason = (getattr(res, "reason", "") or getattr(res, "error", "")) if res is not None else "no result"
         return {
             "target": name,
@@ -371,8 +378,7 @@ class Checker:
 
 def main():
     report_path = sys.argv[1]
-    while not rosgraph.is_master_online():
-        time.sleep(0.5)
+    wait_for_launch("/fruitpack/plan_trajectory", 600.0)
     rospy.init_node("malformed_requests", disable_signals=True)
     c = Checker()
     t_end = time.time() + 120

@@ -5,13 +5,11 @@ and compare the tray cells the grid detector places in world with the tray
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 import actionlib
 import numpy as np
-import rosgraph
 import rospy
 from geometry_msgs.msg import Pose, PoseArray
 from std_msgs.msg import String
@@ -21,20 +19,9 @@ from fruitpack.calibration.verify import cell_errors
 from fruitpack.robot.pose_fields import fill_pose, pose_matrix
 from fruitpack_msgs.msg import ExecutePlanAction, ExecutePlanGoal
 from fruitpack_msgs.srv import PlanTrajectory, PlanTrajectoryRequest, SaveCalibration
+from fruitpack_ros.master import wait_for_launch
 
 NODE = "/hand_eye_calibrator"
-
-
-def wait_for_master(timeout: float) -> None:
-    """Until the ROS master answers (a launch just started), or RuntimeError after `timeout` s."""
-    deadline = time.monotonic() + timeout
-    while not rosgraph.is_master_online():
-        if time.monotonic() > deadline:
-            raise RuntimeError(
-                f"no ROS master at {rosgraph.get_master_uri()} within {timeout:g} s: start the "
-                "launch first (or use --sim)"
-            )
-        time.sleep(0.5)
 
 
 def calibrate_through_ros(
@@ -42,7 +29,7 @@ def calibrate_through_ros(
 ) -> dict:
     """At each of `samples` poses (the node's own, or the operator's with `manual`) take a
     sample, then compute with `method` and save to `out`."""
-    wait_for_master(timeout)
+    wait_for_launch(f"{NODE}/take_sample", timeout)
     rospy.init_node("calibrate_handeye_cli", anonymous=True, disable_signals=True)
 
     def call(name, srv_type, *request):
@@ -86,12 +73,8 @@ def verify_grid_through_ros(view: str, T_view: np.ndarray, timeout: float = 60.0
     """On a running pipeline (planner, controller, grid detector): move the camera to `T_view`
     (world, the loop's grid view `view`), then compare /grid_generator/free_cells_world, from a
     frame taken after the motion, with the tray (an empty tray: every fruit cell is free)."""
-    wait_for_master(timeout)
+    wait_for_launch("/fruitpack/plan_trajectory", timeout)
     rospy.init_node("verify_calibration", anonymous=True, disable_signals=True)
-    try:
-        rospy.wait_for_service("/fruitpack/plan_trajectory", timeout=timeout)
-    except rospy.ROSException as err:
-        raise TimeoutError("no /fruitpack/plan_trajectory within the timeout") from err
     execute = actionlib.SimpleActionClient("/fruitpack/execute_plan", ExecutePlanAction)
     if not execute.wait_for_server(rospy.Duration(timeout)):
         raise TimeoutError("no /fruitpack/execute_plan action server within the timeout")
