@@ -57,6 +57,31 @@ py::dict planToDict(const MotionPlan& p) {
     d["collision"] = py::none();
   return d;
 }
+
+// A configured MotionOptions field (fruitpack::forEachConfiguredField) by name.
+py::object configuredField(const MotionOptions& o, const std::string& name) {
+  py::object out;
+  forEachConfiguredField(o, [&](const char* field_name, const auto& field) {
+    if (name == field_name) out = py::cast(field);
+  });
+  if (!out) throw py::key_error("no configured motion option '" + name + "'");
+  return out;
+}
+
+void setConfiguredField(MotionOptions& o, const std::string& name, const py::handle& value) {
+  bool found = false;
+  forEachConfiguredField(o, [&](const char* field_name, auto& field) {
+    if (name != field_name) return;
+    found = true;
+    try {
+      field = value.cast<std::decay_t<decltype(field)>>();
+    } catch (const py::cast_error&) {
+      throw py::type_error("motion option " + name + ": a " + std::string(py::str(value.get_type().attr("__name__"))) +
+                           " is not its type");
+    }
+  });
+  if (!found) throw py::key_error("no configured motion option '" + name + "'");
+}
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
@@ -272,6 +297,8 @@ PYBIND11_MODULE(_core, m) {
   m.def(
       "keep_out_boxes", [box_tuples](const WorkcellGeometry& g) { return box_tuples(keepOutBoxes(g)); },
       py::arg("geometry"), "workcell_boxes with the crate walls grown by their placement tolerance");
+  m.def("clearance_height", &clearanceHeight, py::arg("geometry"), py::arg("above_rim"),
+        "m: the height the planner's via points keep the TCP at, the crate rim plus above_rim");
   m.def("crate_wall_tolerance", &crateWallTolerance, py::arg("geometry"),
         "m: how far a crate wall may lie off its place within the crate's placement tolerances");
 
@@ -351,30 +378,44 @@ PYBIND11_MODULE(_core, m) {
           },
           py::arg("q0"), py::arg("horizon"), py::arg("keypoints"));
 
-  py::class_<MotionOptions>(m, "MotionOptions")
-      .def(py::init<>())
-      .def_readwrite("dt", &MotionOptions::dt)
-      .def_readwrite("z_offset", &MotionOptions::z_offset)
-      .def_readwrite("clearance_height", &MotionOptions::clearance_height)
-      .def_readwrite("grasp_horizon", &MotionOptions::grasp_horizon)
-      .def_readwrite("dispose_horizon", &MotionOptions::dispose_horizon)
-      .def_readwrite("viewpoint_horizon", &MotionOptions::viewpoint_horizon)
-      .def_readwrite("return_horizon", &MotionOptions::return_horizon)
-      .def_readwrite("push_horizon", &MotionOptions::push_horizon)
-      .def_readwrite("feasibility_threshold", &MotionOptions::feasibility_threshold)
-      .def_readwrite("collision_substeps", &MotionOptions::collision_substeps)
-      .def_readwrite("escape_knots", &MotionOptions::escape_knots)
-      .def_readwrite("gripper_opening", &MotionOptions::gripper_opening)
-      .def_readwrite("straight_segments", &MotionOptions::straight_segments)
-      .def_readwrite("line_position_weight", &MotionOptions::line_position_weight)
-      .def_readwrite("line_orientation_weight", &MotionOptions::line_orientation_weight)
-      .def_readwrite("line_tolerance", &MotionOptions::line_tolerance)
-      .def_readwrite("carried_radius", &MotionOptions::carried_radius)
-      .def_readwrite("smoothness_weight", &MotionOptions::smoothness_weight)
-      .def_readwrite("retime", &MotionOptions::retime)
-      .def_readwrite("retime_velocity_fraction", &MotionOptions::retime_velocity_fraction)
-      .def_readwrite("retime_tcp_speed", &MotionOptions::retime_tcp_speed)
-      .def_readwrite("retime_min_scale", &MotionOptions::retime_min_scale);
+  auto motion_options =
+      py::class_<MotionOptions>(m, "MotionOptions")
+          .def(py::init<>())
+          .def_readwrite("clearance_height", &MotionOptions::clearance_height)
+          .def_readwrite("gripper_opening", &MotionOptions::gripper_opening)
+          .def_readwrite("collision_substeps", &MotionOptions::collision_substeps)
+          .def_readwrite("line_position_weight", &MotionOptions::line_position_weight)
+          .def_readwrite("line_orientation_weight", &MotionOptions::line_orientation_weight)
+          .def_static(
+              "configured_names",
+              [] {
+                std::vector<std::string> names;
+                MotionOptions o;
+                forEachConfiguredField(o, [&](const char* name, auto&) { names.emplace_back(name); });
+                return names;
+              },
+              "the fields fruitpack.yaml's motion section sets (fruitpack::forEachConfiguredField)")
+          .def(
+              "update",
+              [](MotionOptions& o, const py::dict& values) {
+                for (const auto& [key, value] : values) setConfiguredField(o, py::str(key), value);
+              },
+              py::arg("values"), "configured fields by fruitpack.yaml's motion keys; an unknown key is an error")
+          .def(
+              "as_dict",
+              [](const MotionOptions& o) {
+                py::dict d;
+                forEachConfiguredField(o, [&](const char* name, const auto& field) { d[name] = field; });
+                return d;
+              },
+              "the configured fields by name");
+  // The configured fields as attributes too, from the same list.
+  MotionOptions names;
+  forEachConfiguredField(names, [&](const char* name, auto&) {
+    motion_options.def_property(
+        name, [name](const MotionOptions& o) { return configuredField(o, name); },
+        [name](MotionOptions& o, const py::object& v) { setConfiguredField(o, name, v); });
+  });
 
   py::class_<MotionPlanner>(m, "MotionPlanner")
       .def(py::init([](const std::string& urdf, const Eigen::Matrix4d& tcp_to_camera,

@@ -37,6 +37,10 @@ std::vector<WorldBox> boxes(const WorkcellGeometry& g, double wall_margin) {
 
 std::vector<WorldBox> workcellBoxes(const WorkcellGeometry& g) { return boxes(g, 0.0); }
 
+double clearanceHeight(const WorkcellGeometry& g, double above_rim) {
+  return g.crate_floor + g.crate_inner_size.z() + above_rim;
+}
+
 double crateWallTolerance(const WorkcellGeometry& g) {
   const double half_diagonal =
       0.5 * std::hypot(g.crate_inner_size.x() + 2 * g.crate_wall, g.crate_inner_size.y() + 2 * g.crate_wall);

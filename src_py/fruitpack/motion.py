@@ -9,7 +9,7 @@ import numpy as np
 from fruitpack import _core, paths
 from fruitpack.config import load_config
 from fruitpack.robot.params import R_LINK_TO_OPTICAL, camera_mount_matrix, load_gripper_params, load_robot_params
-from fruitpack.workcell import crate, static_boxes
+from fruitpack.workcell import static_boxes, workcell_geometry
 
 
 def tcp_to_camera(urdf: str | None = None, mount: np.ndarray | None = None) -> np.ndarray:
@@ -23,30 +23,15 @@ def tcp_to_camera(urdf: str | None = None, mount: np.ndarray | None = None) -> n
     return np.linalg.inv(np.linalg.inv(T_link8) @ T_tcp) @ T_mount
 
 
-def motion_options() -> _core.MotionOptions:
-    cfg = load_config()["motion"]
-    g = load_gripper_params()
+def motion_options(config: dict | None = None) -> _core.MotionOptions:
+    """MotionOptions from fruitpack.yaml's motion section (`config`: a whole fruitpack.yaml
+    mapping; default the file's), by the core's list of configured fields, with the clearance
+    height from the workcell and the fingers' opening from the gripper."""
+    cfg = (config or load_config())["motion"]
     o = _core.MotionOptions()
-    o.dt = float(cfg["dt"])
-    o.grasp_horizon = [int(v) for v in cfg["grasp_horizon"]]
-    o.dispose_horizon = [int(v) for v in cfg["dispose_horizon"]]
-    o.return_horizon = [int(v) for v in cfg["return_horizon"]]
-    o.push_horizon = [int(v) for v in cfg["push_horizon"]]
-    o.viewpoint_horizon = int(cfg["viewpoint_horizon"])
-    o.feasibility_threshold = float(cfg["feasibility_threshold"])
-    o.z_offset = float(cfg["z_offset"])
-    o.escape_knots = int(cfg["escape_knots"])
-    o.straight_segments = bool(cfg["straight_segments"])
-    o.line_tolerance = float(cfg["line_tolerance"])
-    o.carried_radius = float(cfg["carried_radius"])
-    o.smoothness_weight = float(cfg["smoothness_weight"])
-    o.retime = bool(cfg["retime"])
-    o.retime_velocity_fraction = float(cfg["retime_velocity_fraction"])
-    o.retime_tcp_speed = float(cfg["retime_tcp_speed"])
-    o.retime_min_scale = float(cfg["retime_min_scale"])
-    lo, hi = crate().inner_bounds()
-    o.clearance_height = float(hi[2] + cfg["clearance_above_rim"])
-    o.gripper_opening = g.max_opening
+    o.update({name: cfg[name] for name in _core.MotionOptions.configured_names()})
+    o.clearance_height = _core.clearance_height(workcell_geometry(), float(cfg["clearance_above_rim"]))
+    o.gripper_opening = load_gripper_params().max_opening
     return o
 
 

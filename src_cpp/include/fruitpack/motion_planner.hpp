@@ -55,6 +55,31 @@ struct MotionOptions {
   double retime_min_scale = 0.3;
 };
 
+// The MotionOptions fields fruitpack.yaml's motion section sets, by their names there: the one
+// list the parameter-server loader (fruitpack_motion) and the Python core (MotionOptions.update)
+// read them by. The rest follow from elsewhere (clearanceHeight, the gripper's opening) or are
+// the planner's own tuning. `visit(name, field)` for each; Options may be const.
+template <typename Options, typename Visitor>
+void forEachConfiguredField(Options& o, Visitor&& visit) {
+  visit("dt", o.dt);
+  visit("z_offset", o.z_offset);
+  visit("grasp_horizon", o.grasp_horizon);
+  visit("dispose_horizon", o.dispose_horizon);
+  visit("viewpoint_horizon", o.viewpoint_horizon);
+  visit("return_horizon", o.return_horizon);
+  visit("push_horizon", o.push_horizon);
+  visit("feasibility_threshold", o.feasibility_threshold);
+  visit("escape_knots", o.escape_knots);
+  visit("straight_segments", o.straight_segments);
+  visit("line_tolerance", o.line_tolerance);
+  visit("carried_radius", o.carried_radius);
+  visit("smoothness_weight", o.smoothness_weight);
+  visit("retime", o.retime);
+  visit("retime_velocity_fraction", o.retime_velocity_fraction);
+  visit("retime_tcp_speed", o.retime_tcp_speed);
+  visit("retime_min_scale", o.retime_min_scale);
+}
+
 // A held fruit as a sphere about the TCP, checked from a knot on.
 struct CarriedObject {
   double radius = 0.0;

@@ -26,6 +26,10 @@ struct WorkcellGeometry {
 // inside of a cell is for fruit, not fingers). The one derivation of these boxes.
 std::vector<WorldBox> workcellBoxes(const WorkcellGeometry& g);
 
+// The height the planner's via points keep the TCP at (MotionOptions::clearance_height): the
+// crate's rim plus `above_rim` (motion.clearance_above_rim). The one derivation.
+double clearanceHeight(const WorkcellGeometry& g, double above_rim);
+
 // How far a crate wall may lie off its nominal place within the placement tolerances: the
 // translation plus the yaw's swing at the crate's outer corner.
 double crateWallTolerance(const WorkcellGeometry& g);

@@ -10,6 +10,7 @@
 
 #include "fruitpack/motion_planner.hpp"
 #include "fruitpack/workcell.hpp"
+#include "planner_tunables.hpp"
 #include "ros_conversions.hpp"
 
 namespace {
@@ -24,8 +25,11 @@ class PlannerNode {
     if (!nh.getParam("/robot_description", urdf)) throw std::runtime_error("/robot_description is not set");
     const fruitpack::WorkcellGeometry workcell = fruitpack_ros::loadWorkcell(nh, "/fruitpack/workcell");
     fruitpack::MotionOptions options = fruitpack_ros::loadMotionOptions(nh, "/fruitpack/motion");
-    options.clearance_height =
-        workcell.crate_floor + workcell.crate_inner_size.z() + nh.param("/fruitpack/motion/clearance_above_rim", 0.04);
+    double above_rim = 0.0;
+    if (!nh.getParam("/fruitpack/motion/clearance_above_rim", above_rim)) {
+      throw std::runtime_error("/fruitpack/motion/clearance_above_rim is not set (fruitpack.yaml)");
+    }
+    options.clearance_height = fruitpack::clearanceHeight(workcell, above_rim);
     tf2_ros::Buffer buffer;
     tf2_ros::TransformListener listener(buffer);
     const std::string camera = pnh.param<std::string>("camera_frame", "camera_color_optical_frame");
@@ -38,23 +42,10 @@ class PlannerNode {
           latest_ = m;
         });
     // dynamic_reconfigure starts from the private parameters: fruitpack.yaml's unless set.
-    const auto& o = planner_->options();
-    const std::vector<std::pair<std::string, int>> knots{
-        {"grasp_pre_grasp_knot", o.grasp_horizon[0]}, {"grasp_knot", o.grasp_horizon[1]},
-        {"dispose_lift_knot", o.dispose_horizon[0]},  {"dispose_pre_dispose_knot", o.dispose_horizon[1]},
-        {"dispose_knot", o.dispose_horizon[2]},       {"escape_knots", o.escape_knots},
-        {"return_retreat_knot", o.return_horizon[0]}, {"return_knot", o.return_horizon[1]},
-        {"viewpoint_knot", o.viewpoint_horizon}};
-    for (const auto& [name, value] : knots) {
-      if (!pnh.hasParam(name)) pnh.setParam(name, value);
-    }
-    if (!pnh.hasParam("feasibility_threshold")) pnh.setParam("feasibility_threshold", o.feasibility_threshold);
-    if (!pnh.hasParam("straight_segments")) pnh.setParam("straight_segments", o.straight_segments);
-    if (!pnh.hasParam("line_tolerance")) pnh.setParam("line_tolerance", o.line_tolerance);
-    if (!pnh.hasParam("carried_radius")) pnh.setParam("carried_radius", o.carried_radius);
-    if (!pnh.hasParam("retime")) pnh.setParam("retime", o.retime);
-    if (!pnh.hasParam("retime_velocity_fraction")) pnh.setParam("retime_velocity_fraction", o.retime_velocity_fraction);
-    if (!pnh.hasParam("retime_tcp_speed")) pnh.setParam("retime_tcp_speed", o.retime_tcp_speed);
+    fruitpack::MotionOptions start = planner_->options();
+    fruitpack_ros::forEachPlannerTunable([&](const auto& row) {
+      if (!pnh.hasParam(row.name)) pnh.setParam(row.name, row.option(start));
+    });
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<fruitpack_motion::PlannerConfig>>(pnh);
     reconfigure_->setCallback([this](fruitpack_motion::PlannerConfig& c, uint32_t) { onConfig(c); });
     service_ = nh.advertiseService("/fruitpack/plan_trajectory", &PlannerNode::plan, this);
@@ -65,49 +56,14 @@ class PlannerNode {
  private:
   void onConfig(fruitpack_motion::PlannerConfig& c) {
     std::lock_guard<std::mutex> planning(planning_);
-    fruitpack::MotionOptions o = planner_->options();
-    o.grasp_horizon = {c.grasp_pre_grasp_knot, c.grasp_knot};
-    o.dispose_horizon = {c.dispose_lift_knot, c.dispose_pre_dispose_knot, c.dispose_knot};
-    o.return_horizon = {c.return_retreat_knot, c.return_knot};
-    o.viewpoint_horizon = c.viewpoint_knot;
-    o.feasibility_threshold = c.feasibility_threshold;
-    o.escape_knots = c.escape_knots;
-    o.straight_segments = c.straight_segments;
-    o.line_tolerance = c.line_tolerance;
-    o.carried_radius = c.carried_radius;
-    o.retime = c.retime;
-    o.retime_velocity_fraction = c.retime_velocity_fraction;
-    o.retime_tcp_speed = c.retime_tcp_speed;
+    const fruitpack::MotionOptions o = fruitpack_ros::applyTunables(planner_->options(), c);
     const std::string why = planner_->setOptions(o);
     if (!why.empty()) {
       ROS_ERROR("planner: reconfiguration refused (%s); the previous values stay", why.c_str());
-      const auto& old = planner_->options();  // show what is in force
-      c.grasp_pre_grasp_knot = old.grasp_horizon[0];
-      c.grasp_knot = old.grasp_horizon[1];
-      c.dispose_lift_knot = old.dispose_horizon[0];
-      c.dispose_pre_dispose_knot = old.dispose_horizon[1];
-      c.dispose_knot = old.dispose_horizon[2];
-      c.return_retreat_knot = old.return_horizon[0];
-      c.return_knot = old.return_horizon[1];
-      c.viewpoint_knot = old.viewpoint_horizon;
-      c.feasibility_threshold = old.feasibility_threshold;
-      c.escape_knots = old.escape_knots;
-      c.straight_segments = old.straight_segments;
-      c.line_tolerance = old.line_tolerance;
-      c.carried_radius = old.carried_radius;
-      c.retime = old.retime;
-      c.retime_velocity_fraction = old.retime_velocity_fraction;
-      c.retime_tcp_speed = old.retime_tcp_speed;
+      fruitpack_ros::showTunables(planner_->options(), c);  // show what is in force
       return;
     }
-    ROS_INFO(
-        "planner: grasp horizon [%d, %d], dispose [%d, %d, %d], return [%d, %d], viewpoint %d, "
-        "feasibility %.4f m, escape %d knots, straight segments %s (%.4f m), carried radius %.3f m, "
-        "retime %s (%.2f of the velocity limits, %.2f m/s)",
-        o.grasp_horizon[0], o.grasp_horizon[1], o.dispose_horizon[0], o.dispose_horizon[1], o.dispose_horizon[2],
-        o.return_horizon[0], o.return_horizon[1], o.viewpoint_horizon, o.feasibility_threshold, o.escape_knots,
-        o.straight_segments ? "on" : "off", o.line_tolerance, o.carried_radius, o.retime ? "on" : "off",
-        o.retime_velocity_fraction, o.retime_tcp_speed);
+    ROS_INFO("planner: %s", fruitpack_ros::describeTunables(o).c_str());
   }
 
   bool plan(fruitpack_msgs::PlanTrajectory::Request& req, fruitpack_msgs::PlanTrajectory::Response& res) {

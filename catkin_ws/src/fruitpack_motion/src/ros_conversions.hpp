@@ -147,27 +147,11 @@ inline fruitpack::WorkcellGeometry loadWorkcell(const ros::NodeHandle& nh, const
   return g;
 }
 
-// fruitpack.yaml's motion section under `ns`.
+// fruitpack.yaml's motion section under `ns`: its configured fields
+// (fruitpack::forEachConfiguredField); a field not on the server keeps its default.
 inline fruitpack::MotionOptions loadMotionOptions(const ros::NodeHandle& nh, const std::string& ns) {
   fruitpack::MotionOptions o;
-  o.dt = nh.param(ns + "/dt", o.dt);
-  o.z_offset = nh.param(ns + "/z_offset", o.z_offset);
-  o.feasibility_threshold = nh.param(ns + "/feasibility_threshold", o.feasibility_threshold);
-  o.escape_knots = nh.param(ns + "/escape_knots", o.escape_knots);
-  o.straight_segments = nh.param(ns + "/straight_segments", o.straight_segments);
-  o.line_tolerance = nh.param(ns + "/line_tolerance", o.line_tolerance);
-  o.carried_radius = nh.param(ns + "/carried_radius", o.carried_radius);
-  o.smoothness_weight = nh.param(ns + "/smoothness_weight", o.smoothness_weight);
-  o.retime = nh.param(ns + "/retime", o.retime);
-  o.retime_velocity_fraction = nh.param(ns + "/retime_velocity_fraction", o.retime_velocity_fraction);
-  o.retime_tcp_speed = nh.param(ns + "/retime_tcp_speed", o.retime_tcp_speed);
-  o.retime_min_scale = nh.param(ns + "/retime_min_scale", o.retime_min_scale);
-  std::vector<int> h;
-  if (nh.getParam(ns + "/grasp_horizon", h)) o.grasp_horizon = h;
-  if (nh.getParam(ns + "/dispose_horizon", h)) o.dispose_horizon = h;
-  if (nh.getParam(ns + "/return_horizon", h)) o.return_horizon = h;
-  if (nh.getParam(ns + "/push_horizon", h)) o.push_horizon = h;
-  o.viewpoint_horizon = nh.param(ns + "/viewpoint_horizon", o.viewpoint_horizon);
+  fruitpack::forEachConfiguredField(o, [&](const char* name, auto& field) { nh.getParam(ns + "/" + name, field); });
   return o;
 }
 
