@@ -5,6 +5,7 @@ retries, and attempts.jsonl written as it goes and resumed from."""
 import dataclasses
 import json
 import time
+from types import SimpleNamespace
 
 import pytest
 
@@ -734,3 +735,38 @@ def test_a_spot_whose_approaches_trip_the_reflex_twice_is_left_for_the_other_fru
     # With one retry allowed, one reflex; the spot counts grasps within failed_spot_radius (2 cm).
     one = make_loop(ReflexOnFruit0(fruit=3), tmp_path / "one.jsonl", approach_retries=1).run()
     assert [a.target for a in one.attempts] == [0, 1, 2]
+
+
+class RetunedCell(ScriptedCell):
+    """Asks for a minimum score of 0.6 while it places the first fruit, and records when the
+    loop hands it new settings."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.loop, self.retuned_at = None, []
+
+    def open_gripper(self):
+        if self.attempt == 0:
+            self.loop.retune(SimpleNamespace(rules=dataclasses.replace(TEST_RULES, min_grasp_score=0.6)))
+        super().open_gripper()
+
+    def go_to_view(self, view):
+        self.calls.append(("view", view))
+        super().go_to_view(view)
+
+    def retune(self, settings):
+        self.retuned_at.append(len(self.calls))
+
+
+def test_settings_retuned_during_a_cycle_apply_from_the_next_one():
+    # top's best grasp scores 0.5, side's 0.8: with no minimum the first view is taken, with 0.6
+    # the loop looks from the side first.
+    cell = RetunedCell(fruit=3, views=("top", "side"), view_scores={"top": 0.5, "side": 0.8})
+    loop = cell.loop = make_loop(cell)
+    result = loop.run()
+    assert [a.view for a in result.attempts] == ["top", "side", "side"]
+    assert loop.rules.min_grasp_score == 0.6
+    # handed over once, after the first cycle's calls and before the second's first view
+    first_cycle = [i for i, c in enumerate(cell.calls) if c == ("view", "top")][0]
+    assert len(cell.retuned_at) == 1 and cell.retuned_at[0] > first_cycle
+    assert cell.calls[cell.retuned_at[0]][0] == "view"

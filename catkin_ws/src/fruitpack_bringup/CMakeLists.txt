@@ -1,8 +1,10 @@
 cmake_minimum_required(VERSION 3.16)
 project(fruitpack_bringup)
 
-find_package(catkin REQUIRED)
-catkin_package()
+find_package(catkin REQUIRED COMPONENTS dynamic_reconfigure)
+# The picking loop's operator tunables (cfg/Loop.cfg): a Python module for the node.
+generate_dynamic_reconfigure_options(cfg/Loop.cfg)
+catkin_package(CATKIN_DEPENDS dynamic_reconfigure)
 
 catkin_install_python(PROGRAMS scripts/picking_loop scripts/episode_recorder scripts/hand_eye_calibrator DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(PROGRAMS env_loader.sh DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

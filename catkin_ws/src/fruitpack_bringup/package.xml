@@ -7,6 +7,7 @@
   <license>Apache-2.0</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <depend>dynamic_reconfigure</depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>fruitpack_description</exec_depend>
   <exec_depend>fruitpack_msgs</exec_depend>
@@ -24,7 +25,6 @@
   <exec_depend>fruitpack_motion</exec_depend>
   <exec_depend>fruitpack_perception</exec_depend>
   <exec_depend>fruitpack_sim</exec_depend>
-  <test_depend>dynamic_reconfigure</test_depend>
   <test_depend>roslaunch</test_depend>
   <test_depend>rostest</test_depend>
 </package>

@@ -78,6 +78,11 @@ class PickingCell:
     def sim_time(self) -> float:
         return 0.0
 
+    def retune(self, settings) -> None:
+        """The operator's new settings (fruitpack.loop.settings.LoopSettings), from the loop's
+        next cycle on (PickingLoop.retune calls this between cycles)."""
+        raise NotImplementedError
+
     def take_contact_stops(self) -> list[str]:
         """The guarded motions ("grasp", "dispose") that stopped on contact since the last call
         (cells without a contact guard: none)."""

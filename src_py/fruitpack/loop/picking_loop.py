@@ -11,6 +11,8 @@ appended to attempts.jsonl as it ends (fruitpack.loop.records)."""
 
 from __future__ import annotations
 
+import logging
+import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -23,6 +25,8 @@ from fruitpack.loop.errors import NothingGraspable, ReflexStop, StepFailed
 from fruitpack.loop.records import Attempt, AttemptLog, LoopResult
 from fruitpack.loop.steps import DEFAULT_LIMITS, Backoff, State, StepLimits, StepRunner
 from fruitpack.loop.views import ViewQueue
+
+log = logging.getLogger(__name__)
 
 DISPOSE_CELLS_TRIED = 3  # free cells planned for, in order, before a held fruit is given up
 NOTHING_GRASPABLE = "no graspable fruit from any view"
@@ -53,6 +57,22 @@ class PickingLoop:
         self.on_attempt = on_attempt
         self._failed_spots: list[np.ndarray] = []  # grasp positions of approaches that failed
         self._cycle: Cycle | None = None
+        self._retune_lock = threading.Lock()
+        self._pending = None  # settings the operator set, for the next cycle
+
+    def retune(self, settings) -> None:
+        """New operator settings (a LoopSettings: its rules and the cell's settings) from the
+        next cycle on: a cycle runs on one set of settings from start to end. Any thread."""
+        with self._retune_lock:
+            self._pending = settings
+
+    def _take_retune(self) -> None:
+        with self._retune_lock:
+            settings, self._pending = self._pending, None
+        if settings is not None:
+            self.rules = settings.rules
+            self.cell.retune(settings)
+            log.info("new settings from this cycle on")
 
     # ------------------------------------------------------------- control
     def pause(self):
@@ -97,12 +117,13 @@ class PickingLoop:
         for a in previous:
             if a.get("closed", True):
                 failures_in_a_row = 0 if a["placed"] else failures_in_a_row + 1
-        rules = self.rules
         stop_reason = ""
         while not stop_reason:
             if self.steps.stopped:
                 stop_reason = "stopped"
                 break
+            self._take_retune()
+            rules = self.rules
             if placed >= rules.max_placed:
                 stop_reason = f"{placed} fruit placed"
                 break

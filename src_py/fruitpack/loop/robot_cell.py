@@ -389,6 +389,10 @@ class RobotCell(PickingCell):
     def sim_time(self) -> float:
         return self.io.now()
 
+    def retune(self, settings: LoopSettings) -> None:
+        self.s = settings
+        self.io.velocity_scaling = settings.velocity_scaling
+
     def take_contact_stops(self) -> list[str]:
         stops, self.contact_stops = self.contact_stops, []
         return stops

@@ -40,6 +40,7 @@ class LoopSettings:
     stop_force: float = 0.0  # N: the grasp approach and the descent into a cell stop on contact (0: unguarded)
     contact_back_off: float = 0.0  # m: an approach stopped on contact backs off this far before closing
     limits: dict[State, StepLimits] = field(default_factory=dict)
+    velocity_scaling: float = 1.0  # (0, 1]: the operator's stretch of every trajectory in time
     # of the workcell and the gripper, for the release height
     rim_height: float = 0.0  # m, the tray's rims over its plate
     fingertip_below_tcp: float = 0.0  # m
@@ -68,7 +69,8 @@ class LoopSettings:
     @staticmethod
     def from_mapping(config: Mapping, workcell: Mapping, overrides: Mapping | None = None) -> LoopSettings:
         """fruitpack.yaml's `loop` section (`config`: the whole file's mapping, a node's from the
-        parameter server), with `overrides` (e.g. a node's private parameters) on top. The views
+        parameter server), with `overrides` (e.g. a node's private parameters: loop keys,
+        `initial_view`, `velocity_scaling`) on top. The views
         are perception.initial_view (or an `initial_view` override), then loop.views; the grip
         comes from grasping.grip for the fruit kind."""
         cfg = dict(config["loop"])
@@ -90,6 +92,10 @@ class LoopSettings:
                 float(lim.get("timeout_s", limits[state].timeout_s)), int(lim.get("retries", limits[state].retries))
             )
         force, speed = grip_for(cfg["fruit"], config)
+        # motion.velocity_scaling, or a `velocity_scaling` override (the node's private parameter)
+        velocity_scaling = float(cfg.get("velocity_scaling", config["motion"]["velocity_scaling"]))
+        if not 0.0 < velocity_scaling <= 1.0:
+            raise ValueError(f"velocity_scaling must be in (0, 1], not {velocity_scaling:g}")
         g = load_gripper_params()
         return LoopSettings(
             fruit=cfg["fruit"],
@@ -122,6 +128,7 @@ class LoopSettings:
             view_position_tolerance=float(cfg["view_position_tolerance"]),
             view_angle_tolerance=float(cfg["view_angle_tolerance"]),
             limits=limits,
+            velocity_scaling=velocity_scaling,
             rim_height=tray(workcell).rim_height,
             fingertip_below_tcp=g.fingertip_below_tcp,
             max_opening=g.max_opening,

@@ -11,6 +11,8 @@
   <arg name="modified_score" default="" doc="true/false (empty: true)"/>
   <arg name="collision_check" default="" doc="true/false: drop grasps whose hand hits scene points (empty: fruitpack.yaml)"/>
   <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
+  <!-- the same file rt.launch loads (motion.launch): the grid detector's tray, the grasp detector's crate -->
+  <rosparam command="load" file="$(find fruitpack_description)/config/workcell.yaml" ns="fruitpack/workcell"/>
   <include file="$(find fruitpack_perception)/launch/segmentation.launch">
     <arg name="backend" value="$(arg backend)"/>
     <arg name="model" value="$(arg model)"/>

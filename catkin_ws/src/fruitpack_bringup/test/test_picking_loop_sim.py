@@ -2,8 +2,9 @@
 """rostest, end to end: the picking loop through every node of sim.launch places all 3 apples
 of its crate in distinct tray cells, with no contact between the arm (beyond its fingers) and
 the table, crate or tray, within the test's time limit. On the way, a dynparam change of the
-cloud's voxel size takes effect at the loop's next cycle; at the end, one of the segmentation
-threshold applies to the segmentation service's next request."""
+cloud's voxel size takes effect at the loop's next cycle, and one of the loop's own tunables
+(velocity scaling, grip force) from the cycle after the one it came in; at the end, one of the
+segmentation threshold applies to the segmentation service's next request."""
 
 import json
 import threading
@@ -18,11 +19,12 @@ from sensor_msgs import point_cloud2
 from sensor_msgs.msg import Image, PointCloud2
 from std_msgs.msg import String
 
-from fruitpack_msgs.msg import SimFruitArray, SimStatus
+from fruitpack_msgs.msg import ExecutePlanActionGoal, GraspActionGoal, SimFruitArray, SimStatus
 from fruitpack_msgs.srv import Segment
 
 WALL_LIMIT_S = 840.0
 VOXEL_AFTER = 0.004  # m, from fruitpack.yaml's 0.005
+LOOP_AFTER = {"velocity_scaling": 0.8, "grip_force": 12.0}  # from fruitpack.yaml's 1.0 and apple's 10 N
 
 
 def shared_cells(cloud, leaf):
@@ -48,6 +50,21 @@ class PickingLoopSimTest(unittest.TestCase):
         cls.changed_at = None  # sim time of the dynparam change
         cls.before, cls.after = [], []  # (kind, value) seen before / after the change
         cls.clouds = 0
+        # The loop's goals in the order they came, with the attempts between them:
+        # ("attempt", index) | ("velocity_scaling", v) | ("grip_force", f) | ("loop_change", None).
+        cls.sequence = []
+        rospy.Subscriber(
+            "/fruitpack/execute_plan/goal",
+            ExecutePlanActionGoal,
+            lambda m: cls._note("velocity_scaling", m.goal.velocity_scaling),
+            queue_size=20,
+        )
+        rospy.Subscriber(
+            "/franka_gripper/grasp/goal",
+            GraspActionGoal,
+            lambda m: cls._note("grip_force", m.goal.force),
+            queue_size=20,
+        )
         rospy.Subscriber("/fruitpack/loop/attempt", String, cls.on_attempt, queue_size=10)
         rospy.Subscriber("/fruitpack/loop/summary", String, cls.on_summary, queue_size=1)
         rospy.Subscriber("/sim/fruit", SimFruitArray, lambda m: setattr(cls, "truth", m), queue_size=1)
@@ -63,8 +80,14 @@ class PickingLoopSimTest(unittest.TestCase):
         rospy.loginfo("loop summary after %.0f s: %s", cls.wall, cls.summary)
 
     @classmethod
+    def _note(cls, kind, value):
+        with cls.lock:
+            cls.sequence.append((kind, value))
+
+    @classmethod
     def on_attempt(cls, msg):
         cls.attempts.append(json.loads(msg.data))
+        cls._note("attempt", cls.attempts[-1]["index"])
         if cls.changed_at is None:
             # A finer voxel, as a coarser one leaves fewer than the radius filter's 25
             # neighbours in 15 mm. (The segmentation threshold is changed at the end, test_3:
@@ -72,6 +95,8 @@ class PickingLoopSimTest(unittest.TestCase):
             # loop going shows a change in its segmentations.)
             Client("/cloud_registration", timeout=10).update_configuration({"voxel_size": VOXEL_AFTER})
             cls.changed_at = rospy.Time.now()
+            cls._note("loop_change", None)
+            cls.loop_config = Client("/picking_loop", timeout=10).update_configuration(LOOP_AFTER)
 
     @classmethod
     def on_summary(cls, msg):
@@ -107,6 +132,24 @@ class PickingLoopSimTest(unittest.TestCase):
         # 5 mm cells hold two (0.75 to 0.79).
         self.assertLess(np.median(before), 0.1)
         self.assertGreater(np.median(after), 0.2)
+
+    def test_1b_loop_tunables_apply_from_the_cycle_after_the_change(self):
+        """The change comes in while the loop is in a cycle (the one after attempt 0, or its
+        start): every goal after the next attempt carries the new values, every goal before the
+        change the old ones."""
+        self.assertIsNotNone(self.changed_at, "no attempt came, so nothing was changed")
+        for k, v in LOOP_AFTER.items():
+            self.assertAlmostEqual(self.loop_config[k], v, msg="the loop's configuration did not take it")
+        seq = list(self.sequence)
+        change = seq.index(("loop_change", None))
+        attempts_after = [i for i, (kind, _) in enumerate(seq) if kind == "attempt" and i > change]
+        self.assertGreaterEqual(len(attempts_after), 2, f"no cycle after the change's: {seq}")
+        before = seq[:change]
+        later = seq[attempts_after[0] + 1 :]
+        for kind, old in (("velocity_scaling", 1.0), ("grip_force", 10.0)):
+            self.assertTrue(any(k == kind for k, _ in later), f"no {kind} goal after the change's cycle")
+            self.assertEqual({v for k, v in before if k == kind}, {old}, seq)
+            self.assertEqual({round(v, 6) for k, v in later if k == kind}, {LOOP_AFTER[kind]}, seq)
 
     def test_2_three_apples_end_in_three_cells_without_arm_contact(self):
         self.assertIsNotNone(self.summary, f"the loop did not finish in {WALL_LIMIT_S:.0f} s of wall time")

@@ -49,6 +49,8 @@ inline const std::vector<PlannerTunable<double>>& doubleTunables() {
       {"carried_radius", &PlannerConfig::carried_radius, [](MotionOptions& o) -> double& { return o.carried_radius; }},
       {"retime_velocity_fraction", &PlannerConfig::retime_velocity_fraction,
        [](MotionOptions& o) -> double& { return o.retime_velocity_fraction; }},
+      {"smoothness_weight", &PlannerConfig::smoothness_weight,
+       [](MotionOptions& o) -> double& { return o.smoothness_weight; }},
       {"retime_tcp_speed", &PlannerConfig::retime_tcp_speed,
        [](MotionOptions& o) -> double& { return o.retime_tcp_speed; }},
   };

@@ -6,6 +6,9 @@
   <arg name="gui" default="false"/>
   <arg name="backend" default="onnx"/>
   <arg name="model" default=""/>
+  <!-- what rt.launch and gpu.launch load: the nodes read the tray, the crate and their rates there -->
+  <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
+  <rosparam command="load" file="$(find fruitpack_description)/config/workcell.yaml" ns="fruitpack/workcell"/>
   <include file="$(find fruitpack_perception)/launch/cloud_registration.launch"/>
   <include file="$(find fruitpack_perception)/launch/grid_detector.launch"/>
   <include file="$(find fruitpack_perception)/launch/segmentation.launch">
