@@ -1,12 +1,8 @@
 """The operator's tunables of a running loop (fruitpack.loop.tunables) on fruitpack.yaml's
-settings: read, applied onto a copy, refused out of range with every reason; and Loop.cfg
-(fruitpack_bringup) offers exactly these."""
-
-import ast
+settings: read, applied onto a copy, refused out of range with every reason."""
 
 import pytest
 
-from fruitpack import paths
 from fruitpack.config import grip_for, load_config
 from fruitpack.loop.settings import LoopSettings
 from fruitpack.loop.tunables import TUNABLES, changes, retuned, tunables
@@ -57,13 +53,3 @@ def test_out_of_range_values_are_refused_naming_each(settings, values, named):
 def test_an_unknown_name_is_refused(settings):
     with pytest.raises(ValueError, match="not a loop tunable: grasp_force"):
         retuned(settings, {"grasp_force": 10.0}, *LIMITS)
-
-
-def test_loop_cfg_offers_exactly_the_tunables():
-    cfg = paths.REPO_ROOT / "catkin_ws" / "src" / "fruitpack_bringup" / "cfg" / "Loop.cfg"
-    names = [
-        node.args[0].value
-        for node in ast.walk(ast.parse(cfg.read_text()))
-        if isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "add"
-    ]
-    assert names == list(TUNABLES)

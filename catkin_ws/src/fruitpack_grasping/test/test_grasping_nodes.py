@@ -3,7 +3,8 @@
 on the sim's wrist camera over the crate, the sim's true masks standing in for the
 segmentation: the best grasp lies on the target apple and points down; an empty cloud, a
 cloud with NaNs and an unknown target id get success = false with a reason, and the node
-keeps answering."""
+keeps answering; the generator switched through dynamic_reconfigure answers the next request,
+and an unknown one is refused."""
 
 import time
 import unittest
@@ -12,6 +13,7 @@ import numpy as np
 import rospy
 import rostest
 import tf2_ros
+from dynamic_reconfigure.client import Client
 from geometry_msgs.msg import Pose
 from sensor_msgs import point_cloud2
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
@@ -72,6 +74,7 @@ class GraspingNodesTest(unittest.TestCase):
         res = self.detect(self.request)
         self.assertTrue(res.success, res.message)
         self.assertEqual(res.grasp.header.frame_id, "camera_color_optical_frame")
+        self.assertEqual(res.generator, "geometric")
         self.assertGreater(len(res.candidates.poses), 5)
         self.assertEqual(len(res.scores), len(res.candidates.poses))
         self.assertTrue(all(a >= b for a, b in zip(res.scores, res.scores[1:])), "best first")
@@ -130,6 +133,21 @@ class GraspingNodesTest(unittest.TestCase):
         res = score(ScoreGraspsRequest(cloud=self.request.cloud, grasps=[pose], openings=[0.08]))
         self.assertTrue(res.success, res.message)
         self.assertEqual(len(res.body), 1)
+
+    def test_4_the_generator_switched_by_dynparam_answers_the_next_request(self):
+        client = Client("/grasp_detector", timeout=30)
+        try:
+            self.assertEqual(client.update_configuration({"generator": "network"})["generator"], "network")
+            request = self.matching_request()
+            res = self.detect(request)
+            self.assertTrue(res.success, res.message)
+            self.assertEqual(res.generator, "network")
+            refused = client.update_configuration({"generator": "planner"})
+            self.assertEqual(refused["generator"], "network", "an unknown generator must leave the one in force")
+            self.assertEqual(self.detect(request).generator, "network")
+        finally:
+            client.update_configuration({"generator": "geometric"})
+        self.assertEqual(self.detect(self.matching_request()).generator, "geometric")
 
 
 if __name__ == "__main__":
