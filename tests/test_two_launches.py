@@ -1,5 +1,7 @@
 """rt.launch and gpu.launch started as two roslaunch processes against one master (the rt
-machine's), as on the lab's two machines: the loop completes a pick."""
+machine's), as on the lab's two machines, both pushed into one namespace (`ns:=`): the loop
+completes a pick, and while it runs every topic and service of the graph lies in the cell's
+namespace but the global ones (TF, the sim's clock, rosout)."""
 
 import json
 import os
@@ -12,7 +14,11 @@ import pytest
 
 pytest.importorskip("rospkg")
 
+import rosgraph  # noqa: E402
+
 LIMIT_S = 480.0
+NS = "cell_a"
+GLOBAL = {"/tf", "/tf_static", "/clock", "/rosout", "/rosout_agg"}  # names no cell owns
 
 
 def _free_port():
@@ -42,6 +48,7 @@ def test_rt_and_gpu_halves_as_two_launches_complete_a_pick(tmp_path):
             str(port),
             "fruitpack_bringup",
             "rt.launch",
+            f"ns:={NS}",
             "count:=2",
             "seed:=11",
             "max_placed:=1",
@@ -53,17 +60,24 @@ def test_rt_and_gpu_halves_as_two_launches_complete_a_pick(tmp_path):
         start_new_session=True,
     )
     gpu = subprocess.Popen(
-        ["roslaunch", "--wait", "fruitpack_bringup", "gpu.launch"],
+        ["roslaunch", "--wait", "fruitpack_bringup", "gpu.launch", f"ns:={NS}"],
         env=env,
         stdout=logs[1],
         stderr=subprocess.STDOUT,
         start_new_session=True,
     )
-    lines, start = [], time.time()
+    lines, start, outside, names = [], time.time(), set(), set()
     try:
         while time.time() - start < LIMIT_S and rt.poll() is None and gpu.poll() is None:
             if attempts.exists():
                 lines = [json.loads(x) for x in attempts.read_text().splitlines() if x.strip()]
+                if lines and not names:
+                    # an attempt made: every node of both halves is up and talking
+                    pubs, subs, services = rosgraph.Master(
+                        "/test_two_launches", master_uri=env["ROS_MASTER_URI"]
+                    ).getSystemState()
+                    names = {name for name, _ in pubs + subs + services}
+                    outside = {n for n in names if not n.startswith(f"/{NS}/") and n not in GLOBAL}
                 if any(a["placed"] for a in lines):
                     break
             time.sleep(1.0)
@@ -74,3 +88,6 @@ def test_rt_and_gpu_halves_as_two_launches_complete_a_pick(tmp_path):
             f.close()
     tail = (tmp_path / "rt.log").read_text()[-3000:]
     assert any(a["placed"] for a in lines), f"no fruit placed in {time.time() - start:.0f} s: {lines}\n{tail}"
+    for name in (f"/{NS}/fruitpack/plan_trajectory", f"/{NS}/fruitpack/detect_grasps", f"/{NS}/camera/color/image_raw"):
+        assert name in names, f"{name} not in the graph"
+    assert outside == set(), f"outside the cell's namespace: {sorted(outside)}"

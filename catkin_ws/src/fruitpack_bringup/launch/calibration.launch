@@ -12,7 +12,9 @@
        doc="the mount published while calibrating (the views are planned with it)"/>
   <arg name="true_mount_offset" default="[0.006, -0.004, 0.005, 0.025, -0.02, 0.03]"
        doc="robot=sim: the camera's true mount = the nominal one * this (8.8 mm and 2.5 deg off by default)"/>
+  <arg name="ns" default="/" doc="the cell's namespace: every node, topic, service and parameter of the cell under it (TF and /use_sim_time stay global)"/>
   <include file="$(find fruitpack_bringup)/launch/rt.launch">
+    <arg name="ns" value="$(arg ns)"/>
     <arg name="robot" value="$(arg robot)"/>
     <arg name="robot_ip" value="$(arg robot_ip)"/>
     <arg name="count" value="0"/>
@@ -21,9 +23,11 @@
     <arg name="true_mount_offset" value="$(arg true_mount_offset)"/>
     <arg name="calibration_board" value="true"/>
   </include>
-  <node pkg="fruitpack_bringup" type="hand_eye_calibrator" name="hand_eye_calibrator" output="screen">
-    <param name="method" value="$(arg method)"/>
-    <param name="seed" value="$(arg seed)"/>
-    <param name="output" value="$(arg output)"/>
-  </node>
+  <group ns="$(arg ns)">
+    <node pkg="fruitpack_bringup" type="hand_eye_calibrator" name="hand_eye_calibrator" output="screen">
+      <param name="method" value="$(arg method)"/>
+      <param name="seed" value="$(arg seed)"/>
+      <param name="output" value="$(arg output)"/>
+    </node>
+  </group>
 </launch>

@@ -10,24 +10,27 @@
   <arg name="max_previews" default="0" doc="show_grasp writes at most this many PNGs (0: one per request)"/>
   <arg name="modified_score" default="" doc="true/false (empty: true)"/>
   <arg name="collision_check" default="" doc="true/false: drop grasps whose hand hits scene points (empty: fruitpack.yaml)"/>
-  <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
-  <!-- the same file rt.launch loads (motion.launch): the grid detector's tray, the grasp detector's crate -->
-  <rosparam command="load" file="$(find fruitpack_description)/config/workcell.yaml" ns="fruitpack/workcell"/>
-  <include file="$(find fruitpack_perception)/launch/segmentation.launch">
-    <arg name="backend" value="$(arg backend)"/>
-    <arg name="model" value="$(arg model)"/>
-    <arg name="subscribe" value="false"/>
-  </include>
-  <include file="$(find fruitpack_perception)/launch/grid_detector.launch"/>
-  <include file="$(find fruitpack_perception)/launch/next_best_view.launch"/>
-  <include file="$(find fruitpack_grasping)/launch/grasping.launch">
-    <arg name="scorer" value="false"/>
-    <arg name="detector" value="true"/>
-    <arg name="generator" value="$(arg generator)"/>
-    <arg name="show_grasp" value="$(arg show_grasp)"/>
-    <arg name="preview_dir" value="$(arg preview_dir)"/>
-    <arg name="max_previews" value="$(arg max_previews)"/>
-    <arg name="modified_score" value="$(arg modified_score)"/>
-    <arg name="collision_check" value="$(arg collision_check)"/>
-  </include>
+  <arg name="ns" default="/" doc="the cell's namespace: every node, topic, service and parameter of the cell under it (TF and /use_sim_time stay global)"/>
+  <group ns="$(arg ns)">
+    <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
+    <!-- the same file rt.launch loads (motion.launch): the grid detector's tray, the grasp detector's crate -->
+    <rosparam command="load" file="$(find fruitpack_description)/config/workcell.yaml" ns="fruitpack/workcell"/>
+    <include file="$(find fruitpack_perception)/launch/segmentation.launch">
+      <arg name="backend" value="$(arg backend)"/>
+      <arg name="model" value="$(arg model)"/>
+      <arg name="subscribe" value="false"/>
+    </include>
+    <include file="$(find fruitpack_perception)/launch/grid_detector.launch"/>
+    <include file="$(find fruitpack_perception)/launch/next_best_view.launch"/>
+    <include file="$(find fruitpack_grasping)/launch/grasping.launch">
+      <arg name="scorer" value="false"/>
+      <arg name="detector" value="true"/>
+      <arg name="generator" value="$(arg generator)"/>
+      <arg name="show_grasp" value="$(arg show_grasp)"/>
+      <arg name="preview_dir" value="$(arg preview_dir)"/>
+      <arg name="max_previews" value="$(arg max_previews)"/>
+      <arg name="modified_score" value="$(arg modified_score)"/>
+      <arg name="collision_check" value="$(arg collision_check)"/>
+    </include>
+  </group>
 </launch>

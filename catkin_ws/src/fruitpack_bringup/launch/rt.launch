@@ -29,55 +29,58 @@
   <arg name="controller" default="guarded" doc="robot=franka: guarded (fruitpack_control, brakes without commands) or plain"/>
   <!-- The controller's wall-clock watchdog: 10 ms on the real robot. The lockstep simulation
        pauses sim time with its joint states when the machine is busy, so it gets 100 ms. -->
+  <arg name="ns" default="/" doc="the cell's namespace: every node, topic, service and parameter of the cell under it (TF and /use_sim_time stay global)"/>
   <arg name="stale_timeout" default="$(eval 0.1 if robot == 'sim' else 0.010)"/>
 
-  <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
-  <group if="$(eval robot == 'sim')">
-    <include file="$(find fruitpack_sim)/launch/sim_robot.launch">
-      <arg name="fruit" value="$(arg fruit)"/>
-      <arg name="count" value="$(arg count)"/>
-      <arg name="seed" value="$(arg seed)"/>
-      <arg name="layout" value="$(arg layout)"/>
-      <arg name="gui" value="$(arg viewer)"/>
-      <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
-      <arg name="true_mount_offset" value="$(arg true_mount_offset)"/>
-      <arg name="calibration_board" value="$(arg calibration_board)"/>
-      <arg name="realism" value="$(arg realism)"/>
-    </include>
-  </group>
-  <group if="$(eval robot == 'franka')">
-    <!-- franka_ros, fruitpack_control and realsense2_camera: hw.launch (docs/hardware.md). -->
-    <include file="$(find fruitpack_bringup)/launch/hw.launch">
-      <arg name="robot_ip" value="$(arg robot_ip)"/>
-      <arg name="rt_host" value="$(arg rt_host)"/>
-      <arg name="gpu_host" value="$(arg camera_host)"/>
-      <arg name="user" value="$(arg user)"/>
-      <arg name="env_loader" value="$(arg env_loader)"/>
-      <arg name="controller" value="$(arg controller)"/>
-      <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
-    </include>
-  </group>
+  <group ns="$(arg ns)">
+    <rosparam command="load" file="$(find fruitpack_description)/config/fruitpack.yaml" ns="fruitpack"/>
+    <group if="$(eval robot == 'sim')">
+      <include file="$(find fruitpack_sim)/launch/sim_robot.launch">
+        <arg name="fruit" value="$(arg fruit)"/>
+        <arg name="count" value="$(arg count)"/>
+        <arg name="seed" value="$(arg seed)"/>
+        <arg name="layout" value="$(arg layout)"/>
+        <arg name="gui" value="$(arg viewer)"/>
+        <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
+        <arg name="true_mount_offset" value="$(arg true_mount_offset)"/>
+        <arg name="calibration_board" value="$(arg calibration_board)"/>
+        <arg name="realism" value="$(arg realism)"/>
+      </include>
+    </group>
+    <group if="$(eval robot == 'franka')">
+      <!-- franka_ros, fruitpack_control and realsense2_camera: hw.launch (docs/hardware.md). -->
+      <include file="$(find fruitpack_bringup)/launch/hw.launch">
+        <arg name="robot_ip" value="$(arg robot_ip)"/>
+        <arg name="rt_host" value="$(arg rt_host)"/>
+        <arg name="gpu_host" value="$(arg camera_host)"/>
+        <arg name="user" value="$(arg user)"/>
+        <arg name="env_loader" value="$(arg env_loader)"/>
+        <arg name="controller" value="$(arg controller)"/>
+        <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
+      </include>
+    </group>
 
-  <include file="$(find fruitpack_motion)/launch/motion.launch">
-    <arg name="stale_timeout" value="$(arg stale_timeout)"/>
-    <arg name="joint_states" value="$(eval '/franka_state_controller/joint_states' if robot == 'franka' else '/joint_states')"/>
-    <arg name="planner_joint_states" value="$(eval '/joint_states' if robot == 'franka' else '/sim/joint_states_decimated')"/>
-  </include>
-  <include file="$(find fruitpack_perception)/launch/cloud_registration.launch"/>
-  <include file="$(find fruitpack_grasping)/launch/grasping.launch">
-    <arg name="scorer" value="true"/>
-    <arg name="detector" value="false"/>
-  </include>
-  <node if="$(arg loop)" pkg="fruitpack_bringup" type="picking_loop" name="picking_loop" output="screen"
-        required="$(arg exit_when_done)">
-    <param name="fruit" value="$(arg fruit)"/>
-    <param if="$(eval attempts_path != '')" name="attempts_path" value="$(arg attempts_path)"/>
-    <param name="max_placed" value="$(arg max_placed)"/>
-    <param if="$(eval nbv != '')" name="next_best_view" value="$(arg nbv)"/>
-    <param if="$(eval max_consecutive_failures != '')" name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
-    <param if="$(eval max_nudges != '')" name="max_nudges" value="$(arg max_nudges)"/>
-    <param name="fruit_present" value="$(arg count)"/>
-    <param name="exit_when_done" value="$(arg exit_when_done)"/>
-    <param if="$(eval velocity_scaling != '')" name="velocity_scaling" value="$(arg velocity_scaling)"/>
-  </node>
+    <include file="$(find fruitpack_motion)/launch/motion.launch">
+      <arg name="stale_timeout" value="$(arg stale_timeout)"/>
+      <arg name="joint_states" value="$(eval 'franka_state_controller/joint_states' if robot == 'franka' else 'joint_states')"/>
+      <arg name="planner_joint_states" value="$(eval 'joint_states' if robot == 'franka' else 'sim/joint_states_decimated')"/>
+    </include>
+    <include file="$(find fruitpack_perception)/launch/cloud_registration.launch"/>
+    <include file="$(find fruitpack_grasping)/launch/grasping.launch">
+      <arg name="scorer" value="true"/>
+      <arg name="detector" value="false"/>
+    </include>
+    <node if="$(arg loop)" pkg="fruitpack_bringup" type="picking_loop" name="picking_loop" output="screen"
+          required="$(arg exit_when_done)">
+      <param name="fruit" value="$(arg fruit)"/>
+      <param if="$(eval attempts_path != '')" name="attempts_path" value="$(arg attempts_path)"/>
+      <param name="max_placed" value="$(arg max_placed)"/>
+      <param if="$(eval nbv != '')" name="next_best_view" value="$(arg nbv)"/>
+      <param if="$(eval max_consecutive_failures != '')" name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
+      <param if="$(eval max_nudges != '')" name="max_nudges" value="$(arg max_nudges)"/>
+      <param name="fruit_present" value="$(arg count)"/>
+      <param name="exit_when_done" value="$(arg exit_when_done)"/>
+      <param if="$(eval velocity_scaling != '')" name="velocity_scaling" value="$(arg velocity_scaling)"/>
+    </node>
+  </group>
 </launch>

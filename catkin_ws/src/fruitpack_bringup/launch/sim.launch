@@ -26,7 +26,9 @@
   <arg name="true_mount_offset" default="[0, 0, 0, 0, 0, 0]" doc="the simulated camera's true mount = nominal * this (x y z m, r p y rad)"/>
   <arg name="calibration_board" default="false" doc="the hand-eye calibration board on the table"/>
   <arg name="realism" default="nominal" doc="nominal, or field: the sim draws each scene's true cell (fruitpack_sim/config/realism.yaml)"/>
+  <arg name="ns" default="/" doc="the cell's namespace: every node, topic, service and parameter of the cell under it (TF and /use_sim_time stay global)"/>
   <include file="$(find fruitpack_bringup)/launch/rt.launch">
+    <arg name="ns" value="$(arg ns)"/>
     <arg name="robot" value="sim"/>
     <arg name="fruit" value="$(arg fruit)"/>
     <arg name="count" value="$(arg count)"/>
@@ -46,6 +48,7 @@
     <arg name="realism" value="$(arg realism)"/>
   </include>
   <include file="$(find fruitpack_bringup)/launch/gpu.launch">
+    <arg name="ns" value="$(arg ns)"/>
     <arg name="generator" value="$(arg generator)"/>
     <arg name="show_grasp" value="$(arg show_grasp)"/>
     <arg name="preview_dir" value="$(arg preview_dir)"/>
@@ -53,9 +56,11 @@
     <arg name="modified_score" value="$(arg modified_score)"/>
     <arg name="collision_check" value="$(arg collision_check)"/>
   </include>
-  <node if="$(eval record_dir != '')" pkg="fruitpack_bringup" type="episode_recorder" name="episode_recorder"
-        output="screen" required="true">
-    <param name="out_dir" value="$(arg record_dir)"/>
-  </node>
-  <node if="$(arg gui)" pkg="rviz" type="rviz" name="rviz" args="-d $(find fruitpack_bringup)/../../../rviz/fruitpack.rviz"/>
+  <group ns="$(arg ns)">
+    <node if="$(eval record_dir != '')" pkg="fruitpack_bringup" type="episode_recorder" name="episode_recorder"
+          output="screen" required="true">
+      <param name="out_dir" value="$(arg record_dir)"/>
+    </node>
+    <node if="$(arg gui)" pkg="rviz" type="rviz" name="rviz" args="-d $(find fruitpack_bringup)/../../../rviz/fruitpack.rviz"/>
+  </group>
 </launch>

@@ -14,10 +14,12 @@
   <arg name="count" default="15"/>
   <arg name="seed" default="0"/>
   <arg name="generator" default=""/>
+  <arg name="ns" default="/" doc="the cell's namespace: every node, topic, service and parameter of the cell under it (TF and /use_sim_time stay global)"/>
 
   <group>
     <machine name="rt" address="$(arg rt_host)" user="$(arg user)" env-loader="$(arg env_loader)" default="true"/>
     <include file="$(find fruitpack_bringup)/launch/rt.launch">
+      <arg name="ns" value="$(arg ns)"/>
       <arg name="robot" value="$(arg robot)"/>
       <arg name="robot_ip" value="$(arg robot_ip)"/>
       <arg name="fruit" value="$(arg fruit)"/>
@@ -32,6 +34,7 @@
   <group>
     <machine name="gpu" address="$(arg gpu_host)" user="$(arg user)" env-loader="$(arg env_loader)" default="true"/>
     <include file="$(find fruitpack_bringup)/launch/gpu.launch">
+      <arg name="ns" value="$(arg ns)"/>
       <arg name="generator" value="$(arg generator)"/>
     </include>
   </group>

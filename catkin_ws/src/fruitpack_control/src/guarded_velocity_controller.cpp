@@ -35,12 +35,12 @@ class GuardedVelocityController : public controller_interface::Controller<hardwa
     fruitpack::ControllerLimits limits;
     std::string urdf;
     std::vector<double> acc, jerk;
-    if (!ros::param::get("/robot_description", urdf) || !ros::param::get("/fruitpack/robot/acceleration_max", acc) ||
-        !ros::param::get("/fruitpack/robot/jerk_max", jerk) || acc.size() != names.size() ||
+    if (!ros::param::get("robot_description", urdf) || !ros::param::get("fruitpack/robot/acceleration_max", acc) ||
+        !ros::param::get("fruitpack/robot/jerk_max", jerk) || acc.size() != names.size() ||
         jerk.size() != names.size()) {
       ROS_ERROR(
           "GuardedVelocityController: needs /robot_description and 7 values in "
-          "/fruitpack/robot/acceleration_max and jerk_max (fruitpack_description)");
+          "fruitpack/robot/acceleration_max and jerk_max (fruitpack_description)");
       return false;
     }
     try {

@@ -4,7 +4,7 @@
   <arg name="hand_eye_calibration" default="$(find fruitpack_description)/config/hand_eye_calibration.yaml"
        doc="YAML with the pose of camera_link in panda_link8"/>
   <arg name="publish_frequency" default="100" doc="robot_state_publisher rate [Hz]"/>
-  <arg name="joint_states" default="/joint_states"
+  <arg name="joint_states" default="joint_states"
        doc="the joint states robot_state_publisher reads (the sim: its decimated copy of the 1 kHz topic, 50 Hz)"/>
 
   <param name="robot_description" textfile="$(find fruitpack_description)/urdf/panda.urdf"/>

@@ -48,7 +48,7 @@ class CollisionScoringNode {
  public:
   explicit CollisionScoringNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
       : scorer_(gripperFromParams(ros::NodeHandle(pnh, "gripper"))) {
-    service_ = nh.advertiseService("/fruitpack/score_grasps", &CollisionScoringNode::score, this);
+    service_ = nh.advertiseService("fruitpack/score_grasps", &CollisionScoringNode::score, this);
     ROS_INFO("collision_scoring: ready (TCP %.4f m below the hand)", scorer_.geometry().tcpZ());
   }
 

@@ -69,8 +69,8 @@ fruitpack::ControllerLimits loadLimits(const ros::NodeHandle& nh, const fruitpac
   l.position_min = kin.lowerLimits();
   l.position_max = kin.upperLimits();
   l.velocity_max = kin.velocityLimits();
-  const auto a = fruitpack_ros::requireVector(nh, "/fruitpack/robot/acceleration_max", 7);
-  const auto j = fruitpack_ros::requireVector(nh, "/fruitpack/robot/jerk_max", 7);
+  const auto a = fruitpack_ros::requireVector(nh, "fruitpack/robot/acceleration_max", 7);
+  const auto j = fruitpack_ros::requireVector(nh, "fruitpack/robot/jerk_max", 7);
   l.acceleration_max = Eigen::Map<const ArmVector>(a.data());
   l.jerk_max = Eigen::Map<const ArmVector>(j.data());
   l.position_margin = ros::NodeHandle("~").param("position_margin", 0.02);
@@ -83,22 +83,22 @@ class ControllerNode {
       : kin_(urdf(nh)),
         controller_(loadLimits(nh, kin_)),
         guard_(pnh.param("contact_state_timeout", 0.05)),
-        server_(nh, "/fruitpack/execute_plan", [this](const auto& goal) { execute(goal); }, false) {
+        server_(nh, "fruitpack/execute_plan", [this](const auto& goal) { execute(goal); }, false) {
     const bool sim_time = nh.param("/use_sim_time", false);
     lockstep_ = pnh.param<std::string>("loop", sim_time ? "lockstep" : "realtime") == "lockstep";
     stale_timeout_ = pnh.param("stale_timeout", 0.010);
     stale_wall_timeout_ = pnh.param("stale_wall_timeout", 1.0);
-    command_pub_ = nh.advertise<std_msgs::Float64MultiArray>("/joint_velocity_controller/command", 1);
-    stamped_pub_ = nh.advertise<sensor_msgs::JointState>("/joint_velocity_controller/command_stamped", 1);
-    status_pub_ = nh.advertise<fruitpack_msgs::ControllerStatus>("/fruitpack/controller_status", 1);
+    command_pub_ = nh.advertise<std_msgs::Float64MultiArray>("joint_velocity_controller/command", 1);
+    stamped_pub_ = nh.advertise<sensor_msgs::JointState>("joint_velocity_controller/command_stamped", 1);
+    status_pub_ = nh.advertise<fruitpack_msgs::ControllerStatus>("fruitpack/controller_status", 1);
     state_sub_ = nh.subscribe<sensor_msgs::JointState>(
-        "/joint_states", 1, [this](const sensor_msgs::JointStateConstPtr& m) { onState(m); }, ros::VoidConstPtr(),
+        "joint_states", 1, [this](const sensor_msgs::JointStateConstPtr& m) { onState(m); }, ros::VoidConstPtr(),
         ros::TransportHints().tcpNoDelay());
     // franka_state_controller's F_ext (panda_K); its publish_rate bounds the guard's delay.
     wrench_sub_ = nh.subscribe<geometry_msgs::WrenchStamped>(
-        "/franka_state_controller/F_ext", 1, [this](const geometry_msgs::WrenchStampedConstPtr& m) { onWrench(m); },
+        "franka_state_controller/F_ext", 1, [this](const geometry_msgs::WrenchStampedConstPtr& m) { onWrench(m); },
         ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-    estop_sub_ = nh.subscribe<std_msgs::Bool>("/fruitpack/estop", 1, [this](const std_msgs::BoolConstPtr& m) {
+    estop_sub_ = nh.subscribe<std_msgs::Bool>("fruitpack/estop", 1, [this](const std_msgs::BoolConstPtr& m) {
       std::lock_guard<std::mutex> lock(mutex_);
       estop_ = m->data;
       if (estop_) controller_.stop("e-stop");
@@ -126,7 +126,7 @@ class ControllerNode {
  private:
   static std::string urdf(ros::NodeHandle& nh) {
     std::string text;
-    if (!nh.getParam("/robot_description", text)) throw std::runtime_error("/robot_description is not set");
+    if (!nh.getParam("robot_description", text)) throw std::runtime_error("robot_description is not set");
     return text;
   }
 

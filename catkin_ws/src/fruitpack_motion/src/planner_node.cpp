@@ -22,12 +22,12 @@ class PlannerNode {
  public:
   PlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     std::string urdf;
-    if (!nh.getParam("/robot_description", urdf)) throw std::runtime_error("/robot_description is not set");
-    const fruitpack::WorkcellGeometry workcell = fruitpack_ros::loadWorkcell(nh, "/fruitpack/workcell");
-    fruitpack::MotionOptions options = fruitpack_ros::loadMotionOptions(nh, "/fruitpack/motion");
+    if (!nh.getParam("robot_description", urdf)) throw std::runtime_error("robot_description is not set");
+    const fruitpack::WorkcellGeometry workcell = fruitpack_ros::loadWorkcell(nh, "fruitpack/workcell");
+    fruitpack::MotionOptions options = fruitpack_ros::loadMotionOptions(nh, "fruitpack/motion");
     double above_rim = 0.0;
-    if (!nh.getParam("/fruitpack/motion/clearance_above_rim", above_rim)) {
-      throw std::runtime_error("/fruitpack/motion/clearance_above_rim is not set (fruitpack.yaml)");
+    if (!nh.getParam("fruitpack/motion/clearance_above_rim", above_rim)) {
+      throw std::runtime_error("fruitpack/motion/clearance_above_rim is not set (fruitpack.yaml)");
     }
     options.clearance_height = fruitpack::clearanceHeight(workcell, above_rim);
     tf2_ros::Buffer buffer;
@@ -37,7 +37,7 @@ class PlannerNode {
         buffer.lookupTransform("panda_hand_tcp", camera, ros::Time(0), ros::Duration(pnh.param("tf_timeout", 30.0))));
     planner_ = std::make_unique<MotionPlanner>(urdf, tcp_to_camera, fruitpack::workcellBoxes(workcell), options);
     joints_ =
-        nh.subscribe<sensor_msgs::JointState>("/joint_states", 1, [this](const sensor_msgs::JointStateConstPtr& m) {
+        nh.subscribe<sensor_msgs::JointState>("joint_states", 1, [this](const sensor_msgs::JointStateConstPtr& m) {
           std::lock_guard<std::mutex> lock(mutex_);
           latest_ = m;
         });
@@ -48,7 +48,7 @@ class PlannerNode {
     });
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<fruitpack_motion::PlannerConfig>>(pnh);
     reconfigure_->setCallback([this](fruitpack_motion::PlannerConfig& c, uint32_t) { onConfig(c); });
-    service_ = nh.advertiseService("/fruitpack/plan_trajectory", &PlannerNode::plan, this);
+    service_ = nh.advertiseService("fruitpack/plan_trajectory", &PlannerNode::plan, this);
     ROS_INFO("planner: ready (%zu workcell boxes, clearance %.3f m)", fruitpack::workcellBoxes(workcell).size(),
              options.clearance_height);
   }

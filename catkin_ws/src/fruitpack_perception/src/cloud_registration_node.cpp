@@ -54,28 +54,28 @@ class CloudRegistrationNode {
     // the dynamic_reconfigure server starts from the node's parameters.
     for (const char* key : {"voxel_size", "outlier_removal", "outlier_neighbours", "outlier_radius"}) {
       XmlRpc::XmlRpcValue value;
-      if (!pnh.hasParam(key) && nh.getParam(std::string("/fruitpack/perception/") + key, value))
+      if (!pnh.hasParam(key) && nh.getParam(std::string("fruitpack/perception/") + key, value))
         pnh.setParam(key, value);
     }
     server_ = std::make_unique<dynamic_reconfigure::Server<fruitpack_perception::CloudRegistrationConfig>>(pnh);
     world_frame_ = pnh.param<std::string>("world_frame", "world");
-    cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("/fruitpack/cloud", 1);
-    world_pub_ = nh.advertise<sensor_msgs::PointCloud2>("/fruitpack/cloud_world", 1);
-    info_sub_ = nh.subscribe<sensor_msgs::CameraInfo>("/camera/aligned_depth_to_color/camera_info", 1,
+    cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("fruitpack/cloud", 1);
+    world_pub_ = nh.advertise<sensor_msgs::PointCloud2>("fruitpack/cloud_world", 1);
+    info_sub_ = nh.subscribe<sensor_msgs::CameraInfo>("camera/aligned_depth_to_color/camera_info", 1,
                                                       [this](const sensor_msgs::CameraInfoConstPtr& m) {
                                                         std::lock_guard<std::mutex> lock(mutex_);
                                                         info_ = m;
                                                       });
     use_mask_ = pnh.param("use_mask", false);
-    depth_sub_ = nh.subscribe<sensor_msgs::Image>("/camera/aligned_depth_to_color/image_raw", 1,
+    depth_sub_ = nh.subscribe<sensor_msgs::Image>("camera/aligned_depth_to_color/image_raw", 1,
                                                   [this](const sensor_msgs::ImageConstPtr& m) { onDepth(m); });
-    roi_sub_ = nh.subscribe<sensor_msgs::RegionOfInterest>("/fruitpack/cloud_roi", 1,
+    roi_sub_ = nh.subscribe<sensor_msgs::RegionOfInterest>("fruitpack/cloud_roi", 1,
                                                            [this](const sensor_msgs::RegionOfInterestConstPtr& m) {
                                                              std::lock_guard<std::mutex> lock(mutex_);
                                                              roi_ = *m;
                                                            });
     if (use_mask_)
-      mask_sub_ = nh.subscribe<sensor_msgs::Image>("/fruitpack/cloud_mask", 5,
+      mask_sub_ = nh.subscribe<sensor_msgs::Image>("fruitpack/cloud_mask", 5,
                                                    [this](const sensor_msgs::ImageConstPtr& m) { onMask(m); });
     server_->setCallback([this](fruitpack_perception::CloudRegistrationConfig& c, uint32_t) { reconfigure(c); });
   }

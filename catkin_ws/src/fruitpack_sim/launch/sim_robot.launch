@@ -43,6 +43,6 @@
   </node>
   <include file="$(find fruitpack_description)/launch/description.launch">
     <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>
-    <arg name="joint_states" value="/sim/joint_states_decimated"/>
+    <arg name="joint_states" value="sim/joint_states_decimated"/>
   </include>
 </launch>

@@ -44,10 +44,10 @@ class LockstepBridge {
     nh_->setCallbackQueue(&command_queue_);
     state_.name = joint_names;
     const ros::TransportHints no_delay = ros::TransportHints().tcpNoDelay();
-    joint_pub_ = nh_->advertise<sensor_msgs::JointState>("/joint_states", 1);
-    wrench_pub_ = nh_->advertise<geometry_msgs::WrenchStamped>("/franka_state_controller/F_ext", 1);
+    joint_pub_ = nh_->advertise<sensor_msgs::JointState>("joint_states", 1);
+    wrench_pub_ = nh_->advertise<geometry_msgs::WrenchStamped>("franka_state_controller/F_ext", 1);
     command_sub_ = nh_->subscribe<sensor_msgs::JointState>(
-        "/joint_velocity_controller/command_stamped", 1,
+        "joint_velocity_controller/command_stamped", 1,
         [this](const sensor_msgs::JointState::ConstPtr& msg) { onCommand(*msg); }, ros::VoidConstPtr(), no_delay);
     // The global queue (roscpp's own /clock subscription, the logger services) has a thread;
     // the command subscription's queue is called by the thread that waits (waitForCommand).

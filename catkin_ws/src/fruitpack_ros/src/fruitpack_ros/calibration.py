@@ -21,7 +21,7 @@ from fruitpack_msgs.msg import ExecutePlanAction, ExecutePlanGoal
 from fruitpack_msgs.srv import PlanTrajectory, PlanTrajectoryRequest, SaveCalibration
 from fruitpack_ros.master import wait_for_launch
 
-NODE = "/hand_eye_calibrator"
+NODE = "hand_eye_calibrator"
 
 
 def calibrate_through_ros(
@@ -73,12 +73,12 @@ def verify_grid_through_ros(view: str, T_view: np.ndarray, timeout: float = 60.0
     """On a running pipeline (planner, controller, grid detector): move the camera to `T_view`
     (world, the loop's grid view `view`), then compare /grid_generator/free_cells_world, from a
     frame taken after the motion, with the tray (an empty tray: every fruit cell is free)."""
-    wait_for_launch("/fruitpack/plan_trajectory", timeout)
+    wait_for_launch("fruitpack/plan_trajectory", timeout)
     rospy.init_node("verify_calibration", anonymous=True, disable_signals=True)
-    execute = actionlib.SimpleActionClient("/fruitpack/execute_plan", ExecutePlanAction)
+    execute = actionlib.SimpleActionClient("fruitpack/execute_plan", ExecutePlanAction)
     if not execute.wait_for_server(rospy.Duration(timeout)):
         raise TimeoutError("no /fruitpack/execute_plan action server within the timeout")
-    res = rospy.ServiceProxy("/fruitpack/plan_trajectory", PlanTrajectory)(
+    res = rospy.ServiceProxy("fruitpack/plan_trajectory", PlanTrajectory)(
         PlanTrajectoryRequest(type=PlanTrajectoryRequest.VIEWPOINT, targets=[fill_pose(Pose(), T_view)])
     )
     if not (res.success and res.feasible):
@@ -89,13 +89,13 @@ def verify_grid_through_ros(view: str, T_view: np.ndarray, timeout: float = 60.0
     motion_end = rospy.Time.now() + rospy.Duration(0.02)
     # What came instead of a grid, so that a timeout says why (detector status, stale or empty).
     seen = {"stale": 0, "empty": 0, "status": "none"}
-    status_sub = rospy.Subscriber("/grid_generator/status", String, lambda m: seen.update(status=m.data))
+    status_sub = rospy.Subscriber("grid_generator/status", String, lambda m: seen.update(status=m.data))
     deadline = rospy.get_time() + timeout
     try:
         while True:
             try:
                 msg = rospy.wait_for_message(
-                    "/grid_generator/free_cells_world", PoseArray, timeout=max(1.0, deadline - rospy.get_time())
+                    "grid_generator/free_cells_world", PoseArray, timeout=max(1.0, deadline - rospy.get_time())
                 )
             except rospy.ROSException as err:
                 raise TimeoutError(f"no grid seen after the motion to the tray view ({_why(seen)})") from err

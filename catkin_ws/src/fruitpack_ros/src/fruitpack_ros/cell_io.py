@@ -110,47 +110,47 @@ class RosCellIO(io.CellIO):
         self.arm_stamp, self.arm_advanced_wall = None, None  # TF's latest hand pose, when it last moved on
         self.reflex = ReflexWatch()
         sub = rospy.Subscriber
-        sub("/camera/color/image_raw", Image, lambda m: _keep(self.images, m, self.lock), queue_size=2, buff_size=2**24)
-        sub("/camera/color/camera_info", CameraInfo, self._on_info, queue_size=1)
-        sub("/fruitpack/cloud", PointCloud2, self._on_cloud, queue_size=2, buff_size=2**24)
-        sub("/franka_gripper/joint_states", JointState, self._on_fingers, queue_size=1)
-        sub("/fruitpack/estop", Bool, lambda m: setattr(self, "estop_topic", bool(m.data)), queue_size=1)
+        sub("camera/color/image_raw", Image, lambda m: _keep(self.images, m, self.lock), queue_size=2, buff_size=2**24)
+        sub("camera/color/camera_info", CameraInfo, self._on_info, queue_size=1)
+        sub("fruitpack/cloud", PointCloud2, self._on_cloud, queue_size=2, buff_size=2**24)
+        sub("franka_gripper/joint_states", JointState, self._on_fingers, queue_size=1)
+        sub("fruitpack/estop", Bool, lambda m: setattr(self, "estop_topic", bool(m.data)), queue_size=1)
         sub(
-            "/fruitpack/controller_status",
+            "fruitpack/controller_status",
             ControllerStatus,
             lambda m: setattr(self, "estop_status", bool(m.estop)),
             queue_size=1,
         )
-        sub("/grid_generator/disposability_grid", Image, lambda m: _keep(self.grid_images, m, self.lock), queue_size=2)
-        sub("/grid_generator/Posearray_pub", PoseArray, lambda m: _keep(self.grid_poses, m, self.lock), queue_size=2)
-        sub("/grid_generator/status", String, lambda m: setattr(self, "grid_status", m.data), queue_size=2)
-        sub("/franka_state_controller/franka_states", FrankaState, self._on_franka_state, queue_size=5)
-        self.chosen_pub = rospy.Publisher("/fruitpack/loop/chosen_grasp", PoseStamped, queue_size=1, latch=True)
-        self.path_pub = rospy.Publisher("/fruitpack/loop/planned_path", Marker, queue_size=1, latch=True)
-        self.cells_pub = rospy.Publisher("/fruitpack/loop/cells", MarkerArray, queue_size=1, latch=True)
+        sub("grid_generator/disposability_grid", Image, lambda m: _keep(self.grid_images, m, self.lock), queue_size=2)
+        sub("grid_generator/Posearray_pub", PoseArray, lambda m: _keep(self.grid_poses, m, self.lock), queue_size=2)
+        sub("grid_generator/status", String, lambda m: setattr(self, "grid_status", m.data), queue_size=2)
+        sub("franka_state_controller/franka_states", FrankaState, self._on_franka_state, queue_size=5)
+        self.chosen_pub = rospy.Publisher("fruitpack/loop/chosen_grasp", PoseStamped, queue_size=1, latch=True)
+        self.path_pub = rospy.Publisher("fruitpack/loop/planned_path", Marker, queue_size=1, latch=True)
+        self.cells_pub = rospy.Publisher("fruitpack/loop/cells", MarkerArray, queue_size=1, latch=True)
         threading.Thread(target=self._watch_arm_state, daemon=True).start()
-        services = ["/fruitpack/plan_trajectory", "/fruitpack/segment", "/fruitpack/detect_grasps"]
-        services += ["/fruitpack/next_best_view"] if next_best_view else []
+        services = ["fruitpack/plan_trajectory", "fruitpack/segment", "fruitpack/detect_grasps"]
+        services += ["fruitpack/next_best_view"] if next_best_view else []
         for name in services:
             rospy.loginfo("picking_loop: waiting for %s", name)
             rospy.wait_for_service(name, timeout=120.0)
         self.health = DependencyMonitor(
             [service_dependency(name) for name in services]
             + [
-                topic_dependency("/grid_generator/Posearray_pub"),
-                topic_dependency("/fruitpack/cloud"),
-                Dependency("/joint_states", self.arm_state_problem),
-                Dependency("/fruitpack/estop", self.estop_problem),
+                topic_dependency("grid_generator/Posearray_pub"),
+                topic_dependency("fruitpack/cloud"),
+                Dependency("joint_states", self.arm_state_problem),
+                Dependency("fruitpack/estop", self.estop_problem),
             ]
         )
-        self.nbv_srv = rospy.ServiceProxy("/fruitpack/next_best_view", NextBestView)
-        self.plan_srv = rospy.ServiceProxy("/fruitpack/plan_trajectory", PlanTrajectory)
-        self.segment_srv = rospy.ServiceProxy("/fruitpack/segment", Segment)
-        self.grasp_srv = rospy.ServiceProxy("/fruitpack/detect_grasps", DetectGrasps)
-        self.execute_ac = actionlib.SimpleActionClient("/fruitpack/execute_plan", ExecutePlanAction)
-        self.recovery_ac = actionlib.SimpleActionClient("/franka_control/error_recovery", ErrorRecoveryAction)
-        self.move_ac = actionlib.SimpleActionClient("/franka_gripper/move", MoveAction)
-        self.grasp_ac = actionlib.SimpleActionClient("/franka_gripper/grasp", GraspAction)
+        self.nbv_srv = rospy.ServiceProxy("fruitpack/next_best_view", NextBestView)
+        self.plan_srv = rospy.ServiceProxy("fruitpack/plan_trajectory", PlanTrajectory)
+        self.segment_srv = rospy.ServiceProxy("fruitpack/segment", Segment)
+        self.grasp_srv = rospy.ServiceProxy("fruitpack/detect_grasps", DetectGrasps)
+        self.execute_ac = actionlib.SimpleActionClient("fruitpack/execute_plan", ExecutePlanAction)
+        self.recovery_ac = actionlib.SimpleActionClient("franka_control/error_recovery", ErrorRecoveryAction)
+        self.move_ac = actionlib.SimpleActionClient("franka_gripper/move", MoveAction)
+        self.grasp_ac = actionlib.SimpleActionClient("franka_gripper/grasp", GraspAction)
         for ac in (self.execute_ac, self.move_ac, self.grasp_ac, self.recovery_ac):
             if not ac.wait_for_server(rospy.Duration(120.0)):
                 raise RuntimeError(f"no action server {ac.action_client.ns}")
@@ -378,7 +378,7 @@ class RosCellIO(io.CellIO):
                         (image, cloud, info),
                     )
             time.sleep(0.01)
-        self.health.require(["/fruitpack/cloud"])
+        self.health.require(["fruitpack/cloud"])
         cloud = self.cloud
         with self.lock:
             newest = next(reversed(self.images.values()), None)
@@ -422,7 +422,7 @@ class RosCellIO(io.CellIO):
                 [pose_matrix(p) for p in poses.poses],
                 self._camera_pose(poses.header.frame_id, poses.header.stamp),
             )
-        self.health.require(["/grid_generator/Posearray_pub"])
+        self.health.require(["grid_generator/Posearray_pub"])
         # No grid from the grid view (a marker covered, the tray moved): nothing can be placed
         # until it is seen again, so the loop waits with the detector's reason.
         raise DependencyDown(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 import rosgraph
+import rosgraph.names
 
 
 def wait_for_launch(service: str, timeout: float) -> None:
@@ -20,6 +21,8 @@ def wait_for_launch(service: str, timeout: float) -> None:
                 "launch first (or use --sim)"
             )
         time.sleep(0.5)
+    # a relative name is the cell's: in ROS_NAMESPACE, as the node will resolve it
+    service = rosgraph.names.ns_join(rosgraph.names.get_ros_namespace(), service)
     master = rosgraph.Master("/fruitpack_cli")
     while True:
         try:

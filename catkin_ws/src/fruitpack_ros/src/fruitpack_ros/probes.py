@@ -38,6 +38,8 @@ def node_answers(uri: str, timeout: float = PROBE_TIMEOUT_S) -> bool:
 
 
 def service_dependency(name: str, timeout: float = PROBE_TIMEOUT_S) -> Dependency:
+    name = rospy.resolve_name(name)  # named as the master lists it, in the node's namespace
+
     def probe() -> str | None:
         try:
             rospy.wait_for_service(name, timeout=timeout)
@@ -51,6 +53,7 @@ def service_dependency(name: str, timeout: float = PROBE_TIMEOUT_S) -> Dependenc
 
 
 def topic_dependency(topic: str, timeout: float = PROBE_TIMEOUT_S) -> Dependency:
+    topic = rospy.resolve_name(topic)  # the master lists resolved names: the node's namespace, remaps
     master = rosgraph.Master(rospy.get_name() + "_probe")
 
     def probe() -> str | None:

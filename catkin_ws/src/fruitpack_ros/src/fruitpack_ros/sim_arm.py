@@ -17,8 +17,8 @@ from sensor_msgs.msg import JointState
 
 from fruitpack_msgs.srv import SimSetJointPositions
 
-SET_JOINTS_SERVICE = "/sim/set_joint_positions"
-JOINT_STATES_TOPIC = "/joint_states"
+SET_JOINTS_SERVICE = "sim/set_joint_positions"
+JOINT_STATES_TOPIC = "joint_states"
 AT_REST_TOLERANCE_RAD = 1e-3
 
 
