@@ -19,6 +19,7 @@ import rosgraph  # noqa: E402
 LIMIT_S = 480.0
 NS = "cell_a"
 GLOBAL = {"/tf", "/tf_static", "/clock", "/rosout", "/rosout_agg"}  # names no cell owns
+GLOBAL_PREFIX = "/rosout/"  # the master's rosout node's own services
 
 
 def _free_port():
@@ -77,7 +78,7 @@ def test_rt_and_gpu_halves_as_two_launches_complete_a_pick(tmp_path):
                         "/test_two_launches", master_uri=env["ROS_MASTER_URI"]
                     ).getSystemState()
                     names = {name for name, _ in pubs + subs + services}
-                    outside = {n for n in names if not n.startswith(f"/{NS}/") and n not in GLOBAL}
+                    outside = {n for n in names if not n.startswith((f"/{NS}/", GLOBAL_PREFIX)) and n not in GLOBAL}
                 if any(a["placed"] for a in lines):
                     break
             time.sleep(1.0)

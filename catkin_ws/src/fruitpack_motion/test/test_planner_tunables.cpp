@@ -51,11 +51,11 @@ TEST(PlannerTunables, AppliedThenShownComesBackAndEachRowSetsItsOwnField) {
 TEST(PlannerTunables, FieldsNotInTheTableStay) {
   fruitpack::MotionOptions start;
   start.dt = 0.04;
-  start.smoothness_weight = 2.0;
+  start.z_offset = 0.12;
   start.push_horizon = {10, 20, 30};
   const auto o = fruitpack_ros::applyTunables(start, distinctConfig());
   EXPECT_DOUBLE_EQ(o.dt, 0.04);
-  EXPECT_DOUBLE_EQ(o.smoothness_weight, 2.0);
+  EXPECT_DOUBLE_EQ(o.z_offset, 0.12);
   EXPECT_EQ(o.push_horizon, (std::vector<int>{10, 20, 30}));
 }
 

@@ -139,8 +139,8 @@ class RosCellIO(io.CellIO):
             + [
                 topic_dependency("grid_generator/Posearray_pub"),
                 topic_dependency("fruitpack/cloud"),
-                Dependency("joint_states", self.arm_state_problem),
-                Dependency("fruitpack/estop", self.estop_problem),
+                Dependency(rospy.resolve_name("joint_states"), self.arm_state_problem),
+                Dependency(rospy.resolve_name("fruitpack/estop"), self.estop_problem),
             ]
         )
         self.nbv_srv = rospy.ServiceProxy("fruitpack/next_best_view", NextBestView)
