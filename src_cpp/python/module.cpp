@@ -398,7 +398,9 @@ PYBIND11_MODULE(_core, m) {
           .def(
               "update",
               [](MotionOptions& o, const py::dict& values) {
-                for (const auto& [key, value] : values) setConfiguredField(o, py::str(key), value);
+                MotionOptions changed = o;  // all or nothing: a bad key or type leaves o as it was
+                for (const auto& [key, value] : values) setConfiguredField(changed, py::str(key), value);
+                o = changed;
               },
               py::arg("values"), "configured fields by fruitpack.yaml's motion keys; an unknown key is an error")
           .def(

@@ -43,5 +43,7 @@ def test_update_refuses_an_unknown_key_or_a_wrong_type_and_keeps_the_rest():
         o.update({"escape_knots": 2.5})
     with pytest.raises(TypeError, match="grasp_horizon"):
         o.grasp_horizon = "40,100"
+    with pytest.raises(TypeError, match="escape_knots"):
+        o.update({"dt": 0.04, "escape_knots": 2.5})  # all or nothing: dt is not taken either
     fresh = _core.MotionOptions()
-    assert o.escape_knots == fresh.escape_knots and o.grasp_horizon == fresh.grasp_horizon
+    assert o.escape_knots == fresh.escape_knots and o.grasp_horizon == fresh.grasp_horizon and o.dt == fresh.dt

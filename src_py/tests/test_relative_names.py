@@ -1,7 +1,8 @@
 """Every ROS name the nodes use is relative or private, so a launch can push a whole cell into
 a namespace (`ns:=`; tests/test_two_launches.py runs one): no string literal in a node
-script, a C++ node or fruitpack_ros starts with "/" but the global names, and no launch file
-remaps or passes an absolute name."""
+script, a C++ node or fruitpack_ros starts with "/" but the global names, no launch file
+remaps or passes an absolute name, and the rviz configs (started inside the cell's namespace)
+subscribe to relative topics."""
 
 import re
 
@@ -55,3 +56,12 @@ def test_launch_files_remap_and_pass_relative_names():
         if hits:
             bad[launch.name] = hits
     assert bad == {}
+
+
+def test_rviz_configs_subscribe_to_relative_topics():
+    configs = list((paths.REPO_ROOT / "rviz").glob("*.rviz"))
+    assert len(configs) >= 2
+    absolute = {
+        c.name: [line.strip() for line in c.read_text().splitlines() if re.search(r"Topic: /", line)] for c in configs
+    }
+    assert {name: lines for name, lines in absolute.items() if lines} == {}

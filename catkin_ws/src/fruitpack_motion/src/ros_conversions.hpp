@@ -7,6 +7,7 @@
 #include <sensor_msgs/JointState.h>
 
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -148,10 +149,14 @@ inline fruitpack::WorkcellGeometry loadWorkcell(const ros::NodeHandle& nh, const
 }
 
 // fruitpack.yaml's motion section under `ns`: its configured fields
-// (fruitpack::forEachConfiguredField); a field not on the server keeps its default.
+// (fruitpack::forEachConfiguredField); a field not on the server keeps its default, one of
+// the wrong type is an error (a silent default would hide a typo in the YAML).
 inline fruitpack::MotionOptions loadMotionOptions(const ros::NodeHandle& nh, const std::string& ns) {
   fruitpack::MotionOptions o;
-  fruitpack::forEachConfiguredField(o, [&](const char* name, auto& field) { nh.getParam(ns + "/" + name, field); });
+  fruitpack::forEachConfiguredField(o, [&](const char* name, auto& field) {
+    const std::string key = ns + "/" + name;
+    if (nh.hasParam(key) && !nh.getParam(key, field)) throw std::runtime_error(key + " has the wrong type");
+  });
   return o;
 }
 

@@ -378,7 +378,7 @@ class RosCellIO(io.CellIO):
                         (image, cloud, info),
                     )
             time.sleep(0.01)
-        self.health.require(["fruitpack/cloud"])
+        self.health.require([rospy.resolve_name("fruitpack/cloud")])
         cloud = self.cloud
         with self.lock:
             newest = next(reversed(self.images.values()), None)
@@ -422,7 +422,7 @@ class RosCellIO(io.CellIO):
                 [pose_matrix(p) for p in poses.poses],
                 self._camera_pose(poses.header.frame_id, poses.header.stamp),
             )
-        self.health.require(["grid_generator/Posearray_pub"])
+        self.health.require([rospy.resolve_name("grid_generator/Posearray_pub")])
         # No grid from the grid view (a marker covered, the tray moved): nothing can be placed
         # until it is seen again, so the loop waits with the detector's reason.
         raise DependencyDown(
