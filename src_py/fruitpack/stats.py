@@ -38,3 +38,19 @@ def paired_difference(a: Sequence[float], b: Sequence[float], z: float = Z95) ->
     var = sum((x - mean) ** 2 for x in d) / (len(d) - 1)
     half = z * math.sqrt(var / len(d))
     return mean, [mean - half, mean + half]
+
+
+def difference_interval(
+    s1: float, n1: float, s2: float, n2: float, z: float = Z95
+) -> tuple[float, list[float]] | None:
+    """p1 - p2 of two independent rates (s1 of n1, s2 of n2) and Newcombe's 95 % interval for it
+    (his method 10, from the two Wilson intervals): for two runs of a row on different code, where
+    no scene pairs its attempts with the other run's. None when either rate has no denominator."""
+    a, b = wilson_interval(s1, n1, z), wilson_interval(s2, n2, z)
+    if a is None or b is None:
+        return None
+    p1, p2 = s1 / n1, s2 / n2
+    d = p1 - p2
+    low = d - math.sqrt((p1 - a[0]) ** 2 + (b[1] - p2) ** 2)
+    high = d + math.sqrt((a[1] - p1) ** 2 + (p2 - b[0]) ** 2)
+    return d, [low, high]

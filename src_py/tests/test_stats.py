@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from fruitpack.stats import paired_difference, wilson_interval
+from fruitpack.stats import difference_interval, paired_difference, wilson_interval
 
 
 def test_wilson_matches_the_closed_form_at_known_points():
@@ -36,3 +36,14 @@ def test_paired_difference_cancels_the_scenes_difficulty():
     assert mean == pytest.approx(0.1) and low == pytest.approx(0.1) and high == pytest.approx(0.1)
     mean, (low, high) = paired_difference([1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 1.0])
     assert mean == 0.0 and low < -0.5 and high > 0.5 and math.isfinite(high)
+
+
+def test_difference_interval_matches_newcombes_worked_example():
+    # Newcombe (1998), Stat. Med. 17:873, table II, example (a): 56/70 against 48/80, method 10.
+    d, (low, high) = difference_interval(56, 70, 48, 80)
+    assert d == pytest.approx(0.2)
+    assert (low, high) == (pytest.approx(0.0524, abs=1e-4), pytest.approx(0.3339, abs=1e-4))
+    # equal counts: the interval is symmetric about 0 and wide at small n
+    d, (low, high) = difference_interval(3, 5, 3, 5)
+    assert d == 0 and low == pytest.approx(-high) and high > 0.4
+    assert difference_interval(0, 0, 1, 2) is None
