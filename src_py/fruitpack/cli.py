@@ -18,6 +18,7 @@ from fruitpack.commands import GROUPS
 EXAMPLES = {
     "demo": "fruitpack demo --fruit apple --count 15 --seed 7 --realism field",
     "experiment": "fruitpack experiment --fruit apple --scenes 8 --count 15 --seed 0 --out results/x",
+    "compare-tables": "fruitpack compare-tables results/table_quick_before_after/e546020 results/table_quick_before_after/HEAD",
     "eval-segmentation": "fruitpack eval-segmentation --images 200 --seed 0 --json",
     "eval-grasps": "fruitpack eval-grasps --fruit apple --scenes 100 --seed 0 --generator network --json",
     "eval-nbv": "fruitpack eval-nbv --fruit apple --scenes 30 --seed 0 --json",

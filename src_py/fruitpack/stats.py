@@ -40,9 +40,7 @@ def paired_difference(a: Sequence[float], b: Sequence[float], z: float = Z95) ->
     return mean, [mean - half, mean + half]
 
 
-def difference_interval(
-    s1: float, n1: float, s2: float, n2: float, z: float = Z95
-) -> tuple[float, list[float]] | None:
+def difference_interval(s1: float, n1: float, s2: float, n2: float, z: float = Z95) -> tuple[float, list[float]] | None:
     """p1 - p2 of two independent rates (s1 of n1, s2 of n2) and Newcombe's 95 % interval for it
     (his method 10, from the two Wilson intervals): for two runs of a row on different code, where
     no scene pairs its attempts with the other run's. None when either rate has no denominator."""

@@ -114,6 +114,26 @@ def _experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _compare_tables(args: argparse.Namespace) -> int:
+    from fruitpack.experiments.table_compare import compare_tables, markdown
+
+    try:
+        diffs = compare_tables(args.before, args.after)
+    except ValueError as err:
+        print(f"compare-tables: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        rows = [
+            {"row": d.row, "rate": d.rate, "before": list(d.before), "after": list(d.after)}
+            | {"difference": d.difference, "interval": d.interval, "contains_zero": d.contains_zero}
+            for d in diffs
+        ]
+        print(json.dumps({"rates": rows, "all_contain_zero": all(d.contains_zero for d in diffs)}))
+    else:
+        print(markdown(diffs, args.before.name, args.after.name))
+    return 0
+
+
 def register(sub) -> None:
     p = sub.add_parser("demo", help="the picking loop in simulation through sim.launch, until it ends")
     p.add_argument("--fruit", default="apple", help="apple, orange, lemon, peach or banana")
@@ -183,3 +203,11 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true")
     add_realism(p)
     p.set_defaults(handler=_experiment)
+    p = sub.add_parser(
+        "compare-tables",
+        help="two runs of one table (same seeds, two commits): each rate's difference and its interval",
+    )
+    p.add_argument("before", type=Path, help="the first table's --out folder")
+    p.add_argument("after", type=Path, help="the second table's --out folder")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_compare_tables)
