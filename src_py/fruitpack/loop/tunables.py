@@ -10,24 +10,26 @@ from dataclasses import replace
 
 from fruitpack.loop.settings import LoopSettings
 
-# name: (where it lives, what it must be). "rules." fields are LoopRules'.
+# name: (where it lives, what it must be, the rule). "rules." fields are LoopRules'; the rules
+# take the gripper's force and speed limits (N, m/s).
 TUNABLES = {
-    "velocity_scaling": ("velocity_scaling", "in (0, 1]"),
-    "grip_force": ("grip_force", "N, in (0, the gripper's force limit]"),
-    "grip_speed": ("grip_speed", "m/s, in (0, the fingers' speed limit]"),
-    "min_grasp_score": ("rules.min_grasp_score", "in [0, 1]"),
-    "max_approach_error": ("max_approach_error", "m, > 0"),
-    "release_gap": ("release_gap", "m, >= 0"),
-    "stop_force": ("stop_force", "N, >= 0 (0: unguarded)"),
+    "velocity_scaling": ("velocity_scaling", "in (0, 1]", lambda x, f, v: 0.0 < x <= 1.0),
+    "grip_force": ("grip_force", "N, in (0, the gripper's force limit]", lambda x, f, v: 0.0 < x <= f),
+    "grip_speed": ("grip_speed", "m/s, in (0, the fingers' speed limit]", lambda x, f, v: 0.0 < x <= v),
+    "min_grasp_score": ("rules.min_grasp_score", "in [0, 1]", lambda x, f, v: 0.0 <= x <= 1.0),
+    "max_approach_error": ("max_approach_error", "m, > 0", lambda x, f, v: x > 0.0),
+    "release_gap": ("release_gap", "m, >= 0", lambda x, f, v: x >= 0.0),
+    "stop_force": ("stop_force", "N, >= 0 (0: unguarded)", lambda x, f, v: x >= 0.0),
 }
+RULES = "rules."
 
 
 def tunables(settings: LoopSettings) -> dict[str, float]:
     """The tunables' values in `settings`."""
     out = {}
-    for name, (path, _) in TUNABLES.items():
-        owner = settings.rules if path.startswith("rules.") else settings
-        out[name] = float(getattr(owner, path.removeprefix("rules.")))
+    for name, (path, _, _) in TUNABLES.items():
+        owner = settings.rules if path.startswith(RULES) else settings
+        out[name] = float(getattr(owner, path.removeprefix(RULES)))
     return out
 
 
@@ -40,20 +42,17 @@ def retuned(
     if unknown:
         raise ValueError(f"not a loop tunable: {', '.join(sorted(unknown))} (tunables: {', '.join(TUNABLES)})")
     v = {k: float(x) for k, x in values.items()}
-    ok = {
-        "velocity_scaling": lambda x: 0.0 < x <= 1.0,
-        "grip_force": lambda x: 0.0 < x <= force_limit,
-        "grip_speed": lambda x: 0.0 < x <= speed_limit,
-        "min_grasp_score": lambda x: 0.0 <= x <= 1.0,
-        "max_approach_error": lambda x: x > 0.0,
-        "release_gap": lambda x: x >= 0.0,
-        "stop_force": lambda x: x >= 0.0,
-    }
-    bad = [f"{k} {x:g} ({TUNABLES[k][1]})" for k, x in v.items() if not (math.isfinite(x) and ok[k](x))]
+    bad = [
+        f"{k} {x:g} ({TUNABLES[k][1]})"
+        for k, x in v.items()
+        if not (math.isfinite(x) and TUNABLES[k][2](x, force_limit, speed_limit))
+    ]
     if bad:
         raise ValueError("out of range: " + "; ".join(bad))
-    rules = {path[len("rules.") :]: v[k] for k, (path, _) in TUNABLES.items() if k in v and path.startswith("rules.")}
-    own = {path: v[k] for k, (path, _) in TUNABLES.items() if k in v and not path.startswith("rules.")}
+    rules, own = {}, {}
+    for k, x in v.items():
+        path = TUNABLES[k][0]
+        (rules if path.startswith(RULES) else own)[path.removeprefix(RULES)] = x
     return replace(settings, rules=replace(settings.rules, **rules), **own)
 
 

@@ -85,6 +85,9 @@ def _instances(seg_msg):
 
 
 class RosCellIO(io.CellIO):
+    CLOUD_TOPIC = "fruitpack/cloud"
+    GRID_TOPIC = "grid_generator/Posearray_pub"
+
     def __init__(
         self,
         call_timeout: float,
@@ -112,7 +115,7 @@ class RosCellIO(io.CellIO):
         sub = rospy.Subscriber
         sub("camera/color/image_raw", Image, lambda m: _keep(self.images, m, self.lock), queue_size=2, buff_size=2**24)
         sub("camera/color/camera_info", CameraInfo, self._on_info, queue_size=1)
-        sub("fruitpack/cloud", PointCloud2, self._on_cloud, queue_size=2, buff_size=2**24)
+        sub(self.CLOUD_TOPIC, PointCloud2, self._on_cloud, queue_size=2, buff_size=2**24)
         sub("franka_gripper/joint_states", JointState, self._on_fingers, queue_size=1)
         sub("fruitpack/estop", Bool, lambda m: setattr(self, "estop_topic", bool(m.data)), queue_size=1)
         sub(
@@ -122,7 +125,7 @@ class RosCellIO(io.CellIO):
             queue_size=1,
         )
         sub("grid_generator/disposability_grid", Image, lambda m: _keep(self.grid_images, m, self.lock), queue_size=2)
-        sub("grid_generator/Posearray_pub", PoseArray, lambda m: _keep(self.grid_poses, m, self.lock), queue_size=2)
+        sub(self.GRID_TOPIC, PoseArray, lambda m: _keep(self.grid_poses, m, self.lock), queue_size=2)
         sub("grid_generator/status", String, lambda m: setattr(self, "grid_status", m.data), queue_size=2)
         sub("franka_state_controller/franka_states", FrankaState, self._on_franka_state, queue_size=5)
         self.chosen_pub = rospy.Publisher("fruitpack/loop/chosen_grasp", PoseStamped, queue_size=1, latch=True)
@@ -134,11 +137,16 @@ class RosCellIO(io.CellIO):
         for name in services:
             rospy.loginfo("picking_loop: waiting for %s", name)
             rospy.wait_for_service(name, timeout=120.0)
+        # resolved once: the names the master lists, in the node's namespace
+        self.cloud_dependency, self.grid_dependency = (
+            topic_dependency(self.CLOUD_TOPIC),
+            topic_dependency(self.GRID_TOPIC),
+        )
         self.health = DependencyMonitor(
             [service_dependency(name) for name in services]
             + [
-                topic_dependency("grid_generator/Posearray_pub"),
-                topic_dependency("fruitpack/cloud"),
+                self.grid_dependency,
+                self.cloud_dependency,
                 Dependency(rospy.resolve_name("joint_states"), self.arm_state_problem),
                 Dependency(rospy.resolve_name("fruitpack/estop"), self.estop_problem),
             ]
@@ -378,7 +386,7 @@ class RosCellIO(io.CellIO):
                         (image, cloud, info),
                     )
             time.sleep(0.01)
-        self.health.require([rospy.resolve_name("fruitpack/cloud")])
+        self.health.require([self.cloud_dependency.name])
         cloud = self.cloud
         with self.lock:
             newest = next(reversed(self.images.values()), None)
@@ -422,7 +430,7 @@ class RosCellIO(io.CellIO):
                 [pose_matrix(p) for p in poses.poses],
                 self._camera_pose(poses.header.frame_id, poses.header.stamp),
             )
-        self.health.require([rospy.resolve_name("grid_generator/Posearray_pub")])
+        self.health.require([self.grid_dependency.name])
         # No grid from the grid view (a marker covered, the tray moved): nothing can be placed
         # until it is seen again, so the loop waits with the detector's reason.
         raise DependencyDown(
