@@ -34,6 +34,7 @@ add_library(fruitpack_core SHARED
   src/contact_guard.cpp
   src/workcell.cpp
   src/cloud_registration.cpp
+  src/cloud_fusion.cpp
   src/gripper_collision.cpp
 )
 add_library(fruitpack::core ALIAS fruitpack_core)
@@ -69,6 +70,7 @@ if(FRUITPACK_BUILD_TESTS)
     tests/test_velocity_command_guard.cpp
     tests/test_contact_guard.cpp
     tests/test_cloud_registration.cpp
+    tests/test_cloud_fusion.cpp
     tests/test_gripper_collision.cpp
   )
   target_include_directories(fruitpack_core_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "fruitpack/arm_collision.hpp"
+#include "fruitpack/cloud_fusion.hpp"
 #include "fruitpack/cloud_registration.hpp"
 #include "fruitpack/gripper_collision.hpp"
 #include "fruitpack/ilqr_planner.hpp"
@@ -177,6 +178,79 @@ PYBIND11_MODULE(_core, m) {
           },
           py::arg("depth"), py::arg("K"), py::arg("mask") = py::none(),
           "depth (H, W) float32 metres or uint16 millimetres -> ((N, 3) points in the camera frame, info)");
+
+  py::class_<fruitpack::CloudFusionOptions>(m, "CloudFusionOptions")
+      .def(py::init<>())
+      .def_readwrite("voxel_size", &fruitpack::CloudFusionOptions::voxel_size)
+      .def_readwrite("max_views", &fruitpack::CloudFusionOptions::max_views)
+      .def_readwrite("outlier_neighbours", &fruitpack::CloudFusionOptions::outlier_neighbours)
+      .def_readwrite("outlier_radius", &fruitpack::CloudFusionOptions::outlier_radius)
+      .def_readwrite("label_depth_gate", &fruitpack::CloudFusionOptions::label_depth_gate);
+
+  m.def(
+      "labels_from_mask",
+      [](py::array_t<float, py::array::c_style | py::array::forcecast> points, const Eigen::Matrix3d& K,
+         py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> mask, double depth_gate) {
+        if (points.ndim() != 2 || points.shape(1) != 3) throw std::invalid_argument("points must be (N, 3)");
+        if (mask.ndim() != 2) throw std::invalid_argument("mask must be a 2-D image");
+        std::vector<Eigen::Vector3f> pts(static_cast<std::size_t>(points.shape(0)));
+        auto r = points.unchecked<2>();
+        for (py::ssize_t i = 0; i < points.shape(0); ++i)
+          pts[static_cast<std::size_t>(i)] = {r(i, 0), r(i, 1), r(i, 2)};
+        CameraIntrinsics k{
+            static_cast<int>(mask.shape(1)), static_cast<int>(mask.shape(0)), K(0, 0), K(1, 1), K(0, 2), K(1, 2)};
+        const auto labels = fruitpack::labelsFromMask(pts, k, mask.data(), depth_gate);
+        py::array_t<std::uint8_t> out(static_cast<py::ssize_t>(labels.size()));
+        std::copy(labels.begin(), labels.end(), out.mutable_data());
+        return out;
+      },
+      py::arg("points"), py::arg("K"), py::arg("mask"), py::arg("depth_gate") = 0.0,
+      "(N,) uint8: 1 where a point (camera frame) projects onto the mask, no deeper than the median depth of "
+      "those that do plus depth_gate");
+
+  py::class_<fruitpack::CloudFusion>(m, "CloudFusion")
+      .def(py::init<fruitpack::CloudFusionOptions>(), py::arg("options") = fruitpack::CloudFusionOptions{})
+      .def_property_readonly("options", &fruitpack::CloudFusion::options)
+      .def(
+          "add",
+          [](fruitpack::CloudFusion& f, py::array_t<float, py::array::c_style | py::array::forcecast> points,
+             py::object labels) {
+            if (points.ndim() != 2 || points.shape(1) != 3) throw std::invalid_argument("points must be (N, 3)");
+            const auto n = static_cast<std::size_t>(points.shape(0));
+            std::vector<Eigen::Vector3f> pts(n);
+            auto r = points.unchecked<2>();
+            for (std::size_t i = 0; i < n; ++i)
+              pts[i] = Eigen::Vector3f(r(static_cast<py::ssize_t>(i), 0), r(static_cast<py::ssize_t>(i), 1),
+                                       r(static_cast<py::ssize_t>(i), 2));
+            std::vector<std::uint8_t> lab;
+            if (!labels.is_none()) {
+              auto l = labels.cast<py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>>();
+              if (l.ndim() != 1) throw std::invalid_argument("labels must be (N,)");
+              lab.assign(l.data(), l.data() + l.shape(0));
+            }
+            f.add(std::move(pts), std::move(lab));
+          },
+          py::arg("points"), py::arg("labels") = py::none(),
+          "one view: (N, 3) points in world, (N,) uint8 labels (1 = the target; None: all 0)")
+      .def("clear", &fruitpack::CloudFusion::clear)
+      .def_property_readonly("views", &fruitpack::CloudFusion::views)
+      .def(
+          "fused",
+          [](const fruitpack::CloudFusion& f) {
+            fruitpack::LabelledCloud out;
+            {
+              py::gil_scoped_release release;
+              out = f.fused();
+            }
+            py::array_t<float> pts({static_cast<py::ssize_t>(out.points.size()), py::ssize_t{3}});
+            auto w = pts.mutable_unchecked<2>();
+            for (std::size_t i = 0; i < out.points.size(); ++i)
+              for (int c = 0; c < 3; ++c) w(static_cast<py::ssize_t>(i), c) = out.points[i][c];
+            py::array_t<std::uint8_t> labels(static_cast<py::ssize_t>(out.labels.size()));
+            std::copy(out.labels.begin(), out.labels.end(), labels.mutable_data());
+            return py::make_tuple(pts, labels);
+          },
+          "((M, 3) voxel centroids in world, (M,) labels)");
 
   py::class_<HandBox>(m, "HandBox")
       .def(py::init<>())

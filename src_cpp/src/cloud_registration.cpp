@@ -104,8 +104,7 @@ std::vector<float> medianDepth(const float* depth, const CameraIntrinsics& k, in
 // Radius outlier removal on a hash grid of cells one radius wide: a point is kept when at
 // least `min_neighbours` other points lie within `radius` (PCL's RadiusOutlierRemoval
 // criterion, which the tests use as the oracle), visiting only the 27 cells around it.
-std::vector<Eigen::Vector3f> radiusOutlierFilter(const std::vector<Eigen::Vector3f>& pts, double radius,
-                                                 int min_neighbours) {
+std::vector<bool> radiusInliers(const std::vector<Eigen::Vector3f>& pts, double radius, int min_neighbours) {
   const float inv = static_cast<float>(1.0 / radius), r2 = static_cast<float>(radius * radius);
   auto cellOf = [&](const Eigen::Vector3f& p) {
     return Eigen::Vector3i(static_cast<int>(std::floor(p.x() * inv)), static_cast<int>(std::floor(p.y() * inv)),
@@ -126,9 +125,9 @@ std::vector<Eigen::Vector3f> radiusOutlierFilter(const std::vector<Eigen::Vector
     cells.emplace(order[i].first, std::make_pair(i, j));
     i = j;
   }
-  std::vector<Eigen::Vector3f> kept;
-  kept.reserve(pts.size());
-  for (const auto& p : pts) {
+  std::vector<bool> kept(pts.size(), false);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Eigen::Vector3f& p = pts[i];
     const Eigen::Vector3i c = cellOf(p);
     int count = -1;  // the point itself is in its own cell
     for (int dx = -1; dx <= 1 && count < min_neighbours; ++dx)
@@ -140,8 +139,18 @@ std::vector<Eigen::Vector3f> radiusOutlierFilter(const std::vector<Eigen::Vector
             if ((pts[order[k].second] - p).squaredNorm() <= r2) ++count;
           }
         }
-    if (count >= min_neighbours) kept.push_back(p);
+    kept[i] = count >= min_neighbours;
   }
+  return kept;
+}
+
+std::vector<Eigen::Vector3f> radiusOutlierFilter(const std::vector<Eigen::Vector3f>& pts, double radius,
+                                                 int min_neighbours) {
+  const std::vector<bool> inlier = radiusInliers(pts, radius, min_neighbours);
+  std::vector<Eigen::Vector3f> kept;
+  kept.reserve(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (inlier[i]) kept.push_back(pts[i]);
   return kept;
 }
 

@@ -61,3 +61,23 @@ def test_malformed_clouds_give_reasons():
     assert "datatype" in decode_xyz(xy + [("z", 8, 2, 1)], 12, 3, 1, bytes(36))[1]
     empty, why = decode_xyz([], 0, 0, 0, b"")
     assert why == "" and empty.shape == (0, 3)
+
+
+def test_labels_are_read_from_a_fused_clouds_label_field():
+    """cloud_fusion's layout: x, y, z float32 and a uint8 label, 13 bytes a point."""
+    from fruitpack.vision.cloud_codec import decode_labels
+
+    rec = np.zeros(
+        3,
+        dtype=np.dtype(
+            {"names": ["x", "y", "z", "l"], "formats": ["<f4"] * 3 + ["u1"], "offsets": [0, 4, 8, 12], "itemsize": 13}
+        ),
+    )
+    rec["x"], rec["l"] = [1.0, 2.0, 3.0], [0, 1, 1]
+    fields = [("x", 0, 7, 1), ("y", 4, 7, 1), ("z", 8, 7, 1), ("label", 12, 2, 1)]
+    pts, why = decode_xyz(fields, 13, 3, 1, rec.tobytes())
+    labels, why = decode_labels(fields, 13, 3, 1, rec.tobytes())
+    assert pts[:, 0].tolist() == [1.0, 2.0, 3.0] and labels.tolist() == [0, 1, 1] and why == ""
+    assert decode_labels(fields[:3], 13, 3, 1, rec.tobytes()) == (None, "")  # no label field: no labels
+    assert "uint8" in decode_labels(fields[:3] + [("label", 12, 7, 1)], 13, 3, 1, rec.tobytes())[1]
+    assert "outside" in decode_labels(fields, 13, 3, 1, rec.tobytes()[:20])[1]

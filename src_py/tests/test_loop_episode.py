@@ -147,7 +147,7 @@ def test_an_episode_summary_takes_clearance_and_damage_from_the_sim_truth(tmp_pa
     path = tmp_path / "truth.jsonl"
     path.write_text(json.dumps({"event": "end", "fruit": fruit}) + "\n" + '{"event": "att')  # a line cut by a kill
     truth = read_jsonl(path)
-    m = summarise_episode(attempts, truth, "apple", 4, 7, 321.0, unattempted_planner_calls=2)
+    m = summarise_episode(attempts, truth, "apple", 4, 7, 321.0, {"unattempted_planner_calls": 2})
     assert m["trials"] == 3 and m["placed"] == 2 and m["dropped"] == 1
     assert m["success_rate"] == pytest.approx(2 / 3)
     assert m["placed_in_cells"] == 2 and m["clearance"] == pytest.approx(0.5) and m["cells_shared"] == 0

@@ -254,28 +254,30 @@ def test_sphere_views_look_at_the_centre_from_their_polar_angle():
 def test_one_chosen_view_covers_a_tenth_more_of_a_partly_hidden_target_in_the_sim():
     """Ten crate scenes whose top view shows the target partly (30-85% of its silhouette): the
     view chosen by the rear-side gain adds at least 0.10 of the target's true surface to the
-    fused cloud, on average. With the thesis's gain (empty pixels over w * h) no view reaches
-    0.05 on these scenes, as the thesis found (5.1): the predefined order takes over."""
+    fused cloud, on average, more than the list's first view on the same scenes. With the
+    thesis's gain (empty pixels over w * h) no view reaches 0.05 on these scenes, as the thesis
+    found (5.1): the predefined order takes over, so it chooses the list's view."""
     from fruitpack.evaluation.nbv import evaluate
     from fruitpack.nbv import load_nbv_settings
 
-    rear = evaluate(
+    r = evaluate(
         "apple",
         10,
         0,
         grasps=False,
         settings=load_nbv_settings(method="rear_side", normalisation="image", min_gain=0.005),
+        policies=("top", "list", "gain"),
+        gains=["rear_side", "empty_pixels"],
     )
-    assert rear["scenes"] == 10
-    assert 0.1 < rear["coverage_before"] < 0.5, rear
-    assert rear["coverage_gain"] >= 0.10, rear
-    assert rear["above_min_gain"] >= 8, rear
-    thesis = evaluate(
-        "apple", 10, 0, grasps=False, settings=load_nbv_settings(method="empty_pixels", normalisation="image")
-    )
-    assert thesis["seeds_used"] == rear["seeds_used"]
-    assert thesis["above_min_gain"] == 0, thesis
-    assert thesis["coverage_gain"] < rear["coverage_gain"], (thesis, rear)
+    p = r["policies"]
+    assert r["scenes"] == 10 and list(p) == ["top", "list", "gain", "gain:empty_pixels"]
+    assert 0.1 < r["coverage_before"] < 0.5, r
+    assert p["top"]["coverage_gain"] == 0.0 and p["top"]["views"] == {"-": 10}
+    assert p["gain"]["coverage_gain"] >= 0.10 and r["above_min_gain"] >= 8, p
+    assert r["paired"]["gain_minus_list_coverage"] > 0.0, r["paired"]
+    assert p["gain:empty_pixels"]["chose_other_share"] == 0.0, p  # the list's view every time
+    assert p["gain:empty_pixels"]["coverage_gain"] == pytest.approx(p["list"]["coverage_gain"])
+    assert set(r["gains_ms"]) == {"rear_side", "empty_pixels"}
 
 
 def test_the_planner_finds_the_target_in_the_fused_cloud_through_the_latest_mask():

@@ -9,7 +9,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from fruitpack.loop.cell import Grasp, PickingCell
+from fruitpack.loop.cell import Grasp, PickingCell, ViewPick
 from fruitpack.loop.cycle import LoopRules
 from fruitpack.loop.errors import DependencyDown, StepFailed
 from fruitpack.loop.metrics import summarise
@@ -190,7 +190,7 @@ def test_planner_calls_of_a_view_with_no_feasible_grasp_count_against_feasibilit
     assert summarise([x.__dict__ for x in r.attempts], 1)["grasp_feasibility"] == pytest.approx(1 / 4)
     # The last cycle's calls (3 per view on the second fruit, none feasible) are reported apart.
     assert r.unattempted_planner_calls == 6
-    m = summarise([x.__dict__ for x in r.attempts], 1, r.unattempted_planner_calls)
+    m = summarise([x.__dict__ for x in r.attempts], 1, r.after_last())
     assert m["grasp_feasibility"] == pytest.approx(1 / 10)
 
 
@@ -213,7 +213,7 @@ def test_plans_reached_but_refused_count_as_feasible_and_not_as_accepted():
     r = make_loop(cell).run()
     assert len(r.attempts) == 1 and (r.attempts[0].planner_calls, r.attempts[0].planner_reached) == (3, 3)
     assert (r.unattempted_planner_calls, r.unattempted_planner_reached) == (3, 3)
-    m = summarise([x.__dict__ for x in r.attempts], 2, r.unattempted_planner_calls, r.unattempted_planner_reached)
+    m = summarise([x.__dict__ for x in r.attempts], 2, r.after_last())
     assert m["grasp_feasibility"] == pytest.approx(6 / 6)  # SPEC: the planner reached all six
     assert m["grasp_plan_acceptance"] == pytest.approx(1 / 6)  # one plan was safe to execute
 
@@ -446,7 +446,9 @@ class NbvCell(ScriptedCell):
         self.asked.append(list(visited))
         if self.fail_nbv:
             raise StepFailed("next_best_view service down")
-        return self.proposals.pop(0) if self.proposals else None
+        if not self.proposals:
+            return None
+        return ViewPick(self.proposals.pop(0), "nbv_a", "gain", "scripted", {"nbv_a": 0.1, "nbv_b": 0.2})
 
 
 def test_next_best_view_goes_before_the_predefined_views_and_is_bounded():
@@ -455,11 +457,21 @@ def test_next_best_view_goes_before_the_predefined_views_and_is_bounded():
     assert r.placed == 1 and r.attempts[0].view == "nbv_b" and r.attempts[0].views_used == 3
     assert cell.visits[:3] == ["top", "nbv_a", "nbv_b"]
     assert cell.asked[:2] == [["top"], ["top", "nbv_a"]]
+    # Both steps are in the attempt's record; the second chose other than the list's view.
+    steps = r.attempts[0].nbv
+    assert [s["view"] for s in steps] == ["nbv_a", "nbv_b"] and steps[1]["gains"] == {"nbv_a": 0.1, "nbv_b": 0.2}
+    m = summarise([a.__dict__ for a in r.attempts], 1)
+    assert (m["nbv_steps"], m["nbv_chose_other"], m["nbv_chose_other_share"]) == (2, 1, 0.5)
+    assert m["nbv_chose_other_share_ci95"][0] < 0.5 < m["nbv_chose_other_share_ci95"][1]
     # Nothing graspable anywhere: two next-best views, then the predefined ones, each once.
     cell = NbvCell(["nbv_a", "near", "nbv_c"], good=set(), fruit=1, views=("top", "near", "far"))
     r = make_loop(cell, max_nbv_views=2).run()
     assert r.placed == 0 and r.stop_reason == "no graspable fruit from any view"
     assert cell.visits == ["top", "nbv_a", "near", "far"]
+    # Steps of a cycle that led to no attempt are reported apart, and counted.
+    assert [s["view"] for s in r.unattempted_nbv] == ["nbv_a", "near"]
+    m = summarise([], 1, r.after_last())
+    assert (m["nbv_steps"], m["nbv_chose_other"]) == (2, 1)
 
 
 def test_a_failing_next_best_view_leaves_the_predefined_order():

@@ -227,3 +227,49 @@ def test_the_grid_maps_to_cells_in_world_and_the_occupied_ones_are_filled():
     assert np.allclose(cell.all_cells[r * t.cols + c][:3, 3], [0.1 + 0.085 * c, 0.2 + 0.085 * r, 1.4])
     assert fake.runs == []
     assert cell.detect_grid(None) == free_cells and len(fake.requests) == 0  # seen once a run
+
+
+class FusingIO(FakeIO):
+    """Answers fuse_views like cloud_fusion (views count up, reset on a look's first view; the
+    target is seen from the second view on) and records which cloud each grasp request used."""
+
+    def __init__(self, fused_grasps=True):
+        super().__init__()
+        self.fuse_calls, self.detect_calls, self.views, self.fused_grasps = [], [], 0, fused_grasps
+
+    def fuse_views(self, obs, seg, target, reset):
+        self.fuse_calls.append((target, reset))
+        self.views = 1 if reset else self.views + 1
+        return io.FusedView("fused cloud", 2 if self.views >= 2 else target, self.views, 300)
+
+    def detect_grasps(self, obs, seg, fused=None):
+        self.detect_calls.append(None if fused is None else (fused.cloud, fused.target))
+        if fused is not None and not self.fused_grasps:
+            return io.GraspAnswer(False, "no grasp on target 2")
+        return io.GraspAnswer(True, "", 2, [np.eye(4)], [0.9], [0.06])
+
+
+def test_grasps_come_from_the_fused_cloud_from_a_looks_second_view_on():
+    cell, _ = make_cell(fuse_views=True)
+    fake = FusingIO()
+    cell.io = fake
+    obs = io.Observation(0.0, np.zeros((0, 3)), np.eye(3), np.eye(4))
+    seg = io.Segmentation(np.array([[0, 1, 1], [2, 2, 2]], np.uint8), [0.9, 0.8])
+    cell.begin_look()
+    cell.grasps(obs, seg)  # the first view: its own cloud; fusion starts with its most exposed fruit
+    cell.grasps(obs, seg)  # the second: the fused cloud, on the target fusion found in it
+    assert fake.fuse_calls == [(2, True), (0, False)]
+    assert fake.detect_calls == [None, ("fused cloud", 2)]
+    cell.begin_look()  # a new look (after a pick or a nudge) starts the fused cloud anew
+    cell.grasps(obs, seg)
+    assert fake.fuse_calls[-1] == (2, True) and fake.detect_calls[-1] is None
+    # No grasp on the fused target: this view's own cloud is asked, for any fruit.
+    fake.fused_grasps = False
+    assert len(cell.grasps(obs, seg)) == 1 and fake.detect_calls[-2:] == [("fused cloud", 2), None]
+    # Without fuse_views the fusion is never asked.
+    plain, _ = make_cell(fuse_views=False)
+    plain.io = FusingIO()
+    plain.begin_look()
+    plain.grasps(obs, seg)
+    plain.grasps(obs, seg)
+    assert plain.io.fuse_calls == [] and plain.io.detect_calls == [None, None]

@@ -65,5 +65,7 @@ class CloudRegistration {
 // criterion, on a hash grid of radius-sized cells: much faster for dense small-radius clouds).
 std::vector<Eigen::Vector3f> radiusOutlierFilter(const std::vector<Eigen::Vector3f>& points, double radius,
                                                  int min_neighbours);
+// The same criterion as flags, one per point, so that what travels with the points is kept too.
+std::vector<bool> radiusInliers(const std::vector<Eigen::Vector3f>& points, double radius, int min_neighbours);
 
 }  // namespace fruitpack

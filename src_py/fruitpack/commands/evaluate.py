@@ -9,6 +9,8 @@ from pathlib import Path
 
 from fruitpack import paths
 from fruitpack.commands.common import add_realism
+from fruitpack.nbv.gain import METHODS, NORMALISATIONS
+from fruitpack.nbv.policy import POLICIES
 
 
 def _eval_segmentation(args: argparse.Namespace) -> int:
@@ -58,10 +60,11 @@ def _eval_nbv(args: argparse.Namespace) -> int:
     from fruitpack.evaluation.nbv import evaluate
     from fruitpack.nbv import load_nbv_settings
 
+    gains = list(METHODS) if args.gain == "all" else [args.gain] if args.gain else None
     overrides = {
         k: v
         for k, v in (
-            ("method", args.method),
+            ("method", args.gain if args.gain not in (None, "all") else None),
             ("normalisation", args.normalisation),
             ("z_buffer", args.z_buffer),
             ("min_gain", args.min_gain),
@@ -77,26 +80,24 @@ def _eval_nbv(args: argparse.Namespace) -> int:
             out=args.out,
             settings=load_nbv_settings(**overrides),
             realism=args.realism,
+            policies=POLICIES if args.policy == "all" else (args.policy,),
+            gains=gains,
         )
     except (FileNotFoundError, ValueError, RuntimeError) as err:
         print(f"eval-nbv: {err}", file=sys.stderr)
         return 1
     if args.json:
         print(json.dumps(result))
-    else:
-        grasps = (
-            ""
-            if args.no_grasps
-            else (
-                f", grasp success {result['success_without_nbv']:.0%} without NBV, "
-                f"{result['success_with_nbv']:.0%} with"
-            )
-        )
-        print(
-            f"{result['scenes']} {result['fruit']} scenes: target coverage {result['coverage_before']:.3f} -> "
-            f"{result['coverage_after']:.3f} ({result['coverage_gain']:+.3f}) after one view{grasps}; "
-            f"{result['above_min_gain']} choices by gain, {result['latency_ms']:.1f} ms (report in {args.out})"
-        )
+        return 0
+    print(f"{result['scenes']} {result['fruit']} scenes, top-view coverage {result['coverage_before']:.3f}:")
+    for name, p in result["policies"].items():
+        grasp = "" if p["grasp_success"] is None else f", grasp success {p['grasp_success']:.0%} of {p['trials']}"
+        print(f"  {name:22s} coverage {p['coverage_gain']:+.3f}{grasp}, {p['latency_ms']:.1f} ms")
+    for key, value in result["paired"].items():
+        if not key.endswith("_ci95") and key != "scenes":
+            ci = result["paired"][f"{key}_ci95"]
+            print(f"  {key}: {value:+.3f} [{ci[0]:+.3f}, {ci[1]:+.3f}]")
+    print(f"  (report in {args.out})")
     return 0
 
 
@@ -152,14 +153,14 @@ def register(sub) -> None:
     p.add_argument("--scenes", type=int, default=30)
     p.add_argument("--seed", type=int, default=0, help="first scene seed (below 1,000,000)")
     p.add_argument(
-        "--method",
-        choices=["empty_pixels", "rear_side"],
-        help="the gain: empty pixels of the target's "
-        "box (thesis eq. 3.6) or where its rear side shows (default: fruitpack.yaml's nbv.method)",
+        "--gain",
+        choices=[*METHODS, "all"],
+        help="the gain of policy gain (default: fruitpack.yaml's nbv.gain); all: every gain, each as its own policy",
     )
+    p.add_argument("--policy", choices=[*POLICIES, "all"], default="all", help="the view policies compared")
     p.add_argument(
         "--normalisation",
-        choices=["image", "box"],
+        choices=list(NORMALISATIONS),
         help="the gain over w * h or over the target's box (default: fruitpack.yaml's nbv.normalisation)",
     )
     p.add_argument(

@@ -1,43 +1,58 @@
-"""`fruitpack eval-nbv`: one next-best-view step on crate scenes where the top view leaves the
-target partly occluded, measured against the simulation's true fruit surfaces.
+"""`fruitpack eval-nbv`: one next-best-view step per view policy on crate scenes where the top
+view leaves the target partly occluded, measured against the simulation's true fruit surfaces.
 
-Per scene (seeds from `seed` up, below the training seeds; a seed whose top view shows no
-fruit partly is skipped, and the next one taken): settle, render the top view with the sensor
-model, register its cloud (C++), pick the target (the most visible fruit whose top-view
-visibility, visible over unoccluded silhouette pixels, lies in `VISIBILITY`), let the
-NextBestViewPlanner (what the node runs) choose among the reachable candidate views, render it and fuse the two clouds. Coverage is the share of the target's true surface (samples
-every 4 mm on its geoms) with a target point of the cloud within `COVERAGE_RADIUS`.
+Per scene (seeds from `seed` up, below the training seeds; a seed whose top view shows no fruit
+partly is skipped, and the next one taken): settle, render the top view with the sensor model,
+register its cloud (C++), pick the target (the most visible fruit whose top-view visibility,
+visible over unoccluded silhouette pixels, lies in `VISIBILITY`). The NextBestViewPlanner (what
+the node runs) scores every reachable candidate once per gain, and each policy
+(fruitpack.nbv.policy) chooses on the same scene: `top` takes no second view, `list` the first
+candidate not visited, `random` one drawn with the scene's seed, `gain` the best gain. Each
+chosen view is rendered once and fused with the top view's cloud; coverage is the share of the
+target's true surface with a target point of the cloud within `COVERAGE_RADIUS`.
 
-With grasps on, the best grasp on the target is tried with the free-floating hand twice on
-fresh copies of the scene: from the top view's cloud alone, and from the fused cloud seen from
-the chosen view."""
+With grasps on, the best grasp on the target is tried with the free-floating hand on a fresh
+copy of the scene once per cloud: the top view's (policy `top`), and for every chosen view the
+fused cloud and that view's cloud alone (`fused_vs_last`). Policies that chose the same view
+share its render and trials."""
 
 from __future__ import annotations
 
+import dataclasses
 import sys
-from dataclasses import asdict, dataclass
+import time
+from collections import Counter
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import mujoco
 import numpy as np
-from scipy.spatial import cKDTree
 from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
+from fruitpack.evaluation.surface import coverage, surface_samples
 from fruitpack.nbv.fusion import CloudFusion
+from fruitpack.nbv.gain import METHODS
 from fruitpack.nbv.planner import NextBestViewPlanner
+from fruitpack.nbv.policy import POLICIES, choose_view
 from fruitpack.nbv.settings import NbvSettings, load_nbv_settings
 from fruitpack.nbv.views import reachable_views
 from fruitpack.results import write_results
+from fruitpack.stats import paired_difference, wilson_interval
 
 FRUIT_PER_SCENE = 15
 VISIBILITY = (0.3, 0.85)
-COVERAGE_RADIUS = 0.006  # m
-SURFACE_SPACING = 0.004  # m
 MAX_SEEDS_PER_SCENE = 20  # seeds tried before giving up on finding a partly occluded target
-SPHERE, ELLIPSOID, CAPSULE = (
-    int(t) for t in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ELLIPSOID, mujoco.mjtGeom.mjGEOM_CAPSULE)
-)
+
+
+@dataclass
+class PolicyOutcome:
+    view: str  # "" when it took no second view
+    reason: str
+    gain: float  # of the chosen view, by the gain it was scored with
+    coverage_after: float
+    latency_ms: float  # the policy's decision: the gains (gain policies) and the choice
+    success: bool | None = None  # the grasp from the fused cloud (top: from the top view's)
+    success_last: bool | None = None  # the grasp from the chosen view's cloud alone
 
 
 @dataclass
@@ -45,93 +60,32 @@ class NbvSceneOutcome:
     seed: int
     target: int  # fruit index
     visibility: float  # of the target in the top view
-    view: str
-    gain: float
-    reason: str
     coverage_before: float
-    coverage_after: float
-    latency_ms: float  # gains of every candidate and the choice
-    success_without_nbv: bool | None = None
-    success_with_nbv: bool | None = None
+    list_view: str  # the view the predefined order takes
+    gains: dict[str, dict[str, float]] = field(default_factory=dict)  # gain -> candidate -> gain
+    gains_ms: dict[str, float] = field(default_factory=dict)  # gain -> time to score every candidate
+    policies: dict[str, PolicyOutcome] = field(default_factory=dict)
 
 
-def surface_samples(world, fruit: int, spacing: float = SURFACE_SPACING) -> np.ndarray:
-    """Points on the fruit's true surface in world, about `spacing` apart: its ellipsoid or
-    capsule geoms (the stem left out), without the parts inside another of its geoms."""
-    m, d = world.model, world.data
-    body = world.fruit_body_ids[fruit]
-    geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and not m.geom(g).name.endswith("/stem")]
-    pieces = []
-    for g in geoms:
-        local = _geom_surface(int(m.geom_type[g]), m.geom_size[g], spacing)
-        R, p = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g]
-        pts = local @ R.T + p
-        for h in geoms:
-            if h != g:
-                pts = pts[
-                    ~_inside(int(m.geom_type[h]), m.geom_size[h], d.geom_xmat[h].reshape(3, 3), d.geom_xpos[h], pts)
-                ]
-        pieces.append(pts)
-    return np.vstack(pieces)
+def policy_names(policies, gains, primary: str) -> list[str]:
+    """The policies run, `gain` scored with the primary gain and `gain:<name>` with each other."""
+    names = [p for p in POLICIES if p in policies]
+    if "gain" in policies:
+        names += [f"gain:{g}" for g in gains if g != primary]
+    return names
 
 
-def _unit_sphere(n: int) -> np.ndarray:
-    k = np.arange(n) + 0.5
-    z = 1 - 2 * k / n
-    phi = np.pi * (1 + 5**0.5) * k
-    r = np.sqrt(1 - z**2)
-    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
-
-
-def _geom_surface(gtype: int, size: np.ndarray, spacing: float) -> np.ndarray:
-    if gtype in (SPHERE, ELLIPSOID):
-        axes = np.full(3, size[0]) if gtype == SPHERE else size[:3]
-        area = 4 * np.pi * (np.prod(axes) ** (2 / 3))  # close enough for fruit-like ellipsoids
-        return _unit_sphere(max(int(area / spacing**2), 50)) * axes
-    if gtype == CAPSULE:
-        r, half = size[0], size[1]
-        n_ring = max(int(2 * np.pi * r / spacing), 8)
-        zs = np.arange(-half, half + 1e-9, spacing)
-        a = 2 * np.pi * np.arange(n_ring) / n_ring
-        side = np.column_stack(
-            [
-                np.repeat(r * np.cos(a)[None], len(zs), 0).ravel(),
-                np.repeat(r * np.sin(a)[None], len(zs), 0).ravel(),
-                np.repeat(zs, n_ring),
-            ]
-        )
-        cap = _unit_sphere(max(int(4 * np.pi * r**2 / spacing**2), 20)) * r
-        caps = np.vstack([cap[cap[:, 2] > 0] + [0, 0, half], cap[cap[:, 2] < 0] - [0, 0, half]])
-        return np.vstack([side, caps])
-    raise ValueError(f"no surface sampler for geom type {gtype}")
-
-
-def _inside(gtype, size, R, p, pts, shrink=1e-4) -> np.ndarray:
-    local = (pts - p) @ R
-    if gtype in (SPHERE, ELLIPSOID):
-        axes = np.full(3, size[0]) if gtype == SPHERE else size[:3]
-        return np.sum((local / (axes - shrink)) ** 2, axis=1) < 1.0
-    if gtype == CAPSULE:
-        z = np.clip(local[:, 2], -size[1], size[1])
-        return np.linalg.norm(local - np.column_stack([0 * z, 0 * z, z]), axis=1) < size[0] - shrink
-    return np.zeros(len(pts), bool)
-
-
-def coverage(surface: np.ndarray, observed: np.ndarray, radius: float = COVERAGE_RADIUS) -> float:
-    """Share of the surface samples with an observed point within `radius`."""
-    if len(observed) == 0 or len(surface) == 0:
-        return 0.0
-    dist, _ = cKDTree(observed).query(surface, distance_upper_bound=radius)
-    return float(np.mean(np.isfinite(dist)))
-
-
-def world_cloud(frame):
-    """The frame's registered cloud in world and in the camera frame."""
+def world_cloud(frame, target: int):
+    """The frame's registered cloud in world and the target's labels on it (its true mask, as
+    cloud_fusion labels them)."""
     from fruitpack import _core
 
-    points, _ = _core.CloudRegistration().process(frame.depth, frame.intrinsics.K)
+    K = frame.intrinsics.K
+    points, _ = _core.CloudRegistration().process(frame.depth, K)
+    gate = _core.CloudFusionOptions().label_depth_gate
+    labels = _core.labels_from_mask(points, K, (frame.instances == target + 1).astype(np.uint8), gate).astype(bool)
     T = frame.camera_pose
-    return points @ T[:3, :3].T + T[:3, 3], points
+    return points @ T[:3, :3].T + T[:3, 3], labels
 
 
 def pick_target(world, frame, visibility=VISIBILITY):
@@ -155,10 +109,17 @@ class NbvEvaluation:
         grasps: bool = False,
         generator: str | None = None,
         realism: str = "nominal",
+        policies=POLICIES,
+        gains=None,
     ):
         self.fruit = fruit
         self.realism = realism
         self.settings = settings or load_nbv_settings()
+        self.gains = list(gains) if gains else [self.settings.gain.method]
+        bad = [g for g in self.gains if g not in METHODS] + [p for p in policies if p not in POLICIES]
+        if bad:
+            raise ValueError(f"unknown gain or policy: {', '.join(bad)}")
+        self.policies = policy_names(policies, self.gains, self.settings.gain.method)
         self.views = views if views is not None else reachable_views(self.settings)
         self.grasps = grasps
         self.detector = None
@@ -174,9 +135,17 @@ class NbvEvaluation:
         world.settle()
         return world
 
+    def _score(self, planner: NextBestViewPlanner, gain: str, W: int, H: int, visited):
+        """(the choice of policy gain with this gain, candidate -> gain, ms)."""
+        s = self.settings
+        planner.settings = dataclasses.replace(s, policy="gain", gain=dataclasses.replace(s.gain, method=gain))
+        res = planner.choose(W, H, visited)
+        return res, dict(zip(res.names, (float(g) for g in res.gains))), res.latency_ms
+
     def run_scene(self, seed: int) -> NbvSceneOutcome | None:
         """The outcome on this seed, or None when its top view shows no fruit partly."""
         world = self._build(seed)
+        clouds = {}  # view -> (world cloud, frame) of the views rendered
         try:
             top = world.render("top_view", rng=np.random.default_rng(seed))
             picked = pick_target(world, top)
@@ -184,59 +153,83 @@ class NbvEvaluation:
                 return None
             target, vis = picked
             surface = surface_samples(world, target)
-            fusion = CloudFusion(self.settings.fusion_voxel, self.settings.fusion_history)
-            pts_w, pts_c = world_cloud(top)
-            from fruitpack.grasping.detection import target_flags
-
-            fusion.add(pts_w, target_flags(pts_c, top.instances == target + 1, top.intrinsics.K))
-            before_pts, before_flags = fusion.fused()
-            before = coverage(surface, before_pts[before_flags])
-
+            pts_w, top_flags = world_cloud(top, target)
+            before = coverage(surface, pts_w[top_flags])
+            T_cw = np.linalg.inv(top.camera_pose)
+            pts_c = pts_w @ T_cw[:3, :3].T + T_cw[:3, 3]
             K, W, H = top.intrinsics.K, top.intrinsics.width, top.intrinsics.height
             planner = NextBestViewPlanner(self.settings, self.views)
             planner.add_view(pts_c, top.camera_pose, K, top.instances, target + 1)
-            choice = planner.choose(W, H, [self.settings.initial_view])
-            if choice.view is None:
-                return NbvSceneOutcome(seed, target, vis, "", 0.0, choice.reason, before, before, choice.latency_ms)
-            view = choice.view
-            eye = view.pose[:3, 3]
-            world.set_view_camera(eye, eye + view.pose[:3, 2], "top_view")
-            nxt = world.render("top_view", rng=np.random.default_rng(seed + 1))
-            n_w, n_c = world_cloud(nxt)
-            fusion.add(n_w, target_flags(n_c, nxt.instances == target + 1, nxt.intrinsics.K))
-            after_pts, after_flags = fusion.fused()
-            out = NbvSceneOutcome(
-                seed,
-                target,
-                vis,
-                view.name,
-                float(choice.gains[choice.names.index(view.name)]),
-                choice.reason,
-                before,
-                coverage(surface, after_pts[after_flags]),
-                choice.latency_ms,
-            )
+            visited = [self.settings.initial_view]
+            names = [v.name for v in self.views]
+            out = NbvSceneOutcome(seed, target, vis, before, "")
+            chosen = {}  # policy -> (view name or "", reason, gain, ms)
+            for gain in self.gains:
+                res, scores, ms = self._score(planner, gain, W, H, visited)
+                out.gains[gain], out.gains_ms[gain] = scores, ms
+                out.list_view = res.list_view or ""
+                key = "gain" if gain == self.settings.gain.method else f"gain:{gain}"
+                if key in self.policies:
+                    view = res.view.name if res.view else ""
+                    chosen[key] = (view, res.reason, scores.get(view, 0.0), ms)
+            primary = out.gains.get(self.settings.gain.method, next(iter(out.gains.values())))
+            rng = np.random.default_rng(seed)
+            for policy in ("top", "list", "random"):
+                if policy in self.policies:
+                    t0 = time.perf_counter()
+                    c = choose_view(names, None, self.settings.min_gain, visited, policy, rng)
+                    ms = (time.perf_counter() - t0) * 1e3
+                    view = "" if c.index is None else names[c.index]
+                    chosen[policy] = (view, c.reason, primary.get(view, 0.0), ms)
+            poses = {v.name: v.pose for v in self.views}
+            for policy in self.policies:
+                view, reason, g, ms = chosen[policy]
+                if view and view not in clouds:
+                    eye = poses[view][:3, 3]
+                    world.set_view_camera(eye, eye + poses[view][:3, 2], "top_view")
+                    frame = world.render("top_view", rng=np.random.default_rng(seed + 1))
+                    n_w, flags = world_cloud(frame, target)
+                    fused, fused_flags = self._fuse([(pts_w, top_flags), (n_w, flags)])
+                    clouds[view] = ((n_w, flags), frame, coverage(surface, fused[fused_flags]))
+                after = clouds[view][2] if view else before
+                out.policies[policy] = PolicyOutcome(view, reason, g, after, ms)
         finally:
             world.close()
         if self.grasps:
-            out.success_without_nbv = self._trial(seed, target, [pts_w], top)
-            out.success_with_nbv = self._trial(seed, target, [pts_w, n_w], nxt)
+            trials = {}
+            for p in out.policies.values():
+                if not p.view:
+                    key = ("top",)
+                    if key not in trials:
+                        trials[key] = self._trial(seed, target, [(pts_w, top_flags)], top)
+                    p.success = trials[key]
+                    continue
+                own, frame, _ = clouds[p.view]
+                for key, cl in (((p.view, "fused"), [(pts_w, top_flags), own]), ((p.view, "last"), [own])):
+                    if key not in trials:
+                        trials[key] = self._trial(seed, target, cl, frame)
+                p.success, p.success_last = trials[(p.view, "fused")], trials[(p.view, "last")]
         return out
 
+    def _fuse(self, clouds):
+        """(points, target flags) of labelled world clouds merged as cloud_fusion merges them."""
+        s = self.settings
+        fusion = CloudFusion(s.fusion_voxel, s.fusion_history, *s.fusion_outliers)
+        for points, labels in clouds:
+            fusion.add(points, labels)
+        return fusion.fused()
+
     def _trial(self, seed: int, target: int, clouds, last) -> bool:
-        """The best grasp on the target from the fused `clouds` (registered, in world), expressed
-        in the last frame's camera (whose true mask tells the detector the target), tried on a
-        fresh copy of the scene."""
-        fusion = CloudFusion(self.settings.fusion_voxel, self.settings.fusion_history)
-        for points in clouds:
-            fusion.add(points)
-        pts_w, _ = fusion.fused()
+        """The best grasp on the target from the merged labelled `clouds` (registered, in world),
+        as the loop asks for it: in the last frame's camera, the labels naming the target's
+        points; tried on a fresh copy of the scene."""
+        pts_w, flags = self._fuse(clouds)
         T_cw = np.linalg.inv(last.camera_pose)
         pts_c = pts_w @ T_cw[:3, :3].T + T_cw[:3, 3]
         instances = last.instances.astype(np.uint8)
         if not np.any(instances == target + 1):
             return False
-        det = self.detector.detect(pts_c, last.intrinsics.K, instances, target + 1, last.camera_pose)
+        det = self.detector.detect(pts_c, last.intrinsics.K, instances, target + 1, last.camera_pose, flags)
         if not det.success:
             return False
         from fruitpack.evaluation.grasp_trial import FreeHandTrial
@@ -249,6 +242,62 @@ class NbvEvaluation:
             world.close()
 
 
+def _rate(flags) -> tuple[float | None, list[float] | None, int]:
+    flags = [bool(f) for f in flags if f is not None]
+    n = len(flags)
+    return (sum(flags) / n if n else None), wilson_interval(sum(flags), n), n
+
+
+def summarise(outcomes: list[NbvSceneOutcome], grasps: bool) -> dict:
+    """Per policy: coverage gain, grasp success (Wilson 95 %), latency, the views it took; the
+    paired differences of `gain` against `list` (coverage) and `top` (grasp success), the same
+    scenes on both sides; fused against last-view-only grasps on the views `gain` took."""
+    names = list(outcomes[0].policies) if outcomes else []
+    policies = {}
+    for name in names:
+        ps = [o.policies[name] for o in outcomes]
+        rate, ci, n = _rate(p.success for p in ps) if grasps else (None, None, 0)
+        policies[name] = {
+            "coverage_gain": float(np.mean([p.coverage_after - o.coverage_before for p, o in zip(ps, outcomes)])),
+            "coverage_after": float(np.mean([p.coverage_after for p in ps])),
+            "grasp_success": rate,
+            "grasp_success_ci95": ci,
+            "trials": n,
+            "latency_ms": float(np.mean([p.latency_ms for p in ps])),
+            "chose_other_share": float(np.mean([p.view != o.list_view for p, o in zip(ps, outcomes)])),
+            "views": dict(Counter(p.view or "-" for p in ps).most_common()),
+        }
+    paired = {"scenes": len(outcomes)}
+    if {"gain", "list"} <= set(names):
+        d, ci = paired_difference(
+            [o.policies["gain"].coverage_after for o in outcomes], [o.policies["list"].coverage_after for o in outcomes]
+        )
+        paired.update(gain_minus_list_coverage=d, gain_minus_list_coverage_ci95=ci)
+    if grasps and {"gain", "top"} <= set(names):
+        d, ci = paired_difference(
+            [float(o.policies["gain"].success) for o in outcomes], [float(o.policies["top"].success) for o in outcomes]
+        )
+        paired.update(gain_minus_top_success=d, gain_minus_top_success_ci95=ci)
+    fused_vs_last = None
+    if grasps and "gain" in names:
+        both = [o.policies["gain"] for o in outcomes if o.policies["gain"].view]
+        if both:
+            d, ci = paired_difference([float(p.success) for p in both], [float(p.success_last) for p in both])
+            fused_vs_last = {
+                "fused_success": _rate(p.success for p in both)[0],
+                "fused_success_ci95": _rate(p.success for p in both)[1],
+                "last_success": _rate(p.success_last for p in both)[0],
+                "last_success_ci95": _rate(p.success_last for p in both)[1],
+                "scenes": len(both),
+                "fused_minus_last": d,
+                "fused_minus_last_ci95": ci,
+            }
+    gains_ms = {
+        g: float(np.mean([o.gains_ms[g] for o in outcomes])) for g in (outcomes[0].gains_ms if outcomes else {})
+    }
+    return {"policies": policies, "paired": paired, "fused_vs_last": fused_vs_last, "gains_ms": gains_ms}
+
+
 def evaluate(
     fruit: str,
     scenes: int,
@@ -257,10 +306,12 @@ def evaluate(
     out: Path | None = None,
     settings: NbvSettings | None = None,
     realism: str = "nominal",
+    policies=POLICIES,
+    gains=None,
 ) -> dict:
     from fruitpack.sim.realism import provenance
 
-    ev = NbvEvaluation(fruit, settings, grasps=grasps, realism=realism)
+    ev = NbvEvaluation(fruit, settings, grasps=grasps, realism=realism, policies=policies, gains=gains)
     outcomes: list[NbvSceneOutcome] = []
     s = seed
     progress = tqdm(total=scenes, desc=f"eval-nbv {fruit}", file=sys.stderr)
@@ -277,26 +328,31 @@ def evaluate(
             continue
         outcomes.append(o)
         progress.update(1)
-        progress.set_postfix(gain=f"{np.mean([x.coverage_after - x.coverage_before for x in outcomes]):+.3f}")
+        progress.set_postfix(
+            {
+                p: f"{np.mean([x.policies[p].coverage_after - x.coverage_before for x in outcomes]):+.3f}"
+                for p in o.policies
+            }
+        )
     progress.close()
-    before = float(np.mean([o.coverage_before for o in outcomes]))
-    after = float(np.mean([o.coverage_after for o in outcomes]))
-    result = {
-        "fruit": fruit,
-        "scenes": scenes,
-        "seed": seed,
-        "seeds_used": [o.seed for o in outcomes],
-        "coverage_before": before,
-        "coverage_after": after,
-        "coverage_gain": after - before,
-        "success_with_nbv": float(np.mean([o.success_with_nbv for o in outcomes])) if grasps else None,
-        "success_without_nbv": float(np.mean([o.success_without_nbv for o in outcomes])) if grasps else None,
-        "latency_ms": float(np.mean([o.latency_ms for o in outcomes])),
-        "views": {v: sum(o.view == v for o in outcomes) for v in sorted({o.view for o in outcomes})},
-        "above_min_gain": int(sum("best gain" in o.reason for o in outcomes)),
-        "settings": {**asdict(ev.settings.gain), "min_gain": ev.settings.min_gain},
+    result = summarise(outcomes, grasps)
+    main = "gain" if "gain" in ev.policies else ev.policies[-1]
+    top = result["policies"].get("top", {})
+    result.update(
+        fruit=fruit,
+        scenes=scenes,
+        seed=seed,
+        seeds_used=[o.seed for o in outcomes],
+        coverage_before=float(np.mean([o.coverage_before for o in outcomes])),
+        coverage_after=result["policies"][main]["coverage_after"],
+        coverage_gain=result["policies"][main]["coverage_gain"],
+        success_with_nbv=result["policies"][main]["grasp_success"],
+        success_without_nbv=top.get("grasp_success"),
+        latency_ms=result["policies"][main]["latency_ms"],
+        above_min_gain=int(sum("best gain" in o.policies[main].reason for o in outcomes)),
+        settings={**asdict(ev.settings.gain), "min_gain": ev.settings.min_gain, "gains": ev.gains},
         **provenance(realism),
-    }
+    )
     if out is not None:
         write_results(out, f"eval_nbv_{fruit}", outcomes, result)
         plot_outcomes(out / f"eval_nbv_{fruit}.png", outcomes, result)
@@ -304,34 +360,37 @@ def evaluate(
 
 
 def plot_outcomes(path: Path, outcomes: list[NbvSceneOutcome], result: dict) -> None:
-    """Coverage before and after the chosen view per scene, and the gain against what it added."""
+    """Per policy, the coverage added (mean and 95 % interval over scenes) and the grasp
+    success (Wilson 95 %); and per scene, gain's coverage against list's."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8))
-    k = np.arange(len(outcomes))
-    a.bar(k, [o.coverage_before for o in outcomes], color="0.6", label="top view")
-    a.bar(
-        k,
-        [o.coverage_after - o.coverage_before for o in outcomes],
-        bottom=[o.coverage_before for o in outcomes],
-        color="tab:green",
-        label="+ chosen view",
-    )
-    a.set_xticks(k, [str(o.seed) for o in outcomes], rotation=90, fontsize=6)
-    a.set_xlabel("scene seed")
-    a.set_ylabel("share of the target's true surface seen")
-    a.set_title(f"{result['fruit']}: {result['coverage_before']:.3f} -> {result['coverage_after']:.3f}")
-    a.legend(fontsize=8)
-    b.scatter([o.gain for o in outcomes], [o.coverage_after - o.coverage_before for o in outcomes], s=12)
-    b.axvline(result["settings"]["min_gain"], color="tab:red", lw=0.8, label="minimum gain")
-    b.set_xlabel(
-        f"gain of the chosen view ({result['settings']['method']}, over {result['settings']['normalisation']})"
-    )
-    b.set_ylabel("coverage added")
-    b.legend(fontsize=8)
+    names = list(result["policies"])
+    fig, (a, b, c) = plt.subplots(1, 3, figsize=(14, 4))
+    for k, name in enumerate(names):
+        added = np.array([o.policies[name].coverage_after - o.coverage_before for o in outcomes])
+        half = 1.96 * added.std(ddof=1) / np.sqrt(len(added)) if len(added) > 1 else 0.0
+        a.bar(k, added.mean(), yerr=half, color="tab:green" if name.startswith("gain") else "0.6", capsize=3)
+        p = result["policies"][name]
+        if p["grasp_success"] is not None:
+            lo, hi = p["grasp_success_ci95"]
+            b.bar(k, p["grasp_success"], yerr=[[p["grasp_success"] - lo], [hi - p["grasp_success"]]], capsize=3)
+    for ax, label in ((a, "coverage added (share of the true surface)"), (b, "grasp success")):
+        ax.set_xticks(range(len(names)), names, rotation=30, fontsize=8)
+        ax.set_ylabel(label)
+    a.set_title(f"{result['fruit']}, {len(outcomes)} scenes, top view {result['coverage_before']:.3f}")
+    b.set_title("free-hand trial of the best grasp on the target")
+    if {"gain", "list"} <= set(names):
+        x = [o.policies["list"].coverage_after for o in outcomes]
+        y = [o.policies["gain"].coverage_after for o in outcomes]
+        c.scatter(x, y, s=10)
+        c.plot([0, 1], [0, 1], color="0.5", lw=0.8)
+        c.set_xlabel("coverage after the list's view")
+        c.set_ylabel("coverage after gain's view")
+        d, ci = result["paired"]["gain_minus_list_coverage"], result["paired"]["gain_minus_list_coverage_ci95"]
+        c.set_title(f"gain - list: {d:+.3f} [{ci[0]:+.3f}, {ci[1]:+.3f}]")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

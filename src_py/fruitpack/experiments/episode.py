@@ -17,7 +17,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from fruitpack import paths
-from fruitpack.loop.metrics import damage_counts, summarise, with_damage, with_truth
+from fruitpack.loop.metrics import damage_counts, summarise, unattempted, with_damage, with_truth
 from fruitpack.sim.realism import provenance
 
 EPISODE_FILES = (
@@ -52,20 +52,15 @@ def summarise_episode(
     count: int,
     seed: int,
     wall_s: float,
-    unattempted_planner_calls: int = 0,
-    unattempted_planner_reached: int = 0,
+    after_last: dict | None = None,
 ) -> dict:
     """SPEC's metrics of one scene. Where the recorder's truth exists, `clearance` is the fruit
     the sim finds in tray cells over the fruit present, and the damage figures are its largest
     grip forces and impacts (fruitpack.sim.damage)."""
-    m = summarise(attempts, count, unattempted_planner_calls, unattempted_planner_reached)
+    after_last = unattempted([after_last or {}])
+    m = summarise(attempts, count, after_last)
     m.update(
-        fruit=fruit,
-        count=count,
-        scenes=[{"fruit": fruit, "count": count, "seed": seed}],
-        wall_s=wall_s,
-        unattempted_planner_calls=unattempted_planner_calls,
-        unattempted_planner_reached=unattempted_planner_reached,
+        fruit=fruit, count=count, scenes=[{"fruit": fruit, "count": count, "seed": seed}], wall_s=wall_s, **after_last
     )
     final = truth[-1]["fruit"] if truth else []
     if final:
@@ -231,16 +226,7 @@ def run_episode(
     truth = read_jsonl(out / "truth.jsonl")
     end = [t for t in truth if t.get("event") == "end"]
     last = end[-1]["summary"] if end else {}
-    summary = summarise_episode(
-        lines,
-        truth,
-        fruit,
-        count,
-        seed,
-        wall,
-        last.get("unattempted_planner_calls", 0),
-        last.get("unattempted_planner_reached", 0),
-    )
+    summary = summarise_episode(lines, truth, fruit, count, seed, wall, last)
     summary["scenes"][0]["layout"] = layout
     summary.update(stamp)
     summary["finished"] = bool(end)

@@ -31,7 +31,7 @@ from tqdm import tqdm
 
 from fruitpack.datasets import TRAINING_SEED_START
 from fruitpack.experiments.episode import read_jsonl, run_episode
-from fruitpack.loop.metrics import merge_damage, summarise, with_damage, with_truth
+from fruitpack.loop.metrics import merge_damage, summarise, unattempted, with_damage, with_truth
 from fruitpack.paths import code_version
 from fruitpack.sim.realism import check_realism, provenance
 
@@ -280,12 +280,7 @@ class Experiment:
                 done.append(s)
         present = self.spec.count * len(done)
         wall = sum(s.get("wall_s", 0.0) for s in done)
-        m = summarise(
-            lines,
-            present,
-            sum(s.get("unattempted_planner_calls", 0) for s in done),
-            sum(s.get("unattempted_planner_reached", 0) for s in done),
-        )
+        m = summarise(lines, present, unattempted(done))
         if done and all("placed_in_cells" in s for s in done):
             with_truth(m, sum(s["placed_in_cells"] for s in done))
             for key in ("left_in_crate", "dropped_outside", "cells_shared"):

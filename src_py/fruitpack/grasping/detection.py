@@ -109,9 +109,19 @@ class GraspDetector:
         self.count_fn = count_fn
 
     def detect(
-        self, points: np.ndarray, K: np.ndarray, instances: np.ndarray, target_id: int, T_world_cam: np.ndarray
+        self,
+        points: np.ndarray,
+        K: np.ndarray,
+        instances: np.ndarray,
+        target_id: int,
+        T_world_cam: np.ndarray,
+        target_points: np.ndarray | None = None,
     ) -> Detection:
+        """target_points: with a target_id, which points are its (a fused cloud's labels, which
+        carry the target's points seen from earlier views); else those projecting into its mask."""
         points = np.asarray(points, float).reshape(-1, 3)
+        if target_points is not None and (not target_id or np.shape(target_points) != (len(points),)):
+            return Detection(False, "target points need a target id and one flag per point")
         if len(points) == 0:
             return Detection(False, "the cloud is empty")
         bad = int(np.count_nonzero(~np.all(np.isfinite(points), axis=1)))
@@ -123,7 +133,7 @@ class GraspDetector:
         if target_id != 0:
             if not np.any(instances == target_id):
                 return Detection(False, f"unknown target id {target_id} (the segmentation has {n_instances} instances)")
-            return self._detect_one(points, K, instances, target_id, T_world_cam)
+            return self._detect_one(points, K, instances, target_id, T_world_cam, target_points)
         order = by_exposure(instances)
         if not order:
             return Detection(False, "the segmentation found no fruit")
@@ -158,8 +168,12 @@ class GraspDetector:
             candidates,
         )
 
-    def _detect_one(self, points, K, instances, target_id, T_world_cam) -> Detection:
-        flags = target_flags(points, instances == target_id, K)
+    def _detect_one(self, points, K, instances, target_id, T_world_cam, target_points=None) -> Detection:
+        flags = (
+            target_flags(points, instances == target_id, K)
+            if target_points is None
+            else np.asarray(target_points, bool)
+        )
         if flags.sum() < self.min_target_points:
             return Detection(
                 False,

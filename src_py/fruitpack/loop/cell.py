@@ -3,8 +3,8 @@ simulation, or a test's scripted cell), and the `Grasp` candidates it hands the 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 
 
 @dataclass
@@ -17,6 +17,27 @@ class Grasp:
     position: Sequence[float] | None = None  # world x, y, z of the grasp (cells that know it)
 
 
+@dataclass(frozen=True)
+class ViewPick:
+    """A next-best-view choice: the view, and for the record what the predefined order would
+    have taken, the policy, its reason and every candidate's gain."""
+
+    view: str
+    list_view: str | None = None
+    policy: str = ""
+    reason: str = ""
+    gains: Mapping[str, float] = field(default_factory=dict)
+
+    def record(self) -> dict:
+        return {
+            "view": self.view,
+            "list_view": self.list_view,
+            "policy": self.policy,
+            "reason": self.reason,
+            "gains": {k: round(float(g), 4) for k, g in self.gains.items()},
+        }
+
+
 class PickingCell:
     """Each method returns its result or raises StepFailed (fruitpack.loop.errors); the loop
     runs each under the state's timeout."""
@@ -25,6 +46,10 @@ class PickingCell:
     # Where the arm goes when no view can be reached from where it is; then the views are tried
     # once more from there. None: the loop ends ("no view could be used").
     recovery_view: str | None = None
+
+    def begin_look(self) -> None:
+        """A look (one pass over the views) starts: what the cell sensed before is forgotten (a
+        nudge or a pick since may have moved the fruit)."""
 
     def go_to_view(self, view: str) -> None:
         raise NotImplementedError
@@ -41,7 +66,7 @@ class PickingCell:
     def grasps(self, observation, segmentation) -> list[Grasp]:
         raise NotImplementedError  # best first
 
-    def next_view(self, observation, segmentation, visited: Sequence[str]) -> str | None:
+    def next_view(self, observation, segmentation, visited: Sequence[str]) -> ViewPick | None:
         """The view to look from next after this one gave nothing to pick (next-best-view), or
         None for the predefined order; `visited` are this cycle's views so far, oldest first."""
         return None

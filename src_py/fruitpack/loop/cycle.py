@@ -38,10 +38,15 @@ class Cycle:
     nudge_on: tuple | None = None  # (observation, segmentation) of the first view that segmented fruit
     nudges: list[object] = field(default_factory=list)  # the plans of its nudges, oldest first
     views_before: int = 0  # views of its looks before the current one
+    nbv: list[dict] = field(default_factory=list)  # its next-best-view steps (ViewPick.record), oldest first
 
     def take_calls(self) -> tuple[int, int]:
         calls, reached, self.calls, self.reached = self.calls, self.reached, 0, 0
         return calls, reached
+
+    def take_nbv(self) -> list[dict]:
+        steps, self.nbv = self.nbv, []
+        return steps
 
 
 @dataclass

@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fruitpack.loop.cell import ViewPick
+
 # Plan kinds, as fruitpack_msgs/PlanTrajectory names them.
 VIEWPOINT, GRASP, DISPOSE, RETURN, PUSH = "viewpoint", "grasp", "dispose", "return", "push"
 
@@ -74,6 +76,17 @@ class GraspAnswer:
     scores: list[float] = field(default_factory=list)
     widths: list[float] = field(default_factory=list)  # m, the opening each is approached at
     best: tuple[np.ndarray, float] | None = None  # (pose, width) when no candidate list came
+
+
+@dataclass
+class FusedView:
+    """cloud_fusion's answer: the cycle's views merged (in this view's camera frame, the
+    target's points labelled), the target's id in this view (0: not seen), views merged."""
+
+    cloud: object
+    target: int
+    views: int
+    target_points: int
 
 
 @dataclass
@@ -148,13 +161,19 @@ class CellIO:
     def segment(self, obs: Observation) -> Segmentation:
         raise NotImplementedError
 
-    def detect_grasps(self, obs: Observation, seg: Segmentation) -> GraspAnswer:
+    def fuse_views(self, obs: Observation, seg: Segmentation, target: int, reset: bool) -> FusedView:
+        """This view added to the cycle's fused cloud (`reset`: the cycle's first view; `target`:
+        its id in this view, 0 = the one the fused target points fall on)."""
+        raise NotImplementedError
+
+    def detect_grasps(self, obs: Observation, seg: Segmentation, fused: FusedView | None = None) -> GraspAnswer:
+        """Grasps from this view's cloud, or from the fused cloud on its target."""
         raise NotImplementedError
 
     def next_best_view(
         self, obs: Observation, seg: Segmentation, target: int, visited: Sequence[str], first: bool
-    ) -> tuple[str, np.ndarray | None, str]:
-        """(view, camera pose in world, reason); view "" when none is chosen."""
+    ) -> tuple[ViewPick | None, np.ndarray | None]:
+        """(the choice, the camera pose in world at its view); (None, None) when none is chosen."""
         raise NotImplementedError
 
     # what an operator sees

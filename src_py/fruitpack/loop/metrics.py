@@ -9,7 +9,7 @@ Wilson 95 % interval as `<rate>_ci95`."""
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 from fruitpack.stats import wilson_interval
 
@@ -51,30 +51,42 @@ def add_intervals(m: dict) -> dict:
         "grasp_feasibility": (m["planner_reached"], m["planner_calls"]),
         "grasp_plan_acceptance": (min(m["attempts"], m["planner_calls"]), m["planner_calls"]),
     }
+    if "nbv_chose_other" in m:
+        counts["nbv_chose_other_share"] = (m["nbv_chose_other"], m["nbv_named"])
     for key, (k, n) in counts.items():
         m[f"{key}_ci95"] = wilson_interval(k, n)
     return m
 
 
-def summarise(
-    attempts: Sequence[dict],
-    fruit_present: int,
-    unattempted_planner_calls: int = 0,
-    unattempted_planner_reached: int = 0,
-) -> dict:
+def unattempted(summaries: Sequence[Mapping]) -> dict:
+    """What the loops of these summaries (or LoopResults' dicts) did after their last attempt:
+    planner calls, of them reached, next-best-view steps (the summary keys, summed)."""
+    return {
+        "unattempted_planner_calls": sum(s.get("unattempted_planner_calls", 0) for s in summaries),
+        "unattempted_planner_reached": sum(s.get("unattempted_planner_reached", 0) for s in summaries),
+        "unattempted_nbv": [step for s in summaries for step in s.get("unattempted_nbv", [])],
+    }
+
+
+def summarise(attempts: Sequence[dict], fruit_present: int, after_last: Mapping | None = None) -> dict:
     """SPEC's metrics from attempts.jsonl lines. `trials` are the lines whose gripper closed;
     lines whose approach failed count as attempts and towards grasp_feasibility (their plan
-    was reached), which also counts the planner calls after the last line, which led to none.
+    was reached), which also counts the planner calls after the last line, which led to none
+    (`after_last`, as `unattempted` gives it; next-best-view steps likewise).
     `grasp_feasibility` is SPEC's (grasps the planner reached, over grasps sent);
     `grasp_plan_acceptance` is the share the planner also found collision-free and straight on
     the approach: one plan per line, the one executed. `placed` is the loop's own count; where
     the sim's truth is known, `with_truth` makes the rates count the fruit found in cells."""
     lines = list(attempts)
+    u = unattempted([after_last or {}])
     trials = [a for a in lines if a.get("closed", True)]
     n = len(trials)
     placed = sum(a["placed"] for a in lines)
-    sent = sum(a.get("planner_calls", a["candidates_tried"]) for a in lines) + unattempted_planner_calls
-    reached = sum(a.get("planner_reached", 1) for a in lines) + unattempted_planner_reached
+    sent = sum(a.get("planner_calls", a["candidates_tried"]) for a in lines) + u["unattempted_planner_calls"]
+    reached = sum(a.get("planner_reached", 1) for a in lines) + u["unattempted_planner_reached"]
+    nbv = [step for a in lines for step in a.get("nbv", [])] + u["unattempted_nbv"]
+    named = [step for step in nbv if step.get("list_view")]
+    other = sum(step["view"] != step["list_view"] for step in named)
     outcomes = Counter(outcome(a) for a in lines)
     failures = {r: outcomes.get(r, 0) for r in FAILURES}
     failures.update({r: c for r, c in outcomes.items() if r != "placed" and r not in failures})
@@ -99,6 +111,12 @@ def summarise(
         "perception_latency_ms": sum(a.get("perception_ms", 0.0) for a in lines) / len(lines) if lines else None,
         # Nudges followed by an attempt; None for attempts logged before the loop had nudges.
         "nudges": sum(a.get("nudges", 0) for a in lines) if any("nudges" in a for a in lines) else None,
+        # Next-best-view steps, and the share whose view differs from the one the candidates'
+        # predefined order would have taken (of the steps that name it).
+        "nbv_steps": len(nbv),
+        "nbv_chose_other_share": _ratio(other, len(named)),
+        "nbv_chose_other": other,
+        "nbv_named": len(named),
         # Guarded motions that ended on contact, by kind (the approach, the descent into a cell).
         "contact_stops": dict(Counter(k for a in lines for k in a.get("contact_stops", []))),
     }

@@ -150,7 +150,8 @@ class PickingLoop:
         self._enter(State.DONE, stop_reason)
         self.steps.close()
         calls, reached = self._cycle.take_calls() if self._cycle else (0, 0)
-        return LoopResult(attempts, placed, stop_reason, time.time() - t_start, calls, reached)
+        nbv = self._cycle.take_nbv() if self._cycle else []
+        return LoopResult(attempts, placed, stop_reason, time.time() - t_start, calls, reached, nbv)
 
     def _one_cycle(self, index: int, used_cells: set) -> tuple[Attempt | None, str]:
         """One attempt, or None and the reason the loop ends."""
@@ -226,6 +227,7 @@ class PickingLoop:
     def _look(self, cycle: Cycle, used_cells: set, views: ViewQueue) -> Look:
         """The views in turn until one gives a feasible grasp plan."""
         c, rules = self.cell, self.rules
+        c.begin_look()
         unreachable = 0  # views whose motion failed
         failures = []  # views that could not be looked at or asked (not "nothing graspable")
         for view, accept_weak in views:
@@ -314,11 +316,13 @@ class PickingLoop:
         if obs is None or seg is None or views.nbv_left <= 0:
             return
         try:
-            chosen = self._step(State.NEXT_BEST_VIEW, self.cell.next_view, obs, seg, list(views.visited))
+            pick = self._step(State.NEXT_BEST_VIEW, self.cell.next_view, obs, seg, list(views.visited))
         except StepFailed as e:
             self._enter(State.GO_TO_VIEW, f"next-best-view failed ({e}): the predefined views")
             return
-        views.insert_next(chosen)
+        if pick is not None:
+            self._cycle.nbv.append(pick.record())
+            views.insert_next(pick.view)
 
     def _plan_dispose(self, free: Sequence[int]):
         """The dispose into the first free cell the planner can reach (a transfer that would carry
@@ -390,6 +394,7 @@ class PickingLoop:
             cell_tried=cell_tried,
             contact_stops=list(c.take_contact_stops()),
             grasp_position=None if grasp.position is None else [float(v) for v in grasp.position],
+            nbv=cycle.take_nbv(),
         )
 
 

@@ -43,6 +43,7 @@ class Attempt:
     cell_tried: int | None = None
     grasp_position: list[float] | None = None  # world x, y, z of the grasp, where the cell gave it
     contact_stops: list[str] = field(default_factory=list)  # guarded motions ended by contact ("grasp", "dispose")
+    nbv: list[dict] = field(default_factory=list)  # next-best-view steps since the last attempt (ViewPick.record)
 
 
 @dataclass
@@ -53,6 +54,15 @@ class LoopResult:
     wall_s: float
     unattempted_planner_calls: int = 0  # sent after the last attempt, none feasible
     unattempted_planner_reached: int = 0  # of them, reached but refused (collision, crooked approach)
+    unattempted_nbv: list[dict] = field(default_factory=list)  # next-best-view steps after the last attempt
+
+    def after_last(self) -> dict:
+        """What the loop did after its last attempt, under the summary's keys."""
+        return {
+            "unattempted_planner_calls": self.unattempted_planner_calls,
+            "unattempted_planner_reached": self.unattempted_planner_reached,
+            "unattempted_nbv": list(self.unattempted_nbv),
+        }
 
 
 class AttemptLog:

@@ -16,7 +16,7 @@ import numpy as np
 from fruitpack.grasping.detection import by_exposure
 from fruitpack.loop import io
 from fruitpack.loop.arm import TCP_FRAME, recover_from_reflex, settled_pose
-from fruitpack.loop.cell import Grasp, PickingCell
+from fruitpack.loop.cell import Grasp, PickingCell, ViewPick
 from fruitpack.loop.errors import DependencyDown, NothingGraspable, ReflexStop, StepFailed
 from fruitpack.loop.nudge import first_feasible_nudge, nudges_in_view
 from fruitpack.loop.settings import RELEASE_YAW_ALTERNATIVES_DEG, LoopSettings, is_held, pose_offset, release_poses
@@ -66,6 +66,7 @@ class RobotCell(PickingCell):
         self.planner_calls = self.planner_feasible = 0
         self.nbv_poses: dict[str, np.ndarray] = {}  # views next_best_view chose -> camera pose in world
         self.dispose_cut_short = False
+        self._fuse_first = True  # the next view starts the look's fused cloud
 
     # ------------------------------------------------------------ poses
     def settled_pose(self, frame: str) -> np.ndarray:
@@ -265,8 +266,32 @@ class RobotCell(PickingCell):
         self.io.show_cells(self.all_cells, self.filled)
 
     # ------------------------------------------------------------ grasping
+    def begin_look(self) -> None:
+        self._fuse_first = True
+
+    def _fused(self, obs: io.Observation, seg: io.Segmentation) -> io.FusedView | None:
+        """This view added to the cycle's fused cloud; from the second view on, the fused cloud
+        when it shows the target (the first view's most exposed fruit, the one next-best-view
+        looks for). A failed fusion leaves this view's cloud alone."""
+        if not self.s.fuse_views:
+            return None
+        order = by_exposure(seg.instances)
+        first = self._fuse_first
+        try:
+            fused = self.io.fuse_views(obs, seg, order[0] if first and order else 0, first)
+        except StepFailed as e:
+            log.warning("view fusion failed (%s): this view's cloud alone", e)
+            return None
+        self._fuse_first = False
+        return fused if fused.views >= 2 and fused.target else None
+
     def grasps(self, obs: io.Observation, seg: io.Segmentation) -> list[Grasp]:
-        res = self.io.detect_grasps(obs, seg)
+        fused = self._fused(obs, seg)
+        res = self.io.detect_grasps(obs, seg, fused) if fused is not None else None
+        if res is not None and not res.success:
+            log.info("no grasp on the fused target %d (%s): this view's cloud", fused.target, res.message)
+        if res is None or not res.success:
+            res = self.io.detect_grasps(obs, seg)
         if not res.success:
             raise (NothingGraspable if NOTHING_FOUND.search(res.message) else StepFailed)(f"no grasp: {res.message}")
         T = obs.T_world_camera
@@ -279,18 +304,16 @@ class RobotCell(PickingCell):
             out.append(Grasp(int(res.target), 1.0, (T_grasp, float(res.best[1])), T_grasp[:3, 3]))
         return out
 
-    def next_view(self, obs: io.Observation, seg: io.Segmentation, visited) -> str | None:
+    def next_view(self, obs: io.Observation, seg: io.Segmentation, visited) -> ViewPick | None:
         """next_best_view's choice for the most exposed fruit of this view (none segmented: no
         target, the next candidate in its list); the fused cloud starts anew with a cycle."""
         order = by_exposure(seg.instances)
-        view, pose, reason = self.io.next_best_view(
-            obs, seg, order[0] if order else 0, list(visited), len(visited) == 1
-        )
-        if not view:
+        pick, pose = self.io.next_best_view(obs, seg, order[0] if order else 0, list(visited), len(visited) == 1)
+        if pick is None:
             return None
-        self.nbv_poses[view] = pose
-        log.info("next-best-view %s (%s)", view, reason)
-        return view
+        self.nbv_poses[pick.view] = pose
+        log.info("next-best-view %s (%s)", pick.view, pick.reason)
+        return pick
 
     def plan_grasp(self, grasp: Grasp):
         T, width = grasp.payload

@@ -37,6 +37,7 @@ class LoopSettings:
     view_angle_tolerance: float  # deg
     recovery_view: str = ""  # where the arm goes when no view is reachable from where it is ("": none)
     next_best_view: bool = True  # the next_best_view service is asked (rules.max_nbv_views is 0 without)
+    fuse_views: bool = False  # from a cycle's second view on, grasps come from its views merged (cloud_fusion)
     stop_force: float = 0.0  # N: the grasp approach and the descent into a cell stop on contact (0: unguarded)
     contact_back_off: float = 0.0  # m: an approach stopped on contact backs off this far before closing
     limits: dict[State, StepLimits] = field(default_factory=dict)
@@ -123,6 +124,7 @@ class LoopSettings:
             grip_force=force,
             grip_speed=speed,
             next_best_view=bool(cfg["next_best_view"]),
+            fuse_views=bool(cfg["fuse_views"]),
             stop_force=float(cfg["stop_force"]),
             contact_back_off=float(cfg["contact_back_off"]),
             view_position_tolerance=float(cfg["view_position_tolerance"]),

@@ -2,7 +2,7 @@
 
 from fruitpack.nbv.fusion import CloudFusion, voxel_downsample
 from fruitpack.nbv.gain import GainSettings, ViewGains, view_gains
-from fruitpack.nbv.policy import ViewChoice, choose_view
+from fruitpack.nbv.policy import POLICIES, ViewChoice, choose_view
 from fruitpack.nbv.settings import NbvSettings, load_nbv_settings
 from fruitpack.nbv.views import CandidateView, candidate_views, feasible_views, sphere_views
 
@@ -12,6 +12,7 @@ __all__ = [
     "GainSettings",
     "ViewGains",
     "view_gains",
+    "POLICIES",
     "ViewChoice",
     "choose_view",
     "NbvSettings",

@@ -32,7 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-METHODS = ("empty_pixels", "rear_side")
+PIXEL_METHODS = ("empty_pixels", "rear_side")
+VOXEL_METHODS = ("unknown_voxels", "rear_voxels")  # fruitpack.nbv.voxel_gain
+METHODS = PIXEL_METHODS + VOXEL_METHODS
 NORMALISATIONS = ("image", "box")
 NEAR = 0.05  # m: points nearer to a candidate camera than this are not projected
 MAX_HALF_SIDE = 3  # px: a point's square is at most 7 x 7 pixels
@@ -48,6 +50,9 @@ class GainSettings:
     depth_margin: float = 0.0  # m: with z_buffer, a point this far behind the target's centre still counts
     rear_depth: float = 0.02  # m: rear_side looks this far behind the seen surface
     rear_steps: int = 4  # layers of that space
+    region_margin: float = 0.03  # m: voxel gains: the grid pads the target's points by this
+    unknown_occupancy: float = 0.5  # voxel gains: the chance an unknown voxel stops a ray (Isler et al.)
+    ray_stride: int = 2  # voxel gains: a ray through every this-th pixel (at image_scale)
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -58,6 +63,8 @@ class GainSettings:
             raise ValueError(f"normalisation must be one of {NORMALISATIONS}, not '{self.normalisation}'")
         if not 0.0 < self.image_scale <= 1.0:
             raise ValueError(f"image_scale must be in (0, 1], not {self.image_scale}")
+        if not self.region_margin >= 0.0 or not 0.0 <= self.unknown_occupancy <= 1.0 or self.ray_stride < 1:
+            raise ValueError("voxel gains need region_margin >= 0, unknown_occupancy in [0, 1] and ray_stride >= 1")
         if not self.point_size > 0.0:
             raise ValueError(f"point_size must be positive, not {self.point_size}")
 
@@ -116,6 +123,8 @@ def view_gains(
     (z forward); K, width, height: the camera's intrinsics at full resolution; origin: the
     position in world of the camera that saw the target (rear_side needs it)."""
     s = settings or GainSettings()
+    if s.method not in PIXEL_METHODS:
+        raise ValueError(f"view_gains computes {PIXEL_METHODS}; {s.method} is fruitpack.nbv.voxel_gain's")
     points, target, views, K = _validate(points, target, views, K)
     rear = s.method == "rear_side"
     if rear and (origin is None or np.shape(origin) != (3,) or not np.isfinite(origin).all()):

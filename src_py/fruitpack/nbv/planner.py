@@ -12,10 +12,11 @@ import numpy as np
 
 from fruitpack.grasping.detection import target_flags
 from fruitpack.nbv.fusion import CloudFusion
-from fruitpack.nbv.gain import view_gains
+from fruitpack.nbv.gain import VOXEL_METHODS, view_gains
 from fruitpack.nbv.policy import choose_view
 from fruitpack.nbv.settings import NbvSettings
 from fruitpack.nbv.views import CandidateView
+from fruitpack.nbv.voxel_gain import voxel_gains
 
 TARGET_DEPTH_MARGIN = 0.01  # m, beyond the target's own depth extent (see target_in_view)
 
@@ -29,6 +30,8 @@ class NbvResult:
     fused_points: int
     target_points: int
     latency_ms: float  # the gains and the choice
+    list_view: str | None = None  # the view the predefined order would have taken
+    policy: str = "gain"
 
 
 def target_in_view(
@@ -56,6 +59,7 @@ class NextBestViewPlanner:
         self.views = list(views)
         self.fusion = CloudFusion(settings.fusion_voxel, settings.fusion_history)
         self._last = None  # (T_world_cam, K, mask, target depths) of the latest view with a target
+        self.rng = np.random.default_rng(settings.random_seed)  # policy random's
 
     def reset(self) -> None:
         self.fusion.clear()
@@ -75,7 +79,7 @@ class NextBestViewPlanner:
         points_cam = points_cam[np.isfinite(points_cam).all(axis=1)]
         T_world_cam = np.asarray(T_world_cam, float)
         world = points_cam @ T_world_cam[:3, :3].T + T_world_cam[:3, 3]
-        self.fusion.add(world)
+        self.fusion.add(world, T_world_cam=T_world_cam)
         self._last = None
         if target_id and instances is not None:
             mask = np.asarray(instances) == target_id
@@ -84,28 +88,30 @@ class NextBestViewPlanner:
                 self._last = (T_world_cam, np.asarray(K, float), mask, points_cam[own, 2])
 
     def choose(self, width: int, height: int, visited: Sequence[str]) -> NbvResult:
-        """The next view from the fused cloud; `width`, `height` with the K of add_view."""
+        """The next view from the fused cloud by the settings' policy; `width`, `height` with the
+        K of add_view. Every policy but `top` computes the candidates' gains, for the record."""
         names = [v.name for v in self.views]
         points, _ = self.fusion.fused()
+        policy = self.settings.policy
         t0 = time.perf_counter()
-        if self._last is None:
-            choice = choose_view(names, None, self.settings.min_gain, visited)
-            gains, n_target = np.zeros(len(names)), 0
-        else:
+        gains, n_target = np.zeros(len(names)), 0
+        if self._last is not None and policy != "top":
             T, K, mask, depths = self._last
             target = target_in_view(points, T, K, mask, depths)
             n_target = int(target.sum())
-            gains = view_gains(
-                points,
-                target,
-                np.array([v.pose for v in self.views]),
-                K,
-                width,
-                height,
-                self.settings.gain,
-                origin=T[:3, 3],
-            ).gains
-            choice = choose_view(names, gains, self.settings.min_gain, visited)
+            gains = self.gains(points, target, width, height)
+        detected = self._last is not None
+        choice = choose_view(names, gains if detected else None, self.settings.min_gain, visited, policy, self.rng)
         latency = (time.perf_counter() - t0) * 1e3
         view = None if choice.index is None else self.views[choice.index]
-        return NbvResult(view, choice.reason, names, gains, len(points), n_target, latency)
+        list_view = None if choice.list_index is None else names[choice.list_index]
+        return NbvResult(view, choice.reason, names, gains, len(points), n_target, latency, list_view, policy)
+
+    def gains(self, points: np.ndarray, target: np.ndarray, width: int, height: int) -> np.ndarray:
+        """Every candidate's gain for the target (flags over the fused `points`)."""
+        T, K = self._last[0], self._last[1]
+        poses = np.array([v.pose for v in self.views])
+        g = self.settings.gain
+        if g.method in VOXEL_METHODS:
+            return voxel_gains(self.fusion.view_clouds(), points[target], poses, K, width, height, g).gains
+        return view_gains(points, target, poses, K, width, height, g, origin=T[:3, 3]).gains

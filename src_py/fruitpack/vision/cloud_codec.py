@@ -78,3 +78,29 @@ def encode_xyz32(points: np.ndarray, point_field) -> dict:
         data=xyz.tobytes(),
         is_dense=bool(np.isfinite(xyz).all()),
     )
+
+
+UINT8 = 2
+
+
+def decode_labels(
+    fields: Sequence[tuple[str, int, int, int]], point_step: int, width: int, height: int, data: bytes
+) -> tuple[np.ndarray | None, str]:
+    """(N,) uint8 of a cloud's `label` field (cloud_fusion's: 1 = the target), or None and why
+    (no such field is not an error: the reason is empty)."""
+    by_name = {f[0]: f for f in fields}
+    if "label" not in by_name:
+        return None, ""
+    _, offset, datatype, _ = by_name["label"]
+    n = int(width) * int(height)
+    if datatype != UINT8:
+        return None, f"field label has datatype {datatype}, not uint8"
+    if offset < 0 or offset + 1 > point_step or len(data) < n * point_step:
+        return None, "field label lies outside the points' data"
+    return np.frombuffer(data, np.uint8, count=n * point_step).reshape(n, point_step)[:, offset].copy(), ""
+
+
+def labels_from_cloud(msg) -> tuple[np.ndarray | None, str]:
+    """decode_labels of a PointCloud2 message."""
+    fields = [(f.name, f.offset, f.datatype, f.count) for f in msg.fields]
+    return decode_labels(fields, msg.point_step, msg.width, msg.height, msg.data)

@@ -15,17 +15,27 @@ perception:
 nbv:
   # Next-best-view (fruitpack.nbv, thesis 3.5). The minimum gain is perception.min_information_gain
   # and a point's footprint in the gain images is perception.voxel_size.
-  method: empty_pixels         # empty_pixels: empty pixels of the target's box (thesis eq. 3.6) | rear_side:
-                               # pixels where the space just behind the target's seen surface shows
-  normalisation: image         # image: the count over w * h (thesis eq. 3.6) | box: over the target box's area
+  policy: gain                 # top: the initial view only | list: the predefined order | random | gain: the
+                               # best gain from perception.min_information_gain up (fruitpack.nbv.policy)
+  gain: empty_pixels           # empty_pixels: empty pixels of the target's box (thesis eq. 3.6) | rear_side:
+                               # pixels where the space just behind the target's seen surface shows |
+                               # unknown_voxels: occlusion-aware unknown voxels seen (Isler et al., active_grasp) |
+                               # rear_voxels: unknown voxels behind a seen surface (Isler et al.)
+  normalisation: image         # image: the count over w * h (thesis eq. 3.6) | box: over the target box's
+                               # area (pixel gains) or the rays into the target's region (voxel gains)
   z_buffer: false              # empty_pixels: true = points behind the target do not count as seen
   rear_depth: 0.02             # m: rear_side looks this far behind the seen surface
   image_scale: 0.25            # gain images at this share of the camera's resolution
+  region_margin: 0.03          # m: voxel gains: the grid pads the target's points by this
+  ray_stride: 2                # voxel gains: a ray through every this-th pixel of the gain image
+  random_seed: 0               # policy random's generator
   candidates:                  # after perception.initial_view: a half-sphere looking at the crate's centre at its rim
     radius: 0.40               # m
     polar_deg: [30, 45, 60]    # from the vertical, one ring of views each
     azimuths: 8                # views per ring, the first on the robot's side
   fusion_history: 4            # clouds kept in the fused cloud (it is cleared after each pick)
+  fusion_outlier_neighbours: 5 # cloud_fusion: a merged point needs this many others within
+                               # perception.outlier_radius (isolated specks; 0: off)
 grasping:
   generator: network           # network (models/grasp_net.pt) | geometric (the antipodal baseline)
   target_candidates: 6         # with no target id given, the most exposed fruit considered
@@ -94,6 +104,8 @@ loop:
   max_candidates: 5            # planner calls per view before the next view
   next_best_view: true         # a view with nothing to pick asks next_best_view where to look next
   max_nbv_views: 2             # views a cycle takes from next_best_view before only loop.views are left
+  fuse_views: true             # from a cycle's second view on, the grasp detector sees the cycle's views merged
+                               # (cloud_fusion), the target's points labelled from each view
   max_nudges: 3                # no view gives a grasp: up to this many nudges a cycle (a fruit against a crate
                                # wall rolled off it by the closed fingers, fruitpack.loop.nudge) before the loop ends
   approach_retries: 2          # approaches that ended in a reflex or were blocked at one spot (within 2 cm)

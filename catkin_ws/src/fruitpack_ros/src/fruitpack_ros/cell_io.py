@@ -27,6 +27,7 @@ from std_msgs.msg import Bool, ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fruitpack.loop import io
+from fruitpack.loop.cell import ViewPick
 from fruitpack.loop.errors import DependencyDown, StepFailed
 from fruitpack.loop.health import Dependency, DependencyMonitor
 from fruitpack.loop.reflex import ReflexWatch
@@ -47,7 +48,7 @@ from fruitpack_msgs.msg import (
     MoveAction,
     MoveGoal,
 )
-from fruitpack_msgs.srv import DetectGrasps, NextBestView, PlanTrajectory, PlanTrajectoryRequest, Segment
+from fruitpack_msgs.srv import DetectGrasps, FuseViews, NextBestView, PlanTrajectory, PlanTrajectoryRequest, Segment
 from fruitpack_ros.probes import service_dependency, topic_dependency
 
 # Added to the time a motion's result arrives at: this node's clock may lag the sim's by a
@@ -95,6 +96,7 @@ class RosCellIO(io.CellIO):
         velocity_scaling: float,
         next_best_view: bool,
         kinematics,
+        fuse_views: bool = False,
         world_frame: str = "world",
     ):
         self.timeout, self.sensor_timeout = call_timeout, sensor_timeout
@@ -134,6 +136,7 @@ class RosCellIO(io.CellIO):
         threading.Thread(target=self._watch_arm_state, daemon=True).start()
         services = ["fruitpack/plan_trajectory", "fruitpack/segment", "fruitpack/detect_grasps"]
         services += ["fruitpack/next_best_view"] if next_best_view else []
+        services += ["fruitpack/fuse_views"] if fuse_views else []
         for name in services:
             rospy.loginfo("picking_loop: waiting for %s", name)
             rospy.wait_for_service(name, timeout=120.0)
@@ -152,6 +155,7 @@ class RosCellIO(io.CellIO):
             ]
         )
         self.nbv_srv = rospy.ServiceProxy("fruitpack/next_best_view", NextBestView)
+        self.fuse_srv = rospy.ServiceProxy("fruitpack/fuse_views", FuseViews)
         self.plan_srv = rospy.ServiceProxy("fruitpack/plan_trajectory", PlanTrajectory)
         self.segment_srv = rospy.ServiceProxy("fruitpack/segment", Segment)
         self.grasp_srv = rospy.ServiceProxy("fruitpack/detect_grasps", DetectGrasps)
@@ -444,9 +448,18 @@ class RosCellIO(io.CellIO):
         seg = res.segmentation
         return io.Segmentation(_instances(seg) if seg.scores else np.zeros((0, 0), np.uint8), list(seg.scores), seg)
 
-    def detect_grasps(self, obs, seg):
+    def fuse_views(self, obs, seg, target, reset):
+        _, cloud, info = obs.msg
+        res = self.call(self.fuse_srv, reset, cloud, info, seg.msg, target)
+        if not res.success:
+            raise StepFailed(f"fuse_views: {res.message}")
+        return io.FusedView(res.fused, int(res.target_id), int(res.views), int(res.target_points))
+
+    def detect_grasps(self, obs, seg, fused=None):
         image, cloud, info = obs.msg
-        res = self.call(self.grasp_srv, cloud, image, info, seg.msg, 0)
+        if fused is not None:
+            cloud = fused.cloud
+        res = self.call(self.grasp_srv, cloud, image, info, seg.msg, fused.target if fused is not None else 0)
         if not res.success:
             return io.GraspAnswer(False, res.message)
         return io.GraspAnswer(
@@ -464,7 +477,11 @@ class RosCellIO(io.CellIO):
         res = self.call(self.nbv_srv, cloud, info, seg.msg, target, list(visited), first)
         if not res.success:
             raise StepFailed(f"next_best_view: {res.message}")
-        return res.view, (pose_matrix(res.pose.pose) if res.view else None), res.reason
+        if not res.view:
+            return None, None
+        gains = dict(zip(res.names, (float(g) for g in res.gains)))
+        pick = ViewPick(res.view, res.list_view or None, res.policy, res.reason, gains)
+        return pick, pose_matrix(res.pose.pose)
 
     # ------------------------------------------------------------ what the operator sees
     def show_plan(self, plan):

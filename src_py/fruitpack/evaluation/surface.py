@@ -1,0 +1,83 @@
+"""The true surface of a simulated fruit and how much of it a cloud covers, for eval-nbv."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from scipy.spatial import cKDTree
+
+COVERAGE_RADIUS = 0.006  # m
+SURFACE_SPACING = 0.004  # m
+SPHERE, ELLIPSOID, CAPSULE = (
+    int(t) for t in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ELLIPSOID, mujoco.mjtGeom.mjGEOM_CAPSULE)
+)
+
+
+def surface_samples(world, fruit: int, spacing: float = SURFACE_SPACING) -> np.ndarray:
+    """Points on the fruit's true surface in world, about `spacing` apart: its ellipsoid or
+    capsule geoms (the stem left out), without the parts inside another of its geoms."""
+    m, d = world.model, world.data
+    body = world.fruit_body_ids[fruit]
+    geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and not m.geom(g).name.endswith("/stem")]
+    pieces = []
+    for g in geoms:
+        local = _geom_surface(int(m.geom_type[g]), m.geom_size[g], spacing)
+        R, p = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g]
+        pts = local @ R.T + p
+        for h in geoms:
+            if h != g:
+                pts = pts[
+                    ~_inside(int(m.geom_type[h]), m.geom_size[h], d.geom_xmat[h].reshape(3, 3), d.geom_xpos[h], pts)
+                ]
+        pieces.append(pts)
+    return np.vstack(pieces)
+
+
+def _unit_sphere(n: int) -> np.ndarray:
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    phi = np.pi * (1 + 5**0.5) * k
+    r = np.sqrt(1 - z**2)
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+def _geom_surface(gtype: int, size: np.ndarray, spacing: float) -> np.ndarray:
+    if gtype in (SPHERE, ELLIPSOID):
+        axes = np.full(3, size[0]) if gtype == SPHERE else size[:3]
+        area = 4 * np.pi * (np.prod(axes) ** (2 / 3))  # close enough for fruit-like ellipsoids
+        return _unit_sphere(max(int(area / spacing**2), 50)) * axes
+    if gtype == CAPSULE:
+        r, half = size[0], size[1]
+        n_ring = max(int(2 * np.pi * r / spacing), 8)
+        zs = np.arange(-half, half + 1e-9, spacing)
+        a = 2 * np.pi * np.arange(n_ring) / n_ring
+        side = np.column_stack(
+            [
+                np.repeat(r * np.cos(a)[None], len(zs), 0).ravel(),
+                np.repeat(r * np.sin(a)[None], len(zs), 0).ravel(),
+                np.repeat(zs, n_ring),
+            ]
+        )
+        cap = _unit_sphere(max(int(4 * np.pi * r**2 / spacing**2), 20)) * r
+        caps = np.vstack([cap[cap[:, 2] > 0] + [0, 0, half], cap[cap[:, 2] < 0] - [0, 0, half]])
+        return np.vstack([side, caps])
+    raise ValueError(f"no surface sampler for geom type {gtype}")
+
+
+def _inside(gtype, size, R, p, pts, shrink=1e-4) -> np.ndarray:
+    local = (pts - p) @ R
+    if gtype in (SPHERE, ELLIPSOID):
+        axes = np.full(3, size[0]) if gtype == SPHERE else size[:3]
+        return np.sum((local / (axes - shrink)) ** 2, axis=1) < 1.0
+    if gtype == CAPSULE:
+        z = np.clip(local[:, 2], -size[1], size[1])
+        return np.linalg.norm(local - np.column_stack([0 * z, 0 * z, z]), axis=1) < size[0] - shrink
+    return np.zeros(len(pts), bool)
+
+
+def coverage(surface: np.ndarray, observed: np.ndarray, radius: float = COVERAGE_RADIUS) -> float:
+    """Share of the surface samples with an observed point within `radius`."""
+    if len(observed) == 0 or len(surface) == 0:
+        return 0.0
+    dist, _ = cKDTree(observed).query(surface, distance_upper_bound=radius)
+    return float(np.mean(np.isfinite(dist)))
