@@ -16,6 +16,7 @@ RT = {
     "/planner",
     "/controller",
     "/cloud_registration",
+    "/cloud_fusion",
     "/collision_scoring",
     "/picking_loop",
 }

@@ -213,3 +213,24 @@ def test_the_evaluation_summary_pairs_policies_on_the_same_scenes():
     assert (f["fused_success"], f["last_success"], f["scenes"]) == (0.6, 0.1, 10)
     assert f["fused_minus_last"] == pytest.approx(0.5)
     assert s["gains_ms"] == {"rear_side": 30.0}
+
+
+def test_the_thesis_gain_is_bounded_by_the_targets_box_share_of_the_image():
+    """Why the thesis's gain (empty box pixels over w * h) never reaches 0.05 on a crate: a 4 cm
+    radius fruit 0.5 m away spans a box of about (2 r f / d)^2 pixels, 1.8 % of a 640 x 480 image;
+    only a view nearer than 0.30 m would give it 5 %."""
+    from fruitpack.nbv.gain import box_shares
+
+    n = 2000
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    phi = np.pi * (1 + 5**0.5) * k
+    ball = np.column_stack([np.sqrt(1 - z**2) * np.cos(phi), np.sqrt(1 - z**2) * np.sin(phi), z]) * 0.04
+    shares = box_shares(
+        ball, [look_from((0, 0, 0.5)), look_from((0, 0, 0.25)), look_from((0, 0, -0.5), (0, 0, -1))], CAM.K, 640, 480
+    )
+    f = CAM.K[0, 0]
+    expected = (2 * 0.04 * f / np.sqrt(0.5**2 - 0.04**2)) ** 2 / (640 * 480)  # the silhouette of a sphere
+    assert shares[0] == pytest.approx(expected, rel=0.05) and shares[0] < 0.02
+    assert shares[1] > 0.05  # four times the area at half the distance
+    assert shares[2] == 0.0  # behind the camera

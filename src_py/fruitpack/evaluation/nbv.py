@@ -31,7 +31,7 @@ from tqdm import tqdm
 from fruitpack.datasets import TRAINING_SEED_START
 from fruitpack.evaluation.surface import coverage, surface_samples
 from fruitpack.nbv.fusion import CloudFusion
-from fruitpack.nbv.gain import METHODS
+from fruitpack.nbv.gain import METHODS, box_shares
 from fruitpack.nbv.planner import NextBestViewPlanner
 from fruitpack.nbv.policy import POLICIES, choose_view
 from fruitpack.nbv.settings import NbvSettings, load_nbv_settings
@@ -62,6 +62,7 @@ class NbvSceneOutcome:
     visibility: float  # of the target in the top view
     coverage_before: float
     list_view: str  # the view the predefined order takes
+    box_share: float = 0.0  # the target's box over the image, at most over the candidates (thesis gain's bound)
     gains: dict[str, dict[str, float]] = field(default_factory=dict)  # gain -> candidate -> gain
     gains_ms: dict[str, float] = field(default_factory=dict)  # gain -> time to score every candidate
     policies: dict[str, PolicyOutcome] = field(default_factory=dict)
@@ -162,7 +163,9 @@ class NbvEvaluation:
             planner.add_view(pts_c, top.camera_pose, K, top.instances, target + 1)
             visited = [self.settings.initial_view]
             names = [v.name for v in self.views]
-            out = NbvSceneOutcome(seed, target, vis, before, "")
+            poses = {v.name: v.pose for v in self.views}
+            shares = box_shares(pts_w[top_flags], np.array(list(poses.values())), K, W, H)
+            out = NbvSceneOutcome(seed, target, vis, before, "", float(shares.max()) if len(shares) else 0.0)
             chosen = {}  # policy -> (view name or "", reason, gain, ms)
             for gain in self.gains:
                 res, scores, ms = self._score(planner, gain, W, H, visited)
@@ -181,7 +184,6 @@ class NbvEvaluation:
                     ms = (time.perf_counter() - t0) * 1e3
                     view = "" if c.index is None else names[c.index]
                     chosen[policy] = (view, c.reason, primary.get(view, 0.0), ms)
-            poses = {v.name: v.pose for v in self.views}
             for policy in self.policies:
                 view, reason, g, ms = chosen[policy]
                 if view and view not in clouds:
@@ -295,7 +297,17 @@ def summarise(outcomes: list[NbvSceneOutcome], grasps: bool) -> dict:
     gains_ms = {
         g: float(np.mean([o.gains_ms[g] for o in outcomes])) for g in (outcomes[0].gains_ms if outcomes else {})
     }
-    return {"policies": policies, "paired": paired, "fused_vs_last": fused_vs_last, "gains_ms": gains_ms}
+    shares = [o.box_share for o in outcomes]
+    # The thesis's gain is at most the target box's share of the image: where that is under the
+    # minimum in every candidate view, no view can be chosen by that gain.
+    box = {"mean": float(np.mean(shares)), "max": float(np.max(shares))} if shares else {}
+    return {
+        "policies": policies,
+        "paired": paired,
+        "fused_vs_last": fused_vs_last,
+        "gains_ms": gains_ms,
+        "box_share": box,
+    }
 
 
 def evaluate(
@@ -351,6 +363,10 @@ def evaluate(
         latency_ms=result["policies"][main]["latency_ms"],
         above_min_gain=int(sum("best gain" in o.policies[main].reason for o in outcomes)),
         settings={**asdict(ev.settings.gain), "min_gain": ev.settings.min_gain, "gains": ev.gains},
+        box_share={
+            **result["box_share"],
+            "scenes_over_min_gain": sum(o.box_share >= ev.settings.min_gain for o in outcomes),
+        },
         **provenance(realism),
     )
     if out is not None:

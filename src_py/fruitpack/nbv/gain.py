@@ -202,6 +202,27 @@ def view_gains(
     return ViewGains(gains, unknown, boxes, visible, w, h)
 
 
+def box_shares(target_points, views, K, width: int, height: int) -> np.ndarray:
+    """(V,) the share of each view's image that the target's projected bounding box covers
+    (clipped to the image; 0 out of view): the most the thesis's gain (empty pixels of that box
+    over w * h) can reach from that view, whatever the cloud shows."""
+    pts = np.asarray(target_points, float).reshape(-1, 3)
+    views = np.asarray(views, float).reshape(-1, 4, 4)
+    if len(pts) == 0:
+        return np.zeros(len(views))
+    R_cw = np.transpose(views[:, :3, :3], (0, 2, 1))
+    t_cw = -np.einsum("vij,vj->vi", R_cw, views[:, :3, 3])
+    u, v, z = _project(pts, R_cw, t_cw, np.asarray(K, float))
+    front = z > NEAR
+    big = np.inf
+    x0 = np.clip(np.where(front, u, big).min(axis=1), 0, width)
+    x1 = np.clip(np.where(front, u, -big).max(axis=1), 0, width)
+    y0 = np.clip(np.where(front, v, big).min(axis=1), 0, height)
+    y1 = np.clip(np.where(front, v, -big).max(axis=1), 0, height)
+    area = np.maximum(x1 - x0, 0) * np.maximum(y1 - y0, 0)
+    return np.where(front.any(axis=1), area / (width * height), 0.0)
+
+
 def rear_side(target_points: np.ndarray, origin, depth: float, steps: int) -> np.ndarray:
     """The space behind the seen surface: every point pushed away from `origin` along its ray,
     `steps` layers down to `depth`."""

@@ -11,6 +11,7 @@ import unittest
 import numpy as np
 import rospy
 import rostest
+from dynamic_reconfigure.client import Client
 from sensor_msgs import point_cloud2
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 from visualization_msgs.msg import MarkerArray
@@ -103,6 +104,22 @@ class NextBestViewNodeTest(unittest.TestCase):
         self.assertNotIn(again.view, visited)
         fresh = self.nbv(self.request_now(["top"], True))
         self.assertLess(fresh.fused_points, again.fused_points, "reset forgets the earlier views")
+        # Every answer names its policy and the view the predefined order takes; with policy
+        # list (dynamic_reconfigure, from the next request on) that is the one chosen.
+        self.assertEqual(fresh.policy, load_nbv_settings().policy)
+        self.assertIn(fresh.list_view, self.candidates)
+        self.assertNotEqual(fresh.list_view, "top")
+        client = Client("/next_best_view", timeout=10)
+        try:
+            client.update_configuration({"policy": "list"})
+            listed = self.nbv(self.request_now(["top"], True))
+            self.assertEqual((listed.policy, listed.view), ("list", listed.list_view))
+            client.update_configuration({"policy": "top"})
+            stays = self.nbv(self.request_now(["top"], True))
+            self.assertTrue(stays.success, stays.message)
+            self.assertEqual(stays.view, "")  # policy top takes no second view
+        finally:
+            client.update_configuration({"policy": load_nbv_settings().policy})
 
     def test_2_malformed_requests_get_a_reason_and_the_node_stays_up(self):
         good = self.request_now(["top"], True)
