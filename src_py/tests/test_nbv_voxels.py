@@ -234,3 +234,24 @@ def test_the_thesis_gain_is_bounded_by_the_targets_box_share_of_the_image():
     assert shares[0] == pytest.approx(expected, rel=0.05) and shares[0] < 0.02
     assert shares[1] > 0.05  # four times the area at half the distance
     assert shares[2] == 0.0  # behind the camera
+
+
+def test_the_true_surface_of_a_field_profile_fruit_covers_its_convex_meshes():
+    """eval-nbv's coverage is measured on the fruit's true surface: for the field profile's
+    irregular meshes, the hull faces MuJoCo collides with, one sample per 4 mm x 4 mm."""
+    from fruitpack.evaluation.surface import SURFACE_SPACING, _hull, surface_samples
+    from fruitpack.sim.world import SimWorld
+
+    world = SimWorld.build("apple", 3, 5, robot="free_hand", realism="field")
+    try:
+        m = world.model
+        body = world.fruit_body_ids[0]
+        geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and not m.geom(g).name.endswith("/stem")]
+        assert [int(m.geom_type[g]) for g in geoms] == [7]  # one convex mesh
+        hull = _hull(m, world.data, geoms[0])
+        samples = surface_samples(world, 0)
+        offset = samples @ hull.equations[:, :3].T + hull.equations[:, 3]
+        assert np.abs(offset.max(axis=1)).max() < 1e-9  # on the hull: on one face plane, inside the others
+        assert len(samples) == pytest.approx(hull.area / SURFACE_SPACING**2, rel=0.02)
+    finally:
+        world.close()

@@ -4,33 +4,68 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-from scipy.spatial import cKDTree
+from scipy.spatial import ConvexHull, cKDTree
 
 COVERAGE_RADIUS = 0.006  # m
 SURFACE_SPACING = 0.004  # m
-SPHERE, ELLIPSOID, CAPSULE = (
-    int(t) for t in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ELLIPSOID, mujoco.mjtGeom.mjGEOM_CAPSULE)
+SPHERE, ELLIPSOID, CAPSULE, MESH = (
+    int(t)
+    for t in (
+        mujoco.mjtGeom.mjGEOM_SPHERE,
+        mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        mujoco.mjtGeom.mjGEOM_MESH,
+    )
 )
 
 
 def surface_samples(world, fruit: int, spacing: float = SURFACE_SPACING) -> np.ndarray:
-    """Points on the fruit's true surface in world, about `spacing` apart: its ellipsoid or
-    capsule geoms (the stem left out), without the parts inside another of its geoms."""
+    """Points on the fruit's true surface in world, about `spacing` apart: its ellipsoid,
+    capsule or convex mesh geoms (the field profile's irregular shapes; the stem left out),
+    without the parts inside another of its geoms."""
     m, d = world.model, world.data
     body = world.fruit_body_ids[fruit]
     geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and not m.geom(g).name.endswith("/stem")]
+    hulls = {g: _hull(m, d, g) for g in geoms if int(m.geom_type[g]) == MESH}
     pieces = []
     for g in geoms:
-        local = _geom_surface(int(m.geom_type[g]), m.geom_size[g], spacing)
-        R, p = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g]
-        pts = local @ R.T + p
+        if g in hulls:
+            pts = _hull_surface(hulls[g], spacing)
+        else:
+            local = _geom_surface(int(m.geom_type[g]), m.geom_size[g], spacing)
+            pts = local @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
         for h in geoms:
-            if h != g:
-                pts = pts[
-                    ~_inside(int(m.geom_type[h]), m.geom_size[h], d.geom_xmat[h].reshape(3, 3), d.geom_xpos[h], pts)
-                ]
+            if h == g:
+                continue
+            if h in hulls:
+                inside = np.all(pts @ hulls[h].equations[:, :3].T + hulls[h].equations[:, 3] < -1e-4, axis=1)
+            else:
+                inside = _inside(int(m.geom_type[h]), m.geom_size[h], d.geom_xmat[h].reshape(3, 3), d.geom_xpos[h], pts)
+            pts = pts[~inside]
         pieces.append(pts)
     return np.vstack(pieces)
+
+
+def _hull(m, d, g):
+    """The convex hull in world of a mesh geom (MuJoCo collides and renders its hull)."""
+    mesh = int(m.geom_dataid[g])
+    adr, n = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+    return ConvexHull(m.mesh_vert[adr : adr + n] @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g])
+
+
+def _hull_surface(hull, spacing: float, seed: int = 0) -> np.ndarray:
+    """Points on a hull's faces, uniform by area, one per spacing^2 (a fixed generator: the same
+    samples for the same fruit)."""
+    tri = hull.points[hull.simplices]  # (F, 3, 3)
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    n = max(int(area.sum() / spacing**2), 50)
+    rng = np.random.default_rng(seed)
+    face = rng.choice(len(tri), size=n, p=area / area.sum())
+    a, b = rng.random((2, n))
+    flip = a + b > 1
+    a[flip], b[flip] = 1 - a[flip], 1 - b[flip]
+    t = tri[face]
+    return t[:, 0] + a[:, None] * (t[:, 1] - t[:, 0]) + b[:, None] * (t[:, 2] - t[:, 0])
 
 
 def _unit_sphere(n: int) -> np.ndarray:

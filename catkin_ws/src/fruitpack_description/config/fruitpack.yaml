@@ -21,8 +21,12 @@ nbv:
                                # pixels where the space just behind the target's seen surface shows |
                                # unknown_voxels: occlusion-aware unknown voxels seen (Isler et al., active_grasp) |
                                # rear_voxels: unknown voxels behind a seen surface (Isler et al.)
-  normalisation: image         # image: the count over w * h (thesis eq. 3.6) | box: over the target box's
-                               # area (pixel gains) or the rays into the target's region (voxel gains)
+  normalisation: box           # box: over the target box's area (pixel gains) or the rays into the target's
+                               # region (voxel gains) | image: over w * h (thesis eq. 3.6). Over w * h the
+                               # thesis's gain is at most the target box's share of the image, 1.7 % on
+                               # average in the crate (2.6 % at most, 30 field dev scenes): under the 0.05
+                               # minimum always, so the list's order decided. Over the box, 29 of 30 choices
+                               # were by gain and one view added +0.122 of the target's surface (list +0.064)
   z_buffer: false              # empty_pixels: true = points behind the target do not count as seen
   rear_depth: 0.02             # m: rear_side looks this far behind the seen surface
   image_scale: 0.25            # gain images at this share of the camera's resolution
