@@ -22,7 +22,7 @@ import numpy as np
 from fruitpack.loop.cell import Grasp, PickingCell
 from fruitpack.loop.cycle import Cycle, Look, LoopRules
 from fruitpack.loop.errors import NothingGraspable, ReflexStop, StepFailed
-from fruitpack.loop.records import Attempt, AttemptLog, LoopResult
+from fruitpack.loop.records import Attempt, AttemptLog, LoopResult, rounded_seconds
 from fruitpack.loop.steps import DEFAULT_LIMITS, Backoff, State, StepLimits, StepRunner
 from fruitpack.loop.views import ViewQueue
 
@@ -389,14 +389,10 @@ class PickingLoop:
             planner_reached=reached,
             dependency_wait_s=record.waited_s,
             dependency_waits=list(record.waits),
-            state_wall_s=_rounded(record.wall_s),
-            state_sim_s=_rounded(record.sim_s),
+            state_wall_s=rounded_seconds(record.wall_s),
+            state_sim_s=rounded_seconds(record.sim_s),
             cell_tried=cell_tried,
             contact_stops=list(c.take_contact_stops()),
             grasp_position=None if grasp.position is None else [float(v) for v in grasp.position],
             nbv=cycle.take_nbv(),
         )
-
-
-def _rounded(seconds: dict[str, float]) -> dict[str, float]:
-    return {k: round(v, 3) for k, v in seconds.items()}

@@ -84,3 +84,8 @@ class AttemptLog:
         with open(self.path, "a") as f:
             f.write(json.dumps(asdict(attempt)) + "\n")
             f.flush()
+
+
+def rounded_seconds(seconds: dict[str, float]) -> dict[str, float]:
+    """Per-state seconds to the millisecond, as attempts.jsonl keeps them."""
+    return {k: round(v, 3) for k, v in seconds.items()}

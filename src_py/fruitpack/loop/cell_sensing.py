@@ -1,0 +1,106 @@
+"""What a RobotCell perceives: frames after a motion, segmentation, the tray grid, grasps (from
+the look's views merged once a second view is taken) and next-best-view choices. A mixin of
+RobotCell, on its `io`, settings `s`, geometry `g`, `motion_end`, `go_to_view` and the grid
+and view state it keeps."""
+
+from __future__ import annotations
+
+import logging
+import re
+
+from fruitpack.grasping.detection import by_exposure
+from fruitpack.loop import io
+from fruitpack.loop.cell import Grasp, ViewPick
+from fruitpack.loop.errors import NothingGraspable, StepFailed
+
+log = logging.getLogger("fruitpack.loop")
+
+# The detector's answers that mean it worked and found nothing to grasp (not a fault).
+NOTHING_FOUND = re.compile(r"found no fruit|no grasp|has a grasp|cloud points")
+
+
+class CellSensing:
+    # ------------------------------------------------------------ sensing
+    def capture(self) -> io.Observation:
+        return self.io.frames_after(self.motion_end)
+
+    def segment(self, obs: io.Observation) -> io.Segmentation:
+        seg = self.io.segment(obs)
+        if not seg.scores:
+            raise NothingGraspable("no fruit segmented")
+        return seg
+
+    def detect_grid(self, obs) -> list[int]:
+        if self.grid is None:
+            self.grid = self._observe_grid()
+        return [cell for cell, _ in self.grid]
+
+    def _observe_grid(self):
+        """Free cells, row-major, from the grid view (the arm goes there, and back to the crate
+        view through the next plan)."""
+        self.go_to_view(self.s.grid_view)
+        seen = self.io.grid_after(self.motion_end)
+        t = self.g.tray
+        cells = t.fruit_cells()
+        if len(seen.cell_poses) != len(cells):
+            raise StepFailed(f"grid has {len(seen.cell_poses)} cell poses, the tray {len(cells)} fruit cells")
+        self.all_cells = {r * t.cols + c: seen.T_world_camera @ T for (r, c), T in zip(cells, seen.cell_poses)}
+        out = [(r * t.cols + c, self.all_cells[r * t.cols + c]) for r, c in cells if seen.free[r, c]]
+        self.filled = set(self.all_cells) - {cell for cell, _ in out}
+        log.info("grid seen, %d free cells", len(out))
+        self.io.show_cells(self.all_cells, self.filled)
+        return out
+
+    def mark_placed(self, cell: int):
+        self.filled.add(cell)
+        self.io.show_cells(self.all_cells, self.filled)
+
+    # ------------------------------------------------------------ grasping
+    def begin_look(self) -> None:
+        self._fuse_first = True
+
+    def _fused(self, obs: io.Observation, seg: io.Segmentation) -> io.FusedView | None:
+        """This view added to the cycle's fused cloud; from the second view on, the fused cloud
+        when it shows the target (the first view's most exposed fruit, the one next-best-view
+        looks for). A failed fusion leaves this view's cloud alone."""
+        if not self.s.fuse_views:
+            return None
+        order = by_exposure(seg.instances)
+        first = self._fuse_first
+        try:
+            fused = self.io.fuse_views(obs, seg, order[0] if first and order else 0, first)
+        except StepFailed as e:
+            log.warning("view fusion failed (%s): this view's cloud alone", e)
+            return None
+        self._fuse_first = False
+        return fused if fused.views >= 2 and fused.target else None
+
+    def grasps(self, obs: io.Observation, seg: io.Segmentation) -> list[Grasp]:
+        fused = self._fused(obs, seg)
+        res = self.io.detect_grasps(obs, seg, fused) if fused is not None else None
+        if res is not None and not res.success:
+            log.info("no grasp on the fused target %d (%s): this view's cloud", fused.target, res.message)
+        if res is None or not res.success:
+            res = self.io.detect_grasps(obs, seg)
+        if not res.success:
+            raise (NothingGraspable if NOTHING_FOUND.search(res.message) else StepFailed)(f"no grasp: {res.message}")
+        T = obs.T_world_camera
+        out = []
+        for pose, score, width in zip(res.poses, res.scores, res.widths):
+            T_grasp = T @ pose
+            out.append(Grasp(int(res.target), float(score), (T_grasp, float(width)), T_grasp[:3, 3]))
+        if not out and res.best is not None:
+            T_grasp = T @ res.best[0]
+            out.append(Grasp(int(res.target), 1.0, (T_grasp, float(res.best[1])), T_grasp[:3, 3]))
+        return out
+
+    def next_view(self, obs: io.Observation, seg: io.Segmentation, visited) -> ViewPick | None:
+        """next_best_view's choice for the most exposed fruit of this view (none segmented: no
+        target, the next candidate in its list); the fused cloud starts anew with a cycle."""
+        order = by_exposure(seg.instances)
+        pick, pose = self.io.next_best_view(obs, seg, order[0] if order else 0, list(visited), len(visited) == 1)
+        if pick is None:
+            return None
+        self.nbv_poses[pick.view] = pose
+        log.info("next-best-view %s (%s)", pick.view, pick.reason)
+        return pick
