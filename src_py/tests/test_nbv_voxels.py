@@ -197,6 +197,7 @@ def test_the_evaluation_summary_pairs_policies_on_the_same_scenes():
         o.policies["list"] = PolicyOutcome("sphere_p30_a0", "", 0.1, 0.35, 0.1, success=k < 4, success_last=k < 2)
         gain_view = "sphere_p60_a2" if k % 2 else "sphere_p30_a0"
         o.policies["gain"] = PolicyOutcome(gain_view, "", 0.3, 0.45 if k % 2 else 0.35, 30.0, k < 6, k < 1)
+        o.policies["oracle"] = PolicyOutcome("sphere_p45_a3", "", 0.2, 0.50, 0.0, k < 7, k < 3)
         o.gains_ms["rear_side"] = 30.0
         outcomes.append(o)
     s = summarise(outcomes, grasps=True)
@@ -209,6 +210,8 @@ def test_the_evaluation_summary_pairs_policies_on_the_same_scenes():
     lo, hi = s["paired"]["gain_minus_list_coverage_ci95"]
     assert lo < 0.05 < hi and hi - lo < 0.1
     assert s["paired"]["gain_minus_top_success"] == pytest.approx(0.3)
+    assert s["paired"]["oracle_minus_list_coverage"] == pytest.approx(0.15)
+    assert s["paired"]["oracle_minus_gain_coverage"] == pytest.approx(0.10)
     f = s["fused_vs_last"]
     assert (f["fused_success"], f["last_success"], f["scenes"]) == (0.6, 0.1, 10)
     assert f["fused_minus_last"] == pytest.approx(0.5)

@@ -82,6 +82,7 @@ def _eval_nbv(args: argparse.Namespace) -> int:
             realism=args.realism,
             policies=POLICIES if args.policy == "all" else (args.policy,),
             gains=gains,
+            oracle=args.oracle,
         )
     except (FileNotFoundError, ValueError, RuntimeError) as err:
         print(f"eval-nbv: {err}", file=sys.stderr)
@@ -158,6 +159,9 @@ def register(sub) -> None:
         help="the gain of policy gain (default: fruitpack.yaml's nbv.gain); all: every gain, each as its own policy",
     )
     p.add_argument("--policy", choices=[*POLICIES, "all"], default="all", help="the view policies compared")
+    p.add_argument(
+        "--oracle", action="store_true", help="also the candidate that adds the most coverage (renders every one)"
+    )
     p.add_argument(
         "--normalisation",
         choices=list(NORMALISATIONS),

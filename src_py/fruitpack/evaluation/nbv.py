@@ -42,6 +42,7 @@ from fruitpack.stats import paired_difference, wilson_interval
 FRUIT_PER_SCENE = 15
 VISIBILITY = (0.3, 0.85)
 MAX_SEEDS_PER_SCENE = 20  # seeds tried before giving up on finding a partly occluded target
+ORACLE = "oracle"  # not a policy a robot can run: it knows what each view would show
 
 
 @dataclass
@@ -68,12 +69,13 @@ class NbvSceneOutcome:
     policies: dict[str, PolicyOutcome] = field(default_factory=dict)
 
 
-def policy_names(policies, gains, primary: str) -> list[str]:
-    """The policies run, `gain` scored with the primary gain and `gain:<name>` with each other."""
+def policy_names(policies, gains, primary: str, oracle: bool = False) -> list[str]:
+    """The policies run, `gain` scored with the primary gain and `gain:<name>` with each other;
+    with `oracle`, also the view that adds the most coverage (every candidate rendered)."""
     names = [p for p in POLICIES if p in policies]
     if "gain" in policies:
         names += [f"gain:{g}" for g in gains if g != primary]
-    return names
+    return names + ([ORACLE] if oracle else [])
 
 
 def world_cloud(frame, target: int):
@@ -112,6 +114,7 @@ class NbvEvaluation:
         realism: str = "nominal",
         policies=POLICIES,
         gains=None,
+        oracle: bool = False,
     ):
         self.fruit = fruit
         self.realism = realism
@@ -120,7 +123,7 @@ class NbvEvaluation:
         bad = [g for g in self.gains if g not in METHODS] + [p for p in policies if p not in POLICIES]
         if bad:
             raise ValueError(f"unknown gain or policy: {', '.join(bad)}")
-        self.policies = policy_names(policies, self.gains, self.settings.gain.method)
+        self.policies = policy_names(policies, self.gains, self.settings.gain.method, oracle)
         self.views = views if views is not None else reachable_views(self.settings)
         self.grasps = grasps
         self.detector = None
@@ -184,16 +187,30 @@ class NbvEvaluation:
                     ms = (time.perf_counter() - t0) * 1e3
                     view = "" if c.index is None else names[c.index]
                     chosen[policy] = (view, c.reason, primary.get(view, 0.0), ms)
-            for policy in self.policies:
-                view, reason, g, ms = chosen[policy]
-                if view and view not in clouds:
+
+            def see(view):
+                """Render the view once; its cloud, frame and the coverage fused with the top's."""
+                if view not in clouds:
                     eye = poses[view][:3, 3]
                     world.set_view_camera(eye, eye + poses[view][:3, 2], "top_view")
                     frame = world.render("top_view", rng=np.random.default_rng(seed + 1))
                     n_w, flags = world_cloud(frame, target)
                     fused, fused_flags = self._fuse([(pts_w, top_flags), (n_w, flags)])
                     clouds[view] = ((n_w, flags), frame, coverage(surface, fused[fused_flags]))
-                after = clouds[view][2] if view else before
+                return clouds[view]
+
+            if ORACLE in self.policies:
+                # The ceiling of one view: every open candidate rendered, the one that adds the most.
+                best = max((n for n in names if n not in visited), key=lambda n: see(n)[2], default="")
+                chosen[ORACLE] = (
+                    best,
+                    f"the most coverage of {len(names) - len(visited)} views",
+                    primary.get(best, 0.0),
+                    0.0,
+                )
+            for policy in self.policies:
+                view, reason, g, ms = chosen[policy]
+                after = see(view)[2] if view else before
                 out.policies[policy] = PolicyOutcome(view, reason, g, after, ms)
         finally:
             world.close()
@@ -270,11 +287,14 @@ def summarise(outcomes: list[NbvSceneOutcome], grasps: bool) -> dict:
             "views": dict(Counter(p.view or "-" for p in ps).most_common()),
         }
     paired = {"scenes": len(outcomes)}
-    if {"gain", "list"} <= set(names):
-        d, ci = paired_difference(
-            [o.policies["gain"].coverage_after for o in outcomes], [o.policies["list"].coverage_after for o in outcomes]
-        )
-        paired.update(gain_minus_list_coverage=d, gain_minus_list_coverage_ci95=ci)
+
+    def coverage_of(name):
+        return [o.policies[name].coverage_after for o in outcomes]
+
+    for a, b in (("gain", "list"), (ORACLE, "list"), (ORACLE, "gain")):
+        if {a, b} <= set(names):
+            d, ci = paired_difference(coverage_of(a), coverage_of(b))
+            paired.update({f"{a}_minus_{b}_coverage": d, f"{a}_minus_{b}_coverage_ci95": ci})
     if grasps and {"gain", "top"} <= set(names):
         d, ci = paired_difference(
             [float(o.policies["gain"].success) for o in outcomes], [float(o.policies["top"].success) for o in outcomes]
@@ -320,10 +340,11 @@ def evaluate(
     realism: str = "nominal",
     policies=POLICIES,
     gains=None,
+    oracle: bool = False,
 ) -> dict:
     from fruitpack.sim.realism import provenance
 
-    ev = NbvEvaluation(fruit, settings, grasps=grasps, realism=realism, policies=policies, gains=gains)
+    ev = NbvEvaluation(fruit, settings, grasps=grasps, realism=realism, policies=policies, gains=gains, oracle=oracle)
     outcomes: list[NbvSceneOutcome] = []
     s = seed
     progress = tqdm(total=scenes, desc=f"eval-nbv {fruit}", file=sys.stderr)
