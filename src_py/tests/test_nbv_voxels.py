@@ -258,3 +258,44 @@ def test_the_true_surface_of_a_field_profile_fruit_covers_its_convex_meshes():
         assert len(samples) == pytest.approx(hull.area / SURFACE_SPACING**2, rel=0.02)
     finally:
         world.close()
+
+
+def test_the_shape_prior_fits_the_fruit_and_scores_the_views_that_show_its_hidden_side():
+    """The upper half of a 4 cm sphere seen from above: the fitted sphere is the true one, its
+    lower half is hidden; the top view shows none of it, views at 60 degrees about a quarter
+    each (0.22-0.24), and a wall in front of one view hides it there. An elongated target (a banana's upper half) is fitted with a capsule."""
+    from fruitpack.nbv.shape_gain import fit_capsule, fit_sphere, shape_gains
+
+    r, centre = 0.04, np.array([0.0, 0.0, 0.04])
+    n = 4000
+    k = np.arange(n) + 0.5
+    zc = 1 - 2 * k / n
+    phi = np.pi * (1 + 5**0.5) * k
+    ball = np.column_stack([np.sqrt(1 - zc**2) * np.cos(phi), np.sqrt(1 - zc**2) * np.sin(phi), zc]) * r + centre
+    seen = ball[ball[:, 2] >= centre[2]]
+    c, rr = fit_sphere(seen)
+    assert np.linalg.norm(c - centre) < 1e-3 and rr == pytest.approx(r, abs=1e-3)
+    views = [look_from((0, 0, 0.6), centre)] + [v.pose for v in sphere_views((0, 0, 0.02), 0.45, [60], 4)]
+    s = GainSettings(method="shape_prior", normalisation="box", point_size=VOXEL)
+    got = shape_gains(seen, np.ones(len(seen), bool), views, CAM.K, CAM.width, CAM.height, s)
+    assert got.gains[0] == 0.0
+    assert (got.gains[1:] > 0.1).all() and np.ptp(got.gains[1:]) < 0.05, np.round(got.gains, 3)
+    wall = plane((-0.08, -0.1, 0.0), (-0.08, 0.1, 0.12), 0.003, axis=0)  # in front of view 1 (from -x)
+    cloud = np.vstack([seen, wall])
+    walled = shape_gains(cloud, np.arange(len(cloud)) < len(seen), views, CAM.K, CAM.width, CAM.height, s)
+    assert walled.gains[1] < 0.2 * got.gains[1] and walled.gains[3] == pytest.approx(got.gains[3], abs=0.01)
+    # A capsule along x: its axis, radius and centre from the upper half alone.
+    rng = np.random.default_rng(0)
+    t, a = rng.uniform(-0.07, 0.07, 3000), rng.uniform(0, np.pi, 3000)
+    upper = np.column_stack([0.1 + t, 0.2 + 0.018 * np.cos(a), 0.02 + 0.018 * np.sin(a)])
+    c, axis, radius, _ = fit_capsule(upper)
+    assert (
+        np.linalg.norm(c - [0.1, 0.2, 0.02]) < 1e-3
+        and abs(axis[0]) > 0.999
+        and radius == pytest.approx(0.018, abs=5e-4)
+    )
+
+
+def plane(lo, hi, spacing, axis):
+    ranges = [np.arange(lo[i], hi[i] + 1e-9, spacing) if i != axis else np.array([lo[i]]) for i in range(3)]
+    return np.stack(np.meshgrid(*ranges, indexing="ij"), axis=-1).reshape(-1, 3)

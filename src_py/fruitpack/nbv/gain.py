@@ -34,7 +34,8 @@ import numpy as np
 
 PIXEL_METHODS = ("empty_pixels", "rear_side")
 VOXEL_METHODS = ("unknown_voxels", "rear_voxels")  # fruitpack.nbv.voxel_gain
-METHODS = PIXEL_METHODS + VOXEL_METHODS
+SHAPE_METHODS = ("shape_prior",)  # fruitpack.nbv.shape_gain
+METHODS = PIXEL_METHODS + VOXEL_METHODS + SHAPE_METHODS
 NORMALISATIONS = ("image", "box")
 NEAR = 0.05  # m: points nearer to a candidate camera than this are not projected
 MAX_HALF_SIDE = 3  # px: a point's square is at most 7 x 7 pixels

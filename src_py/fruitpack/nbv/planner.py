@@ -12,9 +12,10 @@ import numpy as np
 
 from fruitpack.grasping.detection import target_flags
 from fruitpack.nbv.fusion import CloudFusion
-from fruitpack.nbv.gain import VOXEL_METHODS, view_gains
+from fruitpack.nbv.gain import SHAPE_METHODS, VOXEL_METHODS, view_gains
 from fruitpack.nbv.policy import choose_view
 from fruitpack.nbv.settings import NbvSettings
+from fruitpack.nbv.shape_gain import shape_gains
 from fruitpack.nbv.views import CandidateView
 from fruitpack.nbv.voxel_gain import voxel_gains
 
@@ -114,4 +115,6 @@ class NextBestViewPlanner:
         g = self.settings.gain
         if g.method in VOXEL_METHODS:
             return voxel_gains(self.fusion.view_clouds(), points[target], poses, K, width, height, g).gains
+        if g.method in SHAPE_METHODS:
+            return shape_gains(points, target, poses, K, width, height, g).gains
         return view_gains(points, target, poses, K, width, height, g, origin=T[:3, 3]).gains

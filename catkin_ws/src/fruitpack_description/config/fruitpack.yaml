@@ -17,10 +17,15 @@ nbv:
   # and a point's footprint in the gain images is perception.voxel_size.
   policy: gain                 # top: the initial view only | list: the predefined order | random | gain: the
                                # best gain from perception.min_information_gain up (fruitpack.nbv.policy)
-  gain: empty_pixels           # empty_pixels: empty pixels of the target's box (thesis eq. 3.6) | rear_side:
-                               # pixels where the space just behind the target's seen surface shows |
-                               # unknown_voxels: occlusion-aware unknown voxels seen (Isler et al., active_grasp) |
-                               # rear_voxels: unknown voxels behind a seen surface (Isler et al.)
+  gain: shape_prior            # shape_prior: the hidden side of a sphere (a capsule for elongated fruit) fitted
+                               # to the target, as far as the view shows it | empty_pixels: empty pixels of the
+                               # target's box (thesis eq. 3.6) | rear_side: pixels where the space just behind
+                               # the target's seen surface shows | unknown_voxels: occlusion-aware unknown
+                               # voxels seen (Isler et al., active_grasp) | rear_voxels: unknown voxels behind
+                               # a seen surface (Isler et al.). On field dev scenes (eval-nbv, one view, over
+                               # the box) shape_prior added the most of the target's surface for apples
+                               # (+0.129; empty_pixels +0.122, list order +0.064), oranges (+0.129) and
+                               # bananas (+0.089; rear_voxels +0.082, empty_pixels +0.052)
   normalisation: box           # box: over the target box's area (pixel gains) or the rays into the target's
                                # region (voxel gains) | image: over w * h (thesis eq. 3.6). Over w * h the
                                # thesis's gain is at most the target box's share of the image, 1.7 % on
