@@ -20,7 +20,7 @@ target_link_libraries(cloud_fusion_node fruitpack::core ${catkin_LIBRARIES})
 add_dependencies(cloud_fusion_node ${catkin_EXPORTED_TARGETS})
 fruitpack_set_compile_options(cloud_fusion_node)
 
-install(TARGETS cloud_registration_node cloud_fusion_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS cloud_fusion_node cloud_registration_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 catkin_install_python(PROGRAMS scripts/grid_detector scripts/next_best_view scripts/segmentation_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
