@@ -79,8 +79,8 @@ def policy_names(policies, gains, primary: str, oracle: bool = False) -> list[st
 
 
 def world_cloud(frame, target: int):
-    """The frame's registered cloud in world and the target's labels on it (its true mask, as
-    cloud_fusion labels them)."""
+    """The frame's registered cloud in world and in the camera frame, and the target's labels on
+    it (its true mask, as cloud_fusion labels them)."""
     from fruitpack import _core
 
     K = frame.intrinsics.K
@@ -88,7 +88,7 @@ def world_cloud(frame, target: int):
     gate = _core.CloudFusionOptions().label_depth_gate
     labels = _core.labels_from_mask(points, K, (frame.instances == target + 1).astype(np.uint8), gate).astype(bool)
     T = frame.camera_pose
-    return points @ T[:3, :3].T + T[:3, 3], labels
+    return points @ T[:3, :3].T + T[:3, 3], points, labels
 
 
 def pick_target(world, frame, visibility=VISIBILITY):
@@ -157,10 +157,8 @@ class NbvEvaluation:
                 return None
             target, vis = picked
             surface = surface_samples(world, target)
-            pts_w, top_flags = world_cloud(top, target)
+            pts_w, pts_c, top_flags = world_cloud(top, target)
             before = coverage(surface, pts_w[top_flags])
-            T_cw = np.linalg.inv(top.camera_pose)
-            pts_c = pts_w @ T_cw[:3, :3].T + T_cw[:3, 3]
             K, W, H = top.intrinsics.K, top.intrinsics.width, top.intrinsics.height
             planner = NextBestViewPlanner(self.settings, self.views)
             planner.add_view(pts_c, top.camera_pose, K, top.instances, target + 1)
@@ -194,7 +192,7 @@ class NbvEvaluation:
                     eye = poses[view][:3, 3]
                     world.set_view_camera(eye, eye + poses[view][:3, 2], "top_view")
                     frame = world.render("top_view", rng=np.random.default_rng(seed + 1))
-                    n_w, flags = world_cloud(frame, target)
+                    n_w, _, flags = world_cloud(frame, target)
                     fused, fused_flags = self._fuse([(pts_w, top_flags), (n_w, flags)])
                     clouds[view] = ((n_w, flags), frame, coverage(surface, fused[fused_flags]))
                 return clouds[view]
@@ -305,11 +303,13 @@ def summarise(outcomes: list[NbvSceneOutcome], grasps: bool) -> dict:
         both = [o.policies["gain"] for o in outcomes if o.policies["gain"].view]
         if both:
             d, ci = paired_difference([float(p.success) for p in both], [float(p.success_last) for p in both])
+            fused, fused_ci, _ = _rate(p.success for p in both)
+            last, last_ci, _ = _rate(p.success_last for p in both)
             fused_vs_last = {
-                "fused_success": _rate(p.success for p in both)[0],
-                "fused_success_ci95": _rate(p.success for p in both)[1],
-                "last_success": _rate(p.success_last for p in both)[0],
-                "last_success_ci95": _rate(p.success_last for p in both)[1],
+                "fused_success": fused,
+                "fused_success_ci95": fused_ci,
+                "last_success": last,
+                "last_success_ci95": last_ci,
                 "scenes": len(both),
                 "fused_minus_last": d,
                 "fused_minus_last_ci95": ci,

@@ -65,10 +65,11 @@ class CellSensing:
         looks for). A failed fusion leaves this view's cloud alone."""
         if not self.s.fuse_views:
             return None
-        order = by_exposure(seg.instances)
         first = self._fuse_first
+        # The look's first view names the target (its most exposed fruit); later ones find it.
+        order = by_exposure(seg.instances) if first else []
         try:
-            fused = self.io.fuse_views(obs, seg, order[0] if first and order else 0, first)
+            fused = self.io.fuse_views(obs, seg, order[0] if order else 0, first)
         except StepFailed as e:
             log.warning("view fusion failed (%s): this view's cloud alone", e)
             return None

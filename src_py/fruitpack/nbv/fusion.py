@@ -8,22 +8,11 @@ from collections import deque
 import numpy as np
 
 
-def _voxelise(points: np.ndarray, voxel: float):
-    """(centroids (M, 3), voxel index of every point (N,)) of finite points."""
-    if len(points) == 0:
-        return np.zeros((0, 3)), np.zeros(0, np.int64)
-    keys = np.floor(points / voxel).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
-    sums = np.zeros((len(counts), 3))
-    np.add.at(sums, inverse, points)
-    return sums / counts[:, None], inverse
-
-
 def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
     """One point per occupied voxel: the centroid of the points in it (non-finite rows dropped)."""
-    points = np.asarray(points, float).reshape(-1, 3)
-    return _voxelise(points[np.isfinite(points).all(axis=1)], voxel)[0]
+    fusion = CloudFusion(voxel, 1)
+    fusion.add(points)
+    return fusion.fused()[0]
 
 
 class CloudFusion:

@@ -141,14 +141,16 @@ class CloudFusionNode {
     }
     const Eigen::Isometry3f T_cam_world = T_world_cam.inverse();
     std::lock_guard<std::mutex> lock(mutex_);
-    if (req.reset) fusion_.clear();
+    if (req.reset) {
+      fusion_.clear();
+      merged_ = LabelledCloud{};
+    }
     // The target in this view: the given id, or the instance the target points so far fall on.
     std::uint8_t target = req.target_id;
     if (target == 0 && fusion_.views() > 0) {
-      const LabelledCloud before = fusion_.fused();
       std::vector<Eigen::Vector3f> seen;
-      for (std::size_t i = 0; i < before.points.size(); ++i)
-        if (before.labels[i]) seen.push_back(T_cam_world * before.points[i]);
+      for (std::size_t i = 0; i < merged_.points.size(); ++i)
+        if (merged_.labels[i]) seen.push_back(T_cam_world * merged_.points[i]);
       target = fruitpack::dominantInstance(seen, k, instances);
     }
     std::vector<std::uint8_t> mask(static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height), 0);
@@ -157,10 +159,11 @@ class CloudFusionNode {
         fruitpack::labelsFromMask(points, k, mask.data(), fusion_.options().label_depth_gate);
     for (auto& p : points) p = T_world_cam * p;
     fusion_.add(std::move(points), std::move(labels));
-    LabelledCloud fused = fusion_.fused();
+    merged_ = fusion_.fused();
     std_msgs::Header world_header = req.cloud.header;
     world_header.frame_id = world_frame_;
-    fused_pub_.publish(labelledCloud(fused, world_header));
+    fused_pub_.publish(labelledCloud(merged_, world_header));
+    LabelledCloud fused = merged_;
     std::size_t on_target = 0;
     for (std::size_t i = 0; i < fused.points.size(); ++i) {
       fused.points[i] = T_cam_world * fused.points[i];
@@ -180,6 +183,7 @@ class CloudFusionNode {
   tf2_ros::TransformListener listener_;
   std::mutex mutex_;
   CloudFusion fusion_;
+  LabelledCloud merged_;  // fusion_'s views merged (world), kept from the last request
   std::string world_frame_;
   ros::Publisher fused_pub_;
   ros::ServiceServer service_;
