@@ -78,6 +78,7 @@ SOAK_NODES = [
     ("/planner", ("service", "/fruitpack/plan_trajectory")),
     ("/next_best_view", ("service", "/fruitpack/next_best_view")),
     ("/cloud_registration", ("topic", "/fruitpack/cloud")),
+    ("/cloud_fusion", ("service", "/fruitpack/fuse_views")),
 ]
 SOAK_PERIOD_S = 60.0
 SOAK_SEED = 11

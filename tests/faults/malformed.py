@@ -37,6 +37,8 @@ from fruitpack_msgs.msg import (
 from fruitpack_msgs.srv import (
     DetectGrasps,
     DetectGraspsRequest,
+    FuseViews,
+    FuseViewsRequest,
     NextBestView,
     NextBestViewRequest,
     PlanTrajectory,
@@ -59,6 +61,7 @@ SERVICES = {
     "/fruitpack/score_grasps": ScoreGrasps,
     "/fruitpack/plan_trajectory": PlanTrajectory,
     "/fruitpack/next_best_view": NextBestView,
+    "/fruitpack/fuse_views": FuseViews,
     "/sim/fault": SimFault,
     "/sim/reset": SimReset,
     "/sim/set_joint_positions": SimSetJointPositions,
@@ -68,6 +71,7 @@ NODES = [
     "/planner",
     "/controller",
     "/cloud_registration",
+    "/cloud_fusion",
     "/collision_scoring",
     "/segmentation",
     "/grid_detector",
@@ -113,13 +117,16 @@ GOOD_POINTS = [(0.01 * i, 0.01 * j, 0.5) for i in range(-5, 5) for j in range(-5
 
 
 def service_cases():
-    seg, det, score, plan, nbv = (
+    seg, det, score, plan, nbv, fuse = (
         SegmentRequest,
         DetectGraspsRequest,
         ScoreGraspsRequest,
         PlanTrajectoryRequest,
         NextBestViewRequest,
+        FuseViewsRequest,
     )
+    moon_info = camera_info()
+    moon_info.header.frame_id = "moon"
     return [
         ("/fruitpack/segment", "empty image", seg(image=Image())),
         ("/fruitpack/segment", "data shorter than height x step", seg(image=image(data=bytes(10)))),
@@ -241,6 +248,32 @@ def service_cases():
                 segmentation=segmentation(),
                 target_id=1,
             ),
+        ),
+        ("/fruitpack/fuse_views", "empty request", fuse()),
+        (
+            "/fruitpack/fuse_views",
+            "NaN cloud",
+            fuse(cloud=cloud([(NAN, NAN, NAN)] * 50), camera_info=camera_info(), segmentation=segmentation()),
+        ),
+        (
+            "/fruitpack/fuse_views",
+            "cloud in another frame than the camera's",
+            fuse(cloud=cloud(GOOD_POINTS, frame="moon"), camera_info=camera_info(), segmentation=segmentation()),
+        ),
+        (
+            "/fruitpack/fuse_views",
+            "camera in an unknown frame",
+            fuse(cloud=cloud(GOOD_POINTS, frame="moon"), camera_info=moon_info, segmentation=segmentation()),
+        ),
+        (
+            "/fruitpack/fuse_views",
+            "segmentation of another size than the camera",
+            fuse(cloud=cloud(GOOD_POINTS), camera_info=camera_info(), segmentation=segmentation(width=32)),
+        ),
+        (
+            "/fruitpack/fuse_views",
+            "target id not in the segmentation",
+            fuse(cloud=cloud(GOOD_POINTS), camera_info=camera_info(), segmentation=segmentation(), target_id=7),
         ),
         ("/sim/fault", "unknown fault", ("set_fire", True)),
         ("/sim/fault", "empty name", ("", True)),

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from fruitpack.loop.cell import PickingCell
+from fruitpack.loop.cell import PickingCell, ViewPick
 from fruitpack.loop.cycle import LoopRules
 from fruitpack.loop.errors import NothingGraspable
 from fruitpack.loop.picking_loop import PickingLoop
@@ -70,7 +70,7 @@ class NoGraspCell(PickingCell):
 
     def next_view(self, obs, seg, visited):
         self.nbv_calls += 1
-        return f"nbv_{self.nbv_calls}"
+        return ViewPick(f"nbv_{self.nbv_calls}", list_view="crate_far", policy="gain", reason="test")
 
     def execute(self, plan):
         raise AssertionError("nothing may be executed")
@@ -95,3 +95,5 @@ def test_no_grasp_from_any_view_ends_the_loop_after_every_view_with_nothing_exec
     assert result.attempts == []
     assert cell.moves == ["top", "nbv_1", "nbv_2", "crate_far", "crate_near"], cell.moves
     assert cell.grasp_calls == 5
+    # Both next-best-view steps came after the last (no) attempt: they are kept for the summary.
+    assert [s["view"] for s in result.unattempted_nbv] == ["nbv_1", "nbv_2"]
