@@ -50,25 +50,79 @@ def collision_scoring():
 
 @benchmark("grasp_network")
 def grasp_network():
-    """The shipped grasp network on one local region of NUM_POINTS points (forward pass only,
-    and the whole generator: region, forward, grasps on the target)."""
+    """The shipped grasp network on one local region of NUM_POINTS points: ONNX Runtime on the
+    C++ core's sampling (the runtime), torch on the same indices, torch with its own sampling
+    (training's path)."""
     import torch
 
-    from fruitpack.grasping.network import NUM_POINTS, ContactGraspNetGenerator, local_region
+    from fruitpack.grasping.network_generator import ContactGraspNetGenerator
+    from fruitpack.grasping.network_sampling import INDEX_INPUTS, NUM_POINTS, local_region, sample
 
     points, flags, _, _ = _scene()
-    generator = ContactGraspNetGenerator()
+    onnx, eager = ContactGraspNetGenerator(), ContactGraspNetGenerator(backend="torch")
     _, xyz, _ = local_region(points.astype(np.float64), flags.astype(bool), np.random.default_rng(0))
-    x = torch.from_numpy(xyz)[None]
+    x = xyz[None]
+    sampling = median_ms(lambda: sample(x), 10)
+    idx = sample(x)
+    ours = median_ms(lambda: onnx.net(x, sample(x)), 10)
+    model, tx = eager.net.model, torch.from_numpy(x)
     with torch.no_grad():
-        forward = median_ms(lambda: generator.model(x), 10)
-    T = np.eye(4)
-    whole = median_ms(lambda: generator.generate(points, flags.astype(bool), T), 10)
+        torch_same = median_ms(lambda: model.forward_sampled(tx, *(torch.from_numpy(idx[k]) for k in INDEX_INPUTS)), 5)
+        torch_own = median_ms(lambda: model(tx), 3)
     print(
-        f"  grasp_network: {NUM_POINTS} points, forward {forward:.1f} ms, generator {whole:.1f} ms "
+        f"  grasp_network: {NUM_POINTS} points: ONNX Runtime {ours:.1f} ms (C++ sampling {sampling:.1f} of them), "
+        f"torch {torch_same:.1f} ms on the same indices, {torch_own:.1f} ms with its own sampling "
         f"({torch.get_num_threads()} threads)",
         file=sys.stderr,
     )
     return figures(
-        ours_ms=forward, generator_ms=whole, target_ms=150.0, points=NUM_POINTS, threads=torch.get_num_threads()
+        ours_ms=ours,
+        sampling_ms=sampling,
+        reference="torch on the same indices",
+        reference_ms=torch_same,
+        torch_own_sampling_ms=torch_own,
+        points=NUM_POINTS,
+        threads=torch.get_num_threads(),
+    )
+
+
+@benchmark("grasp_detection")
+def grasp_detection():
+    """The whole detection the grasp service runs, segmented cloud to selected grasp: the top
+    view of 15 apples (its registered cloud, the sim's instances), the 6 most exposed as
+    targets (fruitpack.yaml target_candidates), the network generator batched over them, every
+    candidate scored for collisions and selected. ONNX Runtime (the runtime) beside torch."""
+    from fruitpack.grasping.detection import detector_from_config
+    from fruitpack.grasping.network_generator import ContactGraspNetGenerator
+
+    points, _, frame, _ = top_view_cloud(10**9)
+    detector = detector_from_config("network")
+    K, T = frame.intrinsics.K, frame.camera_pose
+
+    def run():
+        det = detector.detect(points, K, frame.instances, 0, T)
+        assert det.success, det.message
+        return det
+
+    det = run()
+    ours = median_ms(run, 5)
+    detector.generator = ContactGraspNetGenerator(backend="torch")
+    torch_ms = median_ms(run, 3)
+    detector.generator = detector_from_config("geometric").generator
+    geometric = median_ms(run, 3)
+    targets = detector.settings.target_candidates
+    print(
+        f"  grasp_detection: {len(points)} points, up to {targets} targets: ONNX Runtime {ours:.0f} ms, torch "
+        f"{torch_ms:.0f} ms, geometric {geometric:.0f} ms ({det.candidates} network candidates)",
+        file=sys.stderr,
+    )
+    return figures(
+        ours_ms=ours,
+        target_ms=150.0,
+        reference="the same detection with the network in torch",
+        reference_ms=torch_ms,
+        geometric_ms=geometric,
+        points=len(points),
+        targets=targets,
+        candidates=det.candidates,
     )

@@ -36,6 +36,7 @@ add_library(fruitpack_core SHARED
   src/cloud_registration.cpp
   src/cloud_fusion.cpp
   src/gripper_collision.cpp
+  src/point_sampling.cpp
 )
 add_library(fruitpack::core ALIAS fruitpack_core)
 set_target_properties(fruitpack_core PROPERTIES EXPORT_NAME core)
@@ -72,6 +73,7 @@ if(FRUITPACK_BUILD_TESTS)
     tests/test_cloud_registration.cpp
     tests/test_cloud_fusion.cpp
     tests/test_gripper_collision.cpp
+    tests/test_point_sampling.cpp
   )
   target_include_directories(fruitpack_core_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_link_libraries(fruitpack_core_tests PRIVATE fruitpack_core GTest::gtest_main ${PCL_LIBRARIES})

@@ -15,6 +15,7 @@
 #include "fruitpack/inverse_kinematics.hpp"
 #include "fruitpack/joint_velocity_controller.hpp"
 #include "fruitpack/motion_planner.hpp"
+#include "fruitpack/point_sampling.hpp"
 #include "fruitpack/robot_kinematics.hpp"
 #include "fruitpack/workcell.hpp"
 
@@ -252,6 +253,52 @@ PYBIND11_MODULE(_core, m) {
           },
           "((M, 3) voxel centroids in world, (M,) labels)");
 
+  // The grasp network's sampling and grouping (its ONNX graph takes these indices).
+  using RowPoints = Eigen::Ref<const fruitpack::PointMatrix>;
+  const auto indexArray = [](const std::vector<std::int64_t>& v, py::ssize_t rows, py::ssize_t cols) {
+    py::array_t<std::int64_t> out({rows, cols});
+    std::copy(v.begin(), v.end(), out.mutable_data());
+    return out;
+  };
+  m.def(
+      "farthest_point_sample",
+      [indexArray](const RowPoints& points, std::size_t m) {
+        std::vector<std::int64_t> idx;
+        {
+          py::gil_scoped_release release;
+          idx = fruitpack::farthestPointSample(points, m);
+        }
+        return indexArray(idx, 1, static_cast<py::ssize_t>(idx.size())).reshape({static_cast<py::ssize_t>(idx.size())});
+      },
+      py::arg("points"), py::arg("m"),
+      "(m,) int64: point 0, then each time the point farthest from those taken ((N, 3) float32 in)");
+  m.def(
+      "ball_query",
+      [indexArray](const RowPoints& points, const RowPoints& centres, double radius, std::size_t k) {
+        std::vector<std::int64_t> idx;
+        {
+          py::gil_scoped_release release;
+          idx = fruitpack::ballQuery(points, centres, radius, k);
+        }
+        return indexArray(idx, centres.rows(), static_cast<py::ssize_t>(k));
+      },
+      py::arg("points"), py::arg("centres"), py::arg("radius"), py::arg("k"),
+      "(S, k) int64: each centre's k nearest points, those beyond radius replaced by the nearest");
+  m.def(
+      "nearest_three",
+      [indexArray](const RowPoints& fine, const RowPoints& coarse) {
+        fruitpack::NearestThree nn;
+        {
+          py::gil_scoped_release release;
+          nn = fruitpack::nearestThree(fine, coarse);
+        }
+        py::array_t<float> w({fine.rows(), py::ssize_t{3}});
+        std::copy(nn.weights.begin(), nn.weights.end(), w.mutable_data());
+        return py::make_tuple(indexArray(nn.indices, fine.rows(), 3), w);
+      },
+      py::arg("fine"), py::arg("coarse"),
+      "((N, 3) int64, (N, 3) float32): each fine point's 3 nearest coarse points, inverse-distance weights");
+
   py::class_<HandBox>(m, "HandBox")
       .def(py::init<>())
       .def_readwrite("center", &HandBox::center)
@@ -298,50 +345,80 @@ PYBIND11_MODULE(_core, m) {
       "per grasp (tcp poses in world): whether body or fingers overlap a (name, pose, half size) box at the grasp "
       "or on the approach from `approach` m back");
 
+  py::class_<ScoringCloud>(m, "ScoringCloud")
+      .def(py::init([](py::array_t<float, py::array::c_style | py::array::forcecast> points, double cell_size) {
+             if (points.ndim() != 2 || points.shape(1) != 3) throw std::invalid_argument("points must be (M, 3)");
+             std::vector<Eigen::Vector3f> pts(static_cast<std::size_t>(points.shape(0)));
+             for (std::size_t i = 0; i < pts.size(); ++i)
+               pts[i] = Eigen::Map<const Eigen::Vector3f>(points.data() + 3 * i);
+             py::gil_scoped_release release;
+             return ScoringCloud(std::move(pts), cell_size);
+           }),
+           py::arg("points"), py::arg("cell_size") = 0.02,
+           "(M, 3) points indexed once for GripperCollisionScorer.score (many candidate sets, one cloud)")
+      .def("__len__", &ScoringCloud::size);
+
+  // Both score overloads: the inputs checked and converted here, the counts as (N, 3) int32.
+  const auto scoreWith = [](const GripperCollisionScorer& scorer, const py::array_t<double>& grasps,
+                            const py::array_t<double>& openings, const py::object& target, auto&& run) {
+    if (grasps.ndim() != 3 || grasps.shape(1) != 4 || grasps.shape(2) != 4)
+      throw std::invalid_argument("grasps must be (N, 4, 4) poses");
+    if (openings.ndim() != 1 || openings.shape(0) != grasps.shape(0))
+      throw std::invalid_argument("openings must be (N,), one per grasp");
+    const auto n = static_cast<std::size_t>(grasps.shape(0));
+    std::vector<Eigen::Isometry3d> poses(n);
+    for (std::size_t i = 0; i < n; ++i)
+      poses[i] = toIso(Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(grasps.data() + 16 * i));
+    std::vector<double> open(openings.data(), openings.data() + n);
+    std::vector<std::uint8_t> tgt;
+    if (!target.is_none()) {
+      auto t = target.cast<py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>>();
+      tgt.assign(t.data(), t.data() + t.size());
+    }
+    std::vector<GraspCollisionCounts> counts;
+    {
+      py::gil_scoped_release release;
+      counts = run(scorer, poses, open, tgt);
+    }
+    py::array_t<std::int32_t> out({static_cast<py::ssize_t>(n), py::ssize_t{3}});
+    auto w = out.mutable_unchecked<2>();
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto k = static_cast<py::ssize_t>(i);
+      w(k, 0) = counts[i].body;
+      w(k, 1) = counts[i].finger;
+      w(k, 2) = counts[i].collateral;
+    }
+    return out;
+  };
+  using Doubles = py::array_t<double, py::array::c_style | py::array::forcecast>;
   py::class_<GripperCollisionScorer>(m, "GripperCollisionScorer")
       .def(py::init<GripperGeometry, double>(), py::arg("geometry"), py::arg("cell_size") = 0.02)
       .def_property_readonly("geometry", &GripperCollisionScorer::geometry)
+      .def_property_readonly("cell_size", &GripperCollisionScorer::cellSize)
       .def(
           "score",
-          [](const GripperCollisionScorer& scorer,
-             py::array_t<double, py::array::c_style | py::array::forcecast> grasps,
-             py::array_t<double, py::array::c_style | py::array::forcecast> openings,
-             py::array_t<float, py::array::c_style | py::array::forcecast> points, py::object target) {
-            if (grasps.ndim() != 3 || grasps.shape(1) != 4 || grasps.shape(2) != 4)
-              throw std::invalid_argument("grasps must be (N, 4, 4) poses");
-            if (openings.ndim() != 1 || openings.shape(0) != grasps.shape(0))
-              throw std::invalid_argument("openings must be (N,), one per grasp");
+          [scoreWith](const GripperCollisionScorer& scorer, Doubles grasps, Doubles openings, const ScoringCloud& cloud,
+                      py::object target) {
+            return scoreWith(scorer, grasps, openings, target,
+                             [&cloud](const GripperCollisionScorer& s, const auto& poses, const auto& open,
+                                      const auto& tgt) { return s.score(poses, open, cloud, tgt); });
+          },
+          py::arg("grasps"), py::arg("openings"), py::arg("points"), py::arg("target") = py::none())
+      .def(
+          "score",
+          [scoreWith](const GripperCollisionScorer& scorer, Doubles grasps, Doubles openings,
+                      py::array_t<float, py::array::c_style | py::array::forcecast> points, py::object target) {
             if (points.ndim() != 2 || points.shape(1) != 3) throw std::invalid_argument("points must be (M, 3)");
-            const auto n = static_cast<std::size_t>(grasps.shape(0)), mpts = static_cast<std::size_t>(points.shape(0));
-            std::vector<Eigen::Isometry3d> poses(n);
-            for (std::size_t i = 0; i < n; ++i)
-              poses[i] = toIso(Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(grasps.data() + 16 * i));
-            std::vector<double> open(openings.data(), openings.data() + n);
-            std::vector<Eigen::Vector3f> pts(mpts);
-            for (std::size_t i = 0; i < mpts; ++i) pts[i] = Eigen::Map<const Eigen::Vector3f>(points.data() + 3 * i);
-            std::vector<std::uint8_t> tgt;
-            if (!target.is_none()) {
-              auto t = target.cast<py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>>();
-              tgt.assign(t.data(), t.data() + t.size());
-            }
-            std::vector<GraspCollisionCounts> counts;
-            {
-              py::gil_scoped_release release;
-              counts = scorer.score(poses, open, pts, tgt);
-            }
-            py::array_t<std::int32_t> out({static_cast<py::ssize_t>(n), py::ssize_t{3}});
-            auto w = out.mutable_unchecked<2>();
-            for (std::size_t i = 0; i < n; ++i) {
-              const auto k = static_cast<py::ssize_t>(i);
-              w(k, 0) = counts[i].body;
-              w(k, 1) = counts[i].finger;
-              w(k, 2) = counts[i].collateral;
-            }
-            return out;
+            std::vector<Eigen::Vector3f> pts(static_cast<std::size_t>(points.shape(0)));
+            for (std::size_t i = 0; i < pts.size(); ++i)
+              pts[i] = Eigen::Map<const Eigen::Vector3f>(points.data() + 3 * i);
+            return scoreWith(scorer, grasps, openings, target,
+                             [&pts](const GripperCollisionScorer& s, const auto& poses, const auto& open,
+                                    const auto& tgt) { return s.score(poses, open, pts, tgt); });
           },
           py::arg("grasps"), py::arg("openings"), py::arg("points"), py::arg("target") = py::none(),
-          "(N, 4, 4) tcp poses, (N,) openings, (M, 3) points, (M,) target flags -> (N, 3) int32 counts: "
-          "body, finger, collateral");
+          "(N, 4, 4) tcp poses, (N,) openings, (M, 3) points or a ScoringCloud, (M,) target flags -> (N, 3) int32 "
+          "counts: body, finger, collateral");
 
   py::class_<WorkcellGeometry>(m, "WorkcellGeometry")
       .def(py::init<>())

@@ -16,59 +16,39 @@ HandBox spanBox(double x0, double x1, double y0, double y1, double z0, double z1
   return b;
 }
 
-// Points sorted by grid cell, with each occupied cell's range.
-class PointGrid {
- public:
-  PointGrid(const std::vector<Eigen::Vector3f>& points, double cell) : inv_(1.0 / cell) {
-    std::vector<std::pair<std::int64_t, std::uint32_t>> keyed;
-    keyed.reserve(points.size());
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      const auto& p = points[i];
-      if (!p.allFinite()) continue;
-      keyed.emplace_back(key(cellOf(p.x()), cellOf(p.y()), cellOf(p.z())), static_cast<std::uint32_t>(i));
-    }
-    std::sort(keyed.begin(), keyed.end());
-    order_.reserve(keyed.size());
-    cells_.reserve(keyed.size() / 4 + 1);
-    for (std::size_t i = 0; i < keyed.size(); ++i) {
-      if (i == 0 || keyed[i].first != keyed[i - 1].first) cells_[keyed[i].first] = {i, i};
-      cells_[keyed[i].first].second = i + 1;
-      order_.push_back(keyed[i].second);
-    }
-  }
-
-  std::int64_t cellOf(double v) const { return static_cast<std::int64_t>(std::floor(v * inv_)); }
-
-  // Calls fn(point index) for every point in the cells overlapping [lo, hi].
-  template <typename Fn>
-  void forEachIn(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, Fn&& fn) const {
-    const std::int64_t x0 = cellOf(lo.x()), x1 = cellOf(hi.x()), y0 = cellOf(lo.y()), y1 = cellOf(hi.y());
-    const std::int64_t z0 = cellOf(lo.z()), z1 = cellOf(hi.z());
-    for (std::int64_t x = x0; x <= x1; ++x)
-      for (std::int64_t y = y0; y <= y1; ++y)
-        for (std::int64_t z = z0; z <= z1; ++z) {
-          const auto it = cells_.find(key(x, y, z));
-          if (it == cells_.end()) continue;
-          for (std::size_t k = it->second.first; k < it->second.second; ++k) fn(order_[k]);
-        }
-  }
-
- private:
-  static std::int64_t key(std::int64_t x, std::int64_t y, std::int64_t z) {
-    constexpr std::int64_t kOffset = 1 << 20, kMask = (1 << 21) - 1;  // +-10 km at 1 cm cells
-    return ((x + kOffset) & kMask) << 42 | ((y + kOffset) & kMask) << 21 | ((z + kOffset) & kMask);
-  }
-  double inv_;
-  std::vector<std::uint32_t> order_;
-  std::unordered_map<std::int64_t, std::pair<std::size_t, std::size_t>> cells_;
-};
-
 struct LocalBox {
   Eigen::Vector3f center, half;
   bool contains(const Eigen::Vector3f& q) const { return ((q - center).cwiseAbs().array() <= half.array()).all(); }
 };
 
 }  // namespace
+
+ScoringCloud::ScoringCloud(std::vector<Eigen::Vector3f> points, double cell_size)
+    : points_(std::move(points)), inv_(1.0 / cell_size) {
+  if (!(cell_size > 0.0)) throw std::invalid_argument("ScoringCloud: cell size must be positive");
+  std::vector<std::pair<std::int64_t, std::uint32_t>> keyed;
+  keyed.reserve(points_.size());
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    const auto& p = points_[i];
+    if (!p.allFinite()) continue;
+    keyed.emplace_back(key(cellOf(p.x()), cellOf(p.y()), cellOf(p.z())), static_cast<std::uint32_t>(i));
+  }
+  std::sort(keyed.begin(), keyed.end());
+  order_.reserve(keyed.size());
+  cells_.reserve(keyed.size() / 4 + 1);
+  for (std::size_t i = 0; i < keyed.size(); ++i) {
+    if (i == 0 || keyed[i].first != keyed[i - 1].first) cells_[keyed[i].first] = {i, i};
+    cells_[keyed[i].first].second = i + 1;
+    order_.push_back(keyed[i].second);
+  }
+}
+
+std::int64_t ScoringCloud::cellOf(double v) const { return static_cast<std::int64_t>(std::floor(v * inv_)); }
+
+std::int64_t ScoringCloud::key(std::int64_t x, std::int64_t y, std::int64_t z) {
+  constexpr std::int64_t kOffset = 1 << 20, kMask = (1 << 21) - 1;  // +-10 km at 1 cm cells
+  return ((x + kOffset) & kMask) << 42 | ((y + kOffset) & kMask) << 21 | ((z + kOffset) & kMask);
+}
 
 GripperBoxes gripperBoxes(const GripperGeometry& g, double opening) {
   opening = std::clamp(opening, 0.0, g.max_opening);
@@ -96,13 +76,20 @@ std::vector<GraspCollisionCounts> GripperCollisionScorer::score(const std::vecto
                                                                 const std::vector<double>& openings,
                                                                 const std::vector<Eigen::Vector3f>& points,
                                                                 const std::vector<std::uint8_t>& target) const {
+  return score(grasps, openings, ScoringCloud(points, cell_size_), target);
+}
+
+std::vector<GraspCollisionCounts> GripperCollisionScorer::score(const std::vector<Eigen::Isometry3d>& grasps,
+                                                                const std::vector<double>& openings,
+                                                                const ScoringCloud& grid,
+                                                                const std::vector<std::uint8_t>& target) const {
   if (openings.size() != grasps.size())
     throw std::invalid_argument("GripperCollisionScorer: one opening per grasp is needed");
-  if (!target.empty() && target.size() != points.size())
+  if (!target.empty() && target.size() != grid.size())
     throw std::invalid_argument("GripperCollisionScorer: the target flags must match the points");
+  const std::vector<Eigen::Vector3f>& points = grid.points();
   std::vector<GraspCollisionCounts> counts(grasps.size());
   if (points.empty()) return counts;
-  const PointGrid grid(points, cell_size_);
   for (std::size_t c = 0; c < grasps.size(); ++c) {
     const Eigen::Isometry3d& T = grasps[c];
     if (!T.matrix().allFinite()) throw std::invalid_argument("GripperCollisionScorer: non-finite grasp pose");

@@ -133,3 +133,25 @@ def test_a_banana_flat_on_the_crate_floor_is_grasped_once_its_grasps_may_back_of
     assert lo[2] < tip[2] <= centre[2] <= top[2]
     assert abs(best[1, 3] - centre[1]) < 0.01, "closes across the banana"
     assert best[2, 2] < -0.9, "from above"
+
+
+def test_the_indexed_cloud_counts_what_the_scorer_counts_and_follows_a_new_cloud():
+    """CloudCounts indexes a cloud once and scores many candidate sets on it: the counts equal
+    the scorer's on the raw points, and a new array is indexed anew."""
+    from fruitpack.grasping.registry import make_generator
+    from fruitpack.grasping.scoring import CloudCounts, make_scorer
+
+    rng = np.random.default_rng(4)
+    apple, floor = fruit_points([0.45, 0.05, 0.10], 0.04, rng)
+    neighbour, _ = fruit_points([0.45, 0.135, 0.10], 0.04, rng)
+    points = np.vstack([apple, neighbour, floor])
+    flags = np.arange(len(points)) < len(apple)
+    grasps = make_generator("geometric").generate(points, flags, T_WORLD_CAM)
+    assert len(grasps) > 20
+    raw = make_scorer().score(grasps.poses, grasps.widths, points.astype(np.float32), flags.astype(np.uint8))
+    counts = CloudCounts()
+    assert np.array_equal(counts(grasps, points, flags), raw)
+    assert raw[:, 0].max() > 0 and (raw[:, 0] == 0).any()  # the neighbour blocks some, not all
+    # the same cloud without the neighbour, a new array: fewer body points, indexed anew
+    alone = np.vstack([apple, floor])
+    assert counts(grasps, alone, np.arange(len(alone)) < len(apple))[:, 0].sum() < raw[:, 0].sum()

@@ -1,17 +1,24 @@
-"""The grasp network's pieces: sampling and grouping, output shapes and conventions, the grasp
-built from a contact, and that it learns (one cloud overfit)."""
+"""The grasp network's pieces: sampling and grouping (torch's and the C++ core's), output shapes
+and conventions, the grasp built from a contact, that it learns (one cloud overfit), and that
+its ONNX export run by ONNX Runtime gives what torch gives on the same sampled indices."""
+
+import subprocess
+import sys
 
 import numpy as np
+import pytest
 import torch
 
 from fruitpack.grasping.network import (
     ContactGraspNet,
     ball_query,
+    export_onnx,
     farthest_point_sample,
     grasp_loss,
-    predictions_to_grasps,
+    sample_torch,
     width_centres,
 )
+from fruitpack.grasping.network_sampling import INDEX_INPUTS, predictions_to_grasps, sample
 
 
 def test_farthest_points_spread_and_ball_query_stays_within_the_radius():
@@ -38,12 +45,14 @@ def test_outputs_follow_the_conventions():
 
 def test_a_contact_gives_the_spec_grasp_frame():
     xyz = np.array([[0.0, 0.0, 0.0]])
-    a = torch.tensor([[0.0, 0.0, 1.0]])
-    b = torch.tensor([[0.0, 1.0, 0.0]])
-    wlog = torch.full((1, 10), -5.0)
+    a = np.array([[0.0, 0.0, 1.0]])
+    b = np.array([[0.0, 1.0, 0.0]])
+    wlog = np.full((1, 10), -5.0)
     wlog[0, 7] = 5.0  # width bin 7: 0.06 m
-    poses, widths, scores = predictions_to_grasps(xyz, np.array([0.1, 0.0, 0.0]), torch.tensor([2.0]), a, b, wlog)
-    assert widths[0] == width_centres()[7].item() == np.float32(0.06)
+    poses, widths, scores = predictions_to_grasps(xyz, np.array([0.1, 0.0, 0.0]), np.array([2.0]), a, b, wlog)
+    assert widths[0] == pytest.approx(width_centres()[7].item(), abs=1e-7) and widths[0] == pytest.approx(
+        0.06, abs=1e-7
+    )
     np.testing.assert_allclose(poses[0, :3, 3], [0.1, 0.03, 0.0], atol=1e-6)  # TCP between the contacts
     np.testing.assert_allclose(poses[0, :3, :3], np.eye(3), atol=1e-6)
     assert 0.88 < scores[0] < 0.89
@@ -102,7 +111,90 @@ def test_the_shipped_network_grasps_held_out_apples():
     from fruitpack.evaluation.grasps import evaluate
     from fruitpack.grasping.registry import make_generator
 
-    assert make_generator("network").model.training is False  # loads models/grasp_net.pt
+    assert make_generator("network").backend == "onnx"  # runs models/grasp_net.onnx
     result = evaluate("apple", 20, 500, "network", perception="model")
     assert result["scenes"] == 20
     assert result["success_rate"] >= 0.85, result
+
+
+def _regions(batch=3, seed=1):
+    """Fruit-sized blobs: a 3 cm sphere's cap and a floor, 2048 points each, centred."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(batch):
+        d = rng.normal(size=(1200, 3))
+        cap = 0.03 * d / np.linalg.norm(d, axis=1, keepdims=True)
+        cap = cap[cap[:, 2] < 0.01]
+        floor = np.column_stack([rng.uniform(-0.08, 0.08, (2, 2048)).T, np.full(2048, 0.03)])
+        pts = np.concatenate([cap, floor])[:2048] + rng.normal(0, 0.001, (2048, 3))
+        out.append(pts - pts.mean(axis=0))
+    return np.stack(out).astype(np.float32)
+
+
+def test_the_core_samples_and_groups_as_the_torch_code_does():
+    """Same centres in the same order; the same sets of group members and of nearest three."""
+    xyz = _regions()
+    ours = sample(xyz)
+    theirs = dict(zip(INDEX_INPUTS, (t.numpy() for t in sample_torch(torch.from_numpy(xyz)))))
+    for k in ("sa1_centres", "sa2_centres", "sa3_centres"):
+        assert np.array_equal(ours[k], theirs[k]), k
+    for k in ("sa1_groups", "sa2_groups", "sa3_groups", "fp3_index", "fp2_index", "fp1_index"):
+        width = ours[k].shape[-1]
+        a, b = ours[k].reshape(-1, width), theirs[k].reshape(-1, width)
+        same = np.mean([set(x) == set(y) for x, y in zip(a, b)])
+        assert same >= 0.999, (k, same)  # a tie at a group's edge may go either way
+    # The weights against exact float64 inverse distances (torch's cdist goes through a matrix
+    # product, off by about 1e-5 m for near points, so it is no reference for them).
+    levels = [xyz.astype(np.float64)]
+    for i in (1, 2, 3):
+        levels.append(np.take_along_axis(levels[-1], ours[f"sa{i}_centres"][..., None], axis=1))
+    for i in (3, 2, 1):
+        fine, coarse, idx = levels[i - 1], levels[i], ours[f"fp{i}_index"]
+        near = np.take_along_axis(coarse[:, None], idx[..., None], axis=2)  # (B, N, 3, 3)
+        w = 1.0 / (np.linalg.norm(near - fine[:, :, None], axis=-1) + 1e-8)
+        np.testing.assert_allclose(ours[f"fp{i}_weight"], w / w.sum(-1, keepdims=True), atol=1e-4)
+
+
+def test_onnx_runtime_gives_what_torch_gives_on_the_same_indices(tmp_path):
+    ort = pytest.importorskip("onnxruntime")
+    pytest.importorskip("onnx")
+    torch.manual_seed(0)
+    net = ContactGraspNet().eval()
+    for m in net.modules():  # batch norm statistics away from the identity, as trained weights have
+        if isinstance(m, (torch.nn.BatchNorm1d, torch.nn.BatchNorm2d)):
+            m.running_mean.uniform_(-0.5, 0.5)
+            m.running_var.uniform_(0.5, 2.0)
+    path = tmp_path / "net.onnx"
+    export_onnx(net, path)
+    assert not net.training  # the export leaves the network in eval
+    session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    for batch in (1, 5):  # exported with 2: the batch is dynamic
+        xyz = _regions(batch, seed=batch)
+        idx = sample(xyz)
+        got = session.run(None, {"xyz": xyz, **idx})
+        with torch.no_grad():
+            want = net.forward_sampled(torch.from_numpy(xyz), *(torch.from_numpy(idx[k]) for k in INDEX_INPUTS))
+        for g, w in zip(got, want):
+            np.testing.assert_allclose(g, w.numpy(), atol=1e-4)
+
+
+def test_the_network_generator_runs_without_torch():
+    """The generator as a node makes it, on a cloud: ONNX Runtime and the C++ sampling only."""
+    code = """
+import sys
+import numpy as np
+from fruitpack.grasping.registry import make_generator
+rng = np.random.default_rng(0)
+d = rng.normal(size=(3000, 3))
+apple = 0.035 * d / np.linalg.norm(d, axis=1, keepdims=True) + [0.0, 0.0, 0.5]
+floor = np.column_stack([rng.uniform(-0.1, 0.1, (2, 3000)).T, np.full(3000, 0.535)])
+points = np.concatenate([apple[apple[:, 2] < 0.51], floor])
+target = np.arange(len(points)) < int((apple[:, 2] < 0.51).sum())
+sets = make_generator("network").generate_many(points, [target, target], np.eye(4))
+assert len(sets) == 2 and len(sets[0]) == len(sets[1]) > 0, [len(s) for s in sets]
+assert "torch" not in sys.modules, "torch was imported"
+print(len(sets[0]))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert int(out.stdout.strip()) > 0

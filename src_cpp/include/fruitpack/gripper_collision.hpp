@@ -4,6 +4,8 @@
 #include <Eigen/Geometry>
 
 #include <cstdint>
+#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "fruitpack/arm_collision.hpp"
@@ -44,8 +46,39 @@ struct GraspCollisionCounts {
   int collateral = 0;  // points between the pads that are not the target's
 };
 
+// A cloud indexed in a uniform grid of `cell_size` cubes (non-finite points left out), built once
+// and scored against many candidate sets: a detection scores, deepens and rescores on one cloud.
+class ScoringCloud {
+ public:
+  ScoringCloud(std::vector<Eigen::Vector3f> points, double cell_size);
+  const std::vector<Eigen::Vector3f>& points() const { return points_; }
+  std::size_t size() const { return points_.size(); }
+
+  // Calls fn(point index) for every point in the cells overlapping [lo, hi].
+  template <typename Fn>
+  void forEachIn(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, Fn&& fn) const {
+    const std::int64_t x0 = cellOf(lo.x()), x1 = cellOf(hi.x()), y0 = cellOf(lo.y()), y1 = cellOf(hi.y());
+    const std::int64_t z0 = cellOf(lo.z()), z1 = cellOf(hi.z());
+    for (std::int64_t x = x0; x <= x1; ++x)
+      for (std::int64_t y = y0; y <= y1; ++y)
+        for (std::int64_t z = z0; z <= z1; ++z) {
+          const auto it = cells_.find(key(x, y, z));
+          if (it == cells_.end()) continue;
+          for (std::size_t k = it->second.first; k < it->second.second; ++k) fn(order_[k]);
+        }
+  }
+
+ private:
+  std::int64_t cellOf(double v) const;
+  static std::int64_t key(std::int64_t x, std::int64_t y, std::int64_t z);
+  std::vector<Eigen::Vector3f> points_;
+  double inv_;
+  std::vector<std::uint32_t> order_;
+  std::unordered_map<std::int64_t, std::pair<std::size_t, std::size_t>> cells_;
+};
+
 // Counts scene points in the gripper's boxes for many grasp candidates (thesis 3.3). The
-// cloud is indexed once in a uniform grid; each box visits only the grid cells under its
+// cloud is indexed once in a uniform grid (ScoringCloud); each box visits only the grid cells under its
 // bounding box, so the cost follows the points near the gripper, not the whole cloud.
 class GripperCollisionScorer {
  public:
@@ -59,6 +92,11 @@ class GripperCollisionScorer {
                                           const std::vector<double>& openings,
                                           const std::vector<Eigen::Vector3f>& points,
                                           const std::vector<std::uint8_t>& target) const;
+  // The same on a cloud indexed beforehand (any cell size).
+  std::vector<GraspCollisionCounts> score(const std::vector<Eigen::Isometry3d>& grasps,
+                                          const std::vector<double>& openings, const ScoringCloud& cloud,
+                                          const std::vector<std::uint8_t>& target) const;
+  double cellSize() const { return cell_size_; }
 
  private:
   GripperGeometry geometry_;

@@ -115,6 +115,11 @@ def register(sub) -> None:
         action="store_true",
         help="only rewrite models/grasp_net.md from the training record and models/grasp_net_eval/",
     )
+    p.add_argument(
+        "--export-only",
+        action="store_true",
+        help="only export models/grasp_net.pt to models/grasp_net.onnx (what the generator runs)",
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_train_grasp)
     p = sub.add_parser("train-yolo", help="generate data, train YOLOv8-seg from scratch, export ONNX to models/")

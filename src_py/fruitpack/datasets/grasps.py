@@ -109,7 +109,7 @@ def regions_of_view(
     points: np.ndarray, fruit: np.ndarray, lab: dict[str, np.ndarray], T_world_cam: np.ndarray, rng: np.random.Generator
 ) -> list[dict[str, np.ndarray]]:
     """Local regions (network input frame: camera, centred later) around the most visible fruit."""
-    from fruitpack.grasping.network import LOCAL_RADIUS
+    from fruitpack.grasping.network_sampling import LOCAL_RADIUS
 
     R_world_cam = T_world_cam[:3, :3]  # row vectors in world @ R_world_cam: the same in the camera frame
     counts = np.bincount(fruit[fruit >= 0], minlength=1)

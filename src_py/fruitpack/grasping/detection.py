@@ -12,7 +12,7 @@ import numpy as np
 
 from fruitpack.grasping.candidates import GraspSet
 from fruitpack.grasping.registry import make_generator
-from fruitpack.grasping.scoring import Selection, back_off_from_workcell, deepen, make_scorer, select
+from fruitpack.grasping.scoring import CloudCounts, Selection, back_off_from_workcell, deepen, select
 from fruitpack.grasping.settings import GraspingSettings
 
 PICK_REGION_MARGIN = 0.01  # m beyond the crate's inner walls (a fruit leaning on the rim)
@@ -100,13 +100,7 @@ class GraspDetector:
         self.generator = make_generator(generator or settings.generator)
         self.modified_score = modified_score
         self.min_target_points = min_target_points
-        if count_fn is None:
-            scorer = make_scorer()
-
-            def count_fn(grasps, points, flags):
-                return scorer.score(grasps.poses, grasps.widths, points.astype(np.float32), flags.astype(np.uint8))
-
-        self.count_fn = count_fn
+        self.count_fn = CloudCounts() if count_fn is None else count_fn
 
     def detect(
         self,
@@ -138,14 +132,31 @@ class GraspDetector:
         if not order:
             return Detection(False, "the segmentation found no fruit")
         settings = self.settings
-        tried, candidates, best, considered = [], 0, None, 0
+        # The settings.target_candidates most exposed fruit in the pick region. Under "best" all
+        # of them are generated in one batch (a generator that batches runs once); "first" stops
+        # at the first with a grasp, so it generates one by one.
+        prepared: list[tuple[int, np.ndarray | Detection]] = []
         for tid in order:
-            if considered == settings.target_candidates:
+            if len(prepared) == settings.target_candidates:
                 break
-            det = self._detect_one(points, K, instances, tid, T_world_cam)
-            if det.outside_pick_region:
+            pre = self._prepare(points, K, instances, tid, T_world_cam)
+            if isinstance(pre, Detection) and pre.outside_pick_region:
                 continue  # fruit in the tray do not take the places of the crate's
-            considered += 1
+            prepared.append((tid, pre))
+        considered = len(prepared)
+        batched = {}
+        if settings.target_policy != "first":
+            ready = [(tid, f) for tid, f in prepared if not isinstance(f, Detection)]
+            batched = dict(
+                zip([t for t, _ in ready], self.generator.generate_many(points, [f for _, f in ready], T_world_cam))
+            )
+        tried, candidates, best = [], 0, None
+        for tid, pre in prepared:
+            if isinstance(pre, Detection):
+                det = pre
+            else:
+                grasps = batched[tid] if tid in batched else self.generator.generate(points, pre, T_world_cam)
+                det = self._select(points, tid, T_world_cam, pre, grasps)
             candidates += det.candidates
             if det.success:
                 if settings.target_policy == "first":
@@ -169,6 +180,14 @@ class GraspDetector:
         )
 
     def _detect_one(self, points, K, instances, target_id, T_world_cam, target_points=None) -> Detection:
+        pre = self._prepare(points, K, instances, target_id, T_world_cam, target_points)
+        if isinstance(pre, Detection):
+            return pre
+        grasps = self.generator.generate(points, pre, T_world_cam)
+        return self._select(points, target_id, T_world_cam, pre, grasps)
+
+    def _prepare(self, points, K, instances, target_id, T_world_cam, target_points=None) -> np.ndarray | Detection:
+        """The target's flags per point, or the Detection that says why it is not grasped."""
         flags = (
             target_flags(points, instances == target_id, K)
             if target_points is None
@@ -191,7 +210,11 @@ class GraspDetector:
                     target_id,
                     outside_pick_region=True,
                 )
-        grasps = self.generator.generate(points, flags, T_world_cam)
+        return flags
+
+    def _select(self, points, target_id, T_world_cam, flags, grasps) -> Detection:
+        """The generator's grasps on the target, backed off the workcell, deepened, scored for
+        collisions and selected."""
         if not len(grasps):
             return Detection(
                 False,

@@ -16,3 +16,10 @@ class GraspGenerator:
     ) -> GraspSet:
         """points (N, 3) in the camera frame, target (N,) bool: the target fruit's points."""
         raise NotImplementedError
+
+    def generate_many(
+        self, points: np.ndarray, targets, T_world_cam: np.ndarray, image: np.ndarray | None = None
+    ) -> list[GraspSet]:
+        """generate for several targets of one cloud, in order; a generator that batches
+        (the network) does them in one pass."""
+        return [self.generate(points, t, T_world_cam, image) for t in targets]

@@ -9,16 +9,13 @@ NUM_POINTS points centred on their mean, as CGN runs on a segment's region."""
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from fruitpack.grasping.generators import GraspGenerator
+from fruitpack.grasping.network_sampling import ARCH, INDEX_INPUTS, NUM_POINTS, OUTPUTS, WIDTH_EDGES
 
-NUM_POINTS = 2048
-LOCAL_RADIUS = 0.12  # m
-WIDTH_BINS = torch.linspace(0.0, 0.08, 11)  # bin edges; the centres are the predicted widths
+WIDTH_BINS = torch.from_numpy(WIDTH_EDGES)  # bin edges; the centres are the predicted widths
 
 
 def width_centres() -> torch.Tensor:
@@ -41,11 +38,11 @@ def farthest_point_sample(xyz: torch.Tensor, n: int) -> torch.Tensor:
 
 
 def gather(points: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
-    """points (B, N, C), idx (B, ...) -> (B, ..., C)."""
-    B = points.shape[0]
-    flat = idx.reshape(B, -1)
-    out = torch.gather(points, 1, flat[..., None].expand(-1, -1, points.shape[-1]))
-    return out.reshape(*idx.shape, points.shape[-1])
+    """points (B, N, C), idx (B, ...) -> (B, ..., C). One flat row gather (ONNX Gather, which
+    ONNX Runtime runs faster than the GatherElements a torch.gather exports to)."""
+    B, N, C = points.shape
+    offsets = (torch.arange(B, device=idx.device) * N).view(B, *([1] * (idx.dim() - 1)))
+    return points.reshape(B * N, C)[(idx + offsets).reshape(-1)].reshape(*idx.shape, C)
 
 
 def ball_query(xyz: torch.Tensor, centres: torch.Tensor, radius: float, k: int) -> torch.Tensor:
@@ -57,21 +54,43 @@ def ball_query(xyz: torch.Tensor, centres: torch.Tensor, radius: float, k: int) 
     return torch.where(dist <= radius, idx, nearest)
 
 
+def nearest_three(fine: torch.Tensor, coarse: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, N, 3) indices of each fine point's 3 nearest coarse points, (B, N, 3) inverse-distance
+    weights summing to 1."""
+    d, idx = torch.cdist(fine, coarse).topk(3, dim=-1, largest=False)
+    w = 1.0 / (d + 1e-8)
+    return idx, w / w.sum(-1, keepdim=True)
+
+
+def sample_torch(xyz: torch.Tensor) -> tuple[torch.Tensor, ...]:
+    """The graph's index inputs (network_sampling.INDEX_INPUTS order) by torch, as training
+    computes them; network_sampling.sample computes the same in C++ for ONNX Runtime."""
+    levels, out = [xyz], []
+    for sa in ARCH:
+        centres = farthest_point_sample(levels[-1], sa.centres)
+        kept = gather(levels[-1], centres)
+        out += [centres, ball_query(levels[-1], kept, sa.radius, sa.group)]
+        levels.append(kept)
+    for i in range(len(ARCH), 0, -1):
+        out += list(nearest_three(levels[i - 1], levels[i]))
+    return tuple(out)
+
+
 class SetAbstraction(nn.Module):
-    def __init__(self, n: int, radius: float, k: int, in_ch: int, mlp):
+    def __init__(self, in_ch: int, shape):
         super().__init__()
-        self.n, self.radius, self.k = n, radius, k
+        self.radius = shape.radius
         layers, c = [], in_ch + 3
-        for out in mlp:
+        for out in shape.mlp:
             layers += [nn.Conv2d(c, out, 1), nn.BatchNorm2d(out), nn.ReLU()]
             c = out
         self.mlp = nn.Sequential(*layers)
 
-    def forward(self, xyz, feats):
-        centres = gather(xyz, farthest_point_sample(xyz, self.n))
-        idx = ball_query(xyz, centres, self.radius, self.k)
-        local = (gather(xyz, idx) - centres[:, :, None]) / self.radius  # (B, S, k, 3)
-        group = local if feats is None else torch.cat([local, gather(feats, idx)], dim=-1)
+    def forward(self, xyz, feats, centre_idx, group_idx):
+        """centre_idx (B, S), group_idx (B, S, k) index xyz (sample_torch or network_sampling)."""
+        centres = gather(xyz, centre_idx)
+        local = (gather(xyz, group_idx) - centres[:, :, None]) / self.radius  # (B, S, k, 3)
+        group = local if feats is None else torch.cat([local, gather(feats, group_idx)], dim=-1)
         out = self.mlp(group.permute(0, 3, 1, 2)).max(dim=-1).values  # (B, C, S)
         return centres, out.transpose(1, 2)
 
@@ -85,10 +104,8 @@ class FeaturePropagation(nn.Module):
             c = out
         self.mlp = nn.Sequential(*layers)
 
-    def forward(self, xyz_fine, xyz_coarse, feats_fine, feats_coarse):
-        d, idx = torch.cdist(xyz_fine, xyz_coarse).topk(3, dim=-1, largest=False)
-        w = 1.0 / (d + 1e-8)
-        w = w / w.sum(-1, keepdim=True)
+    def forward(self, feats_fine, feats_coarse, idx, w):
+        """idx, w (B, N, 3): each fine point's 3 nearest coarse points and their weights."""
         interp = (gather(feats_coarse, idx) * w[..., None]).sum(2)
         x = interp if feats_fine is None else torch.cat([interp, feats_fine], dim=-1)
         return self.mlp(x.transpose(1, 2)).transpose(1, 2)
@@ -97,11 +114,12 @@ class FeaturePropagation(nn.Module):
 class ContactGraspNet(nn.Module):
     def __init__(self):
         super().__init__()
-        self.sa1 = SetAbstraction(512, 0.02, 32, 0, [32, 32, 64])
-        self.sa2 = SetAbstraction(128, 0.04, 32, 64, [64, 64, 128])
-        self.sa3 = SetAbstraction(32, 0.08, 32, 128, [128, 128, 256])
-        self.fp3 = FeaturePropagation(256 + 128, [256, 256])
-        self.fp2 = FeaturePropagation(256 + 64, [256, 128])
+        c1, c2, c3 = (sa.mlp[-1] for sa in ARCH)
+        self.sa1 = SetAbstraction(0, ARCH[0])
+        self.sa2 = SetAbstraction(c1, ARCH[1])
+        self.sa3 = SetAbstraction(c2, ARCH[2])
+        self.fp3 = FeaturePropagation(c3 + c2, [256, 256])
+        self.fp2 = FeaturePropagation(256 + c1, [256, 128])
         self.fp1 = FeaturePropagation(128, [128, 128])
         self.head = nn.Sequential(
             nn.Conv1d(128, 128, 1), nn.BatchNorm1d(128), nn.ReLU(), nn.Conv1d(128, 1 + 3 + 3 + len(WIDTH_BINS) - 1, 1)
@@ -110,17 +128,62 @@ class ContactGraspNet(nn.Module):
     def forward(self, xyz: torch.Tensor):
         """xyz (B, N, 3) centred -> contact logits (B, N), approach (B, N, 3), baseline (B, N, 3)
         (both unit, baseline orthogonal to approach), width logits (B, N, bins)."""
-        x1, f1 = self.sa1(xyz, None)
-        x2, f2 = self.sa2(x1, f1)
-        x3, f3 = self.sa3(x2, f2)
-        f2 = self.fp3(x2, x3, f2, f3)
-        f1 = self.fp2(x1, x2, f1, f2)
-        f0 = self.fp1(xyz, x1, None, f1)
+        return self.forward_sampled(xyz, *sample_torch(xyz))
+
+    def forward_sampled(self, xyz, s1c, s1g, s2c, s2g, s3c, s3g, i3, w3, i2, w2, i1, w1):
+        """forward with the sampling and grouping given (INDEX_INPUTS): the ONNX graph."""
+        x1, f1 = self.sa1(xyz, None, s1c, s1g)
+        x2, f2 = self.sa2(x1, f1, s2c, s2g)
+        _, f3 = self.sa3(x2, f2, s3c, s3g)
+        f2 = self.fp3(f2, f3, i3, w3)
+        f1 = self.fp2(f1, f2, i2, w2)
+        f0 = self.fp1(None, f1, i1, w1)
         out = self.head(f0.transpose(1, 2)).transpose(1, 2)
         a = F.normalize(out[..., 1:4], dim=-1)
         b = out[..., 4:7]
         b = F.normalize(b - (b * a).sum(-1, keepdim=True) * a, dim=-1)
         return out[..., 0], a, b, out[..., 7:]
+
+
+class _Sampled(nn.Module):
+    """forward_sampled as a module's forward, for the exporter."""
+
+    def __init__(self, net: ContactGraspNet):
+        super().__init__()
+        self.net = net
+
+    def forward(self, *inputs):
+        return self.net.forward_sampled(*inputs)
+
+
+def export_onnx(net: ContactGraspNet, path, opset: int = 17) -> None:
+    """The network with its sampling as inputs (network_sampling.INDEX_INPUTS), batch and point
+    counts dynamic, to an ONNX file that ONNX Runtime runs without torch."""
+    import numpy as np
+
+    from fruitpack.grasping.network_sampling import sample
+
+    # The wrapper in eval too: the exporter restores the module's mode afterwards, and a wrapper
+    # left in training would put the network's batch norms back into training with it.
+    wrapped = _Sampled(net.eval()).eval()
+    xyz = np.random.default_rng(0).normal(0.0, 0.03, (2, NUM_POINTS, 3)).astype(np.float32)
+    idx = sample(xyz)
+    args = (torch.from_numpy(xyz),) + tuple(torch.from_numpy(idx[k]) for k in INDEX_INPUTS)
+    names = ("xyz",) + INDEX_INPUTS
+    # every input and output has the batch first; xyz, the fp1 inputs and the outputs the points second
+    dynamic = {n: {0: "batch"} for n in names + OUTPUTS}
+    for n in ("xyz", "fp1_index", "fp1_weight") + OUTPUTS:
+        dynamic[n][1] = "points"
+    torch.onnx.export(
+        wrapped,
+        args,
+        str(path),
+        input_names=list(names),
+        output_names=list(OUTPUTS),
+        dynamic_axes=dynamic,
+        opset_version=opset,
+        dynamo=False,
+    )
 
 
 def grasp_loss(pred, contact, approach, baseline, width_bin, pos_weight: float = 10.0):
@@ -140,85 +203,3 @@ def grasp_loss(pred, contact, approach, baseline, width_bin, pos_weight: float =
         "geometry": float(geo.detach()),
         "width": float(wid.detach()),
     }
-
-
-def local_region(
-    points: np.ndarray, target: np.ndarray, rng: np.random.Generator, n: int = NUM_POINTS
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The target's local region as the network's input: indices into `points` (n, with
-    repeats when fewer), the centred coordinates and the centre."""
-    centre = points[target].mean(axis=0)
-    near = np.nonzero(np.linalg.norm(points - centre, axis=1) < LOCAL_RADIUS)[0]
-    idx = rng.choice(near, size=n, replace=len(near) < n)
-    mean = points[idx].mean(axis=0)
-    return idx, (points[idx] - mean).astype(np.float32), mean
-
-
-def predictions_to_grasps(xyz: np.ndarray, mean: np.ndarray, logit, a, b, wlog):
-    """Per-point predictions (one cloud) -> (poses (N, 4, 4) in the input's frame, widths, scores)."""
-    from fruitpack.grasping.candidates import frame_from_axes
-
-    score = torch.sigmoid(logit).numpy()
-    w = width_centres()[wlog.argmax(-1)].numpy()
-    a, b = a.numpy(), b.numpy()
-    contact = xyz + mean
-    tcp = contact + (w / 2)[:, None] * b
-    return frame_from_axes(a, b, tcp), w, score
-
-
-class ContactGraspNetGenerator(GraspGenerator):
-    """The trained network behind the generator interface: the target's local region (or
-    `region="scene"`: SCENE_POINTS of the whole cloud) in, the `top_k` most confident contacts
-    on the target out as grasps in the cloud's frame, opened CLEARANCE wider than the
-    predicted width each side, scored by the contact confidence."""
-
-    name = "network"
-
-    SCENE_POINTS = 8192
-
-    def __init__(self, weights=None, top_k: int = 256, min_score: float = 0.02, region: str = "local", seed: int = 0):
-        from fruitpack import paths
-
-        if region not in ("local", "scene"):
-            raise ValueError("region must be 'local' or 'scene'")
-        weights = paths.MODELS_DIR / "grasp_net.pt" if weights is None else weights
-        self.model = ContactGraspNet()
-        self.model.load_state_dict(torch.load(weights, map_location="cpu", weights_only=True))
-        self.model.eval()
-        self.top_k, self.min_score, self.region, self.seed = top_k, min_score, region, seed
-
-    def generate(self, points, target, T_world_cam, image=None):
-        from fruitpack.grasping.candidates import GraspSet, opening_for
-        from fruitpack.grasping.scoring import gripper_geometry
-
-        points = np.asarray(points, float)
-        target = np.asarray(target, bool)
-        if int(target.sum()) < 20:
-            out = GraspSet.empty()
-            out.info["reason"] = f"the target has {int(target.sum())} points (at least 20 needed)"
-            return out
-        rng = np.random.default_rng(self.seed)
-        if self.region == "local":
-            idx, xyz, mean = local_region(points, target, rng)
-        else:
-            idx = rng.choice(len(points), size=self.SCENE_POINTS, replace=len(points) < self.SCENE_POINTS)
-            mean = points[idx].mean(axis=0)
-            xyz = (points[idx] - mean).astype(np.float32)
-        with torch.no_grad():
-            logit, a, b, wlog = (t[0] for t in self.model(torch.from_numpy(xyz)[None]))
-        poses, widths, scores = predictions_to_grasps(xyz, mean, logit, a, b, wlog)
-        keep = np.nonzero(target[idx] & (scores >= self.min_score))[0]
-        keep = keep[np.argsort(-scores[keep], kind="stable")]
-        # a point drawn twice gives the same grasp twice
-        _, first = np.unique(idx[keep], return_index=True)
-        keep = keep[np.sort(first)][: self.top_k]
-        if not len(keep):
-            out = GraspSet.empty()
-            out.info["reason"] = f"no contact on the target scored at least {self.min_score}"
-            return out
-        return GraspSet(
-            poses[keep],
-            opening_for(widths[keep], gripper_geometry().max_opening),
-            scores[keep],
-            {"candidates_tried": int(target[idx].sum())},
-        )

@@ -1,7 +1,8 @@
 """Every grasp generator by name, as vgn/active_grasp register their policies: the method
 (`network`, the Contact-GraspNet-style network) and the baseline (`geometric`, antipodal
 sampling) behind one interface (fruitpack.grasping.generators.GraspGenerator). A generator's
-module is imported when it is made, so the geometric one runs without torch."""
+module is imported when it is made; neither needs torch at run time (the network runs in
+ONNX Runtime)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from fruitpack.grasping.generators import GraspGenerator
 
 # name -> (module, class)
 GENERATORS: dict[str, tuple[str, str]] = {
-    "network": ("fruitpack.grasping.network", "ContactGraspNetGenerator"),
+    "network": ("fruitpack.grasping.network_generator", "ContactGraspNetGenerator"),
     "geometric": ("fruitpack.grasping.geometric", "AntipodalGraspSampler"),
 }
 

@@ -47,6 +47,26 @@ def make_scorer():
     return _core.GripperCollisionScorer(gripper_geometry())
 
 
+class CloudCounts:
+    """A detector's count function on this machine's C++ scorer: (grasps, points, target flags)
+    -> (N, 3) body, finger, collateral counts. The cloud is indexed once and kept for as long
+    as the same array comes back (a detection scores, deepens and rescores many candidate
+    sets on one cloud; indexing 45k points takes longer than scoring 256 grasps). The array
+    must not change in place while it is kept."""
+
+    def __init__(self):
+        self.scorer = make_scorer()
+        self._points, self._cloud = None, None
+
+    def __call__(self, grasps, points: np.ndarray, flags: np.ndarray) -> np.ndarray:
+        from fruitpack import _core
+
+        if points is not self._points:
+            self._cloud = _core.ScoringCloud(np.asarray(points, np.float32), self.scorer.cell_size)
+            self._points = points
+        return self.scorer.score(grasps.poses, grasps.widths, self._cloud, np.asarray(flags, np.uint8))
+
+
 def roll_pitch_from_straight_down(R_world_grasp: np.ndarray):
     """(roll, pitch) of each grasp's approach relative to the straight-down grasp (N, 3, 3)."""
     z = np.einsum("ij,njk->nik", R_STRAIGHT_DOWN.T, np.asarray(R_world_grasp).reshape(-1, 3, 3))[:, :, 2]

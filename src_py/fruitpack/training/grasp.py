@@ -17,11 +17,23 @@ from pathlib import Path
 
 import numpy as np
 
+from fruitpack.grasping.network_generator import ONNX_NAME, WEIGHTS_NAME
 from fruitpack.training import crate_provenance
 from fruitpack.workcell import crate
 
-WEIGHTS_NAME = "grasp_net.pt"
 CARD_NAME = "grasp_net.md"
+
+
+def export(models: Path) -> Path:
+    """models/grasp_net.pt -> models/grasp_net.onnx, the graph ONNX Runtime runs."""
+    import torch
+
+    from fruitpack.grasping.network import ContactGraspNet, export_onnx
+
+    net = ContactGraspNet()
+    net.load_state_dict(torch.load(models / WEIGHTS_NAME, map_location="cpu", weights_only=True))
+    export_onnx(net, models / ONNX_NAME)
+    return models / ONNX_NAME
 
 
 def load_shards(files) -> dict[str, np.ndarray]:
@@ -196,6 +208,8 @@ def train_grasp(args) -> dict:
     if args.card_only:
         write_card(models)
         return {"weights": str(models / WEIGHTS_NAME), "summary": "card rewritten"}
+    if args.export_only:
+        return {"weights": str(export(models)), "summary": f"{WEIGHTS_NAME} exported"}
     work = Path(args.work)
     data_dir = work / "data"
     if args.skip_data:
@@ -206,6 +220,7 @@ def train_grasp(args) -> dict:
     models.mkdir(parents=True, exist_ok=True)
     for name in (WEIGHTS_NAME, "grasp_net_training.csv", "grasp_net_training.png"):
         (models / name).write_bytes((work / name).read_bytes())
+    export(models)
     summary["crate_inner_size"] = crate().inner_size.tolist()
     record = {
         "data": summary,
@@ -270,8 +285,9 @@ Per observed point of the target's local region (2048 points within 0.12 m of th
 centroid, camera frame): contact confidence, approach vector, baseline vector and width (10
 bins to 0.08 m); a contact p gives the grasp TCP = p + w/2 b, +z the approach, +y closing
 (SPEC). PointNet++-style backbone (3 set abstractions, 3 feature propagations), our own
-PyTorch (`fruitpack.grasping.network`); `grasp_net.pt` is its state dict. The `network`
-generator keeps the 256 most confident contacts on the target (confidence at least 0.02),
+PyTorch (`fruitpack.grasping.network`); `grasp_net.pt` is its state dict, `grasp_net.onnx`
+its export (the sampling and grouping indices are inputs, computed in C++), which the
+`network` generator runs in ONNX Runtime without torch. The generator keeps the 256 most confident contacts on the target (confidence at least 0.02),
 opened 1 cm wider than the predicted width each side; selection (collisions, under-table,
 workcell, the modified score) follows as for every generator.
 
