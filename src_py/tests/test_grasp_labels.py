@@ -89,3 +89,103 @@ def test_a_scene_gives_labelled_regions_in_the_camera_frame():
 def test_grasp_data_refuses_evaluation_seeds(tmp_path: Path):
     with pytest.raises(ValueError, match="1,200,000|1200000"):
         grasp_data.generate(2, 100, tmp_path)
+
+
+def _settled(kind, count, seed, realism="nominal", layout="random"):
+    from fruitpack.sim.world import SimWorld
+
+    world = SimWorld.build(kind, count, seed, layout=layout, realism=realism, robot="free_hand")
+    world.settle()
+    return world
+
+
+def test_positive_grasps_on_irregular_meshes_are_antipodal_on_their_hulls():
+    """Field realism's apples are convex meshes: the contacts lie on the hull and its face
+    normals there are within the friction cone of the closing line."""
+    from fruitpack.evaluation.surface import _hull
+
+    world = _settled("apple", 3, 1_200_010, realism="field")
+    try:
+        labels = L.label_scene(world, np.random.default_rng(0))
+        pos = np.nonzero(labels.positive)[0]
+        assert len(pos) >= 30, f"{len(pos)} positives on 3 field apples"
+        contacts, baselines = labels.contacts()
+        cos_cone = np.cos(np.radians(L.FRICTION_CONE_DEG))
+        hulls = {f: _hull(world.model, world.data, g) for f, g in L.fruit_geoms(world)}
+        for i in pos:
+            eq = hulls[int(labels.fruit[i])].equations
+            for c, b in zip(contacts[i], baselines[i]):
+                signed = eq[:, :3] @ c + eq[:, 3]
+                assert abs(signed.max()) < 1e-6, f"a contact {signed.max() * 1e3:.3f} mm off the hull"
+                face = int(np.argmax(signed))  # the face the contact lies on
+                assert eq[face, :3] @ -b >= cos_cone - 1e-6
+    finally:
+        world.close()
+
+
+def test_banana_labels_stay_off_the_tips_and_the_stem():
+    """Stem-aware: no grasp on a banana's end pieces (each a sixth of its length), where the
+    stem is and where a grasp would lever the fruit; without the rule there are some."""
+    world = _settled("banana", 1, 3)  # lying in the open, across the crate
+    try:
+        body = world.fruit_body_ids[0]
+        R, c = world.data.xmat[body].reshape(3, 3), world.data.xpos[body]
+        length = world.scene.fruits[0].size[0]
+
+        def along(poses):  # each TCP along the banana's length (its body x), m
+            return ((poses[:, :3, 3] - c) @ R)[:, 0]
+
+        labels = L.label_scene(world, np.random.default_rng(0))
+        aware = along(labels.poses[labels.positive])
+        assert len(aware) >= 10, len(aware)
+        end_piece = length / 2 - length / 6  # the inner edge of an end piece from the middle
+        assert np.abs(aware).max() < end_piece, (np.abs(aware).max(), end_piece)
+        # the rule, not the shape, keeps them there: without it there are candidates on the ends
+        plain, _, _ = L.candidate_grasps(world, np.random.default_rng(0), stem_aware=False)
+        assert np.abs(along(plain)).max() > end_piece
+        assert np.abs(along(labels.poses)).max() < end_piece
+    finally:
+        world.close()
+
+
+def test_a_heap_drops_bananas_onto_each_other():
+    """The heap layout (training data: touching, overlapping bananas): its fruit touch one
+    another far more than the same bananas dropped anywhere."""
+
+    def fruit_contacts(layout):
+        world = _settled("banana", 6, 1_200_003, layout=layout)
+        try:
+            d, owner = world.data, world._geom_to_fruit
+            pairs = {
+                tuple(sorted((int(owner[d.contact[k].geom1]), int(owner[d.contact[k].geom2]))))
+                for k in range(d.ncon)
+                if owner[d.contact[k].geom1] >= 0
+                and owner[d.contact[k].geom2] >= 0
+                and owner[d.contact[k].geom1] != owner[d.contact[k].geom2]
+            }
+            return len(pairs)
+        finally:
+            world.close()
+
+    heap, spread = fruit_contacts("heap"), fruit_contacts("random")
+    assert heap >= 3 and heap > spread, (heap, spread)
+
+
+def test_grasp_data_resumes_a_killed_run_and_holds_out_by_block(tmp_path: Path, monkeypatch):
+    """Blocks of one scene here: a block whose record is missing (killed mid-block) is made
+    again on resume, the finished one is kept as it was; the split follows the block number."""
+    monkeypatch.setattr(grasp_data, "BLOCK", 1)
+    monkeypatch.setattr(grasp_data, "HELD_OUT_EVERY", 2)
+    seed = grasp_data.GRASP_SEED_START + 2  # blocks 2 (train) and 3 (held out)
+    kw = dict(workers=1, trials=0, realism="nominal", reach=False, progress=False)
+    first = grasp_data.generate(2, seed, tmp_path, **kw)
+    assert first["scenes"] == 2 and first["samples"] > 0
+    kept, lost = grasp_data.shard_path(tmp_path, 2), grasp_data.shard_path(tmp_path, 3)
+    stamp = kept.stat().st_mtime_ns
+    lost.with_suffix(".json").unlink()  # block 3 never finished
+    again = grasp_data.generate(2, seed, tmp_path, **kw)
+    assert again["scenes"] == 2 and again["samples"] == first["samples"]
+    assert kept.stat().st_mtime_ns == stamp, "a finished block was made again"
+    parts = grasp_data.split(tmp_path)
+    assert parts == {"train": [kept], "held_out": [lost]}
+    assert again["held_out_shards"] == [lost.name]

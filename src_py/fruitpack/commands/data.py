@@ -9,6 +9,7 @@ from pathlib import Path
 
 from fruitpack import paths
 from fruitpack.datasets import GRASP_SEED_START
+from fruitpack.sim.realism import REALISMS
 
 
 def _sim_snapshot(args: argparse.Namespace) -> int:
@@ -40,7 +41,16 @@ def _gen_yolo_data(args: argparse.Namespace) -> int:
 def _gen_grasp_data(args: argparse.Namespace) -> int:
     from fruitpack.datasets.grasps import generate
 
-    summary = generate(args.scenes, args.seed, args.out, workers=args.jobs, budget_s=args.minutes * 60)
+    summary = generate(
+        args.scenes,
+        args.seed,
+        args.out,
+        workers=args.jobs,
+        budget_s=args.minutes * 60,
+        realism=args.realism,
+        reach=not args.no_reach,
+        resume=not args.fresh,
+    )
     print(
         json.dumps(summary)
         if args.json
@@ -97,7 +107,12 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=GRASP_SEED_START, help="first scene seed (from 1,200,000)")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--jobs", type=int, default=2, help="worker processes")
-    p.add_argument("--minutes", type=float, default=60.0, help="wall-time budget; stops early when reached")
+    p.add_argument(
+        "--minutes", type=float, default=60.0, help="wall-time budget: no block starts after it (resume for the rest)"
+    )
+    p.add_argument("--realism", choices=REALISMS, default="field", help="the world the scenes are drawn in")
+    p.add_argument("--no-reach", action="store_true", help="do not check the arm's reach of positive labels")
+    p.add_argument("--fresh", action="store_true", help="empty --out first (default: keep finished blocks, resume)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_gen_grasp_data)
     p = sub.add_parser("train-grasp", help="generate grasp data, train the grasp network on CPU, ship it to models/")

@@ -1,11 +1,20 @@
 """`fruitpack gen-grasp-data`: training data for the grasp network from settled crate scenes.
 
-Per scene: analytic antipodal labels on the true fruit shapes (`evaluation.grasp_labels`); VIEWS
-partial clouds rendered with the depth sensor model from jittered top views and registered
-by the C++ CloudRegistration, as the pipeline sees them; each observed point within
-LABEL_RADIUS of a positive grasp's contact takes that grasp's approach, baseline and width
+Per scene (field realism by default: the irregular fruit shapes, the drawn light and the
+L515's artefacts the pipeline will see, in the current crate): analytic antipodal labels on
+the true fruit shapes (`evaluation.grasp_labels`, stem-aware on bananas, the arm's reach
+checked); VIEWS partial clouds rendered with the sensor model, the pipeline's top view and
+jittered ones, registered by the C++ CloudRegistration as the pipeline does; and FUSED clouds,
+the top view merged in world with one next-best-view candidate's view as the loop's
+cloud_fusion merges them, seen from that second view. Each observed point within LABEL_RADIUS
+of a positive grasp's contact takes that grasp's approach, baseline and width
 (Contact-GraspNet's mapping, thesis figure 2.3). Each sample is the local region of one
-visible fruit (the network's input), so a view gives up to REGIONS_PER_VIEW samples.
+visible fruit (the network's input), so a cloud gives up to REGIONS_PER_VIEW samples. A third
+of the scenes are bananas, every other of them dropped in a heap (touching, overlapping).
+
+Work goes in blocks of BLOCK scenes, each written whole to its own shard (resumable: a block
+whose shard exists is done) by a pool of worker processes. The held-out split is fixed by seed
+before any training: every HELD_OUT_EVERY-th block (split.json says which).
 
 Label precision: TRIALS_PER_SCENE positives of each scene are tried with the free-floating hand
 in MuJoCo (the same trial as eval-grasps) from the settled state; the share that holds is the
@@ -14,6 +23,7 @@ labels' measured precision, written to summary.json."""
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -27,18 +37,28 @@ from fruitpack.datasets import GRASP_SEED_START
 from fruitpack.workcell import FRUIT_KINDS
 
 LABEL_RADIUS = 0.005  # m
-VIEWS = 3
+VIEWS = 4  # the top view and 3 jittered
+FUSED = 2  # fused clouds a scene: the top view with a next-best-view candidate's view
 REGIONS_PER_VIEW = 4
 REGION_POINTS = 4096  # stored per sample; training draws NUM_POINTS of them
 MIN_REGION_TARGET_POINTS = 150
 TRIALS_PER_SCENE = 2
 COUNT_RANGE = (8, 16)
-# Apples are the evaluation's fruit; every kind is in the mix.
-KIND_CYCLE = ("apple", "apple", "orange", "lemon", "peach", "banana")
+BANANA_COUNT_RANGE = (4, 10)  # bananas in a crate: a bunch's worth, not 16
+BLOCK = 10  # scenes per shard
+HELD_OUT_EVERY = 20  # every 20th block is held out (5 %)
+FRUIT_RADIUS_POINTS = 0.006  # m: a fused point belongs to the fruit whose true surface is this near
+# Bananas are the weak kind: a third of the scenes; apples, the evaluation's fruit, a sixth.
+KIND_CYCLE = ("apple", "banana", "orange", "lemon", "peach", "banana")
 
 
 def scene_kind(seed: int) -> str:
     return KIND_CYCLE[seed % len(KIND_CYCLE)]
+
+
+def scene_layout(seed: int) -> str:
+    """Every other banana scene is a heap (sim.scene layout "heap"); the rest drop anywhere."""
+    return "heap" if scene_kind(seed) == "banana" and (seed // len(KIND_CYCLE)) % 2 else "random"
 
 
 def point_fruit(points: np.ndarray, instances: np.ndarray, K: np.ndarray) -> np.ndarray:
@@ -122,7 +142,6 @@ def regions_of_view(
         out.append(
             {
                 "points": points[idx].astype(np.float32),
-                "fruit": fruit[idx].astype(np.int16),
                 "target": np.int16(f),
                 "contact": lab["contact"][idx],
                 "approach": (lab["approach"][idx] @ R_world_cam).astype(np.float16),
@@ -142,42 +161,91 @@ def _jittered_eye(rng: np.random.Generator):
     return eye, centre + [rng.uniform(-0.04, 0.04), rng.uniform(-0.03, 0.03), 0.0]
 
 
-def generate_scene(seed: int, trials: int = TRIALS_PER_SCENE):
-    """Samples of one scene and the outcomes of its verification trials."""
+def _render_cloud(world, registration, rng):
+    """The top_view camera's frame as the pipeline sees it: (points in the camera frame, frame)."""
+    frame = world.render("top_view", rng=rng)
+    points, _ = registration.process(frame.depth, frame.intrinsics.K)
+    return np.asarray(points, np.float64), frame
+
+
+def generate_scene(seed: int, trials: int = TRIALS_PER_SCENE, realism: str = "field", reach: bool = True):
+    """Samples of one scene (dicts, with `fused` saying whether a region is from a fused
+    cloud) and the outcomes of its verification trials."""
     from fruitpack import _core
-    from fruitpack.evaluation.grasp_labels import label_scene
+    from fruitpack.evaluation.grasp_labels import Reach, label_scene, surface_points
+    from fruitpack.nbv import load_nbv_settings
+    from fruitpack.nbv.fusion import CloudFusion
     from fruitpack.sim.world import SimWorld
 
     rng = np.random.default_rng(seed)
-    count = int(rng.integers(COUNT_RANGE[0], COUNT_RANGE[1] + 1))
-    world = SimWorld.build(scene_kind(seed), count, seed, robot="free_hand")
+    kind = scene_kind(seed)
+    lo_n, hi_n = BANANA_COUNT_RANGE if kind == "banana" else COUNT_RANGE
+    count = int(rng.integers(lo_n, hi_n + 1))
+    layout = scene_layout(seed)
+    world = SimWorld.build(kind, count, seed, layout=layout, realism=realism, robot="free_hand")
     try:
         world.settle()
-        labels = label_scene(world, rng)
-        samples = []
+        labels = label_scene(world, rng, reach=Reach() if reach else None)
         registration = _core.CloudRegistration()
+        samples = []
+        top = None
+        top_eye = world.model.cam_pos[mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_CAMERA, "top_view")].copy()
+        top_quat = world.model.cam_quat[mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_CAMERA, "top_view")].copy()
+
+        def add(points, fruit, T, fused):
+            world_pts = points @ T[:3, :3].T + T[:3, 3]
+            for r in regions_of_view(points, fruit, point_labels(world_pts, labels), T, rng):
+                r["fused"] = np.bool_(fused)
+                samples.append(r)
+
         for v in range(VIEWS):
             if v:  # the first view is the pipeline's own top view
                 world.set_view_camera(*_jittered_eye(rng))
-            frame = world.render("top_view")
-            points, _ = registration.process(frame.depth, frame.intrinsics.K)
-            points = np.asarray(points, np.float64)
+            points, frame = _render_cloud(world, registration, rng)
             if len(points) < 100:
                 continue
-            fruit = point_fruit(points, frame.instances, frame.intrinsics.K)
-            T = frame.camera_pose
-            world_pts = points @ T[:3, :3].T + T[:3, 3]
-            samples += regions_of_view(points, fruit, point_labels(world_pts, labels), T, rng)
+            if v == 0:
+                top = (points, frame)
+            add(points, point_fruit(points, frame.instances, frame.intrinsics.K), frame.camera_pose, False)
+        # Fused: the top view and a next-best-view candidate's, merged in world as cloud_fusion
+        # does, in the second view's camera frame; each point's fruit from the true surfaces.
+        settings = load_nbv_settings()
+        candidates = [c for c in settings.views() if c.name != settings.initial_view]
+        if top is not None and candidates:
+            surface, owner = surface_points(world)
+            tree = cKDTree(surface)
+            for c in rng.choice(len(candidates), size=min(FUSED, len(candidates)), replace=False):
+                pose = candidates[int(c)].pose
+                world.set_view_camera(pose[:3, 3], pose[:3, 3] + pose[:3, 2])
+                points, frame = _render_cloud(world, registration, rng)
+                if len(points) < 100:
+                    continue
+                fusion = CloudFusion(settings.fusion_voxel, settings.fusion_history, *settings.fusion_outliers)
+                for pts, fr in (top, (points, frame)):
+                    T = fr.camera_pose
+                    fusion.add(pts @ T[:3, :3].T + T[:3, 3])
+                fused_world, _ = fusion.fused()
+                dist, j = tree.query(fused_world, distance_upper_bound=FRUIT_RADIUS_POINTS)
+                fruit = np.where(np.isfinite(dist), owner[np.minimum(j, len(owner) - 1)], -1).astype(np.int32)
+                T = frame.camera_pose
+                add((fused_world - T[:3, 3]) @ T[:3, :3], fruit, T, True)
+        cid = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_CAMERA, "top_view")
+        world.model.cam_pos[cid], world.model.cam_quat[cid] = top_eye, top_quat
         outcomes = verify_labels(world, labels, rng, trials)
         return (
             samples,
             outcomes,
             {
                 "seed": seed,
-                "kind": scene_kind(seed),
+                "kind": kind,
+                "layout": layout,
+                "realism": realism,
                 "count": count,
                 "candidates": int(len(labels.poses)),
                 "positives": int(labels.positive.sum()),
+                "unreachable": labels.unreachable,
+                "regions": len(samples),
+                "fused_regions": int(sum(bool(r["fused"]) for r in samples)),
             },
         )
     finally:
@@ -185,41 +253,98 @@ def generate_scene(seed: int, trials: int = TRIALS_PER_SCENE):
 
 
 def _save(path: Path, samples: list[dict[str, np.ndarray]]):
+    """All of a block's samples in one compressed file, written whole (a killed worker leaves
+    a .tmp file, never a short shard)."""
+    tmp = path.with_name(path.stem + ".tmp.npz")
     keys = samples[0].keys()
-    np.savez_compressed(path, **{k: np.stack([s[k] for s in samples]) for k in keys})
+    np.savez_compressed(tmp, **{k: np.stack([s[k] for s in samples]) for k in keys})
+    os.replace(tmp, path)
 
 
-def _generate_range(job) -> dict:
-    """One worker: scenes first .. first + n - 1 into shards named by `tag`."""
-    first, n, out, tag, budget_s, trials, position = job
-    out = Path(out)
+def block_of(seed: int) -> int:
+    return (seed - GRASP_SEED_START) // BLOCK
+
+
+def block_seeds(block: int) -> range:
+    start = GRASP_SEED_START + block * BLOCK
+    return range(start, start + BLOCK)
+
+
+def shard_path(out: Path, block: int) -> Path:
+    return Path(out) / f"shard_{block:05d}.npz"
+
+
+def _generate_block(job) -> dict:
+    """One worker's block: its scenes into shard_<block>.npz, their records into
+    shard_<block>.json (the mark that the block is done)."""
+    block, seeds, out, trials, realism, reach, held = job
+    samples, outcomes, scenes = [], [], []
     t0 = time.time()
-    pending, shard, outcomes, scene_info = [], 0, [], []
-    progress = tqdm(range(first, first + n), desc=f"gen-grasp-data {tag}", file=sys.stderr, position=position)
-    for s in progress:
-        samples, trial_outcomes, info = generate_scene(s, trials)
-        pending += samples
+    for s in seeds:
+        scene_samples, trial_outcomes, info = generate_scene(s, trials, realism, reach)
+        samples += scene_samples
         outcomes += trial_outcomes
-        scene_info.append(info)
-        progress.set_postfix(positives=info["positives"], precision=f"{np.mean(outcomes):.2f}" if outcomes else "-")
-        if len(scene_info) % 25 == 0 and pending:
-            _save(out / f"shard_{tag}_{shard:03d}.npz", pending)
-            shard, pending = shard + 1, []
-        if time.time() - t0 > budget_s:
-            print(f"gen-grasp-data {tag}: time budget reached after {len(scene_info)} scenes", file=sys.stderr)
-            break
-    if pending:
-        _save(out / f"shard_{tag}_{shard:03d}.npz", pending)
-    return {"scenes": scene_info, "outcomes": outcomes}
+        scenes.append(info)
+    if samples:
+        _save(shard_path(out, block), samples)
+    record = {
+        "block": block,
+        "seeds": [seeds[0], seeds[-1]],
+        "held_out": held,
+        "samples": len(samples),
+        "outcomes": outcomes,
+        "scenes": scenes,
+        "wall_s": round(time.time() - t0, 1),
+    }
+    tmp = shard_path(out, block).with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(record) + "\n")
+    os.replace(tmp, shard_path(out, block).with_suffix(".json"))
+    return record
+
+
+def held_out_block(block: int) -> bool:
+    """Every HELD_OUT_EVERY-th block (by seed: the split is fixed before any training)."""
+    return block % HELD_OUT_EVERY == HELD_OUT_EVERY - 1
+
+
+def done_blocks(out: Path) -> dict[int, dict]:
+    """The blocks whose shard is complete: block -> its record."""
+    done = {}
+    for p in sorted(Path(out).glob("shard_*.json")):
+        record = json.loads(p.read_text())
+        done[int(record["block"])] = record
+    return done
+
+
+def split(out: Path) -> dict[str, list[Path]]:
+    """The shards of each split: {"train": [...], "held_out": [...]}."""
+    done = done_blocks(out)
+    shards = {"train": [], "held_out": []}
+    for block, record in sorted(done.items()):
+        if record["samples"]:
+            shards["held_out" if record["held_out"] else "train"].append(shard_path(out, block))
+    return shards
 
 
 def generate(
-    scenes: int, seed: int, out: Path, workers: int = 2, budget_s: float = float("inf"), trials: int = TRIALS_PER_SCENE
+    scenes: int,
+    seed: int,
+    out: Path,
+    workers: int = 2,
+    budget_s: float = float("inf"),
+    trials: int = TRIALS_PER_SCENE,
+    realism: str = "field",
+    reach: bool = True,
+    resume: bool = True,
+    progress: bool = True,
 ) -> dict:
-    """`scenes` scenes from `seed` on, split over `workers` spawned processes (each renders
-    with its own GL context), stopping at `budget_s` of wall time."""
+    """`scenes` scenes from `seed` on, in blocks of BLOCK over `workers` spawned processes (each
+    renders with its own GL context); no new block starts after `budget_s` of wall time. With
+    resume, blocks already written are kept and skipped; without, the folder is emptied first."""
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from fruitpack.sim.realism import check_realism
 
     if seed < GRASP_SEED_START:
         raise ValueError(
@@ -228,41 +353,100 @@ def generate(
         )
     if scenes < 1 or workers < 1:
         raise ValueError("scenes and workers must be at least 1")
+    check_realism(realism)
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    for old in out.glob("shard_*.npz"):
-        old.unlink()
+    if not resume:
+        for old in list(out.glob("shard_*")) + list(out.glob("*.json")) + list(out.glob("*.jsonl")):
+            old.unlink()
+    wanted = range(seed, seed + scenes)
+    blocks = sorted({block_of(s) for s in wanted})
+    done = done_blocks(out)
+    for b in blocks:  # a block written for other seeds (another range) is redone
+        if b in done and done[b]["seeds"] != [max(block_seeds(b)[0], seed), min(block_seeds(b)[-1], wanted[-1])]:
+            del done[b]
+    todo = [b for b in blocks if b not in done]
+    (out / "split.json").write_text(
+        json.dumps(
+            {
+                "rule": f"every {HELD_OUT_EVERY}th block of {BLOCK} scenes from seed {GRASP_SEED_START} is held out",
+                "held_out_blocks": [b for b in blocks if held_out_block(b)],
+            },
+            indent=1,
+        )
+        + "\n"
+    )
     t0 = time.time()
-    workers = min(workers, scenes)
-    per = -(-scenes // workers)
     jobs = [
-        (seed + k * per, min(per, scenes - k * per), str(out), f"w{k}", budget_s, trials, k)
-        for k in range(workers)
-        if scenes - k * per > 0
+        (b, [s for s in block_seeds(b) if s in wanted], str(out), trials, realism, reach, held_out_block(b))
+        for b in todo
     ]
-    if len(jobs) == 1:
-        results = [_generate_range(jobs[0])]
-    else:
-        with ProcessPoolExecutor(max_workers=len(jobs), mp_context=multiprocessing.get_context("spawn")) as pool:
-            results = list(pool.map(_generate_range, jobs))
-    scene_info = [i for r in results for i in r["scenes"]]
-    outcomes = [o for r in results for o in r["outcomes"]]
+    bar = tqdm(
+        total=len(wanted),
+        initial=sum(len(r["scenes"]) for r in done.values()) if done else 0,
+        desc="gen-grasp-data",
+        unit="scene",
+        file=sys.stderr,
+        disable=not progress,
+    )
+    results = dict(done)
+    pending = list(jobs)
+    with ProcessPoolExecutor(
+        max_workers=min(workers, max(len(jobs), 1)), mp_context=multiprocessing.get_context("spawn")
+    ) as pool:
+        running = set()
+        while pending or running:
+            while pending and len(running) < workers and time.time() - t0 < budget_s:
+                running.add(pool.submit(_generate_block, pending.pop(0)))
+            if not running:
+                break  # the budget is spent: what is not started stays for a resume
+            finished, running = wait(running, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                record = fut.result()
+                results[record["block"]] = record
+                bar.update(len(record["scenes"]))
+                outcomes = [o for r in results.values() for o in r["outcomes"]]
+                bar.set_postfix(
+                    regions=sum(r["samples"] for r in results.values()),
+                    precision=f"{np.mean(outcomes):.2f}" if outcomes else "-",
+                )
+    bar.close()
+    if pending:
+        print(f"gen-grasp-data: time budget reached, {len(pending)} blocks left for --resume", file=sys.stderr)
+    return write_summary(out, seed, scenes, workers, time.time() - t0, realism, reach)
+
+
+def write_summary(out: Path, seed: int, scenes: int, workers: int, wall_s: float, realism: str, reach: bool) -> dict:
+    """summary.json and scenes.jsonl over every block written so far."""
+    records = list(done_blocks(out).values())
+    scene_info = sorted((i for r in records for i in r["scenes"]), key=lambda i: i["seed"])
+    outcomes = [o for r in records for o in r["outcomes"]]
+    parts = split(out)
     summary = {
         "scenes": len(scene_info),
+        "scenes_requested": scenes,
         "seed": seed,
-        "workers": len(jobs),
-        "wall_s": round(time.time() - t0, 1),
-        "samples": int(sum(np.load(p)["target"].shape[0] for p in sorted(out.glob("shard_*.npz")))),
+        "workers": workers,
+        "realism": realism,
+        "reach_checked": reach,
+        "wall_s": round(wall_s, 1),
+        "worker_s": round(sum(r["wall_s"] for r in records), 1),
+        "samples": int(sum(r["samples"] for r in records)),
+        "fused_samples": int(sum(i["fused_regions"] for i in scene_info)),
+        "held_out_samples": int(sum(r["samples"] for r in records if r["held_out"])),
+        "held_out_shards": [p.name for p in parts["held_out"]],
         "kinds": {k: sum(i["kind"] == k for i in scene_info) for k in FRUIT_KINDS},
-        "mean_positives_per_scene": float(np.mean([i["positives"] for i in scene_info])),
-        "mean_candidates_per_scene": float(np.mean([i["candidates"] for i in scene_info])),
+        "heap_scenes": sum(i["layout"] == "heap" for i in scene_info),
+        "mean_positives_per_scene": float(np.mean([i["positives"] for i in scene_info])) if scene_info else 0.0,
+        "mean_candidates_per_scene": float(np.mean([i["candidates"] for i in scene_info])) if scene_info else 0.0,
+        "unreachable_positives": int(sum(i["unreachable"] or 0 for i in scene_info)),
         "trials": len(outcomes),
         "label_precision": float(np.mean(outcomes)) if outcomes else None,
         "label_radius_m": LABEL_RADIUS,
         "views_per_scene": VIEWS,
+        "fused_per_scene": FUSED,
         "regions_per_view": REGIONS_PER_VIEW,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    (out / "scenes.jsonl").write_text(
-        "".join(json.dumps(i) + "\n" for i in sorted(scene_info, key=lambda i: i["seed"]))
-    )
+    (out / "scenes.jsonl").write_text("".join(json.dumps(i) + "\n" for i in scene_info))
     return summary

@@ -1,21 +1,27 @@
-"""Analytic grasp labels on the simulation's primitive fruit (ellipsoids, the banana's capsule
-chain), for the grasp network's training data (Contact-GraspNet's representation).
+"""Analytic grasp labels on the simulation's true fruit shapes, for the grasp network's training
+data (Contact-GraspNet's representation): the nominal primitives (ellipsoids, the banana's
+capsule chain) and the field profile's convex meshes (irregular round fruit, the banana's
+pieces), through one chord computation per shape.
 
-Candidates are antipodal by construction: on an ellipsoid, closing lines through its centre
-whose two contacts have normals within the friction cone of the closing direction; on a
-capsule segment, closing lines across its axis. Closing directions are drawn near the
-horizontal and approaches perpendicular to them within APPROACH_CONE of straight down: the
-hand has to enter a crate, and grasps from the side of a fruit deep in it never fit. A
-candidate is positive when the opening fits the gripper, the approach points down (SPEC's
+Candidates are antipodal by construction: closing lines through a fruit whose two contacts have
+outward normals within the friction cone of the closing direction. A round fruit is closed
+through its centre and at OFFSETS from it; a banana piece across its axis. Closing directions
+are drawn near the horizontal and approaches perpendicular to them within APPROACH_CONE of
+straight down: the hand has to enter a crate, and grasps from the side of a fruit deep in it
+never fit. Banana grasps are stem-aware: none on the end pieces (the tips, one of them under
+the stem), where a grasp levers the fruit and crushes the thin end.
+
+A candidate is positive when the opening fits the gripper, the approach points down (SPEC's
 under-table rule), the hand and fingers stay out of the workcell at the grasp and on the
-approach from the pre-grasp, the hand body touches no fruit and nothing but the target lies
-between the pads. Fingers may brush neighbours (soft fingers push them aside; the selection's
-score weighs it): the label precision this gives is measured in MuJoCo trials.
-The TCP is the contacts' midpoint (SPEC grasp convention: +z approach, +y closing)."""
+approach from the pre-grasp, the hand body touches no fruit, nothing but the target lies
+between the pads, and (`reachable`) the arm reaches the grasp within its joint limits. Fingers
+may brush neighbours (soft fingers push them aside; the selection's score weighs it): the label
+precision this gives is measured in MuJoCo trials. The TCP is the contacts' midpoint (SPEC
+grasp convention: +z approach, +y closing)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -26,9 +32,13 @@ from fruitpack.grasping.scoring import gripper_geometry, make_scorer, workcell_h
 FRICTION_CONE_DEG = 30.0
 CLOSING_ELEVATION_DEG = 20.0  # closing directions within this of the horizontal
 APPROACH_CONE_DEG = 35.0  # approaches within this of the most downward one
-# Closing lines offset from the fruit's centre, in shares of its radius: (along the hand's x,
-# towards the hand along the approach). Off-centre grasps keep the hand clear of crate walls
-# and neighbours; the antipodal test decides which of them hold.
+# Closing lines offset from a round fruit's centre, in shares of its radius: (along the hand's
+# x, towards the hand along the approach). Off-centre grasps keep the hand clear of crate walls
+# and neighbours; the antipodal test decides which of them hold. A banana piece takes only the
+# offsets towards the hand (sideways along its axis is only another point of the chain), and
+# PIECE_OFFSETS: its fingertips reach 2 cm below the pads' centre, and a banana lying on the
+# floor is 3.5 cm thick, so only a grasp near the cone's limit (asin 0.5 = 30 deg) keeps them off
+# the floor across its middle.
 OFFSETS = np.array(
     [
         (0.0, 0.0),
@@ -44,18 +54,23 @@ OFFSETS = np.array(
         (-0.28, 0.28),
     ]
 )
+PIECE_OFFSETS = np.array([(0.0, 0.0), (0.0, 0.2), (0.0, 0.35), (0.0, 0.45), (0.0, 0.49)])
+BANANA_TIP_PIECES = 1  # pieces at each end of a banana that take no grasp (stem-aware labels)
 SURFACE_SPACING = 0.004  # m between sampled surface points (collision checks)
 
 
 @dataclass
 class GraspLabels:
     """Candidates of one scene: TCP poses in world, widths (contact to contact), the fruit
-    each belongs to, and whether it is a positive (collision-free, feasible) grasp."""
+    each belongs to, and whether it is a positive (collision-free, feasible, and where checked
+    reachable) grasp. `unreachable`: candidates positive but for the arm's reach (None: not
+    checked)."""
 
     poses: np.ndarray
     widths: np.ndarray
     fruit: np.ndarray
     positive: np.ndarray
+    unreachable: int | None = field(default=None)
 
     def contacts(self):
         """(N, 2, 3) the two contact points of each grasp, and (N, 2, 3) the baseline at each
@@ -77,41 +92,147 @@ def fruit_geoms(world) -> list[tuple]:
 
 
 def surface_points(world, spacing: float = SURFACE_SPACING) -> tuple:
-    """Points on every fruit geom's surface (world) and the fruit each belongs to."""
+    """Points on every fruit's true surface (world; primitives or meshes, the parts inside the
+    fruit's own other geoms left out) and the fruit each belongs to."""
+    from fruitpack.evaluation.surface import surface_samples
+
     pts, owner = [], []
-    rng = np.random.default_rng(0)
-    for f, g in fruit_geoms(world):
-        size = world.model.geom_size[g]
-        R = world.data.geom_xmat[g].reshape(3, 3)
-        c = world.data.geom_xpos[g]
-        if world.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
-            area = 4 * np.pi * np.mean(size) ** 2
-            d = rng.normal(size=(int(area / spacing**2) + 20, 3))
-            local = d / np.linalg.norm(d, axis=1, keepdims=True) * size
-        else:  # capsule: radius, half-length along local z
-            r, h = size[0], size[1]
-            n = int((2 * np.pi * r * 2 * h + 4 * np.pi * r * r) / spacing**2) + 20
-            ang = rng.uniform(0, 2 * np.pi, n)
-            z = rng.uniform(-h - r, h + r, n)
-            cap = np.clip(np.abs(z) - h, 0, r)
-            rad = np.sqrt(np.maximum(r * r - cap**2, 0))
-            local = np.column_stack([rad * np.cos(ang), rad * np.sin(ang), z])
-        pts.append(local @ R.T + c)
-        owner.append(np.full(len(local), f))
+    for f in range(len(world.fruit_body_ids)):
+        s = surface_samples(world, f, spacing)
+        pts.append(s)
+        owner.append(np.full(len(s), f))
     return np.concatenate(pts).astype(np.float32), np.concatenate(owner)
 
 
-def _approaches(y: np.ndarray, n: int) -> np.ndarray:
-    """n approach directions perpendicular to the closing direction y, spread over
-    +-APPROACH_CONE_DEG about the most downward one."""
+# ----------------------------------------------------------------------------- shapes
+
+
+@dataclass
+class Part:
+    """One geom of a fruit as the labeller sees it: a round body (closed through its centre)
+    or a banana piece (closed across `axis`), with its chord function."""
+
+    fruit: int
+    round: bool
+    centre: np.ndarray
+    radius: float
+    axis: np.ndarray | None
+    chord: object  # (origins (L, 3), unit dirs (L, 3)) -> (t_lo, t_hi, n_lo, n_hi, hit)
+
+
+def _ellipsoid_chords(size, R, c):
+    def chord(origins, dirs):
+        q, e = (origins - c) @ R / size, dirs @ R / size
+        A, B, C = np.sum(e * e, 1), 2 * np.sum(q * e, 1), np.sum(q * q, 1) - 1.0
+        disc = B * B - 4 * A * C
+        hit = disc > 0
+        r = np.sqrt(np.where(hit, disc, 0.0))
+        t_lo, t_hi = (-B - r) / (2 * A), (-B + r) / (2 * A)
+        normal = lambda t: _unit((q + t[:, None] * e) / size @ R.T)  # noqa: E731 (gradient of the quadric)
+        return t_lo, t_hi, normal(t_lo), normal(t_hi), hit
+
+    return chord
+
+
+def _cylinder_chords(radius, axis, c):
+    """A capsule piece as its cylinder (closing lines cross it away from the caps)."""
+
+    def chord(origins, dirs):
+        o = origins - c
+        o_p = o - (o @ axis)[:, None] * axis
+        d_p = dirs - (dirs @ axis)[:, None] * axis
+        A, B, C = np.sum(d_p * d_p, 1), 2 * np.sum(o_p * d_p, 1), np.sum(o_p * o_p, 1) - radius**2
+        disc = B * B - 4 * A * C
+        hit = (disc > 0) & (A > 1e-12)
+        r = np.sqrt(np.where(hit, disc, 0.0))
+        A = np.where(hit, A, 1.0)
+        t_lo, t_hi = (-B - r) / (2 * A), (-B + r) / (2 * A)
+        normal = lambda t: _unit(o_p + t[:, None] * d_p)  # noqa: E731 (radial)
+        return t_lo, t_hi, normal(t_lo), normal(t_hi), hit
+
+    return chord
+
+
+def _hull_chords(equations):
+    """A convex mesh (MuJoCo collides its hull) as half-spaces n.x + b <= 0."""
+    n, b = equations[:, :3], equations[:, 3]
+
+    def chord(origins, dirs):
+        nd, no = dirs @ n.T, origins @ n.T + b  # (L, F)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = -no / nd
+        entry = np.where(nd < -1e-12, t, -np.inf)
+        exit_ = np.where(nd > 1e-12, t, np.inf)
+        # a line parallel to a face and outside it misses the hull
+        parallel_out = np.any((np.abs(nd) <= 1e-12) & (no > 0), axis=1)
+        i_lo, i_hi = entry.argmax(1), exit_.argmin(1)
+        rows = np.arange(len(origins))
+        t_lo, t_hi = entry[rows, i_lo], exit_[rows, i_hi]
+        hit = (t_lo < t_hi) & ~parallel_out & np.isfinite(t_lo) & np.isfinite(t_hi)
+        return t_lo, t_hi, n[i_lo], n[i_hi], hit
+
+    return chord
+
+
+def _unit(v):
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
+
+
+def fruit_parts(world, stem_aware: bool = True) -> list[Part]:
+    """Every graspable geom of the scene's fruit. Banana pieces (geoms fruitN/segI) at either
+    end are left out when stem_aware."""
+    from fruitpack.evaluation.surface import _hull
+
+    m, d = world.model, world.data
+    pieces_of = {}
+    for f, g in fruit_geoms(world):
+        name = m.geom(g).name
+        if "/seg" in name:
+            pieces_of.setdefault(f, []).append(int(name.rsplit("seg", 1)[1]))
+    parts = []
+    for f, g in fruit_geoms(world):
+        name, gtype = m.geom(g).name, int(m.geom_type[g])
+        R, c = d.geom_xmat[g].reshape(3, 3).copy(), d.geom_xpos[g].copy()
+        piece = "/seg" in name
+        if piece and stem_aware:
+            i, n = int(name.rsplit("seg", 1)[1]), max(pieces_of[f]) + 1
+            if i < BANANA_TIP_PIECES or i >= n - BANANA_TIP_PIECES:
+                continue
+        if gtype == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+            size = m.geom_size[g].copy()
+            parts.append(Part(f, True, c, float(np.mean(size)), None, _ellipsoid_chords(size, R, c)))
+        elif gtype == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            r = float(m.geom_size[g][0])
+            parts.append(Part(f, False, c, r, R[:, 2], _cylinder_chords(r, R[:, 2], c)))
+        elif gtype == mujoco.mjtGeom.mjGEOM_MESH:
+            hull = _hull(m, d, g)
+            v = hull.points[hull.vertices]
+            centre = v.mean(axis=0)
+            if piece:  # the piece's axis: its vertices' main direction
+                axis = np.linalg.svd(v - centre, full_matrices=False)[2][0]
+                off = (v - centre) - np.outer((v - centre) @ axis, axis)
+                radius = float(np.mean(np.linalg.norm(off, axis=1)))
+                parts.append(Part(f, False, centre, radius, axis, _hull_chords(hull.equations)))
+            else:
+                radius = float(np.mean(np.linalg.norm(v - centre, axis=1)))
+                parts.append(Part(f, True, centre, radius, None, _hull_chords(hull.equations)))
+    return parts
+
+
+# ----------------------------------------------------------------------------- candidates
+
+
+def _approaches(y: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per closing direction y (C, 3): n approach directions perpendicular to it, spread over
+    +-APPROACH_CONE_DEG about the most downward one (C, n, 3), and which y have them (a
+    vertical y has no downward approach)."""
     down = np.array([0.0, 0.0, -1.0])
-    a0 = down - np.dot(down, y) * y
-    if np.linalg.norm(a0) < 1e-6:
-        return np.zeros((0, 3))
-    a0 /= np.linalg.norm(a0)
+    a0 = down - (y @ down)[:, None] * y
+    ok = np.linalg.norm(a0, axis=1) > 1e-6
+    a0 = _unit(a0)
     side = np.cross(y, a0)
     ang = np.radians(np.linspace(-APPROACH_CONE_DEG, APPROACH_CONE_DEG, n))
-    return np.cos(ang)[:, None] * a0 + np.sin(ang)[:, None] * side
+    return np.cos(ang)[None, :, None] * a0[:, None] + np.sin(ang)[None, :, None] * side[:, None], ok
 
 
 def _closing_directions(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -121,92 +242,91 @@ def _closing_directions(rng: np.random.Generator, n: int) -> np.ndarray:
     return np.column_stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
 
 
-def _ellipsoid_chord(size, origin, d):
-    """The chord of the ellipsoid (half-axes `size`, its own frame) along the unit direction
-    d through `origin`: (t_min, t_max) or None where the line misses it."""
-    q, e = origin / size, d / size
-    A, B, C = e @ e, 2 * q @ e, q @ q - 1.0
-    disc = B * B - 4 * A * C
-    if disc <= 0:
-        return None
-    r = np.sqrt(disc)
-    return (-B - r) / (2 * A), (-B + r) / (2 * A)
+def _across(axis: np.ndarray, rng: np.random.Generator, n: int) -> np.ndarray:
+    """n closing directions perpendicular to a piece's axis, within CLOSING_ELEVATION_DEG of
+    the horizontal one (either way: y and -y put the camera housing on opposite sides)."""
+    u = np.cross(axis, [0.0, 0.0, 1.0])  # horizontal, across the piece
+    u = _unit(u if np.linalg.norm(u) > 1e-6 else np.cross(axis, [1.0, 0.0, 0.0]))
+    v = np.cross(axis, u)
+    ang = np.radians(rng.uniform(-CLOSING_ELEVATION_DEG, CLOSING_ELEVATION_DEG, n)) + np.pi * rng.integers(0, 2, n)
+    return np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v
 
 
-def _antipodal(n_lo, n_hi, d, cos_cone) -> bool:
-    """Both outward contact normals lie within the friction cone about the closing line."""
-    return n_lo @ -d >= cos_cone and n_hi @ d >= cos_cone
-
-
-def candidate_grasps(world, rng: np.random.Generator, closings: int = 48, approaches: int = 7):
-    """Antipodal candidates on every fruit: (poses (N, 4, 4) world, widths, fruit).
-
-    Closing lines run through the fruit's centre and at OFFSETS from it (above it, towards
-    the hand, and sideways along the hand's x): a shallower grasp keeps the hand higher over
-    its neighbours and the fingertips off the crate floor, a sideways one keeps it off a
-    wall; a chord is kept where both contacts are antipodal."""
+def candidate_grasps(world, rng: np.random.Generator, closings: int = 48, approaches: int = 7, stem_aware: bool = True):
+    """Antipodal candidates on every fruit: (poses (N, 4, 4) world, widths, fruit)."""
     cos_cone = np.cos(np.radians(FRICTION_CONE_DEG))
     poses, widths, fruit = [], [], []
-    for f, g in fruit_geoms(world):
-        size = world.model.geom_size[g]
-        R = world.data.geom_xmat[g].reshape(3, 3)
-        c = world.data.geom_xpos[g]
-        ellipsoid = world.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_ELLIPSOID
-        if ellipsoid:
-            ys = _closing_directions(rng, closings)
-            radius = float(np.mean(size))
-        else:  # capsule: radius, half-length along local z; closing across its axis
-            r, axis = size[0], R[:, 2]
-            helper = np.array([0.0, 0.0, 1.0]) if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-            u = np.cross(axis, helper)
-            u /= np.linalg.norm(u)
-            v = np.cross(axis, u)
-            ang = rng.uniform(0, 2 * np.pi, max(closings // 4, 4))
-            ys = np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v
-            radius = float(r)
-        for y in ys:
-            for z in _approaches(y, approaches):
-                x = np.cross(y, z)
-                # along a capsule's axis a sideways offset is only another point of the chain
-                for lateral, shift in (OFFSETS if ellipsoid else OFFSETS[OFFSETS[:, 0] == 0]) * radius:
-                    origin = c + lateral * x - shift * z
-                    if ellipsoid:
-                        dl, ol = R.T @ y, R.T @ (origin - c)
-                        chord = _ellipsoid_chord(size, ol, dl)
-                        if chord is None:
-                            continue
-                        lo, hi = (ol + chord[0] * dl), (ol + chord[1] * dl)
-                        n_lo, n_hi = lo / size**2, hi / size**2
-                        n_lo, n_hi = R @ (n_lo / np.linalg.norm(n_lo)), R @ (n_hi / np.linalg.norm(n_hi))
-                        if not _antipodal(n_lo, n_hi, y, cos_cone):
-                            continue
-                        mid, width = origin + 0.5 * (chord[0] + chord[1]) * y, chord[1] - chord[0]
-                    else:
-                        # across a cylinder at `shift` from its axis, the contact normals tilt by
-                        # asin(shift / r) out of the closing line
-                        off = (origin - c) - ((origin - c) @ axis) * axis
-                        h = off - (off @ y) * y
-                        if np.linalg.norm(h) >= radius * np.sin(np.radians(FRICTION_CONE_DEG)):
-                            continue
-                        half = np.sqrt(radius**2 - h @ h)
-                        mid, width = origin - (off @ y) * y, 2 * half
-                    poses.append(frame_from_axes(z, y, mid)[0])
-                    widths.append(width)
-                    fruit.append(f)
+    for part in fruit_parts(world, stem_aware):
+        # a banana piece is closed across its axis only: as many directions about it as a
+        # round fruit gets over the sphere (a banana has few places to take)
+        ys = _closing_directions(rng, closings) if part.round else _across(part.axis, rng, closings)
+        zs, ok = _approaches(ys, approaches)
+        ys, zs = ys[ok], zs[ok]
+        if not len(ys):
+            continue
+        offsets = (OFFSETS if part.round else PIECE_OFFSETS) * part.radius
+        # every (closing, approach, offset): lines through origin along y
+        C, A, K = len(ys), approaches, len(offsets)
+        y = np.broadcast_to(ys[:, None, None], (C, A, K, 3)).reshape(-1, 3)
+        z = np.broadcast_to(zs[:, :, None], (C, A, K, 3)).reshape(-1, 3)
+        x = np.cross(y, z)
+        lateral = np.broadcast_to(offsets[None, None, :, 0], (C, A, K)).reshape(-1, 1)
+        shift = np.broadcast_to(offsets[None, None, :, 1], (C, A, K)).reshape(-1, 1)
+        origin = part.centre + lateral * x - shift * z
+        t_lo, t_hi, n_lo, n_hi, hit = part.chord(origin, y)
+        antipodal = hit & (np.sum(n_lo * -y, 1) >= cos_cone) & (np.sum(n_hi * y, 1) >= cos_cone)
+        k = np.nonzero(antipodal)[0]
+        if not len(k):
+            continue
+        mid = origin[k] + (0.5 * (t_lo[k] + t_hi[k]))[:, None] * y[k]
+        poses.append(frame_from_axes(z[k], y[k], mid))
+        widths.append(t_hi[k] - t_lo[k])
+        fruit.append(np.full(len(k), part.fruit))
     if not poses:
         return np.zeros((0, 4, 4)), np.zeros(0), np.zeros(0, int)
-    return np.array(poses), np.array(widths), np.array(fruit)
+    return np.concatenate(poses), np.concatenate(widths), np.concatenate(fruit)
+
+
+# ----------------------------------------------------------------------------- reachability
+
+
+class Reach:
+    """Whether the arm reaches a TCP pose (world = panda_link0) within its joint limits: the
+    C++ IK from the ready pose (over the table), its restarts included."""
+
+    def __init__(self):
+        from fruitpack import _core, paths
+        from fruitpack.robot.params import load_robot_params
+
+        self._core = _core
+        self.kinematics = _core.RobotKinematics(paths.URDF_PATH.read_text(), "panda_link0", "panda_hand_tcp")
+        self.seed = np.asarray(load_robot_params().ready_pose, float)
+
+    def __call__(self, poses: np.ndarray) -> np.ndarray:
+        out = np.zeros(len(poses), bool)
+        for i, T in enumerate(poses):
+            _, converged, _, _ = self._core.solve_ik(self.kinematics, T, self.seed)
+            out[i] = converged
+        return out
 
 
 def label_scene(
-    world, rng: np.random.Generator, closings: int = 48, approaches: int = 7, approach_back: float | None = None
+    world,
+    rng: np.random.Generator,
+    closings: int = 48,
+    approaches: int = 7,
+    approach_back: float | None = None,
+    stem_aware: bool = True,
+    reach: Reach | None = None,
 ) -> GraspLabels:
-    """approach_back: the pre-grasp's distance (m) the workcell check covers (default fruitpack.yaml's)."""
+    """approach_back: the pre-grasp's distance (m) the workcell check covers (default
+    fruitpack.yaml's). reach: when given, positives the arm cannot reach become negatives
+    (checked only on the otherwise positive ones: the IK is the cost)."""
     if approach_back is None:
         from fruitpack.grasping.settings import GraspingSettings
 
         approach_back = GraspingSettings.from_config().selection.approach_back
-    poses, widths, fruit = candidate_grasps(world, rng, closings, approaches)
+    poses, widths, fruit = candidate_grasps(world, rng, closings, approaches, stem_aware)
     if not len(poses):
         return GraspLabels(poses, widths, fruit, np.zeros(0, bool))
     openings = opening_for(widths, gripper_geometry().max_opening)
@@ -224,4 +344,10 @@ def label_scene(
     idx = np.nonzero(positive)[0]
     if len(idx):
         positive[idx] = ~workcell_hits(poses[idx], openings[idx], approach_back)
-    return GraspLabels(poses, widths, fruit, positive)
+    unreachable = None
+    if reach is not None:
+        idx = np.nonzero(positive)[0]
+        ok = reach(poses[idx])
+        positive[idx[~ok]] = False
+        unreachable = int(np.count_nonzero(~ok))
+    return GraspLabels(poses, widths, fruit, positive, unreachable)

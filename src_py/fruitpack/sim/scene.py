@@ -97,7 +97,8 @@ def _yaw_tilt_quat(yaw: float, roll: float) -> list[float]:
     return [float(cy * cr), float(cy * sr), float(sy * sr), float(sy * cr)]
 
 
-LAYOUTS = ("random", "walls", "corners", "tray_full")
+LAYOUTS = ("random", "walls", "corners", "tray_full", "heap")
+HEAP_SPREAD = 0.03  # m: "heap" drops every fruit within this of one point (x and y)
 
 
 def _sample_fruit(i: int, fruit: str, cat: dict, rng: np.random.Generator) -> FruitSpec:
@@ -170,7 +171,8 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", real
     four walls (the case where the thesis lost clearance, its figure 5.1); "corners" into one of
     the four corners (where the hand cannot reach round a fruit: the loop's nudges); "random" anywhere;
     "tray_full" is "random" with one more fruit of the kind already in every tray cell (the
-    crate's fruit come first, as in "random" with the same seed)."""
+    crate's fruit come first, as in "random" with the same seed); "heap" drops them all within
+    HEAP_SPREAD of one point, so they land on each other (touching, overlapping bananas)."""
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout '{layout}'; known: {', '.join(LAYOUTS)}")
     if fruit not in FRUIT_KINDS:
@@ -198,6 +200,8 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", real
         z = lo[2] + half_extent[2] + 0.005
         wall = int(rng.integers(4)) if layout == "walls" else -1
         corner = int(rng.integers(4)) if layout == "corners" else -1
+        if layout == "heap" and i == 0:
+            heap = [rng.uniform(lo[k] + margin_xy[k], hi[k] - margin_xy[k]) for k in (0, 1)]
         for _ in range(400):
             p = np.array(
                 [
@@ -209,6 +213,13 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", real
             if wall >= 0:  # against the wall: x (walls 0, 1) or y (walls 2, 3) at its limit
                 axis, side = divmod(wall, 2)
                 p[axis] = hi[axis] - margin_xy[axis] - 1e-3 if side else lo[axis] + margin_xy[axis] + 1e-3
+            if layout == "heap":
+                p[:2] = [
+                    np.clip(
+                        heap[k] + rng.uniform(-HEAP_SPREAD, HEAP_SPREAD), lo[k] + margin_xy[k], hi[k] - margin_xy[k]
+                    )
+                    for k in (0, 1)
+                ]
             if corner >= 0:  # both x and y at a limit
                 for axis, side in enumerate(divmod(corner, 2)):
                     p[axis] = hi[axis] - margin_xy[axis] - 1e-3 if side else lo[axis] + margin_xy[axis] + 1e-3

@@ -3,8 +3,8 @@ CPU within a wall-time budget, and ship the weights with a model card and loss c
 
 Samples are local regions of 4096 observed points (camera frame); a batch draws NUM_POINTS of
 each, centres them and turns them by a random angle about the optical axis (the top view
-seen from another yaw: gravity stays along it), labels turned with them. One shard of scenes
-(the last by name) is held out for validation; the weights whose 50 most confident points per held-out region are most often true
+seen from another yaw: gravity stays along it), labels turned with them. The held-out shards
+(gen-grasp-data's split, fixed by seed before training) validate; the weights whose 50 most confident points per held-out region are most often true
 contacts (what the generator keeps) ship."""
 
 from __future__ import annotations
@@ -106,14 +106,19 @@ def train(
 
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
-    shards = sorted(data_dir.glob("shard_*.npz"))
-    if len(shards) < 2:
-        raise RuntimeError(f"{data_dir} holds {len(shards)} shards; training needs at least 2 (one is held out)")
-    held_out = shards[-1]
-    train_data, val_data = load_shards(shards[:-1]), load_shards([held_out])
+    from fruitpack.datasets.grasps import split
+
+    parts = split(data_dir)
+    if not parts["train"] or not parts["held_out"]:
+        raise RuntimeError(
+            f"{data_dir} holds {len(parts['train'])} training and {len(parts['held_out'])} held-out shards; "
+            "training needs both (gen-grasp-data holds out every 20th block)"
+        )
+    train_data, val_data = load_shards(parts["train"]), load_shards(parts["held_out"])
     n_train = len(train_data["points"])
     print(
-        f"train-grasp: {n_train} training regions, {len(val_data['points'])} held out ({held_out.name})",
+        f"train-grasp: {n_train} training regions, {len(val_data['points'])} held out "
+        f"({', '.join(p.name for p in parts['held_out'])})",
         file=sys.stderr,
     )
     model = ContactGraspNet()
