@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 
 
-def add_realism(p: argparse.ArgumentParser) -> None:
+def add_realism(p: argparse.ArgumentParser, default: str = "nominal") -> None:
+    """--realism; training data defaults to field (what the pipeline will see)."""
     from fruitpack.sim.realism import REALISMS
 
     p.add_argument(
         "--realism",
-        default="nominal",
+        default=default,
         choices=REALISMS,
         help="the simulated cell: nominal (its description files) or field (true poses, sensors and "
         "fruit drawn per scene, fruitpack_sim/config/realism.yaml)",

@@ -8,8 +8,8 @@ import sys
 from pathlib import Path
 
 from fruitpack import paths
+from fruitpack.commands.common import add_realism
 from fruitpack.datasets import GRASP_SEED_START
-from fruitpack.sim.realism import REALISMS
 
 
 def _sim_snapshot(args: argparse.Namespace) -> int:
@@ -29,7 +29,7 @@ def _sim_snapshot(args: argparse.Namespace) -> int:
 def _gen_yolo_data(args: argparse.Namespace) -> int:
     from fruitpack.datasets.yolo import generate
 
-    summary = generate(args.images, args.seed, args.out)
+    summary = generate(args.images, args.seed, args.out, realism=args.realism, heaps=not args.no_heaps)
     print(
         json.dumps(summary)
         if args.json
@@ -76,7 +76,16 @@ def _train_yolo(args: argparse.Namespace) -> int:
         print(json.dumps(result) if args.json else f"rewrote the model card in {args.models_dir}")
         return 0
     record = train(
-        args.images, args.seed, args.imgsz, args.hours, args.epochs, args.batch, args.jobs, args.work, args.models_dir
+        args.images,
+        args.seed,
+        args.imgsz,
+        args.hours,
+        args.epochs,
+        args.batch,
+        args.jobs,
+        args.work,
+        args.models_dir,
+        args.realism,
     )
     print(
         json.dumps(record)
@@ -100,6 +109,8 @@ def register(sub) -> None:
     p.add_argument("--images", type=int, required=True)
     p.add_argument("--seed", type=int, default=1_000_000, help="first scene seed (training seeds start at 1,000,000)")
     p.add_argument("--out", type=Path, required=True)
+    add_realism(p, "field")
+    p.add_argument("--no-heaps", action="store_true", help="no banana heaps (every banana scene dropped anywhere)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_gen_yolo_data)
     p = sub.add_parser("gen-grasp-data", help="grasp network training data: labelled partial clouds of crate scenes")
@@ -110,7 +121,7 @@ def register(sub) -> None:
     p.add_argument(
         "--minutes", type=float, default=60.0, help="wall-time budget: no block starts after it (resume for the rest)"
     )
-    p.add_argument("--realism", choices=REALISMS, default="field", help="the world the scenes are drawn in")
+    add_realism(p, "field")
     p.add_argument("--no-reach", action="store_true", help="do not check the arm's reach of positive labels")
     p.add_argument("--fresh", action="store_true", help="empty --out first (default: keep finished blocks, resume)")
     p.add_argument("--json", action="store_true")
@@ -152,6 +163,7 @@ def register(sub) -> None:
     p.add_argument("--jobs", type=int, default=2, help="data-generation processes and loader workers")
     p.add_argument("--work", type=Path, default=paths.REPO_ROOT / "build" / "train-yolo")
     p.add_argument("--models-dir", type=Path, default=paths.MODELS_DIR)
+    add_realism(p, "field")
     p.add_argument("--card-only", action="store_true", help="only re-evaluate the shipped model and rewrite its card")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_train_yolo)

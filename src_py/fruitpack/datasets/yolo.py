@@ -1,9 +1,11 @@
 """`fruitpack gen-yolo-data`: segmentation training images from the simulation, labelled in
 ultralytics' YOLO-seg format (one class per fruit kind, polygons normalised to [0, 1]).
 
-Each settled scene is rendered from several camera poses over the crate (top views jittered
-in position, height and aim) and now and then over the empty tray; lighting and fruit colours
-vary per seed. Each image is cropped to the crate's (or tray's) projected region, which is what
+Each settled scene (in the realism profile: field by default, the irregular shapes, drawn light
+and sensor artefacts the pipeline sees) is rendered from several camera poses over the crate
+(top views jittered in position, height and aim) and now and then over the empty tray; lighting
+and fruit colours vary per seed. Every other banana scene is a heap (sim.scene layout "heap":
+touching, overlapping bananas, where instances are hardest to split). Each image is cropped to the crate's (or tray's) projected region, which is what
 the segmenter looks at (`vision.roi`). Instances that show only a sliver (fewer than MIN_PIXELS pixels, or thinner than MIN_SIDE pixels) are left out.
 About VAL_SHARE of the images, drawn at random, go to the validation split (every kind in it)."""
 
@@ -125,18 +127,30 @@ def _jittered_view(rng: np.random.Generator, over: str):
     return eye, centre + [rng.uniform(-0.05, 0.05), rng.uniform(-0.04, 0.04), 0.0]
 
 
+def scene_layout(fruit: str, scene_seed: int, kinds: Sequence[str], heaps: bool) -> str:
+    """ "heap" for every other banana scene (when heaps), else "random"."""
+    return "heap" if heaps and fruit == "banana" and (scene_seed // len(kinds)) % 2 else "random"
+
+
 def samples(
-    images: int, seed: int, count_range=(6, 18), kinds: Sequence[str] = FRUIT_KINDS, realism: str = "nominal"
+    images: int,
+    seed: int,
+    count_range=(6, 18),
+    kinds: Sequence[str] = FRUIT_KINDS,
+    realism: str = "nominal",
+    heaps: bool = False,
 ) -> Iterator[Sample]:
     """`images` views of settled scenes from `seed` on, in the realism profile; one scene per
-    VIEWS_PER_SCENE views, fruit kinds cycled through `kinds` by scene seed; every TRAY_EVERY-th
-    view looks at the empty tray. Each sample carries the region the segmenter crops to."""
+    VIEWS_PER_SCENE views, fruit kinds cycled through `kinds` by scene seed (banana heaps when
+    `heaps`); every TRAY_EVERY-th view looks at the empty tray. Each sample carries the region
+    the segmenter crops to."""
     rng = np.random.default_rng(seed)
     written, scene_seed = 0, seed
     while written < images:
         fruit = kinds[scene_seed % len(kinds)]
         count = int(rng.integers(count_range[0], count_range[1] + 1))
-        world = SimWorld.build(fruit, count, scene_seed, realism=realism)
+        layout = scene_layout(fruit, scene_seed, kinds, heaps)
+        world = SimWorld.build(fruit, count, scene_seed, layout=layout, realism=realism)
         world.settle()
         class_of = [FRUIT_KINDS.index(f.kind) for f in world.scene.fruits]
         for _ in range(VIEWS_PER_SCENE):
@@ -163,6 +177,8 @@ def generate(
     count_range=(6, 18),
     allow_eval_seeds: bool = False,
     kinds: Sequence[str] = TRAINING_KINDS,
+    realism: str = "field",
+    heaps: bool = True,
 ) -> dict:
     if seed < TRAINING_SEED_START and not allow_eval_seeds:
         raise ValueError(
@@ -176,7 +192,9 @@ def generate(
         (out / "labels" / split).mkdir(parents=True, exist_ok=True)
     written, instances_total, last_seed = 0, 0, seed
     split_rng = np.random.default_rng([seed, 1])
-    for sample in tqdm(samples(images, seed, count_range, kinds), total=images, desc="gen-yolo-data", file=sys.stderr):
+    for sample in tqdm(
+        samples(images, seed, count_range, kinds, realism, heaps), total=images, desc="gen-yolo-data", file=sys.stderr
+    ):
         rgb, instances = sample.cropped()
         h, w = instances.shape
         lines = yolo_label_lines(instance_polygons(np.ascontiguousarray(instances)), sample.class_of, w, h)
@@ -199,6 +217,8 @@ def generate(
         "seed": seed,
         "scene_seeds": [seed, last_seed],
         "classes": list(FRUIT_KINDS),
+        "realism": realism,
+        "banana_heaps": heaps,
         "out": str(out),
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")

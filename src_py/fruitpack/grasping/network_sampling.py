@@ -77,12 +77,31 @@ def sample_one(xyz: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def sample(xyz: np.ndarray) -> dict[str, np.ndarray]:
-    """Regions (B, N, 3) -> the graph's index inputs, batched (B, ...)."""
+    """Regions (B, N, 3) -> the graph's index inputs, batched (B, ...). Regions are sampled on
+    parallel threads (the core releases the GIL), one a core."""
     xyz = np.asarray(xyz, np.float32)
     if xyz.ndim != 3 or xyz.shape[2] != 3:
         raise ValueError(f"regions must be (B, N, 3), not {xyz.shape}")
-    per = [sample_one(x) for x in xyz]
+    if len(xyz) > 1:
+        per = list(_pool().map(sample_one, xyz))
+    else:
+        per = [sample_one(x) for x in xyz]
     return {k: np.stack([p[k] for p in per]) for k in INDEX_INPUTS}
+
+
+_POOL = None
+
+
+def _pool():
+    global _POOL
+    if _POOL is None:
+        import os
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL = ThreadPoolExecutor(
+            max_workers=max(1, len(os.sched_getaffinity(0))), thread_name_prefix="grasp-sampling"
+        )
+    return _POOL
 
 
 def local_region(

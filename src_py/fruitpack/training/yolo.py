@@ -30,13 +30,13 @@ MODEL_NAME = "fruit_seg"
 def _generate_shard(job):
     from fruitpack.datasets.yolo import generate
 
-    images, seed, out = job
-    return generate(images, seed, Path(out))
+    images, seed, out, realism = job
+    return generate(images, seed, Path(out), realism=realism)
 
 
-def generate_shards(images: int, seed: int, out: Path, jobs: int) -> list[dict]:
+def generate_shards(images: int, seed: int, out: Path, jobs: int, realism: str = "field") -> list[dict]:
     counts = [images // jobs + (1 if k < images % jobs else 0) for k in range(jobs)]
-    shard_jobs = [(n, seed + k * SHARD_SEED_STRIDE, str(out / f"shard{k}")) for k, n in enumerate(counts) if n]
+    shard_jobs = [(n, seed + k * SHARD_SEED_STRIDE, str(out / f"shard{k}"), realism) for k, n in enumerate(counts) if n]
     # Spawned, not forked: a parent holding a GL context (MuJoCo's renderer) must not be copied.
     with ProcessPoolExecutor(max_workers=len(shard_jobs), mp_context=multiprocessing.get_context("spawn")) as pool:
         summaries = list(pool.map(_generate_shard, shard_jobs))
@@ -60,7 +60,16 @@ def ensure_train_venv():
 
 
 def train(
-    images: int, seed: int, imgsz: int, hours: float, epochs: int, batch: int, jobs: int, work: Path, models_dir: Path
+    images: int,
+    seed: int,
+    imgsz: int,
+    hours: float,
+    epochs: int,
+    batch: int,
+    jobs: int,
+    work: Path,
+    models_dir: Path,
+    realism: str = "field",
 ) -> dict:
     start = time.time()
     python = ensure_train_venv()
@@ -71,7 +80,7 @@ def train(
         shutil.rmtree(data_dir)
     data_dir.mkdir(parents=True)
     print(f"train-yolo: generating {images} images from seed {seed} in {jobs} processes", file=sys.stderr)
-    shards = generate_shards(images, seed, data_dir, jobs)
+    shards = generate_shards(images, seed, data_dir, jobs, realism)
     data_s = time.time() - start
     result_file = work / "train_result.json"
     cmd = [
