@@ -55,3 +55,15 @@ def test_geometric_baseline_grasps_apples_with_true_masks():
     assert result["success_rate"] >= 0.6, result
     with pytest.raises(ValueError, match="below"):
         evaluate("apple", 5, 999_998, "geometric", perception="truth")
+
+
+def test_every_generator_on_the_same_scenes_gives_their_paired_difference():
+    from fruitpack.evaluation.grasps import evaluate
+
+    result = evaluate("apple", 3, 110, "all", perception="truth")
+    runs = result["generators"]
+    assert set(runs) == {"geometric", "network"} and all(r["scenes"] == 3 for r in runs.values())
+    d = result["paired"]["network_minus_geometric_success"]
+    assert d == pytest.approx(runs["network"]["success_rate"] - runs["geometric"]["success_rate"])
+    low, high = result["paired"]["network_minus_geometric_success_ci95"]
+    assert low <= d <= high and -1.0 <= d <= 1.0

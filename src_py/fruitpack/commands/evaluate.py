@@ -9,8 +9,10 @@ from pathlib import Path
 
 from fruitpack import paths
 from fruitpack.commands.common import add_realism
+from fruitpack.grasping.registry import GENERATORS
 from fruitpack.nbv.gain import METHODS, NORMALISATIONS
 from fruitpack.nbv.policy import POLICIES
+from fruitpack.workcell import FRUIT_KINDS
 
 
 def _eval_segmentation(args: argparse.Namespace) -> int:
@@ -47,6 +49,15 @@ def _eval_grasps(args: argparse.Namespace) -> int:
         return 1
     if args.json:
         print(json.dumps(result))
+    elif args.generator == "all":
+        rates = ", ".join(f"{g} {r['success_rate']:.0%}" for g, r in result["generators"].items())
+        paired = ", ".join(
+            f"{k.removesuffix('_success')} {v:+.1%} [{result['paired'][k + '_ci95'][0]:+.1%}, "
+            f"{result['paired'][k + '_ci95'][1]:+.1%}]"
+            for k, v in result["paired"].items()
+            if not k.endswith("_ci95")
+        )
+        print(f"{result['scenes']} {result['fruit']} scenes: success {rates}; paired {paired}")
     else:
         print(
             f"{result['generator']} on {result['scenes']} {result['fruit']} scenes: success "
@@ -135,10 +146,15 @@ def register(sub) -> None:
     add_realism(p)
     p.set_defaults(handler=_eval_segmentation)
     p = sub.add_parser("eval-grasps", help="grasp generators on fresh scenes, executed with a free-floating hand")
-    p.add_argument("--fruit", default="apple")
+    p.add_argument("--fruit", default="apple", choices=FRUIT_KINDS)
     p.add_argument("--scenes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0, help="first scene seed (below 1,000,000)")
-    p.add_argument("--generator", default="network", help="network | geometric")
+    p.add_argument(
+        "--generator",
+        default="network",
+        choices=sorted(GENERATORS) + ["all"],
+        help="all: every generator on the same scenes, with their paired difference",
+    )
     p.add_argument(
         "--perception",
         default="model",

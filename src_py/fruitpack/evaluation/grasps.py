@@ -23,7 +23,7 @@ from fruitpack.evaluation.grasp_trial import FreeHandTrial
 from fruitpack.grasping.detection import GraspDetector, detector_from_config
 from fruitpack.results import write_results
 from fruitpack.sim.realism import provenance
-from fruitpack.stats import wilson_interval
+from fruitpack.stats import paired_difference, wilson_interval
 
 SCENE_COUNT = 10
 
@@ -90,6 +90,38 @@ def evaluate(
     out: Path | None = None,
     realism: str = "nominal",
 ) -> dict:
+    """One generator, or generator "all": every registered one on the same scenes, each with its
+    own result under `generators` and, per pair, the paired difference of their success
+    (network minus geometric: the same scenes, per scene) with its 95 % interval."""
+    if generator == "all":
+        from fruitpack.grasping.registry import GENERATORS
+
+        runs = {g: _evaluate_one(fruit, scenes, seed, g, perception, out, realism) for g in sorted(GENERATORS)}
+        names = sorted(runs)
+        paired = {}
+        for a in names:
+            for b in names:
+                if a < b:
+                    first, second = (a, b) if a == "network" else (b, a)
+                    d, ci = paired_difference(
+                        [float(o.success) for o in runs[first][1]], [float(o.success) for o in runs[second][1]]
+                    )
+                    paired[f"{first}_minus_{second}_success"] = d
+                    paired[f"{first}_minus_{second}_success_ci95"] = ci
+        return {
+            "fruit": fruit,
+            "generator": "all",
+            "perception": perception,
+            "scenes": scenes,
+            "seed": seed,
+            "generators": {g: r for g, (r, _) in runs.items()},
+            "paired": paired,
+            **provenance(realism),
+        }
+    return _evaluate_one(fruit, scenes, seed, generator, perception, out, realism)[0]
+
+
+def _evaluate_one(fruit, scenes, seed, generator, perception, out, realism) -> tuple[dict, list[SceneOutcome]]:
     if seed + scenes > TRAINING_SEED_START:
         raise ValueError(f"evaluation seeds must stay below {TRAINING_SEED_START} (the training data's)")
     if perception not in ("model", "truth"):
@@ -122,4 +154,4 @@ def evaluate(
     }
     if out is not None:
         write_results(out, f"eval_grasps_{generator}_{fruit}", outcomes, result)
-    return result
+    return result, outcomes
