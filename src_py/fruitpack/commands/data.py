@@ -63,7 +63,11 @@ def _gen_grasp_data(args: argparse.Namespace) -> int:
 def _train_grasp(args: argparse.Namespace) -> int:
     from fruitpack.training.grasp import train_grasp
 
-    result = train_grasp(args)
+    try:
+        result = train_grasp(args)
+    except (RuntimeError, ValueError, FileNotFoundError) as err:
+        print(f"train-grasp: {err}", file=sys.stderr)
+        return 1
     print(json.dumps(result) if args.json else f"shipped {result['weights']}: {result['summary']}")
     return 0
 
@@ -127,10 +131,13 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_gen_grasp_data)
     p = sub.add_parser("train-grasp", help="generate grasp data, train the grasp network on CPU, ship it to models/")
-    p.add_argument("--scenes", type=int, default=560)
+    # ten times the first model's 6648 regions: 2800 scenes of 24 regions (4 views, 2 fused)
+    p.add_argument("--scenes", type=int, default=2800)
     p.add_argument("--seed", type=int, default=GRASP_SEED_START)
-    p.add_argument("--data-minutes", type=float, default=35.0)
-    p.add_argument("--train-minutes", type=float, default=65.0)
+    p.add_argument(
+        "--data-minutes", type=float, default=480.0, help="data budget; a rerun resumes the blocks not yet written"
+    )
+    p.add_argument("--train-minutes", type=float, default=120.0)
     p.add_argument("--batch", type=int, default=8)
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--work", type=Path, default=paths.REPO_ROOT / "build" / "train-grasp")

@@ -221,6 +221,11 @@ def train_grasp(args) -> dict:
         summary = json.loads((data_dir / "summary.json").read_text())
     else:
         summary = generate(args.scenes, args.seed, data_dir, workers=args.jobs, budget_s=args.data_minutes * 60)
+        if summary["scenes"] < args.scenes:
+            raise RuntimeError(
+                f"the data budget ended after {summary['scenes']} of {args.scenes} scenes; "
+                "rerun to resume the data (or --skip-data to train on what is there)"
+            )
     result = train(data_dir, work, args.train_minutes, batch=args.batch)
     models.mkdir(parents=True, exist_ok=True)
     for name in (WEIGHTS_NAME, "grasp_net_training.csv", "grasp_net_training.png"):
@@ -284,6 +289,25 @@ def write_card(models_dir: Path) -> str:
         for r in results
     )
     kinds = ", ".join(f"{k} {v}" for k, v in data["kinds"].items())
+    # keys a record from before the field-realism generator (the first shipped model) lacks
+    heaps = f"; {data['heap_scenes']} banana heaps" if data.get("heap_scenes") else ""
+    fused = (
+        f" and {data['fused_per_scene']} fused clouds (the top view and a next-best-view candidate's, "
+        f"merged as cloud_fusion does: {data['fused_samples']} of the regions)"
+        if data.get("fused_per_scene")
+        else ""
+    )
+    split = (
+        f"; every 20th block of 10 scenes held out by seed before training ({data['held_out_samples']} regions)"
+        if "held_out_samples" in data
+        else "; the last shard held out"
+    )
+    stem = "; on bananas only across the body, off the end pieces (stem and tips)" if "heap_scenes" in data else ""
+    reach = (
+        f" and reachable by the arm (IK; {data['unreachable_positives']} positives were not)"
+        if data.get("reach_checked")
+        else ""
+    )
     card = f"""# grasp_net: a Contact-GraspNet-style grasp network for fruit in a crate
 
 Per observed point of the target's local region (2048 points within 0.12 m of the target's
@@ -298,8 +322,8 @@ workcell, the modified score) follows as for every generator.
 
 | | |
 |---|---|
-| data | `fruitpack gen-grasp-data`: {data["scenes"]} settled crate scenes (seeds {data["seed"]:,} up; {kinds}), {data["views_per_scene"]} rendered views each with the depth sensor model, up to {data["regions_per_view"]} local regions a view: {data["samples"]} regions |
-| labels | analytic antipodal grasps on the true primitive shapes (friction cone 30 deg, off-centre chords), positive when collision-free against the scene, the crate and the table on the approach; mapped to observed points within {data["label_radius_m"] * 1000:.0f} mm |
+| data | `fruitpack gen-grasp-data`: {data["scenes"]} settled crate scenes in {data.get("realism", "nominal")} realism (seeds {data["seed"]:,} up; {kinds}{heaps}), {data["views_per_scene"]} rendered views each with the depth sensor model{fused}, up to {data["regions_per_view"]} local regions a cloud: {data["samples"]} regions{split} |
+| labels | analytic antipodal grasps on the true fruit shapes (primitives or the field profile's convex meshes; friction cone 30 deg, off-centre chords{stem}), positive when collision-free against the scene, the crate and the table on the approach{reach}; mapped to observed points within {data["label_radius_m"] * 1000:.0f} mm |
 | label precision | {data["label_precision"]:.1%} of {data["trials"]} positives held in the MuJoCo free-hand trial (close, lift 10 cm, hold 1 s) |
 | training | Adam, lr 1e-3 cosine over a {record.get("train_minutes_budget", tr["minutes"])} min budget, batch {tr["batch"]}, seed {tr["seed"]}, random yaw about the optical axis; {tr["steps"]} steps; one shard ({tr["val_regions"]} regions) held out, the weights with the best held-out top-50 contact precision kept (step {tr["best"]["step"]}: loss {tr["best"]["val_loss"]:.3f}, top-50 contact precision {tr["best"]["val_top50_precision"]:.1%}) |
 | crate | {crate_provenance(data.get("crate_inner_size"), "training scenes and the held-out figures below")} |
