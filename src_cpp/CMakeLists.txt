@@ -37,6 +37,7 @@ add_library(fruitpack_core SHARED
   src/cloud_fusion.cpp
   src/gripper_collision.cpp
   src/point_sampling.cpp
+  src/path_retimer.cpp
 )
 add_library(fruitpack::core ALIAS fruitpack_core)
 set_target_properties(fruitpack_core PROPERTIES EXPORT_NAME core)
@@ -74,6 +75,7 @@ if(FRUITPACK_BUILD_TESTS)
     tests/test_cloud_fusion.cpp
     tests/test_gripper_collision.cpp
     tests/test_point_sampling.cpp
+    tests/test_path_retimer.cpp
   )
   target_include_directories(fruitpack_core_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_link_libraries(fruitpack_core_tests PRIVATE fruitpack_core GTest::gtest_main ${PCL_LIBRARIES})

@@ -5,6 +5,7 @@
 
 #include <pybind11/numpy.h>
 
+#include <limits>
 #include <tuple>
 
 #include "fruitpack/arm_collision.hpp"
@@ -44,6 +45,13 @@ py::dict planToDict(const MotionPlan& p) {
   d["lines"] = lines;
   d["line_deviation"] = p.line_deviation;
   d["dt"] = p.dt;
+  d["retimed"] = p.retimed;
+  d["planned_duration"] = p.planned_duration;
+  d["retime_note"] = p.retime_note;
+  d["peak_velocity"] = p.peak_velocity;
+  d["peak_acceleration"] = p.peak_acceleration;
+  d["peak_jerk"] = p.peak_jerk;
+  d["peak_tcp_acceleration"] = p.peak_tcp_acceleration;
   d["states"] = p.ilqr.states;
   d["controls"] = p.ilqr.controls;
   d["gains"] = p.ilqr.gains;
@@ -573,13 +581,18 @@ PYBIND11_MODULE(_core, m) {
   py::class_<MotionPlanner>(m, "MotionPlanner")
       .def(py::init([](const std::string& urdf, const Eigen::Matrix4d& tcp_to_camera,
                        const std::vector<std::tuple<std::string, Eigen::Matrix4d, Eigen::Vector3d>>& boxes,
-                       const MotionOptions& options, const IlqrOptions& ilqr) {
+                       const MotionOptions& options, const IlqrOptions& ilqr, const ArmVector& acceleration_max,
+                       const ArmVector& jerk_max) {
              std::vector<WorldBox> world;
              for (const auto& [name, pose, half] : boxes) world.push_back({name, toIso(pose), half});
-             return std::make_unique<MotionPlanner>(urdf, toIso(tcp_to_camera), world, options, ilqr);
+             return std::make_unique<MotionPlanner>(urdf, toIso(tcp_to_camera), world, options, ilqr,
+                                                    JointDynamicsLimits{acceleration_max, jerk_max});
            }),
            py::arg("urdf_xml"), py::arg("tcp_to_camera"), py::arg("boxes"), py::arg("options") = MotionOptions{},
-           py::arg("ilqr") = IlqrOptions{}, "boxes: (name, 4x4 pose of the box centre, half sizes) of the workcell")
+           py::arg("ilqr") = IlqrOptions{}, py::arg("acceleration_max") = ArmVector::Zero(),
+           py::arg("jerk_max") = ArmVector::Zero(),
+           "boxes: (name, 4x4 pose of the box centre, half sizes) of the workcell; acceleration_max, jerk_max: the "
+           "description's joint limits, for retiming (zero: plans are not retimed)")
       .def("viewpoint", [](const MotionPlanner& p, const JointVector& q0,
                            const Eigen::Matrix4d& cam) { return planToDict(p.viewpoint(q0, toIso(cam))); })
       .def(
@@ -592,9 +605,13 @@ PYBIND11_MODULE(_core, m) {
       .def(
           "dispose",
           [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& g, const Eigen::Matrix4d& cell,
-             double opening) { return planToDict(p.dispose(q0, toIso(g), toIso(cell), opening)); },
+             double opening, double carried_acceleration) {
+            return planToDict(p.dispose(q0, toIso(g), toIso(cell), opening, carried_acceleration));
+          },
           py::arg("q0"), py::arg("grasp_pose"), py::arg("cell_pose"), py::arg("opening") = 0.0,
-          "opening: the fingers' opening while they carry the fruit (m); 0: fully open")
+          py::arg("carried_acceleration") = std::numeric_limits<double>::infinity(),
+          "opening: the fingers' opening while they carry the fruit (m); 0: fully open. carried_acceleration "
+          "(m/s^2): the TCP's bound in a retimed dispose (the held fruit's friction)")
       .def("return_to_view",
            [](const MotionPlanner& p, const JointVector& q0, const Eigen::Matrix4d& cell, const Eigen::Matrix4d& cam) {
              return planToDict(p.returnToView(q0, toIso(cell), toIso(cam)));

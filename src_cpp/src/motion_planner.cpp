@@ -1,5 +1,7 @@
 #include "fruitpack/motion_planner.hpp"
 
+#include "fruitpack/path_retimer.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -34,12 +36,14 @@ IlqrOptions withMotion(IlqrOptions o, const MotionOptions& motion) {
 }  // namespace
 
 MotionPlanner::MotionPlanner(const std::string& urdf_xml, const Eigen::Isometry3d& tcp_to_camera,
-                             std::vector<WorldBox> world, MotionOptions options, IlqrOptions ilqr)
+                             std::vector<WorldBox> world, MotionOptions options, IlqrOptions ilqr,
+                             JointDynamicsLimits limits)
     : kinematics_(urdf_xml, "panda_link0", "panda_hand_tcp"),
       tcp_to_camera_(tcp_to_camera),
       collision_(urdf_xml, std::move(world)),
       options_(std::move(options)),
-      planner_(kinematics_, kinematics_.velocityLimits(), withMotion(ilqr, options_)) {
+      planner_(kinematics_, kinematics_.velocityLimits(), withMotion(ilqr, options_)),
+      limits_(std::move(limits)) {
   const std::string why = checkOptions(options_);
   if (!why.empty()) throw std::invalid_argument(why);
 }
@@ -68,11 +72,10 @@ std::string MotionPlanner::checkOptions(const MotionOptions& o) {
   if (!(o.smoothness_weight >= 0.0) || !std::isfinite(o.smoothness_weight)) {
     return "the smoothness weight must not be negative";
   }
-  if (!(o.retime_velocity_fraction > 0.0 && o.retime_velocity_fraction <= 1.0)) {
-    return "the retime velocity fraction must be in (0, 1]";
-  }
+  if (!(o.limit_fraction > 0.0 && o.limit_fraction <= 1.0)) return "the limit fraction must be in (0, 1]";
+  if (!(o.retime_dt > 0.0) || !std::isfinite(o.retime_dt)) return "the retime dt must be positive";
   if (!(o.retime_tcp_speed > 0.0) || !std::isfinite(o.retime_tcp_speed)) return "the retime TCP speed must be positive";
-  if (!(o.retime_min_scale > 0.0 && o.retime_min_scale <= 1.0)) return "the retime minimum scale must be in (0, 1]";
+  if (!(o.approach_speed > 0.0) || !std::isfinite(o.approach_speed)) return "the approach speed must be positive";
   return "";
 }
 
@@ -165,7 +168,7 @@ double MotionPlanner::lineDeviation(const std::vector<ArmVector>& states, const 
 
 MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int horizon,
                               std::vector<PoseKeypoint> keypoints, std::vector<LineSegment> lines,
-                              CarriedObject carried, double opening) const {
+                              CarriedObject carried, double opening, double carried_acceleration) const {
   MotionPlan plan;
   plan.type = type;
   for (const auto& kp : keypoints) plan.keypoint_steps.push_back(kp.step);
@@ -205,27 +208,62 @@ MotionPlan MotionPlanner::run(TrajectoryType type, const JointVector& q0, int ho
     return plan;
   }
   plan.feasible = true;
-  // A grasp and a push keep their planned timing: they push into the pile.
-  if (options_.retime && type != TrajectoryType::Grasp && type != TrajectoryType::Push) {
-    const double scale = timeScale(plan.ilqr);
-    plan.dt = options_.dt * scale;
-    for (auto& u : plan.ilqr.controls) u /= scale;  // the same states, reached sooner
-  }
+  plan.planned_duration = plan.dt * static_cast<double>(plan.ilqr.controls.size());
+  if (options_.retime) retime(plan, carried_acceleration);
   return plan;
 }
 
-double MotionPlanner::timeScale(const IlqrResult& r) const {
-  const ArmVector vmax = kinematics_.velocityLimits();
-  double scale = options_.retime_min_scale;
-  for (const auto& u : r.controls) {
-    scale = std::max(scale, u.cwiseAbs().cwiseQuotient(vmax).maxCoeff() / options_.retime_velocity_fraction);
+void MotionPlanner::retime(MotionPlan& plan, double carried_acceleration) const {
+  if (!(limits_.acceleration_max.array() > 0.0).all() || !(limits_.jerk_max.array() > 0.0).all()) {
+    plan.retime_note = "not retimed: the planner was given no joint acceleration and jerk limits";
+    return;
   }
-  for (std::size_t t = 0; t + 1 < r.states.size(); ++t) {
-    const double step =
-        (kinematics_.forward(r.states[t + 1]).translation() - kinematics_.forward(r.states[t]).translation()).norm();
-    scale = std::max(scale, step / options_.dt / options_.retime_tcp_speed);
+  const auto& states = plan.ilqr.states;
+  const std::size_t n = states.size();
+  RetimePath path;
+  path.waypoints = states;
+  for (const auto& q : states) path.tcp.push_back(kinematics_.forward(q).translation());
+  path.tcp_speed_max.assign(n, options_.retime_tcp_speed);
+  // A grasp's approach and a push's lines meet fruit: slow there, as the guarded approach needs.
+  if (plan.type == TrajectoryType::Grasp || plan.type == TrajectoryType::Push)
+    for (const auto& line : plan.lines)
+      for (int k = std::max(line.first, 0); k <= line.last && k < static_cast<int>(n); ++k)
+        path.tcp_speed_max[static_cast<std::size_t>(k)] = options_.approach_speed;
+  const double f = options_.limit_fraction;
+  RetimeLimits l;
+  l.velocity_max = f * ArmVector(kinematics_.velocityLimits());
+  l.acceleration_max = f * limits_.acceleration_max;
+  l.jerk_max = f * limits_.jerk_max;
+  l.tcp_acceleration_max = carried_acceleration;
+  const RetimedTrajectory r = retimePath(path, l, options_.retime_dt);
+  if (!r.ok) {
+    plan.retime_note = "not retimed: " + r.reason;
+    return;
   }
-  return std::min(scale, 1.0);
+  // Knot indices of the plan (keypoints, lines) move to the retimed knot that reaches them.
+  const auto knotOf = [&r](int original) {
+    const auto it = std::lower_bound(r.path_index.begin(), r.path_index.end(), static_cast<double>(original) - 1e-9);
+    return static_cast<int>(it - r.path_index.begin());
+  };
+  for (auto& step : plan.keypoint_steps) step = knotOf(step);
+  for (auto& line : plan.lines) {
+    line.first = knotOf(line.first);
+    line.last = knotOf(line.last);
+  }
+  // The iLQR's feedback gains follow their place on the path.
+  std::vector<ArmMatrix> gains;
+  if (!plan.ilqr.gains.empty())
+    for (const double s : r.path_index)
+      gains.push_back(plan.ilqr.gains[std::min(static_cast<std::size_t>(s), plan.ilqr.gains.size() - 1)]);
+  plan.ilqr.states = r.states;
+  plan.ilqr.controls = r.controls;
+  plan.ilqr.gains = std::move(gains);
+  plan.dt = r.dt;
+  plan.retimed = true;
+  plan.peak_velocity = f * r.peak_velocity;
+  plan.peak_acceleration = f * r.peak_acceleration;
+  plan.peak_jerk = f * r.peak_jerk;
+  plan.peak_tcp_acceleration = r.peak_tcp_acceleration;
 }
 
 MotionPlan MotionPlanner::viewpoint(const JointVector& q0, const Eigen::Isometry3d& camera_pose) const {
@@ -259,7 +297,8 @@ MotionPlan MotionPlanner::grasp(const JointVector& q0, const Eigen::Isometry3d& 
 }
 
 MotionPlan MotionPlanner::dispose(const JointVector& q0, const Eigen::Isometry3d& grasp_pose,
-                                  const Eigen::Isometry3d& cell_pose, double opening) const {
+                                  const Eigen::Isometry3d& cell_pose, double opening,
+                                  double carried_acceleration) const {
   if (auto refused = refuseOpening(TrajectoryType::Dispose, opening)) return *refused;
   const auto& h = options_.dispose_horizon;
   const double r = options_.carried_radius;
@@ -271,7 +310,7 @@ MotionPlan MotionPlanner::dispose(const JointVector& q0, const Eigen::Isometry3d
     std::vector<LineSegment> lines{{h[1], h[2], above, cell_pose}};
     if (lift_from) lines.push_back({0, h[0], *lift_from, lifted});
     return run(TrajectoryType::Dispose, q0, h[2], {via(h[0], lifted), via(h[1], above), goal(h[2], cell_pose)}, lines,
-               {r, h[0], h[1] + 1}, opening);
+               {r, h[0], h[1] + 1}, opening, carried_acceleration);
   };
   const auto tcp = tcpAt(q0);
   if (!tcp || !startsAt(*tcp, grasp_pose)) return through(backOff(grasp_pose, r), std::nullopt);

@@ -36,9 +36,18 @@ def motion_options(config: dict | None = None) -> _core.MotionOptions:
 
 
 def make_motion_planner(options: _core.MotionOptions | None = None) -> _core.MotionPlanner:
+    """The planner as fruitpack.yaml's motion section configures it, with the description's joint
+    acceleration and jerk limits for retiming (panda_kinematics.yaml)."""
     urdf = paths.URDF_PATH.read_text()
+    robot = load_robot_params()
     return _core.MotionPlanner(
-        urdf, tcp_to_camera(urdf), [tuple(b) for b in static_boxes()], options or motion_options()
+        urdf,
+        tcp_to_camera(urdf),
+        [tuple(b) for b in static_boxes()],
+        options or motion_options(),
+        _core.IlqrOptions(),
+        robot.acceleration_max,
+        robot.jerk_max,
     )
 
 

@@ -84,6 +84,16 @@ def line_deviation(kin, plan: dict, samples: np.ndarray, times: np.ndarray) -> f
     return worst
 
 
+def knot_peaks(plan: dict, robot) -> tuple[float, float, float]:
+    """The plan's velocity, acceleration and jerk at its knots (its controls and their
+    differences, from rest and back to rest) as the largest share of the description's limits."""
+    v = np.vstack([np.zeros((1, 7)), np.asarray(plan["controls"], float), np.zeros((1, 7))])
+    a = np.diff(v, axis=0) / plan["dt"]
+    j = np.diff(np.vstack([np.zeros((1, 7)), a]), axis=0) / plan["dt"]
+    share = lambda x, lim: float(np.max(np.abs(x) / np.asarray(lim, float)))  # noqa: E731
+    return share(v, robot.velocity_max), share(a, robot.acceleration_max), share(j, robot.jerk_max)
+
+
 def random_grasp(rng: np.random.Generator) -> np.ndarray:
     """A grasp pose in the crate: 4 cm inside the walls, 3 to 9 cm above the floor, any
     closing direction, the approach tilted up to MAX_TILT from straight down."""
@@ -112,6 +122,10 @@ class TrackedPlan:
     tracked_s: float = 0.0  # until the controller finished
     line_deviation_mm: float = 0.0  # largest TCP distance from the straight segments while on them
     final_joint_error_rad: float = 0.0
+    # the plan's knots against the description's limits, the largest share of any joint's (1: at it)
+    peak_velocity: float = 0.0
+    peak_acceleration: float = 0.0
+    peak_jerk: float = 0.0
 
 
 @dataclass
@@ -123,6 +137,7 @@ class SettingSummary:
     mean_duration_s: dict[str, float] = field(default_factory=dict)
     line_deviation_mm: dict[str, dict[str, float]] = field(default_factory=dict)  # median, p95, max
     final_joint_error_rad_max: dict[str, float] = field(default_factory=dict)
+    limit_violations: dict[str, int] = field(default_factory=dict)  # plans over a limit: velocity, ...
 
 
 def default_settings() -> list[tuple[str, _core.MotionOptions]]:
@@ -150,6 +165,11 @@ def evaluate(
     robot = load_robot_params()
     settings = list(settings or default_settings())
     cells = tray().fruit_cells()
+    # a retimed dispose keeps the TCP within what holds an apple (its grip, its friction)
+    from fruitpack.config import grip_for
+    from fruitpack.loop.settings import held_acceleration_limit
+
+    carried = held_acceleration_limit("apple", grip_for("apple")[0])
     outcomes: list[TrackedPlan] = []
     summaries = []
     for name, options in settings:
@@ -166,7 +186,7 @@ def evaluate(
             g = planner.grasp(view["states"][-1], T)
             plans = [("grasp", g)]
             if g["feasible"]:
-                d = planner.dispose(g["states"][-1], T, cell, 0.07)
+                d = planner.dispose(g["states"][-1], T, cell, 0.07, carried)
                 plans.append(("dispose", d))
                 if d["feasible"]:
                     plans.append(("return", planner.return_to_view(d["states"][-1], cell, view_pose("top"))))
@@ -178,13 +198,20 @@ def evaluate(
                     row.tracked_s = float(times[-1])
                     row.line_deviation_mm = 1000.0 * line_deviation(kin, plan, samples, times)
                     row.final_joint_error_rad = float(np.linalg.norm(samples[-1] - np.asarray(plan["states"][-1])))
+                    row.peak_velocity, row.peak_acceleration, row.peak_jerk = knot_peaks(plan, robot)
                 mine.append(row)
         outcomes += mine
         summaries.append(_summarise(name, options, mine))
     from fruitpack.sim.realism import provenance
 
     # An ideal arm on planned paths: no sim world, so no field draws ("nominal").
-    summary = {"grasps": grasps, "seed": seed, "settings": [s.__dict__ for s in summaries], **provenance("nominal")}
+    summary = {
+        "grasps": grasps,
+        "seed": seed,
+        "settings": [s.__dict__ for s in summaries],
+        "limit_violations": {s.setting: s.limit_violations for s in summaries},
+        **provenance("nominal"),
+    }
     if out is not None:
         write_results(out, "tracking", outcomes, summary)
         _plot(out / "tracking.png", outcomes, [name for name, _ in settings])
@@ -206,6 +233,13 @@ def _summarise(name: str, options, rows: list[TrackedPlan]) -> SettingSummary:
                 "max": float(dev.max()),
             }
             s.final_joint_error_rad_max[kind] = float(max(r.final_joint_error_rad for r in ok))
+    ran = [r for r in rows if r.feasible]
+    s.limit_violations = {
+        "velocity": sum(r.peak_velocity > 1.0 for r in ran),
+        "acceleration": sum(r.peak_acceleration > 1.0 for r in ran),
+        "jerk": sum(r.peak_jerk > 1.0 for r in ran),
+        "plans": len(ran),
+    }
     return s
 
 
@@ -216,7 +250,7 @@ def _plot(path: Path, rows: list[TrackedPlan], names: list[str]) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for k, name in enumerate(names):  # retiming leaves grasps alone: its curve lies on the setting's without
+    for k, name in enumerate(names):
         dev = sorted(r.line_deviation_mm for r in rows if r.setting == name and r.trajectory == "grasp" and r.feasible)
         if dev:
             axes[0].plot(dev, np.linspace(0, 1, len(dev)), ["-", "--", ":"][k % 3], label=name)

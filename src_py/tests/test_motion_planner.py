@@ -275,41 +275,68 @@ def test_a_dispose_whose_lift_along_the_approach_fails_lifts_straight_up(planner
     assert d["line_deviation"] < opts.line_tolerance
 
 
-def test_the_controller_follows_the_straight_segments_and_a_dispose_runs_faster_than_planned(kin, robot):
+def test_the_controller_follows_the_straight_segments_and_retimed_plans_run_at_the_limits(kin, robot):
     """The smoothness cost keeps the plan's velocities from jumping at its via points, which the
     controller (acceleration- and jerk-limited) could only follow by cutting the corner into
-    the approach. Retiming runs the dispose (10 s of knots at the thesis's pace) closer to the
-    limits, on the same path."""
+    the approach. Retiming runs each plan on the same path in the shortest time within
+    limit_fraction of the joint limits, the grasp's approach line at approach_speed, and the
+    dispose's TCP within the held fruit's acceleration bound."""
     opts = motion_options()
     opts.retime = True  # off by default: SPEC's plans keep the thesis's horizons
+    planned = motion_options()
+    planned.retime = False
     thesis = motion_options()
     thesis.smoothness_weight, thesis.retime = 0.0, False
     limits = tracking.controller_limits(kin)
     grasp_pose = top_down_grasp_pose([0.45, -0.26, 0.05])
     cell = top_down_grasp_pose(tray().cell_center_world(1, 2) + [0, 0, 0.075])
-    deviation, seconds = {}, {}
-    for name, options in [("smooth", opts), ("thesis", thesis)]:
+    carried = 10.0  # m/s^2
+    deviation, seconds, plans = {}, {}, {}
+    for name, options in [("smooth", opts), ("planned", planned), ("thesis", thesis)]:
         p = make_motion_planner(options)
         view = p.viewpoint(robot.ready_pose, view_pose("top"))
         g = p.grasp(view["states"][-1], grasp_pose)
-        d = p.dispose(g["states"][-1], grasp_pose, cell, 0.07)
+        d = p.dispose(g["states"][-1], grasp_pose, cell, 0.07, carried)
         assert g["feasible"] and d["feasible"], (g["reason"], d["reason"])
         for kind, plan in [("grasp", g), ("dispose", d)]:
+            plans[name, kind] = plan
             samples, times = tracking.track(plan, limits)
             deviation[name, kind] = tracking.line_deviation(kin, plan, samples, times)
             seconds[name, kind] = times[-1]
-            ended = np.linalg.norm(samples[-1] - np.asarray(plan["states"][-1]))
-            assert ended < (0.005 if name == "smooth" else 0.05), (name, kind, ended)
-        if name == "smooth":
-            assert np.max(np.abs(d["controls"]) / kin.velocity_limits) <= opts.retime_velocity_fraction + 1e-6
-            assert opts.retime_min_scale * opts.dt <= d["dt"] < opts.dt and g["dt"] == opts.dt
+            # where the TCP ended, against the plan's end (the joints may differ in the null space)
+            ended = np.linalg.norm(kin.forward(samples[-1])[:3, 3] - kin.forward(plan["states"][-1])[:3, 3])
+            assert ended < (0.05 if name == "thesis" else 0.002), (name, kind, ended)
     print({k: round(1000 * v, 1) for k, v in deviation.items()}, {k: round(v, 2) for k, v in seconds.items()})
     assert deviation["smooth", "grasp"] < 3e-3 and deviation["smooth", "dispose"] < 3e-3, deviation
     assert deviation["thesis", "grasp"] > 3 * deviation["smooth", "grasp"], deviation
-    # The grasp keeps its planned pace (it pushes into the pile); the dispose takes well under its 10 s.
-    assert seconds["smooth", "grasp"] == pytest.approx(opts.grasp_horizon[-1] * opts.dt, abs=0.05)
+    for kind in ("grasp", "dispose"):
+        r, before = plans["smooth", kind], plans["planned", kind]
+        assert r["retimed"] and not before["retimed"], r["retime_note"]
+        assert r["dt"] <= opts.retime_dt + 1e-12 and before["dt"] == opts.dt
+        # within the fraction of the description's limits (a little over between waypoints)
+        assert r["peak_velocity"] <= 1.02 * opts.limit_fraction and r["peak_acceleration"] <= 1.1 * opts.limit_fraction
+        assert r["peak_jerk"] <= opts.limit_fraction
+        assert np.max(np.abs(r["controls"]) / kin.velocity_limits) <= 1.02 * opts.limit_fraction
+        # the same path: the retimed TCP stays on the polyline of the planned knots' TCP
+        a = np.array([kin.forward(q)[:3, 3] for q in before["states"]])
+        ab = np.diff(a, axis=0)
+        off = []
+        for q in r["states"]:
+            p = kin.forward(q)[:3, 3]
+            t = np.clip(np.sum((p - a[:-1]) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-12), 0, 1)
+            off.append(np.min(np.linalg.norm(a[:-1] + t[:, None] * ab - p, axis=1)))
+        assert max(off) < 0.001, max(off)
+    # The approach line (pre-grasp to grasp) at approach_speed; the dispose's TCP within the bound.
+    g = plans["smooth", "grasp"]
+    ((first, last, _, _),) = g["lines"]
+    tcp = np.array([kin.forward(q)[:3, 3] for q in g["states"][first : last + 1]])
+    speed = np.linalg.norm(np.diff(tcp, axis=0), axis=1) / g["dt"]
+    assert speed.max() <= 1.05 * opts.approach_speed, speed.max()
+    assert plans["smooth", "dispose"]["peak_tcp_acceleration"] <= 1.05
+    # The approach takes its 0.1 m at approach_speed (and no less); the dispose well under its 10 s.
+    assert (last - first) * g["dt"] >= opts.z_offset / opts.approach_speed
     assert seconds["thesis", "dispose"] == pytest.approx(opts.dispose_horizon[-1] * opts.dt, abs=0.05)
-    assert seconds["smooth", "dispose"] < 0.7 * seconds["thesis", "dispose"], seconds
+    assert seconds["smooth", "dispose"] < 0.5 * seconds["thesis", "dispose"], seconds
 
 
 def test_the_tracking_evaluation_compares_settings_on_the_same_grasps(tmp_path):
@@ -317,6 +344,14 @@ def test_the_tracking_evaluation_compares_settings_on_the_same_grasps(tmp_path):
     thesis, ours, retimed = result["settings"]
     assert thesis["feasible"]["grasp"].endswith("of 6") and ours["feasible"]["grasp"].endswith("of 6")
     assert retimed["mean_duration_s"]["dispose"] < ours["mean_duration_s"]["dispose"] - 2.0, retimed
+    # retimed plans keep every joint within the description's limits at every knot
+    assert result["limit_violations"][retimed["setting"]] == {
+        "velocity": 0,
+        "acceleration": 0,
+        "jerk": 0,
+        "plans": retimed["limit_violations"]["plans"],
+    }
+    assert retimed["line_deviation_mm"]["grasp"]["p95"] < 3.0
     assert (tmp_path / "tracking.png").stat().st_size > 0
     rows = (tmp_path / "tracking.jsonl").read_text().splitlines()
     assert len(rows) >= 3 * 6

@@ -31,7 +31,7 @@ def straight_down_states(n=21, depth=0.08):
 class FakeIO(io.CellIO):
     def __init__(self):
         self.t = 0.0
-        self.requests, self.runs, self.state_runs, self.finger_moves = [], [], [], []
+        self.requests, self.runs, self.state_runs, self.finger_moves, self.carried = [], [], [], [], []
         self.feasible = lambda kind, targets, k: True  # k: the request's index
         self.motion = lambda plan, k: io.Motion(True)
         self.tcp = np.eye(4)
@@ -49,9 +49,10 @@ class FakeIO(io.CellIO):
     def require(self, names=None):
         pass
 
-    def plan(self, kind, targets, opening=0.0):
+    def plan(self, kind, targets, opening=0.0, carried_acceleration=0.0):
         k = len(self.requests)
         self.requests.append((kind, [np.array(T) for T in targets], opening))
+        self.carried.append(carried_acceleration)
         ok = self.feasible(kind, targets, k)
         return io.Planned(
             ok, "" if ok else "in collision with the crate", ok, straight_down_states(), 0.05, descent_knot=12
@@ -202,6 +203,21 @@ def test_a_release_the_wrist_cannot_reach_at_the_grasps_yaw_is_planned_with_the_
         r" hand turned \+180, \+90, -90 deg\)",
     ):
         cell.plan_dispose(4)
+
+
+def test_a_dispose_carries_the_held_fruits_acceleration_bound_and_nothing_else_does():
+    """The bound from the fruit's nominal pad friction, grip force and heaviest mass (an apple at
+    10 N: 2 * 0.43 * 10 / 0.23 - 9.81 = 27.6 m/s^2) goes with every dispose request only."""
+    cell, fake = make_cell()
+    T = grasp_at()
+    planned_grasp(cell, T)
+    cell.grasp_world = T
+    cell.all_cells = {4: np.eye(4)}
+    cell.plan_dispose(4)
+    kinds = [r[0] for r in fake.requests]
+    assert kinds == [io.GRASP, io.DISPOSE]
+    assert fake.carried[0] == 0.0
+    assert fake.carried[1] == pytest.approx(2 * 0.43 * 10.0 / 0.23 - 9.81, abs=0.01)
 
 
 def test_the_grid_maps_to_cells_in_world_and_the_occupied_ones_are_filled():

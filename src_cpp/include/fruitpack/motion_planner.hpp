@@ -1,5 +1,6 @@
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,14 +46,16 @@ struct MotionOptions {
   // The iLQR's cost on the change of joint velocities between knots (IlqrOptions): plans the
   // controller can follow under Franka's acceleration and jerk limits, and that can be sped up.
   double smoothness_weight = 0.5;
-  // Off by default (SPEC: knots at dt, the thesis's horizons). On: a feasible plan other than a
-  // grasp that is slower than these limits runs faster, its knots closer in time
-  // (MotionPlan::dt) on the same path. Peak joint speed as a fraction of Franka's limits, peak
-  // TCP speed, and the least fraction of its planned duration a plan may take.
+  // Off by default (SPEC: knots at dt, the thesis's horizons). On: every feasible plan is retimed
+  // on its path (fruitpack::retimePath) to the shortest time within limit_fraction of the
+  // description's joint velocity, acceleration and jerk limits, its TCP within retime_tcp_speed,
+  // and on a grasp's and a push's straight lines (where the hand meets fruit) within
+  // approach_speed; knots retime_dt apart.
   bool retime = false;
-  double retime_velocity_fraction = 0.6;
-  double retime_tcp_speed = 0.7;  // m/s
-  double retime_min_scale = 0.3;
+  double limit_fraction = 0.6;
+  double retime_dt = 0.02;        // s
+  double retime_tcp_speed = 1.0;  // m/s
+  double approach_speed = 0.05;   // m/s
 };
 
 // The MotionOptions fields fruitpack.yaml's motion section sets, by their names there: the one
@@ -75,9 +78,10 @@ void forEachConfiguredField(Options& o, Visitor&& visit) {
   visit("carried_radius", o.carried_radius);
   visit("smoothness_weight", o.smoothness_weight);
   visit("retime", o.retime);
-  visit("retime_velocity_fraction", o.retime_velocity_fraction);
+  visit("limit_fraction", o.limit_fraction);
+  visit("retime_dt", o.retime_dt);
   visit("retime_tcp_speed", o.retime_tcp_speed);
-  visit("retime_min_scale", o.retime_min_scale);
+  visit("approach_speed", o.approach_speed);
 }
 
 // A held fruit as a sphere about the TCP, checked from a knot on.
@@ -108,6 +112,20 @@ struct MotionPlan {
   double line_deviation = 0.0;  // m: the largest TCP distance from its line at a knot
   double dt = 0.0;              // s between knots when executed (options' dt, or less when
                                 // retimed); the controls are joint velocities at this dt
+  // Retiming (MotionOptions::retime): whether the plan was retimed, its duration as planned, why
+  // not when it was not, and the retimed knots' peaks as shares of the description's limits
+  // (1 = at the limit) and of the TCP's acceleration bound.
+  bool retimed = false;
+  double planned_duration = 0.0;  // s
+  std::string retime_note;
+  double peak_velocity = 0.0, peak_acceleration = 0.0, peak_jerk = 0.0, peak_tcp_acceleration = 0.0;
+};
+
+// The description's joint acceleration and jerk limits (panda_kinematics.yaml; the velocity
+// limits come with the URDF), for retiming. Zero: not given, and no plan is retimed.
+struct JointDynamicsLimits {
+  ArmVector acceleration_max = ArmVector::Zero();
+  ArmVector jerk_max = ArmVector::Zero();
 };
 
 // The four trajectories of the picking loop (thesis 3.4.1) over the iLQR planner, each
@@ -118,7 +136,7 @@ struct MotionPlan {
 class MotionPlanner {
  public:
   MotionPlanner(const std::string& urdf_xml, const Eigen::Isometry3d& tcp_to_camera, std::vector<WorldBox> world,
-                MotionOptions options = {}, IlqrOptions ilqr = {});
+                MotionOptions options = {}, IlqrOptions ilqr = {}, JointDynamicsLimits limits = {});
   MotionPlanner(const MotionPlanner&) = delete;  // the planner refers to its own kinematics
   MotionPlanner& operator=(const MotionPlanner&) = delete;
 
@@ -127,8 +145,10 @@ class MotionPlanner {
   // first), for the collision check; 0: fully open (options().gripper_opening).
   MotionPlan grasp(const JointVector& q0, const Eigen::Isometry3d& grasp_pose, double opening = 0.0) const;
   // `opening`: the fingers' opening while they carry the fruit (the grip's width); 0: fully open.
+  // `carried_acceleration` (m/s^2): a retimed dispose keeps the TCP's acceleration within it, so
+  // that the held fruit does not slip (its friction's bound; infinity: none).
   MotionPlan dispose(const JointVector& q0, const Eigen::Isometry3d& grasp_pose, const Eigen::Isometry3d& cell_pose,
-                     double opening = 0.0) const;
+                     double opening = 0.0, double carried_acceleration = std::numeric_limits<double>::infinity()) const;
   MotionPlan returnToView(const JointVector& q0, const Eigen::Isometry3d& cell_pose,
                           const Eigen::Isometry3d& camera_pose) const;
   // A push with the fingers closed (a nudge of a fruit away from a crate wall): down from
@@ -152,13 +172,13 @@ class MotionPlanner {
   // A plan refused for an opening outside [0, gripper_opening], none when it is inside.
   std::optional<MotionPlan> refuseOpening(TrajectoryType type, double opening) const;
   MotionPlan run(TrajectoryType type, const JointVector& q0, int horizon, std::vector<PoseKeypoint> keypoints,
-                 std::vector<LineSegment> lines = {}, CarriedObject carried = {}, double opening = 0.0) const;
+                 std::vector<LineSegment> lines = {}, CarriedObject carried = {}, double opening = 0.0,
+                 double carried_acceleration = std::numeric_limits<double>::infinity()) const;
+  // A feasible plan retimed in place (MotionOptions::retime), or left as planned with a note.
+  void retime(MotionPlan& plan, double carried_acceleration) const;
   // The line's knots strictly between its ends as keypoints (the ends are via points or goals).
   void addLineKeypoints(const LineSegment& line, std::vector<PoseKeypoint>& keypoints) const;
   double lineDeviation(const std::vector<ArmVector>& states, const std::vector<LineSegment>& lines) const;
-  // The fraction of the planned duration the plan needs under the retime limits, in
-  // [retime_min_scale, 1] (1: as planned).
-  double timeScale(const IlqrResult& plan) const;
   // The TCP at q0, none when q0 is not 7 finite values (the iLQR then refuses the plan).
   std::optional<Eigen::Isometry3d> tcpAt(const JointVector& q0) const;
   // The TCP pose moved by the back-off of `reference` (a lift along the grasp's approach axis
@@ -182,6 +202,7 @@ class MotionPlanner {
   ArmCollisionChecker collision_;
   MotionOptions options_;
   IlqrPlanner planner_;
+  JointDynamicsLimits limits_;
 };
 
 }  // namespace fruitpack

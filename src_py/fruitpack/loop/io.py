@@ -112,8 +112,11 @@ class CellIO:
         raise NotImplementedError
 
     # motion
-    def plan(self, kind: str, targets: Sequence[np.ndarray], opening: float = 0.0) -> Planned:
-        """StepFailed when the planner refuses the request."""
+    def plan(
+        self, kind: str, targets: Sequence[np.ndarray], opening: float = 0.0, carried_acceleration: float = 0.0
+    ) -> Planned:
+        """StepFailed when the planner refuses the request. carried_acceleration (m/s^2): a
+        dispose's bound on the TCP's acceleration when it is retimed (0: none)."""
         raise NotImplementedError
 
     def run(self, plan: Planned, timeout_s: float, stop_force: float = 0.0, stop_from_knot: int = 0) -> Motion | None:

@@ -78,7 +78,9 @@ class RobotCell(CellSensing, PickingCell):
 
     # ------------------------------------------------------------ motion
     def plan(self, kind: str, targets: Sequence[np.ndarray], opening: float = 0.0) -> io.Planned:
-        res = self.io.plan(kind, targets, opening)
+        # a carried fruit bounds a dispose's acceleration (LoopSettings.carried_acceleration)
+        carried = self.s.carried_acceleration if kind == io.DISPOSE else 0.0
+        res = self.io.plan(kind, targets, opening, carried)
         if res.feasible:
             self.io.show_plan(res)
         return res

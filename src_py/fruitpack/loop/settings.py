@@ -39,6 +39,7 @@ class LoopSettings:
     next_best_view: bool = True  # the next_best_view service is asked (rules.max_nbv_views is 0 without)
     fuse_views: bool = False  # from a cycle's second view on, grasps come from its views merged (cloud_fusion)
     stop_force: float = 0.0  # N: the grasp approach and the descent into a cell stop on contact (0: unguarded)
+    carried_acceleration: float = 0.0  # m/s^2: a retimed dispose's TCP bound (held_acceleration_limit; 0: none)
     contact_back_off: float = 0.0  # m: an approach stopped on contact backs off this far before closing
     limits: dict[State, StepLimits] = field(default_factory=dict)
     velocity_scaling: float = 1.0  # (0, 1]: the operator's stretch of every trajectory in time
@@ -126,6 +127,7 @@ class LoopSettings:
             next_best_view=bool(cfg["next_best_view"]),
             fuse_views=bool(cfg["fuse_views"]),
             stop_force=float(cfg["stop_force"]),
+            carried_acceleration=held_acceleration_limit(cfg["fruit"], force),
             contact_back_off=float(cfg["contact_back_off"]),
             view_position_tolerance=float(cfg["view_position_tolerance"]),
             view_angle_tolerance=float(cfg["view_angle_tolerance"]),
@@ -135,6 +137,29 @@ class LoopSettings:
             fingertip_below_tcp=g.fingertip_below_tcp,
             max_opening=g.max_opening,
         )
+
+
+G = 9.81  # m/s^2
+
+
+def held_acceleration_limit(kind: str, grip_force: float, catalogue: Mapping | None = None) -> float:
+    """The TCP acceleration (m/s^2) under which a fruit held by two pads at grip_force cannot
+    slip, from the kind's nominal pad friction (the middle of fruit.yaml's range, what the
+    nominal world uses) and its heaviest fruit: the pads hold up to 2 mu F, the fruit needs
+    m |a - g| <= m (|a| + g) of it, so |a| <= 2 mu F / m - g. A grip that cannot hold the
+    fruit at rest is a configuration error (ValueError)."""
+    from fruitpack.workcell import load_fruit_catalogue
+
+    cat = (catalogue or load_fruit_catalogue())[kind]
+    mu = float(np.mean(cat["pad_friction"]))
+    mass = float(max(cat["mass"]))
+    limit = 2.0 * mu * grip_force / mass - G
+    if limit <= 0.0:
+        raise ValueError(
+            f"grasping.grip.{kind}.force {grip_force:g} N cannot hold a {mass * 1000:.0f} g {kind} at pad friction "
+            f"{mu:.2f} (it needs more than {mass * G / (2 * mu):.1f} N)"
+        )
+    return limit
 
 
 def pose_offset(T_a: np.ndarray, T_b: np.ndarray):

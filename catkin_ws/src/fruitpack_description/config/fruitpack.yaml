@@ -94,11 +94,15 @@ motion:
                                # lift rises this much more; checked against the workcell after the lift)
   smoothness_weight: 0.5       # iLQR cost on the change of joint velocities between knots: plans the
                                # controller follows within a few mm (0: the thesis's cost, jumps at via points)
-  retime: false                # true: a feasible plan (not a grasp) slower than the limits below runs
-                               # faster on the same path (a dispose in about 6 s instead of 10 s)
-  retime_velocity_fraction: 0.6  # of Franka's joint velocity limits, at the plan's peak
-  retime_tcp_speed: 0.7        # m/s, the TCP's peak speed
-  retime_min_scale: 0.3        # a plan takes at least this fraction of its planned duration
+  retime: false                # true: every feasible plan is retimed on its path (TOPP-RA, the C++ core's
+                               # retimePath) to the shortest time within the limits below
+  limit_fraction: 0.6          # of the description's joint velocity, acceleration and jerk limits: the
+                               # controller keeps the rest to track and to stop (velocity_scaling apart,
+                               # the operator's)
+  retime_dt: 0.02              # s between a retimed plan's knots (the controller holds a knot's velocity)
+  retime_tcp_speed: 1.0        # m/s, the TCP's peak speed in a retimed plan (Franka's limit is 1.7)
+  approach_speed: 0.05         # m/s on a grasp's approach and a push's lines, where the hand meets fruit
+                               # (the guarded approach stops at 10 N within a few mm at this speed)
 loop:
   # The picking loop (fruitpack.loop, thesis 3.7). Wall-clock timeouts and retries per state
   # are in fruitpack.loop.steps.DEFAULT_LIMITS, overridden here by state name.

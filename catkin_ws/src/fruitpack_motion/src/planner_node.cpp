@@ -6,6 +6,7 @@
 #include <sensor_msgs/JointState.h>
 #include <tf2_ros/transform_listener.h>
 
+#include <limits>
 #include <mutex>
 
 #include "fruitpack/motion_planner.hpp"
@@ -35,7 +36,14 @@ class PlannerNode {
     const std::string camera = pnh.param<std::string>("camera_frame", "camera_color_optical_frame");
     const auto tcp_to_camera = fruitpack_ros::toEigen(
         buffer.lookupTransform("panda_hand_tcp", camera, ros::Time(0), ros::Duration(pnh.param("tf_timeout", 30.0))));
-    planner_ = std::make_unique<MotionPlanner>(urdf, tcp_to_camera, fruitpack::workcellBoxes(workcell), options);
+    // The description's acceleration and jerk limits (panda_kinematics.yaml), for retiming.
+    fruitpack::JointDynamicsLimits limits;
+    const auto a = fruitpack_ros::requireVector(nh, "fruitpack/robot/acceleration_max", fruitpack::kArmDof);
+    const auto j = fruitpack_ros::requireVector(nh, "fruitpack/robot/jerk_max", fruitpack::kArmDof);
+    limits.acceleration_max = Eigen::Map<const fruitpack::ArmVector>(a.data());
+    limits.jerk_max = Eigen::Map<const fruitpack::ArmVector>(j.data());
+    planner_ = std::make_unique<MotionPlanner>(urdf, tcp_to_camera, fruitpack::workcellBoxes(workcell), options,
+                                               fruitpack::IlqrOptions{}, limits);
     joints_ =
         nh.subscribe<sensor_msgs::JointState>("joint_states", 1, [this](const sensor_msgs::JointStateConstPtr& m) {
           std::lock_guard<std::mutex> lock(mutex_);
@@ -98,7 +106,9 @@ class PlannerNode {
         p = planner_->grasp(q0, targets[0], req.gripper_opening);
         break;
       case fruitpack_msgs::PlanTrajectory::Request::DISPOSE:
-        p = planner_->dispose(q0, targets[0], targets[1], req.gripper_opening);
+        p = planner_->dispose(
+            q0, targets[0], targets[1], req.gripper_opening,
+            req.carried_acceleration > 0.0 ? req.carried_acceleration : std::numeric_limits<double>::infinity());
         break;
       case fruitpack_msgs::PlanTrajectory::Request::RETURN:
         p = planner_->returnToView(q0, targets[0], targets[1]);
@@ -117,9 +127,18 @@ class PlannerNode {
     res.final_orientation_error = p.ilqr.orientation_error;
     res.solve_time_ms = p.ilqr.solve_time_ms;
     res.iterations = p.ilqr.iterations;
+    res.retimed = p.retimed;
+    res.planned_duration = p.planned_duration;
     ROS_INFO("planner: %s plan %s in %.1f ms (error %.2f mm)%s%s", fruitpack::toString(p.type).c_str(),
              p.feasible ? "feasible" : "INFEASIBLE", p.ilqr.solve_time_ms, 1000.0 * p.ilqr.position_error,
              p.reason.empty() ? "" : ": ", p.reason.c_str());
+    if (p.retimed) {
+      ROS_INFO("planner: retimed %.2f s -> %.2f s (peaks: velocity %.2f, acceleration %.2f, jerk %.2f of the limits)",
+               p.planned_duration, p.dt * static_cast<double>(p.ilqr.controls.size()), p.peak_velocity,
+               p.peak_acceleration, p.peak_jerk);
+    } else if (!p.retime_note.empty()) {
+      ROS_WARN("planner: %s", p.retime_note.c_str());
+    }
     return true;
   }
 

@@ -47,12 +47,12 @@ inline const std::vector<PlannerTunable<double>>& doubleTunables() {
        [](MotionOptions& o) -> double& { return o.feasibility_threshold; }},
       {"line_tolerance", &PlannerConfig::line_tolerance, [](MotionOptions& o) -> double& { return o.line_tolerance; }},
       {"carried_radius", &PlannerConfig::carried_radius, [](MotionOptions& o) -> double& { return o.carried_radius; }},
-      {"retime_velocity_fraction", &PlannerConfig::retime_velocity_fraction,
-       [](MotionOptions& o) -> double& { return o.retime_velocity_fraction; }},
+      {"limit_fraction", &PlannerConfig::limit_fraction, [](MotionOptions& o) -> double& { return o.limit_fraction; }},
       {"smoothness_weight", &PlannerConfig::smoothness_weight,
        [](MotionOptions& o) -> double& { return o.smoothness_weight; }},
       {"retime_tcp_speed", &PlannerConfig::retime_tcp_speed,
        [](MotionOptions& o) -> double& { return o.retime_tcp_speed; }},
+      {"approach_speed", &PlannerConfig::approach_speed, [](MotionOptions& o) -> double& { return o.approach_speed; }},
   };
   return rows;
 }

@@ -282,11 +282,14 @@ class RosCellIO(io.CellIO):
             raise StepFailed(f"no pose of {frame} at the frame's stamp: {err}") from None
 
     # ------------------------------------------------------------ motion
-    def plan(self, kind, targets, opening=0.0):
+    def plan(self, kind, targets, opening=0.0, carried_acceleration=0.0):
         res = self.call(
             self.plan_srv,
             PlanTrajectoryRequest(
-                type=PLAN_KINDS[kind], gripper_opening=opening, targets=[fill_pose(Pose(), T) for T in targets]
+                type=PLAN_KINDS[kind],
+                gripper_opening=opening,
+                carried_acceleration=carried_acceleration,
+                targets=[fill_pose(Pose(), T) for T in targets],
             ),
         )
         if not res.success:
