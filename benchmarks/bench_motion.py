@@ -31,45 +31,97 @@ def dispose_problems():
     return planner, problems
 
 
+REFERENCE_PROBLEMS = 2  # of the configured cost's problems run in NumPy (5-7 s each)
+
+
+def plan_keypoints(plan: dict, options) -> list:
+    """The C++ plan's cost terms as the NumPy reference takes them, (step, target, position
+    weight, orientation weight): its via points and goal (the ends of its lines there) and, with
+    straight segments, a keypoint at every knot inside each line on the same smoothstep time
+    law as MotionPlanner::addLineKeypoints."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    ends = {}
+    for first, last, start, end in plan["lines"]:
+        ends[first], ends[last] = np.asarray(start), np.asarray(end)
+    steps = plan["keypoint_steps"]
+    # the goal's weights for the last keypoint, the via points' for the others (the C++ defaults)
+    kps = [(k, ends[k], 1000.0 if k == max(steps) else 300.0, 300.0 if k == max(steps) else 100.0) for k in steps]
+    for first, last, start, end in plan["lines"]:
+        start, end = np.asarray(start), np.asarray(end)
+        slerp = Slerp([0.0, 1.0], Rotation.from_matrix([start[:3, :3], end[:3, :3]]))
+        for k in range(1, last - first):
+            tau = k / (last - first)
+            s = tau * tau * (3.0 - 2.0 * tau)
+            T = np.eye(4)
+            T[:3, 3] = (1 - s) * start[:3, 3] + s * end[:3, 3]
+            T[:3, :3] = slerp(s).as_matrix()
+            kps.append((first + k, T, options.line_position_weight, options.line_orientation_weight))
+    return kps
+
+
 @benchmark("ilqr_dispose")
 def ilqr_dispose():
+    """The dispose trajectory (200 knots) as fruitpack.yaml configures it, in C++ (the iLQR
+    alone, `ours_ms`, 4 problems x 5 runs) against the NumPy iLQR of the same recursion on the
+    same cost (the first REFERENCE_PROBLEMS problems): its via points, its straight lines'
+    keypoints at every knot, the smoothness term. Beside it the thesis's problem (three
+    keypoints, no lines, no smoothness) on both."""
+    from fruitpack.motion import motion_options
+
+    options = motion_options()
     planner, problems = dispose_problems()
     robot = load_robot_params()
-    cpp_ms, total_ms, errors = [], [], []
-    for q, grasp, cell in problems:
-        for _ in range(5):
+    kin = NumpyKinematics(robot, load_gripper_params())
+
+    def reference(smoothness):
+        return NumpyIlqr(kin, robot.position_min, robot.position_max, robot.velocity_max, smoothness=smoothness)
+
+    thesis_options = motion_options()
+    thesis_options.straight_segments, thesis_options.smoothness_weight = False, 0.0
+    thesis_planner = make_motion_planner(thesis_options)
+    # the cost terms of each problem, from the configured plan (its lines' ends are the via
+    # points and the goal; the thesis's problem has those alone)
+    terms = [plan_keypoints(planner.dispose(q, grasp, cell), options) for q, grasp, cell in problems]
+    rows = {}
+    for name, p, smooth in (("configured", planner, options.smoothness_weight), ("thesis", thesis_planner, 0.0)):
+        cpp_ms, total_ms, errors, np_ms, np_errors = [], [], [], [], []
+        for (q, grasp, cell), kps in zip(problems, terms):
+            for _ in range(5):
+                t0 = time.perf_counter()
+                plan = p.dispose(q, grasp, cell)
+                total_ms.append((time.perf_counter() - t0) * 1000)
+                cpp_ms.append(plan["solve_time_ms"])  # the iLQR alone, as the reference does
+            errors.append(plan["position_error"])
+            kps = kps if name == "configured" else kps[: len(plan["keypoint_steps"])]
+            if name == "configured" and len(np_ms) == REFERENCE_PROBLEMS:
+                continue  # NumPy takes seconds a plan on the configured cost: two problems
             t0 = time.perf_counter()
-            plan = planner.dispose(q, grasp, cell)
-            total_ms.append((time.perf_counter() - t0) * 1000)
-            cpp_ms.append(plan["solve_time_ms"])  # the iLQR alone, as the reference does
-        errors.append(plan["position_error"])
-    ref = NumpyIlqr(
-        NumpyKinematics(robot, load_gripper_params()), robot.position_min, robot.position_max, robot.velocity_max
-    )
-    np_ms, np_errors = [], []
-    for q, grasp, cell in problems:
-        kps = [
-            (45, planner.back_off(grasp), 300.0, 100.0),
-            (100, planner.back_off(cell), 300.0, 100.0),
-            (200, cell, 1000.0, 300.0),
-        ]
-        t0 = time.perf_counter()
-        x, _, _, _ = ref.plan(q, 200, kps)
-        np_ms.append((time.perf_counter() - t0) * 1000)
-        T, _ = ref.kin.forward_jacobian(x[200])
-        np_errors.append(float(np.linalg.norm(T[:3, 3] - cell[:3, 3])))
-        print(f"  ilqr_dispose numpy {np_ms[-1]:.0f} ms, error {np_errors[-1] * 1000:.3f} mm", file=sys.stderr)
-    ours, reference = float(np.median(cpp_ms)), float(np.median(np_ms))
+            x, _, _, iterations = reference(smooth).plan(q, len(plan["controls"]), kps)
+            np_ms.append((time.perf_counter() - t0) * 1000)
+            T, _ = kin.forward_jacobian(x[-1])
+            np_errors.append(float(np.linalg.norm(T[:3, 3] - cell[:3, 3])))
+            print(
+                f"  ilqr_dispose {name}: C++ {cpp_ms[-1]:.1f} ms ({plan['iterations']} iterations), NumPy "
+                f"{np_ms[-1]:.0f} ms ({iterations}), {len(kps)} keypoints, errors {errors[-1] * 1000:.3f} / "
+                f"{np_errors[-1] * 1000:.3f} mm",
+                file=sys.stderr,
+            )
+        rows[name] = (cpp_ms, total_ms, errors, np_ms, np_errors)
+    cpp_ms, total_ms, errors, np_ms, np_errors = rows["configured"]
+    thesis_cpp, _, _, thesis_np, _ = rows["thesis"]
     return figures(
-        ours_ms=ours,
-        reference="NumPy iLQR (benchmarks/ilqr_numpy.py)",
-        reference_ms=reference,
+        ours_ms=float(np.median(cpp_ms)),
+        reference="NumPy iLQR of the same recursion and cost (benchmarks/ilqr_numpy.py)",
+        reference_ms=float(np.median(np_ms)),
         target_ratio=20.0,
         target_ms=10.0,
         ours_max_ms=float(np.max(cpp_ms)),
         with_collision_check_ms=float(np.median(total_ms)),
         final_error_mm=float(np.max(errors) * 1000),
         reference_final_error_mm=float(np.max(np_errors) * 1000),
+        thesis_problem_ms=float(np.median(thesis_cpp)),
+        thesis_problem_reference_ms=float(np.median(thesis_np)),
     )
 
 

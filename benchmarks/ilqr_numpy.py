@@ -1,6 +1,8 @@
 """Reference: the planner's recursive (Riccati) iLQR written in NumPy, with NumPy DH
-kinematics, for `fruitpack bench ilqr_dispose`. Same cost, same warm start (DLS IK through
-the keypoints), same line search as src_cpp/src/ilqr_planner.cpp. Not used by the product."""
+kinematics, for `fruitpack bench ilqr_dispose`. Same cost (the smoothness term on the
+change of controls through the state augmented with the previous control), same warm start
+(DLS IK through the keypoints), same line search as src_cpp/src/ilqr_planner.cpp. Not used by
+the product."""
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -57,6 +59,7 @@ class NumpyIlqr:
         stop_pos=1e-4,
         stop_rot=1e-3,
         stop_tolerance=1e-3,
+        smoothness=0.0,
     ):
         self.kin = kin
         self.lo, self.hi = lower + joint_margin, upper - joint_margin
@@ -64,6 +67,7 @@ class NumpyIlqr:
         self.dt, self.R, self.W = dt, control_weight, limit_weight
         self.max_iterations, self.tol = max_iterations, tolerance
         self.stop_pos, self.stop_rot, self.stop_tol = stop_pos, stop_rot, stop_tolerance
+        self.w = smoothness
 
     def ik(self, target, seed, iterations=200, damping=1e-2):
         q = np.clip(seed, self.lo, self.hi)
@@ -81,6 +85,8 @@ class NumpyIlqr:
 
     def cost(self, x, u, keypoints):
         c = 0.5 * self.R * np.sum(u**2)
+        if self.w > 0:  # from rest and back to rest
+            c += 0.5 * self.w * (np.sum(u[0] ** 2) + np.sum(u[-1] ** 2) + np.sum(np.diff(u, axis=0) ** 2))
         c += 0.5 * self.W * np.sum(np.maximum(np.abs(u) - self.vmax, 0) ** 2)
         c += 0.5 * self.W * np.sum(np.maximum(x[1:] - self.hi, 0) ** 2 + np.maximum(self.lo - x[1:], 0) ** 2)
         for step, target, wp, wr in keypoints:
@@ -116,7 +122,8 @@ class NumpyIlqr:
         for kp in keypoints:
             at.setdefault(kp[0], []).append(kp)
         cost, reg = self.cost(x, u, keypoints), 1e-6
-        K = np.zeros((horizon, n, n))
+        w, eye = self.w, np.eye(n)
+        Kq, Kp = np.zeros((horizon, n, n)), np.zeros((horizon, n, n))
         k = np.zeros((horizon, n))
         for it in range(self.max_iterations):  # noqa: B007 (the count is returned)
 
@@ -133,30 +140,37 @@ class NumpyIlqr:
                     lxx += Jr.T @ Jr
                 return lx, lxx
 
-            Vx, Vxx = state_cost(horizon)
+            # value blocks of the augmented state (q, p = previous control)
+            Vq, Vqq = state_cost(horizon)
+            Vp, Vqp, Vpp = w * u[-1], np.zeros((n, n)), w * eye
             for t in range(horizon - 1, -1, -1):
+                p = u[t - 1] if t > 0 else np.zeros(n)
                 over = np.abs(u[t]) - self.vmax
-                lu = self.R * u[t] + self.W * np.where(over > 0, over * np.sign(u[t]), 0)
-                luu = self.R * np.eye(n) + np.diag(self.W * (over > 0))
-                Qu = lu + dt * Vx
-                Quu = luu + dt * dt * Vxx + reg * np.eye(n)
-                Qux = dt * Vxx
+                lu = self.R * u[t] + w * (u[t] - p) + self.W * np.where(over > 0, over * np.sign(u[t]), 0)
+                luu = (self.R + w) * eye + np.diag(self.W * (over > 0))
+                Qu = lu + dt * Vq + Vp
+                Quu = luu + dt * dt * Vqq + dt * (Vqp + Vqp.T) + Vpp + reg * eye
+                Quq = dt * Vqq + Vqp.T
                 np.linalg.cholesky(Quu)  # as the C++: a non-positive-definite Q_uu is an error
                 k[t] = -np.linalg.solve(Quu, Qu)
-                K[t] = -np.linalg.solve(Quu, Qux)
-                Vx_new = Vx + Qux.T @ k[t]
-                Vxx_new = Vxx + Qux.T @ K[t]
+                Kq[t] = -np.linalg.solve(Quu, Quq)
+                Kp[t] = w * np.linalg.inv(Quu)
+                Vq_new = Vq + Quq.T @ k[t]
+                Vp_new = w * (p - u[t]) - w * k[t]
+                Vqq_new = Vqq + Quq.T @ Kq[t]
+                Vqp, Vpp_new = Quq.T @ Kp[t], w * eye - w * Kp[t]
                 if t > 0:
                     lx, lxx = state_cost(t)
-                    Vx_new, Vxx_new = Vx_new + lx, Vxx_new + lxx
-                Vx, Vxx = Vx_new, 0.5 * (Vxx_new + Vxx_new.T)
+                    Vq_new, Vqq_new = Vq_new + lx, Vqq_new + lxx
+                Vq, Vp, Vqq, Vpp = Vq_new, Vp_new, 0.5 * (Vqq_new + Vqq_new.T), 0.5 * (Vpp_new + Vpp_new.T)
             accepted = False
             for alpha in (1.0, 0.5, 0.25, 0.1, 0.05, 0.01, 0.002):
                 xn = np.empty_like(x)
                 un = np.empty_like(u)
                 xn[0] = q0
                 for t in range(horizon):
-                    un[t] = u[t] + alpha * k[t] + K[t] @ (xn[t] - x[t])
+                    dp = un[t - 1] - u[t - 1] if t > 0 else np.zeros(n)
+                    un[t] = u[t] + alpha * k[t] + Kq[t] @ (xn[t] - x[t]) + Kp[t] @ dp
                     xn[t + 1] = xn[t] + dt * un[t]
                 new_cost = self.cost(xn, un, keypoints)
                 if np.isfinite(new_cost) and new_cost < cost:
@@ -171,4 +185,4 @@ class NumpyIlqr:
             x, u, cost, reg = xn, un, new_cost, max(reg / 10, 1e-9)
             if decrease < self.tol or (decrease < self.stop_tol and self.reached(x, keypoints)):
                 break
-        return x, u, K, it + 1
+        return x, u, Kq, it + 1

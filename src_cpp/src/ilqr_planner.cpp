@@ -167,8 +167,14 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
     u = warmStart(q0, horizon, keypoints);
     for (std::size_t t = 0; t < T; ++t) x[t + 1] = x[t] + dt * u[t];
   }
+  // The smoothness cost on the change of controls is a stage cost of the state augmented with
+  // the previous control, p_t = u_{t-1} (p_0 = 0, at rest): z = (q, p), q' = q + dt u, p' = u.
+  // The value function then carries the blocks Vq, Vp, Vqq, Vqp, Vpp. (Holding the neighbours
+  // fixed instead, a diagonal approximation, took 32 to 45 iterations on a dispose; this converges
+  // as the problem without the term does.) K_q feeds back the joints, K_p the previous control.
+  const double w = std::max(options_.smoothness_weight, 0.0);
   std::vector<ArmVector> k_ff(T, ArmVector::Zero());
-  std::vector<ArmMatrix> K(T, ArmMatrix::Zero());
+  std::vector<ArmMatrix> Kq(T, ArmMatrix::Zero()), Kp(T, ArmMatrix::Zero());
   // keypoints by knot
   std::vector<std::vector<const PoseKeypoint*>> at(T + 1);
   for (const auto& kp : keypoints) at[static_cast<std::size_t>(kp.step)].push_back(&kp);
@@ -180,62 +186,50 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
   const ArmVector vmax = velocity_limit_ * options_.velocity_fraction;
   const double alphas[] = {1.0, 0.5, 0.25, 0.1, 0.05, 0.01, 0.002};
   StopReason reason = StopReason::MaxIterations;
+  const ArmMatrix I = ArmMatrix::Identity();
 
   Eigen::Isometry3d pose;
   Jacobian jac_dyn;
+  auto addStateCost = [&](std::size_t t, ArmVector& lx, ArmMatrix& lxx) {
+    const ArmVector& q = x[t];
+    for (int j = 0; j < kArmDof; ++j) {
+      if (q[j] > hi[j]) {
+        lx[j] += options_.limit_weight * (q[j] - hi[j]);
+        lxx(j, j) += options_.limit_weight;
+      } else if (q[j] < lo[j]) {
+        lx[j] += options_.limit_weight * (q[j] - lo[j]);
+        lxx(j, j) += options_.limit_weight;
+      }
+    }
+    for (const PoseKeypoint* kp : at[t]) {
+      kinematics_.forwardWithJacobian(q, pose, jac_dyn);
+      detail::applyTool(kp->tool, pose, jac_dyn);
+      const Jacobian6 J = jac_dyn;
+      Vector6 r;
+      r.head<3>() = kp->position_weight * (pose.translation() - kp->target.translation());
+      r.tail<3>() = kp->orientation_weight * rotationError(pose.linear(), kp->target.linear());
+      Jacobian6 Jr;
+      Jr.topRows<3>() = kp->position_weight * J.topRows<3>();
+      Jr.bottomRows<3>() = kp->orientation_weight * J.bottomRows<3>();
+      lx += Jr.transpose() * r;
+      lxx += Jr.transpose() * Jr;
+    }
+  };
   for (int it = 0; it < options_.max_iterations; ++it) {
     result.iterations = it + 1;
     // ---- backward pass (Gauss-Newton cost derivatives along the current trajectory)
     bool backward_ok = false;
     while (!backward_ok) {
-      ArmVector Vx = ArmVector::Zero();
-      ArmMatrix Vxx = ArmMatrix::Zero();
-      auto addStateCost = [&](std::size_t t, ArmVector& lx, ArmMatrix& lxx) {
-        const ArmVector& q = x[t];
-        for (int j = 0; j < kArmDof; ++j) {
-          if (q[j] > hi[j]) {
-            lx[j] += options_.limit_weight * (q[j] - hi[j]);
-            lxx(j, j) += options_.limit_weight;
-          } else if (q[j] < lo[j]) {
-            lx[j] += options_.limit_weight * (q[j] - lo[j]);
-            lxx(j, j) += options_.limit_weight;
-          }
-        }
-        for (const PoseKeypoint* kp : at[t]) {
-          kinematics_.forwardWithJacobian(q, pose, jac_dyn);
-          detail::applyTool(kp->tool, pose, jac_dyn);
-          const Jacobian6 J = jac_dyn;
-          Vector6 r;
-          r.head<3>() = kp->position_weight * (pose.translation() - kp->target.translation());
-          r.tail<3>() = kp->orientation_weight * rotationError(pose.linear(), kp->target.linear());
-          Jacobian6 Jr;
-          Jr.topRows<3>() = kp->position_weight * J.topRows<3>();
-          Jr.bottomRows<3>() = kp->orientation_weight * J.bottomRows<3>();
-          lx += Jr.transpose() * r;
-          lxx += Jr.transpose() * Jr;
-        }
-      };
-      {
-        ArmVector lx = ArmVector::Zero();
-        ArmMatrix lxx = ArmMatrix::Zero();
-        addStateCost(T, lx, lxx);
-        Vx = lx;
-        Vxx = lxx;
-      }
+      // terminal: the goal's state cost and the end at rest, 1/2 w |p_T|^2 (p_T = u_{T-1})
+      ArmVector Vq = ArmVector::Zero(), Vp = w * u[T - 1];
+      ArmMatrix Vqq = ArmMatrix::Zero(), Vqp = ArmMatrix::Zero(), Vpp = w * I;
+      addStateCost(T, Vq, Vqq);
       backward_ok = true;
       for (std::size_t tt = T; tt-- > 0;) {
-        // control cost at knot tt (effort + velocity limit penalty)
-        ArmVector lu = options_.control_weight * u[tt];
-        ArmMatrix luu = options_.control_weight * ArmMatrix::Identity();
-        if (options_.smoothness_weight > 0.0) {
-          // The change to both neighbours, with the neighbours held at their current values
-          // (the line search on the whole cost keeps each accepted step a descent).
-          const double w = options_.smoothness_weight;
-          const ArmVector before = tt > 0 ? u[tt - 1] : ArmVector::Zero();
-          const ArmVector after = tt + 1 < T ? u[tt + 1] : ArmVector::Zero();
-          lu += w * (2.0 * u[tt] - before - after);
-          luu.diagonal().array() += 2.0 * w;
-        }
+        const ArmVector p = tt > 0 ? u[tt - 1] : ArmVector::Zero();
+        // control cost at knot tt: effort, 1/2 w |u - p|^2, the velocity limit penalty
+        ArmVector lu = options_.control_weight * u[tt] + w * (u[tt] - p);
+        ArmMatrix luu = (options_.control_weight + w) * I;
         for (int j = 0; j < kArmDof; ++j) {
           const double over = std::abs(u[tt][j]) - vmax[j];
           if (over > 0) {
@@ -243,10 +237,10 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
             luu(j, j) += options_.limit_weight;
           }
         }
-        const ArmVector Qx = Vx;  // state cost of knot tt is added below (after Q_u uses V of tt+1)
-        const ArmVector Qu = lu + dt * Vx;
-        ArmMatrix Quu = luu + dt * dt * Vxx;
-        const ArmMatrix Qux = dt * Vxx;
+        const ArmVector Qu = lu + dt * Vq + Vp;
+        ArmMatrix Quu = luu + dt * dt * Vqq + dt * (Vqp + Vqp.transpose()) + Vpp;
+        const ArmMatrix Quq = dt * Vqq + Vqp.transpose();  // d2Q / du dq
+        // d2Q / du dp = -w I (the smoothness term alone)
         Quu.diagonal().array() += reg;
         const Eigen::LLT<ArmMatrix> llt(Quu);
         if (llt.info() != Eigen::Success) {
@@ -255,20 +249,21 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
           break;
         }
         k_ff[tt] = -llt.solve(Qu);
-        K[tt] = -llt.solve(Qux);
-        // With k = -Quu^-1 Qu and K = -Quu^-1 Qux the value update reduces to these.
-        ArmVector Vx_new = Qx + Qux.transpose() * k_ff[tt];
-        ArmMatrix Vxx_new = Vxx + Qux.transpose() * K[tt];
+        Kq[tt] = -llt.solve(Quq);
+        Kp[tt] = w * llt.solve(I);
+        // With k = -Quu^-1 Qu and K = -Quu^-1 Qux the value update reduces to V = Q + Qux^T (k, K).
+        ArmVector Vq_new = Vq + Quq.transpose() * k_ff[tt];
+        ArmVector Vp_new = w * (p - u[tt]) - w * k_ff[tt];
+        ArmMatrix Vqq_new = Vqq + Quq.transpose() * Kq[tt];
+        const ArmMatrix Vqp_new = Quq.transpose() * Kp[tt];
+        const ArmMatrix Vpp_new = w * I - w * Kp[tt];
         // state cost at knot tt (knot 0 is fixed: its cost does not matter)
-        if (tt > 0) {
-          ArmVector lx = ArmVector::Zero();
-          ArmMatrix lxx = ArmMatrix::Zero();
-          addStateCost(tt, lx, lxx);
-          Vx_new += lx;
-          Vxx_new += lxx;
-        }
-        Vx = Vx_new;
-        Vxx = 0.5 * (Vxx_new + Vxx_new.transpose());
+        if (tt > 0) addStateCost(tt, Vq_new, Vqq_new);
+        Vq = Vq_new;
+        Vp = Vp_new;
+        Vqq = 0.5 * (Vqq_new + Vqq_new.transpose());
+        Vqp = Vqp_new;
+        Vpp = 0.5 * (Vpp_new + Vpp_new.transpose());
       }
       if (reg > 1e10) {
         result.states = x;
@@ -285,7 +280,8 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
     for (double alpha : alphas) {
       xn[0] = q0;
       for (std::size_t t = 0; t < T; ++t) {
-        un[t] = u[t] + alpha * k_ff[t] + K[t] * (xn[t] - x[t]);
+        const ArmVector dp = t > 0 ? ArmVector(un[t - 1] - u[t - 1]) : ArmVector::Zero();
+        un[t] = u[t] + alpha * k_ff[t] + Kq[t] * (xn[t] - x[t]) + Kp[t] * dp;
         xn[t + 1] = xn[t] + dt * un[t];
       }
       new_cost = totalCost(xn, un, keypoints);
@@ -314,7 +310,7 @@ IlqrResult IlqrPlanner::plan(const JointVector& q0_in, int horizon, const std::v
   }
   result.states = std::move(x);
   result.controls = std::move(u);
-  result.gains = std::move(K);
+  result.gains = std::move(Kq);
   result.cost = cost;
   const PoseKeypoint* last = &keypoints.front();
   for (const auto& kp : keypoints)

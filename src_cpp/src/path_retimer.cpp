@@ -166,8 +166,11 @@ RetimedTrajectory retimePath(const RetimePath& path, const RetimeLimits& limits,
   const NaturalSpline q(joints), p(with_tcp ? tcp : Eigen::MatrixXd::Zero(2, 3));
   const double delta = 1.0;  // s between waypoints
 
-  double accel_scale = 1.0;
-  for (int attempt = 0; attempt < 5; ++attempt, accel_scale *= 0.8) {
+  // The limits hold at the waypoints; between them, and in the knots' finite differences, a
+  // little more can show. The knots are what the controller gets: where they exceed a limit,
+  // the limits are scaled down by what they exceeded it by, and the path is retimed again.
+  double accel_scale = 1.0, velocity_scale = 1.0;
+  for (int attempt = 0; attempt < 8; ++attempt) {
     // Constraints per segment, at both of its ends (TOPP-RA's interpolation scheme): u is the
     // segment's, x at its start and x + 2 delta u at its end, so that the acceleration holds over
     // the whole segment and not only where it starts (the collocation scheme let bang-bang
@@ -191,7 +194,8 @@ RetimedTrajectory retimePath(const RetimePath& path, const RetimeLimits& limits,
       const double s = static_cast<double>(i);
       const Eigen::VectorXd d1 = q.first(s);
       for (int j = 0; j < kArmDof; ++j)
-        if (std::abs(d1(j)) > 1e-12) st.x_max = std::min(st.x_max, std::pow(limits.velocity_max(j) / d1(j), 2));
+        if (std::abs(d1(j)) > 1e-12)
+          st.x_max = std::min(st.x_max, std::pow(velocity_scale * limits.velocity_max(j) / d1(j), 2));
       if (with_tcp) {
         const Eigen::VectorXd c1 = p.first(s);
         const double cap = path.tcp_speed_max.empty() ? kInf : path.tcp_speed_max[i];
@@ -283,14 +287,22 @@ RetimedTrajectory retimePath(const RetimePath& path, const RetimeLimits& limits,
         out.peak_tcp_acceleration = std::max(out.peak_tcp_acceleration, acc.norm() / limits.tcp_acceleration_max);
       }
     }
-    if (out.peak_jerk <= 1.0) {
+    constexpr double kSlack = 1e-9;
+    if (out.peak_jerk <= 1.0 + kSlack && out.peak_acceleration <= 1.0 + kSlack && out.peak_velocity <= 1.0 + kSlack &&
+        out.peak_tcp_acceleration <= 1.0 + kSlack) {
       out.ok = true;
       out.reason.clear();
       return out;
     }
     std::ostringstream s;
-    s << "the retimed jerk reaches " << out.peak_jerk << " of the limit";
+    s << "the retimed knots reach " << out.peak_velocity << " of the velocity, " << out.peak_acceleration
+      << " of the acceleration, " << out.peak_jerk << " of the jerk and " << out.peak_tcp_acceleration
+      << " of the TCP acceleration limit";
     out.reason = s.str();
+    const double over_a = std::max(out.peak_acceleration, out.peak_tcp_acceleration);
+    if (over_a > 1.0) accel_scale *= 0.98 / over_a;
+    if (out.peak_jerk > 1.0) accel_scale *= 0.8;
+    if (out.peak_velocity > 1.0) velocity_scale *= 0.99 / out.peak_velocity;
   }
   return out;
 }

@@ -54,10 +54,10 @@ TEST(PathRetimer, ALongMoveAcceleratesCruisesAndBrakesAtTheLimits) {
   const auto r = retimePath(joint1Line(1.0), uniform(1.0, 2.0), 0.01);
   ASSERT_TRUE(r.ok) << r.reason;
   EXPECT_NEAR(r.duration, 1.5, 0.03);
-  EXPECT_LE(r.peak_velocity, 1.01);
-  EXPECT_GT(r.peak_velocity, 0.98);
-  EXPECT_LE(r.peak_acceleration, 1.05);
-  EXPECT_GT(r.peak_acceleration, 0.9);
+  EXPECT_LE(r.peak_velocity, 1.0 + 1e-9);
+  EXPECT_GT(r.peak_velocity, 0.97);
+  EXPECT_LE(r.peak_acceleration, 1.0 + 1e-9);
+  EXPECT_GT(r.peak_acceleration, 0.85);
   // Knots at dt (a little less, to end on one), consistent with their controls, from rest to rest.
   EXPECT_LE(r.dt, 0.01);
   EXPECT_GT(r.dt, 0.0099);
@@ -92,9 +92,9 @@ TEST(PathRetimer, ACurvedPathOfAllJointsKeepsEveryJointsLimits) {
   limits.jerk_max = 0.5 * l.jerk_max;
   const auto r = retimePath(p, limits, 0.02);
   ASSERT_TRUE(r.ok) << r.reason;
-  EXPECT_LE(r.peak_velocity, 1.02);
-  EXPECT_LE(r.peak_acceleration, 1.1);
-  EXPECT_LE(r.peak_jerk, 1.0);
+  EXPECT_LE(r.peak_velocity, 1.0 + 1e-9);
+  EXPECT_LE(r.peak_acceleration, 1.0 + 1e-9);
+  EXPECT_LE(r.peak_jerk, 1.0 + 1e-9);
   // On the path: every knot within 1 mrad of the spline through the waypoints, in order.
   EXPECT_NEAR((r.states.back() - p.waypoints.back()).norm(), 0.0, 1e-12);
   for (std::size_t k = 1; k < r.path_index.size(); ++k) EXPECT_GE(r.path_index[k], r.path_index[k - 1]);
@@ -122,7 +122,7 @@ TEST(PathRetimer, TheTcpSpeedCapAndAccelerationBoundHold) {
   ASSERT_TRUE(r.ok) << r.reason;
   // The capped half alone takes 0.05 m / 0.05 m/s = 1 s.
   EXPECT_GT(r.duration, 1.0);
-  EXPECT_LE(r.peak_tcp_acceleration, 1.05);
+  EXPECT_LE(r.peak_tcp_acceleration, 1.0 + 1e-9);
   for (std::size_t k = 0; k < r.controls.size(); ++k)
     if (r.path_index[k] >= static_cast<double>(n / 2) + 0.5) {
       EXPECT_LE(r.controls[k](0), 0.05 * 1.02) << k;

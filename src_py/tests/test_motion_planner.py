@@ -313,10 +313,10 @@ def test_the_controller_follows_the_straight_segments_and_retimed_plans_run_at_t
         r, before = plans["smooth", kind], plans["planned", kind]
         assert r["retimed"] and not before["retimed"], r["retime_note"]
         assert r["dt"] <= opts.retime_dt + 1e-12 and before["dt"] == opts.dt
-        # within the fraction of the description's limits (a little over between waypoints)
-        assert r["peak_velocity"] <= 1.02 * opts.limit_fraction and r["peak_acceleration"] <= 1.1 * opts.limit_fraction
-        assert r["peak_jerk"] <= opts.limit_fraction
-        assert np.max(np.abs(r["controls"]) / kin.velocity_limits) <= 1.02 * opts.limit_fraction
+        # every knot within the fraction of the description's limits
+        f = opts.limit_fraction + 1e-9
+        assert r["peak_velocity"] <= f and r["peak_acceleration"] <= f and r["peak_jerk"] <= f, r
+        assert np.max(np.abs(r["controls"]) / kin.velocity_limits) <= f
         # the same path: the retimed TCP stays on the polyline of the planned knots' TCP
         a = np.array([kin.forward(q)[:3, 3] for q in before["states"]])
         ab = np.diff(a, axis=0)

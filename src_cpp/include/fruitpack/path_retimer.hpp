@@ -48,9 +48,10 @@ struct RetimedTrajectory {
 // x = sdot^2 and the path acceleration u = sddot per waypoint under the joint velocity and
 // acceleration limits, the TCP speed caps and acceleration bound; controllable sets backward from
 // rest at the end, then the greatest admissible u forward from rest at the start. The result is
-// sampled every dt (a little less, so that it ends on a knot). The acceleration is piecewise
-// constant between waypoints; the jerk this gives at dt is checked, and the accelerations are
-// scaled down (up to 4 times by 0.8) until it holds.
+// sampled every dt (a little less, so that it ends on a knot). The knots' velocities, their
+// differences (accelerations, piecewise constant between waypoints) and theirs (jerk) are
+// checked against the limits, and where they exceed one the limits are scaled down by as much
+// and the path retimed again (up to 8 times; then not ok, with the peaks).
 RetimedTrajectory retimePath(const RetimePath& path, const RetimeLimits& limits, double dt);
 
 // A natural cubic spline through equally spaced values (s = 0 .. n - 1), any dimension.
