@@ -59,3 +59,23 @@ def test_a_reflex_is_its_own_failure():
     a = line(held=False, closed=False, reason="execute_grasp: collision reflex (joint 2, 24.1 Nm)")
     assert outcome(a) == "reflex" and summarise([a], 1)["reflexes"] == 1
     assert outcome(line(failure="reflex")) == "reflex"  # the loop's own label wins
+
+
+def test_throughput_counts_placed_fruit_per_robot_minute_and_the_arms_idle_time():
+    """8 attempts of 10 s of robot time, 5 placed: 5 in 80 s, 3.75 a minute. Of each attempt's
+    10 s, 2 s waiting on segmentation and planning: idle 0.2. frame_to_grasp: the median."""
+    states = {"go_to_view": 2.0, "segment": 1.0, "plan_grasp": 1.0, "execute_grasp": 3.0, "execute_dispose": 3.0}
+    lines = [
+        {**a, "state_sim_s": states, "frame_to_grasp_ms": ms}
+        for a, ms in zip(LINES, [200, 250, 300, 350, 400, 450, 500, 550])
+    ]
+    m = summarise(lines, 10)
+    assert m["placed_per_minute"] == pytest.approx(60 * 5 / 80)
+    low, high = m["placed_per_minute_ci95"]
+    assert low < m["placed_per_minute"] < high and high - low > 0.5  # 8 attempts: a wide interval
+    assert m["idle_share"] == pytest.approx(0.2)
+    assert m["frame_to_grasp_ms"] == pytest.approx(375.0)
+    # counted with the sim's truth: 4 of the 5 in cells
+    t = with_truth(summarise(lines, 10), placed_in_cells=4, lines=lines)
+    assert t["placed_per_minute"] == pytest.approx(60 * 4 / 80)
+    assert summarise([], 3)["placed_per_minute"] is None

@@ -166,6 +166,32 @@ def test_each_attempt_says_where_its_wall_and_robot_time_went_state_by_state(tmp
     assert line["state_wall_s"]["segment"] == pytest.approx(a.state_wall_s["segment"], abs=1e-3)
 
 
+def test_each_attempt_times_its_frame_to_the_grasp_decision_stage_by_stage(tmp_path):
+    """The frame the grasp was decided on: its age on the robot's clock (1.5 s here, stamped
+    that long before the capture returned), then each stage's wall time up to the plan."""
+
+    class StampedFrames(ScriptedCell):
+        def capture(self):
+            return SimpleNamespace(view=self.view, stamp=self.t - 1.5)
+
+        def segment(self, obs):
+            time.sleep(0.04)
+            return [] if obs.view in self.empty_views else list(self.fruit)
+
+        def plan_grasp(self, g):
+            time.sleep(0.02)
+            return super().plan_grasp(g)
+
+    a = make_loop(StampedFrames(fruit=1), tmp_path / "attempts.jsonl").run().attempts[0]
+    stages = a.frame_to_grasp_stages_ms
+    assert set(stages) == {"frame_age", "segment", "detect_grid", "generate_grasps", "plan_grasp"}
+    assert stages["frame_age"] == pytest.approx(1500.0)
+    assert 40.0 <= stages["segment"] < 400.0 and 20.0 <= stages["plan_grasp"] < 400.0
+    assert sum(stages.values()) <= a.frame_to_grasp_ms + 1.0 and a.frame_to_grasp_ms < 1500.0 + 800.0
+    line = json.loads((tmp_path / "attempts.jsonl").read_text().splitlines()[0])
+    assert line["frame_to_grasp_ms"] == pytest.approx(a.frame_to_grasp_ms)
+
+
 def test_a_full_grid_or_the_placed_limit_stops_the_loop():
     assert make_loop(ScriptedCell(fruit=5, cells=2)).run().stop_reason == "the tray grid is full"
     r = make_loop(ScriptedCell(fruit=5), max_placed=2).run()

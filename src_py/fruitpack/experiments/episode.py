@@ -65,7 +65,7 @@ def summarise_episode(
     final = truth[-1]["fruit"] if truth else []
     if final:
         in_cells = [f for f in final if f["location"] == "tray"]
-        with_truth(m, len(in_cells))
+        with_truth(m, len(in_cells), attempts)
         m["left_in_crate"] = sum(f["location"] == "crate" for f in final)
         m["dropped_outside"] = sum(f["location"] in ("table", "floor", "other") for f in final)
         with_damage(m, damage_counts(final))
@@ -91,6 +91,12 @@ def metrics_table(m: dict) -> str:
             "perception latency (ms)",
             "-" if m.get("perception_latency_ms") is None else f"{m['perception_latency_ms']:.0f}",
         ),
+        (
+            "placed per minute (robot clock)",
+            "-" if m.get("placed_per_minute") is None else f"{m['placed_per_minute']:.2f}",
+        ),
+        ("idle share", "-" if m.get("idle_share") is None else f"{m['idle_share']:.1%}"),
+        ("frame to grasp (ms, median)", "-" if m.get("frame_to_grasp_ms") is None else f"{m['frame_to_grasp_ms']:.0f}"),
         ("max grip force on a fruit (N)", "-" if "max_grip_force_n" not in m else f"{m['max_grip_force_n']:.1f}"),
         ("impacts per fruit out of the crate", "-" if "impacts" not in m else f"{m['impacts']:.2f}"),
         ("bruise events", m.get("bruise_events", "-")),

@@ -28,6 +28,9 @@ METRIC_ROWS = [  # (key, label, format); a rate with a `<key>_ci95` is shown wit
     ("wall_per_attempt_s", "wall s / attempt", "{:.1f}"),
     ("wall_per_attempt_total_s", "wall s / attempt, launches included", "{:.1f}"),
     ("perception_latency_ms", "perception latency (ms)", "{:.0f}"),
+    ("placed_per_minute", "placed per minute (robot clock)", "{:.2f}"),
+    ("idle_share", "idle share (arm still, waiting for computation)", "{:.1%}"),
+    ("frame_to_grasp_ms", "frame to grasp decision (ms, median)", "{:.0f}"),
     ("max_grip_force_n", "max grip force (N)", "{:.1f}"),
     ("impacts", "impacts per fruit out of the crate", "{:.2f}"),
     ("bruise_events", "bruise events", "{}"),
@@ -44,7 +47,11 @@ def rate_text(m: dict, key: str, fmt: str = "{:.1%}") -> str:
         return "-"
     ci = m.get(f"{key}_ci95")
     text = fmt.format(m[key])
-    return text if not ci else f"{text} [{100 * ci[0]:.1f}, {100 * ci[1]:.1f}]"
+    if not ci:
+        return text
+    if "%" in fmt:
+        return f"{text} [{100 * ci[0]:.1f}, {100 * ci[1]:.1f}]"
+    return f"{text} [{fmt.format(ci[0])}, {fmt.format(ci[1])}]"
 
 
 def metric_lines(m: dict) -> list[str]:

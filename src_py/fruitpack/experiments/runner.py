@@ -282,7 +282,7 @@ class Experiment:
         wall = sum(s.get("wall_s", 0.0) for s in done)
         m = summarise(lines, present, unattempted(done))
         if done and all("placed_in_cells" in s for s in done):
-            with_truth(m, sum(s["placed_in_cells"] for s in done))
+            with_truth(m, sum(s["placed_in_cells"] for s in done), lines)
             for key in ("left_in_crate", "dropped_outside", "cells_shared"):
                 m[key] = sum(s.get(key, 0) for s in done)
             if all("impact_episodes" in s for s in done):

@@ -40,6 +40,51 @@ def _ratio(k: float, n: float) -> float:
     return k / n if n else 0.0
 
 
+# States in which the arm stands still while the cell computes or waits for a frame (SPEC's
+# idle_share); the rest move the arm or the fingers.
+IDLE_STATES = (
+    "capture",
+    "segment",
+    "detect_grid",
+    "generate_grasps",
+    "next_best_view",
+    "plan_grasp",
+    "check_held",
+    "plan_dispose",
+    "plan_nudge",
+)
+BOOTSTRAP_RESAMPLES = 2000
+
+
+def throughput(lines: Sequence[dict], placed: float | None = None) -> dict:
+    """SPEC's throughput figures from attempts.jsonl lines: `placed_per_minute` on the robot's
+    clock (placed over the attempts' cycle time) with a 95 % percentile-bootstrap interval over
+    attempts (fixed generator: the same lines give the same interval), `idle_share` (robot time
+    in IDLE_STATES over all of it), `frame_to_grasp_ms` (median over attempts). `placed`: a count
+    other than the lines' own (the sim's truth), the interval scaled with it."""
+    import numpy as np
+
+    sim = np.array([float(a["sim_time_s"]) for a in lines])
+    done = np.array([float(bool(a["placed"])) for a in lines])
+    total = float(sim.sum())
+    out = {"placed_per_minute": None, "placed_per_minute_ci95": None, "idle_share": None, "frame_to_grasp_ms": None}
+    if total > 0:
+        scale = 1.0 if placed is None or not done.sum() else float(placed) / float(done.sum())
+        out["placed_per_minute"] = 60.0 * scale * float(done.sum()) / total
+        rng = np.random.default_rng(0)
+        picks = rng.integers(0, len(lines), size=(BOOTSTRAP_RESAMPLES, len(lines)))
+        rates = 60.0 * scale * done[picks].sum(axis=1) / np.maximum(sim[picks].sum(axis=1), 1e-9)
+        out["placed_per_minute_ci95"] = [float(np.percentile(rates, 2.5)), float(np.percentile(rates, 97.5))]
+        timed = [a for a in lines if a.get("state_sim_s")]
+        if timed:
+            idle = sum(v for a in timed for k, v in a["state_sim_s"].items() if k in IDLE_STATES)
+            out["idle_share"] = idle / sum(sum(a["state_sim_s"].values()) for a in timed)
+    f2g = [a["frame_to_grasp_ms"] for a in lines if a.get("frame_to_grasp_ms") is not None]
+    if f2g:
+        out["frame_to_grasp_ms"] = float(np.median(f2g))
+    return out
+
+
 def add_intervals(m: dict) -> dict:
     """The Wilson 95 % interval of every rate of a summary, from the counts beside it. The
     numerators are the ones the rates were computed from (the sim's truth where there is one)."""
@@ -119,11 +164,12 @@ def summarise(attempts: Sequence[dict], fruit_present: int, after_last: Mapping 
         "nbv_named": len(named),
         # Guarded motions that ended on contact, by kind (the approach, the descent into a cell).
         "contact_stops": dict(Counter(k for a in lines for k in a.get("contact_stops", []))),
+        **throughput(lines),
     }
     return add_intervals(m)
 
 
-def with_truth(m: dict, placed_in_cells: int) -> dict:
+def with_truth(m: dict, placed_in_cells: int, lines: Sequence[dict] | None = None) -> dict:
     """The rates of a summary counted with the sim's truth: a fruit is placed when the sim finds
     it in a tray cell. Fruit the loop reported placed that are in no cell are `missed_cell`
     failures (taken from the loop's placed count, so the outcomes still add up to attempts)."""
@@ -133,6 +179,8 @@ def with_truth(m: dict, placed_in_cells: int) -> dict:
     m["success_rate"] = _ratio(min(placed_in_cells, m["trials"]), m["trials"])
     m["success_per_attempt"] = _ratio(min(placed_in_cells, m["attempts"]), m["attempts"])
     m["clearance"] = _ratio(placed_in_cells, m["fruit_present"])
+    if lines is not None:  # the throughput of the fruit in cells
+        m.update(throughput(lines, placed_in_cells))
     return add_intervals(m)
 
 

@@ -237,16 +237,23 @@ class PickingLoop:
                 self._step(State.GO_TO_VIEW, c.go_to_view, view)
                 moved = True
                 obs = self._step(State.CAPTURE, c.capture)
-                t_seg = time.time()
+                # From the frame to the grasp decision on it, per stage (SPEC's frame_to_grasp):
+                # the frame's age on the robot's clock when it came, then wall time.
+                t_frame = time.time()
+                stages = {"frame_age": 1e3 * self._frame_age(obs)}
                 seg = self._step(State.SEGMENT, c.segment, obs)
+                stages["segment"] = 1e3 * (time.time() - t_frame)
                 if cycle.nudge_on is None:
                     cycle.nudge_on = (obs, seg)
-                perception_s = time.time() - t_seg
+                perception_s = time.time() - t_frame
+                t_grid = time.time()
                 free = [f for f in self._step(State.DETECT_GRID, c.detect_grid, obs) if f not in used_cells]
+                stages["detect_grid"] = 1e3 * (time.time() - t_grid)
                 if not free:
                     return Look(None, "the tray grid is full", False, views)
                 t_grasp = time.time()
                 candidates = self._step(State.GENERATE_GRASPS, c.grasps, obs, seg)
+                stages["generate_grasps"] = 1e3 * (time.time() - t_grasp)
                 perception_s += time.time() - t_grasp
             except StepFailed as e:
                 self._enter(State.GO_TO_VIEW, f"view {view}: {e}")
@@ -265,16 +272,29 @@ class PickingLoop:
                 )
                 self._next_best_view(obs, seg, views)
                 continue
+            t_plan = time.time()
             grasp, tried, plan = self._plan_grasp(cycle, view, candidates)
             if plan is None:
                 self._next_best_view(obs, seg, views)
                 continue  # nothing feasible from this view: the next one
+            stages["plan_grasp"] = 1e3 * (time.time() - t_plan)
+            decided_ms = stages["frame_age"] + 1e3 * (time.time() - t_frame)
             attempt = self._attempt(cycle, view, grasp, tried, plan, free, views.used)
             attempt.perception_ms = perception_s * 1e3
+            attempt.frame_to_grasp_ms = round(decided_ms, 1)
+            attempt.frame_to_grasp_stages_ms = {k: round(v, 1) for k, v in stages.items()}
             return Look(attempt, "", False, views)
         if len(failures) == views.used:
             return Look(None, "no view could be used (" + "; ".join(failures) + ")", unreachable == views.used, views)
         return Look(None, NOTHING_GRASPABLE, False, views)
+
+    def _frame_age(self, obs) -> float:
+        """Robot-clock seconds from the frame's stamp to now (0 for a cell whose frames have none)."""
+        stamp = getattr(obs, "stamp", None)
+        now = self.cell.sim_time()
+        if stamp is None or not np.isfinite(stamp) or not np.isfinite(now):
+            return 0.0
+        return max(0.0, float(now) - float(stamp))
 
     def _plan_grasp(self, cycle: Cycle, view: str, candidates: Sequence[Grasp]):
         """(grasp, planner calls, plan) for the first feasible of the view's candidates (at most

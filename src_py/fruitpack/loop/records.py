@@ -27,6 +27,11 @@ class Attempt:
     wall_s: float
     started_wall: float
     perception_ms: float = 0.0  # wall time of segmentation and grasp detection on the view used
+    # The frame the grasp was decided on to the decision (SPEC's frame_to_grasp): its age on the
+    # robot's clock when it came, then wall ms per stage (segment, detect_grid, generate_grasps,
+    # plan_grasp), and their sum.
+    frame_to_grasp_ms: float | None = None
+    frame_to_grasp_stages_ms: dict[str, float] = field(default_factory=dict)
     approach_error_mm: float = 0.0  # TCP to grasp pose when the fingers closed (cells that measure it)
     closed: bool = True  # the gripper closed on the target (SPEC's attempt); False: the approach failed
     planner_calls: int = 0  # grasps sent to the planner since the last attempt, every view
