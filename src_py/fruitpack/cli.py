@@ -37,7 +37,11 @@ EXAMPLES = {
 
 
 class _Parser(argparse.ArgumentParser):
-    """An option given without a help text still shows its default."""
+    """An option given without a help text still shows its default; a bad command line is one
+    line on stderr (what was wrong and where the help is) and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
 
     def add_argument(self, *args, **kwargs):
         flag = kwargs.get("action") in ("store_true", "store_false", "help", "version")

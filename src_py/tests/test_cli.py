@@ -35,9 +35,30 @@ def test_a_bad_value_exits_non_zero_with_one_line():
     out = subprocess.run(
         [sys.executable, "-m", "fruitpack.cli", "eval-grasps", "--generator", "nope"], capture_output=True, text=True
     )
-    assert out.returncode == 1 and out.stderr.strip().splitlines() == [
-        "eval-grasps: unknown grasp generator 'nope'; known: geometric, network"
+    assert out.returncode == 2 and out.stderr.strip().splitlines() == [
+        "fruitpack eval-grasps: argument --generator: invalid choice: 'nope' (choose from 'geometric', 'network', "
+        "'all') (see fruitpack eval-grasps --help)"
     ]
     with pytest.raises(SystemExit) as exit_info:
         main(["demo", "--count", "many"])
     assert exit_info.value.code == 2
+
+
+@pytest.mark.parametrize(
+    "argv, option",
+    [
+        (["demo", "--fruit", "pear"], "--fruit"),
+        (["experiment", "--fruit", "pear"], "--fruit"),
+        (["experiment", "--generator", "magic"], "--generator"),
+        (["experiment", "--protocol", "ycb"], "--protocol"),
+        (["eval-nbv", "--fruit", "kiwi"], "--fruit"),
+        (["sim-snapshot", "--fruit", "kiwi", "--out", "x"], "--fruit"),
+        (["demo", "--layout", "pyramid"], "--layout"),
+    ],
+)
+def test_every_name_an_option_takes_is_checked_before_anything_runs(argv, option):
+    """A misspelt fruit, generator, protocol or layout ends the command at once with one line
+    naming the option, instead of launching a sim that dies."""
+    out = subprocess.run([sys.executable, "-m", "fruitpack.cli", *argv], capture_output=True, text=True, timeout=30)
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 2 and len(lines) == 1 and f"argument {option}: invalid choice" in lines[0], out.stderr

@@ -71,8 +71,10 @@ def calibrate_in_sim(args) -> dict:
         truth = camera_mount_matrix(offset)
         truth[:3, :3] = truth[:3, :3] @ R_LINK_TO_OPTICAL
         out = _result_dict(result, write_calibration(result, args.out))
-        out["error_mm"], out["error_deg"] = transform_error(result.T_flange_optical, truth)
-        out["nominal_error_mm"], out["nominal_error_deg"] = transform_error(nominal_flange_to_optical(), truth)
+        out["translation_error_mm"], out["rotation_error_deg"] = transform_error(result.T_flange_optical, truth)
+        out["nominal_translation_error_mm"], out["nominal_rotation_error_deg"] = transform_error(
+            nominal_flange_to_optical(), truth
+        )
         # the last sample's view: where the calibrated and the nominal mount put the board
         last = cap.samples[-1]
         image = world.render("wrist", with_instances=False).rgb

@@ -59,10 +59,10 @@ def _calibrate_handeye(args: argparse.Namespace) -> int:
             f"{result['method']}: {result['samples']} samples, residual {result['residual_mm']:.2f} mm "
             f"{result['residual_deg']:.3f} deg"
         )
-        if "error_mm" in result:
+        if "translation_error_mm" in result:
             line += (
-                f"; against the sim's true mount {result['error_mm']:.2f} mm {result['error_deg']:.3f} deg "
-                f"(nominal was {result['nominal_error_mm']:.2f} mm {result['nominal_error_deg']:.3f} deg)"
+                f"; against the sim's true mount {result['translation_error_mm']:.2f} mm {result['rotation_error_deg']:.3f} deg "
+                f"(nominal was {result['nominal_translation_error_mm']:.2f} mm {result['nominal_rotation_error_deg']:.3f} deg)"
             )
         print(line + f"; wrote {result['yaml']}")
     return 0

@@ -10,6 +10,7 @@ from pathlib import Path
 from fruitpack import paths
 from fruitpack.commands.common import add_realism
 from fruitpack.datasets import GRASP_SEED_START
+from fruitpack.workcell import FRUIT_KINDS
 
 
 def _sim_snapshot(args: argparse.Namespace) -> int:
@@ -102,7 +103,7 @@ def _train_yolo(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser("sim-snapshot", help="build and settle a scene, render the top view, write it out")
-    p.add_argument("--fruit", default="apple", help="apple, orange, lemon, peach or banana")
+    p.add_argument("--fruit", default="apple", choices=FRUIT_KINDS)
     p.add_argument("--count", type=int, default=15)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, required=True, help="output folder")

@@ -166,7 +166,7 @@ def register(sub) -> None:
     add_realism(p)
     p.set_defaults(handler=_eval_grasps)
     p = sub.add_parser("eval-nbv", help="one next-best-view step on scenes whose top view occludes the target partly")
-    p.add_argument("--fruit", default="apple")
+    p.add_argument("--fruit", default="apple", choices=FRUIT_KINDS)
     p.add_argument("--scenes", type=int, default=30)
     p.add_argument("--seed", type=int, default=0, help="first scene seed (below 1,000,000)")
     p.add_argument(

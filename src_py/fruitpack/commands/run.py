@@ -10,6 +10,9 @@ from pathlib import Path
 
 from fruitpack import paths
 from fruitpack.commands.common import add_mount_offset, add_realism
+from fruitpack.grasping.registry import GENERATORS
+from fruitpack.sim.scene import LAYOUTS
+from fruitpack.workcell import FRUIT_KINDS
 
 
 def _stop_on_sigterm():
@@ -58,6 +61,9 @@ def _demo(args: argparse.Namespace) -> int:
     print(f"stop: {summary['stop_reason']}; results in {args.out}")
     if args.json:
         print(json.dumps(summary))
+    if not summary["finished"]:
+        print(f"fruitpack demo: {summary['stop_reason']}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -136,15 +142,16 @@ def _compare_tables(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser("demo", help="the picking loop in simulation through sim.launch, until it ends")
-    p.add_argument("--fruit", default="apple", help="apple, orange, lemon, peach or banana")
+    p.add_argument("--fruit", default="apple", choices=FRUIT_KINDS)
     p.add_argument("--count", type=int, default=15)
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "demo")
     p.add_argument(
         "--layout",
         default="random",
-        choices=["random", "walls", "corners"],
-        help="walls: every fruit dropped against a crate wall; corners: into a corner",
+        choices=LAYOUTS,
+        help="walls: every fruit dropped against a crate wall; corners: into a corner; heap: onto one another; "
+        "tray_full: a fruit in every tray cell as well",
     )
     p.add_argument("--minutes", type=float, default=45.0, help="wall-time limit of the episode")
     p.add_argument("--gui", action="store_true", help="open rviz and the MuJoCo viewer")
@@ -161,7 +168,7 @@ def register(sub) -> None:
     p = sub.add_parser(
         "experiment", help="scenes through the whole pipeline (sim.launch), a protocol, ablations, the thesis's table"
     )
-    p.add_argument("--fruit", default="apple", help="apple, orange, banana, lemon or peach")
+    p.add_argument("--fruit", default="apple", choices=FRUIT_KINDS)
     p.add_argument("--scenes", type=int, default=1)
     p.add_argument("--count", type=int, default=15, help="fruit per scene")
     p.add_argument(
@@ -178,7 +185,9 @@ def register(sub) -> None:
         choices=["thesis", "vgn"],
         help="vgn: a scene also ends after two failed attempts in a row (VGN's clutter removal)",
     )
-    p.add_argument("--grasp", default="network", choices=["network", "geometric"])
+    p.add_argument(
+        "--generator", dest="grasp", default="network", choices=sorted(GENERATORS), help="the grasp generator"
+    )
     p.add_argument("--nbv", default="on", choices=["on", "off"])
     p.add_argument("--collision-check", dest="collision_check", default="on", choices=["on", "off"])
     p.add_argument("--modified-score", dest="modified_score", default="on", choices=["on", "off"])

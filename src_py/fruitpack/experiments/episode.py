@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import socket
@@ -145,6 +146,19 @@ def _stop_launch(proc: subprocess.Popen, grace_s: float = 30.0):
         raise
 
 
+def unfinished_reason(log: Path) -> str:
+    """Why an episode's launch ended before its loop did: the nodes roslaunch saw die (a
+    required one ends the launch), from its log."""
+    text = log.read_text(errors="replace") if log.exists() else ""
+    died = []
+    for m in re.finditer(r"\[([^\]\s]+)-\d+\] process has died \[pid \d+, exit code (-?\d+)", text):
+        name = f"{m.group(1)} (exit code {m.group(2)})"
+        if name not in died:
+            died.append(name)
+    why = "the launch ended before the loop did"
+    return f"{why}: {', '.join(died)} died (see {log})" if died else f"{why} (see {log})"
+
+
 def run_episode(
     fruit: str,
     count: int,
@@ -236,7 +250,7 @@ def run_episode(
     summary["scenes"][0]["layout"] = layout
     summary.update(stamp)
     summary["finished"] = bool(end)
-    summary["stop_reason"] = end[-1]["summary"].get("stop_reason") if end else "the launch ended before the loop did"
+    summary["stop_reason"] = end[-1]["summary"].get("stop_reason") if end else unfinished_reason(out / "roslaunch.log")
     previews = sorted((out / "grasps").glob("*.png"))
     if previews:
         shutil.copyfile(previews[0], out / "grasp_candidates.png")
