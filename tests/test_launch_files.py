@@ -81,3 +81,19 @@ def test_roslaunch_lists_the_nodes_of_two_machines_with_both_hosts_local():
         ["roslaunch", "--files", "fruitpack_bringup", "two_machines.launch"], capture_output=True, text=True, timeout=60
     )
     assert check.returncode == 0 and "rt.launch" in check.stdout and "gpu.launch" in check.stdout, check.stderr
+
+
+def test_rviz_opens_a_config_inside_its_package():
+    """gui:=true resolves rviz's -d argument through $(find) to a file in the package itself,
+    so the same launch works from an install space (no path up out of the package)."""
+    for pkg, launch, args in (
+        ("fruitpack_bringup", "sim.launch", ["gui:=true"]),
+        ("fruitpack_perception", "perception.launch", ["gui:=true"]),
+    ):
+        path = os.path.join(rospkg.RosPack().get_path(pkg), "launch", launch)
+        cfg = roslaunch_config.load_config_default([(path, args)], None, verbose=False)
+        (rviz,) = [n for n in cfg.nodes if n.package == "rviz"]
+        config = rviz.args.split("-d", 1)[1].split()[0]
+        root = rospkg.RosPack().get_path(pkg)
+        assert ".." not in config and os.path.realpath(config).startswith(os.path.realpath(root)), config
+        assert os.path.isfile(config), config

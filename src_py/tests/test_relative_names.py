@@ -59,7 +59,7 @@ def test_launch_files_remap_and_pass_relative_names():
 
 
 def test_rviz_configs_subscribe_to_relative_topics():
-    configs = list((paths.REPO_ROOT / "rviz").glob("*.rviz"))
+    configs = list(SRC.glob("*/rviz/*.rviz"))
     assert len(configs) >= 2
     absolute = {
         c.name: [line.strip() for line in c.read_text().splitlines() if re.search(r"Topic: /", line)] for c in configs

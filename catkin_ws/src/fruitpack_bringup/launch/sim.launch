@@ -61,6 +61,6 @@
           output="screen" required="true">
       <param name="out_dir" value="$(arg record_dir)"/>
     </node>
-    <node if="$(arg gui)" pkg="rviz" type="rviz" name="rviz" args="-d $(find fruitpack_bringup)/../../../rviz/fruitpack.rviz"/>
+    <node if="$(arg gui)" pkg="rviz" type="rviz" name="rviz" args="-d $(find fruitpack_bringup)/rviz/fruitpack.rviz"/>
   </group>
 </launch>

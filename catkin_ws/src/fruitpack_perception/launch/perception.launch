@@ -1,7 +1,7 @@
 <launch>
   <!-- All perception nodes: cloud registration (rt), tray grid, segmentation and
        next-best-view (gpu);
-       gui:=true opens rviz with rviz/perception.rviz. The camera and TF come from the sim
+       gui:=true opens rviz with this package's rviz/perception.rviz. The camera and TF come from the sim
        (fruitpack_sim sim_robot.launch) or the real drivers. -->
   <arg name="gui" default="false"/>
   <arg name="backend" default="onnx"/>
@@ -17,5 +17,5 @@
   </include>
   <include file="$(find fruitpack_perception)/launch/next_best_view.launch"/>
   <node if="$(arg gui)" pkg="rviz" type="rviz" name="rviz"
-        args="-d $(find fruitpack_perception)/../../../rviz/perception.rviz"/>
+        args="-d $(find fruitpack_perception)/rviz/perception.rviz"/>
 </launch>
