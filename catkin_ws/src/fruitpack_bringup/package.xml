@@ -8,6 +8,7 @@
 
   <buildtool_depend>catkin</buildtool_depend>
   <depend>dynamic_reconfigure</depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>fruitpack_description</exec_depend>
   <exec_depend>fruitpack_msgs</exec_depend>

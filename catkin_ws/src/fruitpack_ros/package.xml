@@ -7,6 +7,8 @@
   <license>Apache-2.0</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>diagnostic_updater</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>fruitpack_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
