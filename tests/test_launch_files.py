@@ -19,6 +19,7 @@ RT = {
     "/cloud_fusion",
     "/collision_scoring",
     "/picking_loop",
+    "/diagnostics_aggregator",
 }
 GPU = {"/segmentation", "/grid_detector", "/grasp_detector", "/next_best_view"}
 

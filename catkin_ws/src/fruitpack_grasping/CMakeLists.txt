@@ -1,12 +1,12 @@
 cmake_minimum_required(VERSION 3.16)
 project(fruitpack_grasping)
 
-find_package(catkin REQUIRED COMPONENTS dynamic_reconfigure fruitpack_msgs roscpp sensor_msgs)
+find_package(catkin REQUIRED COMPONENTS diagnostic_updater dynamic_reconfigure fruitpack_msgs roscpp sensor_msgs)
 # The C++ core, built once by src_cpp and linked here (not copied).
 find_package(fruitpack_core CONFIG REQUIRED)
 
 generate_dynamic_reconfigure_options(cfg/GraspDetector.cfg)
-catkin_package(CATKIN_DEPENDS dynamic_reconfigure fruitpack_msgs roscpp sensor_msgs)
+catkin_package(CATKIN_DEPENDS diagnostic_updater dynamic_reconfigure fruitpack_msgs roscpp sensor_msgs)
 
 add_executable(collision_scoring_node src/collision_scoring_node.cpp)
 target_include_directories(collision_scoring_node SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})

@@ -1,12 +1,12 @@
 cmake_minimum_required(VERSION 3.16)
 project(fruitpack_motion)
 
-find_package(catkin REQUIRED COMPONENTS actionlib dynamic_reconfigure fruitpack_msgs geometry_msgs roscpp sensor_msgs std_msgs tf2_ros)
+find_package(catkin REQUIRED COMPONENTS actionlib diagnostic_updater dynamic_reconfigure fruitpack_msgs geometry_msgs roscpp sensor_msgs std_msgs tf2_ros)
 # The C++ core, built once by src_cpp and linked here (not copied).
 find_package(fruitpack_core CONFIG REQUIRED)
 
 generate_dynamic_reconfigure_options(cfg/Planner.cfg)
-catkin_package(CATKIN_DEPENDS actionlib dynamic_reconfigure fruitpack_msgs geometry_msgs roscpp sensor_msgs std_msgs tf2_ros)
+catkin_package(CATKIN_DEPENDS actionlib diagnostic_updater dynamic_reconfigure fruitpack_msgs geometry_msgs roscpp sensor_msgs std_msgs tf2_ros)
 
 foreach(node planner_node controller_node)
   add_executable(${node} src/${node}.cpp)

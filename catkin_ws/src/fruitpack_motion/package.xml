@@ -7,6 +7,7 @@
   <license>Apache-2.0</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <depend>diagnostic_updater</depend>
   <depend>actionlib</depend>
   <depend>dynamic_reconfigure</depend>
   <depend>fruitpack_msgs</depend>

@@ -1,12 +1,12 @@
 cmake_minimum_required(VERSION 3.16)
 project(fruitpack_perception)
 
-find_package(catkin REQUIRED COMPONENTS dynamic_reconfigure fruitpack_msgs roscpp sensor_msgs tf2_ros)
+find_package(catkin REQUIRED COMPONENTS diagnostic_updater dynamic_reconfigure fruitpack_msgs roscpp sensor_msgs tf2_ros)
 # The C++ core, built once by src_cpp and linked here (not copied).
 find_package(fruitpack_core CONFIG REQUIRED)
 
 generate_dynamic_reconfigure_options(cfg/CloudRegistration.cfg cfg/NextBestView.cfg cfg/Segmentation.cfg)
-catkin_package(CATKIN_DEPENDS dynamic_reconfigure fruitpack_msgs roscpp sensor_msgs tf2_ros)
+catkin_package(CATKIN_DEPENDS diagnostic_updater dynamic_reconfigure fruitpack_msgs roscpp sensor_msgs tf2_ros)
 
 add_executable(cloud_registration_node src/cloud_registration_node.cpp)
 target_include_directories(cloud_registration_node SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})

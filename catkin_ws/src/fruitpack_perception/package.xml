@@ -7,11 +7,13 @@
   <license>Apache-2.0</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <depend>diagnostic_updater</depend>
   <depend>dynamic_reconfigure</depend>
   <depend>fruitpack_msgs</depend>
   <depend>roscpp</depend>
   <depend>sensor_msgs</depend>
   <depend>tf2_ros</depend>
+  <exec_depend>fruitpack_ros</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>fruitpack_description</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -10,6 +10,8 @@
   <build_depend>pybind11-dev</build_depend>
 
   <depend>roscpp</depend>
+  <exec_depend>fruitpack_ros</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <depend>sensor_msgs</depend>
   <exec_depend>actionlib</exec_depend>

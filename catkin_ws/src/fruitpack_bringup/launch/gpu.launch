@@ -20,6 +20,8 @@
       <arg name="model" value="$(arg model)"/>
       <arg name="subscribe" value="false"/>
     </include>
+    <!-- the gpu machine's nodes, for rt.launch's diagnostics aggregator -->
+    <rosparam param="diagnostics_aggregator/expected/gpu">[segmentation, grid_detector, next_best_view, grasp_detector]</rosparam>
     <include file="$(find fruitpack_perception)/launch/grid_detector.launch"/>
     <include file="$(find fruitpack_perception)/launch/next_best_view.launch"/>
     <include file="$(find fruitpack_grasping)/launch/grasping.launch">

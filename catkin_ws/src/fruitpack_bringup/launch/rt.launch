@@ -70,6 +70,14 @@
       <arg name="scorer" value="true"/>
       <arg name="detector" value="false"/>
     </include>
+    <!-- Every node's /diagnostics aggregated on /diagnostics_agg (rosdiagnostic, rqt_robot_monitor
+         read it): a node silent for 1.5 s is STALE; the nodes expected, gpu.launch adding its own. -->
+    <node pkg="fruitpack_bringup" type="diagnostics_aggregator" name="diagnostics_aggregator" output="screen"
+          respawn="true" respawn_delay="1">
+      <rosparam param="expected/rt">[planner, controller, cloud_registration, cloud_fusion, collision_scoring]</rosparam>
+      <rosparam if="$(eval robot == 'sim')" param="expected/sim">[fruitpack_sim]</rosparam>
+      <rosparam if="$(arg loop)" param="expected/loop">[picking_loop]</rosparam>
+    </node>
     <node if="$(arg loop)" pkg="fruitpack_bringup" type="picking_loop" name="picking_loop" output="screen"
           required="$(arg exit_when_done)">
       <param name="fruit" value="$(arg fruit)"/>

@@ -2,11 +2,14 @@
 // gripper's boxes for each grasp candidate (thesis 3.3). The gripper's geometry comes from
 // gripper.yaml on the parameter server (~gripper, loaded by grasping.launch); the work is
 // fruitpack::GripperCollisionScorer.
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <fruitpack_msgs/ScoreGrasps.h>
 #include <ros/ros.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 
 #include <Eigen/Geometry>
+#include <atomic>
+#include <chrono>
 #include <memory>
 #include <string>
 
@@ -50,10 +53,27 @@ class CollisionScoringNode {
       : scorer_(gripperFromParams(ros::NodeHandle(pnh, "gripper"))) {
     service_ = nh.advertiseService("fruitpack/score_grasps", &CollisionScoringNode::score, this);
     ROS_INFO("collision_scoring: ready (TCP %.4f m below the hand)", scorer_.geometry().tcpZ());
+    // /diagnostics every 0.5 s of wall time: requests scored and refused, the last one's time
+    diagnostics_.setHardwareID("collision_scoring");
+    diagnostics_.add("requests", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+      stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "%llu scored, %llu refused",
+                    static_cast<unsigned long long>(scored_.load()), static_cast<unsigned long long>(refused_.load()));
+      stat.add("last request ms", last_ms_.load());
+    });
+    diagnostics_timer_ =
+        nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) { diagnostics_.force_update(); });
   }
 
  private:
   bool score(fruitpack_msgs::ScoreGrasps::Request& req, fruitpack_msgs::ScoreGrasps::Response& res) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool answered = scoreRequest(req, res);
+    (res.success ? scored_ : refused_)++;
+    last_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return answered;
+  }
+
+  bool scoreRequest(fruitpack_msgs::ScoreGrasps::Request& req, fruitpack_msgs::ScoreGrasps::Response& res) {
     const auto& cloud = req.cloud;
     const std::size_t n = static_cast<std::size_t>(cloud.width) * cloud.height;
     bool has_xyz = false;
@@ -101,6 +121,10 @@ class CollisionScoringNode {
 
   fruitpack::GripperCollisionScorer scorer_;
   ros::ServiceServer service_;
+  diagnostic_updater::Updater diagnostics_;
+  ros::WallTimer diagnostics_timer_;
+  std::atomic<uint64_t> scored_{0}, refused_{0};
+  std::atomic<double> last_ms_{0.0};
 };
 
 }  // namespace

@@ -5,6 +5,7 @@
 // is a guarded move: fruitpack::ContactGuard reads /franka_state_controller/F_ext and ends the
 // plan, within the controller's stop bound, once the external force passes it.
 #include <actionlib/server/simple_action_server.h>
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <fruitpack_msgs/ControllerStatus.h>
 #include <fruitpack_msgs/ExecutePlanAction.h>
 #include <geometry_msgs/WrenchStamped.h>
@@ -103,7 +104,14 @@ class ControllerNode {
       estop_ = m->data;
       if (estop_) controller_.stop("e-stop");
     });
-    status_timer_ = nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { publishStatus(); });
+    // ControllerStatus and /diagnostics every 0.5 s of wall time (the aggregator's stale timeout
+    // is 1.5 s)
+    diagnostics_.setHardwareID("arm");
+    diagnostics_.add("controller", this, &ControllerNode::diagnose);
+    status_timer_ = nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) {
+      publishStatus();
+      diagnostics_.force_update();
+    });
     if (lockstep_) {
       // Joint states drive the cycles; this wall-clock watchdog takes over when they stop.
       watchdog_ = nh.createWallTimer(ros::WallDuration(0.001), [this](const ros::WallTimerEvent&) { watchdog(); });
@@ -353,6 +361,39 @@ class ControllerNode {
     status_pub_.publish(s);
   }
 
+  // The controller's mode, the e-stop, the joint states' watchdog and the loop's timing, as
+  // ControllerStatus has them: ERROR on an e-stop or stale states, WARN after a stale stop.
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    fruitpack_msgs::ControllerStatus s;
+    bool stale = false, estop = false, have_state = false;
+    uint64_t stale_stops = 0;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stats_.fill(s);
+      s.mode = fruitpack::toString(controller_.mode());
+      s.last_stop_reason = controller_.stopReason();
+      have_state = have_state_;
+      stale = have_state_ && statesStale();
+      estop = estop_;
+      stale_stops = stale_stops_;
+    }
+    if (estop) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "e-stop engaged");
+    } else if (!have_state || stale) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, have_state ? "joint states stale" : "no joint states yet");
+    } else {
+      stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "%s", s.mode.c_str());
+    }
+    stat.add("mode", s.mode);
+    stat.add("loop", lockstep_ ? "lockstep" : "realtime");
+    stat.add("stale stops", stale_stops);
+    stat.add("last stop reason", s.last_stop_reason);
+    stat.add("period p99 ms", s.period_p99_ms);
+    stat.add("compute p99 ms", s.compute_p99_ms);
+    stat.add("overruns", s.overruns);
+  }
+
+  diagnostic_updater::Updater diagnostics_;
   fruitpack::RobotKinematics kin_;
   JointVelocityController controller_;
   fruitpack::ContactGuard guard_;

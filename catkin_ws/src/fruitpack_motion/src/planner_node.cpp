@@ -1,4 +1,5 @@
 // planner_node: the iLQR motion planner of the rt machine behind /fruitpack/plan_trajectory.
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <dynamic_reconfigure/server.h>
 #include <fruitpack_motion/PlannerConfig.h>
 #include <fruitpack_msgs/PlanTrajectory.h>
@@ -6,6 +7,7 @@
 #include <sensor_msgs/JointState.h>
 #include <tf2_ros/transform_listener.h>
 
+#include <atomic>
 #include <limits>
 #include <mutex>
 
@@ -57,6 +59,11 @@ class PlannerNode {
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<fruitpack_motion::PlannerConfig>>(pnh);
     reconfigure_->setCallback([this](fruitpack_motion::PlannerConfig& c, uint32_t) { onConfig(c); });
     service_ = nh.advertiseService("fruitpack/plan_trajectory", &PlannerNode::plan, this);
+    // /diagnostics every 0.5 s of wall time: the requests, the feasible share, the last solve time
+    diagnostics_.setHardwareID("planner");
+    diagnostics_.add("requests", this, &PlannerNode::diagnose);
+    diagnostics_timer_ =
+        nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) { diagnostics_.force_update(); });
     ROS_INFO("planner: ready (%zu workcell boxes, clearance %.3f m)", fruitpack::workcellBoxes(workcell).size(),
              options.clearance_height);
   }
@@ -129,6 +136,9 @@ class PlannerNode {
     res.iterations = p.ilqr.iterations;
     res.retimed = p.retimed;
     res.planned_duration = p.planned_duration;
+    ++planned_;
+    feasible_ += p.feasible ? 1 : 0;
+    last_solve_ms_ = p.ilqr.solve_time_ms;
     ROS_INFO("planner: %s plan %s in %.1f ms (error %.2f mm)%s%s", fruitpack::toString(p.type).c_str(),
              p.feasible ? "feasible" : "INFEASIBLE", p.ilqr.solve_time_ms, 1000.0 * p.ilqr.position_error,
              p.reason.empty() ? "" : ": ", p.reason.c_str());
@@ -142,7 +152,22 @@ class PlannerNode {
     return true;
   }
 
-  static bool refuse(fruitpack_msgs::PlanTrajectory::Response& res, const std::string& why) {
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    bool have_joints = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      have_joints = static_cast<bool>(latest_);
+    }
+    // an infeasible plan is the target's (a grasp in the crate wall), not the planner's fault
+    stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "%llu plans, %llu feasible, %llu requests refused",
+                  static_cast<unsigned long long>(planned_.load()), static_cast<unsigned long long>(feasible_.load()),
+                  static_cast<unsigned long long>(refused_.load()));
+    stat.add("last solve ms", last_solve_ms_.load());
+    stat.add("joint states", have_joints ? "received" : "none yet");
+  }
+
+  bool refuse(fruitpack_msgs::PlanTrajectory::Response& res, const std::string& why) {
+    ++refused_;  // atomic: refuse is called with mutex_ held
     res.success = false;
     res.feasible = false;
     res.reason = why;
@@ -156,6 +181,10 @@ class PlannerNode {
   ros::ServiceServer service_;
   std::mutex mutex_, planning_;
   sensor_msgs::JointStateConstPtr latest_;
+  diagnostic_updater::Updater diagnostics_;
+  ros::WallTimer diagnostics_timer_;
+  std::atomic<uint64_t> planned_{0}, feasible_{0}, refused_{0};
+  std::atomic<double> last_solve_ms_{0.0};
 };
 
 }  // namespace

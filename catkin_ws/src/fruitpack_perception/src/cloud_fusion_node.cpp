@@ -6,6 +6,7 @@
 // false and why, and adds nothing. Also published: fruitpack/fused_cloud (world, latched).
 // The work is fruitpack::CloudFusion; parameters: fruitpack.yaml's perception.voxel_size,
 // nbv.fusion_history, nbv.fusion_outlier_neighbours and perception.outlier_radius.
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <fruitpack_msgs/FuseViews.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -13,6 +14,7 @@
 #include <tf2_ros/transform_listener.h>
 
 #include <Eigen/Geometry>
+#include <atomic>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -78,6 +80,21 @@ class CloudFusionNode {
     const auto& o = fusion_.options();
     ROS_INFO("cloud_fusion: voxel %.4f m, %zu views, outliers: %d within %.3f m", o.voxel_size, o.max_views,
              o.outlier_neighbours, o.outlier_radius);
+    // /diagnostics every 0.5 s of wall time: requests merged and refused, views kept
+    diagnostics_.setHardwareID("cloud_fusion");
+    diagnostics_.add("requests", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+      std::size_t views = 0;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        views = fusion_.views();
+      }
+      stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "%llu merged, %llu refused",
+                    static_cast<unsigned long long>(merged_count_.load()),
+                    static_cast<unsigned long long>(refused_count_.load()));
+      stat.add("views kept", views);
+    });
+    diagnostics_timer_ =
+        nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) { diagnostics_.force_update(); });
   }
 
  private:
@@ -134,6 +151,7 @@ class CloudFusionNode {
       }
     }
     if (!why.empty()) {
+      ++refused_count_;
       ROS_WARN("cloud_fusion: request refused: %s", why.c_str());
       res.success = false;
       res.message = why;
@@ -170,6 +188,7 @@ class CloudFusionNode {
       on_target += fused.labels[i];
     }
     res.success = true;
+    ++merged_count_;
     res.fused = labelledCloud(fused, req.cloud.header);
     res.target_id = target;
     res.views = static_cast<std::uint32_t>(fusion_.views());
@@ -187,6 +206,9 @@ class CloudFusionNode {
   std::string world_frame_;
   ros::Publisher fused_pub_;
   ros::ServiceServer service_;
+  diagnostic_updater::Updater diagnostics_;
+  ros::WallTimer diagnostics_timer_;
+  std::atomic<uint64_t> merged_count_{0}, refused_count_{0};
 };
 
 }  // namespace

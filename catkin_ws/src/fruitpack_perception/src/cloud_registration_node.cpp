@@ -4,6 +4,7 @@
 // width = the whole image) and, with ~use_mask, only inside the mask of the same stamp
 // (/fruitpack/cloud_mask, mono8, non-zero = keep; e.g. one fruit's segment).
 // The work is fruitpack::CloudRegistration; every parameter is in dynamic_reconfigure.
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <dynamic_reconfigure/server.h>
 #include <fruitpack_perception/CloudRegistrationConfig.h>
 #include <ros/ros.h>
@@ -16,6 +17,8 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstring>
 #include <deque>
 #include <memory>
@@ -78,6 +81,11 @@ class CloudRegistrationNode {
       mask_sub_ = nh.subscribe<sensor_msgs::Image>("fruitpack/cloud_mask", 5,
                                                    [this](const sensor_msgs::ImageConstPtr& m) { onMask(m); });
     server_->setCallback([this](fruitpack_perception::CloudRegistrationConfig& c, uint32_t) { reconfigure(c); });
+    // /diagnostics every 0.5 s of wall time: clouds made and their rate, depth images dropped
+    diagnostics_.setHardwareID("camera");
+    diagnostics_.add("clouds", this, &CloudRegistrationNode::diagnose);
+    diagnostics_timer_ =
+        nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) { diagnostics_.force_update(); });
   }
 
  private:
@@ -218,10 +226,12 @@ class CloudRegistrationNode {
       }
     } catch (const std::exception& e) {
       ROS_WARN_THROTTLE(2.0, "cloud_registration: depth image dropped: %s", e.what());
+      ++dropped_;
       return;
     }
     if (!cloud.warning.empty()) ROS_WARN_THROTTLE(2.0, "cloud_registration: %s", cloud.warning.c_str());
     cloud_pub_.publish(toCloud(cloud.points, img->header));
+    ++clouds_;
     try {
       const auto t = buffer_.lookupTransform(world_frame_, img->header.frame_id, img->header.stamp, ros::Duration(0.1));
       const Eigen::Isometry3f T =
@@ -237,6 +247,30 @@ class CloudRegistrationNode {
     }
   }
 
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    const auto now = std::chrono::steady_clock::now();
+    const uint64_t clouds = clouds_.load();
+    const double window = std::chrono::duration<double>(now - last_check_).count();
+    const double rate = window > 0.0 ? static_cast<double>(clouds - last_clouds_) / window : 0.0;
+    last_check_ = now;
+    last_clouds_ = clouds;
+    // no depth image is normal while the camera is off; dropped ones mean a bad stream
+    stat.summaryf(dropped_.load() ? diagnostic_msgs::DiagnosticStatus::WARN : diagnostic_msgs::DiagnosticStatus::OK,
+                  "%.1f clouds/s, %llu made, %llu depth images dropped", rate, static_cast<unsigned long long>(clouds),
+                  static_cast<unsigned long long>(dropped_.load()));
+    bool have_info = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      have_info = static_cast<bool>(info_);
+    }
+    stat.add("camera_info", have_info ? "received" : "none yet");
+  }
+
+  diagnostic_updater::Updater diagnostics_;
+  ros::WallTimer diagnostics_timer_;
+  std::atomic<uint64_t> clouds_{0}, dropped_{0};
+  uint64_t last_clouds_ = 0;
+  std::chrono::steady_clock::time_point last_check_ = std::chrono::steady_clock::now();
   std::unique_ptr<dynamic_reconfigure::Server<fruitpack_perception::CloudRegistrationConfig>> server_;
   tf2_ros::Buffer buffer_;
   tf2_ros::TransformListener listener_;
