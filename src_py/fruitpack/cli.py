@@ -27,6 +27,7 @@ EXAMPLES = {
     "sim-snapshot": "fruitpack sim-snapshot --fruit apple --count 15 --seed 3 --out results/snap --json",
     "gen-yolo-data": "fruitpack gen-yolo-data --images 2000 --seed 1000000 --out build/yolo",
     "gen-grasp-data": "fruitpack gen-grasp-data --scenes 560 --out build/grasp-data",
+    "report": "fruitpack report results/loop --fruit-present 15",
     "train-grasp": "fruitpack train-grasp",
     "train-yolo": "fruitpack train-yolo",
     "gen-urdf": "fruitpack gen-urdf --check",

@@ -140,6 +140,23 @@ def _compare_tables(args: argparse.Namespace) -> int:
     return 0
 
 
+def _report(args: argparse.Namespace) -> int:
+    from fruitpack.experiments.report import write_run_report
+    from fruitpack.experiments.episode import read_jsonl
+
+    path = args.dir / "attempts.jsonl"
+    if not path.exists():
+        print(f"fruitpack report: no attempts.jsonl in {args.dir}", file=sys.stderr)
+        return 1
+    attempts = read_jsonl(path)
+    if not attempts:
+        print(f"fruitpack report: {path} holds no attempts", file=sys.stderr)
+        return 1
+    report, summary = write_run_report(args.dir, attempts, args.fruit_present)
+    print(json.dumps(summary) if args.json else f"{len(attempts)} attempts: {report}")
+    return 0
+
+
 def register(sub) -> None:
     p = sub.add_parser("demo", help="the picking loop in simulation through sim.launch, until it ends")
     p.add_argument("--fruit", default="apple", choices=FRUIT_KINDS)
@@ -212,6 +229,11 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true")
     add_realism(p)
     p.set_defaults(handler=_experiment)
+    p = sub.add_parser("report", help="the report of any run's attempts.jsonl (hardware runs too), in DIR/report.md")
+    p.add_argument("dir", type=Path, help="a folder with attempts.jsonl (a demo's, an experiment scene's, the loop's)")
+    p.add_argument("--fruit-present", dest="fruit_present", type=int, default=None, help="for clearance")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_report)
     p = sub.add_parser(
         "compare-tables",
         help="two runs of one table (same seeds, two commits): each rate's difference and its interval",

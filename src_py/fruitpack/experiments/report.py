@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fruitpack.loop.metrics import summarise
+
 METRIC_ROWS = [  # (key, label, format); a rate with a `<key>_ci95` is shown with its interval
     ("attempts", "attempts (the hand moved towards a chosen grasp)", "{}"),
     ("trials", "trials (gripper closed)", "{}"),
@@ -91,11 +93,34 @@ def time_per_state(attempts: Sequence[dict]) -> list[tuple[str, float, float]]:
     return sorted(rows, key=lambda r: -r[1])
 
 
+def write_run_report(out: Path, attempts: Sequence[dict], fruit_present: int | None = None) -> tuple[Path, dict]:
+    """`fruitpack report DIR`: the report of any run's attempts.jsonl (a hardware run's too: no
+    scenes, no sim truth), in DIR/report.md with its plots; (the path, the summary)."""
+    figures = out / "report"
+    figures.mkdir(parents=True, exist_ok=True)
+    _plots(figures, [a for a in attempts if a.get("closed", True)])
+    summary = summarise(attempts, fruit_present if fruit_present is not None else len(attempts))
+    lines = [
+        f"# Run: {out.name}",
+        "",
+        f"{len(attempts)} attempts from `attempts.jsonl`"
+        + ("" if fruit_present is None else f", {fruit_present} fruit present")
+        + ". Counted by the loop (no sim truth); clearance counts "
+        + ("the fruit present given." if fruit_present is not None else "the attempts (no --fruit-present given)."),
+        "",
+        *metric_lines(summary),
+        "",
+        *outcome_lines(figures, summary, attempts),
+    ]
+    path = out / "report.md"
+    path.write_text("\n".join(lines))
+    return path, summary
+
+
 def write_report(out: Path, summary: dict, attempts: Sequence[dict]) -> Path:
     figures = out / "report"
     figures.mkdir(parents=True, exist_ok=True)
-    closed = [a for a in attempts if a.get("closed", True)]
-    _plots(figures, closed)
+    _plots(figures, [a for a in attempts if a.get("closed", True)])
     spec = summary["spec"]
     lines = [
         f"# Experiment: {spec['fruit']}, {spec['scenes']} scene(s) of {spec['count']}, seeds from {spec['seed']}",
@@ -121,10 +146,20 @@ def write_report(out: Path, summary: dict, attempts: Sequence[dict]) -> Path:
             f"{s['placed']} | {'-' if s['placed_in_cells'] is None else s['placed_in_cells']} | "
             f"{s['stop_reason']} | {shown} |"
         )
+    lines += ["", *outcome_lines(out / "report", summary, attempts)]
+    path = out / "report.md"
+    path.write_text("\n".join(lines))
+    return path
+
+
+def outcome_lines(figures: Path, summary: dict, attempts: Sequence[dict]) -> list[str]:
+    """The report's sections every run has: why attempts failed, damage where the sim measured
+    it, where an attempt's time went, the frame-to-grasp stages, with their plots in `figures`."""
+    closed = [a for a in attempts if a.get("closed", True)]
+    lines = []
     reasons = Counter(outcome(a) for a in attempts if not a["placed"])
     failures = {r: n for r, n in (summary.get("failures") or {}).items() if n}
     lines += [
-        "",
         "## Why attempts failed",
         "",
         f"Outcomes of the {summary.get('attempts', len(attempts))} attempts by reason (SPEC's `failures`): "
@@ -172,9 +207,23 @@ def write_report(out: Path, summary: dict, attempts: Sequence[dict]) -> Path:
         ]
         lines += [f"| {k} | {w:.2f} | {t:.2f} |" for k, w, t in states]
         lines += ["", "![time per state](report/time_per_state.png)", ""]
-    path = out / "report.md"
-    path.write_text("\n".join(lines))
-    return path
+    stages = [a["frame_to_grasp_stages_ms"] for a in attempts if a.get("frame_to_grasp_stages_ms")]
+    if stages:
+        names = list(dict.fromkeys(k for st in stages for k in st))
+        lines += [
+            "## From a frame to the grasp decision",
+            "",
+            f"Median milliseconds per stage over the {len(stages)} attempts that recorded them (the frame's age on "
+            f"the robot's clock, then wall time; total median {summary.get('frame_to_grasp_ms') or 0:.0f} ms):",
+            "",
+            "| stage | median ms | 90th percentile ms |",
+            "|---|---|---|",
+        ]
+        for k in names:
+            v = [st[k] for st in stages if k in st]
+            lines.append(f"| {k} | {np.median(v):.0f} | {np.percentile(v, 90):.0f} |")
+        lines.append("")
+    return lines
 
 
 def _damage_plot(figures: Path, summary: dict) -> None:
