@@ -10,6 +10,7 @@ from pathlib import Path
 from fruitpack import paths
 from fruitpack.commands.common import add_realism
 from fruitpack.datasets import GRASP_SEED_START
+from fruitpack.grasping.registry import GENERATORS
 from fruitpack.workcell import FRUIT_KINDS
 
 
@@ -25,6 +26,32 @@ def _sim_snapshot(args: argparse.Namespace) -> int:
             print(f"{key}: {value}")
         print(f"wrote {args.out}")
     return 0
+
+
+def _detect_grasps(args: argparse.Namespace) -> int:
+    import numpy as np
+    import yaml
+
+    from fruitpack.grasping.offline import detect, read_frames, write_outputs
+
+    try:
+        pose = None
+        if args.camera_pose is not None:
+            data = yaml.safe_load(args.camera_pose.read_text())
+            pose = np.asarray(data["T_world_optical"] if isinstance(data, dict) else data, float)
+        frames = read_frames(args.color, args.depth, args.camera_info, pose)
+        result = write_outputs(args.out, detect(frames, args.generator))
+    except (ValueError, KeyError, OSError) as err:
+        print(f"detect-grasps: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(
+            f"{len(result['grasps'])} grasps on target {result['target_id']} in {result['latency_ms']:.0f} ms "
+            f"({result['message']}); {args.out / 'grasps.json'}"
+        )
+    return 0 if result["success"] else 2
 
 
 def _gen_yolo_data(args: argparse.Namespace) -> int:
@@ -110,6 +137,24 @@ def register(sub) -> None:
     p.add_argument("--ideal-depth", action="store_true", help="render depth without the sensor model")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_sim_snapshot)
+    p = sub.add_parser(
+        "detect-grasps",
+        help="grasps from recorded frames alone (colour, 16-bit depth in mm, camera_info), no sim or robot",
+    )
+    p.add_argument("--color", type=Path, required=True, help="colour image (PNG)")
+    p.add_argument("--depth", type=Path, required=True, help="depth aligned to the colour, 16-bit PNG in mm")
+    p.add_argument("--camera-info", dest="camera_info", type=Path, required=True, help="camera_info YAML")
+    p.add_argument(
+        "--camera-pose",
+        dest="camera_pose",
+        type=Path,
+        default=None,
+        help="YAML with T_world_optical (4x4): the camera's pose (default: the pipeline's initial view)",
+    )
+    p.add_argument("--generator", choices=sorted(GENERATORS), default=None, help="default: fruitpack.yaml's")
+    p.add_argument("--out", type=Path, required=True, help="folder for grasps.json and grasps.png")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_detect_grasps)
     p = sub.add_parser("gen-yolo-data", help="segmentation training images from the simulation (YOLO-seg labels)")
     p.add_argument("--images", type=int, required=True)
     p.add_argument("--seed", type=int, default=1_000_000, help="first scene seed (training seeds start at 1,000,000)")

@@ -141,8 +141,8 @@ def _compare_tables(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from fruitpack.experiments.report import write_run_report
     from fruitpack.experiments.episode import read_jsonl
+    from fruitpack.experiments.report import write_run_report
 
     path = args.dir / "attempts.jsonl"
     if not path.exists():

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import yaml
 
 from fruitpack.sim.world import SimWorld
 from fruitpack.workcell import crate, tray
@@ -24,10 +25,18 @@ def write_frame(out: Path, frame) -> None:
 
 
 def take_snapshot(
-    fruit: str, count: int, seed: int, out: Path, ideal_depth: bool = False, camera: str = "top_view"
+    fruit: str,
+    count: int,
+    seed: int,
+    out: Path,
+    ideal_depth: bool = False,
+    camera: str = "top_view",
+    robot: str = "arm",
 ) -> dict:
+    """robot: the arm (the cell as it is) or "free_hand" (the scene eval-grasps and the grasp
+    trials build: the same seed settles the same way there)."""
     t0 = time.perf_counter()
-    world = SimWorld.build(fruit, count, seed, ideal_depth=ideal_depth)
+    world = SimWorld.build(fruit, count, seed, ideal_depth=ideal_depth, robot=robot)
     settle = world.settle()
     settle_s = time.perf_counter() - t0
     frame = world.render(camera)
@@ -59,6 +68,12 @@ def take_snapshot(
         "scene_spec": world.scene.to_dict(),
     }
     (out / "scene.json").write_text(json.dumps(scene, indent=1) + "\n")
+    # what `fruitpack detect-grasps` takes besides the images: the intrinsics as a camera_info
+    # YAML, the optical frame's pose in world
+    from fruitpack.grasping.offline import camera_info_yaml
+
+    (out / "camera_info.yaml").write_text(camera_info_yaml(K.K, K.width, K.height, camera))
+    (out / "camera_pose.yaml").write_text(yaml.safe_dump({"T_world_optical": frame.camera_pose.tolist()}))
     world.close()
     return {
         "fruit": fruit,
