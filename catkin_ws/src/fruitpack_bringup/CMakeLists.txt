@@ -17,7 +17,7 @@ if(CATKIN_ENABLE_TESTING)
   # hw.launch (and rt.launch's franka branch, which includes it) needs franka_ros, ros_control
   # and realsense2_camera, which only a lab's machines have: the file checks run with the
   # defaults (robot:=sim), and tests/test_hw_launch.py checks hw.launch against stand-ins.
-  foreach(launch_file sim.launch rt.launch gpu.launch two_machines.launch robot.launch calibration.launch)
+  foreach(launch_file sim.launch rt.launch gpu.launch two_machines.launch robot.launch calibration.launch record.launch)
     roslaunch_add_file_check(launch/${launch_file})
   endforeach()
   find_package(rostest REQUIRED)

@@ -14,6 +14,7 @@
   <exec_depend>fruitpack_msgs</exec_depend>
   <exec_depend>fruitpack_ros</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rosbag</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -35,11 +35,20 @@ def _detect_grasps(args: argparse.Namespace) -> int:
     from fruitpack.grasping.offline import detect, read_frames, write_outputs
 
     try:
-        pose = None
-        if args.camera_pose is not None:
-            data = yaml.safe_load(args.camera_pose.read_text())
-            pose = np.asarray(data["T_world_optical"] if isinstance(data, dict) else data, float)
-        frames = read_frames(args.color, args.depth, args.camera_info, pose)
+        if args.bag is not None:
+            try:
+                from fruitpack_ros.bag_frames import read_bag_frames
+            except ImportError as err:
+                raise ValueError(f"reading a bag needs ROS ({err}): source env.sh after make setup") from None
+            frames = read_bag_frames(args.bag, args.frame)
+        else:
+            if args.color is None or args.depth is None or args.camera_info is None:
+                raise ValueError("give --color, --depth and --camera-info, or --bag")
+            pose = None
+            if args.camera_pose is not None:
+                data = yaml.safe_load(args.camera_pose.read_text())
+                pose = np.asarray(data["T_world_optical"] if isinstance(data, dict) else data, float)
+            frames = read_frames(args.color, args.depth, args.camera_info, pose)
         result = write_outputs(args.out, detect(frames, args.generator))
     except (ValueError, KeyError, OSError) as err:
         print(f"detect-grasps: {err}", file=sys.stderr)
@@ -141,9 +150,11 @@ def register(sub) -> None:
         "detect-grasps",
         help="grasps from recorded frames alone (colour, 16-bit depth in mm, camera_info), no sim or robot",
     )
-    p.add_argument("--color", type=Path, required=True, help="colour image (PNG)")
-    p.add_argument("--depth", type=Path, required=True, help="depth aligned to the colour, 16-bit PNG in mm")
-    p.add_argument("--camera-info", dest="camera_info", type=Path, required=True, help="camera_info YAML")
+    p.add_argument("--color", type=Path, default=None, help="colour image (PNG)")
+    p.add_argument("--depth", type=Path, default=None, help="depth aligned to the colour, 16-bit PNG in mm")
+    p.add_argument("--camera-info", dest="camera_info", type=Path, default=None, help="camera_info YAML")
+    p.add_argument("--bag", type=Path, default=None, help="instead of the files: a bag record:=true wrote")
+    p.add_argument("--frame", type=int, default=-1, help="with --bag: which complete frame of it (-1: the last)")
     p.add_argument(
         "--camera-pose",
         dest="camera_pose",

@@ -87,13 +87,16 @@ def detect(frames: Frames, generator: str | None = None) -> dict:
     [x, y, z, qw, qx, qy, qz], best first) and what is needed to draw them."""
     from fruitpack import _core
     from fruitpack.grasping.detection import detector_from_config
-    from fruitpack.vision.roi import work_region
+    from fruitpack.vision.roi import crate_box, project_box
     from fruitpack.vision.segmentation import instance_image, make_segmenter
 
     t0 = time.perf_counter()
     h, w = frames.depth.shape
     segmenter = make_segmenter("onnx")
-    region = work_region(frames.T_world_camera, frames.K, w, h)
+    # the crate's region wherever it shows (grasps come from there; the loop's segmentation node
+    # may look at the tray instead from a pose that sees both)
+    found_box = project_box(*crate_box(), frames.T_world_camera, frames.K, w, h)
+    region = None if found_box is None else found_box[0]
     found = [i for i in segmenter.segment(frames.bgr, region) if i.score >= 0.5]
     instances = instance_image(found, (h, w))
     points, _ = _core.CloudRegistration().process(frames.depth, frames.K)

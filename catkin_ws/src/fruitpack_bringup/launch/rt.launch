@@ -10,6 +10,8 @@
   <arg name="layout" default="random" doc="robot=sim: random, or walls (every fruit against a crate wall)"/>
   <arg name="viewer" default="false" doc="robot=sim: the MuJoCo viewer"/>
   <arg name="loop" default="true" doc="start the picking loop"/>
+  <arg name="record" default="false" doc="a rosbag of the camera, joint states, TF and the loop's decisions (record.launch)"/>
+  <arg name="bag_dir" default="" doc="with record: where the bags go (empty: ROS_HOME)"/>
   <arg name="attempts_path" default="" doc="the loop's attempts.jsonl (appended; a run resumes from it); empty: results/loop/attempts.jsonl"/>
   <arg name="max_placed" default="18"/>
   <arg name="max_consecutive_failures" default="" doc="> 0: the loop stops after this many failed attempts in a row (2: VGN's protocol; empty: fruitpack.yaml)"/>
@@ -69,6 +71,9 @@
     <include file="$(find fruitpack_grasping)/launch/grasping.launch">
       <arg name="scorer" value="true"/>
       <arg name="detector" value="false"/>
+    </include>
+    <include if="$(arg record)" file="$(find fruitpack_bringup)/launch/record.launch">
+      <arg name="bag_dir" value="$(arg bag_dir)"/>
     </include>
     <!-- Every node's /diagnostics aggregated on /diagnostics_agg (rosdiagnostic, rqt_robot_monitor
          read it): a node silent for 1.5 s is STALE; the nodes expected, gpu.launch adding its own. -->

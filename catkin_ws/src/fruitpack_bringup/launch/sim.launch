@@ -26,10 +26,14 @@
   <arg name="true_mount_offset" default="[0, 0, 0, 0, 0, 0]" doc="the simulated camera's true mount = nominal * this (x y z m, r p y rad)"/>
   <arg name="calibration_board" default="false" doc="the hand-eye calibration board on the table"/>
   <arg name="realism" default="nominal" doc="nominal, or field: the sim draws each scene's true cell (fruitpack_sim/config/realism.yaml)"/>
+  <arg name="record" default="false" doc="a rosbag of the camera, joint states, TF and the loop's decisions (record.launch)"/>
+  <arg name="bag_dir" default="" doc="with record: where the bags go (empty: ROS_HOME)"/>
   <arg name="ns" default="/" doc="the cell's namespace: every node, topic, service and parameter of the cell under it (TF and /use_sim_time stay global)"/>
   <include file="$(find fruitpack_bringup)/launch/rt.launch">
     <arg name="ns" value="$(arg ns)"/>
     <arg name="robot" value="sim"/>
+    <arg name="record" value="$(arg record)"/>
+    <arg name="bag_dir" value="$(arg bag_dir)"/>
     <arg name="fruit" value="$(arg fruit)"/>
     <arg name="count" value="$(arg count)"/>
     <arg name="seed" value="$(arg seed)"/>
