@@ -68,6 +68,23 @@ def _calibrate_handeye(args: argparse.Namespace) -> int:
     return 0
 
 
+def _print_targets(args: argparse.Namespace) -> int:
+    from fruitpack.calibration.targets import print_targets
+
+    try:
+        result = print_targets(args.out, args.dpi)
+    except (ValueError, OSError) as err:
+        print(f"print-targets: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for name, t in result["targets"].items():
+            print(f"{name}: {t['pdf']} ({t['width_mm']:.0f} x {t['height_mm']:.0f} mm; {t['place']})")
+        print(f"print the PDFs at 100 % (no fit to page); check the sizes with a ruler; {args.out / 'targets.json'}")
+    return 0
+
+
 def register(sub) -> None:
     p = sub.add_parser(
         "calibrate-handeye",
@@ -89,3 +106,10 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "calibration" / "hand_eye_calibration.yaml")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_calibrate_handeye)
+    p = sub.add_parser(
+        "print-targets", help="the calibration board and the tray markers at true scale (PDF, PNG), from workcell.yaml"
+    )
+    p.add_argument("--out", type=Path, required=True, help="folder for the PDFs, PNGs and targets.json")
+    p.add_argument("--dpi", type=int, default=300)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_print_targets)
