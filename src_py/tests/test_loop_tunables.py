@@ -53,3 +53,15 @@ def test_out_of_range_values_are_refused_naming_each(settings, values, named):
 def test_an_unknown_name_is_refused(settings):
     with pytest.raises(ValueError, match="not a loop tunable: grasp_force"):
         retuned(settings, {"grasp_force": 10.0}, *LIMITS)
+
+
+def test_step_mode_slows_every_motion_to_the_step_velocity_scaling():
+    from fruitpack.loop.settings import LoopSettings
+
+    plain = LoopSettings.from_config()
+    step = LoopSettings.from_config({"step_mode": True})
+    assert not plain.step_mode and step.step_mode
+    assert step.velocity_scaling == min(plain.velocity_scaling, 0.25)
+    assert LoopSettings.from_config({"step_mode": True, "velocity_scaling": 0.1}).velocity_scaling == 0.1
+    with pytest.raises(ValueError, match="step_velocity_scaling"):
+        LoopSettings.from_config({"step_mode": True, "step_velocity_scaling": 2.0})

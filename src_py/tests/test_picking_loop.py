@@ -808,3 +808,38 @@ def test_settings_retuned_during_a_cycle_apply_from_the_next_one():
     first_cycle = [i for i, c in enumerate(cell.calls) if c == ("view", "top")][0]
     assert len(cell.retuned_at) == 1 and cell.retuned_at[0] > first_cycle
     assert cell.calls[cell.retuned_at[0]][0] == "view"
+
+
+def test_in_step_mode_every_motion_waits_for_the_operators_go(tmp_path):
+    """A first pick on a new cell: the loop announces each motion and runs it only on step();
+    nothing else waits. One apple: its view, approach, close, dispose, open, return, and the view
+    of the next cycle, which finds nothing."""
+    import threading
+
+    notes = []
+    loop = make_loop(ScriptedCell(fruit=1), tmp_path / "attempts.jsonl", on_state=lambda s, n: notes.append((s, n)))
+    loop.set_step_mode(True)
+    done = []
+    worker = threading.Thread(target=lambda: done.append(loop.run()), daemon=True)
+    worker.start()
+    gone = 0
+    for _ in range(40):
+        time.sleep(0.05)
+        waiting = [s for s, n in notes if n == "step mode: waiting for the operator's go"]
+        if len(waiting) > gone:
+            gone += 1
+            loop.step()
+        if done:
+            break
+    worker.join(timeout=5)
+    assert done and done[0].placed == 1, notes
+    waited = [s for s, n in notes if n == "step mode: waiting for the operator's go"]
+    assert waited[:6] == [
+        State.GO_TO_VIEW,
+        State.EXECUTE_GRASP,
+        State.CLOSE,
+        State.EXECUTE_DISPOSE,
+        State.OPEN,
+        State.RETURN,
+    ]
+    assert State.SEGMENT not in waited and State.PLAN_GRASP not in waited

@@ -84,6 +84,14 @@ class PickingLoop:
     def stop(self):
         self.steps.stop()
 
+    def set_step_mode(self, on: bool) -> None:
+        """Step mode on: every motion waits for step() (any thread)."""
+        self.steps.step_mode = bool(on)
+
+    def step(self) -> None:
+        """In step mode: the next motion may run."""
+        self.steps.go()
+
     @property
     def state(self) -> State:
         return self.steps.state

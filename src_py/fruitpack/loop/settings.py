@@ -40,6 +40,7 @@ class LoopSettings:
     fuse_views: bool = False  # from a cycle's second view on, grasps come from its views merged (cloud_fusion)
     stop_force: float = 0.0  # N: the grasp approach and the descent into a cell stop on contact (0: unguarded)
     carried_acceleration: float = 0.0  # m/s^2: a retimed dispose's TCP bound (held_acceleration_limit; 0: none)
+    step_mode: bool = False  # every motion waits for the operator's go, at the step velocity scaling
     contact_back_off: float = 0.0  # m: an approach stopped on contact backs off this far before closing
     limits: dict[State, StepLimits] = field(default_factory=dict)
     velocity_scaling: float = 1.0  # (0, 1]: the operator's stretch of every trajectory in time
@@ -98,6 +99,12 @@ class LoopSettings:
         velocity_scaling = float(cfg.get("velocity_scaling", config["motion"]["velocity_scaling"]))
         if not 0.0 < velocity_scaling <= 1.0:
             raise ValueError(f"velocity_scaling must be in (0, 1], not {velocity_scaling:g}")
+        step_mode = bool(cfg.get("step_mode", False))
+        if step_mode:  # a first pick: slow as well as confirmed
+            step_scaling = float(cfg.get("step_velocity_scaling", velocity_scaling))
+            if not 0.0 < step_scaling <= 1.0:
+                raise ValueError(f"step_velocity_scaling must be in (0, 1], not {step_scaling:g}")
+            velocity_scaling = min(velocity_scaling, step_scaling)
         g = load_gripper_params()
         return LoopSettings(
             fruit=cfg["fruit"],
@@ -128,6 +135,7 @@ class LoopSettings:
             fuse_views=bool(cfg["fuse_views"]),
             stop_force=float(cfg["stop_force"]),
             carried_acceleration=held_acceleration_limit(cfg["fruit"], force),
+            step_mode=step_mode,
             contact_back_off=float(cfg["contact_back_off"]),
             view_position_tolerance=float(cfg["view_position_tolerance"]),
             view_angle_tolerance=float(cfg["view_angle_tolerance"]),

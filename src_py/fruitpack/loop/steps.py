@@ -94,10 +94,17 @@ class StepRecord:
     sim_s: dict[str, float] = field(default_factory=dict)
 
 
+# The states that move the arm or the fingers: in step mode each waits for the operator's go.
+MOTION_STATES = frozenset(
+    {State.GO_TO_VIEW, State.EXECUTE_GRASP, State.CLOSE, State.EXECUTE_DISPOSE, State.OPEN, State.RETURN, State.NUDGE}
+)
+
+
 class StepRunner:
     """Runs the loop's steps one at a time on a worker thread, so that a call that hangs is left
     behind at its timeout (the worker with it) and the loop goes on. pause() holds the next step;
-    stop() ends a wait for a dependency."""
+    stop() ends a wait for a dependency. In step mode (a first pick on a new cell) every motion
+    waits for go() first, announced as its state's note."""
 
     def __init__(
         self,
@@ -115,6 +122,8 @@ class StepRunner:
         self._pause = threading.Event()
         self._pause.set()  # set = running
         self._stop = threading.Event()
+        self.step_mode = False
+        self._go = threading.Event()
         self._pool = ThreadPoolExecutor(max_workers=1)
 
     def pause(self):
@@ -126,6 +135,11 @@ class StepRunner:
     def stop(self):
         self._stop.set()
         self._pause.set()
+        self._go.set()
+
+    def go(self):
+        """In step mode: let the next motion run (the one waiting, or the next to come)."""
+        self._go.set()
 
     @property
     def stopped(self) -> bool:
@@ -149,6 +163,12 @@ class StepRunner:
         reason is raised as StepFailed. A DependencyDown uses no retry: the step waits with
         backoff and runs again once the dependency answers (up to dependency_wait_s)."""
         self._pause.wait()
+        if self.step_mode and state in MOTION_STATES and not self._stop.is_set():
+            self.enter(state, "step mode: waiting for the operator's go")
+            self._go.wait()
+            self._go.clear()
+            if self._stop.is_set():
+                raise StepFailed(f"{state.value}: stopped before the motion (step mode)")
         wall0, sim0 = time.time(), self.sim_time()
         try:
             return self._try(state, fn, *args)

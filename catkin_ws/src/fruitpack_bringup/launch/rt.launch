@@ -27,6 +27,7 @@
   <arg name="camera_host" default="localhost" doc="robot=franka: the machine the camera is plugged into (the gpu machine)"/>
   <arg name="user" default="$(optenv USER)" doc="robot=franka: ssh user on camera_host"/>
   <arg name="env_loader" default="$(find fruitpack_bringup)/env_loader.sh" doc="robot=franka: env-loader on camera_host"/>
+  <arg name="step_mode" default="" doc="true: every motion of the loop waits for rosservice call fruitpack/loop/step, at loop.step_velocity_scaling (a first pick); empty: fruitpack.yaml"/>
   <arg name="velocity_scaling" default="" doc="(0, 1]: the loop's motions stretched in time (a first run on the Panda: 0.25); empty: fruitpack.yaml's motion.velocity_scaling"/>
   <arg name="controller" default="guarded" doc="robot=franka: guarded (fruitpack_control, brakes without commands) or plain"/>
   <!-- The controller's wall-clock watchdog: 10 ms on the real robot. The lockstep simulation
@@ -94,6 +95,7 @@
       <param name="fruit_present" value="$(arg count)"/>
       <param name="exit_when_done" value="$(arg exit_when_done)"/>
       <param if="$(eval velocity_scaling != '')" name="velocity_scaling" value="$(arg velocity_scaling)"/>
+      <param if="$(eval step_mode != '')" name="step_mode" value="$(arg step_mode)"/>
     </node>
   </group>
 </launch>

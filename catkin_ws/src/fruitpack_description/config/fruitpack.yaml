@@ -119,6 +119,9 @@ loop:
   max_nbv_views: 2             # views a cycle takes from next_best_view before only loop.views are left
   fuse_views: true             # from a cycle's second view on, the grasp detector sees the cycle's views merged
                                # (cloud_fusion), the target's points labelled from each view
+  step_mode: false             # a first pick on a new cell: every motion waits for the operator's go
+                               # (rosservice call /fruitpack/loop/step), at step_velocity_scaling
+  step_velocity_scaling: 0.25  # (0, 1]: the motions' speed in step mode (the smaller of it and velocity_scaling)
   max_nudges: 3                # no view gives a grasp: up to this many nudges a cycle (a fruit against a crate
                                # wall rolled off it by the closed fingers, fruitpack.loop.nudge) before the loop ends
   approach_retries: 2          # approaches that ended in a reflex or were blocked at one spot (within 2 cm)
