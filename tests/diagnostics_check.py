@@ -51,6 +51,14 @@ def main():
         [sys.executable, "-c", ROSDIAGNOSTIC], capture_output=True, text=True, timeout=30
     ).stdout.splitlines()
     nodes = {n: s.level for n, s in latest.items() if n.count("/") == 2}
+    # the workcell as rviz shows it (workcell_markers, latched)
+    from visualization_msgs.msg import MarkerArray
+
+    try:
+        shown = rospy.wait_for_message("/fruitpack/workcell_markers", MarkerArray, timeout=20.0)
+        workcell = sorted(m.text for m in shown.markers)
+    except rospy.ROSException:
+        workcell = None
     # The node dies at once (SIGKILL, as a crash): rosnode kill asks it to shut down, which a
     # node takes seconds over, and the death's moment would be unknown.
     uri = rosnode.get_api_uri(rosgraph.Master("/diagnostics_check"), "/" + victim)
@@ -69,6 +77,7 @@ def main():
                 "ok_after_s": ok_after,
                 "top_message": latest.get(ROOT).message if ROOT in latest else None,
                 "nodes": nodes,
+                "workcell_markers": workcell,
                 "listing": listing,
                 "victim": victim,
                 "down_after_s": down_after,

@@ -28,6 +28,7 @@ NODES = {
     "grid_detector",
     "next_best_view",
     "grasp_detector",
+    "workcell_markers",
 }
 
 
@@ -76,3 +77,9 @@ def test_every_node_reports_ok_through_rosdiagnostic(report):
 def test_a_killed_node_is_stale_or_in_error_within_two_seconds(report):
     assert report["down_level"] in (2, 3), report
     assert report["down_after_s"] <= 2.0, report
+
+
+def test_rviz_gets_the_workcell_from_the_pipelines_yaml(report):
+    from fruitpack.workcell import static_boxes
+
+    assert report["workcell_markers"] == sorted(name for name, _, _ in static_boxes()), report["workcell_markers"]

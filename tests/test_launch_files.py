@@ -20,6 +20,7 @@ RT = {
     "/collision_scoring",
     "/picking_loop",
     "/diagnostics_aggregator",
+    "/workcell_markers",
 }
 GPU = {"/segmentation", "/grid_detector", "/grasp_detector", "/next_best_view"}
 

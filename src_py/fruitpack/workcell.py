@@ -145,23 +145,24 @@ def view_pose(name: str, cfg: dict | None = None) -> np.ndarray:
     return T
 
 
-def static_boxes(keep_out: bool = False) -> list[tuple[str, np.ndarray, np.ndarray]]:
+def static_boxes(keep_out: bool = False, cfg: dict | None = None) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """The workcell's rigid furniture as (name, 4x4 pose of the box centre, half sizes), from
     the C++ core's one derivation (fruitpack::workcellBoxes), which the planner node uses too.
     keep_out: the crate walls grown by where the fixture may leave them (fruitpack::keepOutBoxes,
-    what the grasp filter keeps the gripper out of)."""
+    what the grasp filter keeps the gripper out of). cfg: a workcell.yaml mapping (a node's from
+    the parameter server); default the file's."""
     from fruitpack import _core
 
-    g = workcell_geometry()
+    g = workcell_geometry(cfg)
     boxes = _core.keep_out_boxes(g) if keep_out else _core.workcell_boxes(g)
     return [(name, np.array(pose), np.array(half)) for name, pose, half in boxes]
 
 
-def workcell_geometry():
-    """workcell.yaml as the C++ core's WorkcellGeometry."""
+def workcell_geometry(cfg: dict | None = None):
+    """workcell.yaml (or the mapping `cfg`) as the C++ core's WorkcellGeometry."""
     from fruitpack import _core
 
-    wc = load_workcell()
+    wc = cfg or load_workcell()
     g = _core.WorkcellGeometry()
     g.table_center, g.table_size = wc["table"]["center"], wc["table"]["size"]
     c = wc["crate"]

@@ -73,6 +73,8 @@
       <arg name="scorer" value="true"/>
       <arg name="detector" value="false"/>
     </include>
+    <!-- rviz's workcell (table, crate, tray) from the workcell.yaml the pipeline uses -->
+    <node pkg="fruitpack_bringup" type="workcell_markers" name="workcell_markers" output="log"/>
     <include if="$(arg record)" file="$(find fruitpack_bringup)/launch/record.launch">
       <arg name="bag_dir" value="$(arg bag_dir)"/>
     </include>
@@ -80,7 +82,7 @@
          read it): a node silent for 1.5 s is STALE; the nodes expected, gpu.launch adding its own. -->
     <node pkg="fruitpack_bringup" type="diagnostics_aggregator" name="diagnostics_aggregator" output="screen"
           respawn="true" respawn_delay="1">
-      <rosparam param="expected/rt">[planner, controller, cloud_registration, cloud_fusion, collision_scoring]</rosparam>
+      <rosparam param="expected/rt">[planner, controller, cloud_registration, cloud_fusion, collision_scoring, workcell_markers]</rosparam>
       <rosparam if="$(eval robot == 'sim')" param="expected/sim">[fruitpack_sim]</rosparam>
       <rosparam if="$(arg loop)" param="expected/loop">[picking_loop]</rosparam>
     </node>
