@@ -24,7 +24,7 @@ STUB_LAUNCHES = {
 
 
 def _stub_packages(root):
-    for name in ("franka_control", "realsense2_camera", "controller_manager", "velocity_controllers"):
+    for name in ("franka_control", "franka_gripper", "realsense2_camera", "controller_manager", "velocity_controllers"):
         pkg = root / name
         (pkg / "launch").mkdir(parents=True)
         (pkg / "package.xml").write_text(
@@ -46,6 +46,9 @@ def test_missing_drivers_are_named_with_their_source():
     missing = {m["package"]: m["from"] for m in json.loads(out.stdout.strip().splitlines()[-1])["missing"]}
     assert {"franka_control", "realsense2_camera", "controller_manager"} <= set(missing), missing
     assert "franka_ros" in missing["franka_control"] and "realsense" in missing["realsense2_camera"]
+    # the Debian 12 route, with the versions a Panda and an L515 need
+    assert "libfranka 0.9.2" in missing["franka_control"] and "librealsense 2.50.0" in missing["realsense2_camera"]
+    assert "franka_gripper" in missing  # declared by fruitpack_hardware's package.xml
     assert "Traceback" not in out.stderr
 
 
@@ -70,7 +73,7 @@ def test_with_the_drivers_present_hw_launch_passes_roslaunchs_check(tmp_path):
     # each on its machine, with franka_state_controller at 1 kHz for fruitpack's controller
     import rospkg
 
-    path = os.path.join(rospkg.RosPack().get_path("fruitpack_bringup"), "launch", "hw.launch")
+    path = os.path.join(rospkg.RosPack().get_path("fruitpack_hardware"), "launch", "hw.launch")
     os.environ["ROS_PACKAGE_PATH"] = env["ROS_PACKAGE_PATH"]
     try:
         cfg = roslaunch_config.load_config_default(

@@ -51,8 +51,8 @@
       </include>
     </group>
     <group if="$(eval robot == 'franka')">
-      <!-- franka_ros, fruitpack_control and realsense2_camera: hw.launch (docs/hardware.md). -->
-      <include file="$(find fruitpack_bringup)/launch/hw.launch">
+      <!-- franka_ros, fruitpack_control and realsense2_camera: fruitpack_hardware's hw.launch (docs/hardware.md). -->
+      <include file="$(find fruitpack_hardware)/launch/hw.launch">
         <arg name="robot_ip" value="$(arg robot_ip)"/>
         <arg name="rt_host" value="$(arg rt_host)"/>
         <arg name="gpu_host" value="$(arg camera_host)"/>

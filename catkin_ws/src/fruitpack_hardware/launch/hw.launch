@@ -2,8 +2,9 @@
   <!-- The real drivers on the lab's two machines (docs/hardware.md): on rt_host franka_control
        (FCI at robot_ip) with franka_gripper and the velocity controller named
        joint_velocity_controller; on gpu_host realsense2_camera with depth aligned to colour.
-       rt.launch robot:=franka includes it. Check it with `fruitpack check-hw-launch`, which
-       names the missing driver packages before roslaunch's own check runs. -->
+       rt.launch robot:=franka includes it. This package declares the drivers it needs (package.xml);
+       `fruitpack check-hw-launch` names the missing ones before roslaunch's own check runs, and
+       setup/install-drivers-debian12.sh builds them on Debian 12. -->
   <arg name="robot_ip" doc="the Panda's FCI address (the control box's, e.g. 172.16.0.2)"/>
   <arg name="rt_host" default="localhost" doc="the real-time machine (franka_control, fruitpack's controller, the master)"/>
   <arg name="gpu_host" default="localhost" doc="the machine the camera's USB cable is plugged into"/>
