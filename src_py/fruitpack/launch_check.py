@@ -28,7 +28,9 @@ def driver_versions() -> dict[str, str]:
 def sources() -> dict[str, str]:
     """Where each driver package comes from on Debian 12, which packages none of them."""
     v = driver_versions()
-    franka = f"from franka_ros {v['franka_ros']} with libfranka {v['libfranka']} (the Panda's last), built by {INSTALLER}"
+    franka = (
+        f"from franka_ros {v['franka_ros']} with libfranka {v['libfranka']} (the Panda's last), built by {INSTALLER}"
+    )
     return {
         "franka_control": franka,
         "franka_gripper": franka,
