@@ -33,7 +33,7 @@ for ((s = 0; s < 60; s++)); do
   [ -z "$uri" ] || break
 done
 [ -n "$uri" ] || { echo "the demo's master did not show up" >&2; exit 1; }
-ROS_MASTER_URI="$uri" rosrun rviz rviz -d "$ROOT/rviz/fruitpack.rviz" __name:=rviz_screenshot >/dev/null 2>&1 &
+ROS_MASTER_URI="$uri" rosrun rviz rviz -d "$ROOT/catkin_ws/src/fruitpack_bringup/rviz/fruitpack.rviz" __name:=rviz_screenshot >/dev/null 2>&1 &
 rviz_pid=$!
 for ((s = 0; s < WAIT; s += 10)); do
   sleep 10
