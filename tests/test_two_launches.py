@@ -1,7 +1,7 @@
 """rt.launch and gpu.launch started as two roslaunch processes against one master (the rt
 machine's), as on the lab's two machines, both pushed into one namespace (`ns:=`): the loop
 completes a pick, and while it runs every topic and service of the graph lies in the cell's
-namespace but the global ones (TF, the sim's clock, rosout)."""
+namespace but the global ones (TF, the sim's clock, rosout, diagnostics)."""
 
 import json
 import os
@@ -18,7 +18,9 @@ import rosgraph  # noqa: E402
 
 LIMIT_S = 480.0
 NS = "cell_a"
-GLOBAL = {"/tf", "/tf_static", "/clock", "/rosout", "/rosout_agg"}  # names no cell owns
+# names no cell owns (the diagnostics topics are global by ROS's convention, as /rosout is)
+GLOBAL = {"/tf", "/tf_static", "/clock", "/rosout", "/rosout_agg", "/diagnostics", "/diagnostics_agg"}
+GLOBAL |= {"/diagnostics_toplevel_state"}
 GLOBAL_PREFIX = "/rosout/"  # the master's rosout node's own services
 
 

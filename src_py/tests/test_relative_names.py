@@ -9,8 +9,10 @@ import re
 from fruitpack import paths
 
 SRC = paths.REPO_ROOT / "catkin_ws" / "src"
-# Names every cell shares, or that are not ROS names.
-GLOBAL = ("/clock", "/use_sim_time", "/tf", "/tf_static", "/sys/", "/fruitpack_cli", "/fruitpack_probe")
+# Names every cell shares, or that are not ROS names. The diagnostics topics are global by ROS's
+# convention, as /rosout is: diagnostic_updater publishes /diagnostics, rosdiagnostic reads
+# /diagnostics_agg; each cell's statuses stay apart by their node names (with the namespace).
+GLOBAL = ("/clock", "/use_sim_time", "/tf", "/tf_static", "/sys/", "/fruitpack_cli", "/fruitpack_probe", "/diagnostics")
 LITERAL = re.compile(r"""(["'])(/[A-Za-z][^"']*)\1""")
 
 
