@@ -29,6 +29,7 @@ EXAMPLES = {
     "gen-grasp-data": "fruitpack gen-grasp-data --scenes 560 --out build/grasp-data",
     "report": "fruitpack report results/loop --fruit-present 15",
     "print-targets": "fruitpack print-targets --out results/targets",
+    "measure-workcell": "fruitpack measure-workcell --tray --touch 4 --write",
     "detect-grasps": "fruitpack detect-grasps --color snap/colour.png --depth snap/depth.png "
     "--camera-info snap/camera_info.yaml --camera-pose snap/camera_pose.yaml --out snap/grasps",
     "train-grasp": "fruitpack train-grasp",

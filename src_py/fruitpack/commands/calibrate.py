@@ -85,6 +85,77 @@ def _print_targets(args: argparse.Namespace) -> int:
     return 0
 
 
+def _corner(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"a corner is x,y in metres (got '{text}')") from err
+    return x, y
+
+
+def _measure_workcell(args: argparse.Namespace) -> int:
+    """The crate (touched or given corners) and the tray (its cells through the grid detector),
+    fitted, checked, printed, and written into the workcell YAML with --write."""
+    import numpy as np
+    import yaml
+
+    from fruitpack.calibration import workcell_measure as wm
+
+    yaml_path = args.yaml
+    try:
+        cfg = yaml.safe_load(paths.require(yaml_path).read_text())
+        result, crate_fit, tray_fit = {"yaml": str(yaml_path), "written": False}, None, None
+        if args.crate_corners or args.touch:
+            if args.touch:
+                ros = _ros_calibration()
+                say = lambda k: print(
+                    f"corner {k + 1} of {args.touch} ({'-+'[wm.CRATE_CORNERS[k][0] > 0]}x "
+                    f"{'-+'[wm.CRATE_CORNERS[k][1] > 0]}y): the closed fingertips on the crate's inner corner, "
+                    "then Enter",
+                    file=sys.stderr,
+                    flush=True,
+                )
+                corners = [p[:2] for p in ros.tcp_positions_on_enter(args.touch, say, timeout=args.timeout)]
+            else:
+                corners = args.crate_corners
+            crate_fit = wm.crate_from_corners(np.array(corners), cfg)
+            result["crate"] = crate_fit.as_dict()
+            limit = float(cfg["crate"]["placement_tolerance"]["yaw_deg"])
+            if abs(np.degrees(crate_fit.yaw)) > limit:
+                raise ValueError(
+                    f"the crate stands {np.degrees(crate_fit.yaw):.2f} deg turned (the fixture allows {limit:g}): "
+                    "re-seat it in its fixture; workcell.yaml keeps no crate yaw"
+                )
+        if args.tray:
+            from fruitpack.config import load_config
+            from fruitpack.workcell import view_pose
+
+            ros = _ros_calibration()
+            view = load_config()["loop"]["grid_view"]
+            tray_fit = wm.tray_from_cells(ros.grid_cells_through_ros(view, view_pose(view), args.timeout), cfg)
+            result["tray"] = tray_fit.as_dict()
+        if crate_fit is None and tray_fit is None:
+            raise ValueError("nothing to measure: --tray, --touch N or --crate-corners")
+        if args.write:
+            wm.write_poses(yaml_path, crate_fit, tray_fit)
+            result["written"] = True
+    except (ValueError, RuntimeError, TimeoutError, OSError) as err:
+        print(f"measure-workcell: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for name in ("crate", "tray"):
+            if name in result:
+                r = result[name]
+                print(
+                    f"{name}: centre {r['center']}, yaw {r['yaw_deg']:+.2f} deg, {r['points']} points, "
+                    f"worst {r['max_residual_mm']:.1f} mm from the fit"
+                )
+        print(f"wrote {yaml_path}" if result["written"] else "not written (--write)")
+    return 0
+
+
 def register(sub) -> None:
     p = sub.add_parser(
         "calibrate-handeye",
@@ -113,3 +184,23 @@ def register(sub) -> None:
     p.add_argument("--dpi", type=int, default=300)
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_print_targets)
+    p = sub.add_parser(
+        "measure-workcell",
+        help="the crate's and the tray's true poses (touched corners; the tray's cells) into workcell.yaml",
+    )
+    p.add_argument("--tray", action="store_true", help="ROS: the tray from its cells, seen from the grid view")
+    p.add_argument(
+        "--touch", type=int, choices=[3, 4], help="ROS: the crate from 3 or 4 inner corners touched with the TCP"
+    )
+    p.add_argument(
+        "--crate-corners",
+        type=_corner,
+        nargs="+",
+        metavar="X,Y",
+        help="the crate from its inner corners measured otherwise, world metres, in the order -x-y +x-y +x+y -x+y",
+    )
+    p.add_argument("--yaml", type=Path, default=paths.DESCRIPTION_CONFIG / "workcell.yaml", help="the file to update")
+    p.add_argument("--write", action="store_true", help="write the measured poses (else only print them)")
+    p.add_argument("--timeout", type=float, default=60.0, help="ROS: seconds to wait for each step")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_measure_workcell)

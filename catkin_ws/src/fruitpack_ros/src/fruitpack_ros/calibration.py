@@ -69,12 +69,12 @@ def _why(seen: dict) -> str:
     )
 
 
-def verify_grid_through_ros(view: str, T_view: np.ndarray, timeout: float = 60.0) -> dict:
+def grid_cells_through_ros(view: str, T_view: np.ndarray, timeout: float = 60.0) -> list[np.ndarray]:
     """On a running pipeline (planner, controller, grid detector): move the camera to `T_view`
-    (world, the loop's grid view `view`), then compare /grid_generator/free_cells_world, from a
-    frame taken after the motion, with the tray (an empty tray: every fruit cell is free)."""
+    (world, the loop's grid view `view`), then the free cells of /grid_generator/free_cells_world
+    (4x4 poses, world) from a frame taken after the motion."""
     wait_for_launch("fruitpack/plan_trajectory", timeout)
-    rospy.init_node("verify_calibration", anonymous=True, disable_signals=True)
+    rospy.init_node("workcell_check", anonymous=True, disable_signals=True)
     execute = actionlib.SimpleActionClient("fruitpack/execute_plan", ExecutePlanAction)
     if not execute.wait_for_server(rospy.Duration(timeout)):
         raise TimeoutError("no /fruitpack/execute_plan action server within the timeout")
@@ -106,6 +106,31 @@ def verify_grid_through_ros(view: str, T_view: np.ndarray, timeout: float = 60.0
                 raise TimeoutError(f"no grid seen after the motion to the tray view ({_why(seen)})")
     finally:
         status_sub.unregister()
-    out = cell_errors([pose_matrix(p) for p in msg.poses])
+    return [pose_matrix(p) for p in msg.poses]
+
+
+def verify_grid_through_ros(view: str, T_view: np.ndarray, timeout: float = 60.0) -> dict:
+    """The grid seen from the loop's grid view (an empty tray: every fruit cell is free) against
+    the tray of workcell.yaml: mm and degrees per cell."""
+    out = cell_errors(grid_cells_through_ros(view, T_view, timeout))
     out["view"] = view
     return out
+
+
+def tcp_positions_on_enter(
+    count: int, prompt, world_frame: str = "world", tcp_frame: str = "panda_hand_tcp", read=input, timeout: float = 10.0
+) -> list[np.ndarray]:
+    """The TCP's position in world (TF) each time the operator presses Enter, `count` times:
+    for touching the crate's corners with the arm in guiding mode."""
+    import tf2_ros
+
+    rospy.init_node("workcell_touch", anonymous=True, disable_signals=True)
+    buffer = tf2_ros.Buffer()
+    tf2_ros.TransformListener(buffer)
+    points = []
+    for k in range(count):
+        prompt(k)
+        read()
+        t = buffer.lookup_transform(world_frame, tcp_frame, rospy.Time(0), rospy.Duration(timeout)).transform
+        points.append(np.array([t.translation.x, t.translation.y, t.translation.z]))
+    return points
