@@ -101,7 +101,7 @@ def check(controller: str = "guarded", robot_ip: str = "172.16.0.2") -> dict:
     args = [f"robot_ip:={robot_ip}", f"controller:={controller}"]
     for flag in ("--files", "--nodes"):
         out = subprocess.run(
-            ["roslaunch", flag, "fruitpack_bringup", "hw.launch", *args], capture_output=True, text=True, timeout=120
+            ["roslaunch", flag, "fruitpack_hardware", "hw.launch", *args], capture_output=True, text=True, timeout=120
         )
         if out.returncode != 0:
             raise RuntimeError(f"roslaunch {flag} hw.launch failed: {out.stderr.strip()[-2000:]}")

@@ -1,3 +1,5 @@
+import pytest
+
 from fruitpack.loop.caption import caption_position, state_caption
 
 
@@ -16,6 +18,6 @@ def test_a_long_note_is_cut_with_an_ellipsis_and_a_bare_state_stays_one_line():
     assert state_caption("DONE") == "DONE" and state_caption("") == "?"
 
 
-def test_the_caption_floats_above_the_crates_far_edge():
-    p = caption_position([0.5, 0.0, 0.1], [0.4, 0.3, 0.2], height=0.25)
-    assert p.tolist() == [0.5, 0.15, 0.35]
+def test_the_caption_floats_above_the_crates_edge_away_from_the_tray():
+    p = caption_position([0.5, 0.0], [0.4, 0.3, 0.1], height=0.25)  # workcell.yaml's crate keys
+    assert p == pytest.approx([0.5, -0.15, 0.35])

@@ -14,7 +14,7 @@ install(DIRECTORY rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
-  # hw.launch (and rt.launch's franka branch, which includes it) needs franka_ros, ros_control
+  # fruitpack_hardware's hw.launch (rt.launch's franka branch includes it) needs franka_ros, ros_control
   # and realsense2_camera, which only a lab's machines have: the file checks run with the
   # defaults (robot:=sim), and tests/test_hw_launch.py checks hw.launch against stand-ins.
   foreach(launch_file sim.launch rt.launch gpu.launch two_machines.launch robot.launch calibration.launch record.launch)

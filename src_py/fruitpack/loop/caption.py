@@ -22,7 +22,8 @@ def state_caption(line: str, width: int = WIDTH, max_lines: int = MAX_LINES) -> 
     return "\n".join(lines)
 
 
-def caption_position(crate_center, crate_inner_size, height: float = 0.25) -> np.ndarray:
-    """Where the caption floats: above the crate's far edge (+y), clear of the arm's usual views."""
-    c, size = np.asarray(crate_center, float), np.asarray(crate_inner_size, float)
-    return c + np.array([0.0, size[1] / 2.0, height])
+def caption_position(crate_center_xy, crate_inner_size, height: float = 0.25) -> np.ndarray:
+    """Where the caption floats: `height` above the rim of the crate's edge away from the tray (-y), clear of
+    the arm's usual views (workcell.yaml's crate: centre x y, inner size x y z; it stands on z = 0)."""
+    (x, y), size = np.asarray(crate_center_xy, float)[:2], np.asarray(crate_inner_size, float)
+    return np.array([x, y - size[1] / 2.0, size[2] + height])
