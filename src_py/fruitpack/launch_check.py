@@ -17,7 +17,7 @@ INSTALLER = "setup/install-drivers-debian12.sh"
 def driver_versions() -> dict[str, str]:
     """The versions the installer pins (its NAME_TAG= lines, the one place they are written),
     e.g. {"libfranka": "0.9.2", "franka_ros": "0.10.1", "realsense-ros": "2.3.2"}."""
-    from .paths import REPO_ROOT, require
+    from fruitpack.paths import REPO_ROOT, require
 
     text = require(REPO_ROOT / INSTALLER).read_text()
     names = {"LIBFRANKA": "libfranka", "FRANKA_ROS": "franka_ros", "LIBREALSENSE": "librealsense"}
