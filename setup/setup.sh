@@ -25,7 +25,7 @@ case "$ROLE" in
 esac
 [ "${FRUITPACK_TEST:-0}" = "1" ] && extras="$extras,test"
 
-say() { printf '[setup] %s\n' "$*" >&2; }
+say() { printf '[setup %ds] %s\n' "$SECONDS" "$*" >&2; }  # seconds since setup began
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 
 # 1. Debian packages from the one list file.

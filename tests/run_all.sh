@@ -7,7 +7,7 @@ RESULTS="$ROOT/build/test-results"
 # shellcheck disable=SC1091
 source "$ROOT/tests/test_env.sh"
 
-section() { printf '\n=== %s ===\n' "$*"; }
+section() { printf '\n=== %s (at %d s) ===\n' "$*" "$SECONDS"; }  # seconds since the tests began
 
 section "style: ruff check, ruff format --check, clang-format"
 # One JUnit case per check; what each reports is printed here.
