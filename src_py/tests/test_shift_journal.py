@@ -1,0 +1,73 @@
+"""A killed shift resumes from its journal (fruitpack.experiments.shift_journal) losing and
+doubling nothing."""
+
+import pytest
+
+from fruitpack.experiments.shift_journal import ShiftJournal
+
+
+def two_trays(j: ShiftJournal):
+    j.write("batch", fruit_ids=list(range(15)), seed=100000)
+    j.write("tray_start", tray=0, snapshot="tray_000.json")
+    j.write("tray_done", tray=0, placed=list(range(11)), elsewhere=[11])
+    j.write("tray_start", tray=1, snapshot="tray_001.json")
+
+
+def test_a_shift_killed_mid_tray_restarts_that_tray_from_its_snapshot(tmp_path):
+    j = ShiftJournal(tmp_path / "shift.jsonl")
+    two_trays(j)
+    j.write("batch", fruit_ids=list(range(100, 115)), seed=100001)  # a refill in tray 1's partial run
+    with open(j.path, "a") as f:
+        f.write('{"event": "tray_done", "tray": 1, "placed": [12, 13')  # the kill, mid-line
+    s = j.state()
+    assert (s.next_tray, s.restart_from, s.superseded) == (1, "tray_001.json", [1])
+    assert [e["event"] for e in s.events] == ["batch", "tray_start", "tray_done"]
+    assert j.ledger().counts() == {"fruit_in": 15, "tray": 11, "reject": 0, "crate": 0, "elsewhere": 1}
+
+    # The resumed run: tray 1 again from its snapshot, the same refill, the end of the shift.
+    assert j.repair() and not j.repair()  # the cut line goes before the resumed run appends
+    j.write("tray_start", tray=1, snapshot="tray_001.json")
+    j.write("batch", fruit_ids=list(range(100, 115)), seed=100001)
+    j.write("tray_done", tray=1, placed=[12, 13, 14, *range(100, 108)], elsewhere=[])
+    j.write("shift_done", locations={str(f): "crate" for f in range(108, 115)})
+    s = j.state()
+    assert s.finished and s.next_tray == 2 and [d["tray"] for d in s.trays_done] == [0, 1]
+    ledger = j.ledger()
+    assert ledger.counts() == {"fruit_in": 30, "tray": 22, "reject": 0, "crate": 7, "elsewhere": 1}
+    assert ledger.balanced()
+
+
+def test_a_tray_done_twice_or_without_its_start_is_refused(tmp_path):
+    j = ShiftJournal(tmp_path / "shift.jsonl")
+    two_trays(j)
+    j.write("tray_done", tray=1, placed=[12], elsewhere=[])
+    j.write("tray_done", tray=1, placed=[13], elsewhere=[])
+    with pytest.raises(ValueError, match="tray 1 done without its start"):
+        j.state()
+    k = ShiftJournal(tmp_path / "other.jsonl")
+    two_trays(k)
+    k.write("tray_done", tray=1, placed=[12], elsewhere=[])
+    k.write("tray_start", tray=1, snapshot="again.json")
+    k.write("tray_done", tray=1, placed=[13], elsewhere=[])
+    with pytest.raises(ValueError, match="tray 1 done twice"):
+        k.state()
+
+
+def test_a_fruit_placed_on_two_trays_is_refused(tmp_path):
+    j = ShiftJournal(tmp_path / "shift.jsonl")
+    two_trays(j)
+    j.write("tray_done", tray=1, placed=[10, 12], elsewhere=[])  # 10 left on tray 0
+    with pytest.raises(ValueError, match="fruit 10 already ended in tray"):
+        j.ledger()
+
+
+def test_a_broken_line_before_the_last_is_an_error_and_unknown_events_are_refused(tmp_path):
+    j = ShiftJournal(tmp_path / "shift.jsonl")
+    with pytest.raises(ValueError, match="unknown shift event"):
+        j.write("tray_swapped", tray=0)
+    j.write("batch", fruit_ids=[1], seed=0)
+    with open(j.path, "a") as f:
+        f.write("not json\n")
+    j.write("tray_start", tray=0, snapshot=None)
+    with pytest.raises(ValueError, match="line 2 is not JSON"):
+        j.read()
