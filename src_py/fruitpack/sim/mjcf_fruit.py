@@ -53,7 +53,7 @@ def _field_fruit_geoms(root: ET.Element, body: ET.Element, f: FruitSpec, common:
 
 
 def fruit_body(root: ET.Element, worldbody: ET.Element, f: FruitSpec, cell=None):
-    pos, quat = (f.drop_pos, f.drop_quat) if cell is None else cell.true_drop(f.drop_pos, f.drop_quat)
+    pos, quat = (f.drop_pos, f.drop_quat) if cell is None or f.at_rest else cell.true_drop(f.drop_pos, f.drop_quat)
     body = ET.SubElement(worldbody, "body", name=f"fruit{f.id}", pos=attr(pos), quat=attr(quat))
     # A little angular damping stands for the fruit's material losses: without it a lone
     # ellipsoid rocks on the floor for many seconds.

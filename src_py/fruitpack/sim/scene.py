@@ -28,6 +28,9 @@ class FruitSpec:
     drop_quat: list[float]  # w x y z
     pad_friction: float = 0.0  # skin on the finger pads (fruit.yaml pad_friction)
     shape: dict | None = None  # field profile: the irregular shape's parameters (sim.fruit_shapes)
+    # drop_pos and drop_quat are the fruit's true world pose, where it lay when its scene was
+    # continued (sim.continuation): the field profile does not move it with the crate again.
+    at_rest: bool = False
 
     @property
     def bounding_radius(self) -> float:

@@ -25,13 +25,17 @@ class SimWorld:
         ideal_depth: bool = False,
         robot: str = "arm",
         calibration_board: bool = False,
+        cell: CellDraw | None | str = "draw",
     ):
         """robot: `arm` (the Panda) or `free_hand` (its hand alone as a mocap body);
         calibration_board: the hand-eye calibration board lies on the table. A scene of the
-        field profile (scene.realism) gets its true cell drawn (sim.realism.CellDraw)."""
+        field profile (scene.realism) gets its true cell drawn (sim.realism.CellDraw) unless
+        `cell` gives it (a continued scene keeps its cell, sim.continuation)."""
         self.scene = scene
         self.robot_kind = robot
-        self.cell: CellDraw | None = cell_for(scene.realism, scene.fruit, scene.count, scene.seed)
+        self.cell: CellDraw | None = (
+            cell_for(scene.realism, scene.fruit, scene.count, scene.seed) if isinstance(cell, str) else cell
+        )
         # World transform from the nominal crate to the true one (identity when nominal).
         self.crate_transform = np.eye(4) if self.cell is None else self.cell.crate_transform()
         xml, assets = build_mjcf(

@@ -1,0 +1,90 @@
+"""A scene continued for a shift (issue 32): the tray swapped for an empty one set down a little
+elsewhere, the crate refilled with a new batch, everything else where it lay.
+
+The continued scene keeps the running scene's cell (camera mount, crate, encoders, light) and
+its fruit's instances (size, mass, friction, shape) at their true poses (`at_rest`); fruit on
+a swapped tray leave with it. A refill's fruit are a new seeded scene's, with ids of their own,
+dropped from above whatever already lies in the crate."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from fruitpack.sim.realism import CellDraw, field_rng, load_realism
+from fruitpack.sim.scene import FruitSpec, SceneSpec, sample_scene
+from fruitpack.workcell import crate
+
+BATCH_ID_STRIDE = 1000  # a refill's fruit ids: batch * stride + i, unique over a shift of < 1000 fruit a batch
+DROP_CLEARANCE = 0.01  # m: a refill's lowest fruit starts this far above the highest one left
+
+
+def swap_offset(fruit: str, count: int, seed: int, tray_index: int) -> np.ndarray:
+    """(dx, dy, dyaw rad) of tray `tray_index` of a shift from workcell.yaml's pose: set down by
+    hand against the end stops, within the field profile's tray tolerance (realism.yaml), from a
+    stream of its own per tray."""
+    cfg = load_realism()["tray"]
+    rng = field_rng(f"tray_swap_{tray_index}", fruit, count, seed)
+    d = cfg["translation_max"]
+    return np.array([*rng.uniform(-d, d, 2), np.radians(rng.uniform(-cfg["yaw_max_deg"], cfg["yaw_max_deg"]))])
+
+
+def continued_scene(
+    scene: SceneSpec,
+    cell: CellDraw | None,
+    truth: list,
+    *,
+    tray_offset: np.ndarray | None = None,
+    batch: SceneSpec | None = None,
+    batch_index: int = 0,
+) -> tuple[SceneSpec, CellDraw | None]:
+    """The scene to build after a swap (`tray_offset`: the new tray's offset from workcell.yaml)
+    and/or a refill (`batch`, numbered `batch_index` >= 1), from the running scene, its cell and
+    its truth (sim.runner_records.FruitTruth, in scene order). A fruit in the gripper refuses the
+    change: a tray is swapped and a crate refilled with the hand empty."""
+    if any(t.location == "gripper" for t in truth):
+        raise ValueError("a fruit is in the gripper: swap the tray or refill the crate with the hand empty")
+    if batch is not None and batch_index < 1:
+        raise ValueError("a refill's batch_index starts at 1 (batch 0 is the first fill)")
+    kept: list[FruitSpec] = []
+    for f, t in zip(scene.fruits, truth, strict=True):
+        if tray_offset is not None and t.location == "tray":
+            continue  # it leaves with the tray
+        pos = [float(v) for v in t.position]
+        quat = [float(v) for v in t.quat_wxyz]
+        kept.append(dataclasses.replace(f, drop_pos=pos, drop_quat=quat, at_rest=True))
+    new_cell = cell
+    if tray_offset is not None and cell is not None:
+        new_cell = dataclasses.replace(cell, tray_offset=np.asarray(tray_offset, float))
+    elif tray_offset is not None and np.any(np.asarray(tray_offset) != 0):
+        # The nominal world is workcell.yaml's exactly: its new tray goes where the old one was.
+        raise ValueError("a nominal scene's tray is swapped in place (offset 0); a moved tray needs realism field")
+    fruits = list(kept)
+    if batch is not None:
+        top = max((f.drop_pos[2] + f.half_extent[2] for f in kept if _in_crate(f, cell)), default=None)
+        floor = min(f.drop_pos[2] - f.half_extent[2] for f in batch.fruits) if batch.fruits else 0.0
+        lift = 0.0 if top is None else max(0.0, top + DROP_CLEARANCE - floor)
+        taken = {f.id for f in kept}
+        for i, f in enumerate(batch.fruits):
+            fid = batch_index * BATCH_ID_STRIDE + i
+            if fid in taken:
+                raise ValueError(f"fruit id {fid} of batch {batch_index} is taken")
+            p = list(f.drop_pos)
+            p[2] += lift
+            fruits.append(dataclasses.replace(f, id=fid, drop_pos=p))
+    out = dataclasses.replace(scene, fruits=fruits, count=len(fruits))
+    return out, new_cell
+
+
+def refill_batch(scene: SceneSpec, count: int, batch_index: int) -> SceneSpec:
+    """Batch `batch_index` of a shift that started with `scene`: the scene sampler's fruit of
+    seed scene.seed + batch_index (a refill is a scene of its own, reproducible per seed)."""
+    return sample_scene(scene.fruit, count, scene.seed + batch_index, scene.layout, scene.realism)
+
+
+def _in_crate(f: FruitSpec, cell: CellDraw | None) -> bool:
+    T = np.eye(4) if cell is None else cell.crate_transform()
+    p = np.linalg.inv(T) @ np.append(np.asarray(f.drop_pos, float), 1.0)
+    lo, hi = crate().inner_bounds()
+    return bool(np.all(p[:2] >= lo[:2]) and np.all(p[:2] <= hi[:2]))

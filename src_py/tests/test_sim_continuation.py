@@ -1,0 +1,90 @@
+"""A shift's scene changes in MuJoCo (fruitpack.sim.continuation through SimRunner): a swapped
+tray lands within the field profile's tolerance with its fruit gone, a refill drops a new
+batch into the crate on top of what lies there, and the fruit left stay where they lay."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from fruitpack.sim.continuation import BATCH_ID_STRIDE, continued_scene, swap_offset
+from fruitpack.sim.realism import load_realism
+from fruitpack.sim.runner import SimRunner
+from fruitpack.sim.runner_records import FruitTruth
+
+
+def put_on_tray(runner: SimRunner, index: int, cell: tuple[int, int]) -> None:
+    """Fruit `index` set down in a tray cell, as a placement would leave it."""
+    w = runner.world
+    body = w.fruit_body_ids[index]
+    adr = w.model.jnt_qposadr[w.model.body_jntadr[body]]
+    dof = w.model.jnt_dofadr[w.model.body_jntadr[body]]
+    t = w.cell.true_tray()
+    p = t.cell_center_world(*cell)
+    w.data.qpos[adr : adr + 7] = [p[0], p[1], p[2] + 0.045, 1, 0, 0, 0]
+    w.data.qvel[dof : dof + 6] = 0.0
+    mujoco.mj_forward(w.model, w.data)
+    for _ in range(500):
+        mujoco.mj_step(w.model, w.data)
+
+
+@pytest.fixture(scope="module")
+def runner():
+    r = SimRunner("apple", 4, 3, realism="field")
+    put_on_tray(r, 0, (1, 1))
+    put_on_tray(r, 1, (1, 2))
+    yield r
+    r.close()
+
+
+def test_a_swapped_tray_is_elsewhere_within_tolerance_and_takes_its_fruit(runner):
+    before = {t.id: t for t in runner.ground_truth()}
+    assert [before[i].location for i in sorted(before)][:2] == ["tray", "tray"]
+    old_tray = runner.world.cell.true_tray()
+    mount = runner.world.cell.camera_mount.copy()
+    runner.continue_scene(tray_index=1)
+    after = {t.id: t for t in runner.ground_truth()}
+    assert sorted(after) == [2, 3]  # the tray's two fruit left with it
+    for fid in after:
+        moved_mm = 1e3 * np.linalg.norm(after[fid].position - before[fid].position)
+        assert moved_mm < 5.0, f"fruit {fid} moved {moved_mm:.1f} mm in the swap"
+        assert after[fid].location == "crate"
+    new_tray = runner.world.cell.true_tray()
+    cfg = load_realism()["tray"]
+    offset = swap_offset("apple", 4, 3, 1)
+    assert np.array_equal(runner.world.cell.tray_offset, offset)
+    assert np.all(np.abs(offset[:2]) <= cfg["translation_max"]) and abs(np.degrees(offset[2])) <= cfg["yaw_max_deg"]
+    shift_mm = 1e3 * np.linalg.norm(new_tray.center_xy - old_tray.center_xy)
+    turn_deg = abs(np.degrees(new_tray.yaw - old_tray.yaw))
+    assert shift_mm > 0.5 or turn_deg > 0.1, "the new tray lies exactly where the old one did"
+    assert np.array_equal(runner.world.cell.camera_mount, mount)  # the cell stays the cell
+
+
+def test_a_refill_drops_a_new_batch_into_the_crate_on_what_lies_there(runner):
+    before = {t.id: t for t in runner.ground_truth()}
+    settle = runner.continue_scene(refill=5, batch_index=1)
+    after = {t.id: t for t in runner.ground_truth()}
+    new = [BATCH_ID_STRIDE + i for i in range(5)]
+    assert sorted(after) == sorted([*before, *new])
+    assert all(after[f].location == "crate" for f in after), {f: after[f].location for f in after}
+    assert runner.world.max_penetration() < 0.003
+    assert settle["settled"], settle
+    # The fruit already in the crate may be nudged by the batch falling on them, not thrown.
+    for fid in before:
+        assert np.linalg.norm(after[fid].position - before[fid].position) < 0.05
+
+
+def test_the_hand_must_be_empty_and_a_nominal_tray_is_swapped_in_place():
+    from fruitpack.sim.scene import sample_scene
+
+    scene = sample_scene("apple", 2, 0)
+    truth = [
+        FruitTruth(f.id, f.kind, np.array(f.drop_pos), np.array(f.drop_quat), loc)
+        for f, loc in zip(scene.fruits, ["gripper", "tray"], strict=True)
+    ]
+    with pytest.raises(ValueError, match="in the gripper"):
+        continued_scene(scene, None, truth, tray_offset=np.zeros(3))
+    truth[0].location = "crate"
+    with pytest.raises(ValueError, match="swapped in place"):
+        continued_scene(scene, None, truth, tray_offset=np.array([0.003, 0.0, 0.0]))
+    out, cell = continued_scene(scene, None, truth, tray_offset=np.zeros(3))
+    assert cell is None and [f.id for f in out.fruits] == [scene.fruits[0].id] and out.fruits[0].at_rest
