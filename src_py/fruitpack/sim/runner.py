@@ -89,6 +89,13 @@ class SimRunner:
         """A shift's change of scene (sim.continuation), the hand empty: tray `tray_index` of the
         shift set down in place of the current one (its fruit leave with it), and/or `refill`
         fruit of batch `batch_index` dropped into the crate. The arm stays where it is."""
+        world, settle = self.build_continued(tray_index, refill, batch_index)
+        self.install(world)
+        return settle
+
+    def build_continued(self, tray_index: int | None = None, refill: int = 0, batch_index: int = 0):
+        """continue_scene's settled world, not yet installed (the node builds it outside its lock
+        from this moment's truth and joints, then installs it)."""
         from fruitpack.sim.continuation import continued_scene, refill_batch, swap_offset
 
         w = self.world
@@ -111,8 +118,7 @@ class SimRunner:
         world.reset_robot(q)
         settle = world.settle()
         world.sleep_at_rest()
-        self.install(world)
-        return settle
+        return world, settle
 
     def install(self, world: SimWorld):
         """Make `world` the running scene, with fresh driver and gripper models."""
