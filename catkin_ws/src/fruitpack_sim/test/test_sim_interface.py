@@ -118,6 +118,31 @@ class SimInterfaceTest(unittest.TestCase):
             self.assertEqual((f.kind, f.location), ("lemon", "crate"))
         self.assertFalse(reset("durian", 3, 0).success)
 
+    def test_shift_a_refill_adds_a_batch_to_the_crate_and_a_swap_keeps_it(self):
+        from std_srvs.srv import Trigger
+
+        refill = rospy.ServiceProxy("/sim/refill_crate", Trigger)
+        swap = rospy.ServiceProxy("/sim/swap_tray", Trigger)
+        rospy.wait_for_service("/sim/refill_crate", 10)
+        before = self.sim.fruit.wait(newer_than=self.sim.fruit.count, timeout=20)
+        resp = refill()
+        self.assertTrue(resp.success, resp.message)
+        batch = json.loads(resp.message)["batch"]
+        truth = self.sim.fruit.wait(newer_than=self.sim.fruit.count, timeout=20)
+        old = {f.id for f in before.fruit}
+        new = sorted(f.id for f in truth.fruit if f.id not in old)
+        self.assertEqual(new, [1000 * batch + i for i in range(3)])  # ~refill_count: the first fill's 3
+        self.assertEqual({f.location for f in truth.fruit}, {"crate"})
+        resp = swap()
+        self.assertTrue(resp.success, resp.message)
+        self.assertEqual(json.loads(resp.message)["fruit"], len(truth.fruit))  # nothing was on the tray
+        after = self.sim.fruit.wait(newer_than=self.sim.fruit.count, timeout=20)
+        moved = max(
+            np.linalg.norm(np.subtract(*[[f.pose.position.x, f.pose.position.y, f.pose.position.z] for f in pair]))
+            for pair in zip(sorted(truth.fruit, key=lambda f: f.id), sorted(after.fruit, key=lambda f: f.id))
+        )
+        self.assertLess(moved, 0.005)
+
     def test_unknown_fault_is_refused(self):
         fault = rospy.ServiceProxy("/sim/fault", SimFault)
         rospy.wait_for_service("/sim/fault", 10)
