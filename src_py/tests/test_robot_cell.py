@@ -289,3 +289,36 @@ def test_grasps_come_from_the_fused_cloud_from_a_looks_second_view_on():
     plain.grasps(obs, seg)
     plain.grasps(obs, seg)
     assert plain.io.fuse_calls == [] and plain.io.detect_calls == [None, None]
+
+
+def test_a_new_tray_is_one_seen_with_every_cell_free_after_the_poll_and_its_grid_is_measured_again():
+    cell, fake = make_cell(wait_poll_s=1.5)
+    t = tray()
+    cells = t.fruit_cells()
+    T_cam = np.eye(4)
+
+    def grid(shift, free):
+        poses = []
+        for r, c in cells:
+            P = np.eye(4)
+            P[:3, 3] = [0.085 * c + shift, 0.085 * r, 0.5]
+            poses.append(P)
+        return io.GridView(free, poses, T_cam)
+
+    full = np.zeros((t.rows, t.cols), bool)
+    fake.grid = grid(0.0, full)
+    fake.tcp = view_pose(cell.s.grid_view)
+    assert cell.detect_grid(None) == [] and len(cell.filled) == len(cells)
+    t0 = fake.t
+    assert not cell.new_tray_seen()  # the full tray is still there
+    assert fake.t - t0 == pytest.approx(1.5, abs=0.05)  # the poll; hand_pose reads add 10 ms each
+    half = np.ones((t.rows, t.cols), bool)
+    half[cells[0]] = False
+    fake.grid = grid(0.0, half)  # a tray with one fruit left on it is not a new one
+    assert not cell.new_tray_seen()
+    fake.grid = grid(0.004, np.ones((t.rows, t.cols), bool))  # the new tray, 4 mm along x
+    assert cell.new_tray_seen() and cell.filled == set()
+    free = cell.detect_grid(None)
+    assert len(free) == len(cells)
+    r, c = cells[1]
+    assert cell.all_cells[r * t.cols + c][0, 3] == pytest.approx(0.085 * c + 0.004)

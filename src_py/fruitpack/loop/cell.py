@@ -113,6 +113,18 @@ class PickingCell:
         (cells without a contact guard: none)."""
         return []
 
+    def new_tray_seen(self) -> bool:
+        """A shift (loop.continuous), the tray full: one look for a new tray after the cell's poll
+        period; True once a tray shows every fruit cell free (the next detect_grid measures it
+        afresh). Cells that cannot wait for one raise NotImplementedError: the loop ends."""
+        raise NotImplementedError
+
+    def fruit_seen(self) -> int:
+        """A shift, nothing to pick: one look into the crate after the cell's poll period, the
+        fruit segmented there; the loop goes on once a look shows more than its first (a refill).
+        Cells that cannot wait raise NotImplementedError: the loop ends."""
+        raise NotImplementedError
+
     def plan_nudge(self, observation, segmentation, earlier):
         """When no view gives a grasp: a plan that rolls a fruit away from a crate wall (closed
         fingers, fruitpack.loop.nudge), run with execute(); None when nothing is to be nudged

@@ -51,6 +51,31 @@ class CellSensing:
         self.io.show_cells(self.all_cells, self.filled)
         return out
 
+    # ------------------------------------------------------------ a shift's waits
+    def new_tray_seen(self) -> bool:
+        """After the poll period, one look from the grid view (frames taken after now, so not
+        before a swap): a tray whose every fruit cell is free is a new one, and the next
+        detect_grid measures its cells afresh. No grid seen (a tray being swapped) is no."""
+        self.io.sleep(self.s.wait_poll_s)
+        self.go_to_view(self.s.grid_view)
+        try:
+            seen = self.io.grid_after(max(self.motion_end, self.io.now()))
+        except StepFailed as e:
+            log.info("waiting for a new tray: no grid seen (%s)", e)
+            return False
+        cells = self.g.tray.fruit_cells()
+        if len(seen.cell_poses) != len(cells) or not all(seen.free[r, c] for r, c in cells):
+            return False
+        self.grid, self.filled, self.all_cells = None, set(), {}
+        return True
+
+    def fruit_seen(self) -> int:
+        """After the poll period, one look from the first view: the fruit segmented there."""
+        self.io.sleep(self.s.wait_poll_s)
+        self.go_to_view(self.views[0])
+        obs = self.io.frames_after(max(self.motion_end, self.io.now()))
+        return len(self.io.segment(obs).scores)
+
     def mark_placed(self, cell: int):
         self.filled.add(cell)
         self.io.show_cells(self.all_cells, self.filled)

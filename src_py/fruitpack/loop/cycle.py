@@ -24,6 +24,9 @@ class LoopRules:
     # not approached again; the loop takes other grasps, other views, then nudges.
     approach_retries: int
     failed_spot_radius: float = 0.02  # m: grasps this close to a failed approach's are at its spot
+    # A shift: a full tray and a crate with nothing to pick are waited out (cell.wait_for_tray,
+    # cell.wait_for_fruit) instead of ending the loop; the loop ends when stopped.
+    continuous: bool = False
 
 
 @dataclass

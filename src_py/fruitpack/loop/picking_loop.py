@@ -22,14 +22,15 @@ import numpy as np
 from fruitpack.loop.cell import Grasp, PickingCell
 from fruitpack.loop.cycle import Cycle, Look, LoopRules
 from fruitpack.loop.errors import NothingGraspable, ReflexStop, StepFailed
+from fruitpack.loop.progress import Progress
 from fruitpack.loop.records import Attempt, AttemptLog, LoopResult, rounded_seconds
 from fruitpack.loop.steps import DEFAULT_LIMITS, Backoff, State, StepLimits, StepRunner
 from fruitpack.loop.views import ViewQueue
+from fruitpack.loop.waits import NOTHING_GRASPABLE, TRAY_FULL, wait_out
 
 log = logging.getLogger(__name__)
 
 DISPOSE_CELLS_TRIED = 3  # free cells planned for, in order, before a held fruit is given up
-NOTHING_GRASPABLE = "no graspable fruit from any view"
 
 
 class PickingLoop:
@@ -109,22 +110,9 @@ class PickingLoop:
     # ------------------------------------------------------------- the loop
     def run(self) -> LoopResult:
         t_start = time.time()
-        previous = self.log.previous()
         attempts: list[Attempt] = []
-        placed = sum(a["placed"] for a in previous)
-        used_cells = {a["cell"] for a in previous if a["placed"]} | {
-            a["cell_tried"] for a in previous if a.get("cell_tried") is not None
-        }
-        index = len(previous)
-        self._failed_spots = [
-            np.asarray(a["grasp_position"], float)
-            for a in previous
-            if not a.get("closed", True) and a.get("grasp_position") is not None
-        ]
-        failures_in_a_row = 0
-        for a in previous:
-            if a.get("closed", True):
-                failures_in_a_row = 0 if a["placed"] else failures_in_a_row + 1
+        p = self.progress = Progress.resumed(self.log.previous())
+        self._failed_spots = p.failed_spots
         stop_reason = ""
         while not stop_reason:
             if self.steps.stopped:
@@ -132,34 +120,34 @@ class PickingLoop:
                 break
             self._take_retune()
             rules = self.rules
-            if placed >= rules.max_placed:
-                stop_reason = f"{placed} fruit placed"
+            if rules.continuous and p.placed_on_tray >= rules.max_placed:
+                attempt, stop_reason = None, TRAY_FULL  # max_placed is a tray's in a shift
+            elif not rules.continuous and p.placed >= rules.max_placed:
+                stop_reason = f"{p.placed} fruit placed"
                 break
-            if 0 < rules.max_consecutive_failures <= failures_in_a_row:
-                stop_reason = f"{failures_in_a_row} failed attempts in a row"
+            elif 0 < rules.max_consecutive_failures <= p.failures_in_a_row:
+                stop_reason = f"{p.failures_in_a_row} failed attempts in a row"
                 break
-            attempt, stop_reason = self._one_cycle(index, used_cells)
+            else:
+                attempt, stop_reason = self._one_cycle(p.index, p.used_cells)
             if attempt is None:
-                break
+                if not (rules.continuous and wait_out(self.steps, self.cell, stop_reason)):
+                    break
+                if stop_reason == TRAY_FULL:
+                    p.new_tray()
+                p.failures_in_a_row, stop_reason = 0, ""
+                continue
+            attempt.tray = p.tray
             attempts.append(attempt)
             self.log.append(attempt)
             if self.on_attempt:
                 self.on_attempt(attempt)
-            index += 1
-            if attempt.closed:  # a blocked approach is not an attempt (SPEC)
-                failures_in_a_row = 0 if attempt.placed else failures_in_a_row + 1
-            if attempt.placed:
-                placed += 1
-                used_cells.add(attempt.cell)
-            if attempt.cell_tried is not None:
-                used_cells.add(attempt.cell_tried)
-            if not attempt.closed and attempt.grasp_position is not None:
-                self._failed_spots.append(np.asarray(attempt.grasp_position, float))
+            p.add(attempt)
         self._enter(State.DONE, stop_reason)
         self.steps.close()
         calls, reached = self._cycle.take_calls() if self._cycle else (0, 0)
         nbv = self._cycle.take_nbv() if self._cycle else []
-        return LoopResult(attempts, placed, stop_reason, time.time() - t_start, calls, reached, nbv)
+        return LoopResult(attempts, p.placed, stop_reason, time.time() - t_start, calls, reached, nbv, len(p.trays))
 
     def _one_cycle(self, index: int, used_cells: set) -> tuple[Attempt | None, str]:
         """One attempt, or None and the reason the loop ends."""
@@ -258,7 +246,7 @@ class PickingLoop:
                 free = [f for f in self._step(State.DETECT_GRID, c.detect_grid, obs) if f not in used_cells]
                 stages["detect_grid"] = 1e3 * (time.time() - t_grid)
                 if not free:
-                    return Look(None, "the tray grid is full", False, views)
+                    return Look(None, TRAY_FULL, False, views)
                 t_grasp = time.time()
                 candidates = self._step(State.GENERATE_GRASPS, c.grasps, obs, seg)
                 stages["generate_grasps"] = 1e3 * (time.time() - t_grasp)

@@ -49,6 +49,7 @@ class Attempt:
     grasp_position: list[float] | None = None  # world x, y, z of the grasp, where the cell gave it
     contact_stops: list[str] = field(default_factory=list)  # guarded motions ended by contact ("grasp", "dispose")
     nbv: list[dict] = field(default_factory=list)  # next-best-view steps since the last attempt (ViewPick.record)
+    tray: int = 0  # which tray of a shift the attempt's cell is on (0: the first; loop.continuous)
 
 
 @dataclass
@@ -60,6 +61,7 @@ class LoopResult:
     unattempted_planner_calls: int = 0  # sent after the last attempt, none feasible
     unattempted_planner_reached: int = 0  # of them, reached but refused (collision, crooked approach)
     unattempted_nbv: list[dict] = field(default_factory=list)  # next-best-view steps after the last attempt
+    trays: int = 1  # trays the run put fruit on or waited for (a shift's new trays counted)
 
     def after_last(self) -> dict:
         """What the loop did after its last attempt, under the summary's keys."""

@@ -44,6 +44,7 @@ class LoopSettings:
     contact_back_off: float = 0.0  # m: an approach stopped on contact backs off this far before closing
     limits: dict[State, StepLimits] = field(default_factory=dict)
     velocity_scaling: float = 1.0  # (0, 1]: the operator's stretch of every trajectory in time
+    wait_poll_s: float = 2.0  # s (robot clock) between the looks of a wait for a new tray or a refill
     # of the workcell and the gripper, for the release height
     rim_height: float = 0.0  # m, the tray's rims over its plate
     fingertip_below_tcp: float = 0.0  # m
@@ -120,7 +121,9 @@ class LoopSettings:
                 max_consecutive_failures=int(cfg["max_consecutive_failures"]),
                 max_nudges=int(cfg["max_nudges"]),
                 approach_retries=int(cfg["approach_retries"]),
+                continuous=bool(cfg["continuous"]),
             ),
+            wait_poll_s=float(cfg["wait_poll_s"]),
             held_min_width=float(cfg["held_min_width"]),
             max_approach_error=float(cfg["max_approach_error"]),
             release_gap=float(cfg["release_gap"]),

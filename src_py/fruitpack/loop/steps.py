@@ -32,6 +32,8 @@ class State(enum.Enum):
     RETURN = "return"
     PLAN_NUDGE = "plan_nudge"
     NUDGE = "nudge"
+    WAIT_TRAY = "wait_tray"  # a shift: the tray is full, a new one is waited for
+    WAIT_FRUIT = "wait_fruit"  # a shift: nothing to pick in the crate, a refill is waited for
     DONE = "done"
 
 
@@ -65,6 +67,9 @@ DEFAULT_LIMITS: dict[State, StepLimits] = {
     State.RETURN: StepLimits(MOTION_BACKSTOP_S, 1),
     State.PLAN_NUDGE: StepLimits(20.0, 0),
     State.NUDGE: StepLimits(MOTION_BACKSTOP_S, 0),
+    # One look of a wait (a motion to the view included); the wait itself lasts until it ends.
+    State.WAIT_TRAY: StepLimits(MOTION_BACKSTOP_S, 2),
+    State.WAIT_FRUIT: StepLimits(MOTION_BACKSTOP_S, 2),
 }
 
 # A plan made before an outage is not run after it for these states: the grasp was planned

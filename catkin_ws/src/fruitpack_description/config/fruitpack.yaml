@@ -114,6 +114,9 @@ loop:
                                # is (plans from a far tray cell can all fail); then the views once more; empty: end
   max_placed: 18               # stop after this many (the tray has 18 fruit cells)
   max_consecutive_failures: 0  # > 0: stop after this many attempts in a row placed nothing (2: VGN's clutter removal)
+  continuous: false            # a shift: a full tray waits for a new one (its grid detected again) and a crate
+                               # with nothing to pick waits for a refill, instead of ending the loop
+  wait_poll_s: 2.0             # s (robot clock) between the looks of such a wait (the grid, the crate)
   max_candidates: 5            # planner calls per view before the next view
   next_best_view: true         # a view with nothing to pick asks next_best_view where to look next
   max_nbv_views: 2             # views a cycle takes from next_best_view before only loop.views are left

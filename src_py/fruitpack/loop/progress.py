@@ -1,0 +1,67 @@
+"""Where a run of the picking loop stands: fruit placed (in all and on the current tray), the
+tray of a shift, the cells taken, failed approach spots and failures in a row; rebuilt from
+attempts.jsonl when a run resumes, updated by each attempt."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fruitpack.loop.records import Attempt
+
+
+@dataclass
+class Progress:
+    index: int = 0  # the next attempt's
+    placed: int = 0
+    tray: int = 0  # the shift's current tray (0: the first)
+    trays: set[int] = field(default_factory=lambda: {0})
+    placed_on_tray: int = 0
+    used_cells: set = field(default_factory=set)  # the current tray's cells placed into or tried
+    failed_spots: list[np.ndarray] = field(default_factory=list)  # grasp positions of approaches that failed
+    failures_in_a_row: int = 0  # attempts (the gripper closed) in a row that placed nothing
+
+    @staticmethod
+    def resumed(previous: Sequence[dict]) -> Progress:
+        """From attempts.jsonl's lines: a resumed shift goes on with its last tray, so only that
+        tray's cells are taken."""
+        tray = max((int(a.get("tray", 0)) for a in previous), default=0)
+        on_tray = [a for a in previous if int(a.get("tray", 0)) == tray]
+        p = Progress(
+            index=len(previous),
+            placed=sum(a["placed"] for a in previous),
+            tray=tray,
+            trays={int(a.get("tray", 0)) for a in previous} | {tray},
+            placed_on_tray=sum(a["placed"] for a in on_tray),
+            used_cells={a["cell"] for a in on_tray if a["placed"]}
+            | {a["cell_tried"] for a in on_tray if a.get("cell_tried") is not None},
+            failed_spots=[
+                np.asarray(a["grasp_position"], float)
+                for a in previous
+                if not a.get("closed", True) and a.get("grasp_position") is not None
+            ],
+        )
+        for a in previous:
+            if a.get("closed", True):
+                p.failures_in_a_row = 0 if a["placed"] else p.failures_in_a_row + 1
+        return p
+
+    def new_tray(self) -> None:
+        self.tray += 1
+        self.trays.add(self.tray)
+        self.used_cells, self.placed_on_tray = set(), 0
+
+    def add(self, attempt: Attempt) -> None:
+        self.index += 1
+        if attempt.closed:  # a blocked approach is not an attempt (SPEC)
+            self.failures_in_a_row = 0 if attempt.placed else self.failures_in_a_row + 1
+        if attempt.placed:
+            self.placed += 1
+            self.placed_on_tray += 1
+            self.used_cells.add(attempt.cell)
+        if attempt.cell_tried is not None:
+            self.used_cells.add(attempt.cell_tried)
+        if not attempt.closed and attempt.grasp_position is not None:
+            self.failed_spots.append(np.asarray(attempt.grasp_position, float))
