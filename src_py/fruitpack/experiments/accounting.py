@@ -33,6 +33,24 @@ class TrayCheck:
     def on_tray(self) -> int:
         return len(self.in_cells) + len(self.out_of_cell)
 
+    def to_json(self) -> dict:
+        """JSON's form (its keys are strings and it has no tuples): lists of [fruit, row, col]."""
+        return {
+            "in_cells": [[f, *c] for f, c in sorted(self.in_cells.items())],
+            "errors_mm": [[f, round(e, 2)] for f, e in sorted(self.errors_mm.items())],
+            "out_of_cell": list(self.out_of_cell),
+            "empty_filled": [list(c) for c in self.empty_filled],
+        }
+
+    @staticmethod
+    def from_json(d: dict) -> TrayCheck:
+        return TrayCheck(
+            {int(f): (int(r), int(c)) for f, r, c in d["in_cells"]},
+            {int(f): float(e) for f, e in d["errors_mm"]},
+            [int(f) for f in d["out_of_cell"]],
+            [(int(r), int(c)) for r, c in d["empty_filled"]],
+        )
+
 
 def nearest_cell(tray: Tray, position: np.ndarray) -> tuple[tuple[int, int], np.ndarray]:
     """The fruit cell whose centre is nearest to `position` (world) in the tray's plane, and the
