@@ -17,6 +17,7 @@ RT_NODES = [
     "fruitpack_sim/scripts/sim_node",
     "fruitpack_bringup/scripts/picking_loop",
     "fruitpack_bringup/scripts/episode_recorder",
+    "fruitpack_bringup/scripts/shift_operator",
     "fruitpack_bringup/scripts/hand_eye_calibrator",
     "fruitpack_bringup/scripts/diagnostics_aggregator",
     "fruitpack_bringup/scripts/workcell_markers",

@@ -74,7 +74,7 @@ def test_an_empty_crate_waits_for_a_refill_then_picks_it(tmp_path):
     cell = ShiftCell(fruit=2, cells=18, refill=[3], refill_after=3)
     loop = make_loop(cell, tmp_path / "attempts.jsonl", continuous=True)
     result = run_in_thread(loop, lambda: cell.fruit_looks >= 4 and not cell.fruit)
-    assert result.placed == 5 and result.stop_reason.startswith("no graspable fruit")
+    assert result.placed == 5 and result.stop_reason == "stopped"  # stopped while it waited
     assert [a.target for a in result.attempts] == [0, 1, 100, 101, 102]
     # The first wait: three looks (0, 0, then 3 fruit); the second never sees more than 0.
     assert cell.fruit_looks >= 4 and cell.trays == 1

@@ -173,8 +173,10 @@ def test_measured_joint_positions_carry_the_encoder_offsets():
 # ------------------------------------------------------------------ the pipeline never sees a draw
 
 PIPELINE_NODES = [
-    p for p in sorted(paths.CATKIN_SRC.glob("*/scripts/*")) if p.name not in ("sim_node", "episode_recorder")
-]  # the sim and its truth recorder
+    p
+    for p in sorted(paths.CATKIN_SRC.glob("*/scripts/*"))
+    if p.name not in ("sim_node", "episode_recorder", "shift_operator")
+]  # the sim, its truth recorder and its packer
 
 
 def _fruitpack_imports(script):

@@ -6,7 +6,7 @@ find_package(catkin REQUIRED COMPONENTS dynamic_reconfigure)
 generate_dynamic_reconfigure_options(cfg/Loop.cfg)
 catkin_package(CATKIN_DEPENDS dynamic_reconfigure)
 
-catkin_install_python(PROGRAMS scripts/picking_loop scripts/episode_recorder scripts/hand_eye_calibrator
+catkin_install_python(PROGRAMS scripts/picking_loop scripts/episode_recorder scripts/shift_operator scripts/hand_eye_calibrator
   scripts/diagnostics_aggregator scripts/workcell_markers DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(PROGRAMS env_loader.sh DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

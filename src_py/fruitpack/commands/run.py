@@ -157,6 +157,50 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _shift(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from fruitpack.experiments.episode import attempt_line
+    from fruitpack.experiments.shift import run_shift
+
+    _stop_on_sigterm()
+    if args.seed >= 1_000_000:
+        print("fruitpack shift: seeds from 1,000,000 up are training data; use one below", file=sys.stderr)
+        return 1
+    if args.trays < 1 or not 1 <= args.per_tray <= 18:
+        print("fruitpack shift: --trays must be >= 1 and --per-tray within [1, 18] (a tray's cells)", file=sys.stderr)
+        return 2
+    show = sys.stderr if args.json else sys.stdout
+    bar = tqdm(total=args.trays * args.per_tray, unit="fruit", desc="shift", file=sys.stderr)
+
+    def line(a):
+        bar.update(int(a["placed"]))
+        bar.write(f"tray {a.get('tray', 0)} {attempt_line(a)}", file=show)
+
+    try:
+        s = run_shift(
+            args.fruit,
+            args.count,
+            args.seed,
+            args.trays,
+            args.out,
+            realism=args.realism,
+            per_tray=args.per_tray,
+            timeout_s=args.minutes * 60,
+            on_attempt=line,
+        )
+    except (RuntimeError, ValueError) as err:
+        print(f"fruitpack shift: {err}", file=sys.stderr)
+        return 1
+    finally:
+        bar.close()
+    print(json.dumps(s) if args.json else (args.out / "report.md").read_text())
+    if not s["finished"] or s["trays_completed"] < args.trays:
+        print(f"fruitpack shift: {s['trays_completed']} of {args.trays} trays ({s['stop_reason']})", file=sys.stderr)
+        return 1
+    return 0
+
+
 def register(sub) -> None:
     p = sub.add_parser("demo", help="the picking loop in simulation through sim.launch, until it ends")
     p.add_argument("--fruit", default="apple", choices=FRUIT_KINDS)
@@ -234,6 +278,20 @@ def register(sub) -> None:
     p.add_argument("--fruit-present", dest="fruit_present", type=int, default=None, help="for clearance")
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_report)
+    p = sub.add_parser(
+        "shift",
+        help="trays one after another in simulation: swapped when full, the crate refilled, every fruit counted",
+    )
+    p.add_argument("--trays", type=int, required=True, help="trays to fill")
+    p.add_argument("--fruit", default="apple", choices=FRUIT_KINDS)
+    p.add_argument("--count", type=int, default=15, help="fruit in the crate at the start and at each refill")
+    p.add_argument("--seed", type=int, required=True, help="the shift's first scene (refill k: seed + k)")
+    p.add_argument("--per-tray", type=int, default=18, help="fruit a tray takes before it is swapped (its cells: 18)")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--minutes", type=float, default=240.0, help="wall-time limit of the shift")
+    p.add_argument("--json", action="store_true")
+    add_realism(p, default="field")
+    p.set_defaults(handler=_shift)
     p = sub.add_parser(
         "compare-tables",
         help="two runs of one table (same seeds, two commits): each rate's difference and its interval",

@@ -173,6 +173,7 @@ def run_episode(
     stop=None,
     port: int | None = None,
     realism: str = "nominal",
+    max_placed: int | None = None,
 ) -> dict:
     """Run sim.launch on (fruit, count, seed) in the realism profile until the loop ends (or timeout_s of wall time),
     printing nothing itself; `on_attempt` gets each attempts.jsonl line as it is appended;
@@ -207,7 +208,7 @@ def run_episode(
         f"seed:={seed}",
         f"layout:={layout}",
         f"realism:={realism}",
-        f"max_placed:={count}",
+        f"max_placed:={count if max_placed is None else max_placed}",
         f"gui:={str(gui).lower()}",
         f"record_dir:={out}",
         f"attempts_path:={out / 'attempts.jsonl'}",

@@ -6,7 +6,7 @@ A ROS node (or a test) feeds it and performs the actions it returns on the sim."
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -31,11 +31,21 @@ def true_tray(fruit: str, count: int, seed: int, realism: str, tray_index: int) 
 
 
 class ShiftOperator:
-    def __init__(self, journal: ShiftJournal, fruit: str, count: int, seed: int, realism: str, trays: int):
-        """trays: how many trays the shift fills; after the last the operator says stop."""
+    def __init__(
+        self,
+        journal: ShiftJournal,
+        fruit: str,
+        count: int,
+        seed: int,
+        realism: str,
+        trays: int,
+        clock: Callable[[], float] | None = None,
+    ):
+        """trays: how many trays the shift fills; after the last the operator says stop. clock:
+        the robot's (sim) time, written as `t` with every event (the shift's duration)."""
         if trays < 1:
             raise ValueError(f"a shift fills at least one tray, not {trays}")
-        self.journal, self.trays = journal, trays
+        self.journal, self.trays, self.clock = journal, trays, clock
         self.scene = (fruit, count, seed, realism)
         state = journal.state()
         self.tray = state.next_tray
@@ -46,9 +56,9 @@ class ShiftOperator:
     def start(self, fruit_ids: Sequence[int], snapshot: str | None = None) -> None:
         """The shift's first fill and tray (a resumed shift starts its tray again instead)."""
         if self.batch < 0:
-            self.journal.write("batch", batch=0, fruit_ids=list(fruit_ids), seed=self.scene[2])
+            self._write("batch", batch=0, fruit_ids=list(fruit_ids), seed=self.scene[2])
             self.batch = 0
-        self.journal.write("tray_start", tray=self.tray, snapshot=snapshot)
+        self._write("tray_start", tray=self.tray, snapshot=snapshot)
 
     def on_state(self, state: str, truth: Sequence[dict], attempts: Sequence[dict]) -> str | None:
         """The loop's state with this moment's truth (id, location, position of every fruit in the
@@ -62,16 +72,21 @@ class ShiftOperator:
     def refilled(self, fruit_ids: Sequence[int]) -> None:
         """The sim's answer to a refill: the batch's fruit are in the crate."""
         self.batch += 1
-        self.journal.write("batch", batch=self.batch, fruit_ids=list(fruit_ids), seed=self.scene[2] + self.batch)
+        self._write("batch", batch=self.batch, fruit_ids=list(fruit_ids), seed=self.scene[2] + self.batch)
 
     def swapped(self, snapshot: str | None = None) -> None:
         """The next tray is in place."""
-        self.journal.write("tray_start", tray=self.tray, snapshot=snapshot)
+        self._write("tray_start", tray=self.tray, snapshot=snapshot)
 
     def finish(self, truth: Sequence[dict]) -> None:
         """The shift's end: where everything still in the scene lies."""
         locations = {str(f["id"]): f["location"] for f in truth if f["id"] not in self._gone}
-        self.journal.write("shift_done", locations=locations)
+        self._write("shift_done", locations=locations)
+
+    def _write(self, event: str, **fields) -> None:
+        if self.clock is not None:
+            fields["t"] = round(float(self.clock()), 3)
+        self.journal.write(event, **fields)
 
     def _tray_done(self, truth: Sequence[dict], attempts: Sequence[dict]) -> str:
         t = true_tray(*self.scene, self.tray)
@@ -82,9 +97,7 @@ class ShiftOperator:
         elsewhere = [
             f["id"] for f in truth if f["location"] in ("table", "floor", "other") and f["id"] not in self._gone
         ]
-        self.journal.write(
-            "tray_done", tray=self.tray, placed=sorted(on_tray), elsewhere=elsewhere, check=check.to_json()
-        )
+        self._write("tray_done", tray=self.tray, placed=sorted(on_tray), elsewhere=elsewhere, check=check.to_json())
         self._gone |= set(on_tray) | set(elsewhere)
         self.checks.append(check)
         self.tray += 1

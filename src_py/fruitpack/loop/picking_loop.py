@@ -132,6 +132,7 @@ class PickingLoop:
                 attempt, stop_reason = self._one_cycle(p.index, p.used_cells)
             if attempt is None:
                 if not (rules.continuous and wait_out(self.steps, self.cell, stop_reason)):
+                    stop_reason = "stopped" if self.steps.stopped else stop_reason
                     break
                 if stop_reason == TRAY_FULL:
                     p.new_tray()

@@ -22,16 +22,19 @@ def wait_out(steps: StepRunner, cell: PickingCell, reason: str) -> bool:
         state, note, look = State.WAIT_FRUIT, "nothing to pick: waiting for a refill", cell.fruit_seen
     else:
         return False
-    steps.enter(state, note)
     first = None
     try:
+        # The crate's count before the wait is announced: a refill that comes as soon as it is
+        # (the sim's operator acts on the announcement) is then more than the first look saw.
+        if state is State.WAIT_FRUIT:
+            first = steps.run(state, look)
+        steps.enter(state, note)
         while not steps.stopped:
             seen = steps.run(state, look)
             if state is State.WAIT_TRAY and seen:
                 steps.enter(state, "a new tray: its grid next")
                 return True
             if state is State.WAIT_FRUIT:
-                first = seen if first is None else first
                 if seen > first:
                     steps.enter(state, f"{seen} fruit seen in the crate (were {first}): picking again")
                     return True

@@ -14,6 +14,7 @@
   <arg name="bag_dir" default="" doc="with record: where the bags go (empty: ROS_HOME)"/>
   <arg name="attempts_path" default="" doc="the loop's attempts.jsonl (appended; a run resumes from it); empty: results/loop/attempts.jsonl"/>
   <arg name="max_placed" default="18"/>
+  <arg name="continuous" default="" doc="true: a shift, the loop waits for a new tray and for a refill instead of ending (max_placed then counts per tray); empty: fruitpack.yaml"/>
   <arg name="max_consecutive_failures" default="" doc="> 0: the loop stops after this many failed attempts in a row (2: VGN's protocol; empty: fruitpack.yaml)"/>
   <arg name="max_nudges" default="" doc="nudges a cycle may make when no view gives a grasp (0: none; empty: fruitpack.yaml)"/>
   <arg name="nbv" default="" doc="true/false: the loop asks next_best_view when a view gives nothing to pick (empty: fruitpack.yaml's loop.next_best_view)"/>
@@ -94,6 +95,7 @@
       <param if="$(eval nbv != '')" name="next_best_view" value="$(arg nbv)"/>
       <param if="$(eval max_consecutive_failures != '')" name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
       <param if="$(eval max_nudges != '')" name="max_nudges" value="$(arg max_nudges)"/>
+      <param if="$(eval continuous != '')" name="continuous" value="$(arg continuous)"/>
       <param name="fruit_present" value="$(arg count)"/>
       <param name="exit_when_done" value="$(arg exit_when_done)"/>
       <param if="$(eval velocity_scaling != '')" name="velocity_scaling" value="$(arg velocity_scaling)"/>

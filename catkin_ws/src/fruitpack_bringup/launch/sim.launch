@@ -11,6 +11,8 @@
   <arg name="generator" default=""/>
   <arg name="attempts_path" default=""/>
   <arg name="max_placed" default="18"/>
+  <arg name="shift_trays" default="0" doc="> 0: a shift of this many trays, the loop continuous and shift_operator (the packer) swapping trays and refilling the crate"/>
+  <arg name="shift_journal" default="" doc="with shift_trays: the shift's journal (JSON lines)"/>
   <arg name="nbv" default="" doc="true/false: next-best-view in the loop (empty: fruitpack.yaml)"/>
   <arg name="max_consecutive_failures" default="" doc="> 0: stop after this many failed attempts in a row (empty: fruitpack.yaml)"/>
   <arg name="max_nudges" default="" doc="nudges a cycle may make when no view gives a grasp (0: none; empty: fruitpack.yaml)"/>
@@ -42,6 +44,7 @@
     <arg name="loop" value="$(arg loop)"/>
     <arg name="attempts_path" value="$(arg attempts_path)"/>
     <arg name="max_placed" value="$(arg max_placed)"/>
+    <arg name="continuous" value="$(eval 'true' if int(shift_trays) > 0 else '')"/>
     <arg name="nbv" value="$(arg nbv)"/>
     <arg name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
     <arg name="max_nudges" value="$(arg max_nudges)"/>
@@ -64,6 +67,16 @@
     <node if="$(eval record_dir != '')" pkg="fruitpack_bringup" type="episode_recorder" name="episode_recorder"
           output="screen" required="true">
       <param name="out_dir" value="$(arg record_dir)"/>
+    </node>
+    <node if="$(eval int(shift_trays) > 0)" pkg="fruitpack_bringup" type="shift_operator" name="shift_operator"
+          output="screen" required="true">
+      <param name="journal" value="$(arg shift_journal)"/>
+      <param name="attempts_path" value="$(arg attempts_path)"/>
+      <param name="trays" value="$(arg shift_trays)"/>
+      <param name="fruit" value="$(arg fruit)"/>
+      <param name="count" value="$(arg count)"/>
+      <param name="seed" value="$(arg seed)"/>
+      <param name="realism" value="$(arg realism)"/>
     </node>
     <node if="$(arg gui)" pkg="rviz" type="rviz" name="rviz" args="-d $(find fruitpack_bringup)/rviz/fruitpack.rviz"/>
   </group>

@@ -51,5 +51,10 @@ class NodeDiagnostics:
 
     def _run(self):
         while not rospy.is_shutdown():
-            self.updater.force_update()
+            try:
+                self.updater.force_update()
+            except rospy.ROSException:
+                if rospy.is_shutdown():  # the topic closed under a shutdown: nothing left to report
+                    return
+                raise
             time.sleep(PERIOD_S)

@@ -1,0 +1,140 @@
+"""`fruitpack shift`: N trays in the simulation, headless, through sim.launch with the loop
+continuous and the sim's packer (shift_operator) swapping trays and refilling the crate; the
+shift's figures (SPEC's `fruitpack shift` keys) from its journal, with a report and a plot."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+from fruitpack.experiments.accounting import TrayCheck, shift_summary
+from fruitpack.experiments.episode import run_episode
+from fruitpack.experiments.shift_journal import ShiftJournal
+
+JOURNAL = "shift.jsonl"
+
+
+def run_shift(
+    fruit: str,
+    count: int,
+    seed: int,
+    trays: int,
+    out: Path,
+    realism: str = "field",
+    per_tray: int = 18,
+    timeout_s: float = 4 * 3600.0,
+    on_attempt: Callable[[dict], None] | None = None,
+) -> dict:
+    """Run the shift (a fresh one: out is cleared of an earlier shift's journal) and summarise it."""
+    out = Path(out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    (out / JOURNAL).unlink(missing_ok=True)
+    episode = run_episode(
+        fruit,
+        count,
+        seed,
+        out,
+        timeout_s=timeout_s,
+        on_attempt=on_attempt,
+        extra_args=[f"shift_trays:={trays}", f"shift_journal:={out / JOURNAL}"],
+        realism=realism,
+        max_placed=per_tray,
+    )
+    summary = summarise_shift(out, trays)
+    summary.update(
+        fruit=fruit,
+        count=count,
+        seed=seed,
+        realism=realism,
+        fruit_per_tray=per_tray,
+        wall_s=episode["wall_s"],
+        attempts=episode["attempts"],
+        success_per_attempt=episode.get("success_per_attempt"),
+        stop_reason=episode["stop_reason"],
+    )
+    (out / "shift_summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    write_report(out, summary)
+    return summary
+
+
+def summarise_shift(out: Path, trays: int) -> dict:
+    """The journal's figures: trays completed, the accounting, placements, and the shift's
+    robot time from its first event to its last."""
+    journal = ShiftJournal(out / JOURNAL)
+    state = journal.state()
+    checks = [TrayCheck.from_json(d["check"]) for d in state.trays_done]
+    ledger = journal.ledger()
+    times = [e["t"] for e in state.events if "t" in e]
+    sim_s = (max(times) - min(times)) if len(times) > 1 else 0.0
+    s = shift_summary(ledger, checks, trays_completed=len(state.trays_done), sim_time_s=sim_s)
+    s.update(
+        trays_asked=trays,
+        finished=state.finished,
+        sim_time_s=round(sim_s, 1),
+        per_tray=[{"tray": d["tray"], **_tray_figures(c)} for d, c in zip(state.trays_done, checks, strict=True)],
+    )
+    return s
+
+
+def _tray_figures(c: TrayCheck) -> dict:
+    errors = sorted(c.errors_mm.values())
+    return {
+        "in_cells": len(c.in_cells),
+        "out_of_cell": len(c.out_of_cell),
+        "empty_filled": len(c.empty_filled),
+        "placement_error_mm": errors[len(errors) // 2] if errors else None,
+    }
+
+
+def write_report(out: Path, s: dict) -> Path:
+    """report.md with the per-tray table, and placement_errors.png (the errors' histogram)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    journal = ShiftJournal(out / JOURNAL)
+    errors = [e for d in journal.state().trays_done for _, e in d["check"]["errors_mm"]]
+    fig, ax = plt.subplots(figsize=(5, 3))
+    ax.hist(errors, bins=20, range=(0, 42.5))
+    ax.set_xlabel("placement error: fruit centre to cell centre (mm, sim truth)")
+    ax.set_ylabel("fruit")
+    fig.tight_layout()
+    fig.savefig(out / "placement_errors.png", dpi=100)
+    plt.close(fig)
+    lines = [
+        f"# Shift: {s['trays_completed']} of {s['trays_asked']} trays, {s['fruit']}, seed {s['seed']}, "
+        f"realism {s['realism']}",
+        "",
+        f"Fruit in: {s['fruit_in']}; on trays: {s['in_tray']}; rejected: {s['rejected']}; left in the crate: "
+        f"{s['left_in_crate']}; elsewhere: {s['elsewhere']}; accounting balanced: {s['accounting_balanced']}.",
+        f"Out of their cell: {s['out_of_cell']} ({_pct(s['out_of_cell_share'], s['out_of_cell_share_ci95'])}); "
+        f"placement error median {_mm(s['placement_error_mm'])}; placed per hour (sim time) "
+        f"{_num(s['placed_per_hour'])} over {s['sim_time_s']:.0f} s.",
+        "",
+        "| tray | in cells | out of cell | filled cells left empty | placement error (median) |",
+        "|---|---|---|---|---|",
+        *[
+            f"| {t['tray']} | {t['in_cells']} | {t['out_of_cell']} | {t['empty_filled']} | {_mm(t['placement_error_mm'])} |"
+            for t in s["per_tray"]
+        ],
+        "",
+        "![placement errors](placement_errors.png)",
+        "",
+    ]
+    path = out / "report.md"
+    path.write_text("\n".join(lines))
+    return path
+
+
+def _pct(x, ci) -> str:
+    return "-" if x is None else f"{x:.1%} [{ci[0]:.1%}, {ci[1]:.1%}]"
+
+
+def _mm(x) -> str:
+    return "-" if x is None else f"{x:.1f} mm"
+
+
+def _num(x) -> str:
+    return "-" if x is None else f"{x:.0f}"
