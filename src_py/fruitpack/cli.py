@@ -28,6 +28,7 @@ EXAMPLES = {
     "gen-yolo-data": "fruitpack gen-yolo-data --images 2000 --seed 1000000 --out build/yolo",
     "gen-grasp-data": "fruitpack gen-grasp-data --scenes 560 --out build/grasp-data",
     "report": "fruitpack report results/loop --fruit-present 15",
+    "shift": "fruitpack shift --trays 5 --seed 100000 --out results/shift",
     "print-targets": "fruitpack print-targets --out results/targets",
     "measure-workcell": "fruitpack measure-workcell --tray --touch 4 --write",
     "detect-grasps": "fruitpack detect-grasps --color snap/colour.png --depth snap/depth.png "
