@@ -82,3 +82,11 @@ def test_runtime_packages_import_no_simulation_data_training_or_evaluation(part)
 def test_the_grasp_generators_do_not_import_their_registry():
     for name in ("generators.py", "geometric.py", "network.py"):
         assert all(m != "fruitpack.grasping.registry" for _, m in imports(PACKAGE / "grasping" / name)), name
+
+
+MAX_LINES = 400  # a module longer than this holds more than one concept (issue 27)
+
+
+def test_no_module_of_the_package_is_longer_than_400_lines():
+    long = {str(f.relative_to(PACKAGE)): n for f in files(".") if (n := len(f.read_text().splitlines())) > MAX_LINES}
+    assert not long, f"split these modules: {long}"

@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fruitpack.datasets import grasp_shards
 from fruitpack.datasets import grasps as grasp_data
 from fruitpack.evaluation import grasp_labels as L
 from fruitpack.grasping.candidates import frame_from_axes
@@ -174,18 +175,18 @@ def test_a_heap_drops_bananas_onto_each_other():
 def test_grasp_data_resumes_a_killed_run_and_holds_out_by_block(tmp_path: Path, monkeypatch):
     """Blocks of one scene here: a block whose record is missing (killed mid-block) is made
     again on resume, the finished one is kept as it was; the split follows the block number."""
-    monkeypatch.setattr(grasp_data, "BLOCK", 1)
-    monkeypatch.setattr(grasp_data, "HELD_OUT_EVERY", 2)
+    monkeypatch.setattr(grasp_shards, "BLOCK", 1)
+    monkeypatch.setattr(grasp_shards, "HELD_OUT_EVERY", 2)
     seed = grasp_data.GRASP_SEED_START + 2  # blocks 2 (train) and 3 (held out)
     kw = dict(workers=1, trials=0, realism="nominal", reach=False, progress=False)
     first = grasp_data.generate(2, seed, tmp_path, **kw)
     assert first["scenes"] == 2 and first["samples"] > 0
-    kept, lost = grasp_data.shard_path(tmp_path, 2), grasp_data.shard_path(tmp_path, 3)
+    kept, lost = grasp_shards.shard_path(tmp_path, 2), grasp_shards.shard_path(tmp_path, 3)
     stamp = kept.stat().st_mtime_ns
     lost.with_suffix(".json").unlink()  # block 3 never finished
     again = grasp_data.generate(2, seed, tmp_path, **kw)
     assert again["scenes"] == 2 and again["samples"] == first["samples"]
     assert kept.stat().st_mtime_ns == stamp, "a finished block was made again"
-    parts = grasp_data.split(tmp_path)
+    parts = grasp_shards.split(tmp_path)
     assert parts == {"train": [kept], "held_out": [lost]}
     assert again["held_out_shards"] == [lost.name]

@@ -14,7 +14,7 @@ of the scenes are bananas, every other of them dropped in a heap (touching, over
 
 Work goes in blocks of BLOCK scenes, each written whole to its own shard (resumable: a block
 whose shard exists is done) by a pool of worker processes. The held-out split is fixed by seed
-before any training: every HELD_OUT_EVERY-th block (split.json says which).
+before any training: every HELD_OUT_EVERY-th block (grasp_shards; split.json says which).
 
 Label precision: TRIALS_PER_SCENE positives of each scene are tried with the free-floating hand
 in MuJoCo (the same trial as eval-grasps) from the settled state; the share that holds is the
@@ -34,7 +34,7 @@ from scipy.spatial import cKDTree
 from tqdm import tqdm
 
 from fruitpack.datasets import GRASP_SEED_START
-from fruitpack.workcell import FRUIT_KINDS
+from fruitpack.datasets import grasp_shards as shards
 
 LABEL_RADIUS = 0.005  # m
 VIEWS = 4  # the top view and 3 jittered
@@ -45,8 +45,6 @@ MIN_REGION_TARGET_POINTS = 150
 TRIALS_PER_SCENE = 2
 COUNT_RANGE = (8, 16)
 BANANA_COUNT_RANGE = (4, 10)  # bananas in a crate: a bunch's worth, not 16
-BLOCK = 10  # scenes per shard
-HELD_OUT_EVERY = 20  # every 20th block is held out (5 %)
 FRUIT_RADIUS_POINTS = 0.006  # m: a fused point belongs to the fruit whose true surface is this near
 # Bananas are the weak kind: a third of the scenes; apples, the evaluation's fruit, a sixth.
 KIND_CYCLE = ("apple", "banana", "orange", "lemon", "peach", "banana")
@@ -252,28 +250,6 @@ def generate_scene(seed: int, trials: int = TRIALS_PER_SCENE, realism: str = "fi
         world.close()
 
 
-def _save(path: Path, samples: list[dict[str, np.ndarray]]):
-    """All of a block's samples in one compressed file, written whole (a killed worker leaves
-    a .tmp file, never a short shard)."""
-    tmp = path.with_name(path.stem + ".tmp.npz")
-    keys = samples[0].keys()
-    np.savez_compressed(tmp, **{k: np.stack([s[k] for s in samples]) for k in keys})
-    os.replace(tmp, path)
-
-
-def block_of(seed: int) -> int:
-    return (seed - GRASP_SEED_START) // BLOCK
-
-
-def block_seeds(block: int) -> range:
-    start = GRASP_SEED_START + block * BLOCK
-    return range(start, start + BLOCK)
-
-
-def shard_path(out: Path, block: int) -> Path:
-    return Path(out) / f"shard_{block:05d}.npz"
-
-
 def _generate_block(job) -> dict:
     """One worker's block: its scenes into shard_<block>.npz, their records into
     shard_<block>.json (the mark that the block is done)."""
@@ -286,7 +262,7 @@ def _generate_block(job) -> dict:
         outcomes += trial_outcomes
         scenes.append(info)
     if samples:
-        _save(shard_path(out, block), samples)
+        shards.save_shard(shards.shard_path(out, block), samples)
     record = {
         "block": block,
         "seeds": [seeds[0], seeds[-1]],
@@ -296,34 +272,10 @@ def _generate_block(job) -> dict:
         "scenes": scenes,
         "wall_s": round(time.time() - t0, 1),
     }
-    tmp = shard_path(out, block).with_suffix(".json.tmp")
+    tmp = shards.shard_path(out, block).with_suffix(".json.tmp")
     tmp.write_text(json.dumps(record) + "\n")
-    os.replace(tmp, shard_path(out, block).with_suffix(".json"))
+    os.replace(tmp, shards.shard_path(out, block).with_suffix(".json"))
     return record
-
-
-def held_out_block(block: int) -> bool:
-    """Every HELD_OUT_EVERY-th block (by seed: the split is fixed before any training)."""
-    return block % HELD_OUT_EVERY == HELD_OUT_EVERY - 1
-
-
-def done_blocks(out: Path) -> dict[int, dict]:
-    """The blocks whose shard is complete: block -> its record."""
-    done = {}
-    for p in sorted(Path(out).glob("shard_*.json")):
-        record = json.loads(p.read_text())
-        done[int(record["block"])] = record
-    return done
-
-
-def split(out: Path) -> dict[str, list[Path]]:
-    """The shards of each split: {"train": [...], "held_out": [...]}."""
-    done = done_blocks(out)
-    shards = {"train": [], "held_out": []}
-    for block, record in sorted(done.items()):
-        if record["samples"]:
-            shards["held_out" if record["held_out"] else "train"].append(shard_path(out, block))
-    return shards
 
 
 def generate(
@@ -338,7 +290,7 @@ def generate(
     resume: bool = True,
     progress: bool = True,
 ) -> dict:
-    """`scenes` scenes from `seed` on, in blocks of BLOCK over `workers` spawned processes (each
+    """`scenes` scenes from `seed` on, in blocks of BLOCK (grasp_shards) over `workers` spawned processes (each
     renders with its own GL context); no new block starts after `budget_s` of wall time. With
     resume, blocks already written are kept and skipped; without, the folder is emptied first."""
     import multiprocessing
@@ -360,17 +312,20 @@ def generate(
         for old in list(out.glob("shard_*")) + list(out.glob("*.json")) + list(out.glob("*.jsonl")):
             old.unlink()
     wanted = range(seed, seed + scenes)
-    blocks = sorted({block_of(s) for s in wanted})
-    done = done_blocks(out)
+    blocks = sorted({shards.block_of(s) for s in wanted})
+    done = shards.done_blocks(out)
     for b in blocks:  # a block written for other seeds (another range) is redone
-        if b in done and done[b]["seeds"] != [max(block_seeds(b)[0], seed), min(block_seeds(b)[-1], wanted[-1])]:
+        if b in done and done[b]["seeds"] != [
+            max(shards.block_seeds(b)[0], seed),
+            min(shards.block_seeds(b)[-1], wanted[-1]),
+        ]:
             del done[b]
     todo = [b for b in blocks if b not in done]
     (out / "split.json").write_text(
         json.dumps(
             {
-                "rule": f"every {HELD_OUT_EVERY}th block of {BLOCK} scenes from seed {GRASP_SEED_START} is held out",
-                "held_out_blocks": [b for b in blocks if held_out_block(b)],
+                "rule": f"every {shards.HELD_OUT_EVERY}th block of {shards.BLOCK} scenes from seed {GRASP_SEED_START} is held out",
+                "held_out_blocks": [b for b in blocks if shards.held_out_block(b)],
             },
             indent=1,
         )
@@ -378,7 +333,15 @@ def generate(
     )
     t0 = time.time()
     jobs = [
-        (b, [s for s in block_seeds(b) if s in wanted], str(out), trials, realism, reach, held_out_block(b))
+        (
+            b,
+            [s for s in shards.block_seeds(b) if s in wanted],
+            str(out),
+            trials,
+            realism,
+            reach,
+            shards.held_out_block(b),
+        )
         for b in todo
     ]
     bar = tqdm(
@@ -413,40 +376,6 @@ def generate(
     bar.close()
     if pending:
         print(f"gen-grasp-data: time budget reached, {len(pending)} blocks left for --resume", file=sys.stderr)
-    return write_summary(out, seed, scenes, workers, time.time() - t0, realism, reach)
-
-
-def write_summary(out: Path, seed: int, scenes: int, workers: int, wall_s: float, realism: str, reach: bool) -> dict:
-    """summary.json and scenes.jsonl over every block written so far."""
-    records = list(done_blocks(out).values())
-    scene_info = sorted((i for r in records for i in r["scenes"]), key=lambda i: i["seed"])
-    outcomes = [o for r in records for o in r["outcomes"]]
-    parts = split(out)
-    summary = {
-        "scenes": len(scene_info),
-        "scenes_requested": scenes,
-        "seed": seed,
-        "workers": workers,
-        "realism": realism,
-        "reach_checked": reach,
-        "wall_s": round(wall_s, 1),
-        "worker_s": round(sum(r["wall_s"] for r in records), 1),
-        "samples": int(sum(r["samples"] for r in records)),
-        "fused_samples": int(sum(i["fused_regions"] for i in scene_info)),
-        "held_out_samples": int(sum(r["samples"] for r in records if r["held_out"])),
-        "held_out_shards": [p.name for p in parts["held_out"]],
-        "kinds": {k: sum(i["kind"] == k for i in scene_info) for k in FRUIT_KINDS},
-        "heap_scenes": sum(i["layout"] == "heap" for i in scene_info),
-        "mean_positives_per_scene": float(np.mean([i["positives"] for i in scene_info])) if scene_info else 0.0,
-        "mean_candidates_per_scene": float(np.mean([i["candidates"] for i in scene_info])) if scene_info else 0.0,
-        "unreachable_positives": int(sum(i["unreachable"] or 0 for i in scene_info)),
-        "trials": len(outcomes),
-        "label_precision": float(np.mean(outcomes)) if outcomes else None,
-        "label_radius_m": LABEL_RADIUS,
-        "views_per_scene": VIEWS,
-        "fused_per_scene": FUSED,
-        "regions_per_view": REGIONS_PER_VIEW,
-    }
-    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    (out / "scenes.jsonl").write_text("".join(json.dumps(i) + "\n" for i in scene_info))
-    return summary
+    made = {"label_radius_m": LABEL_RADIUS, "views_per_scene": VIEWS, "fused_per_scene": FUSED}
+    made["regions_per_view"] = REGIONS_PER_VIEW
+    return shards.write_summary(out, seed, scenes, workers, time.time() - t0, realism, reach, made)

@@ -19,21 +19,20 @@ from pathlib import Path
 
 import numpy as np
 
+from fruitpack.loop.attempt import AttemptSteps
 from fruitpack.loop.cell import Grasp, PickingCell
 from fruitpack.loop.cycle import Cycle, Look, LoopRules
 from fruitpack.loop.errors import NothingGraspable, ReflexStop, StepFailed
 from fruitpack.loop.progress import Progress
-from fruitpack.loop.records import Attempt, AttemptLog, LoopResult, rounded_seconds
+from fruitpack.loop.records import Attempt, AttemptLog, LoopResult
 from fruitpack.loop.steps import DEFAULT_LIMITS, Backoff, State, StepLimits, StepRunner
 from fruitpack.loop.views import ViewQueue
 from fruitpack.loop.waits import NOTHING_GRASPABLE, TRAY_FULL, wait_out
 
 log = logging.getLogger(__name__)
 
-DISPOSE_CELLS_TRIED = 3  # free cells planned for, in order, before a held fruit is given up
 
-
-class PickingLoop:
+class PickingLoop(AttemptSteps):
     def __init__(
         self,
         cell: PickingCell,
@@ -340,76 +339,3 @@ class PickingLoop:
         if pick is not None:
             self._cycle.nbv.append(pick.record())
             views.insert_next(pick.view)
-
-    def _plan_dispose(self, free: Sequence[int]):
-        """The dispose into the first free cell the planner can reach (a transfer that would carry
-        the fruit through a crate wall towards one cell may clear it towards the next)."""
-        first = None
-        for cell in free[:DISPOSE_CELLS_TRIED]:
-            try:
-                return self._step(State.PLAN_DISPOSE, self.cell.plan_dispose, cell), cell
-            except StepFailed as e:
-                first = first or e
-        raise first
-
-    def _attempt(self, cycle: Cycle, view: str, grasp: Grasp, tried: int, plan, free, views_used: int) -> Attempt:
-        c = self.cell
-        cell = None  # the one planned for, once a dispose is planned
-        cell_tried = None  # the cell of a dispose that set off and has not ended
-        held = placed = dropped = closed = False
-        width, reason, approach_error = 0.0, "", 0.0
-        try:
-            self._step(State.EXECUTE_GRASP, c.execute, plan)
-            approach_error = float(getattr(c, "approach_error_mm", 0.0))
-            width = float(self._step(State.CLOSE, c.close_gripper))
-            closed = True
-            held = bool(self._step(State.CHECK_HELD, c.is_held, width))
-            if not held:
-                reason = "nothing held after closing"
-            else:
-                dispose, cell = self._plan_dispose(free)
-                cell_tried = cell
-                self._step(State.EXECUTE_DISPOSE, c.execute, dispose)
-                cell_tried = None  # the dispose ran to its end: the check tells placed from dropped
-                if self._step(State.CHECK_HELD, c.still_held):
-                    placed, reason = True, "placed"
-                else:
-                    dropped, reason = True, "dropped during disposal"
-        except StepFailed as e:
-            reason = str(e)
-        for state, fn in ((State.OPEN, c.open_gripper), (State.RETURN, c.return_home)):
-            try:
-                self._step(state, fn)
-            except StepFailed as e:
-                reason += f"; {e}"
-        calls, reached = cycle.take_calls()
-        record = self.steps.record
-        return Attempt(
-            cycle.index,
-            view,
-            grasp.target,
-            float(grasp.score),
-            tried,
-            held,
-            placed,
-            dropped,
-            cell if placed else None,
-            reason,
-            width,
-            views_used,
-            c.sim_time() - cycle.sim0,
-            time.time() - cycle.t0,
-            cycle.t0,
-            approach_error_mm=approach_error,
-            closed=closed,
-            planner_calls=calls,
-            planner_reached=reached,
-            dependency_wait_s=record.waited_s,
-            dependency_waits=list(record.waits),
-            state_wall_s=rounded_seconds(record.wall_s),
-            state_sim_s=rounded_seconds(record.sim_s),
-            cell_tried=cell_tried,
-            contact_stops=list(c.take_contact_stops()),
-            grasp_position=None if grasp.position is None else [float(v) for v in grasp.position],
-            nbv=cycle.take_nbv(),
-        )

@@ -106,7 +106,7 @@ def train(
 
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
-    from fruitpack.datasets.grasps import split
+    from fruitpack.datasets.grasp_shards import split
 
     parts = split(data_dir)
     if not parts["train"] or not parts["held_out"]:
