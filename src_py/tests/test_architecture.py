@@ -90,3 +90,20 @@ MAX_LINES = 400  # a module longer than this holds more than one concept (issue 
 def test_no_module_of_the_package_is_longer_than_400_lines():
     long = {str(f.relative_to(PACKAGE)): n for f in files(".") if (n := len(f.read_text().splitlines())) > MAX_LINES}
     assert not long, f"split these modules: {long}"
+
+
+# Where the YAML may be read: the command line, and the builders of settings a node or the CLI
+# passes down (issue 27: one route per parameter).
+CONFIG_READERS = {"config.py", "motion.py", "vision/segmentation.py"}
+
+
+def test_the_config_file_is_read_only_at_the_edges():
+    found = [
+        str(f.relative_to(PACKAGE))
+        for f in files(".")
+        if "load_config(" in f.read_text()
+        and not str(f.relative_to(PACKAGE)).startswith("commands/")
+        and f.name != "settings.py"
+        and str(f.relative_to(PACKAGE)) not in CONFIG_READERS
+    ]
+    assert not found, f"load_config() deep in the library: {found}; build settings at the edge and pass them"

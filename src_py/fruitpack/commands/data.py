@@ -44,10 +44,14 @@ def _detect_grasps(args: argparse.Namespace) -> int:
         else:
             if args.color is None or args.depth is None or args.camera_info is None:
                 raise ValueError("give --color, --depth and --camera-info, or --bag")
-            pose = None
             if args.camera_pose is not None:
                 data = yaml.safe_load(args.camera_pose.read_text())
                 pose = np.asarray(data["T_world_optical"] if isinstance(data, dict) else data, float)
+            else:  # the frames were taken from the first view of the loop
+                from fruitpack.config import load_config
+                from fruitpack.workcell import view_pose
+
+                pose = view_pose(load_config()["perception"]["initial_view"])
             frames = read_frames(args.color, args.depth, args.camera_info, pose)
         result = write_outputs(args.out, detect(frames, args.generator))
     except (ValueError, KeyError, OSError) as err:

@@ -55,8 +55,9 @@ def camera_info_yaml(K: np.ndarray, width: int, height: int, name: str = "camera
     return yaml.safe_dump(doc, sort_keys=False)
 
 
-def read_frames(colour: Path, depth: Path, camera_info: Path, camera_pose: np.ndarray | None = None) -> Frames:
-    """The three files (and the pose) checked against each other; ValueError saying what is wrong."""
+def read_frames(colour: Path, depth: Path, camera_info: Path, camera_pose: np.ndarray) -> Frames:
+    """The three files and the camera's pose in world (T_world_optical) checked against each
+    other; ValueError saying what is wrong."""
     bgr = cv2.imread(str(colour), cv2.IMREAD_COLOR)
     if bgr is None:
         raise ValueError(f"{colour}: not an image")
@@ -71,11 +72,6 @@ def read_frames(colour: Path, depth: Path, camera_info: Path, camera_pose: np.nd
             f"the colour ({bgr.shape[1]}x{bgr.shape[0]}), depth ({raw.shape[1]}x{raw.shape[0]}) and camera_info "
             f"({width}x{height}) sizes differ: the depth must be aligned to the colour image"
         )
-    if camera_pose is None:
-        from fruitpack.config import load_config
-        from fruitpack.workcell import view_pose
-
-        camera_pose = view_pose(load_config()["perception"]["initial_view"])
     T = np.asarray(camera_pose, float)
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         raise ValueError("the camera pose must be a finite 4x4 transform")
