@@ -88,3 +88,30 @@ def test_the_hand_must_be_empty_and_a_nominal_tray_is_swapped_in_place():
         continued_scene(scene, None, truth, tray_offset=np.array([0.003, 0.0, 0.0]))
     out, cell = continued_scene(scene, None, truth, tray_offset=np.zeros(3))
     assert cell is None and [f.id for f in out.fruits] == [scene.fruits[0].id] and out.fruits[0].at_rest
+
+
+def test_a_scene_state_rebuilds_the_scene_where_it_lay(runner, tmp_path):
+    """A shift's restart point (written as JSON) gives back every fruit within 1 mm, the tray
+    and the cell as they were, and the arm's joints."""
+    import json
+
+    from fruitpack.sim.continuation import from_scene_state, runner_state, settled_world
+
+    path = tmp_path / "tray_002.json"
+    path.write_text(json.dumps(runner_state(runner, tray=2, batch=1)))
+    state = json.loads(path.read_text())
+    assert (state["tray"], state["batch"]) == (2, 1)
+    scene, cell, q = from_scene_state(state)
+    world, settle = settled_world(runner, scene, cell, q)
+    try:
+        before = {t.id: t.position for t in runner.ground_truth()}
+        after = dict(zip([f.id for f in scene.fruits], world.fruit_positions(), strict=True))
+        assert sorted(after) == sorted(before)
+        worst_mm = max(1e3 * np.linalg.norm(after[f] - before[f]) for f in before)
+        assert worst_mm < 1.0, f"a fruit moved {worst_mm:.2f} mm"
+        assert np.allclose(cell.tray_offset, runner.world.cell.tray_offset)
+        assert np.allclose(cell.camera_mount, runner.world.cell.camera_mount)
+        assert np.allclose(world.data.qpos[world.arm_qpos_adr], runner.world.data.qpos[runner.world.arm_qpos_adr])
+        assert settle["settled"]
+    finally:
+        world.close()

@@ -88,3 +88,72 @@ def _in_crate(f: FruitSpec, cell: CellDraw | None) -> bool:
     p = np.linalg.inv(T) @ np.append(np.asarray(f.drop_pos, float), 1.0)
     lo, hi = crate().inner_bounds()
     return bool(np.all(p[:2] >= lo[:2]) and np.all(p[:2] <= hi[:2]))
+
+
+# ------------------------------------------------------------------ a shift's restart points
+
+
+def scene_state(scene: SceneSpec, cell: CellDraw | None, truth: list, q: np.ndarray, **marks) -> dict:
+    """What restarts a shift's tray (its `tray_start`): the running scene continued as it lies
+    (every fruit at rest where it is, the tray kept), its cell, the arm's joints, and `marks`
+    (the shift's tray and batch numbers)."""
+    now, _ = continued_scene(scene, cell, truth)
+    cell_fields = None
+    if cell is not None:
+        cell_fields = {k: np.asarray(v).tolist() if isinstance(v, np.ndarray) else v for k, v in vars(cell).items()}
+    return {"scene": now.to_dict(), "cell": cell_fields, "q": [float(v) for v in q], **marks}
+
+
+def from_scene_state(state: dict) -> tuple[SceneSpec, CellDraw | None, np.ndarray]:
+    """The scene, cell and arm joints a scene_state holds."""
+    from fruitpack.sim.scene import LightSpec
+
+    d = dict(state["scene"])
+    d["fruits"] = [FruitSpec(**f) for f in d["fruits"]]
+    d["light"] = LightSpec(**d["light"]) if d.get("light") else None
+    cell = None
+    if state.get("cell") is not None:
+        arrays = {"camera_mount", "tray_offset", "crate_offset", "encoder_offset", "white_balance"}
+        cell = CellDraw(**{k: np.asarray(v, float) if k in arrays else v for k, v in state["cell"].items()})
+    return SceneSpec(**d), cell, np.asarray(state["q"], float)
+
+
+def runner_state(runner, **marks) -> dict:
+    """A SimRunner's running scene as a restart point (scene_state)."""
+    w = runner.world
+    return scene_state(w.scene, w.cell, runner.ground_truth(), w.data.qpos[w.arm_qpos_adr], **marks)
+
+
+def build_continued(runner, tray_index: int | None = None, refill: int = 0, batch_index: int = 0):
+    """A SimRunner's next scene in a shift, settled and not yet installed (the node builds and
+    installs it under its lock), the hand empty: tray `tray_index` of the shift set down in
+    place of the current one (its fruit leave with it), and/or `refill` fruit of batch
+    `batch_index` dropped into the crate. The arm keeps its joints."""
+
+    w = runner.world
+    s = w.scene
+    offset = None
+    if tray_index is not None:
+        offset = swap_offset(s.fruit, s.count, s.seed, tray_index) if w.cell is not None else np.zeros(3)
+    batch = refill_batch(s, refill, batch_index) if refill > 0 else None
+    scene, cell = continued_scene(
+        s, w.cell, runner.ground_truth(), tray_offset=offset, batch=batch, batch_index=batch_index
+    )
+    return settled_world(runner, scene, cell, w.data.qpos[w.arm_qpos_adr].copy())
+
+
+def settled_world(runner, scene: SceneSpec, cell: CellDraw | None, q: np.ndarray):
+    """(world, settle figures): `scene` in `cell` built with the runner's settings, the arm at q."""
+    from fruitpack.sim.world import SimWorld
+
+    world = SimWorld(
+        scene,
+        true_mount_offset=runner.true_mount_offset,
+        ideal_depth=runner.ideal_depth,
+        calibration_board=runner.calibration_board,
+        cell=cell,
+    )
+    world.reset_robot(q)
+    settle = world.settle()
+    world.sleep_at_rest()
+    return world, settle

@@ -86,39 +86,12 @@ class SimRunner:
         return world, settle
 
     def continue_scene(self, tray_index: int | None = None, refill: int = 0, batch_index: int = 0) -> dict:
-        """A shift's change of scene (sim.continuation), the hand empty: tray `tray_index` of the
-        shift set down in place of the current one (its fruit leave with it), and/or `refill`
-        fruit of batch `batch_index` dropped into the crate. The arm stays where it is."""
-        world, settle = self.build_continued(tray_index, refill, batch_index)
+        """A shift's change of scene (sim.continuation.build_continued), installed."""
+        from fruitpack.sim.continuation import build_continued
+
+        world, settle = build_continued(self, tray_index, refill, batch_index)
         self.install(world)
         return settle
-
-    def build_continued(self, tray_index: int | None = None, refill: int = 0, batch_index: int = 0):
-        """continue_scene's settled world, not yet installed (the node builds it outside its lock
-        from this moment's truth and joints, then installs it)."""
-        from fruitpack.sim.continuation import continued_scene, refill_batch, swap_offset
-
-        w = self.world
-        s = w.scene
-        offset = None
-        if tray_index is not None:
-            offset = swap_offset(s.fruit, s.count, s.seed, tray_index) if w.cell is not None else np.zeros(3)
-        batch = refill_batch(s, refill, batch_index) if refill > 0 else None
-        scene, cell = continued_scene(
-            s, w.cell, self.ground_truth(), tray_offset=offset, batch=batch, batch_index=batch_index
-        )
-        q = w.data.qpos[w.arm_qpos_adr].copy()
-        world = SimWorld(
-            scene,
-            true_mount_offset=self.true_mount_offset,
-            ideal_depth=self.ideal_depth,
-            calibration_board=self.calibration_board,
-            cell=cell,
-        )
-        world.reset_robot(q)
-        settle = world.settle()
-        world.sleep_at_rest()
-        return world, settle
 
     def install(self, world: SimWorld):
         """Make `world` the running scene, with fresh driver and gripper models."""
