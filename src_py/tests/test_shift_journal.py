@@ -3,7 +3,7 @@ doubling nothing."""
 
 import pytest
 
-from fruitpack.experiments.shift_journal import ShiftJournal
+from fruitpack.experiments.shift_journal import ShiftJournal, cut_attempts
 
 
 def two_trays(j: ShiftJournal):
@@ -71,3 +71,19 @@ def test_a_broken_line_before_the_last_is_an_error_and_unknown_events_are_refuse
     j.write("tray_start", tray=0, snapshot=None)
     with pytest.raises(ValueError, match="line 2 is not JSON"):
         j.read()
+
+
+def test_a_resumed_tray_starts_after_the_attempts_it_started_after(tmp_path):
+    j = ShiftJournal(tmp_path / "shift.jsonl")
+    j.write("batch", fruit_ids=list(range(15)), seed=0)
+    j.write("tray_start", tray=0, snapshot="tray_000.json", attempts=0)
+    j.write("tray_done", tray=0, placed=list(range(11)), elsewhere=[])
+    j.write("tray_start", tray=1, snapshot="tray_001.json", attempts=14)
+    s = j.state()
+    assert (s.next_tray, s.restart_from, s.attempts_before) == (1, "tray_001.json", 14)
+    attempts = tmp_path / "attempts.jsonl"
+    attempts.write_text("".join(f'{{"index": {i}}}\n' for i in range(17)))
+    assert cut_attempts(attempts, s.attempts_before) == 3
+    assert [line for line in attempts.read_text().splitlines()][-1] == '{"index": 13}'
+    with pytest.raises(ValueError, match="fewer than the 20"):
+        cut_attempts(attempts, 20)

@@ -3,8 +3,8 @@ killed shift resumes from the start of the tray it was on, with nothing lost or 
 
 Events, in the order a shift writes them:
 - `batch`: fruit put into the crate (`fruit_ids`, `seed`), the first fill and every refill;
-- `tray_start`: a tray begins (`tray`, and `snapshot`: where the runner keeps the scene's state
-  at that moment, to restart the tray from it);
+- `tray_start`: a tray begins (`tray`; `snapshot`: where the runner keeps the scene's state at
+  that moment, to restart the tray from it; `attempts`: the loop's attempts.jsonl lines then);
 - `tray_done`: the tray is full or the shift moves on (`tray`, `placed`: fruit ids that left on
   it, `elsewhere`: fruit ids that left the scene meanwhile, the tray's check and figures);
 - `shift_done`: the shift's end (`locations` of what is still in the scene).
@@ -32,6 +32,7 @@ class ShiftState:
     trays_done: list[dict] = field(default_factory=list)
     next_tray: int = 0
     restart_from: str | None = None  # the snapshot of the tray to run again, if one was cut short
+    attempts_before: int | None = None  # attempts.jsonl's lines when that tray started (the rest go)
     superseded: list[int] = field(default_factory=list)  # trays whose partial runs were dropped
     finished: bool = False
 
@@ -82,6 +83,7 @@ class ShiftJournal:
     def state(self) -> ShiftState:
         s = ShiftState()
         open_tray: tuple[int, str | None, int] | None = None  # (tray, snapshot, events kept before it)
+        started_after: dict[int, int] = {}  # tray -> attempts.jsonl's lines at its (last) start
         for e in self.read():
             kind = e.get("event")
             if kind == "tray_start":
@@ -89,6 +91,7 @@ class ShiftJournal:
                     s.superseded.append(open_tray[0])
                     del s.events[open_tray[2] :]
                 open_tray = (int(e["tray"]), e.get("snapshot"), len(s.events))
+                started_after[int(e["tray"])] = int(e.get("attempts", 0))
                 s.events.append(e)
             elif kind == "tray_done":
                 if open_tray is None or int(e["tray"]) != open_tray[0]:
@@ -107,6 +110,7 @@ class ShiftJournal:
             s.superseded.append(open_tray[0])
             del s.events[open_tray[2] :]
             s.next_tray, s.restart_from = open_tray[0], open_tray[1]
+            s.attempts_before = int(started_after.get(open_tray[0], 0))
         else:
             s.next_tray = 1 + max((int(d["tray"]) for d in s.trays_done), default=-1)
         return s
@@ -126,3 +130,17 @@ class ShiftJournal:
             elif e["event"] == "shift_done":
                 ledger.close({int(k): v for k, v in e["locations"].items()})
         return ledger
+
+
+def cut_attempts(attempts_path: Path, keep: int) -> int:
+    """A resumed shift drops the loop's attempts of the tray run again (they are made again from
+    its snapshot): attempts.jsonl cut to its first `keep` lines, rewritten whole. The lines cut."""
+    if not attempts_path.exists():
+        return 0
+    lines = [x for x in attempts_path.read_text().splitlines() if x.strip()]
+    if keep > len(lines):
+        raise ValueError(f"{attempts_path} has {len(lines)} attempts, fewer than the {keep} its tray started after")
+    tmp = attempts_path.with_suffix(".tmp")
+    tmp.write_text("".join(x + "\n" for x in lines[:keep]))
+    os.replace(tmp, attempts_path)
+    return len(lines) - keep

@@ -53,12 +53,12 @@ class ShiftOperator:
         self.checks = [TrayCheck.from_json(d["check"]) for d in state.trays_done if "check" in d]
         self._gone: set[int] = {f for d in state.trays_done for f in d.get("placed", []) + d.get("elsewhere", [])}
 
-    def start(self, fruit_ids: Sequence[int], snapshot: str | None = None) -> None:
+    def start(self, fruit_ids: Sequence[int], snapshot: str | None = None, attempts: int = 0) -> None:
         """The shift's first fill and tray (a resumed shift starts its tray again instead)."""
         if self.batch < 0:
             self._write("batch", batch=0, fruit_ids=list(fruit_ids), seed=self.scene[2])
             self.batch = 0
-        self._write("tray_start", tray=self.tray, snapshot=snapshot)
+        self._write("tray_start", tray=self.tray, snapshot=snapshot, attempts=attempts)
 
     def on_state(self, state: str, truth: Sequence[dict], attempts: Sequence[dict]) -> str | None:
         """The loop's state with this moment's truth (id, location, position of every fruit in the
@@ -74,9 +74,9 @@ class ShiftOperator:
         self.batch += 1
         self._write("batch", batch=self.batch, fruit_ids=list(fruit_ids), seed=self.scene[2] + self.batch)
 
-    def swapped(self, snapshot: str | None = None) -> None:
+    def swapped(self, snapshot: str | None = None, attempts: int = 0) -> None:
         """The next tray is in place."""
-        self._write("tray_start", tray=self.tray, snapshot=snapshot)
+        self._write("tray_start", tray=self.tray, snapshot=snapshot, attempts=attempts)
 
     def finish(self, truth: Sequence[dict]) -> None:
         """The shift's end: where everything still in the scene lies."""
