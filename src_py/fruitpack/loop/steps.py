@@ -99,9 +99,20 @@ class StepRecord:
     sim_s: dict[str, float] = field(default_factory=dict)
 
 
-# The states that move the arm or the fingers: in step mode each waits for the operator's go.
+# The states that move the arm or the fingers: in step mode each waits for the operator's go
+# (a shift's waits may move the arm to the view they look from).
 MOTION_STATES = frozenset(
-    {State.GO_TO_VIEW, State.EXECUTE_GRASP, State.CLOSE, State.EXECUTE_DISPOSE, State.OPEN, State.RETURN, State.NUDGE}
+    {
+        State.GO_TO_VIEW,
+        State.EXECUTE_GRASP,
+        State.CLOSE,
+        State.EXECUTE_DISPOSE,
+        State.OPEN,
+        State.RETURN,
+        State.NUDGE,
+        State.WAIT_TRAY,
+        State.WAIT_FRUIT,
+    }
 )
 
 
