@@ -14,7 +14,6 @@ tray stands off workcell.yaml by a few millimetres and degrees as in a real cell
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -27,7 +26,7 @@ pytest.importorskip("rospkg")
 pytest.importorskip("diagnostic_updater")
 
 from fruitpack import paths  # noqa: E402
-from fruitpack.experiments.episode import _free_port  # noqa: E402
+from fruitpack.experiments.episode import _free_port, _stop_launch  # noqa: E402
 from fruitpack.sim.realism import draw_cell  # noqa: E402
 from fruitpack.workcell import tray  # noqa: E402
 
@@ -69,11 +68,7 @@ def cell(tmp_path_factory):
         try:
             yield env, out
         finally:
-            os.killpg(launch.pid, signal.SIGINT)
-            try:
-                launch.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                os.killpg(launch.pid, signal.SIGKILL)
+            _stop_launch(launch)
 
 
 def test_measure_workcell_writes_the_trays_true_pose(cell):
