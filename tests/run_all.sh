@@ -26,15 +26,26 @@ style_case ruff-format ruff format --check "$ROOT"
 mapfile -t cpp_files < <(git -C "$ROOT" ls-files '*.cpp' '*.hpp' '*.h')
 style_case clang-format clang-format --dry-run -Werror "${cpp_files[@]/#/$ROOT/}"
 
-section "pytest (src_py/tests, tests)"
-python -m pytest -p no:cacheprovider --junitxml="$RESULTS/pytest.xml" -q --durations=25
-rc=$?
 # pytest exit 5 = nothing collected; 2-4 = interrupted, internal or usage error; a signal
 # leaves no XML at all: each of these is a failure here, not a pass.
-if [ $rc -ne 0 ] && [ $rc -ne 1 ] || [ ! -s "$RESULTS/pytest.xml" ]; then
-  echo "pytest did not complete (exit $rc)"
-  echo "<testsuite><testcase name=\"pytest run\"><failure message=\"pytest exit $rc\"/></testcase></testsuite>" > "$RESULTS/pytest-run.xml"
-fi
+pytest_tier() {  # name, pytest arguments...
+  local name=$1; shift
+  python -m pytest -p no:cacheprovider --junitxml="$RESULTS/pytest-$name.xml" -q --durations=15 "$@"
+  local rc=$?
+  if [ $rc -ne 0 ] && [ $rc -ne 1 ] || [ ! -s "$RESULTS/pytest-$name.xml" ]; then
+    echo "pytest ($name) did not complete (exit $rc)"
+    echo "<testsuite><testcase name=\"pytest $name run\"><failure message=\"pytest exit $rc\"/></testcase></testsuite>" > "$RESULTS/pytest-$name-run.xml"
+  fi
+}
+
+section "pytest unit (src_py/tests, on every core)"
+# These start no ROS master and write only under tmp_path, so they run in parallel; a file's
+# cases stay on one worker so that its module fixtures (a settled sim, a model) are built once.
+pytest_tier unit -n "$(nproc)" --dist loadfile src_py/tests
+
+section "pytest integration and faults (tests)"
+# One at a time: each brings up a master and a simulation that want both cores.
+pytest_tier ros tests
 
 section "gtest (src_cpp)"
 "$ROOT/build/core/fruitpack_core_tests" --gtest_output="xml:$RESULTS/gtest-core.xml" || true
