@@ -6,6 +6,7 @@ import json
 import threading
 import time
 
+import pytest
 from test_picking_loop import ScriptedCell, make_loop
 
 from fruitpack.loop.steps import State
@@ -108,3 +109,20 @@ def test_without_continuous_a_full_tray_ends_the_loop_and_a_cell_that_cannot_wai
     plain = ScriptedCell(fruit=5, cells=2)  # no new_tray_seen: NotImplementedError
     result = make_loop(plain, continuous=True).run()
     assert result.stop_reason == "the tray grid is full" and result.placed == 2
+
+
+def test_a_shift_restarted_at_a_trays_start_begins_that_tray_empty(tmp_path):
+    """The resume of `fruitpack shift`: attempts.jsonl cut where tray 1 started, the loop told
+    to start on tray 1; its cells are all free, its attempts number on from the cut."""
+    path = tmp_path / "attempts.jsonl"
+    cell = ShiftCell(fruit=5, cells=3, swap_after=1)
+    run_in_thread(make_loop(cell, path, continuous=True), lambda: cell.trays == 2 and len(cell.fruit) == 0)
+    lines = path.read_text().splitlines()
+    path.write_text("".join(x + "\n" for x in lines[:3]))  # tray 1's two attempts cut
+    cell2 = ShiftCell(fruit=2, cells=3, swap_after=1)
+    result = run_in_thread(make_loop(cell2, path, continuous=True, start_tray=1), lambda: not cell2.fruit)
+    assert [(a.tray, a.cell, a.index) for a in result.attempts] == [(1, 0, 3), (1, 1, 4)]
+    # a start before the attempts' last tray would count that tray's fruit twice
+    loop = make_loop(ShiftCell(fruit=1, cells=3), path, continuous=True, start_tray=0)
+    with pytest.raises(ValueError, match="cut attempts.jsonl first"):
+        loop.run()

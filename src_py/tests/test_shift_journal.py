@@ -87,3 +87,21 @@ def test_a_resumed_tray_starts_after_the_attempts_it_started_after(tmp_path):
     assert [line for line in attempts.read_text().splitlines()][-1] == '{"index": 13}'
     with pytest.raises(ValueError, match="fewer than the 20"):
         cut_attempts(attempts, 20)
+
+
+def test_a_shift_killed_between_a_trays_end_and_the_next_start_restarts_from_that_end(tmp_path):
+    j = ShiftJournal(tmp_path / "shift.jsonl")
+    j.write("batch", fruit_ids=list(range(15)), seed=0)
+    j.write("tray_start", tray=0, snapshot="state_000.json", attempts=0)
+    j.write("tray_done", tray=0, placed=list(range(11)), elsewhere=[], snapshot="state_001.json", attempts=13)
+    s = j.state()
+    # tray 0 stands as it was counted; the restart swaps it for tray 1 first
+    assert (s.next_tray, s.restart_from, s.restart_swap, s.attempts_before) == (1, "state_001.json", True, 13)
+    assert s.superseded == [] and [d["tray"] for d in s.trays_done] == [0]
+    j.write("tray_start", tray=1, snapshot="state_002.json", attempts=13)
+    s = j.state()
+    assert (s.next_tray, s.restart_from, s.restart_swap, s.attempts_before) == (1, "state_002.json", False, 13)
+    j.write("tray_done", tray=1, placed=[11, 12], elsewhere=[], snapshot="state_003.json", attempts=16)
+    j.write("shift_done", locations={"13": "crate", "14": "crate"})
+    s = j.state()
+    assert s.finished and s.restart_from is None and s.attempts_before is None

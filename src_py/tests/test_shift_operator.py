@@ -35,7 +35,9 @@ def test_a_two_tray_shift_is_checked_on_the_true_trays_and_balances(tmp_path):
     truth += [{"id": i, "location": "crate", "position": [0.5, 0.0, 0.05]} for i in range(5, 15)]
     attempts = [attempt(t0, cells[i], 0) for i in range(4)]
     assert op.on_state("go_to_view", truth, attempts) is None
-    assert op.on_state("wait_tray", truth, attempts) == SWAP
+    assert op.on_state("wait_tray", truth, attempts, "state_001.json") == SWAP
+    done = [e for e in journal.read() if e["event"] == "tray_done"][-1]
+    assert (done["snapshot"], done["attempts"]) == ("state_001.json", 4)  # the full tray's restart point
     op.swapped()
     check = op.checks[0]
     assert sorted(check.in_cells) == [0, 1, 2] and check.errors_mm[0] == pytest.approx(3.0, abs=1e-6)
@@ -65,7 +67,7 @@ def test_a_two_tray_shift_is_checked_on_the_true_trays_and_balances(tmp_path):
 
     # A new operator on the same journal (a resumed shift) stands where this one ended.
     again = ShiftOperator(journal, *SCENE, trays=2)
-    assert again.tray == 2 and again.batch == 1 and len(again.checks) == 2
+    assert again.tray == 2 and again.batch == 1 and len(again.checks) == 2 and again.done
     assert again.checks[0].errors_mm == pytest.approx(check.errors_mm, abs=0.01)  # journalled to 0.01 mm
 
 

@@ -115,3 +115,26 @@ def test_a_scene_state_rebuilds_the_scene_where_it_lay(runner, tmp_path):
         assert settle["settled"]
     finally:
         world.close()
+
+
+def test_a_runner_restored_from_a_restart_point_stands_as_it_was_and_its_clock_runs_on(runner):
+    """What the sim node does with ~start_state: the saved scene installed in a new runner, at
+    the saved sim time (a resumed shift's journal times run on from it)."""
+    from fruitpack.sim.continuation import restore_state, runner_state
+
+    state = runner_state(runner, tray=1, batch=1)
+    assert state["t"] > 0.0
+    other = SimRunner("apple", 4, 3, realism="field")
+    try:
+        settle = restore_state(other, state)
+        assert settle["settled"]
+        assert other.world.data.time == pytest.approx(state["t"])
+        before = {t.id: t for t in runner.ground_truth()}
+        after = {t.id: t for t in other.ground_truth()}
+        assert sorted(after) == sorted(before)
+        assert all(after[f].location == before[f].location for f in before)
+        worst_mm = max(1e3 * np.linalg.norm(after[f].position - before[f].position) for f in before)
+        assert worst_mm < 1.0, f"a fruit moved {worst_mm:.2f} mm"
+        assert np.allclose(other.world.cell.tray_offset, runner.world.cell.tray_offset)
+    finally:
+        other.close()

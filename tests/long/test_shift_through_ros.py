@@ -37,3 +37,51 @@ def test_a_two_tray_shift_fills_the_swapped_tray_and_accounts_for_every_fruit(tm
     done = ShiftJournal(out / "shift.jsonl").state().trays_done
     assert [len(d["check"]["in_cells"]) for d in done] == [1, 1]
     assert (out / "report.md").exists() and (out / "placement_errors.png").exists()
+
+
+def lines(path):
+    return [json.loads(x) for x in path.read_text().splitlines() if x.strip()] if path.exists() else []
+
+
+def test_a_shift_killed_on_its_second_tray_resumes_from_that_trays_start_losing_and_doubling_nothing(tmp_path):
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "shift"
+    cmd = [sys.executable, "-m", "fruitpack.cli", "shift", "--trays", "2", "--per-tray", "2", "--count", "4"]
+    cmd += ["--seed", "11", "--out", str(out), "--minutes", "20"]
+    log = open(tmp_path / "first.log", "w")
+    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    start, killed = time.time(), False
+    try:
+        while time.time() - start < 1200 and proc.poll() is None:
+            if any(a.get("tray") == 1 for a in lines(out / "attempts.jsonl")):
+                proc.send_signal(signal.SIGTERM)  # a kill during the second tray, after one of its attempts
+                killed = True
+                break
+            time.sleep(1.0)
+        proc.wait(timeout=90)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        log.close()
+    assert killed, f"no attempt on tray 1 before the shift ended:\n{(tmp_path / 'first.log').read_text()[-3000:]}"
+    before = lines(out / "attempts.jsonl")
+    tray0 = [a for a in before if a["tray"] == 0]
+    state = ShiftJournal(out / "shift.jsonl").state()
+    assert state.next_tray == 1 and state.restart_from and state.attempts_before == len(tray0), state
+
+    done = subprocess.run([*cmd, "--resume", "--json"], capture_output=True, text=True, timeout=1500)
+    assert done.returncode == 0, done.stderr[-3000:]
+    s = json.loads(done.stdout.strip().splitlines()[-1])
+    assert s["trays_completed"] == 2 and s["finished"] and s["accounting_balanced"], s
+    assert s["fruit_in"] == s["in_tray"] + s["rejected"] + s["left_in_crate"] + s["elsewhere"]
+    final = lines(out / "attempts.jsonl")
+    assert final[: len(tray0)] == tray0, "tray 0's attempts are kept as they were"
+    assert [a["index"] for a in final] == list(range(len(final))), "every attempt once"
+    assert [a["tray"] for a in final if a["placed"]] == [0, 0, 1, 1]
+    journal = ShiftJournal(out / "shift.jsonl").state()
+    assert journal.superseded == [1] and [d["tray"] for d in journal.trays_done] == [0, 1]
+    placed = [f for d in journal.trays_done for f in d["placed"]]
+    assert len(placed) == len(set(placed)) == s["in_tray"], "no fruit counted on two trays"

@@ -188,6 +188,7 @@ def _shift(args: argparse.Namespace) -> int:
             per_tray=args.per_tray,
             timeout_s=args.minutes * 60,
             on_attempt=line,
+            resume=args.resume,
         )
     except (RuntimeError, ValueError) as err:
         print(f"fruitpack shift: {err}", file=sys.stderr)
@@ -289,6 +290,11 @@ def register(sub) -> None:
     p.add_argument("--per-tray", type=int, default=18, help="fruit a tray takes before it is swapped (its cells: 18)")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--minutes", type=float, default=240.0, help="wall-time limit of the shift")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="go on with the killed shift in --out (the same options): its tray restarted from the tray's start",
+    )
     p.add_argument("--json", action="store_true")
     add_realism(p, default="field")
     p.set_defaults(handler=_shift)

@@ -5,14 +5,18 @@ shift's figures (SPEC's `fruitpack shift` keys) from its journal, with a report 
 from __future__ import annotations
 
 import json
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 
 from fruitpack.experiments.accounting import TrayCheck, shift_summary
-from fruitpack.experiments.episode import run_episode
-from fruitpack.experiments.shift_journal import ShiftJournal
+from fruitpack.experiments.episode import read_jsonl, run_episode
+from fruitpack.experiments.shift_journal import ShiftJournal, cut_attempts
+from fruitpack.loop.metrics import summarise
 
 JOURNAL = "shift.jsonl"
+SPEC = "shift_spec.json"  # what the shift asked: a resume must ask the same
+STATES = "states"  # the sim's restart points, one per tray start and end
 
 
 def run_shift(
@@ -25,37 +29,87 @@ def run_shift(
     per_tray: int = 18,
     timeout_s: float = 4 * 3600.0,
     on_attempt: Callable[[dict], None] | None = None,
+    resume: bool = False,
 ) -> dict:
-    """Run the shift (a fresh one: out is cleared of an earlier shift's journal) and summarise it."""
+    """Run the shift and summarise it. A fresh shift needs an `out` without one; `resume` goes on
+    with the shift in `out` from its journal (the tray it was on restarted from that tray's
+    start, the attempts made since cut), or only summarises a shift that had finished."""
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    (out / JOURNAL).unlink(missing_ok=True)
-    episode = run_episode(
-        fruit,
-        count,
-        seed,
-        out,
-        timeout_s=timeout_s,
-        on_attempt=on_attempt,
-        extra_args=[f"shift_trays:={trays}", f"shift_journal:={out / JOURNAL}"],
-        realism=realism,
-        max_placed=per_tray,
-    )
+    spec = dict(fruit=fruit, count=count, seed=seed, trays=trays, per_tray=per_tray, realism=realism)
+    journal = ShiftJournal(out / JOURNAL)
+    if resume:
+        _check_same(out / SPEC, spec)
+        journal.repair()
+        extra = _restart_args(journal, out, trays)
+    else:
+        if (out / SPEC).exists() or journal.path.exists():
+            raise RuntimeError(f"{out} holds a shift already: --resume it or choose another --out")
+        shutil.rmtree(out / STATES, ignore_errors=True)
+        (out / SPEC).write_text(json.dumps(spec, indent=1) + "\n")
+        extra = []
+    episode = None
+    if extra is not None:
+        episode = run_episode(
+            fruit,
+            count,
+            seed,
+            out,
+            timeout_s=timeout_s,
+            resume=resume,
+            on_attempt=on_attempt,
+            extra_args=[
+                f"shift_trays:={trays}",
+                f"shift_journal:={journal.path}",
+                f"shift_states:={out / STATES}",
+                *extra,
+            ],
+            realism=realism,
+            max_placed=per_tray,
+        )
     summary = summarise_shift(out, trays)
+    attempts = read_jsonl(out / "attempts.jsonl")
     summary.update(
-        fruit=fruit,
-        count=count,
-        seed=seed,
-        realism=realism,
+        spec,
         fruit_per_tray=per_tray,
-        wall_s=episode["wall_s"],
-        attempts=episode["attempts"],
-        success_per_attempt=episode.get("success_per_attempt"),
-        stop_reason=episode["stop_reason"],
+        wall_s=None if episode is None else episode["wall_s"],  # this run's (a resumed shift's last)
+        attempts=len(attempts),
+        success_per_attempt=summarise(attempts, count)["success_per_attempt"] if attempts else None,
+        stop_reason="finished before" if episode is None else episode["stop_reason"],
     )
     (out / "shift_summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     write_report(out, summary)
     return summary
+
+
+def _check_same(path: Path, spec: dict) -> None:
+    if not path.exists():
+        raise RuntimeError(f"{path.parent} holds no shift to resume (no {path.name})")
+    old = json.loads(path.read_text())
+    changed = [k for k in spec if old.get(k) != spec[k]]
+    if changed:
+        raise RuntimeError(
+            "--resume with a different shift ("
+            + ", ".join(f"{k} {old.get(k)} -> {spec[k]}" for k in changed)
+            + f") than the one in {path.parent}"
+        )
+
+
+def _restart_args(journal: ShiftJournal, out: Path, trays: int) -> list[str] | None:
+    """sim.launch's arguments that restart the journal's shift where it counts from, with
+    attempts.jsonl cut to match; None when the shift had finished (nothing to run)."""
+    state = journal.state()
+    if state.finished:
+        return None
+    cut_attempts(out / "attempts.jsonl", state.attempts_before or 0)
+    if state.restart_from is None:  # killed before its first tray started: from the seed again
+        return []
+    swap = state.restart_swap and state.next_tray < trays  # after the last tray the shift only ends
+    return [
+        f"shift_resume:={state.restart_from}",
+        f"shift_resume_swap:={str(swap).lower()}",
+        f"shift_tray:={state.next_tray}",
+    ]
 
 
 def summarise_shift(out: Path, trays: int) -> dict:

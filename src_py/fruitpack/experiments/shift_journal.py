@@ -6,11 +6,13 @@ Events, in the order a shift writes them:
 - `tray_start`: a tray begins (`tray`; `snapshot`: where the runner keeps the scene's state at
   that moment, to restart the tray from it; `attempts`: the loop's attempts.jsonl lines then);
 - `tray_done`: the tray is full or the shift moves on (`tray`, `placed`: fruit ids that left on
-  it, `elsewhere`: fruit ids that left the scene meanwhile, the tray's check and figures);
+  it, `elsewhere`: fruit ids that left the scene meanwhile, the tray's check and figures;
+  `snapshot` and `attempts` as a start's, taken before the tray goes);
 - `shift_done`: the shift's end (`locations` of what is still in the scene).
 A tray started and not done when the shift was killed is run again from its snapshot; its
 partial run counts for nothing. A refill written after that tray's start belongs to the
-partial run and is dropped with it."""
+partial run and is dropped with it. A shift killed after a tray's end and before the next
+one's start restarts from that end's snapshot, the full tray swapped first."""
 
 from __future__ import annotations
 
@@ -31,8 +33,9 @@ class ShiftState:
     events: list[dict] = field(default_factory=list)  # the events that count, in order
     trays_done: list[dict] = field(default_factory=list)
     next_tray: int = 0
-    restart_from: str | None = None  # the snapshot of the tray to run again, if one was cut short
-    attempts_before: int | None = None  # attempts.jsonl's lines when that tray started (the rest go)
+    restart_from: str | None = None  # the snapshot to restart from (None: start afresh)
+    restart_swap: bool = False  # restart_from is a done tray's end: swap its tray before going on
+    attempts_before: int | None = None  # attempts.jsonl's lines at restart_from (the rest go)
     superseded: list[int] = field(default_factory=list)  # trays whose partial runs were dropped
     finished: bool = False
 
@@ -113,6 +116,10 @@ class ShiftJournal:
             s.attempts_before = int(started_after.get(open_tray[0], 0))
         else:
             s.next_tray = 1 + max((int(d["tray"]) for d in s.trays_done), default=-1)
+            if s.trays_done and not s.finished:
+                last = s.trays_done[-1]
+                s.restart_from, s.restart_swap = last.get("snapshot"), True
+                s.attempts_before = int(last.get("attempts", 0))
         return s
 
     def ledger(self) -> ShiftLedger:

@@ -60,11 +60,19 @@ class ShiftOperator:
             self.batch = 0
         self._write("tray_start", tray=self.tray, snapshot=snapshot, attempts=attempts)
 
-    def on_state(self, state: str, truth: Sequence[dict], attempts: Sequence[dict]) -> str | None:
+    @property
+    def done(self) -> bool:
+        """Every tray of the shift filled (a shift resumed after its last tray only finishes)."""
+        return self.tray >= self.trays
+
+    def on_state(
+        self, state: str, truth: Sequence[dict], attempts: Sequence[dict], snapshot: str | None = None
+    ) -> str | None:
         """The loop's state with this moment's truth (id, location, position of every fruit in the
-        scene) and attempts.jsonl's lines: the action to take, journalled first."""
+        scene), attempts.jsonl's lines and (waiting for a tray) the sim's restart point: the
+        action to take, journalled first."""
         if state == "wait_tray":
-            return self._tray_done(truth, attempts)
+            return self._tray_done(truth, attempts, snapshot)
         if state == "wait_fruit":
             return REFILL
         return None
@@ -88,7 +96,7 @@ class ShiftOperator:
             fields["t"] = round(float(self.clock()), 3)
         self.journal.write(event, **fields)
 
-    def _tray_done(self, truth: Sequence[dict], attempts: Sequence[dict]) -> str:
+    def _tray_done(self, truth: Sequence[dict], attempts: Sequence[dict], snapshot: str | None) -> str:
         t = true_tray(*self.scene, self.tray)
         filled = [_cell_rc(t, a["cell"]) for a in attempts if a.get("tray", 0) == self.tray and a["placed"]]
         on_tray = {f["id"]: np.asarray(f["position"], float) for f in truth if f["location"] == "tray"}
@@ -97,7 +105,15 @@ class ShiftOperator:
         elsewhere = [
             f["id"] for f in truth if f["location"] in ("table", "floor", "other") and f["id"] not in self._gone
         ]
-        self._write("tray_done", tray=self.tray, placed=sorted(on_tray), elsewhere=elsewhere, check=check.to_json())
+        self._write(
+            "tray_done",
+            tray=self.tray,
+            placed=sorted(on_tray),
+            elsewhere=elsewhere,
+            check=check.to_json(),
+            snapshot=snapshot,
+            attempts=len(attempts),
+        )
         self._gone |= set(on_tray) | set(elsewhere)
         self.checks.append(check)
         self.tray += 1

@@ -43,8 +43,10 @@ class PickingLoop(AttemptSteps):
         dependency_wait_s: float = 600.0,
         on_state: Callable[[State, str], None] | None = None,
         on_attempt: Callable[[Attempt], None] | None = None,
+        start_tray: int | None = None,
     ):
-        """dependency_wait_s: the longest wait for one dependency to come back before the step fails."""
+        """dependency_wait_s: the longest wait for one dependency to come back before the step fails.
+        start_tray: a resumed shift's tray, begun empty (None: go on with attempts.jsonl's last)."""
         self.cell, self.rules = cell, rules
         self.log = AttemptLog(attempts_path)
         self.steps = StepRunner(
@@ -55,6 +57,7 @@ class PickingLoop(AttemptSteps):
             on_state,
         )
         self.on_attempt = on_attempt
+        self.start_tray = start_tray
         self._failed_spots: list[np.ndarray] = []  # grasp positions of approaches that failed
         self._cycle: Cycle | None = None
         self._retune_lock = threading.Lock()
@@ -110,7 +113,7 @@ class PickingLoop(AttemptSteps):
     def run(self) -> LoopResult:
         t_start = time.time()
         attempts: list[Attempt] = []
-        p = self.progress = Progress.resumed(self.log.previous())
+        p = self.progress = Progress.resumed(self.log.previous(), self.start_tray)
         self._failed_spots = p.failed_spots
         stop_reason = ""
         while not stop_reason:

@@ -24,10 +24,16 @@ class Progress:
     failures_in_a_row: int = 0  # attempts (the gripper closed) in a row that placed nothing
 
     @staticmethod
-    def resumed(previous: Sequence[dict]) -> Progress:
-        """From attempts.jsonl's lines: a resumed shift goes on with its last tray, so only that
-        tray's cells are taken."""
-        tray = max((int(a.get("tray", 0)) for a in previous), default=0)
+    def resumed(previous: Sequence[dict], tray: int | None = None) -> Progress:
+        """From attempts.jsonl's lines: a resumed run goes on with its last tray, so only that
+        tray's cells are taken; `tray`: a shift restarted at that tray's start, begun empty
+        (attempts.jsonl was cut there, so none of its attempts may be left)."""
+        last = max((int(a.get("tray", 0)) for a in previous), default=0)
+        if tray is not None and previous and tray <= last:
+            raise ValueError(
+                f"a shift restarted at tray {tray} has attempts of tray {last} left: cut attempts.jsonl first"
+            )
+        tray = last if tray is None else tray
         on_tray = [a for a in previous if int(a.get("tray", 0)) == tray]
         p = Progress(
             index=len(previous),

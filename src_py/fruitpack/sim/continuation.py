@@ -119,9 +119,20 @@ def from_scene_state(state: dict) -> tuple[SceneSpec, CellDraw | None, np.ndarra
 
 
 def runner_state(runner, **marks) -> dict:
-    """A SimRunner's running scene as a restart point (scene_state)."""
+    """A SimRunner's running scene as a restart point (scene_state), with its sim time `t`."""
     w = runner.world
+    marks.setdefault("t", float(w.data.time))
     return scene_state(w.scene, w.cell, runner.ground_truth(), w.data.qpos[w.arm_qpos_adr], **marks)
+
+
+def restore_state(runner, state: dict) -> dict:
+    """A restart point (runner_state) made the SimRunner's running scene, its clock at the
+    state's time (a resumed shift's journal runs on from it). The settle figures."""
+    scene, cell, q = from_scene_state(state)
+    world, settle = settled_world(runner, scene, cell, q)
+    runner.install(world)
+    world.data.time = max(world.data.time, float(state.get("t", 0.0)))  # sim time never runs backwards
+    return settle
 
 
 def build_continued(runner, tray_index: int | None = None, refill: int = 0, batch_index: int = 0):

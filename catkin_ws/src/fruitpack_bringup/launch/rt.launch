@@ -15,6 +15,10 @@
   <arg name="attempts_path" default="" doc="the loop's attempts.jsonl (appended; a run resumes from it); empty: results/loop/attempts.jsonl"/>
   <arg name="max_placed" default="18"/>
   <arg name="continuous" default="" doc="true: a shift, the loop waits for a new tray and for a refill instead of ending (max_placed then counts per tray); empty: fruitpack.yaml"/>
+  <arg name="start_tray" default="" doc="a resumed shift: the loop's first tray (its attempts.jsonl cut at that tray's start); empty: go on from the attempts"/>
+  <arg name="sim_state_dir" default="" doc="robot=sim: where the sim keeps a shift's restart points"/>
+  <arg name="sim_start_state" default="" doc="robot=sim: the restart point a resumed shift starts from"/>
+  <arg name="sim_start_swap_tray" default="false" doc="robot=sim: with sim_start_state, the next tray swapped in first"/>
   <arg name="max_consecutive_failures" default="" doc="> 0: the loop stops after this many failed attempts in a row (2: VGN's protocol; empty: fruitpack.yaml)"/>
   <arg name="max_nudges" default="" doc="nudges a cycle may make when no view gives a grasp (0: none; empty: fruitpack.yaml)"/>
   <arg name="nbv" default="" doc="true/false: the loop asks next_best_view when a view gives nothing to pick (empty: fruitpack.yaml's loop.next_best_view)"/>
@@ -49,6 +53,9 @@
         <arg name="true_mount_offset" value="$(arg true_mount_offset)"/>
         <arg name="calibration_board" value="$(arg calibration_board)"/>
         <arg name="realism" value="$(arg realism)"/>
+        <arg name="state_dir" value="$(arg sim_state_dir)"/>
+        <arg name="start_state" value="$(arg sim_start_state)"/>
+        <arg name="start_swap_tray" value="$(arg sim_start_swap_tray)"/>
       </include>
     </group>
     <group if="$(eval robot == 'franka')">
@@ -96,6 +103,7 @@
       <param if="$(eval max_consecutive_failures != '')" name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
       <param if="$(eval max_nudges != '')" name="max_nudges" value="$(arg max_nudges)"/>
       <param if="$(eval continuous != '')" name="continuous" value="$(arg continuous)"/>
+      <param if="$(eval start_tray != '')" name="start_tray" value="$(arg start_tray)"/>
       <param name="fruit_present" value="$(arg count)"/>
       <param name="exit_when_done" value="$(arg exit_when_done)"/>
       <param if="$(eval velocity_scaling != '')" name="velocity_scaling" value="$(arg velocity_scaling)"/>

@@ -13,6 +13,10 @@
   <arg name="max_placed" default="18"/>
   <arg name="shift_trays" default="0" doc="> 0: a shift of this many trays, the loop continuous and shift_operator (the packer) swapping trays and refilling the crate"/>
   <arg name="shift_journal" default="" doc="with shift_trays: the shift's journal (JSON lines)"/>
+  <arg name="shift_states" default="" doc="with shift_trays: where the sim keeps the restart point of each tray's start"/>
+  <arg name="shift_resume" default="" doc="a resumed shift: the restart point the sim starts from"/>
+  <arg name="shift_resume_swap" default="false" doc="with shift_resume: the next tray swapped in first (the shift was killed between a tray's end and the next one's start)"/>
+  <arg name="shift_tray" default="" doc="a resumed shift: the tray the loop starts on"/>
   <arg name="nbv" default="" doc="true/false: next-best-view in the loop (empty: fruitpack.yaml)"/>
   <arg name="max_consecutive_failures" default="" doc="> 0: stop after this many failed attempts in a row (empty: fruitpack.yaml)"/>
   <arg name="max_nudges" default="" doc="nudges a cycle may make when no view gives a grasp (0: none; empty: fruitpack.yaml)"/>
@@ -45,6 +49,10 @@
     <arg name="attempts_path" value="$(arg attempts_path)"/>
     <arg name="max_placed" value="$(arg max_placed)"/>
     <arg name="continuous" value="$(eval 'true' if int(shift_trays) > 0 else '')"/>
+    <arg name="start_tray" value="$(arg shift_tray)"/>
+    <arg name="sim_state_dir" value="$(arg shift_states)"/>
+    <arg name="sim_start_state" value="$(arg shift_resume)"/>
+    <arg name="sim_start_swap_tray" value="$(arg shift_resume_swap)"/>
     <arg name="nbv" value="$(arg nbv)"/>
     <arg name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
     <arg name="max_nudges" value="$(arg max_nudges)"/>

@@ -17,6 +17,9 @@
   <arg name="calibration_board" default="false" doc="the hand-eye calibration board on the table"/>
   <arg name="collision_reflex" default="" doc="the Panda's collision reflex (true/false); empty: sim.yaml's"/>
   <arg name="realism" default="nominal" doc="nominal, or field: each scene's true cell drawn (config/realism.yaml)"/>
+  <arg name="state_dir" default="" doc="a shift's restart points go here (sim/save_state); empty: none kept"/>
+  <arg name="start_state" default="" doc="start from this restart point (a resumed shift) instead of the seed's scene"/>
+  <arg name="start_swap_tray" default="false" doc="with start_state: the next tray swapped in before the clock starts"/>
   <arg name="hand_eye_calibration" default="$(find fruitpack_description)/config/hand_eye_calibration.yaml"
        doc="the calibration TF publishes (panda_link8 -> camera_link)"/>
 
@@ -40,6 +43,9 @@
     <param name="calibration_board" value="$(arg calibration_board)"/>
     <param if="$(eval arg('collision_reflex') != '')" name="collision_reflex" value="$(arg collision_reflex)"/>
     <param name="realism" value="$(arg realism)"/>
+    <param name="state_dir" value="$(arg state_dir)"/>
+    <param name="start_state" value="$(arg start_state)"/>
+    <param name="start_swap_tray" value="$(arg start_swap_tray)"/>
   </node>
   <include file="$(find fruitpack_description)/launch/description.launch">
     <arg name="hand_eye_calibration" value="$(arg hand_eye_calibration)"/>

@@ -142,6 +142,15 @@ class SimInterfaceTest(unittest.TestCase):
             for pair in zip(sorted(truth.fruit, key=lambda f: f.id), sorted(after.fruit, key=lambda f: f.id))
         )
         self.assertLess(moved, 0.005)
+        # The restart point of this moment: the scene as it lies, the shift's tray and batch numbers.
+        saved = rospy.ServiceProxy("/sim/save_state", Trigger)()
+        self.assertTrue(saved.success, saved.message)
+        with open(saved.message) as f:
+            state = json.load(f)
+        self.assertEqual((state["tray"], state["batch"]), (json.loads(resp.message)["tray"], batch))
+        self.assertEqual(sorted(f["id"] for f in state["scene"]["fruits"]), sorted(f.id for f in after.fruit))
+        self.assertTrue(all(f["at_rest"] for f in state["scene"]["fruits"]))
+        self.assertGreater(state["t"], 0.0)
 
     def test_unknown_fault_is_refused(self):
         fault = rospy.ServiceProxy("/sim/fault", SimFault)

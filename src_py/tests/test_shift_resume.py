@@ -1,0 +1,50 @@
+"""`fruitpack shift --resume` without ROS: what a resume asks of sim.launch from the journal
+(the restart point, the tray, a swap first or not) and attempts.jsonl cut to match; a resume of
+another shift, or a fresh shift over an old one, refused before anything runs."""
+
+import json
+
+import pytest
+
+from fruitpack.experiments.shift import SPEC, _restart_args, run_shift
+from fruitpack.experiments.shift_journal import ShiftJournal
+
+
+def attempts(path, n):
+    path.write_text("".join(json.dumps({"index": i, "placed": True, "tray": 0}) + "\n" for i in range(n)))
+
+
+def test_a_shift_killed_mid_tray_restarts_it_from_its_start_with_its_attempts_cut(tmp_path):
+    j = ShiftJournal(tmp_path / "shift.jsonl")
+    j.write("batch", fruit_ids=list(range(15)), seed=0)
+    j.write("tray_start", tray=0, snapshot="states/state_000.json", attempts=0)
+    j.write("tray_done", tray=0, placed=list(range(3)), elsewhere=[], snapshot="states/state_001.json", attempts=4)
+    j.write("tray_start", tray=1, snapshot="states/state_002.json", attempts=4)
+    attempts(tmp_path / "attempts.jsonl", 7)
+    args = _restart_args(j, tmp_path, trays=3)
+    assert args == ["shift_resume:=states/state_002.json", "shift_resume_swap:=false", "shift_tray:=1"]
+    assert len((tmp_path / "attempts.jsonl").read_text().splitlines()) == 4
+
+
+def test_after_a_trays_end_the_resume_swaps_first_unless_it_was_the_last(tmp_path):
+    j = ShiftJournal(tmp_path / "shift.jsonl")
+    j.write("batch", fruit_ids=list(range(15)), seed=0)
+    j.write("tray_start", tray=0, snapshot="s0.json", attempts=0)
+    j.write("tray_done", tray=0, placed=[0, 1], elsewhere=[], snapshot="s1.json", attempts=2)
+    attempts(tmp_path / "attempts.jsonl", 3)
+    assert _restart_args(j, tmp_path, trays=2) == ["shift_resume:=s1.json", "shift_resume_swap:=true", "shift_tray:=1"]
+    # the shift's last tray done: the sim stands as it was and the operator only writes the end
+    assert _restart_args(j, tmp_path, trays=1)[1] == "shift_resume_swap:=false"
+    j.write("shift_done", locations={})
+    assert _restart_args(j, tmp_path, trays=1) is None
+
+
+def test_a_resume_of_another_shift_or_a_fresh_one_over_an_old_one_is_refused(tmp_path):
+    spec = dict(fruit="apple", count=15, seed=3, trays=2, per_tray=18, realism="field")
+    (tmp_path / SPEC).write_text(json.dumps(spec))
+    with pytest.raises(RuntimeError, match="holds a shift already"):
+        run_shift("apple", 15, 3, 2, tmp_path)
+    with pytest.raises(RuntimeError, match=r"different shift \(seed 3 -> 4\)"):
+        run_shift("apple", 15, 4, 2, tmp_path, resume=True)
+    with pytest.raises(RuntimeError, match="holds no shift to resume"):
+        run_shift("apple", 15, 3, 2, tmp_path / "empty", resume=True)
