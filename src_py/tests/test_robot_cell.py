@@ -39,6 +39,9 @@ class FakeIO(io.CellIO):
         self.reflex = ReflexWatch()
         self.recoveries = 0
         self.grid = None
+        self.carry = None  # [(t, width, force_world, tcp_z)] a watched run feeds its watch
+        self.force = None
+        self.watched = []
 
     def now(self):
         return self.t
@@ -58,10 +61,24 @@ class FakeIO(io.CellIO):
             ok, "" if ok else "in collision with the crate", ok, straight_down_states(), 0.05, descent_knot=12
         )
 
-    def run(self, plan, timeout_s, stop_force=0.0, stop_from_knot=0):
+    def run(self, plan, timeout_s, stop_force=0.0, stop_from_knot=0, watch=None):
         self.runs.append((plan, timeout_s, stop_force, stop_from_knot))
+        self.watched.append(watch is not None)
+        if watch is not None and self.carry is not None:
+            # the carry as the cell would measure it, sample by sample at the watch's period
+            for t, width, force, z in self.carry:
+                self.t, self.width, self.force = t, width, np.asarray(force, float)
+                self.tcp = self.tcp.copy()
+                self.tcp[2, 3] = z
+                reason = watch()
+                if reason:
+                    self.watch_stopped_at = t
+                    return io.Motion(False, "preempted", watched=reason)
         self.t += plan.duration
         return self.motion(plan, len(self.runs) - 1)
+
+    def hand_force_world(self):
+        return self.force
 
     def run_states(self, states, dt, timeout_s):
         self.state_runs.append((np.array(states), dt))
@@ -322,3 +339,75 @@ def test_a_new_tray_is_one_seen_with_every_cell_free_after_the_poll_and_its_grid
     assert len(free) == len(cells)
     r, c = cells[1]
     assert cell.all_cells[r * t.cols + c][0, 3] == pytest.approx(0.085 * c + 0.004)
+
+
+def carry_samples(slip_at=None, width=0.072, fall=False, seconds=1.5, dt=0.005):
+    """A dispose's carry from z 0.10 m up to 0.30 m and over, a 0.2 kg apple's weight on the hand
+    once it is off the crate (after 0.1 s); from slip_at the load goes (fall: the fingers close
+    on nothing as well)."""
+    out = []
+    for k in range(int(seconds / dt)):
+        t = k * dt
+        z = 0.10 + min(0.2, 0.4 * t)
+        load = 1.96 if t > 0.1 else 0.5
+        w = width
+        if slip_at is not None and t >= slip_at:
+            load = 0.1
+            w = 0.0 if fall else width
+        out.append((t, w, [0.0, 0.0, -load], z))
+    return out
+
+
+def test_a_watched_carry_without_a_slip_runs_to_its_end():
+    cell, fake = make_cell(slip_watch=True)
+    cell.grasp_world = grasp_at()
+    cell.all_cells = {0: np.eye(4)}
+    cell.all_cells[0][:3, 3] = [0.45, 0.27, 0.01]
+    fake.carry = carry_samples()
+    cell.execute(cell.plan_dispose(0))
+    assert fake.watched == [True] and len(fake.runs) == 1
+
+
+def test_a_fruit_slipping_in_the_carry_and_still_held_is_carried_back_over_the_crate():
+    from fruitpack.loop.errors import SlipInCarry
+
+    cell, fake = make_cell(slip_watch=True)
+    cell.grasp_world = grasp_at()
+    cell.all_cells = {0: np.eye(4)}
+    cell.all_cells[0][:3, 3] = [0.45, 0.27, 0.01]
+    fake.carry = carry_samples(slip_at=0.8)
+    with pytest.raises(
+        SlipInCarry, match=r"slipped in the carry \(the hand carries .* N of the 2.0 N it lifted\): put back"
+    ) as e:
+        cell.execute(cell.plan_dispose(0))
+    assert e.value.held
+    caught_at = fake.watch_stopped_at
+    assert 0.8 + 0.05 <= caught_at < 0.8 + 0.1  # the hold time, a few polls
+    kind, targets, _ = fake.requests[-1]
+    lo, hi = crate().inner_bounds()
+    over = targets[-1]
+    assert kind == io.DISPOSE and np.allclose(over[:2, 3], (lo[:2] + hi[:2]) / 2)
+    assert over[2, 3] == pytest.approx(hi[2] + 0.10) and over[2, 2] == pytest.approx(-1.0)
+    assert len(fake.runs) == 2 and fake.watched == [True, False]  # the way back is not watched again
+    assert np.allclose(cell.release_world, over)  # the return starts there
+
+
+def test_a_fruit_that_fell_in_the_carry_is_reported_where_the_arm_stopped():
+    from fruitpack.loop.errors import SlipInCarry
+
+    cell, fake = make_cell(slip_watch=True)
+    cell.grasp_world = grasp_at()
+    cell.all_cells = {0: np.eye(4)}
+    cell.all_cells[0][:3, 3] = [0.45, 0.27, 0.01]
+    fake.carry = carry_samples(slip_at=0.5, fall=True)
+    with pytest.raises(SlipInCarry, match="the fruit fell") as e:
+        cell.execute(cell.plan_dispose(0))
+    assert not e.value.held and len(fake.runs) == 1
+    # unwatched: the same carry runs to its end and the fruit's loss shows only after it
+    cell, fake = make_cell(slip_watch=False)
+    cell.grasp_world = grasp_at()
+    cell.all_cells = {0: np.eye(4)}
+    cell.all_cells[0][:3, 3] = [0.45, 0.27, 0.01]
+    fake.carry = carry_samples(slip_at=0.5, fall=True)
+    cell.execute(cell.plan_dispose(0))
+    assert fake.watched == [False]

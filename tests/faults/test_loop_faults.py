@@ -5,7 +5,8 @@ detector, the picking loop), with tests/faults/injector.py beside it on the same
 node_death: segmentation, grid detection, grasp detection and the planner are killed
 (SIGKILL) in turn mid-pick and respawned by roslaunch. sensors: the camera freezes, stops,
 sends stale or future stamps, loses camera_info, sends all-zero and all-NaN depth, one after
-the other while the loop waits to capture; then the held fruit slips during a dispose.
+the other while the loop waits to capture; then the held fruit slips during a dispose (caught in
+the carry by the finger width and F_ext).
 
 Each run must show: a status naming what is down while the loop waits, no action goal to the
 robot (arm trajectory, finger move or grasp) while anything is down, the loop resuming, every
@@ -111,10 +112,13 @@ def test_a_stop_mid_motion_ramps_to_rest_within_the_bound_and_the_loop_waits_and
     assert later, "the loop did not go on"
 
 
-def test_a_slip_during_disposal_is_a_drop_and_the_loop_goes_on(sensors):
+def test_a_slip_during_disposal_is_caught_in_the_carry_and_the_loop_goes_on(sensors):
     assert not sensors.report["errors"], sensors.report["errors"]
     sensors.fault("slip_held_fruit")
-    slipped = [a for a in sensors.attempts if a["dropped"]]
-    assert slipped and slipped[0]["reason"] == "dropped during disposal", sensors.attempts
+    # the fingers lose their friction on the held fruit: the dispose's watch stops the arm
+    slipped = [a for a in sensors.attempts if "slipped in the carry" in a["reason"]]
+    assert slipped, [a["reason"] for a in sensors.attempts]
+    assert slipped[0]["dropped"] == ("the fruit fell" in slipped[0]["reason"]), slipped[0]
+    assert not slipped[0]["placed"]
     assert [a for a in sensors.attempts if a["index"] > slipped[0]["index"]], "no attempt after the drop"
     sensors.check_accounting()

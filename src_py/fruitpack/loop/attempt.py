@@ -10,7 +10,7 @@ from collections.abc import Sequence
 
 from fruitpack.loop.cell import Grasp
 from fruitpack.loop.cycle import Cycle
-from fruitpack.loop.errors import StepFailed
+from fruitpack.loop.errors import SlipInCarry, StepFailed
 from fruitpack.loop.records import Attempt, rounded_seconds
 from fruitpack.loop.steps import State
 
@@ -52,6 +52,10 @@ class AttemptSteps:
                     placed, reason = True, "placed"
                 else:
                     dropped, reason = True, "dropped during disposal"
+        except SlipInCarry as e:  # the arm stopped where the slip was caught
+            reason, dropped = str(e), not e.held
+            if e.held:  # carried back to the crate: the cell never got it
+                cell_tried = None
         except StepFailed as e:
             reason = str(e)
         for state, fn in ((State.OPEN, c.open_gripper), (State.RETURN, c.return_home)):

@@ -20,3 +20,13 @@ class DependencyDown(StepFailed):
     that sends no fresh frames). Not a failure of the step: the loop waits with backoff, says
     so in its state, and runs the step again once the dependency is back, up to
     `PickingLoop.dependency_wait_s`."""
+
+
+class SlipInCarry(StepFailed):
+    """The held fruit slipped during a dispose (fruitpack.loop.slip) and the arm was stopped.
+    held: the fingers still hold it (it was then carried back over the crate to be let go
+    there); otherwise it fell."""
+
+    def __init__(self, message: str, held: bool):
+        super().__init__(message)
+        self.held = held

@@ -7,7 +7,7 @@ call that failed, DependencyDown for something that is not there (the loop waits
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,6 +45,7 @@ class Motion:
     contact: bool = False  # the guard stopped it (an external force over the stop force)
     contact_force: float = 0.0  # N
     stopped_knot: float = 0.0  # where along the plan it stopped (knots, fractional)
+    watched: str = ""  # the run's watch stopped it, for this reason
 
 
 @dataclass
@@ -119,9 +120,18 @@ class CellIO:
         dispose's bound on the TCP's acceleration when it is retimed (0: none)."""
         raise NotImplementedError
 
-    def run(self, plan: Planned, timeout_s: float, stop_force: float = 0.0, stop_from_knot: int = 0) -> Motion | None:
+    def run(
+        self,
+        plan: Planned,
+        timeout_s: float,
+        stop_force: float = 0.0,
+        stop_from_knot: int = 0,
+        watch: Callable[[], str | None] | None = None,
+    ) -> Motion | None:
         """Run a plan (the operator's velocity scaling applied) and wait for it, on the robot's
-        clock; None when no result came."""
+        clock; None when no result came. watch: asked every few ms while the plan runs; a reason
+        from it stops the arm (the goal cancelled, the controller brakes) and ends the run with
+        Motion.watched set."""
         raise NotImplementedError
 
     def run_states(self, states: np.ndarray, dt: float, timeout_s: float) -> Motion | None:
@@ -146,6 +156,11 @@ class CellIO:
 
     def finger_width(self) -> float | None:
         raise NotImplementedError
+
+    def hand_force_world(self) -> np.ndarray | None:
+        """The estimated external force on the hand (N, world axes; franka_state_controller's
+        F_ext), None where the cell has none: a held fruit's weight pulls it down."""
+        return None
 
     # poses
     def hand_pose(self, frame: str) -> tuple[np.ndarray, float]:

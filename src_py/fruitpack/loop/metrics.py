@@ -14,7 +14,16 @@ from collections.abc import Mapping, Sequence
 from fruitpack.stats import wilson_interval
 
 # Failure reasons every summary lists (0 where none happened), SPEC additions.
-FAILURES = ("reflex", "blocked", "approach_failed", "empty_close", "dropped", "not_disposed", "missed_cell")
+FAILURES = (
+    "reflex",
+    "blocked",
+    "approach_failed",
+    "empty_close",
+    "dropped",
+    "slipped",  # caught slipping in the carry and carried back to the crate (a fall is `dropped`)
+    "not_disposed",
+    "missed_cell",
+)
 
 
 def outcome(line: dict) -> str:
@@ -33,6 +42,8 @@ def outcome(line: dict) -> str:
         return "empty_close"
     if line["dropped"]:
         return "dropped"
+    if "slipped in the carry" in reason:
+        return "slipped"
     return "not_disposed"  # held, but no dispose was planned or it did not run
 
 

@@ -14,9 +14,10 @@ import numpy as np
 
 from fruitpack.loop import io
 from fruitpack.loop.arm import TCP_FRAME, recover_from_reflex, settled_pose
+from fruitpack.loop.carry import after_slip, carry_watch
 from fruitpack.loop.cell import Grasp, PickingCell
 from fruitpack.loop.cell_sensing import CellSensing
-from fruitpack.loop.errors import DependencyDown, ReflexStop, StepFailed
+from fruitpack.loop.errors import DependencyDown, ReflexStop, SlipInCarry, StepFailed
 from fruitpack.loop.nudge import first_feasible_nudge, nudges_in_view
 from fruitpack.loop.settings import RELEASE_YAW_ALTERNATIVES_DEG, LoopSettings, is_held, pose_offset, release_poses
 from fruitpack.motion import back_off_plan
@@ -112,9 +113,10 @@ class RobotCell(CellSensing, PickingCell):
             return self._dispose_from_here("a dispose stopped by an outage")
         try:
             self._execute(plan)
-        except (DependencyDown, ReflexStop):
+        except (DependencyDown, ReflexStop, SlipInCarry):
             # DependencyDown: nothing was commanded, the same plan runs once the dependency is back;
-            # ReflexStop: the attempt has failed (SPEC: reason reflex), the loop opens and returns
+            # ReflexStop: the attempt has failed (SPEC: reason reflex), the loop opens and returns;
+            # SlipInCarry: the fruit was let go of (or carried back) already, nothing to plan again
             raise
         except StepFailed as err:
             # A dispose cut short (e.g. stale joint states) with the fruit still in the hand:
@@ -148,12 +150,14 @@ class RobotCell(CellSensing, PickingCell):
             if not ok and not closed_enough:
                 raise StepFailed(f"gripper did not move to {plan.opening:.3f} m: {error}")
         guarded = plan.kind in ("grasp", "dispose") and self.s.stop_force > 0
+        watch = carry_watch(self.io, self.s, self.grasp_world) if plan.kind == "dispose" else None
         started = self.io.now()
         res = self.io.run(
             plan.planned,
             self._deadline(plan.planned.duration),
             stop_force=self.s.stop_force if guarded else 0.0,
             stop_from_knot=plan.planned.descent_knot if guarded else 0,
+            watch=watch,
         )
         log.info(
             "%s trajectory of %.2f s took %.2f s (joint error at the end %s rad)",
@@ -167,6 +171,8 @@ class RobotCell(CellSensing, PickingCell):
         if contact:  # counted before a reflex that may follow the stop ends the step
             self.contact_stops.append(plan.kind)
         self._fail_on_reflex(reflexes, f"{plan.kind} trajectory")
+        if res is not None and res.watched:
+            after_slip(self, res.watched)
         if res is not None and not res.success and "e-stop is set" in res.reason:
             raise DependencyDown(f"/fruitpack/estop is down (e-stop is set): {plan.kind} trajectory refused")
         if contact:

@@ -10,6 +10,7 @@ import numpy as np
 
 from fruitpack.config import grip_for, load_config
 from fruitpack.loop.cycle import LoopRules
+from fruitpack.loop.slip import SlipRule
 from fruitpack.loop.steps import DEFAULT_LIMITS, State, StepLimits
 from fruitpack.robot.params import load_gripper_params
 from fruitpack.robot.transforms import rotation_angle_between
@@ -45,6 +46,7 @@ class LoopSettings:
     limits: dict[State, StepLimits] = field(default_factory=dict)
     velocity_scaling: float = 1.0  # (0, 1]: the operator's stretch of every trajectory in time
     wait_poll_s: float = 2.0  # s (robot clock) between the looks of a wait for a new tray or a refill
+    slip: SlipRule | None = None  # a dispose watched for the held fruit slipping (None: not watched)
     # of the workcell and the gripper, for the release height
     rim_height: float = 0.0  # m, the tray's rims over its plate
     fingertip_below_tcp: float = 0.0  # m
@@ -124,6 +126,14 @@ class LoopSettings:
                 continuous=bool(cfg["continuous"]),
             ),
             wait_poll_s=float(cfg["wait_poll_s"]),
+            slip=SlipRule(
+                float(cfg["slip_width_drop"]),
+                float(cfg["slip_load_share"]),
+                float(cfg["slip_min_load"]),
+                float(cfg["slip_hold_s"]),
+            )
+            if bool(cfg["slip_watch"])
+            else None,
             held_min_width=float(cfg["held_min_width"]),
             max_approach_error=float(cfg["max_approach_error"]),
             release_gap=float(cfg["release_gap"]),

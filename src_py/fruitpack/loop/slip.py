@@ -78,3 +78,26 @@ class SlipMonitor:
                     self.slipped = f"the hand carries {self._load:.1f} N of the {self.load0:.1f} N it lifted"
                 return self.slipped
         return None
+
+
+class CarryWatch:
+    """A SlipMonitor over one dispose, fed what the cell measures while it runs. The width is
+    watched from the start; the load once the hand has risen `lift` above where it closed and
+    carried for `settle_s` (before, the fruit may still lean on its neighbours or the crate),
+    its lifted value the median over that time."""
+
+    def __init__(self, rule: SlipRule, grip_width: float, grasp_z: float, lift: float = 0.03, settle_s: float = 0.2):
+        self.monitor = SlipMonitor(rule, grip_width, lifted_load=0.0)
+        self.arm_z, self.settle_s = float(grasp_z) + lift, settle_s
+        self._loads: list[tuple[float, float]] = []
+        self.lifted_load: float | None = None
+
+    def update(self, t: float, width: float, force_world: np.ndarray, tcp_z: float) -> str | None:
+        """The slip's reason once it is caught (fruitpack.loop.slip.SlipMonitor.update)."""
+        force = np.asarray(force_world, float)
+        if self.lifted_load is None and tcp_z >= self.arm_z and np.isfinite(force[2]):
+            self._loads.append((t, -float(force[2])))
+            if t - self._loads[0][0] >= self.settle_s:
+                self.lifted_load = float(np.median([f for _, f in self._loads]))
+                self.monitor.load0 = self.lifted_load
+        return self.monitor.update(t, width, force)

@@ -196,7 +196,7 @@ class StepRunner:
     def _try(self, state: State, fn: Callable, *args):
         self.enter(state)
         lim = self.limits[state]
-        reason, kind = "", StepFailed
+        reason, last = "", None  # the last failure, raised again with the state in its message
         tries, down_since, waits = 0, None, 0
         while tries <= lim.retries:
             if down_since is not None and state in STALE_AFTER_OUTAGE:
@@ -208,7 +208,7 @@ class StepRunner:
                 self._back_up(state, down_since)
                 return result
             except FutureTimeout:
-                reason = f"{state.value} timed out after {lim.timeout_s:g} s"
+                reason, last = f"{state.value} timed out after {lim.timeout_s:g} s", None
                 # the stuck call keeps the worker; later steps get a fresh one
                 self._pool.shutdown(wait=False)
                 self._pool = ThreadPoolExecutor(max_workers=1)
@@ -232,10 +232,13 @@ class StepRunner:
                 self._back_up(state, down_since)
                 raise NothingGraspable(f"{state.value}: {e}") from None  # an answer: asking again gives the same
             except StepFailed as e:
-                reason, kind = f"{state.value}: {e}", type(e)
+                reason, last = f"{state.value}: {e}", e
             tries += 1
         self._back_up(state, down_since)
-        raise kind(reason)
+        if last is None:
+            raise StepFailed(reason)
+        last.args = (reason,)  # the same class and fields (a slip's `held`), the state named
+        raise last
 
     def _back_up(self, state: State, down_since: float | None):
         if down_since is not None:

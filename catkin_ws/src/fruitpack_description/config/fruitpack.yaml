@@ -141,6 +141,12 @@ loop:
   contact_back_off: 0.003      # m: an approach stopped on contact goes back this far along its path before
                                # the fingers close: closing on a fruit still pressed adds the squeeze's
                                # push to the force the stop left, past the reflex
+  slip_watch: true             # a dispose is watched for the held fruit slipping (fruitpack.loop.slip): the
+                               # arm stops, and a fruit still held is carried back over the crate and let go
+  slip_width_drop: 0.005       # m: the fingers closing this far past the grip's width is a slip
+  slip_load_share: 0.5         # the hand's load (F_ext's downward force) under this share of the lifted one is one
+  slip_min_load: 1.5           # N: a lighter fruit is within F_ext's error: only the width tells
+  slip_hold_s: 0.05            # s (robot clock): each sign held this long, so a bump is no slip
   release_gap: 0.005           # m: the held fruit's lowest point above the cell's plate where the
                                # gripper opens (placed, not dropped: fruitpack.sim.damage counts blows)
   release_fingertip_clearance: 0.005  # m: but the fingertips at least this far above the rims

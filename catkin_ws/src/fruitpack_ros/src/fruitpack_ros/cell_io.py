@@ -57,6 +57,8 @@ from fruitpack_ros.probes import service_dependency, topic_dependency
 CLOCK_MARGIN = 0.05
 FUTURE_STAMP_TOLERANCE = rospy.Duration(0.5)  # a frame stamped further ahead of this node's clock is refused
 COLOUR_ENCODINGS = ("rgb8", "bgr8")  # what segmentation and grasp detection take
+WATCH_PERIOD_S = 0.005  # s (robot clock) between a watched run's looks (fruitpack.loop.carry)
+BRAKE_WAIT_S = 2.0  # s for a cancelled run's result, once the controller has braked
 MAX_ARM_STATE_AGE_S = 0.5  # s of wall time without a newer hand pose on TF: the arm's state is unknown
 MAX_FRAME_AGE = rospy.Duration(1.0)  # a frame older than this (by this node's clock) when it arrives: stale
 INFO_STAMP_TOLERANCE = rospy.Duration(1.0)  # camera_info further from its frame's stamp: missing
@@ -109,6 +111,7 @@ class RosCellIO(io.CellIO):
         self.camera_info, self.info_received = None, rospy.Time(0)
         self.cloud, self.cloud_repeated = None, False
         self.width = None
+        self.force_base = None  # N, the latest F_ext estimate's force (franka_states, base axes)
         self.grid_status = ""
         self.estop_topic = self.estop_status = False  # what the operator sent, what the controller says
         self.stale_stop_at = None  # when the controller last stopped on stale joint states
@@ -183,6 +186,7 @@ class RosCellIO(io.CellIO):
             self.width = float(msg.position[0] + msg.position[1])
 
     def _on_franka_state(self, msg):
+        self.force_base = np.asarray(msg.O_F_ext_hat_K[:3], float)
         if self.reflex.update(msg.robot_mode, msg.current_errors.joint_reflex, msg.current_errors.cartesian_reflex):
             rospy.logwarn("picking_loop: the robot stopped in a collision reflex (%s)", self.reflex.cause)
 
@@ -246,14 +250,27 @@ class RosCellIO(io.CellIO):
             raise StepFailed(f"{srv.resolved_name}: {error[0]}")
         return result[0]
 
-    def _act(self, client, goal, timeout):
-        """The arm's motion waits on the robot's clock."""
+    def _act(self, client, goal, timeout, watch=None):
+        """The arm's motion waits on the robot's clock; (result, the watch's reason) when the
+        watch stopped it (the goal cancelled: the controller brakes to rest)."""
         self.health.require()  # nothing is commanded (arm or fingers) while a node of the pipeline is down
         client.send_goal(goal)
-        if not client.wait_for_result(rospy.Duration(timeout)):
-            client.cancel_goal()
-            raise StepFailed(f"{client.action_client.ns} did not finish within {timeout:g} s")
-        return client.get_result()
+        if watch is None:
+            if not client.wait_for_result(rospy.Duration(timeout)):
+                client.cancel_goal()
+                raise StepFailed(f"{client.action_client.ns} did not finish within {timeout:g} s")
+            return client.get_result(), ""
+        deadline = rospy.Time.now() + rospy.Duration(timeout)
+        while not client.wait_for_result(rospy.Duration(WATCH_PERIOD_S)):
+            reason = watch()
+            if reason:
+                client.cancel_goal()
+                client.wait_for_result(rospy.Duration(BRAKE_WAIT_S))
+                return client.get_result(), reason
+            if rospy.Time.now() > deadline or rospy.is_shutdown():
+                client.cancel_goal()
+                raise StepFailed(f"{client.action_client.ns} did not finish within {timeout:g} s")
+        return client.get_result(), ""
 
     def _act_fingers(self, client, goal):
         """A gripper goal waits on the wall clock, half the call timeout, and is sent once more
@@ -305,9 +322,9 @@ class RosCellIO(io.CellIO):
             res.plan,
         )
 
-    def _motion(self, res):
+    def _motion(self, res, watched=""):
         if res is None:
-            return None
+            return io.Motion(False, f"stopped: {watched}", watched=watched) if watched else None
         if not res.success and "stale" in res.reason:
             self.stale_stop_at = rospy.Time.now()  # the arm's state is unknown until joint states flow again
         return io.Motion(
@@ -317,16 +334,17 @@ class RosCellIO(io.CellIO):
             bool(res.contact),
             float(res.contact_force),
             float(res.stopped_knot),
+            watched,
         )
 
-    def run(self, plan, timeout_s, stop_force=0.0, stop_from_knot=0):
+    def run(self, plan, timeout_s, stop_force=0.0, stop_from_knot=0, watch=None):
         goal = ExecutePlanGoal(
             plan=plan.msg,
             velocity_scaling=self.velocity_scaling,
             stop_force=stop_force,
             stop_force_from_knot=stop_from_knot,
         )
-        return self._motion(self._act(self.execute_ac, goal, timeout_s))
+        return self._motion(*self._act(self.execute_ac, goal, timeout_s, watch))
 
     def run_states(self, states, dt, timeout_s):
         states = np.asarray(states, float)
@@ -338,7 +356,7 @@ class RosCellIO(io.CellIO):
             gains=[],
         )
         goal = ExecutePlanGoal(plan=msg, velocity_scaling=self.velocity_scaling)
-        return self._motion(self._act(self.execute_ac, goal, timeout_s))
+        return self._motion(*self._act(self.execute_ac, goal, timeout_s))
 
     def error_recovery(self, timeout_s):
         self.recovery_ac.send_goal(ErrorRecoveryGoal())
@@ -360,6 +378,11 @@ class RosCellIO(io.CellIO):
 
     def finger_width(self):
         return self.width
+
+    def hand_force_world(self):
+        # franka_states' base axes are the world's: panda_link0 stands at the world's origin,
+        # unturned (the URDF's panda_joint_world)
+        return None if self.force_base is None else self.force_base.copy()
 
     def hand_pose(self, frame):
         try:
