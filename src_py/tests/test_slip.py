@@ -73,3 +73,30 @@ def test_a_light_fruit_is_watched_by_its_width_only_and_bad_rules_are_refused():
     assert first_slip(m, dropping) == (None, None)
     with pytest.raises(ValueError, match="out of range"):
         SlipRule(load_share=1.5)
+
+
+def test_a_carry_watch_takes_the_load_once_lifted_and_a_set_down_is_no_slip():
+    """CarryWatch (what a dispose's watch feeds): the lifted load is measured once the hand is
+    3 cm up; a fruit set down at the end (the plate pushing the hand up, 8 N, near the release)
+    is no slip; the load going while the hand is high is one."""
+    from fruitpack.loop.slip import CarryWatch
+
+    def run(slip_at=None):
+        w = CarryWatch(SlipRule(), 0.072, grasp_z=0.10, release_z=0.07)
+        for k in range(600):  # 3 s at 5 ms: up to 0.30 m, across, down to the release
+            t = k * 0.005
+            z = 0.10 + min(0.2, 0.4 * t) if t < 2.0 else max(0.07, 0.30 - 0.4 * (t - 2.0))
+            load = 0.5 if t < 0.1 else APPLE_N
+            if z <= 0.075 and t > 2.0:
+                load = -8.0  # set down on the plate: the guarded descent's stop
+            if slip_at is not None and t >= slip_at:
+                load = 0.1
+            why = w.update(t, 0.072, np.array([0.0, 0.0, -load]), z)
+            if why:
+                return t, why, w
+        return None, None, w
+
+    t, why, w = run()
+    assert why is None and w.lifted_load == pytest.approx(APPLE_N, abs=0.01)
+    t, why, _ = run(slip_at=1.0)
+    assert why and "of the 2.0 N it lifted" in why and 1.05 <= t < 1.1

@@ -21,13 +21,17 @@ log = logging.getLogger(__name__)
 PUT_BACK_ABOVE_RIM = 0.10  # m: the TCP over the crate's rim when a slipped fruit is let go (it hangs ~5 cm below)
 
 
-def carry_watch(cell_io: io.CellIO, s: LoopSettings, grasp_world: np.ndarray) -> Callable[[], str | None] | None:
-    """The watch for a dispose from `grasp_world` (None when slips are not watched or no finger
-    width has come): the fingers' width, F_ext in world axes and the TCP's height, each poll."""
+def carry_watch(
+    cell_io: io.CellIO, s: LoopSettings, grasp_world: np.ndarray, release_world: np.ndarray | None
+) -> Callable[[], str | None] | None:
+    """The watch for a dispose from `grasp_world` to `release_world` (None when slips are not
+    watched or no finger width has come): the fingers' width, F_ext in world axes and the TCP's
+    height, each poll."""
     width0 = cell_io.finger_width()
     if s.slip is None or width0 is None:
         return None
-    watch = CarryWatch(s.slip, width0, float(grasp_world[2, 3]))
+    release_z = -np.inf if release_world is None else float(release_world[2, 3])
+    watch = CarryWatch(s.slip, width0, float(grasp_world[2, 3]), release_z)
     nowhere = np.full(3, np.nan)
 
     def poll() -> str | None:
@@ -65,6 +69,9 @@ def after_slip(cell, why: str):
     except (StepFailed, LookupError) as err:
         # let go where the arm stands: the attempt's open step follows any failure
         raise SlipInCarry(f"slipped in the carry ({why}); the way back over the crate {err}", held=True) from err
+    width = cell.io.finger_width()
+    if width is None or width < cell.s.held_min_width:  # it slid out on the way
+        raise SlipInCarry(f"slipped in the carry ({why}): the fruit fell on the way back over the crate", held=False)
     cell.release_world = over
     log.warning("slipped in the carry (%s): carried back over the crate", why)
     raise SlipInCarry(f"slipped in the carry ({why}): put back into the crate", held=True)

@@ -150,7 +150,7 @@ class RobotCell(CellSensing, PickingCell):
             if not ok and not closed_enough:
                 raise StepFailed(f"gripper did not move to {plan.opening:.3f} m: {error}")
         guarded = plan.kind in ("grasp", "dispose") and self.s.stop_force > 0
-        watch = carry_watch(self.io, self.s, self.grasp_world) if plan.kind == "dispose" else None
+        watch = carry_watch(self.io, self.s, self.grasp_world, self.release_world) if plan.kind == "dispose" else None
         started = self.io.now()
         res = self.io.run(
             plan.planned,

@@ -46,11 +46,15 @@ class SlipMonitor:
     def watches_load(self) -> bool:
         return self.load0 >= self.rule.min_load
 
-    def update(self, t: float, width: float, force_world: np.ndarray, accel_z: float = 0.0) -> str | None:
+    def update(
+        self, t: float, width: float, force_world: np.ndarray, accel_z: float = 0.0, watch_load: bool = True
+    ) -> str | None:
         """The reason the fruit slipped, at the sample where a sign has held for hold_s; None
         before (and after: it is said once). force_world: the external force on the hand (N,
         world axes; a held fruit's weight pulls it down, -z); accel_z: the planned vertical
-        acceleration of the hand at t (m/s^2), which the carried load follows: m (g + a)."""
+        acceleration of the hand at t (m/s^2), which the carried load follows: m (g + a).
+        watch_load False: the load is no sign now (the fruit is being set down). A load pushing
+        the hand up by more than min_load is never one: the fruit rests on something."""
         if self.slipped is not None:
             return None
         # Low-passed over about a third of the hold time: the estimate's noise does not reset a
@@ -64,7 +68,10 @@ class SlipMonitor:
             self._load = load if self._load is None else self._load + k * (load - self._load)
         signs = {
             "width": self._width is not None and self._width < self.width0 - self.rule.width_drop,
-            "load": self.watches_load and self._load is not None and self._load < self.rule.load_share * self.load0,
+            "load": watch_load
+            and self.watches_load
+            and self._load is not None
+            and -self.rule.min_load <= self._load < self.rule.load_share * self.load0,
         }
         for name, on in signs.items():
             if not on:
@@ -84,11 +91,24 @@ class CarryWatch:
     """A SlipMonitor over one dispose, fed what the cell measures while it runs. The width is
     watched from the start; the load once the hand has risen `lift` above where it closed and
     carried for `settle_s` (before, the fruit may still lean on its neighbours or the crate),
-    its lifted value the median over that time."""
+    its lifted value the median over that time, and until the hand comes down to `set_down`
+    above the release."""
 
-    def __init__(self, rule: SlipRule, grip_width: float, grasp_z: float, lift: float = 0.03, settle_s: float = 0.2):
+    def __init__(
+        self,
+        rule: SlipRule,
+        grip_width: float,
+        grasp_z: float,
+        release_z: float = -np.inf,
+        lift: float = 0.03,
+        settle_s: float = 0.2,
+        set_down: float = 0.05,
+    ):
+        """release_z: the TCP's height where the fruit is let go; from `set_down` above it the load
+        is no sign (a fruit set down on the plate or a neighbour early pushes the hand up)."""
         self.monitor = SlipMonitor(rule, grip_width, lifted_load=0.0)
         self.arm_z, self.settle_s = float(grasp_z) + lift, settle_s
+        self.disarm_z = float(release_z) + set_down
         self._loads: list[tuple[float, float]] = []
         self.lifted_load: float | None = None
 
@@ -100,4 +120,4 @@ class CarryWatch:
             if t - self._loads[0][0] >= self.settle_s:
                 self.lifted_load = float(np.median([f for _, f in self._loads]))
                 self.monitor.load0 = self.lifted_load
-        return self.monitor.update(t, width, force)
+        return self.monitor.update(t, width, force, watch_load=tcp_z >= self.disarm_z)
