@@ -48,3 +48,28 @@ def test_a_resume_of_another_shift_or_a_fresh_one_over_an_old_one_is_refused(tmp
         run_shift("apple", 15, 4, 2, tmp_path, resume=True)
     with pytest.raises(RuntimeError, match="holds no shift to resume"):
         run_shift("apple", 15, 3, 2, tmp_path / "empty", resume=True)
+
+
+def test_a_finished_shift_resumed_is_summarised_again_with_its_report(tmp_path):
+    from test_shift_operator import SCENE, attempt, fruit_at
+
+    from fruitpack.experiments.shift_operator import ShiftOperator, true_tray
+
+    fruit, count, seed, realism = SCENE
+    spec = dict(fruit=fruit, count=count, seed=seed, trays=1, per_tray=2, realism=realism)
+    (tmp_path / SPEC).write_text(json.dumps(spec))
+    op = ShiftOperator(ShiftJournal(tmp_path / "shift.jsonl"), *SCENE, trays=1, clock=lambda: 0.0)
+    op.start(range(count), "s0.json")
+    t = true_tray(*SCENE, 0)
+    cells = t.fruit_cells()
+    truth = [fruit_at(t, 0, cells[0], dx_mm=4.0), fruit_at(t, 1, cells[1], dx_mm=6.0)]
+    truth += [{"id": i, "location": "crate", "position": [0.5, 0.0, 0.05]} for i in range(2, count)]
+    lines = [attempt(t, cells[0], 0), attempt(t, cells[1], 0)]
+    (tmp_path / "attempts.jsonl").write_text("".join(json.dumps(a) + "\n" for a in lines))
+    op.on_state("wait_tray", truth, lines, "s1.json")
+    op.finish(truth[2:])
+    s = run_shift(fruit, count, seed, 1, tmp_path, realism=realism, per_tray=2, resume=True)
+    assert (s["trays_completed"], s["stop_reason"], s["accounting_balanced"]) == (1, "finished before", True)
+    assert s["per_tray"][0]["in_cells"] == 2 and s["placement_error_mm"] == pytest.approx(5.0)
+    assert s["fruit_per_tray"] == 2 and s["attempts"] == 2
+    assert "| 0 | 2 | 0 | 0 | 6.0 mm |" in (tmp_path / "report.md").read_text()

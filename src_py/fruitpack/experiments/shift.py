@@ -12,7 +12,7 @@ from pathlib import Path
 from fruitpack.experiments.accounting import TrayCheck, shift_summary
 from fruitpack.experiments.episode import read_jsonl, run_episode
 from fruitpack.experiments.shift_journal import ShiftJournal, cut_attempts
-from fruitpack.loop.metrics import summarise
+from fruitpack.stats import wilson_interval
 
 JOURNAL = "shift.jsonl"
 SPEC = "shift_spec.json"  # what the shift asked: a resume must ask the same
@@ -69,12 +69,18 @@ def run_shift(
         )
     summary = summarise_shift(out, trays)
     attempts = read_jsonl(out / "attempts.jsonl")
+    placed = sum(bool(a["placed"]) for a in attempts)
     summary.update(
-        spec,
+        fruit=fruit,
+        count=count,
+        seed=seed,
+        realism=realism,
         fruit_per_tray=per_tray,
         wall_s=None if episode is None else episode["wall_s"],  # this run's (a resumed shift's last)
         attempts=len(attempts),
-        success_per_attempt=summarise(attempts, count)["success_per_attempt"] if attempts else None,
+        # the loop's own count over every attempt of the shift (the journal's checks hold the truth)
+        success_per_attempt=placed / len(attempts) if attempts else None,
+        success_per_attempt_ci95=wilson_interval(placed, len(attempts)),
         stop_reason="finished before" if episode is None else episode["stop_reason"],
     )
     (out / "shift_summary.json").write_text(json.dumps(summary, indent=1) + "\n")
