@@ -34,3 +34,48 @@ def test_a_slip_put_back_is_picked_again_and_one_that_fell_is_a_drop(tmp_path):
     assert lines[2]["cell_tried"] == 1  # a fruit that fell may lie in the cell it was going to
     assert result.placed == 2 and lines[1]["cell"] == 0
     assert [a["target"] for a in lines] == [0, 0, 1, 2]  # the fruit put back is the next one picked
+
+
+class CheckedCell(ScriptedCell):
+    """A scripted cell whose tray check finds the fruit of `gone` cells rolled out (once)."""
+
+    def __init__(self, gone, **kw):
+        super().__init__(**kw)
+        self.gone, self.checks = set(gone), []
+
+    def check_tray(self, placed):
+        self.checks.append(set(placed))
+        emptied, self.gone = self.gone & set(placed), set()
+        self.free = sorted(set(self.free) | emptied)
+        return emptied, set()
+
+
+def test_a_full_tray_checked_again_fills_the_cell_whose_fruit_rolled_out_then_ends(tmp_path):
+    cell = CheckedCell({1}, fruit=6, cells=3)
+    result = make_loop(cell, tmp_path / "attempts.jsonl", check_full_tray=True).run()
+    assert [a.cell for a in result.attempts] == [0, 1, 2, 1]  # cell 1 filled again
+    assert cell.checks == [{0, 1, 2}, {0, 1, 2}]  # a second check finds nothing new: full
+    assert result.stop_reason == "the tray grid is full" and result.placed == 4
+    # without the check the loop ends at the first full tray
+    plain = CheckedCell({1}, fruit=6, cells=3)
+    result = make_loop(plain, check_full_tray=False).run()
+    assert [a.cell for a in result.attempts] == [0, 1, 2] and plain.checks == []
+
+
+def test_in_a_shift_a_reopened_cell_counts_against_the_trays_max_placed():
+    from test_loop_shift import ShiftCell, run_in_thread
+
+    class CheckedShiftCell(ShiftCell):
+        def __init__(self, **kw):
+            super().__init__(**kw)
+            self.gone = {0}
+
+        def check_tray(self, placed):
+            emptied, self.gone = self.gone & set(placed), set()
+            self.free = sorted(set(self.free) | emptied)
+            return emptied, set()
+
+    cell = CheckedShiftCell(fruit=5, cells=5, swap_after=1)
+    loop = make_loop(cell, continuous=True, max_placed=2, check_full_tray=True)
+    result = run_in_thread(loop, lambda: not cell.fruit)
+    assert [(a.tray, a.cell) for a in result.attempts][:4] == [(0, 0), (0, 1), (0, 0), (1, 0)]

@@ -411,3 +411,29 @@ def test_a_fruit_that_fell_in_the_carry_is_reported_where_the_arm_stopped():
     fake.carry = carry_samples(slip_at=0.5, fall=True)
     cell.execute(cell.plan_dispose(0))
     assert fake.watched == [False]
+
+
+def test_a_tray_check_finds_a_placed_fruit_gone_and_one_rolled_into_a_free_cell():
+    cell, fake = make_cell()
+    t = tray()
+    cells = t.fruit_cells()
+    ids = [r * t.cols + c for r, c in cells]
+    free = np.ones((t.rows, t.cols), bool)
+    free[cells[0]] = False  # full before the loop began
+    poses = [np.eye(4) for _ in cells]
+    fake.grid = io.GridView(free.copy(), poses, np.eye(4))
+    fake.tcp = view_pose(cell.s.grid_view)
+    cell.detect_grid(None)
+    # The loop placed into cells 1, 2 and 3; cell 2's fruit rolled out into cell 5.
+    now = free.copy()
+    for k in (1, 3, 5):
+        now[cells[k]] = False
+    fake.grid = io.GridView(now, poses, np.eye(4))
+    emptied, taken = cell.check_tray({ids[1], ids[2], ids[3]})
+    assert (emptied, taken) == ({ids[2]}, {ids[5]})
+    assert cell.filled == {ids[0], ids[1], ids[3], ids[5]}
+    assert ids[2] in cell.detect_grid(None) and ids[5] not in cell.detect_grid(None)
+    # a wrong grid is no check
+    fake.grid = io.GridView(now, poses[:-1], np.eye(4))
+    with pytest.raises(StepFailed, match="cell poses"):
+        cell.check_tray(set())

@@ -113,6 +113,13 @@ class PickingCell:
         (cells without a contact guard: none)."""
         return []
 
+    def check_tray(self, placed: set[int]) -> tuple[set[int], set[int]]:
+        """The tray seen again before it is called full (issue 32's checked placement), `placed`
+        the cells the loop put a fruit into: (those cells, or cells full when the tray was first
+        seen, that show no fruit now: it rolled or fell out; other cells that show one: a fruit
+        rolled in). Cells that cannot look raise NotImplementedError."""
+        raise NotImplementedError
+
     def new_tray_seen(self) -> bool:
         """A shift (loop.continuous), the tray full: one look for a new tray after the cell's poll
         period; True once a tray shows every fruit cell free (the next detect_grid measures it

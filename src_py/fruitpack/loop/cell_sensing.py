@@ -76,6 +76,24 @@ class CellSensing:
         obs = self.io.frames_after(max(self.motion_end, self.io.now()))
         return len(self.io.segment(obs).scores)
 
+    def check_tray(self, placed: set[int]) -> tuple[set[int], set[int]]:
+        """One look from the grid view at the tray's occupancy against the cells full at the
+        first look and those placed into; the cells' poses stay the first look's (the tray has
+        not moved)."""
+        self.go_to_view(self.s.grid_view)
+        seen = self.io.grid_after(self.motion_end)
+        t = self.g.tray
+        cells = t.fruit_cells()
+        if len(seen.cell_poses) != len(cells):
+            raise StepFailed(f"grid has {len(seen.cell_poses)} cell poses, the tray {len(cells)} fruit cells")
+        occupied = {r * t.cols + c for r, c in cells if not seen.free[r, c]}
+        believed = self.filled | set(placed)
+        emptied, taken = believed - occupied, occupied - believed
+        self.filled = occupied
+        self.grid = [(cell, T) for cell, T in sorted(self.all_cells.items()) if cell not in self.filled]
+        self.io.show_cells(self.all_cells, self.filled)
+        return emptied, taken
+
     def mark_placed(self, cell: int):
         self.filled.add(cell)
         self.io.show_cells(self.all_cells, self.filled)

@@ -27,6 +27,9 @@ class LoopRules:
     # A shift: a full tray and a crate with nothing to pick are waited out (cell.wait_for_tray,
     # cell.wait_for_fruit) instead of ending the loop; the loop ends when stopped.
     continuous: bool = False
+    # The tray seen again before it is called full: a filled cell that shows no fruit (its fruit
+    # rolled or fell out) is filled again, once a tray; cell.check_tray.
+    check_full_tray: bool = False
 
 
 @dataclass

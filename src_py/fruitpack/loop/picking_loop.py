@@ -132,6 +132,9 @@ class PickingLoop(AttemptSteps):
                 break
             else:
                 attempt, stop_reason = self._one_cycle(p.index, p.used_cells)
+            if attempt is None and stop_reason == TRAY_FULL and rules.check_full_tray and self._tray_reopened(p):
+                stop_reason = ""
+                continue
             if attempt is None:
                 if not (rules.continuous and wait_out(self.steps, self.cell, stop_reason)):
                     stop_reason = "stopped" if self.steps.stopped else stop_reason
@@ -151,6 +154,24 @@ class PickingLoop(AttemptSteps):
         calls, reached = self._cycle.take_calls() if self._cycle else (0, 0)
         nbv = self._cycle.take_nbv() if self._cycle else []
         return LoopResult(attempts, p.placed, stop_reason, time.time() - t_start, calls, reached, nbv, len(p.trays))
+
+    def _tray_reopened(self, p: Progress) -> bool:
+        """The tray seen again before it is called full: True when cells it had filled show no
+        fruit now and are filled again (each once a tray); a cell that cannot look, or a look
+        that fails, leaves the tray full as counted."""
+        try:
+            emptied, taken = self._step(State.CHECK_TRAY, self.cell.check_tray, set(p.placed_cells))
+        except NotImplementedError:
+            return False
+        except StepFailed as e:
+            log.warning("tray check failed (%s): the tray counts as full", e)
+            return False
+        reopen = p.tray_checked(emptied, taken)
+        note = "every filled cell holds a fruit" if not emptied else f"cells {sorted(emptied)} show no fruit"
+        if taken:
+            note += f"; cells {sorted(taken)} took a fruit that rolled in"
+        self._enter(State.CHECK_TRAY, note + (f": filling {sorted(reopen)} again" if reopen else ""))
+        return bool(reopen)
 
     def _one_cycle(self, index: int, used_cells: set) -> tuple[Attempt | None, str]:
         """One attempt, or None and the reason the loop ends."""

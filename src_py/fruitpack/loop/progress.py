@@ -22,6 +22,8 @@ class Progress:
     used_cells: set = field(default_factory=set)  # the current tray's cells placed into or tried
     failed_spots: list[np.ndarray] = field(default_factory=list)  # grasp positions of approaches that failed
     failures_in_a_row: int = 0  # attempts (the gripper closed) in a row that placed nothing
+    reopened: set = field(default_factory=set)  # the current tray's cells a tray check found emptied
+    placed_cells: set = field(default_factory=set)  # the current tray's cells placed into (and not emptied since)
 
     @staticmethod
     def resumed(previous: Sequence[dict], tray: int | None = None) -> Progress:
@@ -41,6 +43,7 @@ class Progress:
             tray=tray,
             trays={int(a.get("tray", 0)) for a in previous} | {tray},
             placed_on_tray=sum(a["placed"] for a in on_tray),
+            placed_cells={a["cell"] for a in on_tray if a["placed"]},
             used_cells={a["cell"] for a in on_tray if a["placed"]}
             | {a["cell_tried"] for a in on_tray if a.get("cell_tried") is not None},
             failed_spots=[
@@ -57,7 +60,7 @@ class Progress:
     def new_tray(self) -> None:
         self.tray += 1
         self.trays.add(self.tray)
-        self.used_cells, self.placed_on_tray = set(), 0
+        self.used_cells, self.placed_on_tray, self.reopened, self.placed_cells = set(), 0, set(), set()
 
     def add(self, attempt: Attempt) -> None:
         self.index += 1
@@ -67,7 +70,19 @@ class Progress:
             self.placed += 1
             self.placed_on_tray += 1
             self.used_cells.add(attempt.cell)
+            self.placed_cells.add(attempt.cell)
         if attempt.cell_tried is not None:
             self.used_cells.add(attempt.cell_tried)
         if not attempt.closed and attempt.grasp_position is not None:
             self.failed_spots.append(np.asarray(attempt.grasp_position, float))
+
+    def tray_checked(self, emptied: set, taken: set) -> set:
+        """A tray check's findings (cell.check_tray): the emptied cells not reopened before on
+        this tray are free again (their placements no longer count towards the tray's), a cell
+        a fruit rolled into is taken. The cells reopened."""
+        reopen = set(emptied) - self.reopened
+        self.reopened |= reopen
+        self.used_cells = (self.used_cells - reopen) | set(taken)
+        self.placed_cells -= reopen
+        self.placed_on_tray = max(0, self.placed_on_tray - len(reopen))
+        return reopen

@@ -124,6 +124,7 @@ class LoopSettings:
                 max_nudges=int(cfg["max_nudges"]),
                 approach_retries=int(cfg["approach_retries"]),
                 continuous=bool(cfg["continuous"]),
+                check_full_tray=bool(cfg["check_full_tray"]),
             ),
             wait_poll_s=float(cfg["wait_poll_s"]),
             slip=SlipRule(

@@ -32,6 +32,7 @@ class State(enum.Enum):
     RETURN = "return"
     PLAN_NUDGE = "plan_nudge"
     NUDGE = "nudge"
+    CHECK_TRAY = "check_tray"  # the tray seen again before it is called full: cells emptied since
     WAIT_TRAY = "wait_tray"  # a shift: the tray is full, a new one is waited for
     WAIT_FRUIT = "wait_fruit"  # a shift: nothing to pick in the crate, a refill is waited for
     DONE = "done"
@@ -67,6 +68,7 @@ DEFAULT_LIMITS: dict[State, StepLimits] = {
     State.RETURN: StepLimits(MOTION_BACKSTOP_S, 1),
     State.PLAN_NUDGE: StepLimits(20.0, 0),
     State.NUDGE: StepLimits(MOTION_BACKSTOP_S, 0),
+    State.CHECK_TRAY: StepLimits(MOTION_BACKSTOP_S, 1),  # a motion to the grid view and a look
     # One look of a wait (a motion to the view included); the wait itself lasts until it ends.
     State.WAIT_TRAY: StepLimits(MOTION_BACKSTOP_S, 2),
     State.WAIT_FRUIT: StepLimits(MOTION_BACKSTOP_S, 2),
@@ -110,6 +112,7 @@ MOTION_STATES = frozenset(
         State.OPEN,
         State.RETURN,
         State.NUDGE,
+        State.CHECK_TRAY,
         State.WAIT_TRAY,
         State.WAIT_FRUIT,
     }

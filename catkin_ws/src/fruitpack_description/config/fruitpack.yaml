@@ -117,6 +117,8 @@ loop:
   continuous: false            # a shift: a full tray waits for a new one (its grid detected again) and a crate
                                # with nothing to pick waits for a refill, instead of ending the loop
   wait_poll_s: 2.0             # s (robot clock) between the looks of such a wait (the grid, the crate)
+  check_full_tray: true        # the tray seen again from the grid view before it is called full: a filled cell
+                               # showing no fruit (it rolled or fell out) is filled again, once a tray
   max_candidates: 5            # planner calls per view before the next view
   next_best_view: true         # a view with nothing to pick asks next_best_view where to look next
   max_nbv_views: 2             # views a cycle takes from next_best_view before only loop.views are left
