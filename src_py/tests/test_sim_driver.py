@@ -13,6 +13,7 @@ from fruitpack.robot.ik import pose_error, resolved_rate, solve_ik, top_down_gra
 from fruitpack.sim.driver import ArmDriver
 from fruitpack.sim.runner import SimRunner
 from fruitpack.sim.world import SimWorld
+from fruitpack.workcell import tray
 
 
 @pytest.fixture(scope="module")
@@ -243,4 +244,31 @@ def test_the_marker_fault_covers_the_first_tray_marker_and_restores_it():
     assert not covered.found and str(first) in covered.status, covered.status
     runner.set_fault("hide_tray_marker", False)
     assert detector.detect(world.render("tray_view").rgb, world.intrinsics.K).found
+    runner.close()
+
+
+def test_a_placed_fruit_knocked_off_the_tray_lands_on_the_table_and_the_trays_own_stay():
+    """The knock_placed_fruit_off fault (the tray check's scenario): a crate fruit in the one
+    free cell of a tray_one_free scene goes to the table; the fruit the scene put in the other
+    cells stay in them."""
+    runner = SimRunner("apple", 2, 4, layout="tray_one_free")
+    w = runner.world
+    t = tray() if w.cell is None else w.cell.true_tray()
+    r, c = t.fruit_cells()[-1]
+    jnt = w.model.body_jntadr[w.fruit_body_ids[0]]
+    adr = w.model.jnt_qposadr[jnt]
+    p = t.cell_center_world(r, c)
+    w.data.qpos[adr : adr + 7] = [p[0], p[1], p[2] + 0.04, 1, 0, 0, 0]
+    mujoco.mj_forward(w.model, w.data)
+    for _ in range(500):
+        runner.step()
+    before = {f.id: f for f in runner.ground_truth()}
+    assert before[0].location == "tray" and before[0].cell == (r, c)
+    assert runner.set_fault("knock_placed_fruit_off", True) is None
+    for _ in range(500):
+        runner.step()
+    after = {f.id: f for f in runner.ground_truth()}
+    assert after[0].location == "table" and after[1].location == "crate"
+    on_tray = [f for f in after.values() if f.location == "tray"]
+    assert len(on_tray) == len(t.fruit_cells()) - 1 and (r, c) not in {f.cell for f in on_tray}
     runner.close()

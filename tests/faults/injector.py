@@ -82,7 +82,7 @@ SOAK_NODES = [
 ]
 SOAK_PERIOD_S = 60.0
 SOAK_SEED = 11
-PLANS = ("node_death", "sensors", "partition", "soak", "watch")
+PLANS = ("node_death", "sensors", "partition", "soak", "watch", "knock")
 
 
 def descendants(pid):
@@ -278,6 +278,29 @@ class Injector:
 
     def run_watch(self):
         """No fault: only the record of states and goals (the task-fault scenarios)."""
+
+    def run_knock(self):
+        """Once the loop has put its first fruit on the tray and returns, that fruit is knocked
+        off the tray (knock_placed_fruit_off): the tray check must find its cell empty."""
+        deadline = time.time() + 900
+        tray_at_start = None  # the fruit the scene put on the tray
+        while time.time() < deadline and not self.done.is_set():
+            with self.lock:
+                returns = self.entries.get("return", 0)
+                fruit = self.report.get("fruit")
+            if fruit is not None:
+                on_tray = sum(f["location"] == "tray" for f in fruit)
+                tray_at_start = on_tray if tray_at_start is None else tray_at_start
+                if returns and on_tray > tray_at_start:
+                    break
+            time.sleep(0.1)
+        else:
+            self.report["errors"].append("no fruit was put on the tray")
+            return
+        self.set_fault("knock_placed_fruit_off", True)
+        self.set_fault("knock_placed_fruit_off", False)
+        self.report["faults"].append({"fault": "knock_placed_fruit_off", "start": self.now(), "end": self.now()})
+        self.save()
 
     def run_sensors(self):
         # The tray's marker covered before the loop first looks at the grid.

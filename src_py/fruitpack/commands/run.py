@@ -213,7 +213,7 @@ def register(sub) -> None:
         default="random",
         choices=LAYOUTS,
         help="walls: every fruit dropped against a crate wall; corners: into a corner; heap: onto one another; "
-        "tray_full: a fruit in every tray cell as well",
+        "tray_full: a fruit in every tray cell as well; tray_one_free: in every one but the last",
     )
     p.add_argument("--minutes", type=float, default=45.0, help="wall-time limit of the episode")
     p.add_argument("--gui", action="store_true", help="open rviz and the MuJoCo viewer")

@@ -274,6 +274,8 @@ class SimRunner:
             self._frozen_frame = None
         if name == "hide_tray_marker":
             self._cover_marker(enabled)
+        if name == "knock_placed_fruit_off" and enabled:
+            self._knock_placed_fruit_off()
         if name == "slip_held_fruit" and not enabled and self._friction_backup is not None:
             self.world.model.pair_friction[:] = self._friction_backup
             self._friction_backup = None
@@ -312,6 +314,27 @@ class SimRunner:
         if self.stats.faults["nan_depth"] or self.stats.faults["zero_depth"]:
             frame = replace(frame, depth=np.full_like(frame.depth, np.nan if self.stats.faults["nan_depth"] else 0.0))
         return frame
+
+    def _knock_placed_fruit_off(self):
+        """Each fruit dropped into the crate that lies on the tray now, set down on the table beyond
+        the tray's +x edge, at rest, 9 cm apart (the fruit the scene put on the tray stay)."""
+        w = self.world
+        t = tray() if w.cell is None else w.cell.true_tray()
+        beyond = t.pose() @ np.array([t.size_xy[0] / 2 + 0.08, 0.0, 0.0, 1.0])
+        lo, hi = crate().inner_bounds()
+        born = w.in_crate_frame(np.array([f.drop_pos for f in w.scene.fruits], float))
+        from_crate = np.all((born[:, :2] >= lo[:2]) & (born[:, :2] <= hi[:2]), axis=1)
+        knocked = 0
+        for k, f in enumerate(self.ground_truth()):
+            if f.location != "tray" or not from_crate[k]:
+                continue
+            jnt = w.model.body_jntadr[w.fruit_body_ids[k]]
+            adr, dof = w.model.jnt_qposadr[jnt], w.model.jnt_dofadr[jnt]
+            y = beyond[1] + 0.09 * knocked
+            w.data.qpos[adr : adr + 3] = [beyond[0], y, w.scene.fruits[k].half_extent[2] + 0.002]
+            w.data.qvel[dof : dof + 6] = 0.0
+            knocked += 1
+        mujoco.mj_forward(w.model, w.data)
 
     # ----------------------------------------------------------------- ground truth
     def _make_held_fruit_slip(self):

@@ -25,6 +25,9 @@ FAULTS = (
     "hide_tray_marker",
     # colour and depth published under encodings that do not match their data (sim_node)
     "wrong_camera_encodings",
+    # on: every fruit the loop has put on the tray (one that came from the crate) knocked off it
+    # onto the table beside it, once, as by a sleeve or a fruit rolling out
+    "knock_placed_fruit_off",
 )
 CAMERA_STAMP_SHIFT_S = 5.0
 MOVING_JOINT_SPEED = 1e-4  # rad/s: a commanded joint velocity above this moves the arm

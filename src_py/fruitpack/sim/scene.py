@@ -100,7 +100,7 @@ def _yaw_tilt_quat(yaw: float, roll: float) -> list[float]:
     return [float(cy * cr), float(cy * sr), float(sy * sr), float(sy * cr)]
 
 
-LAYOUTS = ("random", "walls", "corners", "tray_full", "heap")
+LAYOUTS = ("random", "walls", "corners", "tray_full", "tray_one_free", "heap")
 HEAP_SPREAD = 0.03  # m: "heap" drops every fruit within this of one point (x and y)
 
 
@@ -174,7 +174,8 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", real
     four walls (the case where the thesis lost clearance, its figure 5.1); "corners" into one of
     the four corners (where the hand cannot reach round a fruit: the loop's nudges); "random" anywhere;
     "tray_full" is "random" with one more fruit of the kind already in every tray cell (the
-    crate's fruit come first, as in "random" with the same seed); "heap" drops them all within
+    crate's fruit come first, as in "random" with the same seed); "tray_one_free" the same with
+    the tray's last fruit cell left free (the loop fills it and calls the tray full); "heap" drops them all within
     HEAP_SPREAD of one point, so they land on each other (touching, overlapping bananas)."""
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout '{layout}'; known: {', '.join(LAYOUTS)}")
@@ -231,9 +232,10 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", real
             z += 0.005
         f.drop_pos = [float(v) for v in p]
         placed.append(f)
-    if layout == "tray_full":
+    if layout in ("tray_full", "tray_one_free"):
         t = tray()
-        for row, col in t.fruit_cells():
+        cells = t.fruit_cells()
+        for row, col in cells if layout == "tray_full" else cells[:-1]:
             f = _sample_fruit(len(placed), fruit, cat, rng)
             if field:
                 f = _field_fruit(f, cat, shape_cfg, shapes)
