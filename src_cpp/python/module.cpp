@@ -436,6 +436,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("crate_inner_size", &WorkcellGeometry::crate_inner_size)
       .def_readwrite("crate_wall", &WorkcellGeometry::crate_wall)
       .def_readwrite("crate_floor", &WorkcellGeometry::crate_floor)
+      .def_readwrite("crate_yaw", &WorkcellGeometry::crate_yaw)
       .def_readwrite("crate_position_tolerance", &WorkcellGeometry::crate_position_tolerance)
       .def_readwrite("crate_yaw_tolerance", &WorkcellGeometry::crate_yaw_tolerance)
       .def_readwrite("tray_center", &WorkcellGeometry::tray_center)

@@ -240,6 +240,7 @@ void ArmCollisionChecker::allow(const std::string& link, const std::string& obst
   impl_->allowed.insert({link, obstacle});
 }
 const std::vector<WorldBox>& ArmCollisionChecker::world() const { return impl_->world; }
+void ArmCollisionChecker::setWorld(std::vector<WorldBox> world) { impl_->world = std::move(world); }
 int ArmCollisionChecker::numShapes() const {
   int n = 0;
   for (const auto& b : impl_->bodies) n += static_cast<int>(b.capsules.size() + b.boxes.size());

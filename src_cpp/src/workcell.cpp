@@ -20,14 +20,19 @@ namespace {
 std::vector<WorldBox> boxes(const WorkcellGeometry& g, double wall_margin) {
   std::vector<WorldBox> out;
   out.push_back(box("table", g.table_center, g.table_size));
-  const double cx = g.crate_center.x(), cy = g.crate_center.y();
   const double ix = g.crate_inner_size.x(), iy = g.crate_inner_size.y(), iz = g.crate_inner_size.z();
   const double w = g.crate_wall, zc = g.crate_floor + iz / 2.0, m = 2.0 * wall_margin;
-  out.push_back(box("crate/floor", {cx, cy, g.crate_floor / 2.0}, {ix + 2 * w, iy + 2 * w, g.crate_floor}));
-  out.push_back(box("crate/wall_xmin", {cx - ix / 2 - w / 2, cy, zc}, {w + m, iy + 2 * w + m, iz}));
-  out.push_back(box("crate/wall_xmax", {cx + ix / 2 + w / 2, cy, zc}, {w + m, iy + 2 * w + m, iz}));
-  out.push_back(box("crate/wall_ymin", {cx, cy - iy / 2 - w / 2, zc}, {ix + m, w + m, iz}));
-  out.push_back(box("crate/wall_ymax", {cx, cy + iy / 2 + w / 2, zc}, {ix + m, w + m, iz}));
+  // each part placed in the crate's own axes, then turned with it about its centre
+  const Eigen::Rotation2Dd turn(g.crate_yaw);
+  auto crate_part = [&](const std::string& name, double x, double y, double z, const Eigen::Vector3d& size) {
+    const Eigen::Vector2d c = g.crate_center + turn * Eigen::Vector2d(x, y);
+    out.push_back(box(name, {c.x(), c.y(), z}, size, g.crate_yaw));
+  };
+  crate_part("crate/floor", 0.0, 0.0, g.crate_floor / 2.0, {ix + 2 * w, iy + 2 * w, g.crate_floor});
+  crate_part("crate/wall_xmin", -ix / 2 - w / 2, 0.0, zc, {w + m, iy + 2 * w + m, iz});
+  crate_part("crate/wall_xmax", ix / 2 + w / 2, 0.0, zc, {w + m, iy + 2 * w + m, iz});
+  crate_part("crate/wall_ymin", 0.0, -iy / 2 - w / 2, zc, {ix + m, w + m, iz});
+  crate_part("crate/wall_ymax", 0.0, iy / 2 + w / 2, zc, {ix + m, w + m, iz});
   const double height = g.tray_plate + g.tray_rim_height;
   out.push_back(box("tray", {g.tray_center.x(), g.tray_center.y(), height / 2.0},
                     {g.tray_cols * g.tray_pitch, g.tray_rows * g.tray_pitch, height}, g.tray_yaw));

@@ -168,6 +168,7 @@ def workcell_geometry(cfg: dict | None = None):
     c = wc["crate"]
     g.crate_center, g.crate_inner_size = c["center"], c["inner_size"]
     g.crate_wall, g.crate_floor = c["wall_thickness"], c["floor_thickness"]
+    g.crate_yaw = np.radians(float(c.get("yaw_deg", 0.0)))  # absent: in its fixture; set once measured
     g.crate_position_tolerance = c["placement_tolerance"]["position"]
     g.crate_yaw_tolerance = np.radians(c["placement_tolerance"]["yaw_deg"])
     t = wc["tray"]

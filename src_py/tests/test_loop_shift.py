@@ -126,3 +126,24 @@ def test_a_shift_restarted_at_a_trays_start_begins_that_tray_empty(tmp_path):
     loop = make_loop(ShiftCell(fruit=1, cells=3), path, continuous=True, start_tray=0)
     with pytest.raises(ValueError, match="cut attempts.jsonl first"):
         loop.run()
+
+
+def test_a_refill_seen_has_the_crate_measured_again_before_picking(tmp_path):
+    states = []
+
+    class MeasuringCell(ShiftCell):
+        measured = 0
+
+        def crate_refilled(self):
+            self.measured += 1
+            return "the crate measured +20.0 mm, +0.0 mm, +1.00 deg from where it was: taken"
+
+    cell = MeasuringCell(fruit=1, cells=18, refill=[2], refill_after=2)
+    loop = make_loop(cell, tmp_path / "attempts.jsonl", continuous=True, on_state=lambda s, n: states.append((s, n)))
+    result = run_in_thread(loop, lambda: cell.fruit_looks >= 3 and not cell.fruit)
+    assert result.placed == 3 and cell.measured == 2  # at the shift's start, after the refill
+    notes = [(s, n) for s, n in states if s in (State.WAIT_FRUIT, State.MEASURE_CRATE) and n]
+    found = (State.MEASURE_CRATE, "the crate measured +20.0 mm, +0.0 mm, +1.00 deg from where it was: taken")
+    assert notes[0] == found  # the shift's start
+    refilled = notes.index((State.WAIT_FRUIT, "2 fruit seen in the crate (were 0): picking again"))
+    assert notes[refilled + 1] == found  # measured before the first pick from the refill

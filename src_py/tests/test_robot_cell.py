@@ -437,3 +437,58 @@ def test_a_tray_check_finds_a_placed_fruit_gone_and_one_rolled_into_a_free_cell(
     fake.grid = io.GridView(now, poses[:-1], np.eye(4))
     with pytest.raises(StepFailed, match="cell poses"):
         cell.check_tray(set())
+
+
+def crate_cloud(dx, dy, yaw_deg, seed=0):
+    """World points a camera above sees of the crate turned by yaw_deg about its centre and
+    moved (dx, dy): its walls' tops, a floor with fruit up to the rim inside, the table from 4 cm
+    beyond the walls (the walls hide the nearer table)."""
+    c = crate()
+    rng = np.random.default_rng(seed)
+    half = c.inner_size[:2] / 2
+    top = c.floor_z + c.inner_size[2]
+    xs, ys = np.meshgrid(np.arange(-0.26, 0.26, 0.002), np.arange(-0.21, 0.21, 0.002))
+    p = np.column_stack([xs.ravel(), ys.ravel()])
+    a = np.abs(p)
+    inside = np.all(a < half, axis=1)
+    wall = ~inside & np.all(a < half + c.wall, axis=1)
+    table = np.any(a > half + c.wall + 0.04, axis=1)
+    z = np.full(len(p), np.nan)
+    z[inside] = c.floor_z + rng.uniform(0.0, c.inner_size[2], inside.sum())  # fruit to the rim
+    z[wall], z[table] = top, 0.0
+    keep = np.isfinite(z)
+    t = np.radians(yaw_deg)
+    R = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+    xy = p[keep] @ R.T + c.center_xy + [dx, dy]
+    return np.column_stack([xy, z[keep]])
+
+
+def test_a_refilled_crate_is_measured_and_a_moved_one_taken_and_passed_on():
+    class CrateIO(FakeIO):
+        def __init__(self, cloud):
+            super().__init__()
+            self.cloud, self.moved = cloud, []
+
+        def frames_after(self, t):
+            return io.Observation(t, self.cloud, np.eye(3), np.eye(4))
+
+        def crate_moved(self, center_xy, yaw_deg):
+            self.moved.append((np.array(center_xy), yaw_deg))
+
+    cell, _ = make_cell()
+    fake = CrateIO(crate_cloud(0.018, -0.012, 2.5))
+    cell.io = fake
+    fake.tcp = view_pose(cell.views[0])  # at the first view already: no motion
+    nominal = crate().center_xy
+    note = cell.crate_refilled()
+    assert note.startswith("the crate measured +1") and note.endswith(": taken"), note
+    ((centre, yaw),) = fake.moved
+    assert np.allclose(centre, nominal + [0.018, -0.012], atol=0.0015) and abs(yaw - 2.5) < 0.3
+    assert np.allclose(cell.g.crate.center_xy, centre) and cell.crate_yaw_deg == yaw
+    # measured again where it now stands: kept, nothing passed on
+    fake.cloud = crate_cloud(0.018, -0.012, 2.5, seed=1)
+    assert cell.crate_refilled().endswith(": kept") and len(fake.moved) == 1
+    # nothing like a crate in view: the step fails, the pose in force stays
+    fake.cloud = np.column_stack([np.random.default_rng(2).uniform(-1, 1, (5000, 2)), np.zeros(5000)])
+    with pytest.raises(StepFailed, match="the crate was not measured"):
+        cell.crate_refilled()

@@ -138,3 +138,28 @@ def test_a_runner_restored_from_a_restart_point_stands_as_it_was_and_its_clock_r
         assert np.allclose(other.world.cell.tray_offset, runner.world.cell.tray_offset)
     finally:
         other.close()
+
+
+def test_a_refilled_crate_put_back_elsewhere_takes_its_fruit_with_it():
+    """A refill in the field profile puts the crate back by hand (refill_crate_offset, within
+    realism.yaml's crate_refill): the fruit left in it keep their place in the crate's frame
+    and the new batch lands inside the moved crate."""
+    from fruitpack.sim.continuation import refill_crate_offset
+
+    r = SimRunner("apple", 4, 7, realism="field")
+    try:
+        before = {t.id: r.world.in_crate_frame(t.position) for t in r.ground_truth()}
+        old = r.world.cell.crate_offset.copy()
+        r.continue_scene(refill=3, batch_index=1)
+        new = r.world.cell.crate_offset
+        assert np.allclose(new, refill_crate_offset("apple", 4, 7, 1)) and not np.allclose(new, old)
+        cfg = load_realism()["crate_refill"]
+        assert np.all(np.abs(new[:2]) <= cfg["translation_max"]) and abs(np.degrees(new[2])) <= cfg["yaw_max_deg"]
+        after = {t.id: t for t in r.ground_truth()}
+        assert all(t.location == "crate" for t in after.values()), {f: t.location for f, t in after.items()}
+        for fid, p in before.items():  # in the moved crate's frame the old fruit lie where they lay
+            moved_mm = 1e3 * np.linalg.norm(r.world.in_crate_frame(after[fid].position) - p)
+            assert moved_mm < 20.0, f"fruit {fid} moved {moved_mm:.1f} mm in the crate"
+        assert len(after) == 7
+    finally:
+        r.close()

@@ -85,3 +85,32 @@ def test_a_shift_killed_on_its_second_tray_resumes_from_that_trays_start_losing_
     assert journal.superseded == [1] and [d["tray"] for d in journal.trays_done] == [0, 1]
     placed = [f for d in journal.trays_done for f in d["placed"]]
     assert len(placed) == len(set(placed)) == s["in_tray"], "no fruit counted on two trays"
+
+
+def test_a_refilled_crate_put_back_2_cm_off_is_measured_and_its_fruit_picked(tmp_path):
+    """Two trays of two apples from a crate of two: the second tray waits for a refill, which
+    the sim's packer puts back 21 mm and 1.4 deg from workcell.yaml's pose (seed 15). The loop
+    measures the crate from its top view and passes the pose to the planner and the grasp
+    detector; the refill's apples fill tray 1."""
+    import re
+
+    from fruitpack.sim.continuation import refill_crate_offset
+    from fruitpack.workcell import crate
+
+    out = tmp_path / "shift"
+    cmd = [sys.executable, "-m", "fruitpack.cli", "shift", "--trays", "2", "--per-tray", "2", "--count", "2"]
+    cmd += ["--seed", "15", "--out", str(out), "--minutes", "25", "--json"]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
+    assert run.returncode == 0, run.stderr[-3000:]
+    s = json.loads(run.stdout.strip().splitlines()[-1])
+    assert s["trays_completed"] == 2 and s["accounting_balanced"], s
+    log = (out / "roslaunch.log").read_text()
+    found = re.findall(r"the crate measured at \(([-0-9.]+), ([-0-9.]+)\) m, ([-0-9.]+) deg", log)
+    assert found, "the loop never passed a measured crate on"
+    x, y, yaw = (float(v) for v in found[-1])
+    off = refill_crate_offset("apple", 2, 15, 1)
+    truth = crate().center_xy + off[:2]  # the refill's offset is about the crate's centre
+    assert 1e3 * np.hypot(x - truth[0], y - truth[1]) < 3.0 and abs(yaw - np.degrees(off[2])) < 0.5, (found, truth)
+    assert "planner: the workcell moved" in log and "grasp_detector: the workcell moved" in log
+    done = ShiftJournal(out / "shift.jsonl").state().trays_done
+    assert sorted(done[1]["placed"]) == [1000, 1001], done[1]["placed"]  # the refill's two

@@ -40,6 +40,9 @@ class ArmCollisionChecker {
   // Links that are allowed to touch a named box (e.g. the base on the table).
   void allow(const std::string& link, const std::string& obstacle);
   const std::vector<WorldBox>& world() const;
+  // The workcell moved (a crate measured where it was put back): the boxes replaced, the
+  // allowed contacts (by name) kept.
+  void setWorld(std::vector<WorldBox> world);
   int numShapes() const;
 
   // First collision at configuration q with the fingers opened to `opening` (m). A held

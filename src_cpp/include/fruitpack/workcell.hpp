@@ -12,6 +12,9 @@ struct WorkcellGeometry {
   Eigen::Vector2d crate_center = Eigen::Vector2d::Zero();
   Eigen::Vector3d crate_inner_size = Eigen::Vector3d::Zero();
   double crate_wall = 0.0, crate_floor = 0.0;
+  // rad about z through crate_center: 0 in workcell.yaml (a crate in its fixture); a crate put
+  // back by hand and measured (fruitpack.vision.crate_pose) stands turned.
+  double crate_yaw = 0.0;
   // Where the crate may lie off its pose (a crate pushed into a fixture): translation along x
   // and y, m, and yaw, rad. Only keepOutBoxes reads them.
   double crate_position_tolerance = 0.0, crate_yaw_tolerance = 0.0;

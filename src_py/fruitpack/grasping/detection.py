@@ -101,6 +101,15 @@ class GraspDetector:
         self.modified_score = modified_score
         self.min_target_points = min_target_points
         self.count_fn = CloudCounts() if count_fn is None else count_fn
+        self.workcell_boxes = None  # the keep-out boxes grasps must clear (None: workcell.yaml's)
+
+    def set_workcell(self, workcell: dict) -> None:
+        """The workcell in force changed (a crate measured where it was put back): the pick
+        region and the boxes grasps must clear follow it. `workcell`: a workcell.yaml mapping."""
+        from fruitpack.workcell import crate, static_boxes
+
+        self.pick_region = crate_pick_region(crate(workcell))
+        self.workcell_boxes = static_boxes(keep_out=True, cfg=workcell)
 
     def detect(
         self,
@@ -227,7 +236,7 @@ class GraspDetector:
         in_workcell = None
         if sel_s.remove_workcell_collisions:
             grasps, moved, in_workcell = back_off_from_workcell(
-                grasps, T_world_cam, s.workcell_back_off, sel_s.approach_back
+                grasps, T_world_cam, s.workcell_back_off, sel_s.approach_back, boxes=self.workcell_boxes
             )
             grasps.info["backed_off"] = moved
         # Deeper only where selection checks the hand against the cloud (not the thesis's ablation).
@@ -241,6 +250,7 @@ class GraspDetector:
                 self.count_fn,
                 sel_s.max_finger_points,
                 sel_s.approach_back,
+                boxes=self.workcell_boxes,
             )
             grasps.info["deepened"] = int(np.count_nonzero(depth))
         counts = self.count_fn(grasps, points, flags)
@@ -253,6 +263,7 @@ class GraspDetector:
             modified_score=self.modified_score,
             counts=counts,
             in_workcell=in_workcell,
+            boxes=self.workcell_boxes,
         )
         if not len(sel.grasps):
             return Detection(

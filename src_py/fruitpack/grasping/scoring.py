@@ -137,11 +137,13 @@ def select(
     scorer=None,
     counts: np.ndarray | None = None,
     in_workcell: np.ndarray | None = None,
+    boxes=None,
 ) -> Selection:
     """`counts` (N, 3): body, finger, collateral per grasp when already computed (the rt
     machine's scoring service); otherwise `scorer` (or the C++ scorer) computes them here.
     `in_workcell` (N,): which grasps reach into the workcell, when already known (as
-    `back_off_from_workcell` returns it); otherwise computed here. settings.max_pad_rise (m;
+    `back_off_from_workcell` returns it); otherwise computed here, against `boxes`
+    (workcell_hits). settings.max_pad_rise (m;
     None or inf: off): grasps whose pads end further above the target's widest section are
     removed (pad_rise)."""
     a, b = settings.score_weight_a, settings.score_weight_b
@@ -155,7 +157,10 @@ def select(
         hits = np.asarray(in_workcell, bool) & keep
     elif workcell_filter and keep.any():
         hits[keep] = workcell_hits(
-            np.einsum("ij,njk->nik", T_world_cam, grasps.poses[keep]), grasps.widths[keep], settings.approach_back
+            np.einsum("ij,njk->nik", T_world_cam, grasps.poses[keep]),
+            grasps.widths[keep],
+            settings.approach_back,
+            boxes,
         )
     keep &= ~hits
     if counts is None:
@@ -197,7 +202,12 @@ BACK_OFF_STEP = 0.005  # m
 
 
 def back_off_from_workcell(
-    grasps: GraspSet, T_world_cam: np.ndarray, max_back: float, approach_back: float, step: float = BACK_OFF_STEP
+    grasps: GraspSet,
+    T_world_cam: np.ndarray,
+    max_back: float,
+    approach_back: float,
+    step: float = BACK_OFF_STEP,
+    boxes=None,
 ) -> tuple[GraspSet, int, np.ndarray | None]:
     """Candidates whose gripper reaches into the workcell, moved back along their own approach in
     `step`s up to `max_back` to the first pose clear of it; the others as they are. A fruit lying
@@ -210,7 +220,7 @@ def back_off_from_workcell(
         return grasps, 0, None
     poses = grasps.poses.copy()
     world = np.einsum("ij,njk->nik", T_world_cam, poses)
-    todo = workcell_hits(world, grasps.widths, approach_back)
+    todo = workcell_hits(world, grasps.widths, approach_back, boxes)
     moved = 0
     for back in np.arange(1, int(round(max_back / step)) + 1) * step:
         idx = np.nonzero(todo)[0]
@@ -218,7 +228,7 @@ def back_off_from_workcell(
             break
         shifted = world[idx].copy()
         shifted[:, :3, 3] -= back * shifted[:, :3, 2]
-        clear = ~workcell_hits(shifted, grasps.widths[idx], approach_back)
+        clear = ~workcell_hits(shifted, grasps.widths[idx], approach_back, boxes)
         done = idx[clear]
         poses[done, :3, 3] -= back * poses[done, :3, 2]
         todo[done] = False
@@ -237,6 +247,7 @@ def deepen(
     max_finger_points: int,
     approach_back: float,
     step: float = BACK_OFF_STEP,
+    boxes=None,
 ) -> tuple[GraspSet, np.ndarray]:
     """Candidates moved deeper along their own approach in `step`s up to `max_depth`, each to its
     deepest pose where the hand holds no scene point, no finger more than `max_finger_points`
@@ -262,7 +273,7 @@ def deepen(
         ok = (counts[:, 0] == 0) & (counts[:, 1] <= max_finger_points)
         if ok.any():
             world = np.einsum("ij,njk->nik", T_world_cam, shifted[ok])
-            ok[np.nonzero(ok)[0][workcell_hits(world, trial.widths[ok], approach_back)]] = False
+            ok[np.nonzero(ok)[0][workcell_hits(world, trial.widths[ok], approach_back, boxes)]] = False
         depth[idx[ok]] = d
         active[idx[~ok]] = False
     out = poses.copy()
@@ -270,15 +281,16 @@ def deepen(
     return GraspSet(out, grasps.widths, grasps.scores, dict(grasps.info)), depth
 
 
-def workcell_hits(poses_world: np.ndarray, widths: np.ndarray, approach_back: float) -> np.ndarray:
+def workcell_hits(poses_world: np.ndarray, widths: np.ndarray, approach_back: float, boxes=None) -> np.ndarray:
     """Per grasp (tcp poses in world): the gripper overlaps the workcell at the grasp or on the
     approach from the pre-grasp (`approach_back` m back along it, motion.z_offset). The crate walls count where the fixture
     may have left them (keep-out boxes): a hand clear only of the walls as described can meet
-    the true ones and trip the Panda's collision reflex."""
+    the true ones and trip the Panda's collision reflex. boxes: static_boxes(keep_out=True) of
+    the workcell in force (default workcell.yaml's)."""
     from fruitpack import _core
     from fruitpack.workcell import static_boxes
 
-    boxes = static_boxes(keep_out=True)
+    boxes = static_boxes(keep_out=True) if boxes is None else boxes
     return np.array(
         _core.gripper_hits_workcell(gripper_geometry(), poses_world, list(widths), boxes, approach_back, 5), bool
     )

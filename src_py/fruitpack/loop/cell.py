@@ -132,6 +132,11 @@ class PickingCell:
         Cells that cannot wait raise NotImplementedError: the loop ends."""
         raise NotImplementedError
 
+    def crate_refilled(self) -> str:
+        """A shift, after a refill was seen: the crate (put back by hand) measured again; what
+        was found, for the loop's state. Cells that cannot measure it keep the one they had."""
+        return ""
+
     def plan_nudge(self, observation, segmentation, earlier):
         """When no view gives a grasp: a plan that rolls a fruit away from a crate wall (closed
         fingers, fruitpack.loop.nudge), run with execute(); None when nothing is to be nudged

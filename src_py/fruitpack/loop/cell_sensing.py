@@ -15,6 +15,9 @@ from fruitpack.loop.errors import NothingGraspable, StepFailed
 
 log = logging.getLogger("fruitpack.loop")
 
+# A crate measured this close to the pose in force is left as it is (the measurement's own error).
+CRATE_MOVED_M = 0.002
+CRATE_MOVED_DEG = 0.2
 # The detector's answers that mean it worked and found nothing to grasp (not a fault).
 NOTHING_FOUND = re.compile(r"found no fruit|no grasp|has a grasp|cloud points")
 
@@ -93,6 +96,36 @@ class CellSensing:
         self.grid = [(cell, T) for cell, T in sorted(self.all_cells.items()) if cell not in self.filled]
         self.io.show_cells(self.all_cells, self.filled)
         return emptied, taken
+
+    def crate_refilled(self) -> str:
+        """The crate measured from the first view's cloud (vision.crate_pose); a pose off the one
+        in force by more than CRATE_MOVED_M or CRATE_MOVED_DEG is taken (the put-back, nudges,
+        and through the cell's IO the planner and the grasp filter). A crate not found keeps
+        the pose in force: the step fails and says so."""
+        import dataclasses
+
+        import numpy as np
+
+        from fruitpack.vision.crate_pose import measure_crate
+
+        self.go_to_view(self.views[0])
+        obs = self.io.frames_after(max(self.motion_end, self.io.now()))
+        T = obs.T_world_camera
+        try:
+            fit = measure_crate(obs.points @ T[:3, :3].T + T[:3, 3], self.g.crate)
+        except ValueError as err:
+            raise StepFailed(f"the crate was not measured ({err}); its pose in force stays") from None
+        dx, dy, _ = fit.offset_from(self.g.crate)
+        yaw_deg = float(np.degrees(fit.yaw))  # about workcell.yaml's axes, as the search was
+        dyaw = yaw_deg - self.crate_yaw_deg
+        note = f"the crate measured {1e3 * dx:+.1f} mm, {1e3 * dy:+.1f} mm, {dyaw:+.2f} deg from where it was"
+        if np.hypot(dx, dy) < CRATE_MOVED_M and abs(dyaw) < CRATE_MOVED_DEG:
+            return note + ": kept"
+        self.g = dataclasses.replace(self.g, crate=dataclasses.replace(self.g.crate, center_xy=fit.center_xy.copy()))
+        self.crate_yaw_deg = yaw_deg
+        self.io.crate_moved(fit.center_xy, yaw_deg)
+        log.info("%s: taken", note)
+        return note + ": taken"
 
     def mark_placed(self, cell: int):
         self.filled.add(cell)

@@ -157,6 +157,10 @@ class CellIO:
     def finger_width(self) -> float | None:
         raise NotImplementedError
 
+    def crate_moved(self, center_xy: np.ndarray, yaw_deg: float) -> None:
+        """The crate was measured here (world x y of its inner floor's centre, yaw about z): the
+        other nodes that keep the robot clear of it or pick inside it take it from now on."""
+
     def hand_force_world(self) -> np.ndarray | None:
         """The estimated external force on the hand (N, world axes; franka_state_controller's
         F_ext), None where the cell has none: a held fruit's weight pulls it down."""

@@ -27,7 +27,7 @@ from fruitpack.loop.progress import Progress
 from fruitpack.loop.records import Attempt, AttemptLog, LoopResult
 from fruitpack.loop.steps import DEFAULT_LIMITS, Backoff, State, StepLimits, StepRunner
 from fruitpack.loop.views import ViewQueue
-from fruitpack.loop.waits import NOTHING_GRASPABLE, TRAY_FULL, wait_out
+from fruitpack.loop.waits import NOTHING_GRASPABLE, TRAY_FULL, measure_crate, wait_out
 
 log = logging.getLogger(__name__)
 
@@ -116,6 +116,8 @@ class PickingLoop(AttemptSteps):
         p = self.progress = Progress.resumed(self.log.previous(), self.start_tray)
         self._failed_spots = p.failed_spots
         stop_reason = ""
+        if self.rules.continuous:  # a shift (or its resume) may start with the crate elsewhere
+            measure_crate(self.steps, self.cell)
         while not stop_reason:
             if self.steps.stopped:
                 stop_reason = "stopped"

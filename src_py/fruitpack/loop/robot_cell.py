@@ -63,6 +63,7 @@ class RobotCell(CellSensing, PickingCell):
         self.planner_calls = self.planner_feasible = 0
         self.nbv_poses: dict[str, np.ndarray] = {}  # views next_best_view chose -> camera pose in world
         self.dispose_cut_short = False
+        self.crate_yaw_deg = 0.0  # the crate's yaw in force (workcell.yaml's 0 until it is measured)
         self._fuse_first = True  # the next view starts the look's fused cloud
 
     # ------------------------------------------------------------ poses

@@ -33,6 +33,7 @@ class State(enum.Enum):
     PLAN_NUDGE = "plan_nudge"
     NUDGE = "nudge"
     CHECK_TRAY = "check_tray"  # the tray seen again before it is called full: cells emptied since
+    MEASURE_CRATE = "measure_crate"  # a shift: the crate measured where it stands (at the start, after a refill)
     WAIT_TRAY = "wait_tray"  # a shift: the tray is full, a new one is waited for
     WAIT_FRUIT = "wait_fruit"  # a shift: nothing to pick in the crate, a refill is waited for
     DONE = "done"
@@ -69,6 +70,7 @@ DEFAULT_LIMITS: dict[State, StepLimits] = {
     State.PLAN_NUDGE: StepLimits(20.0, 0),
     State.NUDGE: StepLimits(MOTION_BACKSTOP_S, 0),
     State.CHECK_TRAY: StepLimits(MOTION_BACKSTOP_S, 1),  # a motion to the grid view and a look
+    State.MEASURE_CRATE: StepLimits(MOTION_BACKSTOP_S, 1),  # a motion to the first view, a look, the fit
     # One look of a wait (a motion to the view included); the wait itself lasts until it ends.
     State.WAIT_TRAY: StepLimits(MOTION_BACKSTOP_S, 2),
     State.WAIT_FRUIT: StepLimits(MOTION_BACKSTOP_S, 2),
@@ -113,6 +115,7 @@ MOTION_STATES = frozenset(
         State.RETURN,
         State.NUDGE,
         State.CHECK_TRAY,
+        State.MEASURE_CRATE,
         State.WAIT_TRAY,
         State.WAIT_FRUIT,
     }

@@ -37,9 +37,22 @@ def wait_out(steps: StepRunner, cell: PickingCell, reason: str) -> bool:
             if state is State.WAIT_FRUIT:
                 if seen > first:
                     steps.enter(state, f"{seen} fruit seen in the crate (were {first}): picking again")
+                    measure_crate(steps, cell)
                     return True
     except NotImplementedError:
         return False
     except StepFailed as e:
         steps.enter(state, f"the wait ended: {e}")
     return False
+
+
+def measure_crate(steps: StepRunner, cell: PickingCell) -> None:
+    """The crate measured where it stands (a shift's start, a refill: put back by hand), the
+    finding in the state's note; a failed measurement keeps the pose in force and is said."""
+    try:
+        found = steps.run(State.MEASURE_CRATE, cell.crate_refilled)
+    except StepFailed as e:
+        steps.enter(State.MEASURE_CRATE, str(e))
+        return
+    if found:
+        steps.enter(State.MEASURE_CRATE, found)

@@ -12,6 +12,7 @@ import dataclasses
 
 import numpy as np
 
+from fruitpack.robot.transforms import mat_to_quat, quaternion_to_matrix
 from fruitpack.sim.realism import CellDraw, field_rng, load_realism
 from fruitpack.sim.scene import FruitSpec, SceneSpec, sample_scene
 from fruitpack.workcell import crate
@@ -30,6 +31,15 @@ def swap_offset(fruit: str, count: int, seed: int, tray_index: int) -> np.ndarra
     return np.array([*rng.uniform(-d, d, 2), np.radians(rng.uniform(-cfg["yaw_max_deg"], cfg["yaw_max_deg"]))])
 
 
+def refill_crate_offset(fruit: str, count: int, seed: int, batch_index: int) -> np.ndarray:
+    """(dx, dy, dyaw rad) from workcell.yaml's pose of the crate put back by hand after refill
+    `batch_index`, within the field profile's crate_refill tolerance, from a stream of its own."""
+    cfg = load_realism()["crate_refill"]
+    rng = field_rng(f"crate_refill_{batch_index}", fruit, count, seed)
+    d = cfg["translation_max"]
+    return np.array([*rng.uniform(-d, d, 2), np.radians(rng.uniform(-cfg["yaw_max_deg"], cfg["yaw_max_deg"]))])
+
+
 def continued_scene(
     scene: SceneSpec,
     cell: CellDraw | None,
@@ -38,31 +48,43 @@ def continued_scene(
     tray_offset: np.ndarray | None = None,
     batch: SceneSpec | None = None,
     batch_index: int = 0,
+    crate_offset: np.ndarray | None = None,
 ) -> tuple[SceneSpec, CellDraw | None]:
     """The scene to build after a swap (`tray_offset`: the new tray's offset from workcell.yaml)
-    and/or a refill (`batch`, numbered `batch_index` >= 1), from the running scene, its cell and
-    its truth (sim.runner_records.FruitTruth, in scene order). A fruit in the gripper refuses the
+    and/or a refill (`batch`, numbered `batch_index` >= 1; `crate_offset`: where the refilled
+    crate was put back, its fruit moving with it), from the running scene, its cell and its
+    truth (sim.runner_records.FruitTruth, in scene order). A fruit in the gripper refuses the
     change: a tray is swapped and a crate refilled with the hand empty."""
     if any(t.location == "gripper" for t in truth):
         raise ValueError("a fruit is in the gripper: swap the tray or refill the crate with the hand empty")
     if batch is not None and batch_index < 1:
         raise ValueError("a refill's batch_index starts at 1 (batch 0 is the first fill)")
+    if crate_offset is not None and cell is None:
+        raise ValueError("a nominal scene's crate stays in its fixture; a crate put back by hand needs realism field")
+    moved = np.eye(4)  # what the crate's own fruit undergo with it
+    new_cell = cell
+    if crate_offset is not None:
+        new_cell = dataclasses.replace(cell, crate_offset=np.asarray(crate_offset, float))
+        moved = new_cell.crate_transform() @ np.linalg.inv(cell.crate_transform())
     kept: list[FruitSpec] = []
     for f, t in zip(scene.fruits, truth, strict=True):
         if tray_offset is not None and t.location == "tray":
             continue  # it leaves with the tray
-        pos = [float(v) for v in t.position]
-        quat = [float(v) for v in t.quat_wxyz]
-        kept.append(dataclasses.replace(f, drop_pos=pos, drop_quat=quat, at_rest=True))
-    new_cell = cell
-    if tray_offset is not None and cell is not None:
-        new_cell = dataclasses.replace(cell, tray_offset=np.asarray(tray_offset, float))
+        pos, quat = np.asarray(t.position, float), np.asarray(t.quat_wxyz, float)
+        if t.location == "crate" and crate_offset is not None:
+            pos = moved[:3, :3] @ pos + moved[:3, 3]
+            quat = mat_to_quat(moved[:3, :3] @ quaternion_to_matrix([*quat[1:], quat[0]]))
+        kept.append(
+            dataclasses.replace(f, drop_pos=[float(v) for v in pos], drop_quat=[float(v) for v in quat], at_rest=True)
+        )
+    if tray_offset is not None and new_cell is not None:
+        new_cell = dataclasses.replace(new_cell, tray_offset=np.asarray(tray_offset, float))
     elif tray_offset is not None and np.any(np.asarray(tray_offset) != 0):
         # The nominal world is workcell.yaml's exactly: its new tray goes where the old one was.
         raise ValueError("a nominal scene's tray is swapped in place (offset 0); a moved tray needs realism field")
     fruits = list(kept)
     if batch is not None:
-        top = max((f.drop_pos[2] + f.half_extent[2] for f in kept if _in_crate(f, cell)), default=None)
+        top = max((f.drop_pos[2] + f.half_extent[2] for f in kept if _in_crate(f, new_cell)), default=None)
         floor = min(f.drop_pos[2] - f.half_extent[2] for f in batch.fruits) if batch.fruits else 0.0
         lift = 0.0 if top is None else max(0.0, top + DROP_CLEARANCE - floor)
         taken = {f.id for f in kept}
@@ -147,8 +169,16 @@ def build_continued(runner, tray_index: int | None = None, refill: int = 0, batc
     if tray_index is not None:
         offset = swap_offset(s.fruit, s.count, s.seed, tray_index) if w.cell is not None else np.zeros(3)
     batch = refill_batch(s, refill, batch_index) if refill > 0 else None
+    # a refilled crate is put back by hand (field): elsewhere than it stood
+    crate_offset = refill_crate_offset(s.fruit, s.count, s.seed, batch_index) if batch and w.cell else None
     scene, cell = continued_scene(
-        s, w.cell, runner.ground_truth(), tray_offset=offset, batch=batch, batch_index=batch_index
+        s,
+        w.cell,
+        runner.ground_truth(),
+        tray_offset=offset,
+        batch=batch,
+        batch_index=batch_index,
+        crate_offset=crate_offset,
     )
     return settled_world(runner, scene, cell, w.data.qpos[w.arm_qpos_adr].copy())
 

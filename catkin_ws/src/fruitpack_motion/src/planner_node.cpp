@@ -5,6 +5,7 @@
 #include <fruitpack_msgs/PlanTrajectory.h>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
+#include <std_msgs/Empty.h>
 #include <tf2_ros/transform_listener.h>
 
 #include <atomic>
@@ -59,6 +60,10 @@ class PlannerNode {
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<fruitpack_motion::PlannerConfig>>(pnh);
     reconfigure_->setCallback([this](fruitpack_motion::PlannerConfig& c, uint32_t) { onConfig(c); });
     service_ = nh.advertiseService("fruitpack/plan_trajectory", &PlannerNode::plan, this);
+    // The workcell's furniture moved (the loop measured a crate put back by hand and set its
+    // pose in fruitpack/workcell): the boxes rebuilt from the parameters, the one route.
+    workcell_changed_ = nh.subscribe<std_msgs::Empty>("fruitpack/workcell_changed", 1,
+                                                      [this, nh](const std_msgs::EmptyConstPtr&) { reloadWorkcell(nh); });
     // /diagnostics every 0.5 s of wall time: the requests, the feasible share, the last solve time
     diagnostics_.setHardwareID("planner");
     diagnostics_.add("requests", this, &PlannerNode::diagnose);
@@ -69,6 +74,18 @@ class PlannerNode {
   }
 
  private:
+  void reloadWorkcell(const ros::NodeHandle& nh) {
+    try {
+      const fruitpack::WorkcellGeometry g = fruitpack_ros::loadWorkcell(nh, "fruitpack/workcell");
+      std::lock_guard<std::mutex> planning(planning_);
+      planner_->collisionChecker().setWorld(fruitpack::workcellBoxes(g));
+      ROS_INFO("planner: the workcell moved: the crate at (%.4f, %.4f) m, %.2f deg", g.crate_center.x(),
+               g.crate_center.y(), g.crate_yaw * 180.0 / M_PI);
+    } catch (const std::exception& e) {
+      ROS_ERROR("planner: the workcell's new parameters are refused (%s); the boxes in force stay", e.what());
+    }
+  }
+
   void onConfig(fruitpack_motion::PlannerConfig& c) {
     std::lock_guard<std::mutex> planning(planning_);
     const fruitpack::MotionOptions o = fruitpack_ros::applyTunables(planner_->options(), c);
@@ -177,7 +194,7 @@ class PlannerNode {
 
   std::unique_ptr<MotionPlanner> planner_;
   std::unique_ptr<dynamic_reconfigure::Server<fruitpack_motion::PlannerConfig>> reconfigure_;
-  ros::Subscriber joints_;
+  ros::Subscriber joints_, workcell_changed_;
   ros::ServiceServer service_;
   std::mutex mutex_, planning_;
   sensor_msgs::JointStateConstPtr latest_;

@@ -135,6 +135,9 @@ inline fruitpack::WorkcellGeometry loadWorkcell(const ros::NodeHandle& nh, const
   g.crate_inner_size = v3("crate/inner_size");
   g.crate_wall = requireDouble(nh, ns + "/crate/wall_thickness");
   g.crate_floor = requireDouble(nh, ns + "/crate/floor_thickness");
+  double yaw_deg = 0.0;  // absent: the crate in its fixture; set once the crate is measured
+  nh.getParam(ns + "/crate/yaw_deg", yaw_deg);
+  g.crate_yaw = yaw_deg * M_PI / 180.0;
   g.tray_center = v2("tray/center");
   g.tray_yaw = requireDouble(nh, ns + "/tray/yaw");
   int rows = 0, cols = 0;

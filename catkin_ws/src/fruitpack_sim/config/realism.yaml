@@ -20,6 +20,13 @@ tray:
 
 # The crate: drawn uniformly within workcell.yaml's crate.placement_tolerance (a crate pushed
 # into a fixture, 1 cm and 1 deg), the tolerance the pipeline plans with.
+crate_refill:
+  # A shift's refilled crate put back by hand, not pushed into its fixture (issue 32's "a few cm
+  # and degrees"; no published figure for a hand's placement was found): the loop measures it
+  # (fruitpack.vision.crate_pose). Per axis and about its centre, uniform within +-, from
+  # workcell.yaml's pose.
+  translation_max: 0.02
+  yaw_max_deg: 3.0
 
 joint_encoders:
   # Offsets: an uncalibrated arm's zero references; 2e-4 rad on each of seven joints moves the

@@ -23,7 +23,7 @@ import tf2_ros
 from actionlib import SimpleGoalState
 from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2
-from std_msgs.msg import Bool, ColorRGBA, String
+from std_msgs.msg import Bool, ColorRGBA, Empty, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fruitpack.loop import io
@@ -136,6 +136,7 @@ class RosCellIO(io.CellIO):
         self.chosen_pub = rospy.Publisher("fruitpack/loop/chosen_grasp", PoseStamped, queue_size=1, latch=True)
         self.path_pub = rospy.Publisher("fruitpack/loop/planned_path", Marker, queue_size=1, latch=True)
         self.cells_pub = rospy.Publisher("fruitpack/loop/cells", MarkerArray, queue_size=1, latch=True)
+        self.workcell_pub = rospy.Publisher("fruitpack/workcell_changed", Empty, queue_size=1, latch=True)
         threading.Thread(target=self._watch_arm_state, daemon=True).start()
         services = ["fruitpack/plan_trajectory", "fruitpack/segment", "fruitpack/detect_grasps"]
         services += ["fruitpack/next_best_view"] if next_best_view else []
@@ -378,6 +379,16 @@ class RosCellIO(io.CellIO):
 
     def finger_width(self):
         return self.width
+
+    def crate_moved(self, center_xy, yaw_deg):
+        # The parameter server's workcell is the one route: the planner and the grasp detector
+        # read it again on fruitpack/workcell_changed (a node that restarts reads it anyway).
+        rospy.set_param("fruitpack/workcell/crate/center", [float(v) for v in center_xy])
+        rospy.set_param("fruitpack/workcell/crate/yaw_deg", float(yaw_deg))
+        self.workcell_pub.publish(Empty())
+        rospy.loginfo(
+            "picking_loop: the crate measured at (%.4f, %.4f) m, %.2f deg: workcell changed", *center_xy, yaw_deg
+        )
 
     def hand_force_world(self):
         # franka_states' base axes are the world's: panda_link0 stands at the world's origin,
