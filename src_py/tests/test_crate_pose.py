@@ -1,13 +1,14 @@
 """The crate's pose from one top-view depth cloud (fruitpack.vision.crate_pose): a refilled crate
 put back by hand up to 2.5 cm and 3 deg off, with 15 field apples in it (some at the rim's
-height), measured within 3 mm and 0.5 deg in MuJoCo renders through the depth sensor model; a
-cloud without the crate is refused."""
+height), measured within 3 mm and 0.5 deg in MuJoCo renders through the depth sensor model and
+the pipeline's cloud filter; a cloud without the crate is refused."""
 
 import dataclasses
 
 import numpy as np
 import pytest
 
+from fruitpack import _core
 from fruitpack.sim.realism import cell_for
 from fruitpack.sim.scene import sample_scene
 from fruitpack.sim.world import SimWorld
@@ -16,12 +17,12 @@ from fruitpack.workcell import crate, load_workcell
 
 
 def points_world(frame) -> np.ndarray:
-    """The frame's depth back-projected into the world (the sim's true camera pose)."""
-    v, u = np.nonzero(frame.depth > 0)
-    z = frame.depth[v, u]
-    K = frame.intrinsics.K
-    cam = np.column_stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z, np.ones_like(z)])
-    return (frame.camera_pose @ cam.T).T[:, :3]
+    """The frame's cloud as the loop gets it (the C++ CloudRegistration with its defaults,
+    fruitpack.yaml's: median, 5 mm voxels, radius outliers), in the world (the sim's true
+    camera pose)."""
+    points, _ = _core.CloudRegistration().process(frame.depth, frame.intrinsics.K)
+    T = frame.camera_pose
+    return np.asarray(points) @ T[:3, :3].T + T[:3, 3]
 
 
 def top_view_cloud(seed: int, offset, view: str = "top") -> tuple[np.ndarray, np.ndarray]:
@@ -50,7 +51,7 @@ def test_a_crate_put_back_by_hand_is_measured_within_3_mm_and_half_a_degree():
         fit = measure_crate(points, nominal)
         worst_mm = max(worst_mm, 1e3 * np.linalg.norm(fit.center_xy - true_centre))
         worst_deg = max(worst_deg, abs(np.degrees(fit.yaw - off[2])))
-        assert fit.wall_share > 0.8 and fit.outside_share < 0.1, fit
+        assert fit.wall_share > 0.5 and fit.outside_share < 0.1, fit
     assert worst_mm < 3.0 and worst_deg < 0.5, f"worst {worst_mm:.1f} mm, {worst_deg:.2f} deg"
 
 

@@ -110,7 +110,9 @@ def test_a_refilled_crate_put_back_2_cm_off_is_measured_and_its_fruit_picked(tmp
     x, y, yaw = (float(v) for v in found[-1])
     off = refill_crate_offset("apple", 2, 15, 1)
     truth = crate().center_xy + off[:2]  # the refill's offset is about the crate's centre
-    assert 1e3 * np.hypot(x - truth[0], y - truth[1]) < 3.0 and abs(yaw - np.degrees(off[2])) < 0.5, (found, truth)
+    # the fit's own error (within 3 mm and 0.5 deg, test_crate_pose) plus the field profile's
+    # camera mount off its calibration (2 mm and 0.3 deg per axis: about 3 mm on the crate)
+    assert 1e3 * np.hypot(x - truth[0], y - truth[1]) < 6.0 and abs(yaw - np.degrees(off[2])) < 0.8, (found, truth)
     assert "planner: the workcell moved" in log and "grasp_detector: the workcell moved" in log
     done = ShiftJournal(out / "shift.jsonl").state().trays_done
     assert sorted(done[1]["placed"]) == [1000, 1001], done[1]["placed"]  # the refill's two

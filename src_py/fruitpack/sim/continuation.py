@@ -95,7 +95,9 @@ def continued_scene(
             p = list(f.drop_pos)
             p[2] += lift
             fruits.append(dataclasses.replace(f, id=fid, drop_pos=p))
-    out = dataclasses.replace(scene, fruits=fruits, count=len(fruits))
+    # count stays the shift's first fill: the per-shift streams (a tray's swap, a refill's crate)
+    # and the refills' size are keyed on it, as the packer's own reckoning is
+    out = dataclasses.replace(scene, fruits=fruits)
     return out, new_cell
 
 

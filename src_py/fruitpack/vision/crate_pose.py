@@ -19,11 +19,12 @@ import numpy as np
 
 from fruitpack.workcell import Crate
 
-CELL = 0.002  # m: the height map's cell
+CELL = 0.002  # m: the height map's cell for a full-resolution cloud; a voxel-filtered one's is its voxel
+SAMPLE = 0.001  # m: the templates' finest sample spacing (2.5 samples a cell: the score moves with the pose)
 TOP_TOLERANCE = 0.008  # m: a cell this close to the wall's top height shows the wall
 OUTSIDE = (0.004, 0.025)  # m beyond the outer face: the band that must show nothing that high
 HIGH_BELOW_TOP = 0.03  # m: outside, a cell within this of the top counts as high
-MIN_SCORE = 0.5  # a best pose scoring less did not find the crate
+MIN_SCORE = 0.3  # a best pose scoring less did not find the crate (the pipeline's 5 mm cloud: 0.52 at least on 12 scenes; none: 0)
 
 
 @dataclass(frozen=True)
@@ -53,39 +54,63 @@ def _rect_band(half_inner: np.ndarray, inner_out: float, outer_out: float, step:
 
 
 class HeightMap:
-    """The highest point of a cloud in each CELL of the plane, over the region it covers."""
+    """The highest point of a cloud in each cell of the plane, over the region it covers."""
 
-    def __init__(self, points_world: np.ndarray, lo_xy: np.ndarray, hi_xy: np.ndarray):
+    def __init__(self, points_world: np.ndarray, lo_xy: np.ndarray, hi_xy: np.ndarray, cell: float = CELL):
         p = np.asarray(points_world, float)
         p = p[np.all(np.isfinite(p), axis=1)]
-        self.lo = np.asarray(lo_xy, float)
-        shape = np.ceil((np.asarray(hi_xy, float) - self.lo) / CELL).astype(int) + 1
+        self.lo, self.cell = np.asarray(lo_xy, float), float(cell)
+        shape = np.ceil((np.asarray(hi_xy, float) - self.lo) / self.cell).astype(int) + 1
         self.z = np.full(shape, -np.inf)
-        ij = np.floor((p[:, :2] - self.lo) / CELL).astype(int)
+        ij = np.floor((p[:, :2] - self.lo) / self.cell).astype(int)
         ok = np.all((ij >= 0) & (ij < shape), axis=1)
         np.maximum.at(self.z, (ij[ok, 0], ij[ok, 1]), p[ok, 2])
 
     def at(self, xy: np.ndarray) -> np.ndarray:
         """Heights at the points (-inf where the cloud shows nothing or off the map)."""
-        ij = np.floor((xy - self.lo) / CELL).astype(int)
+        ij = np.floor((xy - self.lo) / self.cell).astype(int)
         ok = np.all((ij >= 0) & (ij < self.z.shape), axis=-1)
         out = np.full(xy.shape[:-1], -np.inf)
         out[ok] = self.z[ij[ok, 0], ij[ok, 1]]
         return out
 
 
+def point_spacing(points: np.ndarray, samples: int = 3000, seed: int = 0) -> float:
+    """The median distance from a point to its nearest neighbour (on a random subset): a
+    voxel-filtered cloud's voxel, a full-resolution one's pixel footprint."""
+    from scipy.spatial import cKDTree
+
+    p = np.asarray(points, float)
+    if len(p) < 2:
+        return 0.0
+    pick = np.random.default_rng(seed).choice(len(p), min(samples, len(p)), replace=False)
+    d, _ = cKDTree(p).query(p[pick], k=2)
+    return float(np.median(d[:, 1]))
+
+
 def measure_crate(
-    points_world: np.ndarray, nominal: Crate, max_offset: float = 0.04, max_yaw_deg: float = 5.0
+    points_world: np.ndarray,
+    nominal: Crate,
+    max_offset: float = 0.04,
+    max_yaw_deg: float = 5.0,
+    cell: float | None = None,
 ) -> CrateFit:
     """The crate's pose from a cloud (world frame) seen from above, searched within max_offset
-    (m, each of x and y) and max_yaw_deg of workcell.yaml's pose (`nominal`). ValueError when
-    no pose shows the crate (its walls hidden, or the cloud is of somewhere else)."""
+    (m, each of x and y) and max_yaw_deg of workcell.yaml's pose (`nominal`). cell: the height
+    map's (default the cloud's point spacing, at least CELL: every cell of a wall's top then
+    holds a point). ValueError when no pose shows the crate (its walls hidden, or the cloud is
+    of somewhere else)."""
     half = np.asarray(nominal.inner_size[:2], float) / 2.0
     top = nominal.floor_z + float(nominal.inner_size[2])
-    wall = _rect_band(half, CELL / 2, nominal.wall - CELL / 2, CELL)
-    outside = _rect_band(half, nominal.wall + OUTSIDE[0], nominal.wall + OUTSIDE[1], 2 * CELL)
     reach = half + nominal.wall + OUTSIDE[1] + max_offset + 0.02
-    hm = HeightMap(points_world, nominal.center_xy - reach, nominal.center_xy + reach)
+    p = np.asarray(points_world, float)
+    p = p[np.all(np.isfinite(p), axis=1)]
+    near = np.all(np.abs(p[:, :2] - nominal.center_xy) <= reach, axis=1)
+    cell = max(CELL, point_spacing(p[near])) if cell is None else float(cell)
+    step = max(SAMPLE, cell / 2.5)
+    wall = _rect_band(half, step / 2, nominal.wall - step / 2, step)
+    outside = _rect_band(half, nominal.wall + OUTSIDE[0], nominal.wall + OUTSIDE[1], 2 * step)
+    hm = HeightMap(p[near], nominal.center_xy - reach, nominal.center_xy + reach, cell)
 
     def scores(poses: np.ndarray, every: int = 1) -> np.ndarray:
         """(n,) scores of poses (n, 3): x, y, yaw, on every `every`-th template sample."""
