@@ -38,8 +38,8 @@ def test_a_full_tray_ends_the_loop_before_any_grasp(ros, tmp_path):
 def test_a_fruit_knocked_out_of_its_cell_is_caught_by_the_tray_check_and_its_cell_filled_again(ros, tmp_path):
     """One free cell; the first fruit placed there is knocked off the tray as the loop returns.
     Before the loop calls the tray full it looks again: the cell shows no fruit, the second
-    apple fills it, and the tray ends full by the sim's truth."""
-    run = ros("knock", tmp_path, count=2, seed=4, layout="tray_one_free")
+    apple fills it, and the tray ends full by the sim's truth (the knocked one on the table)."""
+    run = ros("knock", tmp_path, count=2, seed=4, layout="tray_one_free", extra_args=("max_placed:=18",))
     assert not run.report["errors"], run.report["errors"]
     run.fault("knock_placed_fruit_off")
     placed = [a for a in run.attempts if a["placed"]]
@@ -47,7 +47,8 @@ def test_a_fruit_knocked_out_of_its_cell_is_caught_by_the_tray_check_and_its_cel
     cell = placed[0]["cell"]
     checks = [line for _, line in run.report["states"] if line.startswith("check_tray: ")]
     assert any(f"cells [{cell}] show no fruit: filling [{cell}] again" in line for line in checks), checks
-    assert run.summary["stop_reason"] == "the tray grid is full", run.summary
+    # the crate is empty then: the loop ends on that (its segmentation comes before the grid)
+    assert run.summary["stop_reason"] == "no graspable fruit from any view", run.summary
     where = {f["id"]: f["location"] for f in run.report["fruit"]}
     assert sorted(where[i] for i in (0, 1)) == ["table", "tray"], where  # one knocked off, one in the cell
 
