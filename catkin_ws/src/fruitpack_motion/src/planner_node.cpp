@@ -62,8 +62,8 @@ class PlannerNode {
     service_ = nh.advertiseService("fruitpack/plan_trajectory", &PlannerNode::plan, this);
     // The workcell's furniture moved (the loop measured a crate put back by hand and set its
     // pose in fruitpack/workcell): the boxes rebuilt from the parameters, the one route.
-    workcell_changed_ = nh.subscribe<std_msgs::Empty>("fruitpack/workcell_changed", 1,
-                                                      [this, nh](const std_msgs::EmptyConstPtr&) { reloadWorkcell(nh); });
+    workcell_changed_ = nh.subscribe<std_msgs::Empty>(
+        "fruitpack/workcell_changed", 1, [this, nh](const std_msgs::EmptyConstPtr&) { reloadWorkcell(nh); });
     // /diagnostics every 0.5 s of wall time: the requests, the feasible share, the last solve time
     diagnostics_.setHardwareID("planner");
     diagnostics_.add("requests", this, &PlannerNode::diagnose);
