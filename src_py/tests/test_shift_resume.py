@@ -73,3 +73,28 @@ def test_a_finished_shift_resumed_is_summarised_again_with_its_report(tmp_path):
     assert s["per_tray"][0]["in_cells"] == 2 and s["placement_error_mm"] == pytest.approx(5.0)
     assert s["fruit_per_tray"] == 2 and s["attempts"] == 2
     assert "| 0 | 2 | 0 | 0 | 6.0 mm |" in (tmp_path / "report.md").read_text()
+
+
+def test_the_loops_own_catches_are_counted_from_its_attempts():
+    from fruitpack.experiments.shift import loop_events
+
+    lines = [
+        {"placed": True, "cell": 1, "tray": 0, "dropped": False, "reason": "placed"},
+        {
+            "placed": False,
+            "cell": None,
+            "tray": 0,
+            "dropped": False,
+            "reason": "execute_dispose: slipped in the carry (x): put back into the crate",
+        },
+        {
+            "placed": False,
+            "cell": None,
+            "tray": 0,
+            "dropped": True,
+            "reason": "execute_dispose: slipped in the carry (y): the fruit fell",
+        },
+        {"placed": True, "cell": 1, "tray": 0, "dropped": False, "reason": "placed"},  # cell 1 again
+        {"placed": True, "cell": 1, "tray": 1, "dropped": False, "reason": "placed"},  # another tray's cell 1
+    ]
+    assert loop_events(lines) == {"slips_caught": 2, "slips_put_back": 1, "cells_filled_again": 1}

@@ -70,6 +70,7 @@ def run_shift(
     summary = summarise_shift(out, trays)
     attempts = read_jsonl(out / "attempts.jsonl")
     placed = sum(bool(a["placed"]) for a in attempts)
+    summary.update(loop_events(attempts))
     summary.update(
         fruit=fruit,
         count=count,
@@ -137,6 +138,23 @@ def summarise_shift(out: Path, trays: int) -> dict:
     return s
 
 
+def loop_events(attempts: list[dict]) -> dict:
+    """What the loop caught on its own, from its attempts: slips in the carry (carried back to
+    the crate, or fallen) and cells placed into a second time on one tray (a tray check found
+    the first fruit gone)."""
+    slipped = [a for a in attempts if "slipped in the carry" in str(a.get("reason", ""))]
+    fills: dict[tuple, int] = {}
+    for a in attempts:
+        if a["placed"] and a.get("cell") is not None:
+            key = (int(a.get("tray", 0)), int(a["cell"]))
+            fills[key] = fills.get(key, 0) + 1
+    return {
+        "slips_caught": len(slipped),
+        "slips_put_back": sum(not a["dropped"] for a in slipped),
+        "cells_filled_again": sum(n - 1 for n in fills.values()),
+    }
+
+
 def _tray_figures(c: TrayCheck) -> dict:
     errors = sorted(c.errors_mm.values())
     return {
@@ -172,6 +190,8 @@ def write_report(out: Path, s: dict) -> Path:
         f"Out of their cell: {s['out_of_cell']} ({_pct(s['out_of_cell_share'], s['out_of_cell_share_ci95'])}); "
         f"placement error median {_mm(s['placement_error_mm'])}; placed per hour (sim time) "
         f"{_num(s['placed_per_hour'])} over {s['sim_time_s']:.0f} s.",
+        f"Caught by the loop: {s.get('slips_caught', 0)} slips in the carry ({s.get('slips_put_back', 0)} carried "
+        f"back to the crate), {s.get('cells_filled_again', 0)} cells filled again after a tray check.",
         "",
         "| tray | in cells | out of cell | filled cells left empty | placement error (median) |",
         "|---|---|---|---|---|",
