@@ -3,23 +3,18 @@ the first scene's attempts are unchanged, the second scene is complete once, and
 counts every attempt exactly once."""
 
 import json
-import os
-import signal
 import subprocess
 import sys
-import time
+from pathlib import Path
 
 import pytest
 
 pytest.importorskip("rospkg")
 
+sys.path.insert(0, str(Path(__file__).parent))
+from killed_run import lines, run_until  # noqa: E402
+
 LIMIT_S = 900.0
-
-
-def lines(path):
-    if not path.exists():
-        return []
-    return [json.loads(x) for x in path.read_text().splitlines() if x.strip()]
 
 
 def experiment(out, *extra):
@@ -46,21 +41,13 @@ def experiment(out, *extra):
 
 def test_an_experiment_killed_in_its_second_scene_resumes_with_every_attempt_once(tmp_path):
     out = tmp_path / "exp"
-    log = open(tmp_path / "first.log", "w")
-    proc = subprocess.Popen(experiment(out), stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-    start, killed = time.time(), False
-    try:
-        while time.time() - start < LIMIT_S and proc.poll() is None:
-            if any(a["scene"] == 1 for a in lines(out / "attempts.jsonl")):
-                proc.send_signal(signal.SIGTERM)  # a kill during the second scene
-                killed = True
-                break
-            time.sleep(1.0)
-        proc.wait(timeout=90)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-        log.close()
+    # a kill during the second scene
+    killed = run_until(
+        experiment(out),
+        tmp_path / "first.log",
+        lambda: any(a["scene"] == 1 for a in lines(out / "attempts.jsonl")),
+        LIMIT_S,
+    )
     assert killed, (
         f"the second scene gave no attempt in {LIMIT_S:.0f} s:\n{(tmp_path / 'first.log').read_text()[-3000:]}"
     )

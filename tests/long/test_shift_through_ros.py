@@ -6,11 +6,15 @@ exactly one place at the end, and the placements are within their cells on the t
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 pytest.importorskip("rospkg")
+
+sys.path.insert(0, str(Path(__file__).parent))
+from killed_run import lines, run_until  # noqa: E402
 
 from fruitpack.experiments.shift_journal import ShiftJournal  # noqa: E402
 from fruitpack.experiments.shift_operator import true_tray  # noqa: E402
@@ -18,10 +22,14 @@ from fruitpack.experiments.shift_operator import true_tray  # noqa: E402
 SCENE = ("apple", 4, 11, "field")
 
 
+def shift_cmd(out: Path, trays: int, per_tray: int, count: int, seed: int, minutes: int) -> list[str]:
+    cmd = [sys.executable, "-m", "fruitpack.cli", "shift", "--trays", str(trays), "--per-tray", str(per_tray)]
+    return cmd + ["--count", str(count), "--seed", str(seed), "--out", str(out), "--minutes", str(minutes)]
+
+
 def test_a_two_tray_shift_fills_the_swapped_tray_and_accounts_for_every_fruit(tmp_path):
     out = tmp_path / "shift"
-    cmd = [sys.executable, "-m", "fruitpack.cli", "shift", "--trays", "2", "--per-tray", "1", "--count", "4"]
-    cmd += ["--seed", "11", "--out", str(out), "--minutes", "20", "--json"]
+    cmd = [*shift_cmd(out, trays=2, per_tray=1, count=4, seed=11, minutes=20), "--json"]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=1500)
     assert run.returncode == 0, run.stderr[-3000:]
     s = json.loads(run.stdout.strip().splitlines()[-1])
@@ -39,33 +47,13 @@ def test_a_two_tray_shift_fills_the_swapped_tray_and_accounts_for_every_fruit(tm
     assert (out / "report.md").exists() and (out / "placement_errors.png").exists()
 
 
-def lines(path):
-    return [json.loads(x) for x in path.read_text().splitlines() if x.strip()] if path.exists() else []
-
-
 def test_a_shift_killed_on_its_second_tray_resumes_from_that_trays_start_losing_and_doubling_nothing(tmp_path):
-    import os
-    import signal
-    import time
-
     out = tmp_path / "shift"
-    cmd = [sys.executable, "-m", "fruitpack.cli", "shift", "--trays", "2", "--per-tray", "2", "--count", "4"]
-    cmd += ["--seed", "11", "--out", str(out), "--minutes", "20"]
-    log = open(tmp_path / "first.log", "w")
-    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-    start, killed = time.time(), False
-    try:
-        while time.time() - start < 1200 and proc.poll() is None:
-            if any(a.get("tray") == 1 for a in lines(out / "attempts.jsonl")):
-                proc.send_signal(signal.SIGTERM)  # a kill during the second tray, after one of its attempts
-                killed = True
-                break
-            time.sleep(1.0)
-        proc.wait(timeout=90)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-        log.close()
+    cmd = shift_cmd(out, trays=2, per_tray=2, count=4, seed=11, minutes=20)
+    # a kill during the second tray, after one of its attempts
+    killed = run_until(
+        cmd, tmp_path / "first.log", lambda: any(a.get("tray") == 1 for a in lines(out / "attempts.jsonl")), 1200
+    )
     assert killed, f"no attempt on tray 1 before the shift ended:\n{(tmp_path / 'first.log').read_text()[-3000:]}"
     before = lines(out / "attempts.jsonl")
     tray0 = [a for a in before if a["tray"] == 0]
@@ -98,8 +86,7 @@ def test_a_refilled_crate_put_back_2_cm_off_is_measured_and_its_fruit_picked(tmp
     from fruitpack.workcell import crate
 
     out = tmp_path / "shift"
-    cmd = [sys.executable, "-m", "fruitpack.cli", "shift", "--trays", "2", "--per-tray", "2", "--count", "2"]
-    cmd += ["--seed", "15", "--out", str(out), "--minutes", "25", "--json"]
+    cmd = [*shift_cmd(out, trays=2, per_tray=2, count=2, seed=15, minutes=25), "--json"]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
     assert run.returncode == 0, run.stderr[-3000:]
     s = json.loads(run.stdout.strip().splitlines()[-1])

@@ -5,13 +5,17 @@ and view state it keeps."""
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import re
+
+import numpy as np
 
 from fruitpack.grasping.detection import by_exposure
 from fruitpack.loop import io
 from fruitpack.loop.cell import Grasp, ViewPick
 from fruitpack.loop.errors import NothingGraspable, StepFailed
+from fruitpack.vision.crate_pose import measure_crate
 
 log = logging.getLogger("fruitpack.loop")
 
@@ -38,15 +42,21 @@ class CellSensing:
             self.grid = self._observe_grid()
         return [cell for cell, _ in self.grid]
 
+    def _grid_look(self) -> tuple[io.GridView, list[tuple[int, int]]]:
+        """One look from the grid view (the arm goes there) and the tray's fruit cells, which it
+        must show, one cell pose each."""
+        self.go_to_view(self.s.grid_view)
+        seen = self.io.grid_after(self.motion_end)
+        cells = self.g.tray.fruit_cells()
+        if len(seen.cell_poses) != len(cells):
+            raise StepFailed(f"grid has {len(seen.cell_poses)} cell poses, the tray {len(cells)} fruit cells")
+        return seen, cells
+
     def _observe_grid(self):
         """Free cells, row-major, from the grid view (the arm goes there, and back to the crate
         view through the next plan)."""
-        self.go_to_view(self.s.grid_view)
-        seen = self.io.grid_after(self.motion_end)
+        seen, cells = self._grid_look()
         t = self.g.tray
-        cells = t.fruit_cells()
-        if len(seen.cell_poses) != len(cells):
-            raise StepFailed(f"grid has {len(seen.cell_poses)} cell poses, the tray {len(cells)} fruit cells")
         self.all_cells = {r * t.cols + c: seen.T_world_camera @ T for (r, c), T in zip(cells, seen.cell_poses)}
         out = [(r * t.cols + c, self.all_cells[r * t.cols + c]) for r, c in cells if seen.free[r, c]]
         self.filled = set(self.all_cells) - {cell for cell, _ in out}
@@ -83,12 +93,8 @@ class CellSensing:
         """One look from the grid view at the tray's occupancy against the cells full at the
         first look and those placed into; the cells' poses stay the first look's (the tray has
         not moved)."""
-        self.go_to_view(self.s.grid_view)
-        seen = self.io.grid_after(self.motion_end)
+        seen, cells = self._grid_look()
         t = self.g.tray
-        cells = t.fruit_cells()
-        if len(seen.cell_poses) != len(cells):
-            raise StepFailed(f"grid has {len(seen.cell_poses)} cell poses, the tray {len(cells)} fruit cells")
         occupied = {r * t.cols + c for r, c in cells if not seen.free[r, c]}
         believed = self.filled | set(placed)
         emptied, taken = believed - occupied, occupied - believed
@@ -102,12 +108,6 @@ class CellSensing:
         in force by more than CRATE_MOVED_M or CRATE_MOVED_DEG is taken (the put-back, nudges,
         and through the cell's IO the planner and the grasp filter). A crate not found keeps
         the pose in force: the step fails and says so."""
-        import dataclasses
-
-        import numpy as np
-
-        from fruitpack.vision.crate_pose import measure_crate
-
         self.go_to_view(self.views[0])
         obs = self.io.frames_after(max(self.motion_end, self.io.now()))
         T = obs.T_world_camera

@@ -9,6 +9,9 @@ dropped from above whatever already lies in the crate."""
 from __future__ import annotations
 
 import dataclasses
+import json
+import os
+from pathlib import Path
 
 import numpy as np
 
@@ -84,7 +87,7 @@ def continued_scene(
         raise ValueError("a nominal scene's tray is swapped in place (offset 0); a moved tray needs realism field")
     fruits = list(kept)
     if batch is not None:
-        top = max((f.drop_pos[2] + f.half_extent[2] for f in kept if _in_crate(f, new_cell)), default=None)
+        top = max((f.drop_pos[2] + f.half_extent[2] for f in kept if dropped_in_crate(f, new_cell)), default=None)
         floor = min(f.drop_pos[2] - f.half_extent[2] for f in batch.fruits) if batch.fruits else 0.0
         lift = 0.0 if top is None else max(0.0, top + DROP_CLEARANCE - floor)
         taken = {f.id for f in kept}
@@ -107,7 +110,8 @@ def refill_batch(scene: SceneSpec, count: int, batch_index: int) -> SceneSpec:
     return sample_scene(scene.fruit, count, scene.seed + batch_index, scene.layout, scene.realism)
 
 
-def _in_crate(f: FruitSpec, cell: CellDraw | None) -> bool:
+def dropped_in_crate(f: FruitSpec, cell: CellDraw | None) -> bool:
+    """The fruit's drop position lies inside the crate of `cell` (None: workcell.yaml's)."""
     T = np.eye(4) if cell is None else cell.crate_transform()
     p = np.linalg.inv(T) @ np.append(np.asarray(f.drop_pos, float), 1.0)
     lo, hi = crate().inner_bounds()
@@ -147,6 +151,21 @@ def runner_state(runner, **marks) -> dict:
     w = runner.world
     marks.setdefault("t", float(w.data.time))
     return scene_state(w.scene, w.cell, runner.ground_truth(), w.data.qpos[w.arm_qpos_adr], **marks)
+
+
+def write_restart_point(state: dict, state_dir) -> Path:
+    """`state` written as the next state_NNN.json of `state_dir` (numbered on past those there,
+    so a resumed shift adds to them), whole or not at all: a kill leaves the old files only."""
+    d = Path(state_dir)
+    d.mkdir(parents=True, exist_ok=True)
+    path = d / f"state_{len(list(d.glob('state_*.json'))):03d}.json"
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "w") as f:
+        json.dump(state, f)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    return path
 
 
 def restore_state(runner, state: dict) -> dict:

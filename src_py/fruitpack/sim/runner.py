@@ -321,12 +321,11 @@ class SimRunner:
         w = self.world
         t = tray() if w.cell is None else w.cell.true_tray()
         beyond = t.pose() @ np.array([t.size_xy[0] / 2 + 0.08, 0.0, 0.0, 1.0])
-        lo, hi = crate().inner_bounds()
-        born = w.in_crate_frame(np.array([f.drop_pos for f in w.scene.fruits], float))
-        from_crate = np.all((born[:, :2] >= lo[:2]) & (born[:, :2] <= hi[:2]), axis=1)
+        from fruitpack.sim.continuation import dropped_in_crate
+
         knocked = 0
         for k, f in enumerate(self.ground_truth()):
-            if f.location != "tray" or not from_crate[k]:
+            if f.location != "tray" or not dropped_in_crate(w.scene.fruits[k], w.cell):
                 continue
             jnt = w.model.body_jntadr[w.fruit_body_ids[k]]
             adr, dof = w.model.jnt_qposadr[jnt], w.model.jnt_dofadr[jnt]

@@ -113,7 +113,8 @@ def measure_crate(
     hm = HeightMap(p[near], nominal.center_xy - reach, nominal.center_xy + reach, cell)
 
     def scores(poses: np.ndarray, every: int = 1) -> np.ndarray:
-        """(n,) scores of poses (n, 3): x, y, yaw, on every `every`-th template sample."""
+        """(score, wall share, outside share), each (n,), of poses (n, 3): x, y, yaw, on every
+        `every`-th template sample."""
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
         R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (n, 2, 2)
 
@@ -135,7 +136,7 @@ def measure_crate(
 
     best = np.array([*nominal.center_xy, 0.0])
     # coarse, then finer about the best: 4 mm and 1 deg, 1 mm and 0.25 deg, 0.25 mm and 0.05 deg
-    # (the coarse search on a sixth of the samples: a 4 mm step is 2 cells, it needs no more)
+    # (the coarse search on a sixth of the samples: enough to place the best within a 4 mm step)
     for dxy, dyaw, n_xy, n_yaw, every in (
         (max_offset, np.radians(max_yaw_deg), int(2 * max_offset / 0.004) + 1, int(2 * max_yaw_deg) + 1, 6),
         (0.004, np.radians(1.0), 9, 9, 1),
