@@ -19,7 +19,7 @@ ROS_MODULES = {
     "fruitpack_msgs",
     "dynamic_reconfigure",
 }
-RUNTIME = ["robot", "vision", "nbv", "grasping", "loop", "motion.py", "workcell.py"]
+RUNTIME = ["robot", "vision", "nbv", "grasping", "grading", "loop", "motion.py", "workcell.py"]
 NOT_RUNTIME = {"sim", "datasets", "training", "experiments", "evaluation"}
 
 

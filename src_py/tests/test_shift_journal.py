@@ -20,7 +20,7 @@ def test_a_shift_killed_mid_tray_restarts_that_tray_from_its_snapshot(tmp_path):
     with open(j.path, "a") as f:
         f.write('{"event": "tray_done", "tray": 1, "placed": [12, 13')  # the kill, mid-line
     s = j.state()
-    assert (s.next_tray, s.restart_from, s.superseded) == (1, "tray_001.json", [1])
+    assert (s.next_tray, s.restart_from, s.superseded) == (1, str(tmp_path / "tray_001.json"), [1])
     assert [e["event"] for e in s.events] == ["batch", "tray_start", "tray_done"]
     assert j.ledger().counts() == {"fruit_in": 15, "tray": 11, "reject": 0, "crate": 0, "elsewhere": 1}
 
@@ -80,13 +80,28 @@ def test_a_resumed_tray_starts_after_the_attempts_it_started_after(tmp_path):
     j.write("tray_done", tray=0, placed=list(range(11)), elsewhere=[])
     j.write("tray_start", tray=1, snapshot="tray_001.json", attempts=14)
     s = j.state()
-    assert (s.next_tray, s.restart_from, s.attempts_before) == (1, "tray_001.json", 14)
+    assert (s.next_tray, s.restart_from, s.attempts_before) == (1, str(tmp_path / "tray_001.json"), 14)
     attempts = tmp_path / "attempts.jsonl"
     attempts.write_text("".join(f'{{"index": {i}}}\n' for i in range(17)))
     assert cut_attempts(attempts, s.attempts_before) == 3
     assert [line for line in attempts.read_text().splitlines()][-1] == '{"index": 13}'
     with pytest.raises(ValueError, match="fewer than the 20"):
         cut_attempts(attempts, 20)
+
+
+def test_restart_points_are_kept_relative_to_the_journal(tmp_path):
+    j = ShiftJournal(tmp_path / "shift.jsonl")
+    j.write("tray_start", tray=0, snapshot=str(tmp_path / "states" / "state_000.json"), attempts=0)
+    j.write("tray_start", tray=0, snapshot="/elsewhere/state_001.json", attempts=0)
+    kept = [e["snapshot"] for e in j.read()]
+    assert kept == ["states/state_000.json", "/elsewhere/state_001.json"]  # only what lies within
+    # Moved with its folder, the shift still finds its restart point.
+    moved = tmp_path / "moved"
+    moved.mkdir()
+    (tmp_path / "shift.jsonl").rename(moved / "shift.jsonl")
+    k = ShiftJournal(moved / "shift.jsonl")
+    k.write("tray_start", tray=1, snapshot=str(moved / "states" / "state_002.json"), attempts=3)
+    assert k.state().restart_from == str(moved / "states" / "state_002.json")
 
 
 def test_a_shift_killed_between_a_trays_end_and_the_next_start_restarts_from_that_end(tmp_path):
@@ -96,11 +111,13 @@ def test_a_shift_killed_between_a_trays_end_and_the_next_start_restarts_from_tha
     j.write("tray_done", tray=0, placed=list(range(11)), elsewhere=[], snapshot="state_001.json", attempts=13)
     s = j.state()
     # tray 0 stands as it was counted; the restart swaps it for tray 1 first
-    assert (s.next_tray, s.restart_from, s.restart_swap, s.attempts_before) == (1, "state_001.json", True, 13)
+    swap_first = (1, str(tmp_path / "state_001.json"), True, 13)
+    assert (s.next_tray, s.restart_from, s.restart_swap, s.attempts_before) == swap_first
     assert s.superseded == [] and [d["tray"] for d in s.trays_done] == [0]
     j.write("tray_start", tray=1, snapshot="state_002.json", attempts=13)
     s = j.state()
-    assert (s.next_tray, s.restart_from, s.restart_swap, s.attempts_before) == (1, "state_002.json", False, 13)
+    again = (1, str(tmp_path / "state_002.json"), False, 13)
+    assert (s.next_tray, s.restart_from, s.restart_swap, s.attempts_before) == again
     j.write("tray_done", tray=1, placed=[11, 12], elsewhere=[], snapshot="state_003.json", attempts=16)
     j.write("shift_done", locations={"13": "crate", "14": "crate"})
     s = j.state()

@@ -22,7 +22,7 @@ def test_a_shift_killed_mid_tray_restarts_it_from_its_start_with_its_attempts_cu
     j.write("tray_start", tray=1, snapshot="states/state_002.json", attempts=4)
     attempts(tmp_path / "attempts.jsonl", 7)
     args = _restart_args(j, tmp_path, trays=3)
-    assert args == ["shift_resume:=states/state_002.json", "shift_resume_swap:=false", "shift_tray:=1"]
+    assert args == [f"shift_resume:={tmp_path / 'states/state_002.json'}", "shift_resume_swap:=false", "shift_tray:=1"]
     assert len((tmp_path / "attempts.jsonl").read_text().splitlines()) == 4
 
 
@@ -32,7 +32,8 @@ def test_after_a_trays_end_the_resume_swaps_first_unless_it_was_the_last(tmp_pat
     j.write("tray_start", tray=0, snapshot="s0.json", attempts=0)
     j.write("tray_done", tray=0, placed=[0, 1], elsewhere=[], snapshot="s1.json", attempts=2)
     attempts(tmp_path / "attempts.jsonl", 3)
-    assert _restart_args(j, tmp_path, trays=2) == ["shift_resume:=s1.json", "shift_resume_swap:=true", "shift_tray:=1"]
+    swap_first = [f"shift_resume:={tmp_path / 's1.json'}", "shift_resume_swap:=true", "shift_tray:=1"]
+    assert _restart_args(j, tmp_path, trays=2) == swap_first
     # the shift's last tray done: the sim stands as it was and the operator only writes the end
     assert _restart_args(j, tmp_path, trays=1)[1] == "shift_resume_swap:=false"
     j.write("shift_done", locations={})
@@ -68,7 +69,9 @@ def test_a_finished_shift_resumed_is_summarised_again_with_its_report(tmp_path):
     (tmp_path / "attempts.jsonl").write_text("".join(json.dumps(a) + "\n" for a in lines))
     op.on_state("wait_tray", truth, lines, "s1.json")
     op.finish(truth[2:])
-    s = run_shift(fruit, count, seed, 1, tmp_path, realism=realism, per_tray=2, resume=True)
+    kept = []
+    s = run_shift(fruit, count, seed, 1, tmp_path, realism=realism, per_tray=2, resume=True, on_resume=kept.extend)
+    assert len(kept) == 2  # a progress bar starts from the shift's placed fruit, not from 0
     assert (s["trays_completed"], s["stop_reason"], s["accounting_balanced"]) == (1, "finished before", True)
     assert s["per_tray"][0]["in_cells"] == 2 and s["placement_error_mm"] == pytest.approx(5.0)
     assert s["fruit_per_tray"] == 2 and s["attempts"] == 2

@@ -189,6 +189,7 @@ def _shift(args: argparse.Namespace) -> int:
             timeout_s=args.minutes * 60,
             on_attempt=line,
             resume=args.resume,
+            on_resume=lambda kept: bar.update(sum(bool(a["placed"]) for a in kept)),
         )
     except (RuntimeError, ValueError) as err:
         print(f"fruitpack shift: {err}", file=sys.stderr)

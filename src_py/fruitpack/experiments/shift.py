@@ -30,10 +30,12 @@ def run_shift(
     timeout_s: float = 4 * 3600.0,
     on_attempt: Callable[[dict], None] | None = None,
     resume: bool = False,
+    on_resume: Callable[[list[dict]], None] | None = None,
 ) -> dict:
     """Run the shift and summarise it. A fresh shift needs an `out` without one; `resume` goes on
     with the shift in `out` from its journal (the tray it was on restarted from that tray's
-    start, the attempts made since cut), or only summarises a shift that had finished."""
+    start, the attempts made since cut), or only summarises a shift that had finished;
+    `on_resume` gets the attempts kept (a progress bar starts from them)."""
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     spec = dict(fruit=fruit, count=count, seed=seed, trays=trays, per_tray=per_tray, realism=realism)
@@ -42,6 +44,8 @@ def run_shift(
         _check_same(out / SPEC, spec)
         journal.repair()
         extra = _restart_args(journal, out, trays)
+        if on_resume is not None:
+            on_resume(read_jsonl(out / "attempts.jsonl"))
     else:
         if (out / SPEC).exists() or journal.path.exists():
             raise RuntimeError(f"{out} holds a shift already: --resume it or choose another --out")

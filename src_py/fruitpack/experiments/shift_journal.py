@@ -48,6 +48,11 @@ class ShiftJournal:
         if event not in EVENTS:
             raise ValueError(f"unknown shift event {event!r} (one of {', '.join(EVENTS)})")
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        snapshot = fields.get("snapshot")
+        if snapshot:  # relative to the journal's folder: a shift's folder can move or be shared
+            p = Path(snapshot)
+            if p.is_absolute() and p.is_relative_to(self.path.parent.resolve()):
+                fields["snapshot"] = str(p.relative_to(self.path.parent.resolve()))
         with open(self.path, "a") as f:
             f.write(json.dumps({"event": event, **fields}) + "\n")
             f.flush()
@@ -83,6 +88,12 @@ class ShiftJournal:
                     raise ValueError(f"{self.path}: line {i + 1} is not JSON and is not the last") from None
         return out
 
+    def _snapshot(self, event: dict) -> str | None:
+        """The event's restart point as a path the runner can open (a relative one is the
+        journal's folder's)."""
+        snapshot = event.get("snapshot")
+        return None if not snapshot else str(self.path.parent.resolve() / snapshot)
+
     def state(self) -> ShiftState:
         s = ShiftState()
         open_tray: tuple[int, str | None, int] | None = None  # (tray, snapshot, events kept before it)
@@ -93,7 +104,7 @@ class ShiftJournal:
                 if open_tray is not None:  # started again after a kill: the partial run goes
                     s.superseded.append(open_tray[0])
                     del s.events[open_tray[2] :]
-                open_tray = (int(e["tray"]), e.get("snapshot"), len(s.events))
+                open_tray = (int(e["tray"]), self._snapshot(e), len(s.events))
                 started_after[int(e["tray"])] = int(e.get("attempts", 0))
                 s.events.append(e)
             elif kind == "tray_done":
@@ -118,7 +129,7 @@ class ShiftJournal:
             s.next_tray = 1 + max((int(d["tray"]) for d in s.trays_done), default=-1)
             if s.trays_done and not s.finished:
                 last = s.trays_done[-1]
-                s.restart_from, s.restart_swap = last.get("snapshot"), True
+                s.restart_from, s.restart_swap = self._snapshot(last), True
                 s.attempts_before = int(last.get("attempts", 0))
         return s
 

@@ -120,3 +120,43 @@ fruit:
     thickness: {mean: 0.0350, sigma: 0.0010, min: 0.032, max: 0.038}
     mass: {mean: 0.1397, sigma: 0.0077, min: 0.12, max: 0.16}
     ridges: 5
+
+defects:
+  # Skin defects (issue 33), per fruit of a graded kind (fruitpack_description/config/
+  # grading.yaml), each kind independently: with probability `share` a fruit carries `count`
+  # (uniform in [low, high]) round patches of `diameter` (uniform, m) on random sides; colour
+  # RGB, blended with the skin's by `skin_share`. Sizes span the grades' limits (grading.yaml)
+  # so that every grade occurs.
+  apple:
+    bruise:
+      # Bruised fruit after harvest: 0.6 to 13 %, 7.1 % on average (a study cited in "Tips to
+      # Reduce Bruising When Harvesting", Growing Produce). Diameters from 1/4 inch, the
+      # smallest bruise WSU counted (Postharvest Information Network, "Reduce Apple Bruise
+      # Damage": 2.6 such bruises a fruit from picking alone), to past serious damage (28.6 mm).
+      # Colour: a darker patch of the skin's own colour (the bruises of University of Maryland
+      # Extension's "Preventative Bruising Practices", Fig. 1); the brown is ours.
+      share: 0.071
+      count: [1, 3]
+      diameter: [0.0064, 0.035]
+      colour: [0.30, 0.18, 0.08]
+      skin_share: 0.45
+    rot:
+      # Blue mould alone took 5 % of apples at the New York terminal market (Cappellini et al.
+      # 1987, as cited in the chapter on apple storage diseases at doi 10.4324/9781351114233-16).
+      # Colour: "decayed area brown, soft and watery, with a sharp margin" (WSU TFREC,
+      # Postharvest Diseases: blue mold). Size: an early lesion, 8 to 30 mm across, which a
+      # grader must catch before it spreads (ours: no figure found).
+      share: 0.05
+      count: [1, 1]
+      diameter: [0.008, 0.030]
+      colour: [0.42, 0.27, 0.12]
+      skin_share: 0.0
+    scar:
+      # Healed scars (hail, limb rub): no incidence figure found; the rot's share stands in.
+      # Light and russet-coloured (7 CFR 51.2340 distinguishes "smooth and light colored"
+      # rubs from dark ones); sizes as the bruise's.
+      share: 0.05
+      count: [1, 2]
+      diameter: [0.005, 0.030]
+      colour: [0.66, 0.55, 0.36]
+      skin_share: 0.2
