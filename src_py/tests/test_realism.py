@@ -175,8 +175,8 @@ def test_measured_joint_positions_carry_the_encoder_offsets():
 PIPELINE_NODES = [
     p
     for p in sorted(paths.CATKIN_SRC.glob("*/scripts/*"))
-    if p.name not in ("sim_node", "episode_recorder", "shift_operator")
-]  # the sim, its truth recorder and its packer
+    if p.is_file() and p.name not in ("sim_node", "episode_recorder", "shift_operator")
+]  # the sim, its truth recorder and its packer (a script's __pycache__ is no node)
 
 
 def _fruitpack_imports(script):
