@@ -79,3 +79,54 @@ def test_in_a_shift_a_reopened_cell_counts_against_the_trays_max_placed():
     loop = make_loop(cell, continuous=True, max_placed=2, check_full_tray=True)
     result = run_in_thread(loop, lambda: not cell.fruit)
     assert [(a.tray, a.cell) for a in result.attempts][:4] == [(0, 0), (0, 1), (0, 0), (1, 0)]
+
+
+class TrayTruthCell(SlippingCell):
+    """Disposes that slip (the fruit falls back into the crate), and a tray check that reports
+    the tray as it is: the cells holding a fruit the loop placed."""
+
+    def __init__(self, slips, **kw):
+        super().__init__(slips, **kw)
+        self.in_cells, self.checks = set(), []
+
+    def execute(self, plan):
+        super().execute(plan)
+        if plan[0] == "dispose":
+            self.in_cells.add(plan[1])
+
+    def check_tray(self, cells):
+        self.checks.append(set(cells))
+        emptied = set(cells) - self.in_cells
+        self.free = sorted(set(self.free) | emptied)  # the grid as seen: what shows no fruit is free
+        return emptied, self.in_cells - set(cells)
+
+
+def test_cells_of_disposes_that_failed_are_freed_by_the_tray_check(tmp_path):
+    # The benchmark shift's tray 3 (issue 32): 13 disposes that slipped or hit a reflex each left
+    # their cell marked tried, and the tray was called full with 5 fruit in 18 cells. The check
+    # now looks at the tried cells too and frees those that show no fruit.
+    slips = {i: True for i in range(0, 8, 2)}  # attempts 0, 2, 4, 6: carried back, cell tried
+    slips.update({i: False for i in (1, 3)})  # attempts 1, 3: the fruit fell
+    for held in (True, False):
+        cell = TrayTruthCell({k: v for k, v in slips.items() if v == held}, fruit=12, cells=4)
+        result = make_loop(cell, tmp_path / f"attempts_{held}.jsonl", check_full_tray=True).run()
+        assert result.stop_reason == "the tray grid is full"
+        assert sorted(a.cell for a in result.attempts if a.placed) == [0, 1, 2, 3], held  # every cell filled
+        assert cell.in_cells == {0, 1, 2, 3}
+    # Without the check the tried cells stay taken: the tray ends part empty.
+    plain = TrayTruthCell({0: False, 1: False}, fruit=12, cells=4)
+    result = make_loop(plain, tmp_path / "plain.jsonl", check_full_tray=False).run()
+    assert result.placed == 2 and plain.checks == []
+
+
+def test_a_resumed_tray_remembers_its_tried_cells():
+    from fruitpack.loop.progress import Progress
+
+    lines = [
+        {"placed": True, "cell": 0, "tray": 1},
+        {"placed": False, "cell": None, "cell_tried": 1, "tray": 1, "closed": True},
+        {"placed": False, "cell": None, "cell_tried": 4, "tray": 0, "closed": True},
+    ]
+    p = Progress.resumed(lines)
+    assert p.tried_cells == {1} and p.used_cells == {0, 1} and p.checked_cells() == {0, 1}
+    assert p.tray_checked({1}, set()) == {1} and p.used_cells == {0} and not p.tried_cells

@@ -158,18 +158,18 @@ class PickingLoop(AttemptSteps):
         return LoopResult(attempts, p.placed, stop_reason, time.time() - t_start, calls, reached, nbv, len(p.trays))
 
     def _tray_reopened(self, p: Progress) -> bool:
-        """The tray seen again before it is called full: True when cells it had filled show no
-        fruit now and are filled again (each once a tray); a cell that cannot look, or a look
-        that fails, leaves the tray full as counted."""
+        """The tray seen again before it is called full: True when cells it had filled (each
+        once a tray) or tried (a dispose that did not end) show no fruit now and are free
+        again; a cell that cannot look, or a look that fails, leaves the tray full as counted."""
         try:
-            emptied, taken = self._step(State.CHECK_TRAY, self.cell.check_tray, set(p.placed_cells))
+            emptied, taken = self._step(State.CHECK_TRAY, self.cell.check_tray, p.checked_cells())
         except NotImplementedError:
             return False
         except StepFailed as e:
             log.warning("tray check failed (%s): the tray counts as full", e)
             return False
         reopen = p.tray_checked(emptied, taken)
-        note = "every filled cell holds a fruit" if not emptied else f"cells {sorted(emptied)} show no fruit"
+        note = "every cell checked holds a fruit" if not emptied else f"cells {sorted(emptied)} show no fruit"
         if taken:
             note += f"; cells {sorted(taken)} took a fruit that rolled in"
         self._enter(State.CHECK_TRAY, note + (f": filling {sorted(reopen)} again" if reopen else ""))

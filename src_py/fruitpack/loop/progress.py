@@ -24,6 +24,9 @@ class Progress:
     failures_in_a_row: int = 0  # attempts (the gripper closed) in a row that placed nothing
     reopened: set = field(default_factory=set)  # the current tray's cells a tray check found emptied
     placed_cells: set = field(default_factory=set)  # the current tray's cells placed into (and not emptied since)
+    # the current tray's cells of disposes that set off and did not end: a fruit may have
+    # fallen into one, so none is planned for again until a tray check sees it empty
+    tried_cells: set = field(default_factory=set)
 
     @staticmethod
     def resumed(previous: Sequence[dict], tray: int | None = None) -> Progress:
@@ -46,6 +49,7 @@ class Progress:
             placed_cells={a["cell"] for a in on_tray if a["placed"]},
             used_cells={a["cell"] for a in on_tray if a["placed"]}
             | {a["cell_tried"] for a in on_tray if a.get("cell_tried") is not None},
+            tried_cells={a["cell_tried"] for a in on_tray if a.get("cell_tried") is not None},
             failed_spots=[
                 np.asarray(a["grasp_position"], float)
                 for a in previous
@@ -61,6 +65,7 @@ class Progress:
         self.tray += 1
         self.trays.add(self.tray)
         self.used_cells, self.placed_on_tray, self.reopened, self.placed_cells = set(), 0, set(), set()
+        self.tried_cells = set()
 
     def add(self, attempt: Attempt) -> None:
         self.index += 1
@@ -73,16 +78,26 @@ class Progress:
             self.placed_cells.add(attempt.cell)
         if attempt.cell_tried is not None:
             self.used_cells.add(attempt.cell_tried)
+            self.tried_cells.add(attempt.cell_tried)
         if not attempt.closed and attempt.grasp_position is not None:
             self.failed_spots.append(np.asarray(attempt.grasp_position, float))
 
+    def checked_cells(self) -> set:
+        """The cells a tray check looks at: those placed into and those tried."""
+        return self.placed_cells | self.tried_cells
+
     def tray_checked(self, emptied: set, taken: set) -> set:
-        """A tray check's findings (cell.check_tray): the emptied cells not reopened before on
-        this tray are free again (their placements no longer count towards the tray's), a cell
-        a fruit rolled into is taken. The cells reopened."""
-        reopen = set(emptied) - self.reopened
+        """A tray check's findings (cell.check_tray on checked_cells): a cell placed into that
+        shows no fruit is free again once a tray (its placement no longer counts towards the
+        tray's); a tried cell that shows none never got its fruit and is free again; a tried
+        cell with a fruit in it, or a cell a fruit rolled into, is taken. The cells freed."""
+        emptied = set(emptied)
+        reopen = (emptied & self.placed_cells) - self.reopened
         self.reopened |= reopen
-        self.used_cells = (self.used_cells - reopen) | set(taken)
+        never_got = emptied & self.tried_cells
+        self.tried_cells -= never_got
+        freed = reopen | never_got
+        self.used_cells = (self.used_cells - freed) | set(taken)
         self.placed_cells -= reopen
         self.placed_on_tray = max(0, self.placed_on_tray - len(reopen))
-        return reopen
+        return freed
