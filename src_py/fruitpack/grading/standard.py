@@ -130,6 +130,11 @@ def _load() -> dict:
         return yaml.safe_load(f)
 
 
+def graded_kinds() -> tuple[str, ...]:
+    """The fruit kinds grading.yaml has a standard for."""
+    return tuple(_load())
+
+
 def load_standard(fruit: str) -> GradingStandard:
     cfg = _load()
     if fruit not in cfg:

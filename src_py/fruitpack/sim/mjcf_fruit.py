@@ -8,6 +8,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from fruitpack.robot.transforms import mat_to_quat, rot_y
+from fruitpack.sim.defects import patch_vertices
 from fruitpack.sim.mjcf_robot import PAD_GEOMS, PAD_SOLIMP, PAD_SOLREF, WORLD_CONAFFINITY, WORLD_CONTYPE, attr
 from fruitpack.sim.scene import FruitSpec, SceneSpec
 from fruitpack.workcell import load_fruit_catalogue
@@ -16,7 +17,7 @@ from fruitpack.workcell import load_fruit_catalogue
 def _field_fruit_geoms(root: ET.Element, body: ET.Element, f: FruitSpec, common: dict, rgba: str):
     """The field profile's irregular fruit: convex meshes (sim.fruit_shapes) in place of the
     nominal primitives, with the same geom names (the pads' pairs and the damage find them so)."""
-    from fruitpack.sim.fruit_shapes import banana_pieces, round_fruit_vertices
+    from fruitpack.sim.fruit_shapes import banana_pieces
 
     asset = root.find("asset")
     if f.kind == "banana":
@@ -40,16 +41,47 @@ def _field_fruit_geoms(root: ET.Element, body: ET.Element, f: FruitSpec, common:
                 ),
             )
         return
-    s = f.shape
-    v = round_fruit_vertices(
-        f.size, s["lobes_k"], s["lobe_amplitude"], s["lobe_phase"], s["flat_poles"], s["pointed_poles"]
-    )
+    v = field_vertices(f)
     ET.SubElement(asset, "mesh", name=f"fruit{f.id}_body", vertex=attr(v.ravel()))
     ET.SubElement(
         body,
         "geom",
         dict(common, name=f"fruit{f.id}/body", type="mesh", mesh=f"fruit{f.id}_body", rgba=rgba, mass=attr([f.mass])),
     )
+
+
+def field_vertices(f: FruitSpec) -> np.ndarray:
+    """The field profile's round fruit's mesh vertices, body frame (sim.fruit_shapes)."""
+    from fruitpack.sim.fruit_shapes import round_fruit_vertices
+
+    s = f.shape
+    return round_fruit_vertices(
+        f.size, s["lobes_k"], s["lobe_amplitude"], s["lobe_phase"], s["flat_poles"], s["pointed_poles"]
+    )
+
+
+def _defect_geoms(root: ET.Element, body: ET.Element, f: FruitSpec):
+    """Each skin defect as a visual-only patch on the skin (sim.defects): no contact, no mass,
+    and named without the fruit's "/" so no pad pair or damage count takes it."""
+    if f.kind == "banana":
+        raise ValueError("skin defects are drawn on round fruit only")
+    vertices = field_vertices(f) if f.shape else None
+    asset = root.find("asset")
+    for k, d in enumerate(f.defects):
+        v = patch_vertices(d["direction"], float(d["diameter"]), half_axes=f.size, vertices=vertices)
+        ET.SubElement(asset, "mesh", name=f"fruit{f.id}_defect{k}", vertex=attr(v.ravel()))
+        ET.SubElement(
+            body,
+            "geom",
+            name=f"fruit{f.id}_defect{k}",
+            type="mesh",
+            mesh=f"fruit{f.id}_defect{k}",
+            rgba=attr(list(d["rgb"]) + [1.0]),
+            contype="0",
+            conaffinity="0",
+            density="0",
+            group="0",
+        )
 
 
 def fruit_body(root: ET.Element, worldbody: ET.Element, f: FruitSpec, cell=None):
@@ -103,6 +135,8 @@ def fruit_body(root: ET.Element, worldbody: ET.Element, f: FruitSpec, cell=None)
         )
     if f.kind == "banana":
         _banana_stem(body, f, common)
+    if f.defects:
+        _defect_geoms(root, body, f)
 
 
 def _banana_stem(body: ET.Element, f: FruitSpec, common: dict):

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from fruitpack.sim import GENERATOR_VERSION
+from fruitpack.sim.defects import draw_defects
 from fruitpack.sim.realism import check_realism, clipped_normal, draw_light, field_rng, load_realism
 from fruitpack.workcell import FRUIT_KINDS, crate, load_fruit_catalogue, tray
 
@@ -31,6 +32,19 @@ class FruitSpec:
     # drop_pos and drop_quat are the fruit's true world pose, where it lay when its scene was
     # continued (sim.continuation): the field profile does not move it with the crate again.
     at_rest: bool = False
+    # field profile, graded kinds: skin defects (grading.Defect's fields and the patch's "rgb")
+    defects: list[dict] = field(default_factory=list)
+
+    def skin_defects(self) -> list:
+        """The fruit's defects as grading.Defect (what its grade and best side are computed from)."""
+        from fruitpack.grading import Defect
+
+        return [Defect.from_dict(d) for d in self.defects]
+
+    @property
+    def mean_radius(self) -> float:
+        """The round fruit's mean half-axis (a defect's angular size is its diameter over twice it)."""
+        return float(np.mean(self.size))
 
     @property
     def bounding_radius(self) -> float:
@@ -169,6 +183,13 @@ def _field_fruit(f: FruitSpec, cat: dict, cfg: dict, rng: np.random.Generator) -
     return f
 
 
+def _add_defects(f: FruitSpec, cfg: dict | None, rng: np.random.Generator | None) -> None:
+    if not cfg:
+        return
+    defects, colours = draw_defects(cfg, f.colour, rng)
+    f.defects = [dict(d.to_dict(), rgb=c) for d, c in zip(defects, colours)]
+
+
 def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", realism: str = "nominal") -> SceneSpec:
     """The scene of (fruit, count, seed). layout "walls" drops every fruit against one of the
     four walls (the case where the thesis lost clearance, its figure 5.1); "corners" into one of
@@ -189,6 +210,10 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", real
     rng = _rng(fruit, count, seed)
     shapes = field_rng("fruit", fruit, count, seed) if field else None
     shape_cfg = load_realism()["fruit"][fruit] if field else None
+    # Skin defects of graded kinds, from a stream of their own: the rest of the field scene
+    # draws as it did before they existed.
+    defect_cfg = load_realism().get("defects", {}).get(fruit) if field else None
+    blemishes = field_rng("defects", fruit, count, seed) if defect_cfg else None
     cat = load_fruit_catalogue()[fruit]
     spec = SceneSpec(fruit=fruit, count=count, seed=seed, layout=layout, realism=realism)
     box = crate()
@@ -198,6 +223,7 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", real
         f = _sample_fruit(i, fruit, cat, rng)
         if field:
             f = _field_fruit(f, cat, shape_cfg, shapes)
+            _add_defects(f, defect_cfg, blemishes)
         # Drop positions: random x, y inside the crate, stacked upward without overlap.
         half_extent = f.half_extent
         margin_xy = np.minimum(half_extent[:2], (hi[:2] - lo[:2]) / 2.0 - 1e-3)
@@ -239,6 +265,7 @@ def sample_scene(fruit: str, count: int, seed: int, layout: str = "random", real
             f = _sample_fruit(len(placed), fruit, cat, rng)
             if field:
                 f = _field_fruit(f, cat, shape_cfg, shapes)
+                _add_defects(f, defect_cfg, blemishes)
             centre = t.cell_center_world(row, col)
             f.drop_pos = [float(centre[0]), float(centre[1]), float(t.top_z + f.half_extent[2] + 0.01)]
             placed.append(f)
