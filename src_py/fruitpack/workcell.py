@@ -145,6 +145,19 @@ def view_pose(name: str, cfg: dict | None = None) -> np.ndarray:
     return T
 
 
+def inspection_camera_pose(name: str, cfg: dict | None = None) -> np.ndarray:
+    """4x4 pose in world of an inspection camera's optical frame (workcell.yaml inspection)."""
+    from fruitpack.robot.transforms import look_at_matrix
+
+    cams = (cfg or load_workcell())["inspection"]["cameras"]
+    if name not in cams:
+        raise ValueError(f"unknown inspection camera '{name}'; known: {', '.join(cams)}")
+    T = np.eye(4)
+    T[:3, :3] = look_at_matrix(cams[name]["eye"], cams[name]["target"])
+    T[:3, 3] = cams[name]["eye"]
+    return T
+
+
 def static_boxes(keep_out: bool = False, cfg: dict | None = None) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """The workcell's rigid furniture as (name, 4x4 pose of the box centre, half sizes), from
     the C++ core's one derivation (fruitpack::workcellBoxes), which the planner node uses too.

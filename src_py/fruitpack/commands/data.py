@@ -9,7 +9,7 @@ from pathlib import Path
 
 from fruitpack import paths
 from fruitpack.commands.common import add_realism
-from fruitpack.datasets import GRASP_SEED_START
+from fruitpack.datasets import DEFECT_SEED_START, GRASP_SEED_START
 from fruitpack.grasping.registry import GENERATORS
 from fruitpack.workcell import FRUIT_KINDS
 
@@ -110,6 +110,18 @@ def _train_grasp(args: argparse.Namespace) -> int:
         print(f"train-grasp: {err}", file=sys.stderr)
         return 1
     print(json.dumps(result) if args.json else f"shipped {result['weights']}: {result['summary']}")
+    return 0
+
+
+def _train_defects(args: argparse.Namespace) -> int:
+    from fruitpack.training.defects import train_defects
+
+    try:
+        result = train_defects(args)
+    except (RuntimeError, ValueError, FileNotFoundError) as err:
+        print(f"train-defects: {err}", file=sys.stderr)
+        return 1
+    print(json.dumps(result) if args.json else f"shipped {result['model']}: {result['summary']}")
     return 0
 
 
@@ -216,6 +228,17 @@ def register(sub) -> None:
     )
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler=_train_grasp)
+    p = sub.add_parser(
+        "train-defects", help="generate inspection crops, train the defect detector on CPU, ship it to models/"
+    )
+    p.add_argument("--scenes", type=int, default=200, help="scenes of 15 apples (the last shard of 10 is held out)")
+    p.add_argument("--seed", type=int, default=DEFECT_SEED_START, help="first scene seed (from 1,600,000)")
+    p.add_argument("--boost", type=float, default=8.0, help="defect shares times this in the training scenes")
+    p.add_argument("--minutes", type=float, default=25.0, help="training wall-time budget")
+    p.add_argument("--work", type=Path, default=paths.REPO_ROOT / "build" / "train-defects")
+    p.add_argument("--models-dir", type=Path, default=paths.MODELS_DIR)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_train_defects)
     p = sub.add_parser("train-yolo", help="generate data, train YOLOv8-seg from scratch, export ONNX to models/")
     p.add_argument("--images", type=int, default=1600)
     p.add_argument("--seed", type=int, default=1_000_000)

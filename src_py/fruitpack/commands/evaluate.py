@@ -135,6 +135,30 @@ def _eval_tracking(args: argparse.Namespace) -> int:
     return 0
 
 
+def _eval_grading(args: argparse.Namespace) -> int:
+    from fruitpack.evaluation.grading import evaluate
+
+    try:
+        result = evaluate(args.fruit, args.fruit_count, args.seed, args.out, realism=args.realism, model=args.model)
+    except (FileNotFoundError, ValueError, RuntimeError) as err:
+        print(f"eval-grading: {err}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result))
+    else:
+
+        def rate(key):
+            v, ci = result[key], result[key + "_ci95"]
+            return "-" if v is None else f"{v:.1%} [{ci[0]:.1%}, {ci[1]:.1%}]"
+
+        print(
+            f"{result['graded_fruit']} {result['fruit']} graded ({result['rejects']} rejects in truth): reject "
+            f"recall {rate('reject_recall')}, precision {rate('reject_precision')}; skin seen "
+            f"{result['coverage_median']:.0%} (median); {result['inspection_s_per_fruit'] * 1000:.0f} ms a fruit"
+        )
+    return 0
+
+
 def register(sub) -> None:
     p = sub.add_parser("eval-segmentation", help="the segmentation model on held-out generated images")
     p.add_argument("--images", type=int, default=200)
@@ -145,6 +169,15 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true")
     add_realism(p)
     p.set_defaults(handler=_eval_segmentation)
+    p = sub.add_parser("eval-grading", help="the inspection and defect detector against the sim's grade of each fruit")
+    p.add_argument("--fruit", default="apple", choices=["apple"])
+    p.add_argument("--fruit-count", type=int, default=500)
+    p.add_argument("--seed", type=int, default=0, help="first scene seed (below 1,000,000)")
+    p.add_argument("--model", type=Path, default=paths.MODELS_DIR / "defect_net.onnx")
+    p.add_argument("--out", type=Path, default=paths.RESULTS_DIR / "eval_grading")
+    p.add_argument("--json", action="store_true")
+    add_realism(p, "field")
+    p.set_defaults(handler=_eval_grading)
     p = sub.add_parser("eval-grasps", help="grasp generators on fresh scenes, executed with a free-floating hand")
     p.add_argument("--fruit", default="apple", choices=FRUIT_KINDS)
     p.add_argument("--scenes", type=int, default=100)

@@ -157,6 +157,7 @@ class Frame:
     instances: np.ndarray  # (H, W) int32: fruit id + 1, 0 = not fruit
     camera_pose: np.ndarray  # 4x4 pose of the optical frame in world
     intrinsics: CameraIntrinsics
+    geoms: np.ndarray | None = None  # (H, W) int32: the MuJoCo geom seen, -1 none (with the instances)
 
 
 class CameraRenderer:
@@ -184,6 +185,7 @@ class CameraRenderer:
         depth_true = r.render().copy()
         r.disable_depth_rendering()
         instances = np.zeros(depth_true.shape, np.int32)
+        geoms = None
         if with_instances:
             r.enable_segmentation_rendering()
             r.update_scene(data, camera=camera)
@@ -192,6 +194,7 @@ class CameraRenderer:
             geom = seg[..., 0]
             is_geom = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (geom >= 0)
             instances[is_geom] = w._geom_to_fruit[geom[is_geom]] + 1
+            geoms = np.where(is_geom, geom, -1).astype(np.int32)
         if rng is None:
             rng = np.random.default_rng([w.scene.seed, self._frame_count])
         self._frame_count += 1
@@ -202,7 +205,7 @@ class CameraRenderer:
             field = np.random.default_rng([w.scene.seed, self._frame_count, 0x4C353135])
             depth = w.sensor_effects.depth(depth, depth_true, rgb, w.intrinsics, field)
             rgb = w.sensor_effects.colour(rgb, field)
-        return Frame(rgb, depth, instances, w.camera_pose(camera, data), w.intrinsics)
+        return Frame(rgb, depth, instances, w.camera_pose(camera, data), w.intrinsics, geoms)
 
     def silhouette_areas(self, data: mujoco.MjData, camera: str = "wrist") -> np.ndarray:
         model, r = self.world.model, self._r

@@ -14,7 +14,7 @@ from fruitpack.robot.transforms import mat_to_quat, rot_x
 from fruitpack.sim.mjcf_fruit import fruit_body, fruit_pad_pairs
 from fruitpack.sim.mjcf_robot import WORLD_CONAFFINITY, WORLD_CONTYPE, attr, find_body, free_hand_bodies, robot_bodies
 from fruitpack.sim.scene import SceneSpec
-from fruitpack.workcell import load_workcell, static_boxes, tray, view_pose
+from fruitpack.workcell import inspection_camera_pose, load_workcell, static_boxes, tray, view_pose
 
 NOSLIP_ITERATIONS, IMPRATIO = 10, 5
 
@@ -183,6 +183,28 @@ def _camera(parent: ET.Element, name: str, pos, R_optical: np.ndarray, fovy: flo
     )
 
 
+def _inspection_station(worldbody: ET.Element, wc: dict, fovy: float):
+    """The fixed inspection cameras (workcell.yaml inspection), each in a housing on the table
+    (visual only: the arm never comes down there, and the planner does not know them)."""
+    housing = np.asarray(wc["inspection"]["housing"], float)
+    for name in wc["inspection"]["cameras"]:
+        T = inspection_camera_pose(name)
+        _camera(worldbody, f"inspect_{name}", T[:3, 3], T[:3, :3], fovy)
+        centre = [T[0, 3], T[1, 3], housing[2] / 2]
+        ET.SubElement(
+            worldbody,
+            "geom",
+            name=f"inspect_{name}/housing",
+            type="box",
+            pos=attr(centre),
+            size=attr(housing / 2),
+            rgba="0.15 0.15 0.17 1",
+            contype="0",
+            conaffinity="0",
+            group="2",
+        )
+
+
 # --------------------------------------------------------------------------- fruit
 
 
@@ -263,6 +285,7 @@ def build_mjcf(
     for name in wc["views"]:
         T = view_pose(name)
         _camera(worldbody, f"{name}_view", T[:3, 3], T[:3, :3], cam["fovy_deg"])
+    _inspection_station(worldbody, wc, cam["fovy_deg"])
 
     for f in scene.fruits:
         fruit_body(root, worldbody, f, cell)

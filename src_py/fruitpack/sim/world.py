@@ -7,6 +7,7 @@ import time
 import mujoco
 import numpy as np
 
+from fruitpack.grading.standard import DEFECT_KINDS
 from fruitpack.robot.params import load_gripper_params, load_robot_params
 from fruitpack.sim.camera import CameraIntrinsics, CameraRenderer, DepthModel, FieldSensor, Frame
 from fruitpack.sim.mjcf import build_mjcf
@@ -57,6 +58,14 @@ class SimWorld:
             fid = self._body_to_fruit.get(int(self.model.geom_bodyid[g]))
             if fid is not None:
                 self._geom_to_fruit[g] = fid
+        # The skin defect each geom draws (an index into grading's DEFECT_KINDS), -1 for the rest.
+        self.geom_defect_kind = np.full(self.model.ngeom, -1, dtype=np.int32)
+        for g in range(self.model.ngeom):
+            fid = self._geom_to_fruit[g]
+            name = self.model.geom(g).name
+            if fid >= 0 and "_defect" in name:
+                k = int(name.rsplit("_defect", 1)[1])
+                self.geom_defect_kind[g] = DEFECT_KINDS.index(scene.fruits[fid].defects[k]["kind"])
         cam = load_workcell()["camera"]
         self.intrinsics = CameraIntrinsics.from_fovy(cam["width"], cam["height"], cam["fovy_deg"])
         self.depth_model = DepthModel.from_config(ideal_depth)
@@ -231,6 +240,16 @@ class SimWorld:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+    def skin_labels(self, frame) -> np.ndarray:
+        """(H, W) int8 of a frame rendered with its instances: 0 not fruit, 1 sound skin, 2 + the
+        index in grading's DEFECT_KINDS where a defect is seen (the defect detector's labels)."""
+        labels = np.where(frame.instances > 0, 1, 0).astype(np.int8)
+        seen = frame.geoms >= 0
+        kind = np.full(frame.geoms.shape, -1, np.int32)
+        kind[seen] = self.geom_defect_kind[frame.geoms[seen]]
+        labels[kind >= 0] = 2 + kind[kind >= 0]
+        return labels
 
     def ground_truth(self) -> list[dict]:
         pos, quat = self.fruit_positions(), self.fruit_quats()

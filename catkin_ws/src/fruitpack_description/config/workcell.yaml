@@ -68,3 +68,15 @@ views:
   # view shows too little of (the picking loop's further views).
   crate_near: {eye: [0.30, -0.26, 0.55], target: [0.47, -0.26, 0.0]}
   crate_far: {eye: [0.56, -0.26, 0.50], target: [0.42, -0.26, 0.0]}
+inspection:
+  # A look at the held fruit's other sides before it goes into the tray (issue 33), as a packing
+  # line's cameras under and beside the belt: the loop stops with the fruit's centre at
+  # hold_point, between crate and tray, with the fingers closing along world y, and two fixed
+  # colour cameras low on the table look up at it from -x and +x (the bottom and the sides the
+  # fingers leave free; the top was seen from the crate). Each is the wrist camera's colour
+  # sensor (camera: above) in a small housing on the table (housing: its box, x y z size).
+  hold_point: [0.45, 0.0, 0.17]
+  housing: [0.04, 0.04, 0.03]
+  cameras:
+    near: {eye: [0.28, 0.0, 0.035], target: [0.45, 0.0, 0.16]}
+    far: {eye: [0.62, 0.0, 0.035], target: [0.45, 0.0, 0.16]}

@@ -1,0 +1,68 @@
+"""The defect detector at run time: models/defect_net.onnx through ONNX Runtime on the crops of
+grading.crops, batched over a fruit's views; and the fruit's grade from what it saw
+(grading.skin_map, grading.standard)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fruitpack import paths
+from fruitpack.grading.crops import crop_box, detector_input, paste_classes
+from fruitpack.grading.skin_map import SkinMap
+from fruitpack.grading.standard import GradingStandard
+
+MODEL_PATH = paths.MODELS_DIR / "defect_net.onnx"
+
+
+@dataclass
+class View:
+    """One look at a fruit: its colour image, the camera, and where the fruit and hand were."""
+
+    rgb: np.ndarray  # (H, W, 3) uint8
+    K: np.ndarray  # 3x3
+    T_world_cam: np.ndarray  # 4x4 optical frame
+    centre: np.ndarray  # the fruit's centre, world
+    R_world_hand: np.ndarray  # the hand's rotation the skin map is kept in
+
+
+@dataclass
+class GradeResult:
+    grade: str
+    defects: list
+    coverage: float  # share of the skin any view saw
+    best_side: np.ndarray  # hand frame
+    skin_map: SkinMap
+
+
+class DefectDetector:
+    def __init__(self, model: Path = MODEL_PATH, threads: int = 1):
+        import onnxruntime as ort
+
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = threads
+        self.session = ort.InferenceSession(str(paths.require(Path(model))), opts, providers=["CPUExecutionProvider"])
+
+    def classes(self, views: list[View], radius: float) -> list[np.ndarray | None]:
+        """Per-pixel classes (grading.skin_map.CLASSES) of each view's full image, the fruit's
+        crop classified in one batch (None for a view the fruit is behind)."""
+        boxes = [crop_box(v.K, v.T_world_cam, v.centre, radius) for v in views]
+        batch = [detector_input(v.rgb, b) for v, b in zip(views, boxes) if b is not None]
+        if not batch:
+            return [None] * len(views)
+        logits = self.session.run(None, {"crops": np.stack(batch).astype(np.float32)})[0]
+        pred = iter(logits.argmax(axis=1))
+        return [None if b is None else paste_classes(next(pred), b, v.rgb.shape) for v, b in zip(views, boxes)]
+
+    def grade(self, views: list[View], radius: float, standard: GradingStandard) -> GradeResult:
+        from fruitpack.grading.standard import best_side
+
+        skin = SkinMap(radius)
+        for v, cls in zip(views, self.classes(views, radius)):
+            if cls is not None:
+                skin.add_view(cls, v.K, v.T_world_cam, v.centre, v.R_world_hand)
+        defects = skin.defects()
+        side, _ = best_side(defects, radius)
+        return GradeResult(standard.grade(defects), defects, skin.coverage(), side, skin)
