@@ -19,7 +19,7 @@ ONNX_NAME = "defect_net.onnx"
 CARD_NAME = "defect_net.md"
 
 
-def build_net(width: int = 16):
+def build_net(width: int = 12):
     import torch
     from torch import nn
 
@@ -70,6 +70,21 @@ def iou_per_class(pred: np.ndarray, truth: np.ndarray) -> list[float | None]:
         union = np.sum((pred == c) | (truth == c))
         out.append(None if union == 0 else float(np.sum((pred == c) & (truth == c)) / union))
     return out
+
+
+def bootstrap_iou(pred: np.ndarray, truth: np.ndarray, rng, rounds: int = 200) -> list:
+    """95 % intervals of each class's IoU, resampling whole crops (pixels of a crop are not
+    independent)."""
+    n = len(pred)
+    inter = np.array([[np.sum((p == c) & (t == c)) for c in range(len(CLASSES))] for p, t in zip(pred, truth)])
+    union = np.array([[np.sum((p == c) | (t == c)) for c in range(len(CLASSES))] for p, t in zip(pred, truth)])
+    draws = []
+    for _ in range(rounds):
+        i = rng.integers(n, size=n)
+        u = union[i].sum(axis=0)
+        draws.append(np.where(u > 0, inter[i].sum(axis=0) / np.maximum(u, 1), np.nan))
+    lo, hi = np.nanpercentile(np.array(draws), [2.5, 97.5], axis=0)
+    return [None if np.isnan(a) else [float(a), float(b)] for a, b in zip(lo, hi)]
 
 
 def predict(net, x: np.ndarray, batch: int = 64) -> np.ndarray:
@@ -124,7 +139,7 @@ def train(data_dir: Path, out_dir: Path, minutes: float, seed: int = 0, batch: i
             loss = loss_fn(net(torch.from_numpy(xb)), torch.from_numpy(yb))
             loss.backward()
             opt.step()
-            total += float(loss) * len(idx)
+            total += loss.item() * len(idx)
             if time.time() - start > minutes * 60:
                 break
         epoch += 1
@@ -139,6 +154,7 @@ def train(data_dir: Path, out_dir: Path, minutes: float, seed: int = 0, batch: i
             torch.save(net.state_dict(), out_dir / "defect_net.pt")
     net.load_state_dict(torch.load(out_dir / "defect_net.pt", weights_only=True))
     export_onnx(net, out_dir / ONNX_NAME)
+    pred = predict(net, x_va)
     result = {
         "epochs": epoch,
         "minutes": (time.time() - start) / 60,
@@ -146,7 +162,8 @@ def train(data_dir: Path, out_dir: Path, minutes: float, seed: int = 0, batch: i
         "heldout_crops": len(x_va),
         "heldout_seeds": sorted({int(s) for s in va["seed"]}),
         "best_defect_miou": best,
-        "heldout_iou": dict(zip(CLASSES, iou_per_class(predict(net, x_va), y_va))),
+        "heldout_iou": dict(zip(CLASSES, iou_per_class(pred, y_va))),
+        "heldout_iou_ci95": dict(zip(CLASSES, bootstrap_iou(pred, y_va, rng))),
         "history": history,
     }
     (out_dir / "train_log.json").write_text(json.dumps(result, indent=1) + "\n")
@@ -195,6 +212,7 @@ def train_defects(args) -> dict:
     }
     (models / "defect_net_training.json").write_text(json.dumps(record, indent=1) + "\n")
     plot_curves(result["history"], models / "defect_net_curves.png")
+    write_card(models)
     iou = result["heldout_iou"]
     summary = ", ".join(f"{k} IoU {v:.2f}" for k, v in iou.items() if v is not None)
     return {"model": str(models / ONNX_NAME), "summary": summary, **record}
@@ -219,3 +237,61 @@ def plot_curves(history: list[dict], path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+EVAL_DIR = "defect_net_eval"  # eval-grading on development seeds: `--out models/defect_net_eval`
+
+
+def write_card(models: Path) -> str:
+    """models/defect_net.md from the training record and, when there, the eval-grading summary
+    of models/defect_net_eval/ (development seeds)."""
+    r = json.loads((Path(models) / "defect_net_training.json").read_text())
+    d = r["data"]
+    px = d["pixels_per_class"]
+    share = ", ".join(f"{c} {100 * n / sum(px):.2f} %" for c, n in zip(CLASSES, px))
+    iou_rows = "".join(
+        f"| {c} | {v:.3f} | [{ci[0]:.3f}, {ci[1]:.3f}] |\n"
+        for c, v, ci in ((c, r["heldout_iou"][c], r["heldout_iou_ci95"][c]) for c in CLASSES)
+        if v is not None
+    )
+    evaluation = ""
+    e = Path(models) / EVAL_DIR / "summary.json"
+    if e.exists():
+        s = json.loads(e.read_text())
+
+        def rate(k):
+            v, ci = s[k], s[k + "_ci95"]
+            return "-" if v is None else f"{v:.1%} [{ci[0]:.1%}, {ci[1]:.1%}]"
+
+        evaluation = f"""
+## In the inspection, development seeds
+
+`fruitpack eval-grading --fruit apple --fruit-count {s["graded_fruit"]} --seed {s["seed"]} --out models/defect_net_eval`
+({s["scenes"]} field scenes, the profile's own defect shares; code {s["code_version"]}): of
+{s["rejects"]} rejects in truth, recall {rate("reject_recall")}, precision {rate("reject_precision")};
+skin seen per fruit {s["coverage_median"]:.0%} (median); {1000 * s["inspection_s_per_fruit"]:.0f} ms of
+detector and skin map a fruit. The benchmark's figures are in `results/eval_grading/`.
+"""
+    card = f"""# defect_net: skin defects of a held fruit, per pixel
+
+A small U-Net (3 levels, 12-48 channels, our own PyTorch: `fruitpack.training.defects`) over a
+{CROP} x {CROP} crop about one fruit's projection, RGB and the projected disc of the fruit (which
+fruit of the crop is meant); per pixel one of {", ".join(CLASSES)}. `defect_net.onnx` runs in
+ONNX Runtime (`fruitpack.grading.detector`), batched over a fruit's views; the skin map
+(`fruitpack.grading.skin_map`) turns the views' classes into defects and grading.yaml into a grade.
+
+| | |
+|---|---|
+| data | `fruitpack gen-defect-data` inside `train-defects`: {d["scenes"]} field crates of 15 apples, seeds {d["seed0"]:,} up, every defect share of realism.yaml times {d["boost"]:g}; per fruit its crop in the crate's top view and in each inspection camera, held as a top-down grasp at a random yaw holds it; {d["crops"]} crops; pixels {share} |
+| split | the last shard (10 scenes, seeds {r["heldout_seeds"][0]:,} to {r["heldout_seeds"][-1]:,}) held out before training |
+| training | AdamW lr 2e-3, batch 32, class weights 1/sqrt(share), flips, quarter turns and colour gains; {r["epochs"]} epochs in {r["minutes"]:.1f} min; the epoch with the best held-out mean IoU of the defect classes kept ({r["best_defect_miou"]:.3f}) |
+| wall time | data {r["data_minutes"]:.1f} min + training {r["minutes"]:.1f} min (2 cores, CPU) |
+| reproduce | `{r["command"]}` |
+
+## Held-out pixels
+
+| class | IoU | 95 % interval (crops resampled) |
+|---|---|---|
+{iou_rows}{evaluation}"""
+    (Path(models) / CARD_NAME).write_text(card)
+    return card
