@@ -20,13 +20,15 @@ def segmenter():
     return make_segmenter("onnx")
 
 
-def test_shipped_model_on_200_held_out_images(segmenter, tmp_path):
-    """The shipped model on 200 images from seeds the training never saw (below 1,000,000),
-    against the figures its model card records (the evaluation is deterministic: same scenes,
-    same renders, same model). The issue's goals (mask mAP50 >= 0.9, median IoU >= 0.85, 90 %
-    with IoU >= 0.8) are reported by `fruitpack eval-segmentation`; this guards what ships."""
-    recorded = json.loads((paths.MODELS_DIR / "fruit_seg_eval" / "eval_segmentation.json").read_text())
-    result = evaluate(segmenter, 200, 0, out=tmp_path)
+def test_shipped_model_on_60_held_out_images(segmenter, tmp_path):
+    """The shipped model on the first 60 of the card's 200 held-out images (seeds below
+    1,000,000), against what `fruitpack eval-segmentation --images 60 --seed 0 --out
+    models/fruit_seg_eval/first_60` recorded for it (the evaluation is deterministic: same scenes,
+    same renders, same model): a guard on what ships, at a third of the 200 images' 2.7 min. The
+    issue's goals (mask mAP50 >= 0.9, median IoU >= 0.85, 90 % with IoU >= 0.8) are reported on
+    all 200 by `fruitpack eval-segmentation` (models/fruit_seg_eval/eval_segmentation.json)."""
+    recorded = json.loads((paths.MODELS_DIR / "fruit_seg_eval" / "first_60" / "eval_segmentation.json").read_text())
+    result = evaluate(segmenter, 60, 0, out=tmp_path)
     print(
         {
             k: (round(result[k], 4), round(recorded[k], 4))
