@@ -29,7 +29,7 @@ def test_the_onnx_export_computes_what_torch_does(tmp_path):
 
 def test_the_shipped_detector_finds_a_rot_spot_the_station_shows():
     from fruitpack.grading import load_standard
-    from fruitpack.grading.detector import MODEL_PATH, DefectDetector, View
+    from fruitpack.grading.detector import MODEL_PATH, DefectDetector, GradingSettings, View
     from fruitpack.grading.skin_map import CLASSES
     from fruitpack.robot.transforms import quaternion_to_matrix
     from fruitpack.sim.inspection import fruit_views, top_down_grasp
@@ -51,7 +51,7 @@ def test_the_shipped_detector_finds_a_rot_spot_the_station_shows():
     world = SimWorld(scene, robot="free_hand")
     world.settle()
     views, radius = fruit_views(world, 0, 0.0)
-    detector = DefectDetector()
+    detector = DefectDetector(GradingSettings.from_config())
     station = [v for v in views if v.camera == "inspect_far"][0]
     as_view = View(
         station.frame.rgb, station.frame.intrinsics.K, station.frame.camera_pose, station.centre, station.R_world_hand

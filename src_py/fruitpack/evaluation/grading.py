@@ -19,7 +19,7 @@ import numpy as np
 from tqdm import tqdm
 
 from fruitpack.grading import load_standard
-from fruitpack.grading.detector import MODEL_PATH, DefectDetector, View
+from fruitpack.grading.detector import MODEL_PATH, DefectDetector, GradingSettings, View
 from fruitpack.sim.realism import provenance
 from fruitpack.stats import wilson_interval
 
@@ -38,6 +38,7 @@ def evaluate(
     realism: str = "field",
     model: Path = MODEL_PATH,
     progress: bool = True,
+    settings: GradingSettings | None = None,
 ) -> dict:
     from fruitpack.sim.inspection import fruit_views
     from fruitpack.sim.scene import sample_scene
@@ -48,7 +49,8 @@ def evaluate(
     if fruit_count < 1:
         raise ValueError("--fruit-count must be at least 1")
     standard = load_standard(fruit)
-    detector = DefectDetector(model)
+    settings = settings or GradingSettings.from_config()
+    detector = DefectDetector(settings, model)
     rng = np.random.default_rng([seed, 0x67726164])
     rows, s, wall = [], seed, 0.0
     bar = tqdm(total=fruit_count, desc="eval-grading", unit="fruit", disable=not progress)

@@ -37,13 +37,48 @@ class GradeResult:
     skin_map: SkinMap
 
 
+@dataclass(frozen=True)
+class GradingSettings:
+    """fruitpack.yaml `grading`, built once at the edge."""
+
+    skin_cells: int
+    min_defect_cells: int
+    prior_correction: bool
+
+    @staticmethod
+    def from_config(config: dict | None = None) -> GradingSettings:
+        from fruitpack.config import load_config
+
+        g = (config or load_config())["grading"]
+        s = GradingSettings(int(g["skin_cells"]), int(g["min_defect_cells"]), bool(g["prior_correction"]))
+        if s.skin_cells < 100 or s.min_defect_cells < 1:
+            raise ValueError(f"grading: skin_cells >= 100 and min_defect_cells >= 1, got {s}")
+        return s
+
+
+def training_boost(model: Path) -> float:
+    """The defect share's boost the model was trained with (its training record beside it)."""
+    import json
+
+    record = Path(model).with_name("defect_net_training.json")
+    if not record.exists():
+        raise FileNotFoundError(f"{record} not found: the prior correction needs the model's training record")
+    return float(json.loads(record.read_text())["data"]["boost"])
+
+
 class DefectDetector:
-    def __init__(self, model: Path = MODEL_PATH, threads: int = 1):
+    def __init__(self, settings: GradingSettings, model: Path = MODEL_PATH, threads: int = 1):
         import onnxruntime as ort
 
+        self.settings = settings
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = threads
         self.session = ort.InferenceSession(str(paths.require(Path(model))), opts, providers=["CPUExecutionProvider"])
+        # Bayes' rule for a prior shifted by the training data's boost: lower the defect logits
+        # by its log (background and skin keep theirs).
+        self.logit_offset = np.zeros(5, np.float32)
+        if settings.prior_correction:
+            self.logit_offset[2:] = -np.log(training_boost(Path(model)))
 
     def classes(self, views: list[View], radius: float) -> list[np.ndarray | None]:
         """Per-pixel classes (grading.skin_map.CLASSES) of each view's full image, the fruit's
@@ -53,16 +88,16 @@ class DefectDetector:
         if not batch:
             return [None] * len(views)
         logits = self.session.run(None, {"crops": np.stack(batch).astype(np.float32)})[0]
-        pred = iter(logits.argmax(axis=1))
+        pred = iter((logits + self.logit_offset[None, :, None, None]).argmax(axis=1))
         return [None if b is None else paste_classes(next(pred), b, v.rgb.shape) for v, b in zip(views, boxes)]
 
     def grade(self, views: list[View], radius: float, standard: GradingStandard) -> GradeResult:
         from fruitpack.grading.standard import best_side
 
-        skin = SkinMap(radius)
+        skin = SkinMap(radius, self.settings.skin_cells)
         for v, cls in zip(views, self.classes(views, radius)):
             if cls is not None:
                 skin.add_view(cls, v.K, v.T_world_cam, v.centre, v.R_world_hand)
-        defects = skin.defects()
+        defects = skin.defects(min_cells=self.settings.min_defect_cells)
         side, _ = best_side(defects, radius)
         return GradeResult(standard.grade(defects), defects, skin.coverage(), side, skin)

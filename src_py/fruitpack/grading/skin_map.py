@@ -74,9 +74,10 @@ class SkinMap:
         best = np.array(order)[np.argmax(self.votes[:, order], axis=1)]
         return np.where(self.seen(), best, BACKGROUND)
 
-    def defects(self, neighbours: int = 6) -> list[Defect]:
+    def defects(self, min_cells: int = 1, neighbours: int = 6) -> list[Defect]:
         """The seen defects: connected cells of one kind (each cell joined to its `neighbours`
-        nearest), each a Defect at their mean direction with the diameter of their area."""
+        nearest), at least `min_cells` of them, each a Defect at their mean direction with the
+        diameter of their area."""
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import connected_components
         from scipy.spatial import cKDTree
@@ -98,6 +99,8 @@ class SkinMap:
             _, comp = connected_components(graph, directed=False)
             for c in np.unique(comp[cells]):
                 group = cells[comp[cells] == c]
+                if len(group) < min_cells:
+                    continue
                 d = self.directions[group].sum(axis=0)
                 d /= np.linalg.norm(d)
                 diameter = 2.0 * np.sqrt(len(group) * self.cell_area / np.pi)

@@ -159,3 +159,13 @@ loop:
   sensor_timeout: 5.0          # s (wall) waiting for an image and cloud newer than the last motion
   call_timeout: 20.0           # s (wall) for any service or action of another node
   limits: {}                   # e.g. {execute_dispose: {timeout_s: 60, retries: 0}}
+grading:
+  # The inspection's grading (fruitpack.grading, issue 33): the defect detector's classes per view
+  # voted onto the skin map, defects from its connected cells, grades from grading.yaml.
+  skin_cells: 1500             # cells of the skin map (4.6 deg, 3.3 mm apart on a 72 mm apple)
+  min_defect_cells: 3          # fewer connected cells of a kind (about 6 mm across) are taken as the
+                               # detector's speckle, not a defect: chosen on development seeds (eval-grading
+                               # --seed 0), where 1-2-cell rot spots on sound fruit were most false rejects
+  prior_correction: true       # the detector learned on crates with boosted defect shares (train-defects
+                               # --boost, in models/defect_net_training.json): its defect logits are lowered
+                               # by log(boost), Bayes' rule for the field's own priors
