@@ -84,7 +84,12 @@ def evaluate(
     bar.close()
     summary = summarise(rows, standard)
     summary.update(
-        fruit=fruit, seed=seed, scenes=s - seed, inspection_s_per_fruit=wall / len(rows), **provenance(realism)
+        fruit=fruit,
+        seed=seed,
+        scenes=s - seed,
+        inspection_s_per_fruit=wall / len(rows),
+        settings=dict(vars(settings)),
+        **provenance(realism),
     )
     if out is not None:
         out = Path(out)

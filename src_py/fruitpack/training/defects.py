@@ -267,7 +267,8 @@ def write_card(models: Path) -> str:
 ## In the inspection, development seeds
 
 `fruitpack eval-grading --fruit apple --fruit-count {s["graded_fruit"]} --seed {s["seed"]} --out models/defect_net_eval`
-({s["scenes"]} field scenes, the profile's own defect shares; code {s["code_version"]}): of
+({s["scenes"]} field scenes, the profile's own defect shares; code {s["code_version"]}; fruitpack.yaml
+grading: {", ".join(f"{k} {v}" for k, v in s.get("settings", {}).items())}): of
 {s["rejects"]} rejects in truth, recall {rate("reject_recall")}, precision {rate("reject_precision")};
 skin seen per fruit {s["coverage_median"]:.0%} (median); {1000 * s["inspection_s_per_fruit"]:.0f} ms of
 detector and skin map a fruit. The benchmark's figures are in `results/eval_grading/`.
