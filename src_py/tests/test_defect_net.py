@@ -67,3 +67,41 @@ def test_the_shipped_detector_finds_a_rot_spot_the_station_shows():
     assert result.grade == "reject"
     rots = [d for d in result.defects if d.kind == "rot"]
     assert max(d.diameter for d in rots) == pytest.approx(0.025, rel=0.3)
+
+
+def test_the_prior_correction_takes_the_boost_and_the_class_weights_off(tmp_path):
+    import json
+
+    pytest.importorskip("torch")
+    from fruitpack.grading.detector import DefectDetector, GradingSettings, training_priors
+    from fruitpack.training.defects import build_net, export_onnx
+
+    export_onnx(build_net(), tmp_path / "defect_net.onnx")
+    record = {"data": {"boost": 8.0, "pixels_per_class": [50, 45, 3, 1, 1]}, "class_weights": [0.5, 0.5, 1.0, 2.0, 1.0]}
+    (tmp_path / "defect_net_training.json").write_text(json.dumps(record))
+    d = DefectDetector(GradingSettings(1500, 3, True), tmp_path / "defect_net.onnx")
+    want = -np.log([0.5, 0.5, 1.0, 2.0, 1.0]) - np.log(8.0) * np.array([0, 0, 1, 1, 1])
+    assert np.allclose(d.logit_offset, want, atol=1e-6)
+    # A record from before the weights were kept: the training's rule on its pixel shares.
+    del record["class_weights"]
+    (tmp_path / "defect_net_training.json").write_text(json.dumps(record))
+    boost, w = training_priors(tmp_path / "defect_net.onnx")
+    share = np.array([50, 45, 3, 1, 1]) / 100
+    assert boost == 8.0 and np.allclose(w, (1 / np.sqrt(share)) / np.mean(1 / np.sqrt(share)))
+    off = DefectDetector(GradingSettings(1500, 3, False), tmp_path / "defect_net.onnx")
+    assert not off.logit_offset.any()
+
+
+def test_a_standard_that_allows_a_defect_in_a_grade_but_not_below_is_refused(monkeypatch):
+    from fruitpack.grading import standard
+
+    bad = {
+        "apple": {
+            "grades": ["a", "b", "reject"],
+            "limits": {"bruise": {"a": 0.01}},
+            "best_side": {"visible_half_angle_deg": 90, "tolerance_deg": 15},
+        }
+    }
+    monkeypatch.setattr(standard, "_load", lambda: bad)
+    with pytest.raises(ValueError, match="allowed in every lower one"):
+        standard.load_standard("apple")

@@ -44,19 +44,25 @@ def crate_of_marked_apples():
 
 def test_the_station_holds_the_fruit_turned_only_by_the_grasps_yaw(crate_of_marked_apples):
     from fruitpack.robot.transforms import quaternion_to_matrix
-    from fruitpack.sim.inspection import top_down_grasp
+    from fruitpack.sim.inspection import park_hand, top_down_grasp
 
     _, world = crate_of_marked_apples
     w, x, y, z = world.fruit_quats()[0]
     R_crate = quaternion_to_matrix([x, y, z, w])
+    lay = world.fruit_positions()[0]
     saved = world.data.qpos.copy()
-    R_hold = hold(world, 0, 0.7)
-    # In the hand's frame the fruit is as it was grasped: R_hand^T R_fruit is the same.
-    assert np.allclose(R_STATION.T @ R_hold, top_down_grasp(0.7).T @ R_crate, atol=1e-9)
-    assert np.allclose(R_hold[:, 2] @ [0, 0, 1], R_crate[:, 2] @ [0, 0, 1])  # its up stays up
+    hold(world, 0, 0.7)
+    # As MuJoCo has the fruit now (its pose read back from the simulation, not hold's answer):
+    # in the hand's frame it is as it was grasped, and its up stays up.
+    w, x, y, z = world.fruit_quats()[0]
+    R_held = quaternion_to_matrix([x, y, z, w])
+    assert np.allclose(R_STATION.T @ R_held, top_down_grasp(0.7).T @ R_crate, atol=1e-6)
+    assert np.allclose(R_held[2, :], R_crate[2, :], atol=1e-6)  # turned about the vertical only
     frames = [world.render(c) for c in inspection_cameras()]
     assert all((f.instances == 1).sum() > 5000 for f in frames)  # each camera sees it well
     world.data.qpos[:] = saved
+    park_hand(world)  # forward too: the next test reads the fruit where it lay
+    assert np.allclose(world.fruit_positions()[0], lay)
 
 
 def test_the_skin_map_finds_each_spot_at_its_size_and_side(crate_of_marked_apples):

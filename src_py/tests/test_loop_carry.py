@@ -130,3 +130,12 @@ def test_a_resumed_tray_remembers_its_tried_cells():
     p = Progress.resumed(lines)
     assert p.tried_cells == {1} and p.used_cells == {0, 1} and p.checked_cells() == {0, 1}
     assert p.tray_checked({1}, set()) == {1} and p.used_cells == {0} and not p.tried_cells
+
+
+def test_a_cell_full_at_the_first_look_that_empties_is_offered_again_once():
+    from fruitpack.loop.progress import Progress
+
+    p = Progress(placed_cells={0}, used_cells={0}, placed_on_tray=1)
+    # cell 5 held a fruit when the tray was first seen (not ours) and shows none now
+    assert p.tray_checked({5}, set()) == {5} and p.placed_on_tray == 1  # no placement of ours undone
+    assert p.tray_checked({5}, set()) == set()  # once a tray

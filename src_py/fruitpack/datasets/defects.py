@@ -32,7 +32,7 @@ def scene_crops(seed: int, boost: float = DEFAULT_BOOST, fruit: str = "apple") -
     """Crops of one scene: x (N, 4, CROP, CROP) float16, y (N, CROP, CROP) int8, view (N,) int8
     (0 the crate's top view, 1.. the inspection cameras), fruit (N,) int16."""
     from fruitpack.sim.defects import draw_defects
-    from fruitpack.sim.inspection import fruit_views
+    from fruitpack.sim.inspection import fruit_views, inspection_cameras
     from fruitpack.sim.realism import load_realism
     from fruitpack.sim.scene import sample_scene
     from fruitpack.sim.world import SimWorld
@@ -50,7 +50,7 @@ def scene_crops(seed: int, boost: float = DEFAULT_BOOST, fruit: str = "apple") -
         if not world.inside_crate()[i]:
             continue
         found, radius = fruit_views(world, i, float(rng.uniform(-np.pi / 2, np.pi / 2)))
-        for k, v in enumerate(found):
+        for v in found:
             box = crop_box(v.frame.intrinsics.K, v.frame.camera_pose, v.centre, radius)
             if box is None:
                 continue
@@ -60,7 +60,7 @@ def scene_crops(seed: int, boost: float = DEFAULT_BOOST, fruit: str = "apple") -
                 continue
             xs.append(detector_input(v.frame.rgb, box).astype(np.float16))
             ys.append(y)
-            views.append(0 if v.camera.endswith("_view") else k)
+            views.append(0 if v.camera.endswith("_view") else 1 + inspection_cameras().index(v.camera))
             fruits.append(i)
     world.close()
     return {"x": np.array(xs), "y": np.array(ys), "view": np.array(views, np.int8), "fruit": np.array(fruits, np.int16)}
@@ -76,14 +76,17 @@ def generate(out: Path, scenes: int, boost: float = DEFAULT_BOOST, seed0: int = 
         if path.exists():
             continue
         parts = [scene_crops(seed0 + s, boost) for s in range(start, min(start + SHARD_SCENES, scenes))]
-        merged = {k: np.concatenate([p[k] for p in parts if len(p["x"])]) for k in parts[0]}
-        merged["seed"] = np.concatenate([np.full(len(p["x"]), seed0 + start + j) for j, p in enumerate(parts)])
+        kept = [(j, p) for j, p in enumerate(parts) if len(p["x"])]
+        if not kept:
+            raise RuntimeError(f"scenes {seed0 + start} to {seed0 + start + len(parts) - 1} gave no crop")
+        merged = {k: np.concatenate([p[k] for _, p in kept]) for k in parts[0]}
+        merged["seed"] = np.concatenate([np.full(len(p["x"]), seed0 + start + j) for j, p in kept])
         tmp = path.with_suffix(".tmp.npz")
         np.savez_compressed(tmp, **merged)
         tmp.rename(path)  # a shard is there whole or not at all
     counts = np.zeros(5, np.int64)
     n = 0
-    for path in sorted(out.glob("shard_*.npz")):
+    for path in [out / f"shard_{start // SHARD_SCENES:04d}.npz" for start in shards]:
         y = np.load(path)["y"]
         counts += np.bincount(y.ravel(), minlength=5)
         n += len(y)

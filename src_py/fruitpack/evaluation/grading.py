@@ -131,6 +131,8 @@ def summarise(rows: list[dict], standard) -> dict:
         "reject_recall_ci95": wilson_interval(tp, tp + fn),
         "reject_precision": tp / (tp + fp) if tp + fp else None,
         "reject_precision_ci95": wilson_interval(tp, tp + fp),
+        # per fruit: a fruit with a true defect in which any defect was found, and the reverse
+        # (no match of kind or place: the grade's figures above are the ones that weigh them)
         "defect_recall": float(np.mean(found_any[defective])) if defective.any() else None,
         "defect_precision": float(np.mean(defective[found_any])) if found_any.any() else None,
         "grades": grades,

@@ -24,7 +24,8 @@ class CropBox:
 
 
 def crop_box(K, T_world_cam, centre, radius: float) -> CropBox | None:
-    """The square about the fruit's projection, or None when its centre is behind the camera."""
+    """The square about the fruit's projection, or None when the camera is within the fruit's
+    radius of its centre or behind it."""
     p = T_world_cam[:3, :3].T @ (np.asarray(centre, float) - T_world_cam[:3, 3])
     if p[2] <= radius:
         return None

@@ -11,7 +11,7 @@ import numpy as np
 
 from fruitpack import paths
 from fruitpack.grading.crops import crop_box, detector_input, paste_classes
-from fruitpack.grading.skin_map import SkinMap
+from fruitpack.grading.skin_map import CLASSES, SkinMap
 from fruitpack.grading.standard import GradingStandard
 
 MODEL_PATH = paths.MODELS_DIR / "defect_net.onnx"
@@ -56,14 +56,23 @@ class GradingSettings:
         return s
 
 
-def training_boost(model: Path) -> float:
-    """The defect share's boost the model was trained with (its training record beside it)."""
+def training_priors(model: Path) -> tuple[float, np.ndarray]:
+    """(boost, class weights) the model was trained with, from its training record beside it:
+    the defect shares' boost of its data and the loss's per-class weights (a record from before
+    the weights were kept: the training's rule, 1/sqrt(pixel share) over the mean, on its data)."""
     import json
 
     record = Path(model).with_name("defect_net_training.json")
     if not record.exists():
         raise FileNotFoundError(f"{record} not found: the prior correction needs the model's training record")
-    return float(json.loads(record.read_text())["data"]["boost"])
+    r = json.loads(record.read_text())
+    if "class_weights" in r:
+        weights = np.asarray(r["class_weights"], float)
+    else:
+        share = np.asarray(r["data"]["pixels_per_class"], float)
+        weights = 1.0 / np.sqrt(np.maximum(share / share.sum(), 1e-4))
+        weights /= weights.mean()
+    return float(r["data"]["boost"]), weights
 
 
 class DefectDetector:
@@ -74,11 +83,14 @@ class DefectDetector:
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = threads
         self.session = ort.InferenceSession(str(paths.require(Path(model))), opts, providers=["CPUExecutionProvider"])
-        # Bayes' rule for a prior shifted by the training data's boost: lower the defect logits
-        # by its log (background and skin keep theirs).
-        self.logit_offset = np.zeros(5, np.float32)
+        # Bayes' rule for the priors the training shifted: a class weighted w in the loss learns
+        # logits log w too high, and the defect classes log(boost) more (their shares were
+        # boosted); both come off, so the argmax is the field's.
+        self.logit_offset = np.zeros(len(CLASSES), np.float32)
         if settings.prior_correction:
-            self.logit_offset[2:] = -np.log(training_boost(Path(model)))
+            boost, weights = training_priors(Path(model))
+            self.logit_offset[:] = -np.log(weights)
+            self.logit_offset[2:] -= np.log(boost)
 
     def classes(self, views: list[View], radius: float) -> list[np.ndarray | None]:
         """Per-pixel classes (grading.skin_map.CLASSES) of each view's full image, the fruit's

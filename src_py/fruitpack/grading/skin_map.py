@@ -3,7 +3,9 @@
 The skin is a sphere of the fruit's radius about its centre (the grasp's centre: the fruit moves
 with the hand) cut into `cells` equal cells. A view votes on every cell it sees: the cell's
 centre projected into the view's per-pixel classes (background, skin, one per defect kind),
-where the skin there faces the camera and the pixel is this fruit's. A cell takes the class most
+where the skin there faces the camera and the pixel is not background (the classes must call a
+finger or a neighbour background: the detector does, told which fruit by its crop's disc
+channel). A cell takes the class most
 views gave it; defects are the connected cells of a kind, each with the diameter of a disc of
 their area (the standards measure defects so: grading.yaml)."""
 
@@ -69,8 +71,9 @@ class SkinMap:
 
     def labels(self) -> np.ndarray:
         """Each cell's class (BACKGROUND where no view saw it). A tie between skin and a defect
-        goes to the defect: one clear look at a blemish outweighs a glancing one that missed it."""
-        order = [*range(2, len(CLASSES)), SKIN]  # defects first
+        goes to the defect (one clear look at a blemish outweighs a glancing one that missed
+        it), and between defects to the graver: rot, then bruise, then scar."""
+        order = [CLASSES.index(k) for k in ("rot", "bruise", "scar")] + [SKIN]
         best = np.array(order)[np.argmax(self.votes[:, order], axis=1)]
         return np.where(self.seen(), best, BACKGROUND)
 

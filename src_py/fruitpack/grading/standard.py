@@ -152,6 +152,9 @@ def load_standard(fruit: str) -> GradingStandard:
         order = [per_grade[g] for g in grades[:-1] if g in per_grade]
         if order != sorted(order):
             raise ValueError(f"{fruit}: {kind} limits must not shrink from a grade to a lower one")
+        named = [g in per_grade for g in grades[:-1]]
+        if any(a and not b for a, b in zip(named, named[1:])):
+            raise ValueError(f"{fruit}: {kind} allowed in a grade must be allowed in every lower one")
     b = c["best_side"]
     return GradingStandard(
         fruit,

@@ -89,14 +89,19 @@ class Progress:
     def tray_checked(self, emptied: set, taken: set) -> set:
         """A tray check's findings (cell.check_tray on checked_cells): a cell placed into that
         shows no fruit is free again once a tray (its placement no longer counts towards the
-        tray's); a tried cell that shows none never got its fruit and is free again; a tried
-        cell with a fruit in it, or a cell a fruit rolled into, is taken. The cells freed."""
+        tray's), as is one full at the tray's first look that shows none now; a tried cell that
+        shows none never got its fruit and is free again; a tried cell with a fruit in it, or a
+        cell a fruit rolled into, is taken. The cells freed."""
         emptied = set(emptied)
         reopen = (emptied & self.placed_cells) - self.reopened
-        self.reopened |= reopen
         never_got = emptied & self.tried_cells
+        # A cell full at the tray's first look that shows no fruit now (its fruit rolled or
+        # was taken out): the cell's grid offers it again, once a tray; no placement of ours
+        # is undone.
+        prefilled = emptied - self.placed_cells - self.tried_cells - self.reopened
+        self.reopened |= reopen | prefilled
         self.tried_cells -= never_got
-        freed = reopen | never_got
+        freed = reopen | never_got | prefilled
         self.used_cells = (self.used_cells - freed) | set(taken)
         self.placed_cells -= reopen
         self.placed_on_tray = max(0, self.placed_on_tray - len(reopen))

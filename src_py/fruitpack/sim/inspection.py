@@ -102,7 +102,8 @@ class FruitView:
 
 def centre_from_depth(frame, fruit: int, radius: float) -> np.ndarray | None:
     """The fruit's centre from its visible depth pixels: their centroid, pushed back along the
-    view by half the radius (the centroid of a hemisphere's shell lies r / 2 from its centre)."""
+    view by 2r/3 (pixels sample the visible cap by its projected area, whose centroid lies 2r/3
+    in front of a sphere's centre; less of the cap shows where neighbours hide it)."""
     mask = (frame.instances == fruit + 1) & (frame.depth > 0)
     if mask.sum() < 20:
         return None
@@ -111,7 +112,7 @@ def centre_from_depth(frame, fruit: int, radius: float) -> np.ndarray | None:
     k = frame.intrinsics
     p_cam = np.column_stack([(cols - k.cx) * z / k.fx, (rows - k.cy) * z / k.fy, z])
     c = p_cam.mean(axis=0)
-    c = c + 0.5 * radius * c / np.linalg.norm(c)
+    c = c + (2.0 / 3.0) * radius * c / np.linalg.norm(c)
     T = frame.camera_pose
     return T[:3, :3] @ c + T[:3, 3]
 

@@ -1,8 +1,9 @@
 """`fruitpack train-defects`: the defect detector, a small U-Net over gen-defect-data's crops
 (4 channels: RGB and the fruit's projected disc; 5 classes per pixel: background, skin, bruise,
 rot, scar), trained on CPU within a wall-time budget and exported to ONNX for the runtime
-(grading.detector). The last shard is held out (its scenes' seeds were fixed before training);
-the weights with the best held-out mean IoU over the defect classes ship."""
+(grading.detector). The last shard is held out (its scenes' seeds fixed before training) and
+only reported; the one before it validates: the weights with its best mean IoU over the defect
+classes ship."""
 
 from __future__ import annotations
 
@@ -51,17 +52,17 @@ def build_net(width: int = 12):
     return UNet()
 
 
-def load(data_dir: Path) -> tuple[dict, dict]:
-    """(train, held-out): the last shard is held out."""
+def load(data_dir: Path) -> tuple[dict, dict, dict]:
+    """(train, validation, held-out): the last shard is held out, the one before validates."""
     files = sorted(Path(data_dir).glob("shard_*.npz"))
-    if len(files) < 2:
-        raise RuntimeError(f"{data_dir}: need at least two shards of gen-defect-data (one is held out)")
+    if len(files) < 3:
+        raise RuntimeError(f"{data_dir}: need at least three shards of gen-defect-data (validation, held out)")
 
     def cat(fs):
         parts = [np.load(f) for f in fs]
         return {k: np.concatenate([p[k] for p in parts]) for k in ("x", "y", "view", "seed")}
 
-    return cat(files[:-1]), cat(files[-1:])
+    return cat(files[:-2]), cat(files[-2:-1]), cat(files[-1:])
 
 
 def iou_per_class(pred: np.ndarray, truth: np.ndarray) -> list[float | None]:
@@ -115,9 +116,10 @@ def train(data_dir: Path, out_dir: Path, minutes: float, seed: int = 0, batch: i
 
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
-    tr, va = load(data_dir)
+    tr, va, ho = load(data_dir)
     x_tr, y_tr = tr["x"].astype(np.float32), tr["y"].astype(np.int64)
     x_va, y_va = va["x"].astype(np.float32), va["y"]
+    x_ho, y_ho = ho["x"].astype(np.float32), ho["y"]
     net = build_net()
     # Defect pixels are a few percent of the crops: weigh each class by the inverse square root
     # of its share, so that the rare ones count without the loss chasing single pixels.
@@ -154,16 +156,18 @@ def train(data_dir: Path, out_dir: Path, minutes: float, seed: int = 0, batch: i
             torch.save(net.state_dict(), out_dir / "defect_net.pt")
     net.load_state_dict(torch.load(out_dir / "defect_net.pt", weights_only=True))
     export_onnx(net, out_dir / ONNX_NAME)
-    pred = predict(net, x_va)
+    pred = predict(net, x_ho)
     result = {
         "epochs": epoch,
         "minutes": (time.time() - start) / 60,
         "train_crops": len(x_tr),
-        "heldout_crops": len(x_va),
-        "heldout_seeds": sorted({int(s) for s in va["seed"]}),
-        "best_defect_miou": best,
-        "heldout_iou": dict(zip(CLASSES, iou_per_class(pred, y_va))),
-        "heldout_iou_ci95": dict(zip(CLASSES, bootstrap_iou(pred, y_va, rng))),
+        "validation_crops": len(x_va),
+        "heldout_crops": len(x_ho),
+        "heldout_seeds": sorted({int(s) for s in ho["seed"]}),
+        "best_defect_miou": best,  # validation's
+        "class_weights": [float(w) for w in weight],
+        "heldout_iou": dict(zip(CLASSES, iou_per_class(pred, y_ho))),
+        "heldout_iou_ci95": dict(zip(CLASSES, bootstrap_iou(pred, y_ho, rng))),
         "history": history,
     }
     (out_dir / "train_log.json").write_text(json.dumps(result, indent=1) + "\n")
@@ -254,6 +258,13 @@ def write_card(models: Path) -> str:
         for c, v, ci in ((c, r["heldout_iou"][c], r["heldout_iou_ci95"][c]) for c in CLASSES)
         if v is not None
     )
+    validated = "validation_crops" in r  # a record from before the validation shard: chosen on the held-out one
+    split_note = (
+        "; the shard before it validates (the epoch kept)"
+        if validated
+        else ("; the epoch kept was chosen on it too, so its figures below are optimistic")
+    )
+    select_on = "validation" if validated else "held-out"
     evaluation = ""
     e = Path(models) / EVAL_DIR / "summary.json"
     if e.exists():
@@ -284,8 +295,8 @@ ONNX Runtime (`fruitpack.grading.detector`), batched over a fruit's views; the s
 | | |
 |---|---|
 | data | `fruitpack gen-defect-data` inside `train-defects`: {d["scenes"]} field crates of 15 apples, seeds {d["seed0"]:,} up, every defect share of realism.yaml times {d["boost"]:g}; per fruit its crop in the crate's top view and in each inspection camera, held as a top-down grasp at a random yaw holds it; {d["crops"]} crops; pixels {share} |
-| split | the last shard (10 scenes, seeds {r["heldout_seeds"][0]:,} to {r["heldout_seeds"][-1]:,}) held out before training |
-| training | AdamW lr 2e-3, batch 32, class weights 1/sqrt(share), flips, quarter turns and colour gains; {r["epochs"]} epochs in {r["minutes"]:.1f} min; the epoch with the best held-out mean IoU of the defect classes kept ({r["best_defect_miou"]:.3f}) |
+| split | the last shard (10 scenes, seeds {r["heldout_seeds"][0]:,} to {r["heldout_seeds"][-1]:,}) held out before training{split_note} |
+| training | AdamW lr 2e-3, batch 32, class weights 1/sqrt(share), flips, quarter turns and colour gains; {r["epochs"]} epochs (the last cut by the budget) in {r["minutes"]:.1f} min; the epoch with the best {select_on} mean IoU of the defect classes kept ({r["best_defect_miou"]:.3f}) |
 | wall time | data {r["data_minutes"]:.1f} min + training {r["minutes"]:.1f} min (2 cores, CPU) |
 | reproduce | `{r["command"]}` |
 

@@ -162,7 +162,7 @@ loop:
 grading:
   # The inspection's grading (fruitpack.grading, issue 33): the defect detector's classes per view
   # voted onto the skin map, defects from its connected cells, grades from grading.yaml.
-  skin_cells: 1500             # cells of the skin map (4.6 deg, 3.3 mm apart on a 72 mm apple)
+  skin_cells: 1500             # cells of the skin map (5.2 deg, 3.3 mm apart on a 72 mm apple)
   min_defect_cells: 3          # fewer connected cells of a kind (about 6 mm across) are taken as the
                                # detector's speckle, not a defect: chosen on development seeds (eval-grading
                                # --seed 0), where 1-2-cell rot spots on sound fruit were most false rejects
