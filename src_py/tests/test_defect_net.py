@@ -29,7 +29,8 @@ def test_the_onnx_export_computes_what_torch_does(tmp_path):
 
 def test_the_shipped_detector_finds_a_rot_spot_the_station_shows():
     from fruitpack.grading import load_standard
-    from fruitpack.grading.detector import MODEL_PATH, DefectDetector, GradingSettings, View
+    from fruitpack.grading.detector import MODEL_PATH, DefectDetector, View
+    from fruitpack.grading.settings import GradingSettings
     from fruitpack.grading.skin_map import CLASSES
     from fruitpack.robot.transforms import quaternion_to_matrix
     from fruitpack.sim.inspection import fruit_views, top_down_grasp

@@ -249,8 +249,10 @@ def test_the_true_surface_of_a_field_profile_fruit_covers_its_convex_meshes():
     try:
         m = world.model
         body = world.fruit_body_ids[0]
-        geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and not m.geom(g).name.endswith("/stem")]
-        assert [int(m.geom_type[g]) for g in geoms] == [7]  # one convex mesh
+        own = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body]
+        assert any("_defect" in m.geom(g).name for g in own)  # this apple carries a skin defect's patch
+        geoms = [g for g in own if "_defect" not in m.geom(g).name]
+        assert [int(m.geom_type[g]) for g in geoms] == [7]  # one convex mesh: the patch is not its surface
         hull = _hull(m, world.data, geoms[0])
         samples = surface_samples(world, 0)
         offset = samples @ hull.equations[:, :3].T + hull.equations[:, 3]

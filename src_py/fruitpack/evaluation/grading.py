@@ -19,7 +19,8 @@ import numpy as np
 from tqdm import tqdm
 
 from fruitpack.grading import load_standard
-from fruitpack.grading.detector import MODEL_PATH, DefectDetector, GradingSettings, View
+from fruitpack.grading.detector import MODEL_PATH, DefectDetector, View
+from fruitpack.grading.settings import GradingSettings
 from fruitpack.sim.realism import provenance
 from fruitpack.stats import wilson_interval
 

@@ -21,11 +21,16 @@ SPHERE, ELLIPSOID, CAPSULE, MESH = (
 
 def surface_samples(world, fruit: int, spacing: float = SURFACE_SPACING) -> np.ndarray:
     """Points on the fruit's true surface in world, about `spacing` apart: its ellipsoid,
-    capsule or convex mesh geoms (the field profile's irregular shapes; the stem left out),
+    capsule or convex mesh geoms (the field profile's irregular shapes; the stem and the skin
+    defects' patches left out),
     without the parts inside another of its geoms."""
     m, d = world.model, world.data
     body = world.fruit_body_ids[fruit]
-    geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and not m.geom(g).name.endswith("/stem")]
+    geoms = [
+        g
+        for g in range(m.ngeom)
+        if m.geom_bodyid[g] == body and not m.geom(g).name.endswith("/stem") and "_defect" not in m.geom(g).name
+    ]  # a skin defect's patch (sim.defects) is paint on the skin, not more of it
     hulls = {g: _hull(m, d, g) for g in geoms if int(m.geom_type[g]) == MESH}
     pieces = []
     for g in geoms:

@@ -11,6 +11,7 @@ import numpy as np
 
 from fruitpack import paths
 from fruitpack.grading.crops import crop_box, detector_input, paste_classes
+from fruitpack.grading.settings import GradingSettings
 from fruitpack.grading.skin_map import SkinMap
 from fruitpack.grading.standard import GradingStandard
 
@@ -35,25 +36,6 @@ class GradeResult:
     coverage: float  # share of the skin any view saw
     best_side: np.ndarray  # hand frame
     skin_map: SkinMap
-
-
-@dataclass(frozen=True)
-class GradingSettings:
-    """fruitpack.yaml `grading`, built once at the edge."""
-
-    skin_cells: int
-    min_defect_cells: int
-    prior_correction: bool
-
-    @staticmethod
-    def from_config(config: dict | None = None) -> GradingSettings:
-        from fruitpack.config import load_config
-
-        g = (config or load_config())["grading"]
-        s = GradingSettings(int(g["skin_cells"]), int(g["min_defect_cells"]), bool(g["prior_correction"]))
-        if s.skin_cells < 100 or s.min_defect_cells < 1:
-            raise ValueError(f"grading: skin_cells >= 100 and min_defect_cells >= 1, got {s}")
-        return s
 
 
 def training_boost(model: Path) -> float:
