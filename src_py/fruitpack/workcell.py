@@ -130,32 +130,28 @@ def tray(cfg: dict | None = None) -> Tray:
     )
 
 
-def view_pose(name: str, cfg: dict | None = None) -> np.ndarray:
-    """4x4 pose in world of the camera's optical frame at a named view of workcell.yaml
-    (`top`, `tray`; cfg: a workcell mapping, default the file's): at `eye`, looking at `target`,
-    optical x along world -y."""
+def _look_pose(poses: dict, name: str, what: str) -> np.ndarray:
+    """4x4 pose in world of a camera's optical frame at `eye`, looking at `target`, optical x
+    along world -y, from a workcell.yaml mapping of named {eye, target}."""
     from fruitpack.robot.transforms import look_at_matrix
 
-    views = (cfg or load_workcell())["views"]
-    if name not in views:
-        raise ValueError(f"unknown view '{name}'; known: {', '.join(views)}")
+    if name not in poses:
+        raise ValueError(f"unknown {what} '{name}'; known: {', '.join(poses)}")
     T = np.eye(4)
-    T[:3, :3] = look_at_matrix(views[name]["eye"], views[name]["target"])
-    T[:3, 3] = views[name]["eye"]
+    T[:3, :3] = look_at_matrix(poses[name]["eye"], poses[name]["target"])
+    T[:3, 3] = poses[name]["eye"]
     return T
+
+
+def view_pose(name: str, cfg: dict | None = None) -> np.ndarray:
+    """The camera's optical frame at a named view of workcell.yaml (`top`, `tray`; cfg: a
+    workcell mapping, default the file's)."""
+    return _look_pose((cfg or load_workcell())["views"], name, "view")
 
 
 def inspection_camera_pose(name: str, cfg: dict | None = None) -> np.ndarray:
-    """4x4 pose in world of an inspection camera's optical frame (workcell.yaml inspection)."""
-    from fruitpack.robot.transforms import look_at_matrix
-
-    cams = (cfg or load_workcell())["inspection"]["cameras"]
-    if name not in cams:
-        raise ValueError(f"unknown inspection camera '{name}'; known: {', '.join(cams)}")
-    T = np.eye(4)
-    T[:3, :3] = look_at_matrix(cams[name]["eye"], cams[name]["target"])
-    T[:3, 3] = cams[name]["eye"]
-    return T
+    """An inspection camera's optical frame (workcell.yaml inspection)."""
+    return _look_pose((cfg or load_workcell())["inspection"]["cameras"], name, "inspection camera")
 
 
 def static_boxes(keep_out: bool = False, cfg: dict | None = None) -> list[tuple[str, np.ndarray, np.ndarray]]:

@@ -51,7 +51,7 @@ def test_best_side_is_opposite_a_single_defect():
     d /= np.linalg.norm(d)
     side, clearance = best_side([bruise(20.0, d)], R)
     angle = np.degrees(np.arccos(np.clip(side @ -d, -1, 1)))
-    assert angle < 3.0  # the candidates are 4.6 deg apart
+    assert angle < 3.0  # the candidates are 4.5 deg apart
     assert np.degrees(clearance) == pytest.approx(180.0 - np.degrees(0.010 / R), abs=3.0)
 
 

@@ -101,28 +101,27 @@ def _gen_grasp_data(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train(name: str, train, args: argparse.Namespace, shipped: str) -> int:
+    """A train-* command: run it, one line on a failure, the shipped file and summary else."""
+    try:
+        result = train(args)
+    except (RuntimeError, ValueError, FileNotFoundError) as err:
+        print(f"{name}: {err}", file=sys.stderr)
+        return 1
+    print(json.dumps(result) if args.json else f"shipped {result[shipped]}: {result['summary']}")
+    return 0
+
+
 def _train_grasp(args: argparse.Namespace) -> int:
     from fruitpack.training.grasp import train_grasp
 
-    try:
-        result = train_grasp(args)
-    except (RuntimeError, ValueError, FileNotFoundError) as err:
-        print(f"train-grasp: {err}", file=sys.stderr)
-        return 1
-    print(json.dumps(result) if args.json else f"shipped {result['weights']}: {result['summary']}")
-    return 0
+    return _train("train-grasp", train_grasp, args, "weights")
 
 
 def _train_defects(args: argparse.Namespace) -> int:
     from fruitpack.training.defects import train_defects
 
-    try:
-        result = train_defects(args)
-    except (RuntimeError, ValueError, FileNotFoundError) as err:
-        print(f"train-defects: {err}", file=sys.stderr)
-        return 1
-    print(json.dumps(result) if args.json else f"shipped {result['model']}: {result['summary']}")
-    return 0
+    return _train("train-defects", train_defects, args, "model")
 
 
 def _train_yolo(args: argparse.Namespace) -> int:

@@ -6,6 +6,8 @@ import mujoco
 import numpy as np
 from scipy.spatial import ConvexHull, cKDTree
 
+from fruitpack.robot.transforms import sphere_directions
+
 COVERAGE_RADIUS = 0.006  # m
 SURFACE_SPACING = 0.004  # m
 SPHERE, ELLIPSOID, CAPSULE, MESH = (
@@ -73,19 +75,11 @@ def _hull_surface(hull, spacing: float, seed: int = 0) -> np.ndarray:
     return t[:, 0] + a[:, None] * (t[:, 1] - t[:, 0]) + b[:, None] * (t[:, 2] - t[:, 0])
 
 
-def _unit_sphere(n: int) -> np.ndarray:
-    k = np.arange(n) + 0.5
-    z = 1 - 2 * k / n
-    phi = np.pi * (1 + 5**0.5) * k
-    r = np.sqrt(1 - z**2)
-    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
-
-
 def _geom_surface(gtype: int, size: np.ndarray, spacing: float) -> np.ndarray:
     if gtype in (SPHERE, ELLIPSOID):
         axes = np.full(3, size[0]) if gtype == SPHERE else size[:3]
         area = 4 * np.pi * (np.prod(axes) ** (2 / 3))  # close enough for fruit-like ellipsoids
-        return _unit_sphere(max(int(area / spacing**2), 50)) * axes
+        return sphere_directions(max(int(area / spacing**2), 50)) * axes
     if gtype == CAPSULE:
         r, half = size[0], size[1]
         n_ring = max(int(2 * np.pi * r / spacing), 8)
@@ -98,7 +92,7 @@ def _geom_surface(gtype: int, size: np.ndarray, spacing: float) -> np.ndarray:
                 np.repeat(zs, n_ring),
             ]
         )
-        cap = _unit_sphere(max(int(4 * np.pi * r**2 / spacing**2), 20)) * r
+        cap = sphere_directions(max(int(4 * np.pi * r**2 / spacing**2), 20)) * r
         caps = np.vstack([cap[cap[:, 2] > 0] + [0, 0, half], cap[cap[:, 2] < 0] - [0, 0, half]])
         return np.vstack([side, caps])
     raise ValueError(f"no surface sampler for geom type {gtype}")

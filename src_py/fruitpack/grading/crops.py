@@ -36,14 +36,23 @@ def crop_box(K, T_world_cam, centre, radius: float) -> CropBox | None:
     return CropBox(int(round(v - side / 2)), int(round(u - side / 2)), side, (float(v), float(u)), float(r_px))
 
 
-def _window(image: np.ndarray, box: CropBox, fill=0) -> np.ndarray:
-    """The box's pixels of the image, padded with `fill` where the box leaves it."""
-    h, w = image.shape[:2]
-    out = np.full((box.side, box.side, *image.shape[2:]), fill, dtype=image.dtype)
+def _overlap(box: CropBox, shape) -> tuple[slice, slice, slice, slice] | None:
+    """(image rows, image cols, box rows, box cols) where the box and an image of `shape` meet."""
+    h, w = shape[:2]
     r0, c0 = max(box.row, 0), max(box.col, 0)
     r1, c1 = min(box.row + box.side, h), min(box.col + box.side, w)
-    if r1 > r0 and c1 > c0:
-        out[r0 - box.row : r1 - box.row, c0 - box.col : c1 - box.col] = image[r0:r1, c0:c1]
+    if r1 <= r0 or c1 <= c0:
+        return None
+    return slice(r0, r1), slice(c0, c1), slice(r0 - box.row, r1 - box.row), slice(c0 - box.col, c1 - box.col)
+
+
+def _window(image: np.ndarray, box: CropBox, fill=0) -> np.ndarray:
+    """The box's pixels of the image, padded with `fill` where the box leaves it."""
+    out = np.full((box.side, box.side, *image.shape[2:]), fill, dtype=image.dtype)
+    meet = _overlap(box, image.shape)
+    if meet:
+        ir, ic, br, bc = meet
+        out[br, bc] = image[ir, ic]
     return out
 
 
@@ -67,9 +76,8 @@ def paste_classes(classes: np.ndarray, box: CropBox, shape) -> np.ndarray:
     """A (CROP, CROP) class map back into a full image of `shape` (0 outside the box)."""
     out = np.zeros(shape[:2], dtype=np.int8)
     big = cv2.resize(classes.astype(np.uint8), (box.side, box.side), interpolation=cv2.INTER_NEAREST)
-    h, w = shape[:2]
-    r0, c0 = max(box.row, 0), max(box.col, 0)
-    r1, c1 = min(box.row + box.side, h), min(box.col + box.side, w)
-    if r1 > r0 and c1 > c0:
-        out[r0:r1, c0:c1] = big[r0 - box.row : r1 - box.row, c0 - box.col : c1 - box.col]
+    meet = _overlap(box, shape)
+    if meet:
+        ir, ic, br, bc = meet
+        out[ir, ic] = big[br, bc]
     return out

@@ -10,10 +10,12 @@ their area (the standards measure defects so: grading.yaml)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cache
 
 import numpy as np
 
-from fruitpack.grading.standard import DEFECT_KINDS, Defect, fibonacci_directions
+from fruitpack.grading.standard import DEFECT_KINDS, Defect
+from fruitpack.robot.transforms import sphere_directions
 
 # Per-pixel classes of the defect detector's output (and of the sim's labels).
 BACKGROUND, SKIN = 0, 1
@@ -31,7 +33,7 @@ class SkinMap:
     def __post_init__(self):
         if not np.isfinite(self.radius) or self.radius <= 0:
             raise ValueError(f"a skin map needs a positive radius, got {self.radius}")
-        self.directions = fibonacci_directions(self.cells)
+        self.directions = sphere_directions(self.cells)
         self.votes = np.zeros((self.cells, len(CLASSES)))
 
     @property
@@ -80,11 +82,9 @@ class SkinMap:
         diameter of their area."""
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import connected_components
-        from scipy.spatial import cKDTree
 
         labels = self.labels()
-        tree = cKDTree(self.directions)
-        _, nn = tree.query(self.directions, k=neighbours + 1)
+        rows, cols = _neighbour_pairs(self.cells, neighbours)
         out = []
         for k, kind in enumerate(DEFECT_KINDS):
             cells = np.flatnonzero(labels == 2 + k)
@@ -92,8 +92,6 @@ class SkinMap:
                 continue
             member = np.zeros(self.cells, bool)
             member[cells] = True
-            rows = np.repeat(np.arange(self.cells), neighbours + 1)
-            cols = nn.ravel()
             keep = member[rows] & member[cols]
             graph = coo_matrix((np.ones(keep.sum()), (rows[keep], cols[keep])), shape=(self.cells, self.cells))
             _, comp = connected_components(graph, directed=False)
@@ -106,3 +104,14 @@ class SkinMap:
                 diameter = 2.0 * np.sqrt(len(group) * self.cell_area / np.pi)
                 out.append(Defect(kind, tuple(float(v) for v in d), float(diameter)))
         return out
+
+
+@cache
+def _neighbour_pairs(cells: int, neighbours: int) -> tuple[np.ndarray, np.ndarray]:
+    """(cell, neighbour) index pairs of the lattice of `cells` directions, each cell with its
+    `neighbours` nearest (and itself): the same for every skin map of that many cells."""
+    from scipy.spatial import cKDTree
+
+    directions = sphere_directions(cells)
+    _, nn = cKDTree(directions).query(directions, k=neighbours + 1)
+    return np.repeat(np.arange(cells), neighbours + 1), nn.ravel()

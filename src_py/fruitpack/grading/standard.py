@@ -14,6 +14,7 @@ import numpy as np
 import yaml
 
 from fruitpack import paths
+from fruitpack.robot.transforms import sphere_directions
 
 GRADING_PATH = paths.DESCRIPTION_CONFIG / "grading.yaml"
 DEFECT_KINDS = ("bruise", "rot", "scar")
@@ -42,16 +43,7 @@ class Defect:
         return Defect(str(d["kind"]), tuple(float(v) for v in d["direction"]), float(d["diameter"]))
 
 
-def fibonacci_directions(n: int) -> np.ndarray:
-    """(n, 3) unit vectors spread evenly over the sphere."""
-    i = np.arange(n) + 0.5
-    z = 1.0 - 2.0 * i / n
-    phi = np.pi * (1.0 + 5**0.5) * i
-    r = np.sqrt(1.0 - z * z)
-    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
-
-
-SIDE_CANDIDATES = fibonacci_directions(2000)  # 4.6 deg apart: finer than any defect here
+SIDE_CANDIDATES = sphere_directions(2000)  # 4.5 deg apart: finer than any defect here
 
 
 def side_clearance(defects, radius: float, directions) -> np.ndarray:

@@ -19,6 +19,7 @@ from scipy.spatial import cKDTree
 
 from fruitpack.nbv.gain import NEAR, GainSettings, ViewGains, scaled_camera
 from fruitpack.nbv.voxel_gain import depth_image
+from fruitpack.robot.transforms import sphere_directions
 
 SPHERE_RADIUS = (0.015, 0.08)  # m: the fitted radius is clipped to fruit sizes
 SEEN_RADIUS = 0.006  # m: a sample this close to a target point is seen (eval-nbv's coverage radius)
@@ -54,13 +55,6 @@ def fit_capsule(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, floa
     return centre, axis, r, half
 
 
-def _unit_sphere(n: int) -> np.ndarray:
-    k = np.arange(n) + 0.5
-    z = 1 - 2 * k / n
-    phi = np.pi * (1 + 5**0.5) * k
-    return np.column_stack([np.sqrt(1 - z**2) * np.cos(phi), np.sqrt(1 - z**2) * np.sin(phi), z])
-
-
 def shape_surface(target_points: np.ndarray, spacing: float):
     """(samples (M, 3), outward normals (M, 3)) of the shape fitted to the target's points: a
     capsule when they are elongated (their main spread over `ELONGATED` times the next), else a
@@ -68,10 +62,10 @@ def shape_surface(target_points: np.ndarray, spacing: float):
     spread = np.linalg.svd(target_points - target_points.mean(axis=0), compute_uv=False)
     if spread[0] < ELONGATED * spread[1]:
         centre, r = fit_sphere(target_points)
-        normals = _unit_sphere(max(int(4 * np.pi * r**2 / spacing**2), 50))
+        normals = sphere_directions(max(int(4 * np.pi * r**2 / spacing**2), 50))
         return centre + r * normals, normals
     centre, axis, r, half = fit_capsule(target_points)
-    ball = _unit_sphere(max(int(4 * np.pi * r**2 / spacing**2), 50))
+    ball = sphere_directions(max(int(4 * np.pi * r**2 / spacing**2), 50))
     e1 = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(axis, e1)

@@ -101,3 +101,12 @@ def mount_offset_matrix(xyz_rpy) -> np.ndarray:
     T[:3, :3] = rpy_to_mat(values[3:])
     T[:3, 3] = values[:3]
     return T
+
+
+def sphere_directions(n: int) -> np.ndarray:
+    """(n, 3) unit vectors spread evenly over the sphere (a Fibonacci lattice)."""
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    phi = np.pi * (1.0 + 5**0.5) * k
+    r = np.sqrt(1.0 - z * z)
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])

@@ -48,15 +48,22 @@ def defect_colour(c: dict, skin_rgb) -> list[float]:
 def surface_distance(directions, half_axes=None, vertices=None) -> np.ndarray:
     """Distance from the fruit's centre to its skin along body-frame unit directions ((N, 3) or
     (3,)): the ellipsoid's (half_axes) or the convex hull's of a mesh's vertices."""
-    u = np.atleast_2d(np.asarray(directions, float))
-    if vertices is None:
-        return 1.0 / np.sqrt(np.sum((u / np.asarray(half_axes, float)) ** 2, axis=1))
+    return _distance(directions, half_axes, None if vertices is None else _hull_equations(vertices))
+
+
+def _hull_equations(vertices) -> np.ndarray:
     from scipy.spatial import ConvexHull
 
-    eq = ConvexHull(np.asarray(vertices, float)).equations  # n . x + e <= 0 inside
-    facing = u @ eq[:, :3].T
+    return ConvexHull(np.asarray(vertices, float)).equations  # n . x + e <= 0 inside
+
+
+def _distance(directions, half_axes, equations) -> np.ndarray:
+    u = np.atleast_2d(np.asarray(directions, float))
+    if equations is None:
+        return 1.0 / np.sqrt(np.sum((u / np.asarray(half_axes, float)) ** 2, axis=1))
+    facing = u @ equations[:, :3].T
     with np.errstate(divide="ignore"):
-        reach = np.where(facing > 1e-12, -eq[:, 3] / facing, np.inf)
+        reach = np.where(facing > 1e-12, -equations[:, 3] / facing, np.inf)
     return reach.min(axis=1)
 
 
@@ -83,9 +90,10 @@ def patch_vertices(direction, diameter: float, half_axes=None, vertices=None) ->
     CAP_HEIGHT, and the same points PATCH_DEPTH under it. Their convex hull (as MuJoCo takes a
     mesh given by its vertices) lies on the skin: the skin is convex, and the points are close
     enough (PATCH_SPACING) that no chord between them sags by CAP_HEIGHT."""
-    centre = float(surface_distance(direction, half_axes, vertices)[0])
+    eq = None if vertices is None else _hull_equations(vertices)  # once for the patch's every point
+    centre = float(_distance(direction, half_axes, eq)[0])
     u = patch_directions(direction, diameter / (2.0 * centre), PATCH_SPACING / centre)
-    s = surface_distance(u, half_axes, vertices)[:, None]
+    s = _distance(u, half_axes, eq)[:, None]
     return np.vstack([(s + CAP_HEIGHT) * u, (s - PATCH_DEPTH) * u])
 
 

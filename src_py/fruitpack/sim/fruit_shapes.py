@@ -10,18 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from fruitpack.robot.transforms import sphere_directions
+
 SPHERE_POINTS = 162  # an icosphere's count: fine enough for a 7 cm fruit, cheap to render
 RING_POINTS = 20  # per banana cross-section
 SEGMENT_OVERLAP = 0.004  # m each piece reaches past its share of the arc: no gaps at the joints
-
-
-def _unit_sphere(n: int = SPHERE_POINTS) -> np.ndarray:
-    """n points spread evenly on the unit sphere (a Fibonacci lattice)."""
-    i = np.arange(n) + 0.5
-    z = 1.0 - 2.0 * i / n
-    phi = np.pi * (1.0 + 5**0.5) * i
-    r = np.sqrt(1.0 - z * z)
-    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
 
 
 def round_fruit_vertices(
@@ -34,7 +27,7 @@ def round_fruit_vertices(
 ) -> np.ndarray:
     """(N, 3) vertices in the fruit's body frame (its axis along z)."""
     a, b, c = (float(v) for v in half_axes)
-    u = _unit_sphere()
+    u = sphere_directions(SPHERE_POINTS)
     p = u * [a, b, c]
     azimuth = np.arctan2(u[:, 1], u[:, 0])
     equator = 1.0 - u[:, 2] ** 2  # lobes fade towards the poles
