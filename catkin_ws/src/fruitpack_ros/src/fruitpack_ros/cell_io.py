@@ -109,7 +109,7 @@ class RosCellIO(io.CellIO):
         self.images = OrderedDict()  # stamp (ns) -> Image, the last few
         self.grid_images, self.grid_poses = OrderedDict(), OrderedDict()
         self.camera_info, self.info_received = None, rospy.Time(0)
-        self.cloud, self.cloud_repeated = None, False
+        self.cloud, self.cloud_repeated, self.cloud_received = None, False, rospy.Time(0)
         self.width = None
         self.force_base = None  # N, the latest F_ext estimate's force (franka_states, base axes)
         self.grid_status = ""
@@ -180,7 +180,7 @@ class RosCellIO(io.CellIO):
         # gives two bit-identical clouds in a row.
         previous = self.cloud
         self.cloud_repeated = previous is not None and msg.width > 0 and msg.data == previous.data
-        self.cloud = msg
+        self.cloud, self.cloud_received = msg, rospy.Time.now()
 
     def _on_fingers(self, msg):
         if len(msg.position) >= 2 and all(np.isfinite(msg.position[:2])):
@@ -428,11 +428,20 @@ class RosCellIO(io.CellIO):
                     )
             time.sleep(0.01)
         self.health.require([self.cloud_dependency.name])
-        cloud = self.cloud
+        cloud, received = self.cloud, self.cloud_received
         with self.lock:
             newest = next(reversed(self.images.values()), None)
+        # A camera that still publishes, but stamps each frame long before it arrives, never gets
+        # past the motion's end when the clock runs slower than the wall: name the lag, not the wait.
+        lagging = (
+            cloud is not None
+            and rospy.Time.now() - received < MAX_FRAME_AGE
+            and received - cloud.header.stamp > MAX_FRAME_AGE
+        )
         if newest is not None and newest.encoding not in COLOUR_ENCODINGS:
             problem = f"colour frames in encoding '{newest.encoding}' ({' or '.join(COLOUR_ENCODINGS)} expected)"
+        elif problem and problem.startswith("no image and cloud newer") and lagging:
+            problem = f"frames stamped {(received - cloud.header.stamp).to_sec():.1f} s in the past as they arrive"
         elif problem and problem.startswith("no image and cloud newer") and cloud is not None:
             problem += f" (the newest stamped {(after - cloud.header.stamp).to_sec():.1f} s before it ended)"
         raise DependencyDown(
