@@ -38,6 +38,30 @@ class ViewPick:
         }
 
 
+@dataclass(frozen=True)
+class Inspection:
+    """What the inspection (issue 33) made of the held fruit: its grade under the fruit's
+    standard, whether it is set aside, the side to put up at release (a unit vector in the
+    hand's frame) and the share of its skin the views saw."""
+
+    grade: str
+    reject: bool
+    best_side: tuple[float, float, float]
+    coverage: float
+    defects: tuple[dict, ...] = ()  # found: kind, diameter (m), direction in the hand frame
+    wall_s: float = 0.0  # the grading's own wall time (the station's motion not included)
+
+    def record(self) -> dict:
+        return {
+            "grade": self.grade,
+            "reject": self.reject,
+            "best_side": [round(float(v), 4) for v in self.best_side],
+            "coverage": round(float(self.coverage), 4),
+            "defects": [dict(d) for d in self.defects],
+            "wall_s": round(float(self.wall_s), 4),
+        }
+
+
 class PickingCell:
     """Each method returns its result or raises StepFailed (fruitpack.loop.errors); the loop
     runs each under the state's timeout."""
@@ -88,7 +112,27 @@ class PickingCell:
     def is_held(self, width: float) -> bool:
         raise NotImplementedError
 
-    def plan_dispose(self, cell: int):
+    def plan_dispose(self, cell: int, up=None):
+        """A plan that carries the held fruit to the tray cell and lowers it there; `up`: the
+        side (hand frame, an Inspection's best_side) to turn towards the sky at release, within
+        what the cell can reach (None: the release as it comes)."""
+        raise NotImplementedError
+
+    def inspect(self, grasp: Grasp) -> Inspection:
+        """The held fruit carried to the inspection and graded (loop.grading). Cells without an
+        inspection raise NotImplementedError."""
+        raise NotImplementedError
+
+    def put_back(self) -> None:
+        """The held fruit carried from wherever the arm stands back over the crate, to be let go
+        there by the open step (grading: a fruit inspected that then can go to no cell nor the
+        reject area must not be let go at the station). Cells without it raise
+        NotImplementedError."""
+        raise NotImplementedError
+
+    def plan_reject(self):
+        """A plan that carries the held fruit from where it is to the reject area and lowers it
+        there (loop.grading: a reject, or a fruit the inspection could not grade)."""
         raise NotImplementedError
 
     def still_held(self) -> bool:

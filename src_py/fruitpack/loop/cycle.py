@@ -30,6 +30,10 @@ class LoopRules:
     # The tray seen again before it is called full: a filled cell that shows no fruit (its fruit
     # rolled or fell out) is filled again, once a tray; cell.check_tray.
     check_full_tray: bool = False
+    # Grading (issue 33): each held fruit is inspected (cell.inspect) before the tray; a reject,
+    # or a fruit the inspection could not grade, goes to the reject area (cell.plan_reject),
+    # and a sound one into its cell with its best side up.
+    grading: bool = False
 
 
 @dataclass

@@ -2,8 +2,9 @@
 
 An attempts.jsonl line is an *attempt* (SPEC additions): a fruit the loop committed to, its hand
 moved towards a chosen grasp, whatever happened next. A *trial* is an attempt whose gripper
-closed on the target (the thesis's attempt). Each attempt ends in one outcome: `placed` or one
-failure reason, so `failures` plus the placed count add up to `attempts`. Every rate carries its
+closed on the target (the thesis's attempt). Each attempt ends in one outcome: `placed`,
+`rejected` (graded a reject, or not gradable, and let go in the reject area) or one failure
+reason, so `failures` plus the placed and rejected counts add up to `attempts`. Every rate carries its
 Wilson 95 % interval as `<rate>_ci95`."""
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ def outcome(line: dict) -> str:
         return str(line["failure"])
     if line["placed"]:
         return "placed"
+    if line.get("rejected"):
+        return "rejected"
     reason = str(line.get("reason", ""))
     if "reflex" in reason:
         return "reflex"
@@ -62,6 +65,7 @@ IDLE_STATES = (
     "plan_grasp",
     "check_held",
     "plan_dispose",
+    "plan_reject",
     "plan_nudge",
 )
 BOOTSTRAP_RESAMPLES = 2000
@@ -145,11 +149,12 @@ def summarise(attempts: Sequence[dict], fruit_present: int, after_last: Mapping 
     other = sum(step["view"] != step["list_view"] for step in named)
     outcomes = Counter(outcome(a) for a in lines)
     failures = {r: outcomes.get(r, 0) for r in FAILURES}
-    failures.update({r: c for r, c in outcomes.items() if r != "placed" and r not in failures})
+    failures.update({r: c for r, c in outcomes.items() if r not in ("placed", "rejected") and r not in failures})
     m = {
         "attempts": len(lines),
         "trials": n,
         "placed": placed,
+        "rejected": outcomes.get("rejected", 0),  # let go in the reject area (the loop's count)
         "dropped": sum(a["dropped"] for a in trials),
         "success_rate": _ratio(placed, n),
         "success_per_attempt": _ratio(placed, len(lines)),

@@ -58,7 +58,7 @@ class Progress:
         )
         for a in previous:
             if a.get("closed", True):
-                p.failures_in_a_row = 0 if a["placed"] else p.failures_in_a_row + 1
+                p.failures_in_a_row = 0 if a["placed"] or a.get("rejected") else p.failures_in_a_row + 1
         return p
 
     def new_tray(self) -> None:
@@ -70,7 +70,8 @@ class Progress:
     def add(self, attempt: Attempt) -> None:
         self.index += 1
         if attempt.closed:  # a blocked approach is not an attempt (SPEC)
-            self.failures_in_a_row = 0 if attempt.placed else self.failures_in_a_row + 1
+            # a fruit set aside as a reject was handled as it should be: no failure
+            self.failures_in_a_row = 0 if attempt.placed or attempt.rejected else self.failures_in_a_row + 1
         if attempt.placed:
             self.placed += 1
             self.placed_on_tray += 1

@@ -50,6 +50,10 @@ class Attempt:
     contact_stops: list[str] = field(default_factory=list)  # guarded motions ended by contact ("grasp", "dispose")
     nbv: list[dict] = field(default_factory=list)  # next-best-view steps since the last attempt (ViewPick.record)
     tray: int = 0  # which tray of a shift the attempt's cell is on (0: the first; loop.continuous)
+    # Grading (loop.grading): the inspection's finding (Inspection.record, None: not inspected)
+    # and whether the fruit was let go in the reject area (a reject, or one it could not grade).
+    inspection: dict | None = None
+    rejected: bool = False
 
 
 @dataclass

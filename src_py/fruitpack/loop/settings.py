@@ -125,6 +125,7 @@ class LoopSettings:
                 approach_retries=int(cfg["approach_retries"]),
                 continuous=bool(cfg["continuous"]),
                 check_full_tray=bool(cfg["check_full_tray"]),
+                grading=bool(cfg["grading"]),
             ),
             wait_poll_s=float(cfg["wait_poll_s"]),
             slip=SlipRule(

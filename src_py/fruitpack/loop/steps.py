@@ -26,6 +26,8 @@ class State(enum.Enum):
     EXECUTE_GRASP = "execute_grasp"
     CLOSE = "close"
     CHECK_HELD = "check_held"
+    INSPECT = "inspect"  # grading: the held fruit carried to the inspection, seen and graded
+    PLAN_REJECT = "plan_reject"  # grading: the way to the reject area
     PLAN_DISPOSE = "plan_dispose"
     EXECUTE_DISPOSE = "execute_dispose"
     OPEN = "open"
@@ -63,6 +65,8 @@ DEFAULT_LIMITS: dict[State, StepLimits] = {
     State.EXECUTE_GRASP: StepLimits(MOTION_BACKSTOP_S, 0),
     State.CLOSE: StepLimits(30.0, 1),
     State.CHECK_HELD: StepLimits(2.0, 1),
+    State.INSPECT: StepLimits(MOTION_BACKSTOP_S, 0),  # a motion to the station and a look
+    State.PLAN_REJECT: StepLimits(20.0, 1),
     State.PLAN_DISPOSE: StepLimits(20.0, 1),
     State.EXECUTE_DISPOSE: StepLimits(MOTION_BACKSTOP_S, 0),
     State.OPEN: StepLimits(30.0, 2),
@@ -111,6 +115,7 @@ MOTION_STATES = frozenset(
         State.EXECUTE_GRASP,
         State.CLOSE,
         State.EXECUTE_DISPOSE,
+        State.INSPECT,
         State.OPEN,
         State.RETURN,
         State.NUDGE,

@@ -119,6 +119,9 @@ loop:
   wait_poll_s: 2.0             # s (robot clock) between the looks of such a wait (the grid, the crate)
   check_full_tray: true        # the tray seen again from the grid view before it is called full: a filled cell
                                # showing no fruit (it rolled or fell out) is filled again, once a tray
+  grading: false               # each held fruit carried to the inspection (workcell.yaml inspection) and graded
+                               # (the grading section below): a reject, or one it cannot grade, goes to the
+                               # reject area; a sound one into its cell, its best side turned up
   max_candidates: 5            # planner calls per view before the next view
   next_best_view: true         # a view with nothing to pick asks next_best_view where to look next
   max_nbv_views: 2             # views a cycle takes from next_best_view before only loop.views are left
@@ -167,5 +170,6 @@ grading:
                                # detector's speckle, not a defect: chosen on development seeds (eval-grading
                                # --seed 0), where 1-2-cell rot spots on sound fruit were most false rejects
   prior_correction: true       # the detector learned on crates with boosted defect shares (train-defects
-                               # --boost, in models/defect_net_training.json): its defect logits are lowered
-                               # by log(boost), Bayes' rule for the field's own priors
+                               # --boost) and a loss weighted per class (models/defect_net_training.json):
+                               # its logits are lowered by log(weight), the defects' also by log(boost),
+                               # Bayes' rule for the field's own priors
