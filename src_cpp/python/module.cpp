@@ -445,7 +445,11 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("tray_cols", &WorkcellGeometry::tray_cols)
       .def_readwrite("tray_pitch", &WorkcellGeometry::tray_pitch)
       .def_readwrite("tray_plate", &WorkcellGeometry::tray_plate)
-      .def_readwrite("tray_rim_height", &WorkcellGeometry::tray_rim_height);
+      .def_readwrite("tray_rim_height", &WorkcellGeometry::tray_rim_height)
+      .def_readwrite("reject_center", &WorkcellGeometry::reject_center)
+      .def_readwrite("reject_inner_size", &WorkcellGeometry::reject_inner_size)
+      .def_readwrite("reject_wall", &WorkcellGeometry::reject_wall)
+      .def_readwrite("reject_floor", &WorkcellGeometry::reject_floor);
   const auto box_tuples = [](const std::vector<WorldBox>& boxes) {
     std::vector<std::tuple<std::string, Eigen::Matrix4d, Eigen::Vector3d>> out;
     for (const auto& b : boxes) out.emplace_back(b.name, b.pose.matrix(), b.half_size);

@@ -36,6 +36,16 @@ std::vector<WorldBox> boxes(const WorkcellGeometry& g, double wall_margin) {
   const double height = g.tray_plate + g.tray_rim_height;
   out.push_back(box("tray", {g.tray_center.x(), g.tray_center.y(), height / 2.0},
                     {g.tray_cols * g.tray_pitch, g.tray_rows * g.tray_pitch, height}, g.tray_yaw));
+  if (g.reject_inner_size.minCoeff() > 0.0) {
+    const double bx = g.reject_inner_size.x(), by = g.reject_inner_size.y(), bz = g.reject_inner_size.z();
+    const double bw = g.reject_wall, bf = g.reject_floor, bzc = bf + bz / 2.0;
+    const Eigen::Vector2d c = g.reject_center;
+    out.push_back(box("reject_bin/floor", {c.x(), c.y(), bf / 2.0}, {bx + 2 * bw, by + 2 * bw, bf}));
+    out.push_back(box("reject_bin/wall_xmin", {c.x() - bx / 2 - bw / 2, c.y(), bzc}, {bw, by + 2 * bw, bz}));
+    out.push_back(box("reject_bin/wall_xmax", {c.x() + bx / 2 + bw / 2, c.y(), bzc}, {bw, by + 2 * bw, bz}));
+    out.push_back(box("reject_bin/wall_ymin", {c.x(), c.y() - by / 2 - bw / 2, bzc}, {bx, bw, bz}));
+    out.push_back(box("reject_bin/wall_ymax", {c.x(), c.y() + by / 2 + bw / 2, bzc}, {bx, bw, bz}));
+  }
   return out;
 }
 }  // namespace

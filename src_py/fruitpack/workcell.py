@@ -149,9 +149,34 @@ def view_pose(name: str, cfg: dict | None = None) -> np.ndarray:
     return _look_pose((cfg or load_workcell())["views"], name, "view")
 
 
+# The hand at the inspection station: approach straight down, fingers closing along world y (the
+# cameras on world x see the sides the fingers leave free).
+R_STATION = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
+
+
 def inspection_camera_pose(name: str, cfg: dict | None = None) -> np.ndarray:
     """An inspection camera's optical frame (workcell.yaml inspection)."""
     return _look_pose((cfg or load_workcell())["inspection"]["cameras"], name, "inspection camera")
+
+
+def reject_bin_bounds(cfg: dict | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """(lo, hi) corners in world of the reject bin's inside (workcell.yaml reject_bin; its floor's
+    top to its walls' top), None where the workcell has none."""
+    r = (cfg or load_workcell()).get("reject_bin")
+    if r is None:
+        return None
+    c, size, floor = np.asarray(r["center"], float), np.asarray(r["inner_size"], float), float(r["floor_thickness"])
+    lo = np.array([c[0] - size[0] / 2, c[1] - size[1] / 2, floor])
+    return lo, lo + size
+
+
+def in_reject_bin(position, bounds, above: float = 0.05) -> bool:
+    """A point (a fruit's centre) over the reject bin's floor, inside its walls, at most `above`
+    over its rim (bounds: reject_bin_bounds; None: no bin)."""
+    if bounds is None:
+        return False
+    p, (lo, hi) = np.asarray(position, float), bounds
+    return bool(np.all(p[:2] >= lo[:2]) and np.all(p[:2] <= hi[:2]) and p[2] < hi[2] + above)
 
 
 def static_boxes(keep_out: bool = False, cfg: dict | None = None) -> list[tuple[str, np.ndarray, np.ndarray]]:
@@ -184,4 +209,8 @@ def workcell_geometry(cfg: dict | None = None):
     g.tray_center, g.tray_yaw = t["center"], t["yaw"]
     g.tray_rows, g.tray_cols, g.tray_pitch = t["rows"], t["cols"], t["cell_pitch"]
     g.tray_plate, g.tray_rim_height = t["plate_thickness"], t["rim_height"]
+    r = wc.get("reject_bin")  # absent: a cell without one (no grading)
+    if r is not None:
+        g.reject_center, g.reject_inner_size = r["center"], r["inner_size"]
+        g.reject_wall, g.reject_floor = r["wall_thickness"], r["floor_thickness"]
     return g

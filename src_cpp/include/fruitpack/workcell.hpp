@@ -22,11 +22,16 @@ struct WorkcellGeometry {
   double tray_yaw = 0.0;
   int tray_rows = 0, tray_cols = 0;
   double tray_pitch = 0.0, tray_plate = 0.0, tray_rim_height = 0.0;
+  // The reject bin beside the tray (issue 33): an open box, axis-aligned; a zero inner size: none.
+  Eigen::Vector2d reject_center = Eigen::Vector2d::Zero();
+  Eigen::Vector3d reject_inner_size = Eigen::Vector3d::Zero();
+  double reject_wall = 0.0, reject_floor = 0.0;
 };
 
 // The boxes the simulation builds and the planner checks against: table, crate floor and
-// four walls, and the tray as one block of its footprint up to the top of its rims (the
-// inside of a cell is for fruit, not fingers). The one derivation of these boxes.
+// four walls, the tray as one block of its footprint up to the top of its rims (the inside
+// of a cell is for fruit, not fingers), and the reject bin's floor and walls where there is
+// one. The one derivation of these boxes.
 std::vector<WorldBox> workcellBoxes(const WorkcellGeometry& g);
 
 // The height the planner's via points keep the TCP at (MotionOptions::clearance_height): the

@@ -162,6 +162,8 @@ class CellSensing:
         if not res.success:
             raise (NothingGraspable if NOTHING_FOUND.search(res.message) else StepFailed)(f"no grasp: {res.message}")
         T = obs.T_world_camera
+        # the inspection's crate view of the fruit grasped (a fused target's id is this view's)
+        self.grasp_view = (obs, seg, int(res.target))
         out = []
         for pose, score, width in zip(res.poses, res.scores, res.widths):
             T_grasp = T @ pose

@@ -198,6 +198,26 @@ class CellIO:
         """(the choice, the camera pose in world at its view); (None, None) when none is chosen."""
         raise NotImplementedError
 
+    # the inspection (loop.grading)
+    def trigger_station(self) -> object:
+        """One trigger of the inspection cameras: their frames of this moment, in the cell's own
+        form (passed back to grade_fruit)."""
+        raise NotImplementedError
+
+    def grade_fruit(
+        self,
+        crate: Observation | None,
+        crate_centre: np.ndarray | None,
+        T_grasp: np.ndarray,
+        station: object,
+        T_hold: np.ndarray,
+        radius: float,
+    ):
+        """The grading service's Inspection (fruitpack.loop.cell) of the held fruit from the
+        frame its grasp was decided on (None: none to send), its centre seen there, and the
+        station's frames with the TCP's pose then."""
+        raise NotImplementedError
+
     # what an operator sees
     def show_plan(self, plan: Planned) -> None:
         pass

@@ -16,6 +16,8 @@ from fruitpack.loop import io
 from fruitpack.loop.arm import TCP_FRAME, recover_from_reflex, settled_pose
 from fruitpack.loop.carry import after_slip, carry_watch
 from fruitpack.loop.cell import Grasp, PickingCell
+from fruitpack.loop.cell_grading import CellGrading
+from fruitpack.loop.cell_plan import CellPlan
 from fruitpack.loop.cell_sensing import CellSensing
 from fruitpack.loop.errors import DependencyDown, ReflexStop, SlipInCarry, StepFailed
 from fruitpack.loop.nudge import first_feasible_nudge, nudges_in_view
@@ -35,17 +37,13 @@ class CellGeometry:
     max_opening: float  # m, the planner's bound on a request's gripper_opening
     fingertip_below_tcp: float  # m
     camera_frame: str = "camera_color_optical_frame"
+    # Grading (loop.grading; workcell.yaml inspection and reject_bin): where the held fruit's
+    # centre is shown to the inspection cameras, and the reject bin's inside (lo, hi corners).
+    hold_point: np.ndarray | None = None
+    reject_bin: tuple[np.ndarray, np.ndarray] | None = None
 
 
-@dataclass
-class _Plan:
-    kind: str  # view, grasp, dispose, return, nudge
-    planned: io.Planned
-    opening: float | None = None  # fingers moved to this before the motion
-    nudge: object = None
-
-
-class RobotCell(CellSensing, PickingCell):
+class RobotCell(CellSensing, CellGrading, PickingCell):
     def __init__(self, io_: io.CellIO, settings: LoopSettings, geometry: CellGeometry, kinematics):
         self.io, self.s, self.g, self.kinematics = io_, settings, geometry, kinematics
         self.views = settings.views
@@ -56,6 +54,8 @@ class RobotCell(CellSensing, PickingCell):
         self.all_cells: dict[int, np.ndarray] = {}  # cell id -> T_world_cell, every fruit cell of the grid
         self.filled = set()  # cells occupied when the grid was seen, or filled since
         self.grasp_world = None
+        self.carry_start = None  # where the next carry starts when not at the grasp (the station)
+        self.grasp_view = None  # (observation, segmentation, target) the last grasps came from
         self.release_world = None
         self.opening = settings.release_opening
         self.approach_error_mm = 0.0
@@ -106,9 +106,9 @@ class RobotCell(CellSensing, PickingCell):
         res = self.plan(io.VIEWPOINT, [target])
         if not res.feasible:
             raise StepFailed(f"view {view} not reachable: {res.reason}")
-        self.execute(_Plan("view", res))
+        self.execute(CellPlan("view", res))
 
-    def execute(self, plan: _Plan):
+    def execute(self, plan: CellPlan):
         if plan.kind == "dispose" and self.dispose_cut_short:
             # the same dispose again after an outage that stopped it: from where the arm is now
             return self._dispose_from_here("a dispose stopped by an outage")
@@ -138,9 +138,9 @@ class RobotCell(CellSensing, PickingCell):
         res = self.plan(io.DISPOSE, [tcp, self.release_world], opening=self.carry_opening())
         if not res.feasible:
             raise StepFailed(f"{why}; the dispose from there is infeasible: {res.reason}")
-        self._execute(_Plan("dispose", res))
+        self._execute(CellPlan("dispose", res))
 
-    def _execute(self, plan: _Plan):
+    def _execute(self, plan: CellPlan):
         reflex = self.io.reflex
         self._fail_on_reflex(reflex.count, f"step before the {plan.kind} trajectory")
         reflexes = reflex.count
@@ -190,7 +190,7 @@ class RobotCell(CellSensing, PickingCell):
         if plan.kind == "grasp":
             self._at_grasp(plan, res, contact)
 
-    def _at_grasp(self, plan: _Plan, res: io.Motion, contact: bool):
+    def _at_grasp(self, plan: CellPlan, res: io.Motion, contact: bool):
         """An approach that ended further from the grasp than max_approach_error was blocked:
         the fingers stay open. One stopped on contact backs off before they close."""
         T = None
@@ -219,7 +219,7 @@ class RobotCell(CellSensing, PickingCell):
         if T is not None:
             self.grasp_world = T  # the dispose lifts from where the hand closed
 
-    def _back_off(self, plan: _Plan, stopped: io.Motion):
+    def _back_off(self, plan: CellPlan, stopped: io.Motion):
         """Back along the approach's own path by contact_back_off from where contact stopped it."""
         back = back_off_plan(plan.planned.states, stopped.stopped_knot, self.s.contact_back_off, self.kinematics)
         if len(back) < 2:
@@ -244,9 +244,9 @@ class RobotCell(CellSensing, PickingCell):
             log.info("grasp infeasible (%s)", res.reason)
             return None
         self.planner_feasible += 1
-        self.grasp_world, self.opening = T, width
+        self.grasp_world, self.opening, self.carry_start = T, width, None
         self.io.show_grasp(T)
-        return _Plan("grasp", res, opening=width)
+        return CellPlan("grasp", res, opening=width)
 
     def plan_nudge(self, obs: io.Observation, seg: io.Segmentation, earlier):
         g = self.g
@@ -260,7 +260,7 @@ class RobotCell(CellSensing, PickingCell):
             earlier=[p.nudge for p in earlier],
         )
         found = first_feasible_nudge(candidates, lambda pose: self.plan(io.PUSH, [pose.start, pose.end]))
-        return None if found is None else _Plan("nudge", found[1], opening=0.0, nudge=found[0])
+        return None if found is None else CellPlan("nudge", found[1], opening=0.0, nudge=found[0])
 
     # ------------------------------------------------------------ fingers
     def close_gripper(self) -> float:
@@ -285,13 +285,14 @@ class RobotCell(CellSensing, PickingCell):
         width = self.io.finger_width()
         return 0.0 if width is None else float(np.clip(width, 0.0, self.g.max_opening))
 
-    def plan_dispose(self, cell: int):
+    def plan_dispose(self, cell: int, up=None):
         first_reason = None
         width = self.io.finger_width()
         height = self.s.release_height(width if width is not None else float("nan"))
         T_cell = self.all_cells[cell]
-        for k, release in enumerate(release_poses(T_cell[:3, 3], self.grasp_world, height, T_cell[:3, 0])):
-            res = self.plan(io.DISPOSE, [self.grasp_world, release], opening=self.carry_opening())
+        start = self.grasp_world if self.carry_start is None else self.carry_start
+        for k, release in enumerate(release_poses(T_cell[:3, 3], start, height, T_cell[:3, 0])):
+            res = self.plan(io.DISPOSE, [start, release], opening=self.carry_opening())
             if res.feasible:
                 if k:
                     log.info(
@@ -301,7 +302,7 @@ class RobotCell(CellSensing, PickingCell):
                         first_reason,
                     )
                 self.release_world = release  # where the return starts (the grasp, while no dispose is planned)
-                return _Plan("dispose", res)
+                return CellPlan("dispose", res)
             first_reason = first_reason or res.reason
         raise StepFailed(
             f"dispose into cell {cell} infeasible: {first_reason} (and with the hand turned "
@@ -320,14 +321,14 @@ class RobotCell(CellSensing, PickingCell):
 
     def return_home(self):
         start = self.release_world if self.release_world is not None else self.grasp_world
-        self.release_world = None
+        self.release_world = self.carry_start = None
         if start is None:
             return
         res = self.plan(io.RETURN, [start, self.g.view_poses[self.views[0]]])
         if not res.feasible:  # the next view's plan starts from wherever the arm is
             log.warning("return infeasible (%s); the next view plans from here", res.reason)
             return
-        self.execute(_Plan("return", res))
+        self.execute(CellPlan("return", res))
 
     def sim_time(self) -> float:
         return self.io.now()

@@ -16,10 +16,8 @@ import mujoco
 import numpy as np
 
 from fruitpack.robot.transforms import mat_to_quat, quaternion_to_matrix
-from fruitpack.workcell import load_workcell
+from fruitpack.workcell import R_STATION, load_workcell
 
-# The hand at the station: approach straight down, fingers closing along world y.
-R_STATION = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
 CAMERA_PREFIX = "inspect_"
 
 

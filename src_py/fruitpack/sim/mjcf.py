@@ -82,6 +82,12 @@ def _workcell(root: ET.Element, worldbody: ET.Element, assets: dict[str, bytes],
             true_pose = T_crate @ pose
             _box(worldbody, name, true_pose[:3, 3], 2 * half, col, quat=attr(mat_to_quat(true_pose[:3, :3])))
 
+    if "reject_bin" in wc:  # where the loop's rejects go (loop.grading)
+        rcol = wc["reject_bin"]["colour"] + [1]
+        for name, pose, half in static_boxes():
+            if name.startswith("reject_bin/"):
+                _box(worldbody, name, pose[:3, 3], 2 * half, rcol)
+
     tr = tray() if cell is None else cell.true_tray()
     tcol = wc["tray"]["colour"] + [1]
     body = ET.SubElement(

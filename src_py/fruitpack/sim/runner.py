@@ -27,7 +27,7 @@ from fruitpack.sim.franka_safety import CollisionReflex, CollisionThresholds, Sa
 from fruitpack.sim.realism import check_realism
 from fruitpack.sim.runner_records import FAULTS, MOVING_JOINT_SPEED, FruitTruth, JointStateSample, RunnerStats
 from fruitpack.sim.world import SimWorld
-from fruitpack.workcell import crate, tray
+from fruitpack.workcell import crate, in_reject_bin, reject_bin_bounds, tray
 
 
 class SimRunner:
@@ -367,6 +367,7 @@ class SimRunner:
         T_inv = np.linalg.inv(t.pose())
         held = set(held_fruit(self.world))
         damage = self.damage.snapshot()
+        bin_ = reject_bin_bounds()
         out = []
         for i, f in enumerate(w.scene.fruits):
             p = pos[i]
@@ -382,6 +383,8 @@ class SimRunner:
                 col = int(np.clip(np.floor(local[0] / t.pitch + t.cols / 2), 0, t.cols - 1))
                 row = int(np.clip(np.floor(local[1] / t.pitch + t.rows / 2), 0, t.rows - 1))
                 cell = (row, col)
+            elif in_reject_bin(p, bin_):
+                loc = "reject"
             elif p[2] < 0.05:
                 loc = "floor" if p[2] < -0.01 else "table"
             else:

@@ -48,7 +48,7 @@ class FruitTruth:
     kind: str
     position: np.ndarray
     quat_wxyz: np.ndarray
-    location: str  # crate | tray | gripper | floor | other
+    location: str  # crate | tray | reject | gripper | table | floor | other
     cell: tuple | None = None
     damage: FruitDamage | None = None  # grip force and impacts since the scene was installed
 

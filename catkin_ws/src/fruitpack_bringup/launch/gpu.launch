@@ -1,7 +1,7 @@
 <launch>
   <!-- The gpu machine's half (SPEC "ROS graph"): segmentation (YOLOv8-seg through ONNX
-       Runtime), the grasp detector (grasp network or the geometric baseline), the tray grid
-       and next-best-view. It needs the rt machine's master, camera topics and TF. -->
+       Runtime), the grasp detector (grasp network or the geometric baseline), the tray grid,
+       next-best-view and grading. It needs the rt machine's master, camera topics and TF. -->
   <arg name="backend" default="onnx" doc="segmentation: onnx (models/fruit_seg.onnx) or ultralytics (model:=a .pt file)"/>
   <arg name="model" default=""/>
   <arg name="generator" default="" doc="grasps: network | geometric (empty: fruitpack.yaml)"/>
@@ -21,9 +21,10 @@
       <arg name="subscribe" value="false"/>
     </include>
     <!-- the gpu machine's nodes, for rt.launch's diagnostics aggregator -->
-    <rosparam param="diagnostics_aggregator/expected/gpu">[segmentation, grid_detector, next_best_view, grasp_detector]</rosparam>
+    <rosparam param="diagnostics_aggregator/expected/gpu">[segmentation, grid_detector, next_best_view, grasp_detector, grading_node]</rosparam>
     <include file="$(find fruitpack_perception)/launch/grid_detector.launch"/>
     <include file="$(find fruitpack_perception)/launch/next_best_view.launch"/>
+    <include file="$(find fruitpack_perception)/launch/grading.launch"/>
     <include file="$(find fruitpack_grasping)/launch/grasping.launch">
       <arg name="scorer" value="false"/>
       <arg name="detector" value="true"/>

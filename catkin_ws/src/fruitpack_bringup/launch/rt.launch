@@ -21,6 +21,7 @@
   <arg name="sim_start_swap_tray" default="false" doc="robot=sim: with sim_start_state, the next tray swapped in first"/>
   <arg name="max_consecutive_failures" default="" doc="> 0: the loop stops after this many failed attempts in a row (2: VGN's protocol; empty: fruitpack.yaml)"/>
   <arg name="max_nudges" default="" doc="nudges a cycle may make when no view gives a grasp (0: none; empty: fruitpack.yaml)"/>
+  <arg name="grading" default="" doc="true/false: each held fruit inspected and graded, rejects to the reject bin (empty: fruitpack.yaml's loop.grading)"/>
   <arg name="nbv" default="" doc="true/false: the loop asks next_best_view when a view gives nothing to pick (empty: fruitpack.yaml's loop.next_best_view)"/>
   <arg name="exit_when_done" default="false" doc="end the launch when the loop ends"/>
   <arg name="hand_eye_calibration" default="$(find fruitpack_description)/config/hand_eye_calibration.yaml"
@@ -100,6 +101,7 @@
       <param if="$(eval attempts_path != '')" name="attempts_path" value="$(arg attempts_path)"/>
       <param name="max_placed" value="$(arg max_placed)"/>
       <param if="$(eval nbv != '')" name="next_best_view" value="$(arg nbv)"/>
+      <param if="$(eval grading != '')" name="grading" value="$(arg grading)"/>
       <param if="$(eval max_consecutive_failures != '')" name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
       <param if="$(eval max_nudges != '')" name="max_nudges" value="$(arg max_nudges)"/>
       <param if="$(eval continuous != '')" name="continuous" value="$(arg continuous)"/>

@@ -18,6 +18,7 @@
   <arg name="shift_resume_swap" default="false" doc="with shift_resume: the next tray swapped in first (the shift was killed between a tray's end and the next one's start)"/>
   <arg name="shift_tray" default="" doc="a resumed shift: the tray the loop starts on"/>
   <arg name="nbv" default="" doc="true/false: next-best-view in the loop (empty: fruitpack.yaml)"/>
+  <arg name="grading" default="" doc="true/false: the inspection and grading in the loop (empty: fruitpack.yaml)"/>
   <arg name="max_consecutive_failures" default="" doc="> 0: stop after this many failed attempts in a row (empty: fruitpack.yaml)"/>
   <arg name="max_nudges" default="" doc="nudges a cycle may make when no view gives a grasp (0: none; empty: fruitpack.yaml)"/>
   <arg name="exit_when_done" default="false"/>
@@ -54,6 +55,7 @@
     <arg name="sim_start_state" value="$(arg shift_resume)"/>
     <arg name="sim_start_swap_tray" value="$(arg shift_resume_swap)"/>
     <arg name="nbv" value="$(arg nbv)"/>
+    <arg name="grading" value="$(arg grading)"/>
     <arg name="max_consecutive_failures" value="$(arg max_consecutive_failures)"/>
     <arg name="max_nudges" value="$(arg max_nudges)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>

@@ -35,6 +35,15 @@ tray:
     cells:
       - [0, 0, 1]
       - [3, 4, 2]
+reject_bin:
+  # Where the inspection's rejects (and fruit it could not grade) are let go (issue 33, loop.grading):
+  # an open box on the table beyond the tray, as a packing line's reject chute. Its floor and walls
+  # are workcell boxes (the planner keeps the arm out of them); a fruit inside counts as rejected.
+  center: [0.45, 0.565]          # x y of the inner floor's centre
+  inner_size: [0.26, 0.14, 0.08] # x y z inside
+  wall_thickness: 0.008
+  floor_thickness: 0.008
+  colour: [0.62, 0.16, 0.12]
 calibration_board:
   # ArUco grid board for hand-eye calibration, flat on the table between crate and tray. The
   # simulation adds it only when asked (calibrate-handeye --sim, sim.launch calibration_board:=true).

@@ -148,6 +148,12 @@ inline fruitpack::WorkcellGeometry loadWorkcell(const ros::NodeHandle& nh, const
   g.tray_pitch = requireDouble(nh, ns + "/tray/cell_pitch");
   g.tray_plate = requireDouble(nh, ns + "/tray/plate_thickness");
   g.tray_rim_height = requireDouble(nh, ns + "/tray/rim_height");
+  if (nh.hasParam(ns + "/reject_bin")) {  // absent: a cell without one (no grading)
+    g.reject_center = v2("reject_bin/center");
+    g.reject_inner_size = v3("reject_bin/inner_size");
+    g.reject_wall = requireDouble(nh, ns + "/reject_bin/wall_thickness");
+    g.reject_floor = requireDouble(nh, ns + "/reject_bin/floor_thickness");
+  }
   return g;
 }
 

@@ -24,10 +24,11 @@ from actionlib import SimpleGoalState
 from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2
 from std_msgs.msg import Bool, ColorRGBA, Empty, String
+from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fruitpack.loop import io
-from fruitpack.loop.cell import ViewPick
+from fruitpack.loop.cell import Inspection, ViewPick
 from fruitpack.loop.errors import DependencyDown, StepFailed
 from fruitpack.loop.health import Dependency, DependencyMonitor
 from fruitpack.loop.reflex import ReflexWatch
@@ -48,7 +49,16 @@ from fruitpack_msgs.msg import (
     MoveAction,
     MoveGoal,
 )
-from fruitpack_msgs.srv import DetectGrasps, FuseViews, NextBestView, PlanTrajectory, PlanTrajectoryRequest, Segment
+from fruitpack_msgs.srv import (
+    DetectGrasps,
+    FuseViews,
+    GradeFruit,
+    GradeFruitRequest,
+    NextBestView,
+    PlanTrajectory,
+    PlanTrajectoryRequest,
+    Segment,
+)
 from fruitpack_ros.probes import service_dependency, topic_dependency
 
 # Added to the time a motion's result arrives at: this node's clock may lag the sim's by a
@@ -100,6 +110,9 @@ class RosCellIO(io.CellIO):
         kinematics,
         fuse_views: bool = False,
         world_frame: str = "world",
+        grading: bool = False,
+        fruit: str = "",
+        station_cameras: tuple = (),
     ):
         self.timeout, self.sensor_timeout = call_timeout, sensor_timeout
         self.velocity_scaling, self.kinematics, self.world_frame = velocity_scaling, kinematics, world_frame
@@ -141,6 +154,24 @@ class RosCellIO(io.CellIO):
         services = ["fruitpack/plan_trajectory", "fruitpack/segment", "fruitpack/detect_grasps"]
         services += ["fruitpack/next_best_view"] if next_best_view else []
         services += ["fruitpack/fuse_views"] if fuse_views else []
+        services += ["fruitpack/grade_fruit", "inspection/trigger"] if grading else []
+        # the inspection cameras' frames, kept by stamp (one trigger stamps them alike)
+        self.fruit, self.station_cameras = fruit, tuple(station_cameras)
+        self.station = {name: (OrderedDict(), OrderedDict()) for name in self.station_cameras}
+        for name, (images, infos) in self.station.items():
+            sub(
+                f"inspection/{name}/color/image_raw",
+                Image,
+                lambda m, b=images: _keep(b, m, self.lock),
+                queue_size=2,
+                buff_size=2**24,
+            )
+            sub(
+                f"inspection/{name}/color/camera_info",
+                CameraInfo,
+                lambda m, b=infos: _keep(b, m, self.lock),
+                queue_size=2,
+            )
         for name in services:
             rospy.loginfo("picking_loop: waiting for %s", name)
             rospy.wait_for_service(name, timeout=120.0)
@@ -163,6 +194,8 @@ class RosCellIO(io.CellIO):
         self.plan_srv = rospy.ServiceProxy("fruitpack/plan_trajectory", PlanTrajectory)
         self.segment_srv = rospy.ServiceProxy("fruitpack/segment", Segment)
         self.grasp_srv = rospy.ServiceProxy("fruitpack/detect_grasps", DetectGrasps)
+        self.grade_srv = rospy.ServiceProxy("fruitpack/grade_fruit", GradeFruit)
+        self.trigger_srv = rospy.ServiceProxy("inspection/trigger", Trigger)
         self.execute_ac = actionlib.SimpleActionClient("fruitpack/execute_plan", ExecutePlanAction)
         self.recovery_ac = actionlib.SimpleActionClient("franka_control/error_recovery", ErrorRecoveryAction)
         self.move_ac = actionlib.SimpleActionClient("franka_gripper/move", MoveAction)
@@ -528,6 +561,47 @@ class RosCellIO(io.CellIO):
         gains = dict(zip(res.names, (float(g) for g in res.gains)))
         pick = ViewPick(res.view, res.list_view or None, res.policy, res.reason, gains)
         return pick, pose_matrix(res.pose.pose)
+
+    # ------------------------------------------------------------ the inspection
+    def trigger_station(self):
+        """[(camera, image, camera_info)] of one trigger, waited for by its stamp."""
+        res = self.call(self.trigger_srv)
+        if not res.success:
+            raise StepFailed(f"inspection/trigger: {res.message}")
+        try:  # the frames' stamp, "secs.nsecs" (fruitpack_sim's sim_node)
+            secs, nsecs = (int(v) for v in res.message.split("."))
+        except ValueError:
+            raise StepFailed(f"inspection/trigger answered no stamp: {res.message!r}") from None
+        stamp = rospy.Time(secs, nsecs).to_nsec()
+        deadline = time.time() + self.sensor_timeout
+        while time.time() < deadline and not rospy.is_shutdown():
+            with self.lock:
+                got = [(n, im.get(stamp), inf.get(stamp)) for n, (im, inf) in self.station.items()]
+            if all(image is not None and info is not None for _, image, info in got):
+                return got
+            time.sleep(0.01)
+        missing = [n for n, image, info in got if image is None or info is None]
+        raise DependencyDown(f"inspection cameras {missing}: no frame of the trigger within {self.sensor_timeout:g} s")
+
+    def grade_fruit(self, crate, crate_centre, T_grasp, station, T_hold, radius):
+        req = GradeFruitRequest(fruit=self.fruit, radius=float(radius))
+        if crate is not None:
+            req.crate_image, _, req.crate_info = crate.msg
+            fill_pose(req.crate_camera, crate.T_world_camera)
+            req.crate_centre = Point(*(float(v) for v in crate_centre))
+        fill_pose(req.grasp_pose, T_grasp)
+        fill_pose(req.hold_pose, T_hold)
+        req.station_cameras = [n for n, _, _ in station]
+        req.station_images = [image for _, image, _ in station]
+        req.station_infos = [info for _, _, info in station]
+        res = self.call(self.grade_srv, req)
+        if not res.success:
+            raise StepFailed(f"grade_fruit: {res.message}")
+        defects = tuple(
+            {"kind": k, "diameter": round(float(d), 4)} for k, d in zip(res.defect_kinds, res.defect_diameters)
+        )
+        side = (float(res.best_side.x), float(res.best_side.y), float(res.best_side.z))
+        return Inspection(res.grade, bool(res.reject), side, float(res.coverage), defects, 1e-3 * float(res.latency_ms))
 
     # ------------------------------------------------------------ what the operator sees
     def show_plan(self, plan):
