@@ -74,3 +74,44 @@ def test_a_two_tray_shift_is_checked_on_the_true_trays_and_balances(tmp_path):
 def test_a_shift_of_no_trays_is_refused(tmp_path):
     with pytest.raises(ValueError, match="at least one tray"):
         ShiftOperator(ShiftJournal(tmp_path / "s.jsonl"), *SCENE, trays=0)
+
+
+def test_a_graded_shift_counts_rejects_set_aside_and_sound_fruit_best_side_up(tmp_path):
+    from fruitpack.experiments.accounting import grading_figures
+
+    journal = ShiftJournal(tmp_path / "shift.jsonl")
+    op = ShiftOperator(journal, *SCENE, trays=1)
+    op.start(range(15))
+    t0 = true_tray(*SCENE, 0)
+    cells = t0.fruit_cells()
+
+    def graded(f, grade, defective=False, up=True):
+        return dict(f, grade=grade, defective=defective, best_side_up=up)
+
+    # On the tray: 3 sound without a defect, 2 sound with one (one best side up, one not), and a
+    # reject the inspection missed. In the bin: 2 true rejects and 1 sound fruit set aside.
+    tray = [graded(fruit_at(t0, i, cells[i]), "extra_fancy") for i in range(3)]
+    tray += [
+        graded(fruit_at(t0, 3, cells[3]), "fancy", True, True),
+        graded(fruit_at(t0, 4, cells[4]), "utility", True, False),
+    ]
+    tray += [graded(fruit_at(t0, 5, cells[5]), "reject", True, False)]
+    bin_ = [{"id": i, "location": "reject", "position": [0.45, 0.56, 0.05]} for i in (6, 7, 8)]
+    bin_ = [graded(bin_[0], "reject", True), graded(bin_[1], "reject", True), graded(bin_[2], "extra_fancy")]
+    crate = [graded({"id": i, "location": "crate", "position": [0.5, -0.2, 0.05]}, "extra_fancy") for i in range(9, 15)]
+    attempts = [attempt(t0, cells[i], 0) for i in range(6)]
+    assert op.on_state("wait_tray", tray + bin_ + crate, attempts) == STOP
+    op.finish(bin_ + crate)
+
+    state, ledger = journal.state(), journal.ledger()
+    assert ledger.counts() == {"fruit_in": 15, "tray": 6, "reject": 3, "crate": 6, "elsewhere": 0}
+    marks = {int(k): v for e in state.events for k, v in e.get("graded", {}).items()}
+    g = grading_figures(ledger.place, marks, "reject")
+    assert (g["sorted"], g["true_rejects"], g["rejects_in_tray"]) == (9, 3, 1)
+    assert g["defect_recall"] == pytest.approx(2 / 3) and g["defect_precision"] == pytest.approx(2 / 3)
+    assert g["best_side_up_share"] == pytest.approx(4 / 5)  # of the 5 sound on the tray
+    assert g["best_side_up_share_with_defect"] == pytest.approx(1 / 2) and g["sound_with_defect_on_trays"] == 2
+    lo, hi = g["best_side_up_share_ci95"]
+    assert lo < 0.8 < hi
+    # the crate's fruit were never sorted: they count in none of these
+    assert grading_figures({9: "crate"}, {9: ["reject", True, False]}, "reject")["defect_recall"] is None

@@ -190,6 +190,7 @@ def _shift(args: argparse.Namespace) -> int:
             on_attempt=line,
             resume=args.resume,
             on_resume=lambda kept: bar.update(sum(bool(a["placed"]) for a in kept)),
+            grading=args.grading,
         )
     except (RuntimeError, ValueError) as err:
         print(f"fruitpack shift: {err}", file=sys.stderr)
@@ -295,6 +296,11 @@ def register(sub) -> None:
         "--resume",
         action="store_true",
         help="go on with the killed shift in --out (the same options): its tray restarted from the tray's start",
+    )
+    p.add_argument(
+        "--grading",
+        action="store_true",
+        help="each held fruit inspected and graded, rejects set aside in the reject bin (loop.grading)",
     )
     p.add_argument("--json", action="store_true")
     add_realism(p, default="field")

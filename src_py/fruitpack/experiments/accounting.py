@@ -132,9 +132,39 @@ class ShiftLedger:
         return len(self.place) == c["fruit_in"] and sum(c[p] for p in PLACES) == c["fruit_in"]
 
 
+def grading_figures(places: Mapping[int, str], graded: Mapping[int, Sequence], reject: str) -> dict:
+    """SPEC's defect keys of a shift from the sim's truth, over the fruit the loop sorted (those
+    that ended on a tray or in the reject area): `defect_recall` = true rejects set aside / true
+    rejects sorted, `defect_precision` = true rejects set aside / fruit set aside, `rejects_in_tray`,
+    and `best_side_up_share` over the sound fruit on the trays, also over those of them with a
+    defect (a defect-free fruit is best side up whichever way it lies). graded: fruit id ->
+    (grade, defective, best_side_up); fruit without it (kinds not graded) are left out."""
+    sorted_ = [f for f, p in places.items() if p in ("tray", "reject") and f in graded]
+    true_rejects = [f for f in sorted_ if graded[f][0] == reject]
+    set_aside = [f for f in sorted_ if places[f] == "reject"]
+    hit = sum(places[f] == "reject" for f in true_rejects)
+    sound = [f for f in sorted_ if places[f] == "tray" and graded[f][0] != reject]
+    marked = [f for f in sound if graded[f][1]]
+    up, up_marked = sum(bool(graded[f][2]) for f in sound), sum(bool(graded[f][2]) for f in marked)
+
+    def rate(k, n):
+        return (k / n if n else None), (wilson_interval(k, n) if n else None)
+
+    out = {"sorted": len(sorted_), "true_rejects": len(true_rejects), "rejects_in_tray": len(true_rejects) - hit}
+    for key, (k, n) in {
+        "defect_recall": (hit, len(true_rejects)),
+        "defect_precision": (hit, len(set_aside)),
+        "best_side_up_share": (up, len(sound)),
+        "best_side_up_share_with_defect": (up_marked, len(marked)),
+    }.items():
+        out[key], out[f"{key}_ci95"] = rate(k, n)
+    out["sound_with_defect_on_trays"] = len(marked)
+    return out
+
+
 def shift_summary(ledger: ShiftLedger, trays: Sequence[TrayCheck], trays_completed: int, sim_time_s: float) -> dict:
-    """SPEC's `fruitpack shift` keys. Grading (issue 33) fills the defect keys; until then they
-    are null and `rejected` counts the reject area's fruit (0 without one)."""
+    """SPEC's `fruitpack shift` keys. The defect keys are null here: grading_figures fills them
+    where the sim's grading truth is known; `rejected` counts the reject area's fruit."""
     c = ledger.counts()
     on_tray = sum(t.on_tray for t in trays)
     out = sum(len(t.out_of_cell) for t in trays)

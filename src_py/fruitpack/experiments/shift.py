@@ -9,7 +9,7 @@ import shutil
 from collections.abc import Callable
 from pathlib import Path
 
-from fruitpack.experiments.accounting import TrayCheck, shift_summary
+from fruitpack.experiments.accounting import TrayCheck, grading_figures, shift_summary
 from fruitpack.experiments.episode import read_jsonl, run_episode
 from fruitpack.experiments.shift_journal import ShiftJournal, cut_attempts
 from fruitpack.stats import wilson_interval
@@ -31,14 +31,18 @@ def run_shift(
     on_attempt: Callable[[dict], None] | None = None,
     resume: bool = False,
     on_resume: Callable[[list[dict]], None] | None = None,
+    grading: bool = False,
 ) -> dict:
     """Run the shift and summarise it. A fresh shift needs an `out` without one; `resume` goes on
     with the shift in `out` from its journal (the tray it was on restarted from that tray's
     start, the attempts made since cut), or only summarises a shift that had finished;
-    `on_resume` gets the attempts kept (a progress bar starts from them)."""
+    `on_resume` gets the attempts kept (a progress bar starts from them); `grading`: each held
+    fruit inspected and graded, rejects to the reject bin (loop.grading)."""
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     spec = dict(fruit=fruit, count=count, seed=seed, trays=trays, per_tray=per_tray, realism=realism)
+    if grading:  # (only then: a spec from before grading has no such key, and resumes as it was)
+        spec["grading"] = True
     journal = ShiftJournal(out / JOURNAL)
     if resume:
         _check_same(out / SPEC, spec)
@@ -66,12 +70,13 @@ def run_shift(
                 f"shift_trays:={trays}",
                 f"shift_journal:={journal.path}",
                 f"shift_states:={out / STATES}",
+                f"grading:={str(grading).lower()}",
                 *extra,
             ],
             realism=realism,
             max_placed=per_tray,
         )
-    summary = summarise_shift(out, trays)
+    summary = summarise_shift(out, trays, fruit)
     attempts = read_jsonl(out / "attempts.jsonl")
     placed = sum(bool(a["placed"]) for a in attempts)
     summary.update(loop_events(attempts))
@@ -81,6 +86,7 @@ def run_shift(
         seed=seed,
         realism=realism,
         fruit_per_tray=per_tray,
+        grading=grading,
         wall_s=None if episode is None else episode["wall_s"],  # this run's (a resumed shift's last)
         attempts=len(attempts),
         # the loop's own count over every attempt of the shift (the journal's checks hold the truth)
@@ -123,9 +129,10 @@ def _restart_args(journal: ShiftJournal, out: Path, trays: int) -> list[str] | N
     ]
 
 
-def summarise_shift(out: Path, trays: int) -> dict:
-    """The journal's figures: trays completed, the accounting, placements, and the shift's
-    robot time from its first event to its last."""
+def summarise_shift(out: Path, trays: int, fruit: str = "apple") -> dict:
+    """The journal's figures: trays completed, the accounting, placements, the shift's robot
+    time from its first event to its last, and once it is done the sorting's (grading_figures,
+    for a graded kind)."""
     journal = ShiftJournal(out / JOURNAL)
     state = journal.state()
     checks = [TrayCheck.from_json(d["check"]) for d in state.trays_done]
@@ -133,6 +140,11 @@ def summarise_shift(out: Path, trays: int) -> dict:
     times = [e["t"] for e in state.events if "t" in e]
     sim_s = (max(times) - min(times)) if len(times) > 1 else 0.0
     s = shift_summary(ledger, checks, trays_completed=len(state.trays_done), sim_time_s=sim_s)
+    graded = {int(k): v for e in state.events for k, v in e.get("graded", {}).items()}
+    if graded and state.finished:  # every fruit's place is known once the shift is done
+        from fruitpack.grading import load_standard
+
+        s.update(grading_figures(ledger.place, graded, load_standard(fruit).reject))
     s.update(
         trays_asked=trays,
         finished=state.finished,

@@ -26,8 +26,9 @@ from fruitpack.sim.driver import ArmDriver, GripperModel
 from fruitpack.sim.franka_safety import CollisionReflex, CollisionThresholds, SafetyState, torque_limited_command
 from fruitpack.sim.realism import check_realism
 from fruitpack.sim.runner_records import FAULTS, MOVING_JOINT_SPEED, FruitTruth, JointStateSample, RunnerStats
+from fruitpack.sim.truth import fruit_truth
 from fruitpack.sim.world import SimWorld
-from fruitpack.workcell import crate, in_reject_bin, reject_bin_bounds, tray
+from fruitpack.workcell import tray
 
 
 class SimRunner:
@@ -359,38 +360,7 @@ class SimRunner:
             self.stats.last_arm_contact = touched
 
     def ground_truth(self) -> list[FruitTruth]:
-        w = self.world
-        pos, quat = w.fruit_positions(), w.fruit_quats()
-        lo, hi = crate().inner_bounds()
-        in_crate = w.in_crate_frame(pos)
-        t = tray() if w.cell is None else w.cell.true_tray()
-        T_inv = np.linalg.inv(t.pose())
-        held = set(held_fruit(self.world))
-        damage = self.damage.snapshot()
-        bin_ = reject_bin_bounds()
-        out = []
-        for i, f in enumerate(w.scene.fruits):
-            p = pos[i]
-            cell = None
-            local = T_inv[:3, :3] @ p + T_inv[:3, 3]
-            half = t.size_xy / 2
-            if i in held:
-                loc = "gripper"
-            elif np.all(in_crate[i, :2] >= lo[:2]) and np.all(in_crate[i, :2] <= hi[:2]) and p[2] < hi[2] + 0.05:
-                loc = "crate"
-            elif abs(local[0]) < half[0] and abs(local[1]) < half[1] and local[2] < 0.1:
-                loc = "tray"
-                col = int(np.clip(np.floor(local[0] / t.pitch + t.cols / 2), 0, t.cols - 1))
-                row = int(np.clip(np.floor(local[1] / t.pitch + t.rows / 2), 0, t.rows - 1))
-                cell = (row, col)
-            elif in_reject_bin(p, bin_):
-                loc = "reject"
-            elif p[2] < 0.05:
-                loc = "floor" if p[2] < -0.01 else "table"
-            else:
-                loc = "other"
-            out.append(FruitTruth(f.id, f.kind, p.copy(), quat[i].copy(), loc, cell, damage[i]))
-        return out
+        return fruit_truth(self.world, held_fruit(self.world), self.damage.snapshot())
 
     def close(self):
         self.world.close()

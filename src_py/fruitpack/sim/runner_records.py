@@ -51,6 +51,11 @@ class FruitTruth:
     location: str  # crate | tray | reject | gripper | table | floor | other
     cell: tuple | None = None
     damage: FruitDamage | None = None  # grip force and impacts since the scene was installed
+    # A graded kind's (sim.defects.graded_truth): its grade, whether it carries a defect, and
+    # whether it lies best side up now; "" and False for a kind without a standard.
+    grade: str = ""
+    defective: bool = False
+    best_side_up: bool = False
 
 
 @dataclass
