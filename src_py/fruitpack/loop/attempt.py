@@ -140,4 +140,5 @@ class AttemptSteps:
             nbv=cycle.take_nbv(),
             inspection=None if inspection is None else inspection.record(),
             rejected=rejected,
+            release_tilt_deg=round(float(getattr(c, "release_tilt_deg", 0.0)), 2) if placed else 0.0,
         )

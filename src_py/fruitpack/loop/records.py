@@ -54,6 +54,7 @@ class Attempt:
     # and whether the fruit was let go in the reject area (a reject, or one it could not grade).
     inspection: dict | None = None
     rejected: bool = False
+    release_tilt_deg: float = 0.0  # the release's turn about the fingers' axis that put the best side up
 
 
 @dataclass

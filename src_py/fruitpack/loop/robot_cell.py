@@ -21,7 +21,15 @@ from fruitpack.loop.cell_plan import CellPlan
 from fruitpack.loop.cell_sensing import CellSensing
 from fruitpack.loop.errors import DependencyDown, ReflexStop, SlipInCarry, StepFailed
 from fruitpack.loop.nudge import first_feasible_nudge, nudges_in_view
-from fruitpack.loop.settings import RELEASE_YAW_ALTERNATIVES_DEG, LoopSettings, is_held, pose_offset, release_poses
+from fruitpack.loop.settings import (
+    RELEASE_YAW_ALTERNATIVES_DEG,
+    LoopSettings,
+    best_side_tilt,
+    is_held,
+    pose_offset,
+    release_poses,
+    tilted_about_fingers,
+)
 from fruitpack.motion import back_off_plan
 
 log = logging.getLogger("fruitpack.loop")
@@ -59,6 +67,7 @@ class RobotCell(CellSensing, CellGrading, PickingCell):
         self.release_world = None
         self.opening = settings.release_opening
         self.approach_error_mm = 0.0
+        self.release_tilt_deg = 0.0  # the last dispose's turn about the fingers' axis (best side up)
         self.contact_stops: list[str] = []  # guarded motions ended by contact since take_contact_stops
         self.planner_calls = self.planner_feasible = 0
         self.nbv_poses: dict[str, np.ndarray] = {}  # views next_best_view chose -> camera pose in world
@@ -291,15 +300,27 @@ class RobotCell(CellSensing, CellGrading, PickingCell):
         height = self.s.release_height(width if width is not None else float("nan"))
         T_cell = self.all_cells[cell]
         start = self.grasp_world if self.carry_start is None else self.carry_start
-        for k, release in enumerate(release_poses(T_cell[:3, 3], start, height, T_cell[:3, 0])):
+        releases = release_poses(T_cell[:3, 3], start, height, T_cell[:3, 0])
+        phi = 0.0 if up is None else best_side_tilt(up, np.radians(self.s.best_side_max_tilt_deg))
+        if phi:  # the best side turned up first; the straight releases if no tilted one plans
+            releases = [tilted_about_fingers(T, phi) for T in releases] + releases
+        self.release_tilt_deg = 0.0
+        for k, release in enumerate(releases):
             res = self.plan(io.DISPOSE, [start, release], opening=self.carry_opening())
             if res.feasible:
-                if k:
+                turns = len(RELEASE_YAW_ALTERNATIVES_DEG) + 1
+                tilt = phi if phi and k < turns else 0.0
+                self.release_tilt_deg = float(np.degrees(tilt))
+                if k % turns:
                     log.info(
                         "dispose into cell %d with the hand turned %+.0f deg (%s at the grasp's yaw)",
                         cell,
-                        RELEASE_YAW_ALTERNATIVES_DEG[k - 1],
+                        RELEASE_YAW_ALTERNATIVES_DEG[k % turns - 1],
                         first_reason,
+                    )
+                if phi and not tilt:
+                    log.info(
+                        "dispose into cell %d straight down: no release tilted %+.0f deg plans", cell, np.degrees(phi)
                     )
                 self.release_world = release  # where the return starts (the grasp, while no dispose is planned)
                 return CellPlan("dispose", res)

@@ -47,6 +47,7 @@ class LoopSettings:
     velocity_scaling: float = 1.0  # (0, 1]: the operator's stretch of every trajectory in time
     wait_poll_s: float = 2.0  # s (robot clock) between the looks of a wait for a new tray or a refill
     slip: SlipRule | None = None  # a dispose watched for the held fruit slipping (None: not watched)
+    best_side_max_tilt_deg: float = 0.0  # grading: the hand turned at most this about the fingers' axis at release
     # of the workcell and the gripper, for the release height
     rim_height: float = 0.0  # m, the tray's rims over its plate
     fingertip_below_tcp: float = 0.0  # m
@@ -140,6 +141,7 @@ class LoopSettings:
             max_approach_error=float(cfg["max_approach_error"]),
             release_gap=float(cfg["release_gap"]),
             release_fingertip_clearance=float(cfg["release_fingertip_clearance"]),
+            best_side_max_tilt_deg=float(cfg["best_side_max_tilt_deg"]),
             release_opening=float(cfg["release_opening"]),
             open_speed=float(cfg["open_speed"]),
             sensor_timeout=float(cfg["sensor_timeout"]),
@@ -223,6 +225,26 @@ def release_pose(
     T[:3, :3] = np.column_stack([np.cross(y, z), y, z])
     T[:3, 3] = np.asarray(cell_centre_world, float)[:3] + [0.0, 0.0, height]
     return T
+
+
+def best_side_tilt(up_hand, max_tilt: float) -> float:
+    """The turn (rad, about the hand's y: the axis through both fingertips, so the fingers stay
+    where they are over the cell) of a straight-down release that brings the held fruit's side
+    `up_hand` (hand frame) nearest the sky, at most max_tilt either way. Straight down, the sky
+    is the hand's -z; turned by phi about y it is Ry(phi)^T (0, 0, -1) = (sin phi, 0, -cos phi)
+    in the hand's frame, nearest up_hand at phi = atan2(x, -z)."""
+    b = np.asarray(up_hand, float)
+    if not np.all(np.isfinite(b)) or np.hypot(b[0], b[2]) < 1e-9 or max_tilt <= 0.0:
+        return 0.0
+    return float(np.clip(np.arctan2(b[0], -b[2]), -max_tilt, max_tilt))
+
+
+def tilted_about_fingers(T: np.ndarray, phi: float) -> np.ndarray:
+    """A TCP pose turned by phi about its own y axis (its position kept)."""
+    c, s = np.cos(phi), np.sin(phi)
+    out = np.asarray(T, float).copy()
+    out[:3, :3] = out[:3, :3] @ np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return out
 
 
 RELEASE_YAW_ALTERNATIVES_DEG = (180.0, 90.0, -90.0)

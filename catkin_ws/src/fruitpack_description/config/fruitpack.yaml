@@ -155,6 +155,9 @@ loop:
   release_gap: 0.005           # m: the held fruit's lowest point above the cell's plate where the
                                # gripper opens (placed, not dropped: fruitpack.sim.damage counts blows)
   release_fingertip_clearance: 0.005  # m: but the fingertips at least this far above the rims
+  best_side_max_tilt_deg: 45.0  # grading: a sound fruit's best side turned up at release by turning the hand
+                               # at most this about the fingertips' axis (the fingers stay over the cell);
+                               # a side the fingers cover, or one further round, stays where it is
   release_opening: 0.08        # m
   open_speed: 0.1              # m/s
   view_position_tolerance: 0.005  # m: a camera this close to a view (and within the angle) is there: no
