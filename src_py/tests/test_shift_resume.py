@@ -78,6 +78,36 @@ def test_a_finished_shift_resumed_is_summarised_again_with_its_report(tmp_path):
     assert "| 0 | 2 | 0 | 0 | 6.0 mm |" in (tmp_path / "report.md").read_text()
 
 
+def test_a_graded_shift_reports_its_sorting_with_denominators(tmp_path):
+    from test_shift_operator import SCENE, attempt, fruit_at
+
+    from fruitpack.experiments.shift_operator import ShiftOperator, true_tray
+
+    fruit, count, seed, realism = SCENE
+    spec = dict(fruit=fruit, count=count, seed=seed, trays=1, per_tray=2, realism=realism, grading=True)
+    (tmp_path / SPEC).write_text(json.dumps(spec))
+    op = ShiftOperator(ShiftJournal(tmp_path / "shift.jsonl"), *SCENE, trays=1, clock=lambda: 0.0)
+    op.start(range(count), "s0.json")
+    t = true_tray(*SCENE, 0)
+    cells = t.fruit_cells()
+    marks = dict(grade="fancy", defective=True, best_side_up=True)
+    truth = [dict(fruit_at(t, 0, cells[0]), **marks), dict(fruit_at(t, 1, cells[1]), **marks)]
+    truth[1]["best_side_up"] = False
+    truth += [
+        dict(id=2, location="reject", position=[0.45, 0.56, 0.05], grade="reject", defective=True, best_side_up=False)
+    ]
+    truth += [{"id": i, "location": "crate", "position": [0.5, 0.0, 0.05]} for i in range(3, count)]
+    lines = [attempt(t, cells[0], 0), attempt(t, cells[1], 0)]
+    (tmp_path / "attempts.jsonl").write_text("".join(json.dumps(a) + "\n" for a in lines))
+    op.on_state("wait_tray", truth, lines, "s1.json")
+    op.finish(truth[2:])
+    s = run_shift(fruit, count, seed, 1, tmp_path, realism=realism, per_tray=2, resume=True, grading=True)
+    assert (s["rejected"], s["defect_recall"], s["defect_precision"], s["rejects_in_tray"]) == (1, 1.0, 1.0, 0)
+    assert s["best_side_up_share"] == pytest.approx(0.5) and s["grading"] is True
+    report = (tmp_path / "report.md").read_text()
+    assert "rejects in a tray cell: 0" in report and "50.0% [" in report and "of the 2 with a defect" in report
+
+
 def test_the_loops_own_catches_are_counted_from_its_attempts():
     from fruitpack.experiments.shift import loop_events
 

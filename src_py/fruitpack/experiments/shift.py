@@ -208,6 +208,7 @@ def write_report(out: Path, s: dict) -> Path:
         f"{_num(s['placed_per_hour'])} over {s['sim_time_s']:.0f} s.",
         f"Caught by the loop: {s.get('slips_caught', 0)} slips in the carry ({s.get('slips_put_back', 0)} carried "
         f"back to the crate), {s.get('cells_filled_again', 0)} cells filled again after a tray check.",
+        *_grading_lines(s),
         "",
         "| tray | in cells | out of cell | filled cells left empty | placement error (median) |",
         "|---|---|---|---|---|",
@@ -222,6 +223,21 @@ def write_report(out: Path, s: dict) -> Path:
     path = out / "report.md"
     path.write_text("\n".join(lines))
     return path
+
+
+def _grading_lines(s: dict) -> list[str]:
+    """The sorting's figures (a shift with grading, once done), each rate with its denominator."""
+    if s.get("defect_recall_ci95") is None and s.get("best_side_up_share_ci95") is None:
+        return []
+    return [
+        f"Sorted (by the sim's truth): {s['sorted']} fruit, {s['true_rejects']} of them rejects; set aside "
+        f"{_pct(s['defect_recall'], s['defect_recall_ci95'])} of the rejects (defect_recall), of those set aside "
+        f"{_pct(s['defect_precision'], s['defect_precision_ci95'])} rejects (defect_precision); rejects in a tray "
+        f"cell: {s['rejects_in_tray']}.",
+        f"Best side up: {_pct(s['best_side_up_share'], s['best_side_up_share_ci95'])} of the sound fruit on trays; "
+        f"{_pct(s['best_side_up_share_with_defect'], s['best_side_up_share_with_defect_ci95'])} of the "
+        f"{s['sound_with_defect_on_trays']} with a defect.",
+    ]
 
 
 def _pct(x, ci) -> str:
