@@ -39,7 +39,7 @@ reject_bin:
   # Where the inspection's rejects (and fruit it could not grade) are let go (issue 33, loop.grading):
   # an open box on the table beyond the tray, as a packing line's reject chute. Its floor and walls
   # are workcell boxes (the planner keeps the arm out of them); a fruit inside counts as rejected.
-  center: [0.45, 0.565]          # x y of the inner floor's centre
+  center: [0.45, 0.60]           # x y of the inner floor's centre: clear of a hand turned over the far row
   inner_size: [0.26, 0.14, 0.08] # x y z inside
   wall_thickness: 0.008
   floor_thickness: 0.008
