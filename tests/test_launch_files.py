@@ -22,7 +22,7 @@ RT = {
     "/diagnostics_aggregator",
     "/workcell_markers",
 }
-GPU = {"/segmentation", "/grid_detector", "/grasp_detector", "/next_best_view"}
+GPU = {"/segmentation", "/grid_detector", "/grasp_detector", "/next_best_view", "/grading"}
 
 
 def _load(name, *args):

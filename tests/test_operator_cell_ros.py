@@ -47,6 +47,7 @@ NODES = {
     "grid_detector",
     "next_best_view",
     "grasp_detector",
+    "grading",
     "workcell_markers",
 }
 

@@ -25,6 +25,7 @@ RT_NODES = [
 ]
 GPU_NODES = [
     "fruitpack_grasping/scripts/grasp_detector",
+    "fruitpack_perception/scripts/grading_node",
     "fruitpack_perception/scripts/grid_detector",
     "fruitpack_perception/scripts/next_best_view",
     "fruitpack_perception/scripts/segmentation_node",

@@ -21,7 +21,7 @@
       <arg name="subscribe" value="false"/>
     </include>
     <!-- the gpu machine's nodes, for rt.launch's diagnostics aggregator -->
-    <rosparam param="diagnostics_aggregator/expected/gpu">[segmentation, grid_detector, next_best_view, grasp_detector, grading_node]</rosparam>
+    <rosparam param="diagnostics_aggregator/expected/gpu">[segmentation, grid_detector, next_best_view, grasp_detector, grading]</rosparam>
     <include file="$(find fruitpack_perception)/launch/grid_detector.launch"/>
     <include file="$(find fruitpack_perception)/launch/next_best_view.launch"/>
     <include file="$(find fruitpack_perception)/launch/grading.launch"/>
