@@ -35,6 +35,20 @@ class CellGrading:
     def inspect(self, grasp: Grasp) -> Inspection:
         if self.g.hold_point is None:
             raise NotImplementedError
+        if self.carry_start is None:  # (a step run again after an outage finds the fruit there)
+            self._carry_to_station()
+        T_hold = self.carry_start
+        station = self.io.trigger_station()
+        width = self.io.finger_width()
+        radius = 0.5 * (width if width is not None else self.opening)
+        crate_obs, centre = None, None
+        if self.grasp_view is not None:
+            obs, seg, target = self.grasp_view
+            centre = centre_from_cloud(obs.points, obs.K, seg.instances, target, radius, obs.T_world_camera)
+            crate_obs = obs if centre is not None else None
+        return self.io.grade_fruit(crate_obs, centre, self.grasp_world, station, T_hold, radius)
+
+    def _carry_to_station(self) -> None:
         first_reason = None
         for T_hold in self._station_poses():
             res = self.plan(io.DISPOSE, [self.grasp_world, T_hold], opening=self.carry_opening())
@@ -52,15 +66,6 @@ class CellGrading:
         except LookupError:
             pass
         self.carry_start = T_hold
-        station = self.io.trigger_station()
-        width = self.io.finger_width()
-        radius = 0.5 * (width if width is not None else self.opening)
-        crate_obs, centre = None, None
-        if self.grasp_view is not None:
-            obs, seg, target = self.grasp_view
-            centre = centre_from_cloud(obs.points, obs.K, seg.instances, target, radius, obs.T_world_camera)
-            crate_obs = obs if centre is not None else None
-        return self.io.grade_fruit(crate_obs, centre, self.grasp_world, station, T_hold, radius)
 
     def plan_reject(self):
         if self.g.reject_bin is None:
