@@ -72,6 +72,14 @@ def summarise_episode(
         with_damage(m, damage_counts(final))
         cells = [tuple(f["cell"]) for f in in_cells]
         m["cells_shared"] = len(cells) - len(set(cells))
+        m["in_reject_bin"] = sum(f["location"] == "reject" for f in final)
+        graded = {f["id"]: [f["grade"], f["defective"], f["best_side_up"]] for f in final if f.get("grade")}
+        if graded:  # a graded kind: how the loop sorted it, by the sim's truth (SPEC's shift keys)
+            from fruitpack.experiments.accounting import grading_figures
+            from fruitpack.grading import load_standard
+
+            places = {f["id"]: f["location"] for f in final}
+            m["sorting"] = grading_figures(places, graded, load_standard(fruit).reject)
     return m
 
 
