@@ -28,7 +28,8 @@ class GradingCell(ScriptedCell):
         if f in self.not_gradable:
             raise StepFailed("no station frame within 5 s")
         grade = self.grades.get(f, "extra_fancy")
-        return Inspection(grade, grade == "reject", (0.0, float(f) / 10, -1.0), 0.9, wall_s=0.03)
+        found = () if grade == "extra_fancy" else ({"kind": "bruise", "diameter": 0.02},)
+        return Inspection(grade, grade == "reject", (0.0, float(f) / 10, -1.0), 0.9, found, wall_s=0.03)
 
     def plan_dispose(self, cell, up=None):
         self.ups.append(up)
@@ -79,8 +80,8 @@ def test_rejects_go_to_the_reject_area_and_sound_fruit_into_cells_best_side_up(t
     ]
     assert result.placed == 3 and lines[1]["reason"] == "rejected: graded reject"
     assert lines[5]["inspection"]["grade"] == "fancy" and lines[1]["inspection"]["reject"] is True
-    # each sound fruit's best side is what its dispose was asked to turn up
-    assert cell.ups == [(0.0, 0.0, -1.0), (0.0, 0.4, -1.0), (0.0, 0.5, -1.0)]
+    # a sound fruit with a defect found has its best side asked up; one without has none to turn
+    assert cell.ups == [None, None, (0.0, 0.5, -1.0)]
     m = summarise(lines, 6)
     assert m["rejected"] == 3 and sum(m["failures"].values()) == 0
     assert m["placed"] + m["rejected"] == m["attempts"] == 6

@@ -23,7 +23,8 @@ class AttemptSteps:
         the fruit through a crate wall towards one cell may clear it towards the next); a graded
         fruit's best side is turned up there."""
         first = None
-        extra = () if inspection is None else (inspection.best_side,)
+        # (a fruit without a defect found has every side as good: no side to turn up)
+        extra = () if inspection is None or not inspection.defects else (inspection.best_side,)
         for cell in free[:DISPOSE_CELLS_TRIED]:
             try:
                 return self._step(State.PLAN_DISPOSE, self.cell.plan_dispose, cell, *extra), cell
