@@ -132,6 +132,12 @@ class ShiftLedger:
         return len(self.place) == c["fruit_in"] and sum(c[p] for p in PLACES) == c["fruit_in"]
 
 
+def grading_marks(truth: Sequence[dict]) -> dict[int, list]:
+    """The sim's grading truth of these fruit (truth dicts; graded kinds only): id -> [grade,
+    defective, best_side_up], grading_figures' `graded`."""
+    return {int(f["id"]): [f["grade"], bool(f["defective"]), bool(f["best_side_up"])] for f in truth if f.get("grade")}
+
+
 def grading_figures(places: Mapping[int, str], graded: Mapping[int, Sequence], reject: str) -> dict:
     """SPEC's defect keys of a shift from the sim's truth, over the fruit the loop sorted (those
     that ended on a tray or in the reject area): `defect_recall` = true rejects set aside / true

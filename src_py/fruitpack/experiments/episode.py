@@ -73,9 +73,10 @@ def summarise_episode(
         cells = [tuple(f["cell"]) for f in in_cells]
         m["cells_shared"] = len(cells) - len(set(cells))
         m["in_reject_bin"] = sum(f["location"] == "reject" for f in final)
-        graded = {f["id"]: [f["grade"], f["defective"], f["best_side_up"]] for f in final if f.get("grade")}
+        from fruitpack.experiments.accounting import grading_figures, grading_marks
+
+        graded = grading_marks(final)
         if graded:  # a graded kind: how the loop sorted it, by the sim's truth (SPEC's shift keys)
-            from fruitpack.experiments.accounting import grading_figures
             from fruitpack.grading import load_standard
 
             places = {f["id"]: f["location"] for f in final}

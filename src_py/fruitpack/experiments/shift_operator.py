@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from fruitpack.experiments.accounting import TrayCheck, check_tray
+from fruitpack.experiments.accounting import TrayCheck, check_tray, grading_marks
 from fruitpack.experiments.shift_journal import ShiftJournal
 from fruitpack.sim.continuation import swap_offset
 from fruitpack.sim.realism import cell_for
@@ -89,7 +89,7 @@ class ShiftOperator:
     def finish(self, truth: Sequence[dict]) -> None:
         """The shift's end: where everything still in the scene lies."""
         left = [f for f in truth if f["id"] not in self._gone]
-        self._write("shift_done", locations={str(f["id"]): f["location"] for f in left}, graded=_graded(left))
+        self._write("shift_done", locations={str(f["id"]): f["location"] for f in left}, graded=grading_marks(left))
 
     def _write(self, event: str, **fields) -> None:
         if self.clock is not None:
@@ -111,7 +111,7 @@ class ShiftOperator:
             placed=sorted(on_tray),
             elsewhere=elsewhere,
             check=check.to_json(),
-            graded=_graded([f for f in truth if f["id"] in on_tray]),
+            graded=grading_marks([f for f in truth if f["id"] in on_tray]),
             snapshot=snapshot,
             attempts=len(attempts),
         )
@@ -119,12 +119,6 @@ class ShiftOperator:
         self.checks.append(check)
         self.tray += 1
         return STOP if self.tray >= self.trays else SWAP
-
-
-def _graded(truth: Sequence[dict]) -> dict:
-    """The sim's grading truth of these fruit (graded kinds only): id -> [grade, defective,
-    best_side_up]."""
-    return {str(f["id"]): [f["grade"], bool(f["defective"]), bool(f["best_side_up"])] for f in truth if f.get("grade")}
 
 
 def _cell_rc(t: Tray, cell: int) -> tuple[int, int]:

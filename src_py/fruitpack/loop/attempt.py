@@ -1,7 +1,7 @@
 """One attempt of the picking loop, from an executable grasp plan to the return: execute,
 close, check, (grading: inspect; a reject to the reject area), plan the dispose into a free cell
-(the first of a few that plans), carry, check, open, return; recorded as an `Attempt`. A mixin of PickingLoop, on its `cell`, `steps` and
-`_step`."""
+(the first of a few that plans), carry, check, open, return; recorded as an `Attempt`. A mixin
+of PickingLoop, on its `cell`, `steps` and `_step`."""
 
 from __future__ import annotations
 

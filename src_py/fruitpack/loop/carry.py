@@ -48,15 +48,20 @@ def carry_watch(
     return poll
 
 
+def over_crate(cell, T_from) -> np.ndarray:
+    """Where a held fruit is let go back into the crate: PUT_BACK_ABOVE_RIM over the middle of
+    its rim, straight down, the fingers closing as near T_from's axis as a release allows."""
+    lo, hi = cell.g.crate.inner_bounds()
+    return release_pose(np.array([*(lo[:2] + hi[:2]) / 2, hi[2]]), T_from, PUT_BACK_ABOVE_RIM)
+
+
 def after_slip(cell, why: str):
     """Raises SlipInCarry: the fruit still held is first carried back over the crate (the
     return then starts there); one that fell is left where it lies."""
     width = cell.io.finger_width()
     if width is None or width < cell.s.held_min_width:
         raise SlipInCarry(f"slipped in the carry ({why}): the fruit fell", held=False)
-    lo, hi = cell.g.crate.inner_bounds()
-    centre = np.array([*(lo[:2] + hi[:2]) / 2, hi[2]])
-    over = release_pose(centre, cell.grasp_world, PUT_BACK_ABOVE_RIM)
+    over = over_crate(cell, cell.grasp_world)
     try:
         tcp = settled_pose(cell.io, TCP_FRAME)
         res = cell.plan(io.DISPOSE, [tcp, over], opening=cell.carry_opening())

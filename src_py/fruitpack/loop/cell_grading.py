@@ -10,16 +10,21 @@ import numpy as np
 from fruitpack.grading.held import centre_from_cloud
 from fruitpack.loop import io
 from fruitpack.loop.arm import TCP_FRAME
-from fruitpack.loop.carry import PUT_BACK_ABOVE_RIM
+from fruitpack.loop.carry import over_crate
 from fruitpack.loop.cell import Grasp, Inspection
 from fruitpack.loop.cell_plan import CellPlan
 from fruitpack.loop.errors import SlipInCarry, StepFailed
-from fruitpack.loop.settings import release_pose, release_poses
+from fruitpack.loop.settings import release_poses
 from fruitpack.robot.transforms import rotation_angle_between
 from fruitpack.workcell import R_STATION
 
 
 class CellGrading:
+    @property
+    def carry_from(self) -> np.ndarray:
+        """Where the next carry of the held fruit starts: the grasp, or the station once it is there."""
+        return self.grasp_world if self.carry_start is None else self.carry_start
+
     def _station_poses(self) -> list[np.ndarray]:
         """TCP poses at the station, the nearer turn to the grasp's first: the fruit's centre at
         the hold point, approach down, fingers closing along world y (the cameras look at the
@@ -76,7 +81,7 @@ class CellGrading:
         # onto the fruit already there (a reject needs no careful release)
         centre = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, hi[2]])
         height = 0.5 * (width if width is not None else self.g.max_opening) + self.s.release_gap
-        start = self.grasp_world if self.carry_start is None else self.carry_start
+        start = self.carry_from
         first_reason = None
         for release in release_poses(centre, start, height):
             res = self.plan(io.DISPOSE, [start, release], opening=self.carry_opening())
@@ -87,10 +92,8 @@ class CellGrading:
         raise StepFailed(f"the reject bin is not reachable: {first_reason}")
 
     def put_back(self) -> None:
-        lo, hi = self.g.crate.inner_bounds()
-        centre = np.array([*(lo[:2] + hi[:2]) / 2, hi[2]])
         start = self.settled_pose(TCP_FRAME)
-        over = release_pose(centre, start, PUT_BACK_ABOVE_RIM)
+        over = over_crate(self, start)
         res = self.plan(io.DISPOSE, [start, over], opening=self.carry_opening())
         if not res.feasible:
             raise StepFailed(f"the way back over the crate is infeasible: {res.reason}")

@@ -299,7 +299,7 @@ class RobotCell(CellSensing, CellGrading, PickingCell):
         width = self.io.finger_width()
         height = self.s.release_height(width if width is not None else float("nan"))
         T_cell = self.all_cells[cell]
-        start = self.grasp_world if self.carry_start is None else self.carry_start
+        start = self.carry_from
         releases = release_poses(T_cell[:3, 3], start, height, T_cell[:3, 0])
         phi = 0.0 if up is None else best_side_tilt(up, np.radians(self.s.best_side_max_tilt_deg))
         if phi:  # the best side turned up first; the straight releases if no tilted one plans
